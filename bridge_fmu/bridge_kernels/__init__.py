@@ -1,0 +1,10 @@
+"""Run-time kernels of the bridge FMU: pure functions over numpy arrays.
+
+This package is copied into every bridge FMU (as the top-level package
+``bridge_kernels``), so it imports nothing but numpy and its own modules.
+"""
+
+from .integrator import ModalCoefficients, modal_coefficients, modal_step
+from .shapes import PathShapes, evaluate_shapes, shape_values
+
+__all__ = ["ModalCoefficients", "modal_coefficients", "modal_step", "PathShapes", "evaluate_shapes", "shape_values"]

@@ -1,0 +1,84 @@
+"""Mode shapes along a path as piecewise cubics in the path coordinate.
+
+Both ways a bridge model describes deflection along a path end up as one cubic per
+segment: Hermite beam elements (exact element shape functions) and the C2 cubic
+spline through nodal values of imported models. The build step turns either into
+polynomial coefficients per mode; at run time only Horner's rule is left.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PathShapes:
+    """Mode shapes of every mode along one path.
+
+    Attributes
+    ----------
+    breaks : ndarray, shape (n_segments + 1,)
+        Path coordinates of the segment ends, m, increasing, ``breaks[0] == 0``.
+    coef : ndarray, shape (n_segments, 4, n_modes)
+        ``phi_j(s) = sum_k coef[i, k, j] * (s - breaks[i])**k`` on segment i (m per
+        unit modal coordinate).
+    """
+
+    breaks: np.ndarray
+    coef: np.ndarray
+
+    @property
+    def length(self) -> float:
+        return float(self.breaks[-1])
+
+    @property
+    def n_modes(self) -> int:
+        return self.coef.shape[2]
+
+
+def shape_values(shapes: PathShapes, s: np.ndarray) -> np.ndarray:
+    """Mode shapes only (no derivatives) at points of one path, shape (n_points, n_modes)."""
+    s = np.asarray(s, dtype=float)
+    b = shapes.breaks
+    seg = np.clip(np.searchsorted(b, s, side="right") - 1, 0, b.size - 2)
+    x = (s - b[seg])[:, None]
+    c = shapes.coef[seg]
+    phi = ((c[:, 3] * x + c[:, 2]) * x + c[:, 1]) * x + c[:, 0]
+    off = (s < b[0]) | (s > b[-1])
+    if off.any():
+        phi[off] = 0.0
+    return phi
+
+
+def evaluate_shapes(shapes: PathShapes, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mode shapes and their first two derivatives in s at points of one path.
+
+    Parameters
+    ----------
+    shapes : PathShapes
+    s : ndarray, shape (n_points,)
+        Path coordinates, m. Points outside ``[0, length]`` are on rigid ground:
+        their rows are zero.
+
+    Returns
+    -------
+    phi, dphi, ddphi : ndarray, shape (n_points, n_modes)
+        Shapes (m), slopes (1/m) and curvatures (1/m^2) per unit modal coordinate.
+    """
+    s = np.asarray(s, dtype=float)
+    b = shapes.breaks
+    seg = np.clip(np.searchsorted(b, s, side="right") - 1, 0, b.size - 2)
+    x = (s - b[seg])[:, None]
+    c = shapes.coef[seg]                      # (n_points, 4, n_modes)
+    c0, c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
+    phi = ((c3 * x + c2) * x + c1) * x + c0
+    dphi = (3.0 * c3 * x + 2.0 * c2) * x + c1
+    ddphi = 6.0 * c3 * x + 2.0 * c2
+    off = (s < b[0]) | (s > b[-1])
+    if off.any():
+        phi[off] = 0.0
+        dphi[off] = 0.0
+        ddphi[off] = 0.0
+    return phi, dphi, ddphi

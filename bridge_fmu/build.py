@@ -1,0 +1,186 @@
+"""From a validated ``BridgeSpec`` to an FE model, a modal model and a bridge FMU."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from bridge_fmu.bridge_kernels import evaluate_shapes
+from bridge_fmu.fe import FEModel, ModelError, assemble_beam
+from bridge_fmu.modal import ModalModel, ReductionOptions, reduce_model
+from bridge_fmu.spec import BridgeSpec
+from orchestrator.errors import Problem, ScenarioError
+from orchestrator.fmu_ports import Port
+from orchestrator.packaging import DefaultExperiment, build_fmu
+
+HERE = Path(__file__).resolve().parent
+SLAVE_SCRIPT = HERE / "vbi_bridge_slave.py"
+KERNELS = HERE / "bridge_kernels"
+
+
+def _fail(spec: BridgeSpec, key: str, exc: Exception) -> ScenarioError:
+    return ScenarioError(Problem(key, str(exc)), spec.source)
+
+
+def fe_model(spec: BridgeSpec) -> FEModel:
+    """The FE model a bridge spec describes (beam assembly or matrix import)."""
+    if spec.type == "beam":
+        try:
+            return assemble_beam(spec.spans, spec.EI, spec.mass_per_length, spec.elements_per_span,
+                                 spec.supports, spec.point_masses, spec.lumped_mass, spec.path_offsets)
+        except ModelError as exc:
+            raise _fail(spec, "bridge.supports", exc) from None
+    from bridge_fmu.importer import load_matrices
+    try:
+        return load_matrices(spec)
+    except ScenarioError as exc:
+        raise exc.with_source(spec.source) if spec.source else exc from None
+
+
+def reduction_options(spec: BridgeSpec, fe: FEModel) -> ReductionOptions:
+    loads: list[tuple[int, float]] = []
+    if spec.static_modes and spec.static_modes[0] == "count":
+        n = spec.static_modes[1]
+        for p, path in enumerate(fe.paths):
+            loads += [(p, path.length * (i + 1) / (n + 1)) for i in range(n)]
+    elif spec.static_modes:
+        for p, path in enumerate(fe.paths):
+            for s in spec.static_modes[1:]:
+                if not 0 <= s <= path.length:
+                    raise ScenarioError(Problem("bridge.static_modes", f"position {s} m is off path {p + 1} "
+                                                f"(0 .. {path.length:g} m)"), spec.source)
+                loads.append((p, s))
+    return ReductionOptions(spec.modes, spec.max_frequency, spec.damping, tuple(loads), spec.solver)
+
+
+def modal_model(spec: BridgeSpec) -> ModalModel:
+    """Reduce the bridge of ``spec`` to modes; bad models raise ScenarioError."""
+    fe = fe_model(spec)
+    for m in spec.monitors:
+        if m.s > fe.paths[m.path - 1].length:
+            raise ScenarioError(Problem("bridge.monitor", f"monitor {m.name!r} at s = {m.s} m is off path {m.path} "
+                                        f"(length {fe.paths[m.path - 1].length:g} m)"), spec.source)
+    key = "bridge.stiffness_matrix" if spec.type == "matrices" else "bridge"
+    try:
+        return reduce_model(fe, reduction_options(spec, fe))
+    except ModelError as exc:
+        raise _fail(spec, key, exc) from None
+
+
+def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_moment: bool) -> list[Port]:
+    """The bridge FMU's variables, in value-reference order (see ../shared/INTERFACE.md)."""
+    ports: list[Port] = []
+    n = len(contact_paths)
+    for k in range(1, n + 1):
+        path = contact_paths[k - 1]
+        ports += [
+            Port(f"contact[{k}].s", "input", "m", f"path coordinate of contact {k} on path {path}", start=-1.0e3),
+            Port(f"contact[{k}].v", "input", "m/s", f"speed ds/dt of contact {k}", start=0.0),
+            Port(f"contact[{k}].Fz", "input", "N", f"vertical force of contact {k} on the bridge (weight: < 0)", start=0.0),
+            Port(f"contact[{k}].dFz", "input", "N/s", f"slope of contact[{k}].Fz over the coming interval (0: hold)", start=0.0),
+        ]
+    for k in range(1, n + 1):
+        s, v = f"contact[{k}].s", f"contact[{k}].v"
+        ports += [
+            Port(f"contact[{k}].uz", "output", "m", f"bridge deflection under contact {k} (sagging < 0)", depends_on=(s,)),
+            Port(f"contact[{k}].duz", "output", "m/s", f"total time derivative of contact[{k}].uz", depends_on=(s, v)),
+            Port(f"contact[{k}].dduz", "output", "m/s2", f"total second time derivative of contact[{k}].uz", depends_on=(s, v)),
+        ]
+    for name in monitors:
+        ports += [Port(f"monitor.{name}.uz", "output", "m", f"deflection at monitor {name}"),
+                  Port(f"monitor.{name}.az", "output", "m/s2", f"vertical acceleration at monitor {name}")]
+        if has_moment:
+            ports.append(Port(f"monitor.{name}.My", "output", "N.m", f"bending moment at monitor {name} (sagging > 0)"))
+    return ports
+
+
+def model_data(spec: BridgeSpec, model: ModalModel, contact_paths: Sequence[int]) -> bytes:
+    """The numbers the FMU runs on, as an ``.npz`` file."""
+    arrays: dict[str, np.ndarray] = {
+        "omega": model.omega, "damping_ratio": model.damping_ratio,
+        "n_paths": np.array(len(model.paths)),
+        "contact_path": np.array([p - 1 for p in contact_paths], dtype=int),
+    }
+    for p, shp in enumerate(model.paths):
+        arrays[f"path{p}_breaks"] = shp.breaks
+        arrays[f"path{p}_coef"] = shp.coef
+    n_m = model.n_modes
+    phi = np.zeros((len(spec.monitors), n_m))
+    moment = np.zeros((len(spec.monitors), n_m))
+    has_moment = spec.type == "beam"
+    for i, m in enumerate(spec.monitors):
+        f, _, dd = evaluate_shapes(model.paths[m.path - 1], np.array([m.s]))
+        phi[i] = f[0]
+        if has_moment:
+            moment[i] = model.fe.flexural_rigidity_at(m.s) * dd[0]
+    arrays.update(monitor_names=np.array([m.name for m in spec.monitors], dtype=str),
+                  monitor_phi=phi, monitor_moment=moment, has_moment=np.array(has_moment))
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def _check_contact_paths(spec: BridgeSpec, contact_paths: Sequence[int]) -> tuple[int, ...]:
+    cp = tuple(int(p) for p in contact_paths)
+    if not cp:
+        raise ScenarioError(Problem("bridge.contact_paths", "the bridge needs at least one contact"), spec.source)
+    bad = [p for p in cp if not 1 <= p <= spec.n_paths]
+    if bad:
+        raise ScenarioError(Problem("vehicle", f"contacts on path(s) {bad}, but the bridge has "
+                                    f"{spec.n_paths} path(s) (1..{spec.n_paths})"), spec.source)
+    return cp
+
+
+def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] | None = None) -> Path:
+    """Build the bridge FMU.
+
+    Parameters
+    ----------
+    spec : BridgeSpec
+    dest : Path
+        A folder (the FMU is ``VbiBridge.fmu`` in it) or a ``.fmu`` file name.
+    contact_paths : sequence of int, optional
+        1-based path of each contact point; default ``spec.contact_paths`` or one
+        contact on path 1.
+
+    Returns
+    -------
+    Path
+        The FMU file.
+    """
+    if contact_paths is None:
+        contact_paths = spec.contact_paths or (1,)
+    cp = _check_contact_paths(spec, contact_paths)
+    model = modal_model(spec)
+    ports = bridge_ports(cp, [m.name for m in spec.monitors], spec.type == "beam")
+    first_f = float(model.frequency_hz[0])
+    return build_fmu(
+        SLAVE_SCRIPT, Path(dest), ports, runtime=[KERNELS],
+        data_files={"bridge_model.npz": model_data(spec, model, cp)},
+        description=f"vbi-cosim bridge: {model.fe.description}; {model.n_modes} modes "
+                    f"({first_f:.4g} .. {float(model.frequency_hz[-1]):.4g} Hz); {len(cp)} contact(s)",
+        default_experiment=DefaultExperiment(0.0, 1.0, 1e-3),
+    )
+
+
+def _source_digest() -> str:
+    h = hashlib.sha256()
+    from orchestrator import fmu_ports, packaging
+    files = sorted(HERE.rglob("*.py")) + [Path(fmu_ports.__file__), Path(packaging.__file__)]
+    for f in files:
+        if "__pycache__" not in f.parts:
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def bridge_build_key(spec: BridgeSpec, contact_paths: Sequence[int] | None = None) -> str:
+    """A text that changes whenever the built FMU would change (for content-hash caching)."""
+    parts = [repr(spec), repr(tuple(contact_paths or spec.contact_paths or (1,))), _source_digest()]
+    for f in (spec.mass_matrix, spec.stiffness_matrix, spec.dofs, spec.nodes):
+        if f is not None:
+            parts.append(hashlib.sha256(Path(f).read_bytes()).hexdigest())
+    return "\n".join(parts)

@@ -1,0 +1,224 @@
+"""Linear finite-element models of bridges: the built-in Euler-Bernoulli beam.
+
+The model handed to modal reduction is :class:`FEModel`: sparse mass and stiffness
+matrices over the free DOFs, a label per DOF, the paths along the deck and the
+vertical rigid-body influence vector (for effective modal masses). The beam
+assembler below and the Matrix Market importer (:mod:`bridge_fmu.importer`) both
+produce one.
+
+Beam sign convention: x along the deck from the entry, deflection w positive up
+(z), rotation theta = dw/dx. The bending moment reported by monitors is
+``My = EI d2w/dx2``: positive when sagging.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence, Union
+
+import numpy as np
+import scipy.sparse as sp
+
+from bridge_fmu.paths import HermitePath, SplinePath, hermite_row
+
+Path_ = Union[HermitePath, SplinePath]
+
+
+class ModelError(ValueError):
+    """A bridge model that cannot be reduced or run; the caller adds the file or key."""
+
+
+@dataclass(frozen=True)
+class Support:
+    """A support of a beam at a span end: spring stiffnesses, ``inf`` for rigid.
+
+    Attributes
+    ----------
+    vertical : float
+        N/m; ``inf`` restrains the deflection, 0 leaves it free.
+    rotational : float
+        N m/rad; ``inf`` restrains the rotation, 0 leaves it free.
+    """
+
+    vertical: float
+    rotational: float = 0.0
+
+
+#: Named support types.
+SUPPORTS = {
+    "pinned": Support(np.inf, 0.0),
+    "roller": Support(np.inf, 0.0),   # same as pinned in planar bending without axial DOFs
+    "fixed": Support(np.inf, np.inf),
+    "free": Support(0.0, 0.0),
+}
+
+
+@dataclass(frozen=True)
+class FEModel:
+    """A linear FE model reduced to its free DOFs.
+
+    Attributes
+    ----------
+    M, K : scipy.sparse.csr_matrix, shape (n, n)
+        Mass (kg, kg m, kg m^2) and stiffness matrices over the free DOFs.
+    dof_labels : tuple of (node id, DOF name)
+        One per free DOF.
+    paths : tuple of HermitePath or SplinePath
+        Paths along the deck (index 0 is path 1).
+    vertical : ndarray, shape (n,)
+        DOF values of a unit rigid vertical translation.
+    flexural_rigidity : tuple of (s_start, s_end, EI), optional
+        Beam models only: EI (N m^2) by stretch of the path coordinate.
+    description : str
+    """
+
+    M: sp.csr_matrix
+    K: sp.csr_matrix
+    dof_labels: tuple
+    paths: tuple
+    vertical: np.ndarray
+    flexural_rigidity: tuple | None = None
+    description: str = ""
+
+    @property
+    def n_dofs(self) -> int:
+        return self.K.shape[0]
+
+    def flexural_rigidity_at(self, s: float) -> float | None:
+        """EI at path coordinate s (N m^2), or None for models that are not beams."""
+        if self.flexural_rigidity is None:
+            return None
+        for a, b, ei in self.flexural_rigidity:
+            if a <= s <= b:
+                return ei
+        return None
+
+
+def beam_element_matrices(EI: float, mu: float, le: float, lumped: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and mass matrices of a planar Euler-Bernoulli element (w1, th1, w2, th2).
+
+    Parameters
+    ----------
+    EI : float
+        Flexural rigidity, N m^2.
+    mu : float
+        Mass per length, kg/m.
+    le : float
+        Element length, m.
+    lumped : bool
+        Lumped translational mass (rotations massless) instead of consistent mass.
+    """
+    l, l2 = le, le * le
+    k = EI / l**3 * np.array([[12, 6 * l, -12, 6 * l],
+                              [6 * l, 4 * l2, -6 * l, 2 * l2],
+                              [-12, -6 * l, 12, -6 * l],
+                              [6 * l, 2 * l2, -6 * l, 4 * l2]])
+    if lumped:
+        m = mu * l / 2 * np.diag([1.0, 0.0, 1.0, 0.0])
+    else:
+        m = mu * l / 420 * np.array([[156, 22 * l, 54, -13 * l],
+                                     [22 * l, 4 * l2, 13 * l, -3 * l2],
+                                     [54, 13 * l, 156, -22 * l],
+                                     [-13 * l, -3 * l2, -22 * l, 4 * l2]])
+    return k, m
+
+
+def assemble_beam(
+    spans: Sequence[float],
+    EI: Sequence[float],
+    mass_per_length: Sequence[float],
+    elements_per_span: int,
+    supports: Sequence[Support],
+    point_masses: Sequence[tuple[float, float]] = (),
+    lumped_mass: bool = False,
+    path_offsets: Sequence[float] = (0.0,),
+) -> FEModel:
+    """Assemble a single or continuous multi-span beam.
+
+    Parameters
+    ----------
+    spans : sequence of float
+        Span lengths, m.
+    EI, mass_per_length : sequence of float
+        Per span, N m^2 and kg/m.
+    elements_per_span : int
+    supports : sequence of Support
+        One per span end (``len(spans) + 1``), from the entry.
+    point_masses : sequence of (s, mass)
+        Added masses (kg) at path coordinate s (m), through the element shape
+        functions, so they need not sit on a node.
+    lumped_mass : bool
+    path_offsets : sequence of float
+        Lateral offset of each path, m.
+
+    Raises
+    ------
+    ModelError
+        If the supports leave a rigid-body motion free (message names the supports).
+    """
+    n_spans = len(spans)
+    ne = n_spans * elements_per_span
+    x = np.concatenate([[0.0]] + [np.sum(spans[:i]) + np.linspace(0, spans[i], elements_per_span + 1)[1:]
+                                  for i in range(n_spans)])
+    span_of_element = np.repeat(np.arange(n_spans), elements_per_span)
+    n_nodes = ne + 1
+    n_all = 2 * n_nodes
+
+    # restraint of rigid motions w = a + b x: each support contributes rows of [1, x] or [0, 1]
+    rows = []
+    support_nodes = np.arange(n_spans + 1) * elements_per_span
+    for node, sup in zip(support_nodes, supports):
+        if sup.vertical > 0:
+            rows.append([1.0, x[node]])
+        if sup.rotational > 0:
+            rows.append([0.0, 1.0])
+    if not rows or np.linalg.matrix_rank(np.array(rows)) < 2:
+        raise ModelError("the supports leave the beam free to move as a rigid body "
+                         "(it needs two vertical restraints, or one fixed end)")
+
+    Ke = np.zeros((ne, 4, 4))
+    Me = np.zeros((ne, 4, 4))
+    for e in range(ne):
+        sp_i = span_of_element[e]
+        Ke[e], Me[e] = beam_element_matrices(EI[sp_i], mass_per_length[sp_i], x[e + 1] - x[e], lumped_mass)
+    dofs = np.stack([2 * np.arange(ne), 2 * np.arange(ne) + 1, 2 * np.arange(ne) + 2, 2 * np.arange(ne) + 3], axis=1)
+    I = np.repeat(dofs, 4, axis=1).ravel()
+    J = np.tile(dofs, (1, 4)).ravel()
+    K = sp.coo_matrix((Ke.ravel(), (I, J)), shape=(n_all, n_all)).tocsr()
+    M = sp.coo_matrix((Me.ravel(), (I, J)), shape=(n_all, n_all)).tocsr()
+
+    if point_masses:
+        pm_s = np.array([p[0] for p in point_masses], dtype=float)
+        pm_m = np.array([p[1] for p in point_masses], dtype=float)
+        e = np.clip(np.searchsorted(x, pm_s, side="right") - 1, 0, ne - 1)
+        N = hermite_row(pm_s - x[e], x[e + 1] - x[e])
+        data = (pm_m[:, None, None] * N[:, :, None] * N[:, None, :]).ravel()
+        I = np.repeat(dofs[e], 4, axis=1).ravel()
+        J = np.tile(dofs[e], (1, 4)).ravel()
+        M = M + sp.coo_matrix((data, (I, J)), shape=(n_all, n_all)).tocsr()
+
+    springs = np.zeros(n_all)
+    fixed = np.zeros(n_all, dtype=bool)
+    for node, sup in zip(support_nodes, supports):
+        for dof, k in ((2 * node, sup.vertical), (2 * node + 1, sup.rotational)):
+            if np.isinf(k):
+                fixed[dof] = True
+            else:
+                springs[dof] += k
+    K = K + sp.diags(springs)
+
+    free = np.nonzero(~fixed)[0]
+    index = -np.ones(n_all, dtype=int)
+    index[free] = np.arange(free.size)
+    K = K[free][:, free].tocsr()
+    M = M[free][:, free].tocsr()
+    labels = tuple((int(d // 2) + 1, "w" if d % 2 == 0 else "theta") for d in free)
+    vertical = np.array([1.0 if d % 2 == 0 else 0.0 for d in free])
+    w_dof = index[0::2]
+    r_dof = index[1::2]
+    paths = tuple(HermitePath(x, w_dof, r_dof, float(off)) for off in path_offsets)
+    starts = np.concatenate([[0.0], np.cumsum(spans)])
+    rigidity = tuple((float(starts[i]), float(starts[i + 1]), float(EI[i])) for i in range(n_spans))
+    desc = f"Euler-Bernoulli beam, {n_spans} span(s) {list(map(float, spans))} m, {ne} elements, " \
+           f"{'lumped' if lumped_mass else 'consistent'} mass"
+    return FEModel(M, K, labels, paths, vertical, rigidity, desc)

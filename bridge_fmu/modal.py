@@ -1,0 +1,294 @@
+"""Modal reduction: mass-normalised eigenmodes, static correction modes, damping.
+
+The generalized eigenproblem ``K phi = w^2 M phi`` is solved densely for small
+models and with sparse shift-invert Lanczos (``scipy.sparse.linalg.eigsh``, shift 0)
+for large ones. Massless DOFs (lumped mass) are handled by both: the dense solver
+then works on the inverse problem ``M phi = (1/w^2) K phi``, ARPACK's shift-invert
+mode accepts a semidefinite M.
+
+Static correction modes: the static deflections under unit loads along the paths,
+M-orthogonalised against the kept eigenmodes and orthonormalised among themselves
+by a Rayleigh-Ritz step in their own subspace. The result is M-orthonormal and
+K-orthogonal to every other mode, so the modal equations stay decoupled.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from bridge_fmu.bridge_kernels import PathShapes
+from bridge_fmu.fe import FEModel, ModelError
+
+#: Models up to this many free DOFs use the dense eigensolver under solver "auto".
+DENSE_MAX_DOFS = 1500
+#: Eigenvalues below this fraction of the largest diagonal ratio K_ii / M_ii count as zero.
+RIGID_BODY_TOLERANCE = 1e-12
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Modal damping: ``uniform`` (one ratio), ``per_mode`` (a list) or ``rayleigh``.
+
+    For Rayleigh damping C = alpha M + beta K, ``zeta_j = alpha / (2 w_j) + beta w_j / 2``.
+    """
+
+    kind: str = "uniform"
+    ratio: float = 0.0
+    ratios: tuple = ()
+    alpha: float = 0.0
+    beta: float = 0.0
+
+    def ratios_for(self, omega: np.ndarray) -> np.ndarray:
+        if self.kind == "uniform":
+            return np.full(omega.shape, float(self.ratio))
+        if self.kind == "per_mode":
+            if len(self.ratios) != omega.size:
+                raise ModelError(f"{len(self.ratios)} damping ratios given for {omega.size} kept modes")
+            return np.asarray(self.ratios, dtype=float)
+        if self.kind == "rayleigh":
+            with np.errstate(divide="ignore"):
+                z = np.where(omega > 0, self.alpha / (2 * np.where(omega > 0, omega, 1.0)) + self.beta * omega / 2, 0.0)
+            return z
+        raise ModelError(f"unknown damping kind {self.kind!r}")
+
+
+@dataclass(frozen=True)
+class ReductionOptions:
+    """What to keep.
+
+    Attributes
+    ----------
+    modes : int, optional
+        Number of eigenmodes to keep (the lowest).
+    max_frequency : float, optional
+        Keep eigenmodes up to this frequency, Hz (with ``modes``: whichever is fewer).
+    damping : Damping
+    static_loads : tuple of (path index, s)
+        Unit-load positions (0-based path index, m) for static correction modes.
+    solver : str
+        ``auto``, ``dense`` or ``sparse``.
+    """
+
+    modes: int | None = 20
+    max_frequency: float | None = None
+    damping: Damping = Damping()
+    static_loads: tuple = ()
+    solver: str = "auto"
+
+
+@dataclass(frozen=True)
+class ModalModel:
+    """The reduced bridge: decoupled mass-normalised modes and their shapes on the paths.
+
+    Attributes
+    ----------
+    omega : ndarray, shape (n_modes,)
+        Circular frequencies, rad/s.
+    damping_ratio : ndarray, shape (n_modes,)
+    kind : tuple of str
+        ``eigen`` or ``static`` per mode.
+    effective_mass : ndarray, shape (n_modes,)
+        Vertical effective modal mass, kg.
+    total_mass : float
+        Vertical mass of the free DOFs, kg.
+    paths : tuple of PathShapes
+    path_offsets : tuple of float
+    fe : FEModel
+        The model it came from (for monitors and tables).
+    """
+
+    omega: np.ndarray
+    damping_ratio: np.ndarray
+    kind: tuple
+    effective_mass: np.ndarray
+    total_mass: float
+    paths: tuple
+    path_offsets: tuple
+    fe: FEModel
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        return self.omega / (2 * np.pi)
+
+    @property
+    def n_modes(self) -> int:
+        return self.omega.size
+
+
+def _cholesky_ok(A: np.ndarray) -> bool:
+    try:
+        la.cholesky(A, lower=True, check_finite=False)
+        return True
+    except la.LinAlgError:
+        return False
+
+
+def _rigid_scale(K: sp.spmatrix, M: sp.spmatrix) -> float:
+    dk, dm = K.diagonal(), M.diagonal()
+    massive = dm > 0
+    return float(np.max(dk[massive] / dm[massive])) if massive.any() else float(np.max(np.abs(dk)))
+
+
+def _check_spectrum(w2: np.ndarray, scale: float) -> None:
+    if w2.size and w2[0] < -RIGID_BODY_TOLERANCE * scale:
+        raise ModelError(f"K is not positive definite (eigenvalue {w2[0]:.4g} < 0): check the stiffness matrix")
+    if w2.size and w2[0] < RIGID_BODY_TOLERANCE * scale:
+        raise ModelError(f"the model has unsupported rigid-body motion (a zero-energy mode, "
+                         f"eigenvalue {w2[0]:.3g}): add supports or constraints")
+
+
+def solve_eigenmodes(K: sp.spmatrix, M: sp.spmatrix, modes: int | None, max_frequency: float | None,
+                     solver: str = "auto") -> tuple[np.ndarray, np.ndarray]:
+    """Lowest eigenpairs of ``K phi = w^2 M phi``, mass-normalised.
+
+    Returns
+    -------
+    w2 : ndarray, shape (k,)
+        Squared circular frequencies, (rad/s)^2, ascending.
+    V : ndarray, shape (n, k)
+        Mode shapes with ``V.T M V = I``.
+    """
+    n = K.shape[0]
+    limit = (2 * np.pi * max_frequency) ** 2 if max_frequency is not None else None
+    want = min(modes, n) if modes is not None else n
+    scale = _rigid_scale(K, M)
+    dense = solver == "dense" or (solver == "auto" and n <= DENSE_MAX_DOFS)
+    if dense:
+        Kd, Md = K.toarray(), M.toarray()
+        if not _cholesky_ok(Kd):
+            w = la.eigvalsh(Kd, subset_by_index=[0, 0])
+            _check_spectrum(np.array([min(w[0], 0.0)]), scale)
+            raise ModelError("K is not positive definite: check the stiffness matrix")
+        if _cholesky_ok(Md):
+            if limit is None:
+                w2, V = la.eigh(Kd, Md, subset_by_index=[0, want - 1])
+            else:
+                w2, V = la.eigh(Kd, Md, subset_by_value=[-np.inf, limit])
+        else:
+            mw = la.eigvalsh(Md)
+            if mw[0] < -1e-12 * max(mw[-1], 1e-300):
+                raise ModelError(f"M is not positive semidefinite (eigenvalue {mw[0]:.4g} < 0): check the mass matrix")
+            mu, V = la.eigh(Md, Kd)
+            keep = mu > 1e-14 * mu[-1]          # mu = 0 belongs to massless DOFs (infinite frequency)
+            mu, V = mu[keep][::-1], V[:, keep][:, ::-1]
+            w2 = 1.0 / mu
+            if limit is not None:
+                sel = w2 <= limit
+                w2, V = w2[sel], V[:, sel]
+        w2, V = w2[:want], V[:, :want]
+    else:
+        Kc = sp.csc_matrix(K)
+        try:
+            lu = spla.splu(Kc)
+        except RuntimeError as exc:
+            raise ModelError(f"K is singular ({exc}): the model has unsupported rigid-body motion") from None
+        op = spla.LinearOperator(K.shape, matvec=lu.solve, dtype=float)
+        k = min(want, n - 1) if limit is None else min(max(want if modes else 20, 20), n - 1)
+        while True:
+            w2, V = spla.eigsh(sp.csr_matrix(K), k=k, M=sp.csr_matrix(M), sigma=0.0, OPinv=op, which="LM")
+            order = np.argsort(w2)
+            w2, V = w2[order], V[:, order]
+            if limit is None or w2[-1] > limit or k >= n - 1 or (modes is not None and k >= want):
+                break
+            k = min(2 * k, n - 1)
+        if limit is not None:
+            sel = w2 <= limit
+            w2, V = w2[sel], V[:, sel]
+        w2, V = w2[:want], V[:, :want]
+    if w2.size == 0:
+        raise ModelError(f"no eigenmode below max_frequency = {max_frequency} Hz")
+    _check_spectrum(w2, scale)
+    mm = np.einsum("ij,ij->j", V, M @ V)
+    if np.any(mm <= 0):
+        raise ModelError("a mode has zero or negative modal mass: M is not positive semidefinite")
+    return w2, V / np.sqrt(mm)
+
+
+def static_correction_modes(K: sp.spmatrix, M: sp.spmatrix, V: np.ndarray, F: np.ndarray,
+                            rel_tol: float = 1e-8) -> tuple[np.ndarray, np.ndarray]:
+    """Static modes for the load vectors ``F``, decoupled from ``V`` and each other.
+
+    Parameters
+    ----------
+    K, M : sparse, shape (n, n)
+    V : ndarray, shape (n, k)
+        Kept mass-normalised eigenmodes.
+    F : ndarray, shape (n, m)
+        Load vectors (unit loads along the paths).
+
+    Returns
+    -------
+    w2 : ndarray, shape (r,)
+        Rayleigh-Ritz eigenvalues of the correction modes, (rad/s)^2 (r <= m: load
+        cases whose static deflection the eigenmodes already hold are dropped).
+    Psi : ndarray, shape (n, r)
+        With ``Psi.T M Psi = I``, ``Psi.T K Psi = diag(w2)``, ``V.T M Psi = 0``.
+    """
+    X = spla.splu(sp.csc_matrix(K)).solve(np.asarray(F, dtype=float))
+    X = X.reshape(K.shape[0], -1)
+    scale0 = np.sqrt(np.einsum("ij,ij->j", X, M @ X))
+    for _ in range(2):                         # twice: classical Gram-Schmidt re-orthogonalisation
+        X = X - V @ (V.T @ (M @ X))
+    Ms = X.T @ (M @ X)
+    Ms = 0.5 * (Ms + Ms.T)
+    d, W = la.eigh(Ms)
+    keep = d > (rel_tol * np.max(scale0)) ** 2
+    if not keep.any():
+        return np.zeros(0), np.zeros((K.shape[0], 0))
+    Y = X @ (W[:, keep] / np.sqrt(d[keep]))
+    Kr = Y.T @ (K @ Y)
+    w2, Z = la.eigh(0.5 * (Kr + Kr.T))
+    Psi = Y @ Z
+    Psi = Psi - V @ (V.T @ (M @ Psi))
+    return w2, Psi / np.sqrt(np.einsum("ij,ij->j", Psi, M @ Psi))
+
+
+def reduce_model(fe: FEModel, options: ReductionOptions) -> ModalModel:
+    """Reduce an FE model to decoupled modes.
+
+    Raises
+    ------
+    ModelError
+        With a message saying what is wrong with the model.
+    """
+    w2, V = solve_eigenmodes(fe.K, fe.M, options.modes, options.max_frequency, options.solver)
+    kinds = ["eigen"] * w2.size
+    if options.static_loads:
+        F = np.concatenate([fe.paths[p].load_vectors(np.array([s]), fe.n_dofs) for p, s in options.static_loads], axis=1)
+        w2s, Psi = static_correction_modes(fe.K, fe.M, V, F)
+        w2 = np.concatenate([w2, w2s])
+        V = np.concatenate([V, Psi], axis=1)
+        kinds += ["static"] * w2s.size
+    omega = np.sqrt(np.maximum(w2, 0.0))
+    zeta = options.damping.ratios_for(omega)
+    gamma = V.T @ (fe.M @ fe.vertical)
+    total = float(fe.vertical @ (fe.M @ fe.vertical))
+    shapes = tuple(p.shapes(V) for p in fe.paths)
+    return ModalModel(omega, zeta, tuple(kinds), gamma**2, total, shapes,
+                      tuple(p.offset for p in fe.paths), fe)
+
+
+def format_modes_table(model: ModalModel) -> str:
+    """A plain-text table of frequencies, damping and effective masses."""
+    lines = [model.fe.description,
+             f"{'mode':>4}  {'kind':<6} {'f (Hz)':>12} {'omega (rad/s)':>14} {'damping':>9} "
+             f"{'eff. mass (kg)':>15} {'cum. %':>7}"]
+    cum = 0.0
+    for j in range(model.n_modes):
+        cum += model.effective_mass[j]
+        pct = 100 * cum / model.total_mass if model.total_mass > 0 else float("nan")
+        lines.append(f"{j + 1:>4}  {model.kind[j]:<6} {model.frequency_hz[j]:>12.6g} {model.omega[j]:>14.6g} "
+                     f"{model.damping_ratio[j]:>9.4g} {model.effective_mass[j]:>15.6g} {pct:>7.2f}")
+    lines.append(f"vertical mass of the free DOFs: {model.total_mass:.6g} kg")
+    return "\n".join(lines)
+
+
+def modes_table(spec) -> str:
+    """The table that ``vbi modes`` prints, for a validated ``BridgeSpec``."""
+    from bridge_fmu.build import modal_model
+    return format_modes_table(modal_model(spec))

@@ -1,0 +1,140 @@
+"""Interpolation of deflection along a path, from the DOFs of an FE model.
+
+A path maps the model's free DOFs to the vertical deflection along a polyline on the
+deck. Two kinds, both piecewise cubic in the path coordinate s:
+
+* :class:`HermitePath` for beam elements: the element's own cubic Hermite shape
+  functions of (w, theta) at its two nodes;
+* :class:`SplinePath` for imported models without rotations: the C2 cubic spline
+  (not-a-knot ends) through the nodal vertical displacements.
+
+Each turns mode shapes into :class:`~bridge_fmu.bridge_kernels.PathShapes` for the
+run-time kernel, and gives the consistent load vector of a unit vertical force at s
+(the transpose of the same interpolation, so loads and deflections are work
+conjugate).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from bridge_fmu.bridge_kernels import PathShapes
+
+#: Largest number of path nodes for which a spline path builds load vectors.
+SPLINE_LOAD_NODES_MAX = 5000
+
+
+def hermite_row(x: np.ndarray, le: np.ndarray) -> np.ndarray:
+    """Cubic Hermite shape functions [N1, N2, N3, N4] at local coordinate x.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Distance from the element's first node, m.
+    le : ndarray, shape (n,)
+        Element length, m.
+
+    Returns
+    -------
+    ndarray, shape (n, 4)
+        Weights of (w1, theta1, w2, theta2).
+    """
+    xi = x / le
+    return np.stack([1 - 3 * xi**2 + 2 * xi**3, le * (xi - 2 * xi**2 + xi**3),
+                     3 * xi**2 - 2 * xi**3, le * (-(xi**2) + xi**3)], axis=1)
+
+
+def _gather(values: np.ndarray, dofs: np.ndarray) -> np.ndarray:
+    """Rows of ``values`` at free DOF indices, zero where a DOF is constrained (-1)."""
+    out = np.zeros((dofs.size, values.shape[1]))
+    free = dofs >= 0
+    out[free] = values[dofs[free]]
+    return out
+
+
+@dataclass(frozen=True)
+class HermitePath:
+    """A path along Euler-Bernoulli beam elements.
+
+    Attributes
+    ----------
+    x : ndarray, shape (n_nodes,)
+        Path coordinates of the beam nodes, m (x[0] == 0).
+    w_dof, r_dof : ndarray of int, shape (n_nodes,)
+        Free DOF index of each node's deflection and rotation; -1 where constrained.
+    offset : float
+        Lateral offset y of the path, m (a planar beam deflects alike under all paths).
+    """
+
+    x: np.ndarray
+    w_dof: np.ndarray
+    r_dof: np.ndarray
+    offset: float = 0.0
+
+    @property
+    def length(self) -> float:
+        return float(self.x[-1])
+
+    def shapes(self, modes: np.ndarray) -> PathShapes:
+        le = np.diff(self.x)[:, None]
+        w = _gather(modes, self.w_dof)
+        r = _gather(modes, self.r_dof)
+        wi, wj, ri, rj = w[:-1], w[1:], r[:-1], r[1:]
+        c2 = (-3 * wi - 2 * le * ri + 3 * wj - le * rj) / le**2
+        c3 = (2 * wi + le * ri - 2 * wj + le * rj) / le**3
+        return PathShapes(self.x.copy(), np.stack([wi, ri, c2, c3], axis=1))
+
+    def load_vectors(self, s: np.ndarray, n_dofs: int) -> np.ndarray:
+        """Consistent nodal loads of unit vertical forces at ``s``, shape (n_dofs, n_points)."""
+        s = np.asarray(s, dtype=float)
+        e = np.clip(np.searchsorted(self.x, s, side="right") - 1, 0, self.x.size - 2)
+        le = self.x[e + 1] - self.x[e]
+        N = hermite_row(s - self.x[e], le)
+        F = np.zeros((n_dofs, s.size))
+        for col, dofs in enumerate((self.w_dof[e], self.r_dof[e], self.w_dof[e + 1], self.r_dof[e + 1])):
+            ok = dofs >= 0
+            np.add.at(F, (dofs[ok], np.nonzero(ok)[0]), N[ok, col])
+        return F
+
+
+@dataclass(frozen=True)
+class SplinePath:
+    """A path through nodes of an imported model that carry vertical displacements only.
+
+    Attributes
+    ----------
+    x : ndarray, shape (n_nodes,)
+        Arc length of each path node from the first one, m.
+    w_dof : ndarray of int, shape (n_nodes,)
+        Free DOF index of each node's vertical displacement; -1 where constrained.
+    offset : float
+        Lateral offset y of the path's first node, m (informative).
+    """
+
+    x: np.ndarray
+    w_dof: np.ndarray
+    offset: float = 0.0
+
+    @property
+    def length(self) -> float:
+        return float(self.x[-1])
+
+    def _spline(self, values: np.ndarray) -> CubicSpline:
+        return CubicSpline(self.x, values, axis=0, bc_type="not-a-knot")
+
+    def shapes(self, modes: np.ndarray) -> PathShapes:
+        c = self._spline(_gather(modes, self.w_dof)).c      # (4, n_seg, n_modes), descending powers
+        return PathShapes(self.x.copy(), np.ascontiguousarray(c[::-1].transpose(1, 0, 2)))
+
+    def load_vectors(self, s: np.ndarray, n_dofs: int) -> np.ndarray:
+        if self.x.size > SPLINE_LOAD_NODES_MAX:
+            raise ValueError(f"static correction modes on a spline path need at most "
+                             f"{SPLINE_LOAD_NODES_MAX} path nodes, this path has {self.x.size}")
+        weights = self._spline(np.eye(self.x.size))(np.asarray(s, dtype=float))   # (n_points, n_nodes)
+        F = np.zeros((n_dofs, weights.shape[0]))
+        ok = self.w_dof >= 0
+        F[self.w_dof[ok]] = weights[:, ok].T
+        return F

@@ -1,0 +1,116 @@
+"""The bridge FMU's slave: a thin pythonfmu adapter over the bridge kernels.
+
+Inside the FMU this file, the package ``bridge_kernels``, the module ``fmu_ports``
+and the model data (``bridge_model.npz``, ``ports.json``) sit in ``resources/``; it
+needs numpy and pythonfmu's runtime, nothing of vbi-cosim.
+
+Per exchange interval [t, t + h] (../shared/INTERFACE.md): the generalized force is
+taken linear in time from ``p0 = Phi(s)^T Fz`` to ``p1 = Phi(s + v h)^T (Fz + dFz h)``
+and every mode is advanced exactly. Outputs are evaluated at the contacts' current
+``s`` with total time derivatives along the moving point.
+"""
+
+import os
+
+import numpy as np
+from pythonfmu import Fmi2Slave
+
+try:
+    from bridge_kernels import PathShapes, evaluate_shapes, modal_coefficients, modal_step, shape_values
+    from fmu_ports import ArraySlave
+except ImportError:  # imported from the source tree (tests of the slave class)
+    from bridge_fmu.bridge_kernels import PathShapes, evaluate_shapes, modal_coefficients, modal_step, shape_values
+    from orchestrator.fmu_ports import ArraySlave
+
+MODEL_FILE = "bridge_model.npz"
+#: How many step sizes keep their transition coefficients.
+COEFFICIENT_CACHE_SIZE = 32
+
+
+class VbiBridge(ArraySlave, Fmi2Slave):
+    author = "vbi-cosim"
+    description = "Modally reduced bridge loaded by moving contact points (vbi-cosim)"
+
+    _state_attrs = ("q", "qd", "qdd", "started")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._init_ports(self.resources)
+        with np.load(os.path.join(self.resources, MODEL_FILE), allow_pickle=False) as data:
+            d = {k: data[k] for k in data.files}
+        self.omega = d["omega"]
+        self.zeta = d["damping_ratio"]
+        self.paths = [PathShapes(d[f"path{p}_breaks"], d[f"path{p}_coef"]) for p in range(int(d["n_paths"]))]
+        contact_path = d["contact_path"].astype(int)           # 0-based
+        n_c = contact_path.size
+        idx = self.port_index
+
+        def cols(fmt, n):
+            return np.array([idx[fmt.format(k + 1)] for k in range(n)], dtype=int)
+
+        self.i_s, self.i_v = cols("contact[{}].s", n_c), cols("contact[{}].v", n_c)
+        self.i_F, self.i_dF = cols("contact[{}].Fz", n_c), cols("contact[{}].dFz", n_c)
+        self.i_uz, self.i_duz = cols("contact[{}].uz", n_c), cols("contact[{}].duz", n_c)
+        self.i_dduz = cols("contact[{}].dduz", n_c)
+        self.groups = [(p, np.nonzero(contact_path == p)[0]) for p in range(len(self.paths))
+                       if np.any(contact_path == p)]
+        names = [str(n) for n in d["monitor_names"]]
+        self.mon_phi = d["monitor_phi"]
+        self.mon_moment = d["monitor_moment"]
+        self.i_m_uz = np.array([idx[f"monitor.{n}.uz"] for n in names], dtype=int)
+        self.i_m_az = np.array([idx[f"monitor.{n}.az"] for n in names], dtype=int)
+        self.has_moment = bool(d["has_moment"])
+        self.i_m_My = np.array([idx[f"monitor.{n}.My"] for n in names], dtype=int) if self.has_moment else None
+        n_m = self.omega.size
+        self.q = np.zeros(n_m)
+        self.qd = np.zeros(n_m)
+        self.qdd = np.zeros(n_m)
+        self.started = False
+        self._coeffs = {}
+
+    def _generalized_force(self, s, F):
+        p = np.zeros(self.omega.size)
+        for path, k in self.groups:
+            p += shape_values(self.paths[path], s[k]).T @ F[k]
+        return p
+
+    def _coefficients(self, h):
+        c = self._coeffs.get(h)
+        if c is None:
+            if len(self._coeffs) >= COEFFICIENT_CACHE_SIZE:
+                self._coeffs.pop(next(iter(self._coeffs)))
+            c = self._coeffs[h] = modal_coefficients(self.omega, self.zeta, h)
+        return c
+
+    def _modal_acceleration(self, p):
+        return p - 2.0 * self.zeta * self.omega * self.qd - self.omega**2 * self.q
+
+    def _compute_outputs(self):
+        vals = self.values
+        if not self.started:
+            # before the first step the acceleration follows the inputs set at the start time
+            self.qdd = self._modal_acceleration(self._generalized_force(vals[self.i_s], vals[self.i_F]))
+        s, v = vals[self.i_s], vals[self.i_v]
+        q, qd, qdd = self.q, self.qd, self.qdd
+        for path, k in self.groups:
+            phi, dphi, ddphi = evaluate_shapes(self.paths[path], s[k])
+            vk = v[k]
+            vals[self.i_uz[k]] = phi @ q
+            vals[self.i_duz[k]] = phi @ qd + vk * (dphi @ q)
+            vals[self.i_dduz[k]] = phi @ qdd + 2.0 * vk * (dphi @ qd) + vk * vk * (ddphi @ q)
+        vals[self.i_m_uz] = self.mon_phi @ q
+        vals[self.i_m_az] = self.mon_phi @ qdd
+        if self.has_moment:
+            vals[self.i_m_My] = self.mon_moment @ q
+
+    def do_step(self, current_time, step_size):
+        vals = self.values
+        s, v = vals[self.i_s], vals[self.i_v]
+        F, dF = vals[self.i_F], vals[self.i_dF]
+        p0 = self._generalized_force(s, F)
+        p1 = self._generalized_force(s + v * step_size, F + dF * step_size)
+        self.q, self.qd = modal_step(self.q, self.qd, p0, p1, self._coefficients(step_size))
+        self.qdd = self._modal_acceleration(p1)
+        self.started = True
+        self._dirty = True
+        return True
