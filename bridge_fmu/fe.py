@@ -79,6 +79,7 @@ class FEModel:
     vertical: np.ndarray
     flexural_rigidity: tuple | None = None
     description: str = ""
+    supports_checked: bool = False   # True when the assembler proved rigid-body motion restrained
 
     @property
     def n_dofs(self) -> int:
@@ -221,4 +222,4 @@ def assemble_beam(
     rigidity = tuple((float(starts[i]), float(starts[i + 1]), float(EI[i])) for i in range(n_spans))
     desc = f"Euler-Bernoulli beam, {n_spans} span(s) {list(map(float, spans))} m, {ne} elements, " \
            f"{'lumped' if lumped_mass else 'consistent'} mass"
-    return FEModel(M, K, labels, paths, vertical, rigidity, desc)
+    return FEModel(M, K, labels, paths, vertical, rigidity, desc, supports_checked=True)

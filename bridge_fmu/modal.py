@@ -134,17 +134,20 @@ def _rigid_scale(K: sp.spmatrix, M: sp.spmatrix) -> float:
     return float(np.max(dk[massive] / dm[massive])) if massive.any() else float(np.max(np.abs(dk)))
 
 
-def _check_spectrum(w2: np.ndarray, scale: float) -> None:
+def _check_spectrum(w2: np.ndarray, scale: float, check_rigid: bool = True) -> None:
     if w2.size and w2[0] < -RIGID_BODY_TOLERANCE * scale:
         raise ModelError(f"K is not positive definite (eigenvalue {w2[0]:.4g} < 0): check the stiffness matrix")
-    if w2.size and w2[0] < RIGID_BODY_TOLERANCE * scale:
+    if check_rigid and w2.size and w2[0] < RIGID_BODY_TOLERANCE * scale:
         raise ModelError(f"the model has unsupported rigid-body motion (a zero-energy mode, "
                          f"eigenvalue {w2[0]:.3g}): add supports or constraints")
 
 
 def solve_eigenmodes(K: sp.spmatrix, M: sp.spmatrix, modes: int | None, max_frequency: float | None,
-                     solver: str = "auto") -> tuple[np.ndarray, np.ndarray]:
+                     solver: str = "auto", check_rigid: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Lowest eigenpairs of ``K phi = w^2 M phi``, mass-normalised.
+
+    ``check_rigid`` rejects near-zero eigenvalues as unsupported rigid-body motion;
+    models whose supports were checked structurally (beams on soft springs) skip it.
 
     Returns
     -------
@@ -202,7 +205,7 @@ def solve_eigenmodes(K: sp.spmatrix, M: sp.spmatrix, modes: int | None, max_freq
         w2, V = w2[:want], V[:, :want]
     if w2.size == 0:
         raise ModelError(f"no eigenmode below max_frequency = {max_frequency} Hz")
-    _check_spectrum(w2, scale)
+    _check_spectrum(w2, scale, check_rigid)
     mm = np.einsum("ij,ij->j", V, M @ V)
     if np.any(mm <= 0):
         raise ModelError("a mode has zero or negative modal mass: M is not positive semidefinite")
@@ -256,7 +259,8 @@ def reduce_model(fe: FEModel, options: ReductionOptions) -> ModalModel:
     ModelError
         With a message saying what is wrong with the model.
     """
-    w2, V = solve_eigenmodes(fe.K, fe.M, options.modes, options.max_frequency, options.solver)
+    w2, V = solve_eigenmodes(fe.K, fe.M, options.modes, options.max_frequency, options.solver,
+                             check_rigid=not fe.supports_checked)
     kinds = ["eigen"] * w2.size
     if options.static_loads:
         F = np.concatenate([fe.paths[p].load_vectors(np.array([s]), fe.n_dofs) for p, s in options.static_loads], axis=1)
