@@ -1,0 +1,118 @@
+"""Build the vehicle FMU from a :class:`~vehicle_fmu.spec.VehicleSpec`.
+
+Structural things (model type, number and paths of contacts, masses, stiffnesses,
+the irregularity's shape and spectrum) are fixed at build; ``speed``, ``start``,
+``acceleration`` and ``irregularity.seed`` are FMU parameters, so one FMU serves a
+speed sweep: :func:`vehicle_build_key` leaves them out, :func:`vehicle_parameters`
+gives the values to set for a particular spec.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Dict, List
+
+from orchestrator.fmu_ports import Port
+from orchestrator.packaging import DefaultExperiment, build_fmu
+from vehicle_fmu.spec import VehicleSpec, profile_max_frequency
+from vehicle_fmu.vehicle_kernels.model import CONTACT_LAWS
+from vehicle_fmu.vehicle_kernels.naming import contact_name, dof_port_names, suspension_port_names
+
+HERE = Path(__file__).parent
+SLAVE = HERE / "vehicle_slave.py"
+KERNELS = HERE / "vehicle_kernels"
+DATA_FILE = "vehicle.json"
+
+
+def vehicle_ports(spec: VehicleSpec) -> List[Port]:
+    """The port table of the vehicle FMU for ``spec`` (order = value references)."""
+    m = spec.model
+    nc = m.n_contacts
+    ports = [
+        Port("speed", "parameter", "m/s", "initial speed", variability="fixed", start=spec.speed),
+        Port("start", "parameter", "m", "path coordinate of the leading contact at t = 0",
+             variability="fixed", start=spec.start),
+        Port("acceleration", "parameter", "m/s2", "constant acceleration (negative: braking to rest)",
+             variability="fixed", start=spec.acceleration),
+        Port("irregularity.seed", "parameter", "1", "seed of the random irregularity", type="Integer",
+             variability="fixed", start=spec.seed),
+    ]
+    for k in range(1, nc + 1):
+        ports += [
+            Port(contact_name(k, "uz"), "input", "m", "elastic track displacement at the contact", start=0.0),
+            Port(contact_name(k, "duz"), "input", "m/s", "total time derivative of uz", start=0.0),
+            Port(contact_name(k, "dduz"), "input", "m/s2", "total second time derivative of uz", start=0.0),
+        ]
+    feed: Dict[int, tuple] = {}
+    for k in range(1, nc + 1):
+        law = int(m.contact_law[k - 1])
+        if law == CONTACT_LAWS["force"]:
+            feed[k] = ()
+        elif law == CONTACT_LAWS["linear"] and m.contact_damping[k - 1] > 0:
+            feed[k] = (contact_name(k, "uz"), contact_name(k, "duz"))
+        else:
+            feed[k] = (contact_name(k, "uz"),)
+    all_feed = tuple(d for k in range(1, nc + 1) for d in feed[k])
+    for k in range(1, nc + 1):
+        ports += [
+            Port(contact_name(k, "s"), "output", "m", f"path coordinate of contact {k} (path {spec.contact_paths[k - 1]})"),
+            Port(contact_name(k, "v"), "output", "m/s", "ds/dt"),
+            Port(contact_name(k, "Fz"), "output", "N", "vertical force on the bridge (weight: Fz < 0)",
+                 depends_on=feed[k]),
+            Port(contact_name(k, "wheel_load"), "output", "N", "contact force, compression positive (= -Fz)",
+                 depends_on=feed[k]),
+            Port(contact_name(k, "r"), "output", "m", "track irregularity height under the contact"),
+            Port(contact_name(k, "lifted"), "output", "1", "true while the contact is lifted off (force 0)",
+                 type="Boolean", variability="discrete", depends_on=feed[k]),
+        ]
+    for name, unit in zip(m.dof_names, m.dof_units):
+        d, r, a = dof_port_names(name)
+        rate_unit, acc_unit = ("m/s", "m/s2") if unit == "m" else ("rad/s", "rad/s2")
+        ports += [
+            Port(d, "output", unit, "displacement from the static equilibrium on a flat rigid track"),
+            Port(r, "output", rate_unit, "velocity"),
+            Port(a, "output", acc_unit, "acceleration", depends_on=all_feed),
+        ]
+    for name in suspension_port_names(m.suspension_names):
+        ports.append(Port(name, "output", "N", "suspension force, compression positive"))
+    return ports
+
+
+def vehicle_build_key(spec: VehicleSpec) -> str:
+    """Content hash of everything the built FMU depends on (not its parameters)."""
+    blob = json.dumps(spec.build_data(), sort_keys=True)
+    code = b"".join(p.read_bytes() for p in sorted([SLAVE, *KERNELS.glob("*.py")]))
+    return hashlib.sha256(blob.encode() + code).hexdigest()
+
+
+def vehicle_parameters(spec: VehicleSpec) -> Dict[str, float]:
+    """Values of the FMU parameters for ``spec`` (to set on a cached FMU)."""
+    return {"speed": spec.speed, "start": spec.start, "acceleration": spec.acceleration,
+            "irregularity.seed": spec.seed}
+
+
+def build_vehicle_fmu(spec: VehicleSpec, dest: Path) -> Path:
+    """Build the self-contained vehicle FMU.
+
+    Parameters
+    ----------
+    spec : VehicleSpec
+    dest : Path
+        A folder (the FMU is ``VbiVehicle.fmu`` inside) or a ``.fmu`` file name.
+
+    Returns
+    -------
+    Path
+        The FMU file.
+    """
+    data = {"model": json.loads(spec.model.to_json()), "irregularity": list(spec.irregularity),
+            "patch_length": spec.patch_length, "max_substep": spec.max_substep,
+            "profile_frequency": profile_max_frequency(spec.irregularity),
+            "contact_paths": list(spec.contact_paths)}
+    return build_fmu(
+        SLAVE, Path(dest), vehicle_ports(spec), runtime=[KERNELS],
+        data_files={DATA_FILE: json.dumps(data).encode()},
+        description=f"vbi-cosim vehicle: {spec.type}, {spec.n_contacts} contact(s)",
+        default_experiment=DefaultExperiment(0.0, 1.0, 1e-3))

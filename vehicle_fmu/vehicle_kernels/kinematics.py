@@ -1,0 +1,47 @@
+"""Longitudinal kinematics: constant speed or constant acceleration (braking to rest)."""
+
+from __future__ import annotations
+
+from typing import Tuple
+
+import numpy as np
+
+
+def travelled(t: float, speed: float, acceleration: float) -> Tuple[float, float, float]:
+    """Distance, speed and acceleration of the vehicle at time ``t``.
+
+    Parameters
+    ----------
+    t : float
+        Time since the start of the run, s (>= 0).
+    speed : float
+        Initial speed v0, m/s (>= 0).
+    acceleration : float
+        Constant acceleration a, m/s^2; a braking vehicle (a < 0) stops at
+        ``t = -v0 / a`` and stays there.
+
+    Returns
+    -------
+    distance : float
+        m.
+    velocity : float
+        m/s.
+    accel : float
+        m/s^2 (0 once stopped).
+    """
+    if acceleration < 0.0:
+        t_stop = -speed / acceleration
+        if t >= t_stop:
+            return speed * t_stop + 0.5 * acceleration * t_stop ** 2, 0.0, 0.0
+    return speed * t + 0.5 * acceleration * t * t, speed + acceleration * t, acceleration
+
+
+def contact_positions(t: float, start: float, speed: float, acceleration: float,
+                      offsets: np.ndarray) -> Tuple[np.ndarray, float, float]:
+    """Path coordinate of every contact, m, shape (n_contacts,), and the common v, a.
+
+    ``start`` is the path coordinate of the leading contact at t = 0; contact k is
+    ``offsets[k]`` behind it.
+    """
+    dist, v, a = travelled(t, speed, acceleration)
+    return start + dist - offsets, v, a

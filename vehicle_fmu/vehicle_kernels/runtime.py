@@ -1,0 +1,126 @@
+"""A vehicle in motion: the model, its profile and kinematics, stepped over intervals.
+
+This is what the FMU adapter drives; it holds no FMI knowledge. The elastic track
+input of one exchange interval (INTERFACE.md) enters as three arrays
+``uz, duz, dduz`` (m, m/s, m/s^2, one value per contact): over the interval the
+surface under contact k is ``r_irr(s_k(tau)) + uz + duz tau + dduz tau^2 / 2``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Tuple
+
+import numpy as np
+
+from .integrate import advance, substep_count
+from .irregularity import Profile
+from .kinematics import contact_positions
+from .model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium
+
+
+@dataclass(frozen=True)
+class Motion:
+    """Parameters of the longitudinal motion (FMU parameters).
+
+    Attributes
+    ----------
+    speed : float
+        Initial speed, m/s.
+    start : float
+        Path coordinate of the leading contact at t = 0, m.
+    acceleration : float
+        m/s^2 (negative: braking, to rest).
+    """
+
+    speed: float
+    start: float
+    acceleration: float = 0.0
+
+
+class VehicleRuntime:
+    """Model + profile + motion; pure stepping functions over (x, xd).
+
+    Parameters
+    ----------
+    model : VehicleModel
+    profile : Profile
+        Track irregularity, same on every path.
+    motion : Motion
+    max_substep : float
+        Upper bound of the integrator substep, s.
+    profile_frequency : float
+        Highest spatial frequency of the profile content, cycles/m (0 if none);
+        the substep resolves it at the current speed with 20 points per period.
+    """
+
+    def __init__(self, model: VehicleModel, profile: Profile, motion: Motion,
+                 max_substep: float = 1e-3, profile_frequency: float = 0.0):
+        self.model = model
+        self.profile = profile
+        self.motion = motion
+        self.max_substep = max_substep
+        self.profile_frequency = profile_frequency
+        self.n = model.n_dofs
+        self.nc = model.n_contacts
+        self.x_flat = static_equilibrium(model)
+        self.rate = fastest_rate(model, self.x_flat)
+
+    def kinematics(self, t: float) -> Tuple[np.ndarray, float, float]:
+        """Contact path coordinates (m), speed (m/s) and acceleration at time t (s)."""
+        m = self.motion
+        return contact_positions(t, m.start, m.speed, m.acceleration, self.model.contact_offsets)
+
+    def surface(self, t: float, tau: float, uz, duz, dduz) -> Tuple[np.ndarray, np.ndarray]:
+        """Track height (m) and rate (m/s) under every contact at time t, tau into the interval."""
+        s, v, _ = self.kinematics(t)
+        r, slope = self.profile.evaluate(s)
+        return (r + uz + duz * tau + 0.5 * dduz * tau * tau, slope * v + duz + dduz * tau)
+
+    def initial_state(self, uz=None) -> Tuple[np.ndarray, np.ndarray]:
+        """Static equilibrium at t = 0 on the track under the contacts (rigid, plus uz)."""
+        uz = np.zeros(self.nc) if uz is None else np.asarray(uz, dtype=float)
+        s, _, _ = self.kinematics(0.0)
+        r = self.profile.evaluate(s)[0] + uz
+        return static_equilibrium(self.model, r), np.zeros(self.n)
+
+    def substeps(self, h: float, t: float) -> int:
+        h_max = self.max_substep
+        _, v, _ = self.kinematics(t)
+        if self.profile_frequency > 0 and v > 0:
+            h_max = min(h_max, 1.0 / (20.0 * self.profile_frequency * v))
+        return substep_count(h, self.rate, h_max)
+
+    def step(self, x, xd, t: float, h: float, uz, duz, dduz) -> Tuple[np.ndarray, np.ndarray]:
+        """State at ``t + h`` from the state at ``t`` (s), inputs held as a polynomial."""
+        uz, duz, dduz = (np.asarray(a, dtype=float) for a in (uz, duz, dduz))
+        return advance(self.model, x, xd, h, self.substeps(h, t),
+                       lambda tau: self.surface(t + tau, tau, uz, duz, dduz))
+
+    def outputs(self, x, xd, t: float, tau: float, uz, duz, dduz) -> Dict[str, np.ndarray]:
+        """Every output quantity at time ``t`` with the inputs' surface at ``tau``.
+
+        Returns
+        -------
+        dict
+            ``s``, ``v`` (per contact), ``F`` (compressive contact force, N), ``r``
+            (irregularity height, m), ``dof`` (displacement from the flat-road
+            equilibrium), ``dof_rate``, ``dof_acc``, ``suspension`` (force, N,
+            compression positive).
+        """
+        uz, duz, dduz = (np.asarray(a, dtype=float) for a in (uz, duz, dduz))
+        s, v, _ = self.kinematics(t)
+        r_irr, slope = self.profile.evaluate(s)
+        r = r_irr + uz + duz * tau + 0.5 * dduz * tau * tau
+        rd = slope * v + duz + dduz * tau
+        if self.n:
+            xdd, F = accelerations(self.model, x, xd, r, rd)
+        else:
+            xdd = np.zeros(0)
+            W = self.model.contact_map
+            F = contact_forces(self.model, r - W @ x, rd - W @ xd)
+        m = self.model
+        susp = (m.suspension_stiffness * (m.suspension_map @ x) + m.suspension_damping * (m.suspension_map @ xd)
+                if len(m.suspension_names) else np.zeros(0))
+        return dict(s=s, v=np.full(self.nc, v), F=F, r=r_irr, dof=x - self.x_flat, dof_rate=xd,
+                    dof_acc=xdd, suspension=susp)

@@ -1,0 +1,119 @@
+"""The vehicle FMU: a thin pythonfmu adapter over ``vehicle_kernels.runtime``.
+
+Ports (INTERFACE.md): outputs ``contact[k].s/v/Fz``, inputs ``contact[k].uz/duz/dduz``;
+extra outputs: wheel loads, irregularity under each contact, lift-off flags, DOF
+displacements (from the flat-road static equilibrium), velocities and
+accelerations, suspension forces. Parameters ``speed``, ``start``,
+``acceleration``, ``irregularity.seed``.
+
+Outputs right after a step are at the step's end time with the surface that the
+interval's inputs describe there (``uz + duz h + dduz h^2/2``); once the master sets
+new inputs they describe the surface at the current time.
+"""
+
+import json
+import math
+import os
+
+import numpy as np
+from pythonfmu import Fmi2Slave
+from pythonfmu.enums import Fmi2Status
+
+from fmu_ports import ArraySlave
+from vehicle_kernels.irregularity import build_profile
+from vehicle_kernels.model import VehicleModel
+from vehicle_kernels.naming import CONTACT_INPUTS, contact_name, dof_port_names, suspension_port_names
+from vehicle_kernels.runtime import Motion, VehicleRuntime
+
+DATA_FILE = "vehicle.json"
+
+
+class VbiVehicle(ArraySlave, Fmi2Slave):
+    author = "vbi-cosim"
+    description = "planar vehicle for vehicle-bridge interaction"
+
+    _state_attrs = ("x", "xd", "_time", "_tau", "_start_time")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._init_ports(self.resources)
+        with open(os.path.join(self.resources, DATA_FILE), encoding="utf-8") as f:
+            self.data = json.load(f)
+        self.model = VehicleModel.from_json(json.dumps(self.data["model"]))
+        nc = self.model.n_contacts
+        pi = self.port_index
+        idx = lambda names: np.array([pi[n] for n in names], dtype=int)
+        ks = range(1, nc + 1)
+        self._in = {w: idx([contact_name(k, w) for k in ks]) for w in CONTACT_INPUTS}
+        self._out = {w: idx([contact_name(k, w) for k in ks]) for w in ("s", "v", "Fz", "wheel_load", "r", "lifted")}
+        dof_ports = [dof_port_names(n) for n in self.model.dof_names]
+        self._dof = idx([p[0] for p in dof_ports])
+        self._dof_rate = idx([p[1] for p in dof_ports])
+        self._dof_acc = idx([p[2] for p in dof_ports])
+        self._susp = idx(suspension_port_names(self.model.suspension_names))
+        self._start_time = 0.0
+        self._seed_built = None
+        self._configure()
+
+    # --- set-up -------------------------------------------------------------------
+    def _param(self, name):
+        return float(self.values[self.port_index[name]])
+
+    def _configure(self):
+        """(Re)build the runtime from the parameters and start from static equilibrium."""
+        seed = int(self._param("irregularity.seed"))
+        if seed != self._seed_built:
+            self.profile = build_profile(self.data["irregularity"], seed, self.data["patch_length"])
+            self._seed_built = seed
+        motion = Motion(self._param("speed"), self._param("start"), self._param("acceleration"))
+        self.runtime = VehicleRuntime(self.model, self.profile, motion, self.data["max_substep"],
+                                      self.data["profile_frequency"])
+        self.x, self.xd = self.runtime.initial_state(self.values[self._in["uz"]])
+        self._time = 0.0
+        self._tau = 0.0
+        self._dirty = True
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._start_time = float(start_time)
+
+    def exit_initialization_mode(self):
+        self._configure()
+
+    # --- ports --------------------------------------------------------------------
+    def set_real(self, vrs, values):
+        super().set_real(vrs, values)
+        self._tau = 0.0
+
+    def _compute_outputs(self):
+        v = self.values
+        o = self.runtime.outputs(self.x, self.xd, self._time, self._tau,
+                                 v[self._in["uz"]], v[self._in["duz"]], v[self._in["dduz"]])
+        v[self._out["s"]] = o["s"]
+        v[self._out["v"]] = o["v"]
+        v[self._out["Fz"]] = -o["F"]
+        v[self._out["wheel_load"]] = o["F"]
+        v[self._out["r"]] = o["r"]
+        v[self._out["lifted"]] = o["F"] == 0.0
+        v[self._dof] = o["dof"]
+        v[self._dof_rate] = o["dof_rate"]
+        v[self._dof_acc] = o["dof_acc"]
+        v[self._susp] = o["suspension"]
+
+    def do_step(self, current_time, step_size):
+        t = current_time - self._start_time
+        if abs(t - self._time) > 1e-9 * max(1.0, abs(t)):
+            self.log(f"do_step at t = {current_time!r} s, but the vehicle state is at "
+                     f"t = {self._time + self._start_time!r} s", status=Fmi2Status.error)
+            return False
+        v = self.values
+        x, xd = self.runtime.step(self.x, self.xd, self._time, step_size,
+                                  v[self._in["uz"]], v[self._in["duz"]], v[self._in["dduz"]])
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(xd))):
+            self.log(f"vehicle state is not finite after the step from t = {current_time!r} s "
+                     f"(h = {step_size!r} s)", status=Fmi2Status.error)
+            return False
+        self.x, self.xd = x, xd
+        self._time = t + step_size
+        self._tau = step_size
+        self._dirty = True
+        return True
