@@ -16,10 +16,12 @@ import numpy as np
 from pythonfmu import Fmi2Slave
 
 try:
-    from bridge_kernels import PathShapes, evaluate_shapes, modal_coefficients, modal_step, shape_values
+    from bridge_kernels import (PathShapes, generalized_force, locate, modal_coefficients, modal_step,
+                                path_response, powers)
     from fmu_ports import ArraySlave
 except ImportError:  # imported from the source tree (tests of the slave class)
-    from bridge_fmu.bridge_kernels import PathShapes, evaluate_shapes, modal_coefficients, modal_step, shape_values
+    from bridge_fmu.bridge_kernels import (PathShapes, generalized_force, locate, modal_coefficients, modal_step,
+                                           path_response, powers)
     from orchestrator.fmu_ports import ArraySlave
 
 MODEL_FILE = "bridge_model.npz"
@@ -68,10 +70,17 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         self.started = False
         self._coeffs = {}
 
+    def _points(self, path, s):
+        """Gathered segment coefficients and powers of x for points on one path."""
+        shapes = self.paths[path]
+        seg, x, on = locate(shapes, s)
+        return shapes.coef[seg], powers(x, on)
+
     def _generalized_force(self, s, F):
         p = np.zeros(self.omega.size)
         for path, k in self.groups:
-            p += shape_values(self.paths[path], s[k]).T @ F[k]
+            block, P = self._points(path, s[k])
+            p += generalized_force(block, P, F[k])
         return p
 
     def _coefficients(self, h):
@@ -91,17 +100,18 @@ class VbiBridge(ArraySlave, Fmi2Slave):
             # before the first step the acceleration follows the inputs set at the start time
             self.qdd = self._modal_acceleration(self._generalized_force(vals[self.i_s], vals[self.i_F]))
         s, v = vals[self.i_s], vals[self.i_v]
-        q, qd, qdd = self.q, self.qd, self.qdd
+        Q = np.stack([self.q, self.qd, self.qdd], axis=1)
         for path, k in self.groups:
-            phi, dphi, ddphi = evaluate_shapes(self.paths[path], s[k])
+            block, P = self._points(path, s[k])
+            u, du, ddu = path_response(block, P, Q)      # columns: of q, q', q''
             vk = v[k]
-            vals[self.i_uz[k]] = phi @ q
-            vals[self.i_duz[k]] = phi @ qd + vk * (dphi @ q)
-            vals[self.i_dduz[k]] = phi @ qdd + 2.0 * vk * (dphi @ qd) + vk * vk * (ddphi @ q)
-        vals[self.i_m_uz] = self.mon_phi @ q
-        vals[self.i_m_az] = self.mon_phi @ qdd
+            vals[self.i_uz[k]] = u[:, 0]
+            vals[self.i_duz[k]] = u[:, 1] + vk * du[:, 0]
+            vals[self.i_dduz[k]] = u[:, 2] + 2.0 * vk * du[:, 1] + vk * vk * ddu[:, 0]
+        vals[self.i_m_uz] = self.mon_phi @ self.q
+        vals[self.i_m_az] = self.mon_phi @ self.qdd
         if self.has_moment:
-            vals[self.i_m_My] = self.mon_moment @ q
+            vals[self.i_m_My] = self.mon_moment @ self.q
 
     def do_step(self, current_time, step_size):
         vals = self.values

@@ -5,6 +5,8 @@ This package is copied into every bridge FMU (as the top-level package
 """
 
 from .integrator import ModalCoefficients, modal_coefficients, modal_step
-from .shapes import PathShapes, evaluate_shapes, shape_values
+from .shapes import (PathShapes, evaluate_shapes, generalized_force, locate, path_response, powers,
+                     shape_values)
 
-__all__ = ["ModalCoefficients", "modal_coefficients", "modal_step", "PathShapes", "evaluate_shapes", "shape_values"]
+__all__ = ["ModalCoefficients", "modal_coefficients", "modal_step", "PathShapes", "evaluate_shapes", "shape_values",
+           "locate", "powers", "generalized_force", "path_response"]

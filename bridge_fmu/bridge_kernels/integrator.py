@@ -182,6 +182,12 @@ def modal_step(q: np.ndarray, qd: np.ndarray, p0: np.ndarray, p1: np.ndarray,
         At the end of the step.
     """
     c = coeffs
-    q1 = c.a11 * q + c.a12 * qd + c.c0q * p0 + c.c1q * p1
-    qd1 = c.a21 * q + c.a22 * qd + c.c0v * p0 + c.c1v * p1
+    q1 = c.a11 * q
+    q1 += c.a12 * qd
+    q1 += c.c0q * p0
+    q1 += c.c1q * p1
+    qd1 = c.a21 * q
+    qd1 += c.a22 * qd
+    qd1 += c.c0v * p0
+    qd1 += c.c1v * p1
     return q1, qd1

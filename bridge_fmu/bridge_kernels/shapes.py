@@ -82,3 +82,65 @@ def evaluate_shapes(shapes: PathShapes, s: np.ndarray) -> tuple[np.ndarray, np.n
         dphi[off] = 0.0
         ddphi[off] = 0.0
     return phi, dphi, ddphi
+
+
+def locate(shapes: PathShapes, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Segment index, local coordinate (m) and on-bridge mask of points on a path."""
+    b = shapes.breaks
+    seg = np.searchsorted(b[1:-1], s, side="right")      # 0 .. n_segments - 1, no clipping needed
+    x = s - b[seg]
+    on = (s >= b[0]) & (s <= b[-1])
+    return seg, x, on
+
+
+def powers(x: np.ndarray, on: np.ndarray) -> np.ndarray:
+    """[1, x, x^2, x^3] per point, zero rows off the bridge; shape (n_points, 4)."""
+    P = np.empty((x.size, 4))
+    P[:, 0] = 1.0
+    P[:, 1] = x
+    P[:, 2] = x * x
+    P[:, 3] = P[:, 2] * x
+    P[~on] = 0.0
+    return P
+
+
+def generalized_force(block: np.ndarray, P: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """``Phi(s)^T F`` from gathered segment coefficients.
+
+    Parameters
+    ----------
+    block : ndarray, shape (n_points, 4, n_modes)
+        ``coef[seg]`` of the points.
+    P : ndarray, shape (n_points, 4)
+        From :func:`powers`.
+    F : ndarray, shape (n_points,)
+        Forces, N.
+
+    Returns
+    -------
+    ndarray, shape (n_modes,)
+    """
+    w = (P * F[:, None]).reshape(-1)
+    return w @ block.reshape(w.size, -1)
+
+
+def path_response(block: np.ndarray, P: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Physical values of modal vectors at the points, with s-derivatives.
+
+    Parameters
+    ----------
+    block : ndarray, shape (n_points, 4, n_modes)
+    P : ndarray, shape (n_points, 4)
+        From :func:`powers` (x^k, zero off the bridge).
+    Q : ndarray, shape (n_modes, n_vectors)
+        Modal vectors, e.g. columns q, q', q''.
+
+    Returns
+    -------
+    value, d_ds, d2_ds2 : ndarray, shape (n_points, n_vectors)
+    """
+    R = block @ Q                                   # (n_points, 4, n_vectors)
+    value = np.einsum("pk,pkv->pv", P, R)
+    d1 = R[:, 1] * P[:, :1] + 2.0 * R[:, 2] * P[:, 1:2] + 3.0 * R[:, 3] * P[:, 2:3]
+    d2 = 2.0 * R[:, 2] * P[:, :1] + 6.0 * R[:, 3] * P[:, 1:2]
+    return value, d1, d2
