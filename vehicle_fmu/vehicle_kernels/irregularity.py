@@ -269,8 +269,8 @@ class Harmonic(Profile):
         self.ds = 1.0 / (32.0 * float(self.frequencies.max())) if self.frequencies.size else 1.0
         self._blocks: Dict[int, Tabulated] = {}
 
-    def exact(self, s) -> Tuple[np.ndarray, np.ndarray]:
-        """Direct summation, (r, dr/ds), for arrays of moderate size."""
+    def exact(self, s, slope: bool = True) -> Tuple[np.ndarray, np.ndarray | None]:
+        """Direct summation, (r, dr/ds), for arrays of moderate size (slope None if not asked)."""
         s = np.asarray(s, dtype=float)
         k = 2 * np.pi * self.frequencies
         out_r = np.empty(s.shape)
@@ -279,8 +279,9 @@ class Harmonic(Profile):
         for j in range(0, flat_s.size, 4096):
             ph = np.outer(flat_s[j:j + 4096], k) + self.phases
             fr[j:j + 4096] = np.cos(ph) @ self.amplitudes
-            fd[j:j + 4096] = -np.sin(ph) @ (self.amplitudes * k)
-        return out_r, out_d
+            if slope:
+                fd[j:j + 4096] = -np.sin(ph) @ (self.amplitudes * k)
+        return out_r, (out_d if slope else None)
 
     def _block(self, b: int) -> Tabulated:
         tab = self._blocks.get(b)
