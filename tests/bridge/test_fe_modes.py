@@ -142,3 +142,21 @@ def test_dense_and_sparse_agree_on_shapes():
     x = np.linspace(0, L, 17)
     pd, ps = shape_values(d.paths[0], x), shape_values(s.paths[0], x)
     assert np.allclose(np.abs(pd), np.abs(ps), atol=1e-9 * np.abs(pd).max())
+
+
+def test_large_model_takes_the_sparse_path():
+    """A 10^4-DOF viaduct of 200 equal spans: solver 'auto' goes sparse (shift-invert Lanczos).
+
+    The lowest mode of a continuous beam of equal spans is the simply supported span mode,
+    alternating in sign from span to span; the first band of 200 modes lies below the clamped-clamped
+    span mode, and the second band starts at the second simply supported span mode.
+    """
+    from bridge_fmu.modal import DENSE_MAX_DOFS
+    n = 200
+    fe = assemble_beam([L] * n, [EI] * n, [MU] * n, 25, [SUPPORTS["pinned"]] + [SUPPORTS["roller"]] * n)
+    assert fe.n_dofs > DENSE_MAX_DOFS
+    m = reduce_model(fe, ReductionOptions(modes=n + 1))
+    assert m.frequency_hz[0] == pytest.approx(freq(np.pi, L), rel=1e-6)
+    assert freq(np.pi, L) * (1 - 1e-9) < m.frequency_hz[n - 1] < freq(4.730040745, L)
+    assert m.frequency_hz[n - 1] == pytest.approx(freq(4.730040745, L), rel=1e-3)
+    assert m.frequency_hz[n] == pytest.approx(freq(2 * np.pi, L), rel=1e-4)
