@@ -69,12 +69,22 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         self.qdd = np.zeros(n_m)
         self.started = False
         self._coeffs = {}
+        self._last_points = {}
 
     def _points(self, path, s):
-        """Gathered segment coefficients and powers of x for points on one path."""
+        """Gathered segment coefficients and powers of x for points on one path.
+
+        The last result per path is kept: the positions the outputs were evaluated at
+        are, in a master's loop, the start positions of the next step.
+        """
+        hit = self._last_points.get(path)
+        if hit is not None and np.array_equal(hit[0], s):
+            return hit[1], hit[2]
         shapes = self.paths[path]
         seg, x, on = locate(shapes, s)
-        return shapes.coef[seg], powers(x, on)
+        block, P = shapes.coef[seg], powers(x, on)
+        self._last_points[path] = (s.copy(), block, P)
+        return block, P
 
     def _generalized_force(self, s, F):
         p = np.zeros(self.omega.size)

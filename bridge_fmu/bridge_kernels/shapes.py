@@ -139,7 +139,8 @@ def path_response(block: np.ndarray, P: np.ndarray, Q: np.ndarray) -> tuple[np.n
     -------
     value, d_ds, d2_ds2 : ndarray, shape (n_points, n_vectors)
     """
-    R = block @ Q                                   # (n_points, 4, n_vectors)
+    n_p = block.shape[0]
+    R = (block.reshape(4 * n_p, -1) @ Q).reshape(n_p, 4, -1)     # one GEMM: (n_points, 4, n_vectors)
     value = np.einsum("pk,pkv->pv", P, R)
     d1 = R[:, 1] * P[:, :1] + 2.0 * R[:, 2] * P[:, 1:2] + 3.0 * R[:, 3] * P[:, 2:3]
     d2 = 2.0 * R[:, 2] * P[:, :1] + 6.0 * R[:, 3] * P[:, 1:2]
