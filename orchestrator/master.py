@@ -1,0 +1,380 @@
+"""Master algorithms with a fixed exchange step: Jacobi, Gauss-Seidel, iterative.
+
+Every scheme advances all FMUs from ``t_n = t0 + n h`` to ``t_{n+1}``. The public
+:meth:`Master.step` does the bookkeeping (time, sequence, finiteness of every
+interface value, history); each scheme's :meth:`Master._advance` only decides which
+input values each FMU sees over the interval and in which order the FMUs step.
+
+At every communication point the master *settles* the interface: it sets each
+connected input to its source's current output, level by level along the direct
+feedthrough declared in ``ModelStructure`` (a bridge's ``contact[k].uz`` depends on
+``contact[k].s``), so that recorded values are consistent at ``t_{n+1}``.
+
+Over an interval, an input is seen through the stencils of
+:mod:`orchestrator.extrapolation`: plain inputs get the stencil's mean over the
+interval; inputs with a gradient partner (``Fz`` -> ``dFz``) or of an FMU that can
+interpolate inputs get the value at ``t_n`` and the stencil's secant slope.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, ClassVar
+
+import numpy as np
+
+from orchestrator.errors import ScenarioError, SimulationError
+from orchestrator.extrapolation import EXTRAPOLATION, INTERPOLATION, MAX_ORDER
+from orchestrator.fmi import FmuAdapter
+from orchestrator.system import Assembly
+
+HISTORY = MAX_ORDER + 1
+#: Passes of the settling sweep over an algebraic loop before giving up on exactness.
+LOOP_PASSES = 50
+
+
+@dataclass(frozen=True)
+class IterationOptions:
+    """Options of iterative (strong) coupling.
+
+    Parameters
+    ----------
+    tolerance : float
+        Largest accepted interface residual, relative to each variable's running
+        maximum magnitude.
+    max_iterations : int
+        Iterations per exchange interval before the run fails.
+    relaxation : float
+        Initial Aitken relaxation factor of every interval.
+    """
+
+    tolerance: float = 1e-10
+    max_iterations: int = 50
+    relaxation: float = 1.0
+
+
+def _group(indices, key: Callable[[int], int], vr: Callable[[int], int]) -> list[tuple[int, np.ndarray, list[int]]]:
+    """Group connection indices by instance: [(instance, conn indices, vrs)]."""
+    groups: dict[int, list[int]] = {}
+    for j in indices:
+        groups.setdefault(key(j), []).append(j)
+    return [(inst, np.array(js, dtype=int), [vr(j) for j in js]) for inst, js in groups.items()]
+
+
+class Master:
+    """Base class: holds the interface state and steps with :meth:`step`.
+
+    Parameters
+    ----------
+    assembly : Assembly
+    adapters : list of FmuAdapter
+        Instantiated and initialised in the order of ``assembly.infos``.
+    t0, h : float
+        Start time and exchange step, s.
+    """
+
+    name: ClassVar[str] = ""
+    iterative: ClassVar[bool] = False
+
+    def __init__(self, assembly: Assembly, adapters: list[FmuAdapter], t0: float, h: float,
+                 iteration: IterationOptions = IterationOptions()):
+        self.assembly = assembly
+        self.adapters = adapters
+        self.t0 = t0
+        self.h = h
+        self.iteration = iteration
+        self.n = 0
+        conns = assembly.connections
+        self.conns = conns
+        nc = len(conns)
+        self.y = np.zeros(nc)  # source values at the current communication point
+        self.history = np.zeros((HISTORY, nc))  # y_n, y_{n-1}, y_{n-2}
+        self.available = 0
+        self.scale = np.zeros(nc)  # running max |y|, for relative residuals
+        self.iterations: list[int] = []
+        self.residuals: list[float] = []
+        self.orders = np.array([c.order for c in conns], dtype=int)
+        self.slope_mask = np.array([c.carries_slope for c in conns], dtype=bool)
+
+        src = lambda j: conns[j].source.instance  # noqa: E731
+        dst = lambda j: conns[j].target.instance  # noqa: E731
+        self.sources = _group(range(nc), src, lambda j: conns[j].source.vr)
+        self.targets = _group(range(nc), dst, lambda j: conns[j].target.vr)
+        self.gradient_targets = _group([j for j in range(nc) if conns[j].gradient is not None], dst,
+                                       lambda j: conns[j].gradient.vr)
+        self.derivative_targets = _group([j for j in range(nc) if conns[j].derivative], dst,
+                                         lambda j: conns[j].target.vr)
+        self.levels, self.loop = self._levels()
+        self._weights_cache: dict[tuple[int, bool], tuple[np.ndarray, np.ndarray]] = {}
+
+    # -- feedthrough levels --------------------------------------------------------
+    def _levels(self):
+        """Connections in settling order; the last level is an algebraic loop if ``loop``."""
+        conns = self.conns
+        depends: list[set[int]] = []
+        for c in conns:
+            deps = c.source.variable.depends_on
+            feeders = set()
+            for k, other in enumerate(conns):
+                if other.target.instance == c.source.instance and (
+                        deps is None or other.target.variable.name in deps):
+                    feeders.add(k)
+            depends.append(feeders)
+        level = {}
+        remaining = set(range(len(conns)))
+        depth = 0
+        while remaining:
+            ready = {j for j in remaining if depends[j] <= set(level)}
+            if not ready:
+                break
+            for j in ready:
+                level[j] = depth
+            remaining -= ready
+            depth += 1
+        groups = [[j for j in sorted(level) if level[j] == d] for d in range(depth)]
+        if remaining:
+            groups.append(sorted(remaining))
+        conn_src = lambda j: conns[j].source.instance  # noqa: E731
+        conn_dst = lambda j: conns[j].target.instance  # noqa: E731
+        levels = [(_group(g, conn_src, lambda j: conns[j].source.vr),
+                   _group(g, conn_dst, lambda j: conns[j].target.vr)) for g in groups]
+        return levels, bool(remaining)
+
+    # -- communication points ------------------------------------------------------
+    def _sweep(self, level) -> None:
+        sources, targets = level
+        for inst, idx, vrs in sources:
+            self.y[idx] = self.adapters[inst].get_real(vrs)
+        for inst, idx, vrs in targets:
+            self.adapters[inst].set_real(vrs, self.y[idx].tolist())
+
+    def settle(self) -> None:
+        """Make every connected input equal to its source's current output."""
+        for k, level in enumerate(self.levels):
+            if self.loop and k == len(self.levels) - 1:
+                for _ in range(LOOP_PASSES):
+                    before = self.y.copy()
+                    self._sweep(level)
+                    if np.all(np.abs(self.y - before) <= 1e-14 * np.maximum(np.abs(self.y), 1e-300)):
+                        break
+            else:
+                self._sweep(level)
+
+    def check_finite(self, time: float) -> None:
+        bad = np.flatnonzero(~np.isfinite(self.y))
+        if bad.size:
+            c = self.conns[bad[0]]
+            raise SimulationError(f"non-finite interface value {float(self.y[bad[0]])!r} (connection {c.name})",
+                                  time=time, fmu=self.assembly.names[c.source.instance],
+                                  variable=c.source.variable.name)
+
+    def _push_history(self) -> None:
+        self.history[1:] = self.history[:-1].copy()
+        self.history[0] = self.y
+        self.available = min(self.available + 1, HISTORY)
+        np.maximum(self.scale, np.abs(self.y), out=self.scale)
+
+    def start(self) -> None:
+        """Settle at t0 after initialisation and start the history."""
+        self.settle()
+        self.check_finite(self.t0)
+        self._push_history()
+
+    # -- the public step -----------------------------------------------------------
+    def step(self) -> float:
+        """Advance every FMU by one exchange interval; return the new time in s."""
+        n = self.n
+        t = self.t0 + n * self.h
+        for a in self.adapters:
+            a.time = t
+        self._advance(t, self.h)
+        t_next = self.t0 + (n + 1) * self.h
+        for a in self.adapters:
+            a.time = t_next
+        self.settle()
+        self.check_finite(t_next)
+        self._push_history()
+        self.n = n + 1
+        return t_next
+
+    def _advance(self, t: float, h: float) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # -- inputs over the interval --------------------------------------------------
+    def _weights(self, interpolate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Value and slope weights, shape (3, n_conn), for the current history length."""
+        key = (self.available, bool(interpolate.any()), interpolate.tobytes())
+        hit = self._weights_cache.get(key)
+        if hit is not None:
+            return hit
+        nc = len(self.conns)
+        wv = np.zeros((HISTORY, nc))
+        ws = np.zeros((HISTORY, nc))
+        for j in range(nc):
+            interp = bool(interpolate[j])
+            avail = min(self.available + (1 if interp else 0), HISTORY)
+            table = INTERPOLATION if interp else EXTRAPOLATION
+            st = table[max(0, min(int(self.orders[j]), avail - 1))]
+            m = len(st.nodes)
+            if self.slope_mask[j] and not (interp and st.order == 0):
+                wv[:m, j] = st.start
+                ws[:m, j] = st.slope
+            else:
+                wv[:m, j] = st.mean
+        self._weights_cache[key] = (wv, ws)
+        return wv, ws
+
+    def _set_inputs(self, inst: int, values: np.ndarray, slopes: np.ndarray) -> None:
+        """Set instance ``inst``'s connected inputs (and slopes) for the interval."""
+        adapter = self.adapters[inst]
+        for i, idx, vrs in self.targets:
+            if i == inst:
+                adapter.set_real(vrs, values[idx].tolist())
+        for i, idx, vrs in self.gradient_targets:
+            if i == inst:
+                adapter.set_real(vrs, (slopes[idx] / self.h).tolist())
+        for i, idx, vrs in self.derivative_targets:
+            if i == inst:
+                adapter.set_real_input_derivatives(vrs, (slopes[idx] / self.h).tolist())
+
+    def _read_outputs(self, inst: int, into: np.ndarray) -> None:
+        for i, idx, vrs in self.sources:
+            if i == inst:
+                into[idx] = self.adapters[inst].get_real(vrs)
+
+
+class JacobiMaster(Master):
+    """All FMUs step in parallel on inputs extrapolated from the past."""
+
+    name = "jacobi"
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._interp = np.zeros(len(self.conns), dtype=bool)
+
+    def _advance(self, t: float, h: float) -> None:
+        wv, ws = self._weights(self._interp)
+        values = (wv * self.history).sum(axis=0)
+        slopes = (ws * self.history).sum(axis=0)
+        for inst in range(len(self.adapters)):
+            self._set_inputs(inst, values, slopes)
+        for a in self.adapters:
+            a.do_step(t, h)
+
+
+class GaussSeidelMaster(Master):
+    """FMUs step one after another; later ones interpolate the new outputs of earlier ones."""
+
+    name = "gauss-seidel"
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        position = {inst: k for k, inst in enumerate(self.assembly.order)}
+        self._interp = np.array([position[c.source.instance] < position[c.target.instance]
+                                 for c in self.conns], dtype=bool)
+
+    def _advance(self, t: float, h: float) -> None:
+        wv, ws = self._weights(self._interp)
+        newest = self.y.copy()
+        stacked = self.history.copy()
+        for inst in self.assembly.order:
+            # columns of sources already at t_{n+1}: y_{n+1}, y_n, y_{n-1}
+            stacked[:, self._interp] = np.vstack([newest, self.history[:-1]])[:, self._interp]
+            values = (wv * stacked).sum(axis=0)
+            slopes = (ws * stacked).sum(axis=0)
+            self._set_inputs(inst, values, slopes)
+            self.adapters[inst].do_step(t, h)
+            self._read_outputs(inst, newest)
+
+
+class IterativeMaster(Master):
+    """Jacobi steps repeated from saved FMU states until the interface converges.
+
+    The unknowns are the interface values at ``t_{n+1}``. Each iteration restores
+    every FMU to ``t_n``, interpolates the inputs between ``y_n`` and the current
+    estimate, steps all FMUs, sets the inputs to the estimate's end values and reads
+    the outputs back: ``x -> G(x)``. The fixed point ``x = G(x)`` is found with
+    Aitken's dynamic relaxation (Küttler and Wall 2008).
+    """
+
+    name = "iterative"
+    iterative = True
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._interp = np.ones(len(self.conns), dtype=bool)
+
+    def _advance(self, t: float, h: float) -> None:
+        opts = self.iteration
+        # first estimate of y_{n+1}: the Jacobi extrapolation's end value
+        x = (self._end_weights() * self.history).sum(axis=0)
+        wv, ws = self._weights(self._interp)
+        states = [a.get_state() for a in self.adapters]
+        try:
+            omega = opts.relaxation
+            r_prev = None
+            g = np.empty_like(x)
+            for k in range(1, opts.max_iterations + 1):
+                if k > 1:
+                    for a, s in zip(self.adapters, states):
+                        a.set_state(s)
+                stacked = np.vstack([x, self.history[:-1]])
+                values = (wv * stacked).sum(axis=0)
+                slopes = (ws * stacked).sum(axis=0)
+                for inst in range(len(self.adapters)):
+                    self._set_inputs(inst, values, slopes)
+                for a in self.adapters:
+                    a.time = t
+                    a.do_step(t, h)
+                for inst, idx, vrs in self.targets:
+                    self.adapters[inst].set_real(vrs, x[idx].tolist())
+                for inst in range(len(self.adapters)):
+                    self._read_outputs(inst, g)
+                r = g - x
+                scale = np.maximum(np.maximum(self.scale, np.abs(g)), 1e-300)
+                residual = float(np.max(np.abs(r) / scale)) if r.size else 0.0
+                if not np.isfinite(residual):
+                    bad = int(np.flatnonzero(~np.isfinite(g))[0]) if (~np.isfinite(g)).any() else 0
+                    c = self.conns[bad]
+                    raise SimulationError("non-finite interface value during iteration",
+                                          time=t + h, fmu=self.assembly.names[c.source.instance],
+                                          variable=c.source.variable.name)
+                if residual <= opts.tolerance:
+                    break
+                if r_prev is not None:
+                    dr = r - r_prev
+                    denom = float(dr @ dr)
+                    if denom > 0.0:
+                        omega = -omega * float(r_prev @ dr) / denom
+                x = x + omega * r
+                r_prev = r
+            else:
+                raise SimulationError(f"iterative coupling did not converge in {opts.max_iterations} "
+                                      f"iterations (residual {residual:.3g} > tolerance {opts.tolerance:g})",
+                                      time=t + h)
+        finally:
+            for a, s in zip(self.adapters, states):
+                a.free_state(s)
+        self.iterations.append(k)
+        self.residuals.append(residual)
+
+    def _end_weights(self) -> np.ndarray:
+        nc = len(self.conns)
+        we = np.zeros((HISTORY, nc))
+        for j in range(nc):
+            st = EXTRAPOLATION[max(0, min(int(self.orders[j]), self.available - 1))]
+            we[:len(st.nodes), j] = st.end
+        return we
+
+
+#: Master algorithms by scenario name.
+SCHEMES: dict[str, type[Master]] = {
+    JacobiMaster.name: JacobiMaster,
+    GaussSeidelMaster.name: GaussSeidelMaster,
+    IterativeMaster.name: IterativeMaster,
+}
+
+
+def check_scheme(name: str, key: str = "coupling.scheme") -> None:
+    if name not in SCHEMES:
+        raise ScenarioError(f"{key}: unknown scheme {name!r}; expected one of {sorted(SCHEMES)}")

@@ -1,0 +1,173 @@
+"""Recorded results: the in-memory :class:`Result` and the files of INTERFACE.md.
+
+``DIR/results.csv``: a ``time`` column (s), then one column per recorded variable.
+``DIR/summary.json``: monitor extremes, steps, wall time, coupling statistics.
+``DIR/plot.png``: the monitors' ``uz`` and ``az`` over time (or, without monitors,
+every recorded series).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import numpy as np
+
+RESULTS_CSV = "results.csv"
+SUMMARY_JSON = "summary.json"
+PLOT_PNG = "plot.png"
+
+_MONITOR = re.compile(r"(?:^|\.)monitor\.([^.]+)\.([A-Za-z]+)$")
+
+
+@dataclass(frozen=True)
+class Result:
+    """The recorded series of one run.
+
+    Parameters
+    ----------
+    time : ndarray, shape (n_out,)
+        Output times, s.
+    series : mapping of str to ndarray, shape (n_out,)
+        One series per recorded column, in recording order.
+    steps : int
+        Exchange intervals completed.
+    wall_time_s : float
+    scheme : str
+    exchange_step : float
+        s.
+    iterations, residuals : ndarray, shape (steps,), or None
+        Per interval, for iterative coupling.
+    completed : bool
+        False when the run stopped with an error; the series end there.
+    error : str, optional
+    name : str
+    """
+
+    time: np.ndarray
+    series: Mapping[str, np.ndarray]
+    steps: int
+    wall_time_s: float
+    scheme: str
+    exchange_step: float
+    iterations: np.ndarray | None = None
+    residuals: np.ndarray | None = None
+    completed: bool = True
+    error: str | None = None
+    name: str = ""
+    extra: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        return self.series[column]
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return tuple(self.series)
+
+    def monitors(self) -> dict[str, dict[str, str]]:
+        """Monitor name -> {quantity: column}, from columns named ``monitor.NAME.Q``."""
+        found: dict[str, dict[str, str]] = {}
+        for col in self.series:
+            m = _MONITOR.search(col)
+            if m:
+                found.setdefault(m.group(1), {})[m.group(2)] = col
+        return found
+
+    def summary(self) -> dict[str, Any]:
+        mons: dict[str, dict[str, float | None]] = {}
+        for name, cols in self.monitors().items():
+            entry: dict[str, float | None] = {}
+            if "uz" in cols:
+                uz = self.series[cols["uz"]]
+                entry["uz_min"] = _f(np.min(uz)) if uz.size else None
+                entry["uz_max"] = _f(np.max(uz)) if uz.size else None
+                entry["uz_min_time"] = _f(self.time[int(np.argmin(uz))]) if uz.size else None
+            if "az" in cols:
+                az = self.series[cols["az"]]
+                entry["az_absmax"] = _f(np.max(np.abs(az))) if az.size else None
+            if "My" in cols:
+                my = self.series[cols["My"]]
+                entry["My_absmax"] = _f(np.max(np.abs(my))) if my.size else None
+            mons[name] = entry
+        out: dict[str, Any] = {
+            "name": self.name,
+            "completed": self.completed,
+            "error": self.error,
+            "monitors": mons,
+            "steps": self.steps,
+            "wall_time_s": self.wall_time_s,
+            "scheme": self.scheme,
+            "exchange_step": self.exchange_step,
+            "end_time": _f(self.time[-1]) if self.time.size else None,
+        }
+        if self.iterations is not None and self.iterations.size:
+            out["iterations"] = {"mean": _f(np.mean(self.iterations)), "max": int(np.max(self.iterations)),
+                                 "total": int(np.sum(self.iterations))}
+            out["max_residual"] = _f(np.max(self.residuals))
+        out.update(self.extra)
+        return out
+
+
+def _f(x: Any) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def write_results(result: Result, out_dir: str | Path, plot: bool = True) -> Path:
+    """Write results.csv, summary.json and (optionally) plot.png into ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / RESULTS_CSV, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["time", *result.series])
+        data = np.column_stack([result.time, *result.series.values()]) if result.time.size else np.zeros((0, 1))
+        for row in data:
+            w.writerow([repr(float(v)) for v in row])
+    with open(out / SUMMARY_JSON, "w", encoding="utf-8") as f:
+        json.dump(result.summary(), f, indent=2)
+        f.write("\n")
+    if plot:
+        write_plot(result, out / PLOT_PNG)
+    return out
+
+
+def write_plot(result: Result, path: Path) -> None:
+    """A PNG of the monitors (uz in mm, az in m/s^2), else of every series."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    mons = result.monitors()
+    if mons:
+        quantities = [q for q in ("uz", "az", "My") if any(q in c for c in mons.values())]
+        fig, axes = plt.subplots(len(quantities), 1, sharex=True, figsize=(8, 2.6 * len(quantities)), squeeze=False)
+        labels = {"uz": ("deflection uz (mm)", 1e3), "az": ("acceleration az (m/s²)", 1.0),
+                  "My": ("bending moment My (kN m)", 1e-3)}
+        for ax, q in zip(axes[:, 0], quantities):
+            label, scale = labels[q]
+            for name, cols in mons.items():
+                if q in cols:
+                    ax.plot(result.time, result.series[cols[q]] * scale, label=name)
+            ax.set_ylabel(label)
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="best", fontsize="small")
+        axes[-1, 0].set_xlabel("time (s)")
+    else:
+        fig, ax = plt.subplots(figsize=(8, 4))
+        for col, values in list(result.series.items())[:12]:
+            ax.plot(result.time, values, label=col)
+        ax.set_xlabel("time (s)")
+        ax.grid(True, alpha=0.3)
+        if result.series:
+            ax.legend(loc="best", fontsize="small")
+    fig.suptitle(result.name or "vbi-cosim results")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,286 @@
+"""``Orchestrator(system, options).run() -> Result``: one co-simulation run.
+
+The orchestrator instantiates and initialises the FMUs, hands them to the master of
+the chosen scheme, records the chosen variables every output interval and writes
+the result files. When a run fails, the :class:`~orchestrator.errors.SimulationError`
+carries the partial :class:`~orchestrator.results.Result` (``error.result``), and the
+files up to that point are on disk when an output folder was given
+(``error.results_path``).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time as wallclock
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.errors import ProblemCollector, SimulationError
+from orchestrator.extrapolation import MAX_ORDER
+from orchestrator.fmi import FmuAdapter, set_start_values
+from orchestrator.master import SCHEMES, IterationOptions, Master
+from orchestrator.results import Result, write_results
+from orchestrator.system import Assembly, System, assemble
+
+#: Relative tolerance when checking that times are whole multiples of the step.
+TIME_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How to run a system.
+
+    Parameters
+    ----------
+    step : float
+        Exchange step h, s (> 0).
+    stop_time : float
+        s; ``stop_time - start_time`` must be a whole number of steps.
+    start_time : float
+        s.
+    scheme : str
+        ``jacobi``, ``gauss-seidel`` or ``iterative`` (see :data:`~orchestrator.master.SCHEMES`).
+    extrapolation : int
+        Default extrapolation order (0, 1, 2) of connections that set none.
+    output_interval : float, optional
+        s, a whole multiple of ``step``; default ``step``.
+    iteration : IterationOptions
+        Tolerance, iteration limit and initial relaxation of iterative coupling.
+    output_dir : Path, optional
+        Write results.csv, summary.json and plot.png here (also after a failure).
+    plot : bool
+        Write plot.png.
+    progress : bool
+        Show a progress bar when the run takes longer than a second.
+    name : str
+        Run name for the summary and the plot.
+    """
+
+    step: float
+    stop_time: float
+    start_time: float = 0.0
+    scheme: str = "jacobi"
+    extrapolation: int = 1
+    output_interval: float | None = None
+    iteration: IterationOptions = field(default_factory=IterationOptions)
+    output_dir: Path | None = None
+    plot: bool = True
+    progress: bool = False
+    name: str = ""
+
+    def problems(self, prefix: str = "") -> ProblemCollector:
+        """Every problem with these options, keyed as in a scenario file."""
+        p = ProblemCollector()
+        c, r = f"{prefix}coupling.", f"{prefix}run."
+        h = self.step
+        if not _is_number(h) or not h > 0 or not math.isfinite(h):
+            p.add(f"{c}step", f"exchange step must be a positive number of seconds, got {h!r}")
+        if self.scheme not in SCHEMES:
+            p.add(f"{c}scheme", f"unknown scheme {self.scheme!r}; expected one of {sorted(SCHEMES)}")
+        if not (isinstance(self.extrapolation, int) and not isinstance(self.extrapolation, bool)
+                and 0 <= self.extrapolation <= MAX_ORDER):
+            p.add(f"{c}extrapolation", f"must be 0, 1 or 2, got {self.extrapolation!r}")
+        it = self.iteration
+        if not (_is_number(it.tolerance) and it.tolerance > 0):
+            p.add(f"{c}tolerance", f"must be a positive number, got {it.tolerance!r}")
+        if not (isinstance(it.max_iterations, int) and it.max_iterations >= 1):
+            p.add(f"{c}max_iterations", f"must be an integer >= 1, got {it.max_iterations!r}")
+        if not (_is_number(it.relaxation) and 0 < it.relaxation <= 2):
+            p.add(f"{c}relaxation", f"must be in (0, 2], got {it.relaxation!r}")
+        if not _is_number(self.start_time) or not math.isfinite(self.start_time):
+            p.add(f"{r}start_time", f"must be a number of seconds, got {self.start_time!r}")
+        if not _is_number(self.stop_time) or not math.isfinite(self.stop_time):
+            p.add(f"{r}stop_time", f"must be a number of seconds, got {self.stop_time!r}")
+        if p:
+            return p
+        span = self.stop_time - self.start_time
+        if span <= 0:
+            p.add(f"{r}stop_time", f"must be after start_time ({self.start_time!r} s), got {self.stop_time!r}")
+        elif not _whole(span, h):
+            p.add(f"{r}stop_time", f"the run ({span!r} s) must be a whole number of exchange steps ({h!r} s)")
+        if self.output_interval is not None:
+            oi = self.output_interval
+            if not _is_number(oi) or not oi > 0:
+                p.add(f"{r}output_interval", f"must be a positive number of seconds, got {oi!r}")
+            elif not _whole(oi, h):
+                p.add(f"{r}output_interval", f"must be a whole multiple of the exchange step ({h!r} s), got {oi!r}")
+        return p
+
+    @property
+    def n_steps(self) -> int:
+        return int(round((self.stop_time - self.start_time) / self.step))
+
+    @property
+    def output_every(self) -> int:
+        return 1 if self.output_interval is None else int(round(self.output_interval / self.step))
+
+
+def _is_number(x: object) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _whole(span: float, h: float) -> bool:
+    k = span / h
+    return abs(k - round(k)) <= TIME_TOL * max(1.0, abs(k)) and round(k) >= 1
+
+
+class Orchestrator:
+    """Run a system of FMUs.
+
+    Parameters
+    ----------
+    system : System or Assembly
+        An unchecked system is assembled (checked) first.
+    options : RunOptions
+
+    Examples
+    --------
+    >>> result = Orchestrator(system, RunOptions(step=1e-3, stop_time=1.0)).run()  # doctest: +SKIP
+    >>> result["monitor.mid.uz"].min()  # doctest: +SKIP
+    """
+
+    def __init__(self, system: System | Assembly, options: RunOptions, source: str | Path | None = None):
+        problems = options.problems()
+        problems.source = source
+        problems.raise_if_any()
+        if isinstance(system, System):
+            system = assemble(system, options.extrapolation, source)
+        self.assembly = system
+        self.options = options
+        self._check_capabilities(source)
+
+    def _check_capabilities(self, source) -> None:
+        p = ProblemCollector(source)
+        if SCHEMES[self.options.scheme].iterative:
+            for name, info in zip(self.assembly.names, self.assembly.infos):
+                if not info.can_get_and_set_state:
+                    p.add("coupling.scheme", f"iterative coupling rolls FMUs back, but FMU {name!r} "
+                                             "cannot get and set its state (canGetAndSetFMUstate)")
+        p.raise_if_any()
+
+    def run(self) -> Result:
+        """Run from start to stop time and return the recorded series.
+
+        Raises
+        ------
+        SimulationError
+            With ``.result`` (the partial Result) and, when ``options.output_dir``
+            is set, ``.results_path``.
+        """
+        opts = self.options
+        wall0 = wallclock.perf_counter()
+        n_steps = opts.n_steps
+        every = opts.output_every
+        n_out = n_steps // every + 1
+        record = self.assembly.record
+        columns = [r.column for r, _ in record]
+        data = np.full((n_out, len(columns)), np.nan)
+        times = opts.start_time + every * opts.step * np.arange(n_out)
+        rows = 0
+        master: Master | None = None
+        adapters: list[FmuAdapter] = []
+        error: SimulationError | None = None
+        with tempfile.TemporaryDirectory(prefix="vbi_run_") as tmp:
+            try:
+                adapters = self._instantiate(Path(tmp))
+                master = SCHEMES[opts.scheme](self.assembly, adapters, opts.start_time, opts.step,
+                                              opts.iteration)
+                self._initialize(adapters, master)
+                reader = _Recorder(self.assembly, adapters)
+                data[0] = reader.read(opts.start_time)
+                rows = 1
+                bar = _progress(n_steps, opts.progress)
+                try:
+                    for n in range(n_steps):
+                        t = master.step()
+                        if (n + 1) % every == 0:
+                            data[rows] = reader.read(t)
+                            rows += 1
+                        if bar is not None and (n + 1) % 64 == 0:
+                            bar.update(64)
+                finally:
+                    if bar is not None:
+                        bar.close()
+                for a in adapters:
+                    a.terminate()
+            except SimulationError as exc:
+                error = exc
+            finally:
+                for a in adapters:
+                    a.free()
+        result = Result(
+            time=times[:rows].copy(), series={c: data[:rows, k].copy() for k, c in enumerate(columns)},
+            steps=master.n if master is not None else 0,
+            wall_time_s=wallclock.perf_counter() - wall0, scheme=opts.scheme, exchange_step=opts.step,
+            iterations=np.array(master.iterations) if master is not None and master.iterative else None,
+            residuals=np.array(master.residuals) if master is not None and master.iterative else None,
+            completed=error is None, error=str(error) if error is not None else None, name=opts.name,
+        )
+        if opts.output_dir is not None:
+            path = write_results(result, opts.output_dir, plot=opts.plot)
+            if error is not None:
+                error.results_path = str(path)
+        if error is not None:
+            error.result = result  # type: ignore[attr-defined]
+            raise error
+        return result
+
+    def _instantiate(self, tmp: Path) -> list[FmuAdapter]:
+        adapters = []
+        for k, (inst, info) in enumerate(zip(self.assembly.system.instances, self.assembly.infos)):
+            adapter = FmuAdapter(info, inst.name, tmp / f"{k}_{inst.name}")
+            adapters.append(adapter)
+            adapter.time = self.options.start_time
+            adapter.instantiate()
+        return adapters
+
+    def _initialize(self, adapters: list[FmuAdapter], master: Master) -> None:
+        opts = self.options
+        for inst, a in zip(self.assembly.system.instances, adapters):
+            a.setup_experiment(opts.start_time, opts.stop_time)
+            set_start_values(a, inst.parameters)
+        for a in adapters:
+            a.enter_initialization_mode()
+        master.settle()
+        for a in adapters:
+            a.exit_initialization_mode()
+        master.start()
+
+
+class _Recorder:
+    """Reads the recorded variables, one FMI call per instance and type."""
+
+    def __init__(self, assembly: Assembly, adapters: list[FmuAdapter]):
+        self.adapters = adapters
+        self.names = assembly.names
+        groups: dict[tuple[int, str], tuple[list[int], list[int]]] = {}
+        self.columns = [r.column for r, _ in assembly.record]
+        self.variables = [ep for _, ep in assembly.record]
+        for k, (_, ep) in enumerate(assembly.record):
+            cols, vrs = groups.setdefault((ep.instance, ep.variable.type), ([], []))
+            cols.append(k)
+            vrs.append(ep.vr)
+        self.groups = [(inst, kind, np.array(cols, dtype=int), vrs) for (inst, kind), (cols, vrs) in groups.items()]
+        self.row = np.zeros(len(self.columns))
+
+    def read(self, t: float) -> np.ndarray:
+        getters = {"Real": "get_real", "Integer": "get_integer", "Boolean": "get_boolean"}
+        for inst, kind, cols, vrs in self.groups:
+            self.row[cols] = getattr(self.adapters[inst], getters[kind])(vrs)
+        bad = np.flatnonzero(~np.isfinite(self.row))
+        if bad.size:
+            ep = self.variables[bad[0]]
+            raise SimulationError(f"non-finite value {float(self.row[bad[0]])!r} of a recorded variable",
+                                  time=t, fmu=self.names[ep.instance], variable=ep.variable.name)
+        return self.row.copy()
+
+
+def _progress(total: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", delay=1.0, leave=False, dynamic_ncols=True)

@@ -1,0 +1,332 @@
+"""A co-simulation system: FMU instances, start values and connections.
+
+A :class:`System` is plain data. :func:`assemble` reads every FMU's model description
+and checks the system against it, collecting every problem (unknown instance or
+variable, wrong causality, type or unit mismatch, two writers to one input, bad
+gradient partners, unknown recorded variables) into one
+:class:`~orchestrator.errors.ScenarioError`. Nothing is instantiated here.
+
+Variables are named ``instance.variable`` (``bridge.contact[1].Fz``); an instance
+name has no dot, so the first dot separates the two.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Mapping
+
+from orchestrator.errors import ProblemCollector, ScenarioError
+from orchestrator.extrapolation import MAX_ORDER
+from orchestrator.fmi import FmuInfo, VariableInfo, read_fmu_info
+
+#: Gradient partners found by name: an input whose last name segment is a key here,
+#: connected, next to an unconnected Real input named by the value, gets its slope
+#: over the coming interval from the master (INTERFACE.md: ``contact[k].dFz``).
+GRADIENT_PARTNERS: Mapping[str, str] = MappingProxyType({"Fx": "dFx", "Fy": "dFy", "Fz": "dFz"})
+
+
+def _frozen_map(m: Mapping[str, Any] | None) -> Mapping[str, Any]:
+    return MappingProxyType(dict(m or {}))
+
+
+@dataclass(frozen=True)
+class FmuInstance:
+    """One FMU instance of a system.
+
+    Parameters
+    ----------
+    name : str
+        Instance name, unique in the system, without dots.
+    path : Path
+        The ``.fmu`` file.
+    parameters : mapping of str to value
+        Start values set before initialisation, by variable name.
+    key : str
+        Where this instance was declared (for error messages).
+    """
+
+    name: str
+    path: Path
+    parameters: Mapping[str, Any] = field(default_factory=lambda: _frozen_map(None))
+    key: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "parameters", _frozen_map(self.parameters))
+        object.__setattr__(self, "path", Path(self.path))
+
+
+@dataclass(frozen=True)
+class Connection:
+    """An output of one instance feeding an input of another.
+
+    Parameters
+    ----------
+    source, target : str
+        ``instance.variable``.
+    extrapolation : int, optional
+        Order 0, 1 or 2 for this connection; ``None`` takes the run's default.
+    """
+
+    source: str
+    target: str
+    extrapolation: int | None = None
+    key: str = field(default="", compare=False)
+
+
+@dataclass(frozen=True)
+class Gradient:
+    """An input (``slope``) the master sets to the slope of a connected input (``value``)."""
+
+    value: str
+    slope: str
+    key: str = field(default="", compare=False)
+
+
+@dataclass(frozen=True)
+class Recorded:
+    """A variable to record, and its column name in ``results.csv``."""
+
+    variable: str
+    column: str
+
+
+@dataclass(frozen=True)
+class System:
+    """FMU instances, connections, gradient partners and recorded variables.
+
+    ``record`` empty means: every output of every instance, as ``instance.variable``.
+    ``gauss_seidel_order`` empty means: derived from the connection graph.
+    """
+
+    instances: tuple[FmuInstance, ...]
+    connections: tuple[Connection, ...] = ()
+    gradients: tuple[Gradient, ...] = ()
+    record: tuple[Recorded, ...] = ()
+    gauss_seidel_order: tuple[str, ...] = ()
+    auto_gradients: bool = True
+
+
+def split_name(name: str) -> tuple[str, str]:
+    inst, sep, var = name.partition(".")
+    return inst, var if sep else ""
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    instance: int
+    variable: VariableInfo
+
+    @property
+    def vr(self) -> int:
+        return self.variable.value_reference
+
+
+@dataclass(frozen=True)
+class ResolvedConnection:
+    source: Endpoint
+    target: Endpoint
+    order: int
+    gradient: Endpoint | None  # the slope input set by the master, if any
+    derivative: bool  # slope through fmi2SetRealInputDerivatives
+    name: str  # "a.y -> b.u"
+
+    @property
+    def carries_slope(self) -> bool:
+        return self.gradient is not None or self.derivative
+
+
+@dataclass(frozen=True)
+class Assembly:
+    """A system checked against its FMUs, ready to instantiate."""
+
+    system: System
+    infos: tuple[FmuInfo, ...]
+    connections: tuple[ResolvedConnection, ...]
+    record: tuple[tuple[Recorded, Endpoint], ...]
+    order: tuple[int, ...]  # Gauss-Seidel order of instances
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(i.name for i in self.system.instances)
+
+
+def assemble(system: System, default_order: int = 0, source: str | Path | None = None) -> Assembly:
+    """Check ``system`` against its FMUs; raise one ScenarioError listing every problem.
+
+    Parameters
+    ----------
+    system : System
+    default_order : int
+        Extrapolation order of connections that do not set their own.
+    source : str or Path, optional
+        The file the system came from, for error messages.
+    """
+    problems = ProblemCollector(source)
+    infos: dict[str, FmuInfo] = {}
+    index: dict[str, int] = {}
+    for i, inst in enumerate(system.instances):
+        key = inst.key or f"fmu[{i + 1}]"
+        if not inst.name or "." in inst.name:
+            problems.add(f"{key}.name", f"instance name {inst.name!r} must be non-empty and contain no '.'")
+        if inst.name in index:
+            problems.add(f"{key}.name", f"instance name {inst.name!r} is used twice")
+            continue
+        index[inst.name] = i
+        try:
+            infos[inst.name] = read_fmu_info(inst.path, f"{key}.path")
+        except ScenarioError as exc:
+            problems.extend(exc.problems)
+            continue
+        _check_parameters(inst, infos[inst.name], key, problems)
+
+    def endpoint(name: str, key: str, causalities: tuple[str, ...], role: str) -> Endpoint | None:
+        inst, var = split_name(name)
+        if inst not in index:
+            problems.add(key, f"unknown FMU instance {inst!r} in {name!r}; instances are {sorted(index)}")
+            return None
+        if inst not in infos:
+            return None  # its FMU could not be read; already reported
+        info = infos[inst]
+        if var not in info.variables:
+            problems.add(key, f"FMU instance {inst!r} has no variable {var!r}")
+            return None
+        v = info.variables[var]
+        if v.causality not in causalities:
+            problems.add(key, f"{name!r} is not {role} (its causality is {v.causality!r})")
+            return None
+        return Endpoint(index[inst], v)
+
+    writers: dict[str, str] = {}
+    pending = []
+    for j, c in enumerate(system.connections):
+        key = c.key or f"connection[{j + 1}]"
+        src = endpoint(c.source, f"{key}.from", ("output",), "an output")
+        dst = endpoint(c.target, f"{key}.to", ("input",), "an input")
+        order = default_order if c.extrapolation is None else c.extrapolation
+        if not (isinstance(order, int) and 0 <= order <= MAX_ORDER):
+            problems.add(f"{key}.extrapolation", f"extrapolation order must be 0, 1 or 2, got {order!r}")
+        if dst is not None:
+            if c.target in writers:
+                problems.add(f"{key}.to", f"input {c.target!r} has two writers: {writers[c.target]!r} and {c.source!r}")
+            else:
+                writers[c.target] = c.source
+        if src is None or dst is None:
+            continue
+        if src.variable.type != dst.variable.type:
+            problems.add(key, f"type mismatch: {c.source!r} is {src.variable.type}, {c.target!r} is {dst.variable.type}")
+        elif src.variable.unit != dst.variable.unit:
+            problems.add(key, f"unit mismatch: {c.source!r} is in {src.variable.unit!r}, "
+                              f"{c.target!r} is in {dst.variable.unit!r}")
+        if src.instance == dst.instance:
+            problems.add(key, f"connection {c.source!r} -> {c.target!r} loops back into the same instance")
+        pending.append((c, src, dst, order))
+
+    gradients = _gradients(system, infos, writers, problems, endpoint)
+    resolved = []
+    for c, src, dst, order in pending:
+        grad = gradients.get(c.target)
+        deriv = (grad is None and dst.variable.type == "Real"
+                 and infos[system.instances[dst.instance].name].can_interpolate_inputs)
+        resolved.append(ResolvedConnection(src, dst, order if isinstance(order, int) else 0,
+                                           grad, deriv, f"{c.source} -> {c.target}"))
+
+    record = []
+    if system.record:
+        for r in system.record:
+            ep = endpoint(r.variable, f"outputs.variables[{r.column}]",
+                          ("output", "input", "local", "parameter", "calculatedParameter"), "a variable")
+            if ep is not None:
+                if ep.variable.type not in ("Real", "Integer", "Boolean"):
+                    problems.add(f"outputs.variables[{r.column}]", f"{r.variable!r} is a {ep.variable.type}; "
+                                 "only Real, Integer and Boolean variables can be recorded")
+                else:
+                    record.append((r, ep))
+    else:
+        for name, info in infos.items():
+            for v in info.by_causality("output"):
+                if v.type in ("Real", "Integer", "Boolean"):
+                    record.append((Recorded(f"{name}.{v.name}", f"{name}.{v.name}"), Endpoint(index[name], v)))
+
+    order = _gauss_seidel_order(system, index, resolved, problems)
+    problems.raise_if_any()
+    return Assembly(system, tuple(infos[i.name] for i in system.instances), tuple(resolved),
+                    tuple(record), order)
+
+
+def _check_parameters(inst: FmuInstance, info: FmuInfo, key: str, problems: ProblemCollector) -> None:
+    kinds = {"Real": (int, float), "Integer": (int,), "Enumeration": (int,), "Boolean": (bool,), "String": (str,)}
+    for name, value in inst.parameters.items():
+        pkey = f"{key}.parameters.{name}"
+        v = info.variables.get(name)
+        if v is None:
+            problems.add(pkey, f"FMU {info.path.name} has no variable {name!r}")
+            continue
+        if v.causality not in ("parameter", "input") or v.variability == "constant":
+            problems.add(pkey, f"{name!r} is a {v.variability} {v.causality}; only parameters and inputs "
+                               "can be given start values")
+            continue
+        ok = isinstance(value, kinds.get(v.type, ()))
+        if v.type != "Boolean" and isinstance(value, bool):
+            ok = False
+        if not ok:
+            problems.add(pkey, f"expected a {v.type} value, got {value!r}")
+
+
+def _gradients(system, infos, writers, problems, endpoint) -> dict[str, Endpoint]:
+    """Map each connected input with a gradient partner to that partner's endpoint."""
+    found: dict[str, Endpoint] = {}
+    slopes: set[str] = set()
+    for j, g in enumerate(system.gradients):
+        key = g.key or f"gradient[{j + 1}]"
+        val = endpoint(g.value, f"{key}.value", ("input",), "an input")
+        slope = endpoint(g.slope, f"{key}.slope", ("input",), "an input")
+        if val is None or slope is None:
+            continue
+        if g.value not in writers:
+            problems.add(f"{key}.value", f"{g.value!r} is not connected, so it has no slope to pass on")
+        if g.slope in writers:
+            problems.add(f"{key}.slope", f"{g.slope!r} is already written by {writers[g.slope]!r}")
+        if slope.variable.type != "Real" or val.variable.type != "Real":
+            problems.add(key, "gradient partners must both be Real variables")
+        if g.slope in slopes:
+            problems.add(f"{key}.slope", f"{g.slope!r} is the slope of two inputs")
+        slopes.add(g.slope)
+        found[g.value] = slope
+    if system.auto_gradients:
+        for target in writers:
+            inst, var = split_name(target)
+            head, dot, last = var.rpartition(".")
+            partner_last = GRADIENT_PARTNERS.get(last)
+            if partner_last is None or target in found or inst not in infos:
+                continue
+            partner = f"{head}{dot}{partner_last}"
+            v = infos[inst].variables.get(partner)
+            full = f"{inst}.{partner}"
+            if (v is not None and v.causality == "input" and v.type == "Real"
+                    and full not in writers and full not in slopes):
+                found[target] = Endpoint([i.name for i in system.instances].index(inst), v)
+                slopes.add(full)
+    return found
+
+
+def _gauss_seidel_order(system, index, resolved, problems) -> tuple[int, ...]:
+    n = len(system.instances)
+    if system.gauss_seidel_order:
+        names = list(system.gauss_seidel_order)
+        unknown = [x for x in names if x not in index]
+        if unknown or sorted(names) != sorted(index):
+            problems.add("coupling.order", f"must list every instance exactly once: {sorted(index)}, got {names}")
+            return tuple(range(n))
+        return tuple(index[x] for x in names)
+    # Kahn on the instance graph; a cycle is broken at the first instance declared.
+    edges = {(c.source.instance, c.target.instance) for c in resolved}
+    remaining = list(range(n))
+    order: list[int] = []
+    while remaining:
+        free = [i for i in remaining if not any(s in remaining and s != i and d == i for s, d in edges)]
+        pick = free[0] if free else remaining[0]
+        order.append(pick)
+        remaining.remove(pick)
+    return tuple(order)

@@ -1,0 +1,64 @@
+"""An FMU error or a non-finite interface value stops the run; results so far stay on disk."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from orchestrator.errors import SimulationError
+from orchestrator.fmi import FmiCallError
+from orchestrator.runner import Orchestrator, RunOptions
+from orchestrator.system import Connection, FmuInstance, System
+
+
+def _system(fail_fmu, gain_fmu, mode):
+    return System(
+        instances=(FmuInstance("clock", fail_fmu, {"fail_at": 0.5, "mode": float(mode)}),
+                   FmuInstance("gain", gain_fmu, {"k": 2.0})),
+        connections=(Connection("clock.y", "gain.u"),),
+    )
+
+
+# pythonfmu 0.7.0 cannot return fmi2Error itself: a False from do_step gives fmi2Discard,
+# an exception fmi2Fatal. Both are error statuses (worse than fmi2Warning) to the master.
+# The exception path is not tested here: pythonfmu 0.7.0's wrapper corrupts the heap of
+# the host process when a slave raises (a segfault in a later garbage collection).
+@pytest.mark.parametrize("scheme,mode,status", [("jacobi", 0, "fmi2Discard"), ("gauss-seidel", 0, "fmi2Discard"),
+                                                ("iterative", 0, "fmi2Discard")])
+def test_fmu_error_at_half_a_second_keeps_partial_results(fail_fmu, gain_fmu, tmp_path, scheme, mode, status):
+    out = tmp_path / "out"
+    opts = RunOptions(step=0.01, stop_time=1.0, scheme=scheme, output_dir=out, plot=False)
+    with pytest.raises(FmiCallError) as info:
+        Orchestrator(_system(fail_fmu, gain_fmu, mode), opts).run()
+    err = info.value
+    assert err.time == pytest.approx(0.5)
+    assert err.fmu == "clock"
+    assert err.function == "fmi2DoStep"
+    assert err.status == status
+    assert str(err).startswith(f"t = 0.5 s, FMU 'clock', in fmi2DoStep: fmi2DoStep returned {status}")
+    assert err.results_path == str(out)
+    with open(out / "results.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0][0] == "time"
+    times = np.array([float(r[0]) for r in rows[1:]])
+    assert times[0] == 0.0 and times[-1] == pytest.approx(0.5)
+    assert len(times) == 51
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["completed"] is False
+    assert status in summary["error"]
+    assert summary["steps"] == 50
+    assert err.result.time[-1] == pytest.approx(0.5)
+    # gain.y = 2 clock.y, recorded after each settle
+    assert np.allclose(err.result["gain.y"], 2 * err.result["clock.y"])
+
+
+def test_nan_on_an_interface_names_time_fmu_and_variable(fail_fmu, gain_fmu, tmp_path):
+    opts = RunOptions(step=0.01, stop_time=1.0, output_dir=tmp_path, plot=False)
+    with pytest.raises(SimulationError) as info:
+        Orchestrator(_system(fail_fmu, gain_fmu, 1), opts).run()
+    err = info.value
+    assert (err.time, err.fmu, err.variable) == (pytest.approx(0.51), "clock", "y")
+    assert "non-finite interface value nan" in str(err)
+    assert (tmp_path / "results.csv").is_file()
+    assert err.result.time[-1] == pytest.approx(0.5)
