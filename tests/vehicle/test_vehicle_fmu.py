@@ -1,0 +1,309 @@
+"""Tier 3: the built vehicle FMU under fmpy against independent solve_ivp references."""
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+from scipy.integrate import solve_ivp
+
+from vehicle_fmu.build import build_vehicle_fmu
+from vehicle_fmu.spec import load_vehicle
+from vehicle_fmu_runner import FmuInstance, run_fmu
+
+pytestmark = pytest.mark.integration
+
+G = 9.81
+QC = dict(body_mass=400.0, wheel_mass=40.0, suspension_stiffness=2.0e4, tyre_stiffness=2.0e5,
+          suspension_damping=1500.0, tyre_damping=100.0)
+V, BUMP_START, BUMP_LENGTH, BUMP_HEIGHT = 10.0, 5.0, 2.0, 0.03
+T_END = 2.0
+
+
+def bump(s, start=BUMP_START, length=BUMP_LENGTH, height=BUMP_HEIGHT):
+    """Height, slope and curvature of the cosine bump (written independently)."""
+    s = np.asarray(s, dtype=float)
+    inside = (s >= start) & (s <= start + length)
+    k = 2 * np.pi / length
+    ph = k * (s - start)
+    return (np.where(inside, height / 2 * (1 - np.cos(ph)), 0.0), np.where(inside, height / 2 * k * np.sin(ph), 0.0),
+            np.where(inside, height / 2 * k * k * np.cos(ph), 0.0))
+
+
+def quarter_car_reference(p, start, speed, road, t_end, t_eval, events=None):
+    """Quarter car from its free-body diagrams, coordinates from static equilibrium."""
+    mb, mw, ks, kt, cs, ct = (p[k] for k in ("body_mass", "wheel_mass", "suspension_stiffness", "tyre_stiffness",
+                                              "suspension_damping", "tyre_damping"))
+    Fs0, Ft0 = mb * G, (mb + mw) * G
+
+    def tyre(t, y):
+        r, dr, _ = road(start + speed * t)
+        gap = Ft0 / kt + r - y[1]
+        return (max(0.0, kt * gap + ct * (dr * speed - y[3])) if gap > 0 else 0.0), gap
+
+    def rhs(t, y):
+        zb, zw, vb, vw = y
+        Fs = Fs0 + ks * (zw - zb) + cs * (vw - vb)
+        Ft, _ = tyre(t, y)
+        return [vb, vw, (Fs - mb * G) / mb, (Ft - Fs - mw * G) / mw]
+
+    sol = solve_ivp(rhs, (0.0, t_end), [0.0, 0.0, 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-13,
+                    t_eval=t_eval, max_step=2e-4, events=events and [lambda t, y: tyre(t, y)[1]])
+    F = np.array([tyre(t, y)[0] for t, y in zip(sol.t, sol.y.T)])
+    return sol, F
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    d = tmp_path_factory.mktemp("vehicle_fmus")
+    specs = {
+        "qc_bump": dict(type="quarter_car", speed=V, start=0.0, **QC,
+                        irregularity={"type": "cosine_bump", "start": BUMP_START, "length": BUMP_LENGTH,
+                                      "height": BUMP_HEIGHT}),
+        "qc_flat": dict(type="quarter_car", speed=V, start=0.0, **QC),
+        "qc_lift": dict(type="quarter_car", speed=15.0, start=0.0, **dict(QC, tyre_damping=0.0),
+                        irregularity={"type": "cosine_bump", "start": 3.0, "length": 1.0, "height": 0.08}),
+        "half_bump": dict(type="half_car", speed=V, start=0.0, body_mass=1200.0, pitch_inertia=1800.0,
+                          wheelbase=2.6, cg_offset=1.1, wheel_mass=[40.0, 35.0], suspension_stiffness=[2.2e4, 2.0e4],
+                          tyre_stiffness=[2.0e5, 1.9e5], suspension_damping=[1500.0, 1400.0], tyre_damping=0.0,
+                          irregularity={"type": "cosine_bump", "start": BUMP_START, "length": BUMP_LENGTH,
+                                        "height": BUMP_HEIGHT}),
+        "rail_bump": dict(type="rail_car", preset="ice3", speed=40.0, start=0.0,
+                          irregularity={"type": "cosine_bump", "start": 2.0, "length": 2.0, "height": 0.002}),
+    }
+    out = {}
+    for name, table in specs.items():
+        spec = load_vehicle(table)
+        out[name] = (spec, build_vehicle_fmu(spec, d / f"{name}.fmu"))
+    return out
+
+
+def peaks_close(fmu_signal, ref_signal, rel=0.005):
+    for agg in (np.max, np.min):
+        a, b = agg(fmu_signal), agg(ref_signal)
+        scale = np.abs(ref_signal).max()
+        assert abs(a - b) <= rel * max(abs(b), 0.05 * scale), (agg.__name__, a, b)
+
+
+def test_validator_has_no_findings(fmus):
+    for name, (_, path) in fmus.items():
+        assert validate_fmu(str(path)) == [], name
+
+
+def test_model_description_ports(fmus):
+    spec, path = fmus["half_bump"]
+    inst = FmuInstance(path)
+    v = inst.vars
+    for k in (1, 2):
+        for what, unit, caus in (("s", "m", "output"), ("v", "m/s", "output"), ("Fz", "N", "output"),
+                                 ("uz", "m", "input"), ("duz", "m/s", "input"), ("dduz", "m/s2", "input")):
+            var = v[f"contact[{k}].{what}"]
+            assert (var.causality, var.unit) == (caus, unit)
+        assert v[f"contact[{k}].lifted"].type == "Boolean"
+    for p in ("speed", "start", "acceleration", "irregularity.seed"):
+        assert (v[p].causality, v[p].variability) == ("parameter", "fixed")
+    for name in ("body.az", "body.pitch_acc", "wheel[1].az", "suspension[2].F", "contact[2].wheel_load"):
+        assert v[name].causality == "output"
+    inst.free()
+
+
+@pytest.mark.parametrize("h", [1e-3, 5e-3])
+def test_quarter_car_bump_road_profile(fmus, h):
+    _, path = fmus["qc_bump"]
+    out = ["body.z", "wheel[1].z", "contact[1].Fz", "body.az"]
+    res = run_fmu(path, h, T_END, out)
+    sol, F = quarter_car_reference(QC, 0.0, V, bump, T_END, res["time"])
+    peaks_close(res["body.z"], sol.y[0])
+    peaks_close(res["wheel[1].z"], sol.y[1])
+    peaks_close(-res["contact[1].Fz"], F)
+
+
+@pytest.mark.parametrize("h", [1e-3, 5e-3])
+def test_quarter_car_bump_through_elastic_inputs(fmus, h):
+    _, path = fmus["qc_flat"]
+
+    def inputs(t):
+        r, dr, ddr = bump(V * t)
+        return {"contact[1].uz": float(r), "contact[1].duz": float(dr * V), "contact[1].dduz": float(ddr * V * V)}
+
+    res = run_fmu(path, h, T_END, ["body.z", "wheel[1].z", "contact[1].Fz"], inputs=inputs)
+    sol, F = quarter_car_reference(QC, 0.0, V, bump, T_END, res["time"])
+    peaks_close(res["body.z"], sol.y[0])
+    peaks_close(res["wheel[1].z"], sol.y[1])
+    peaks_close(-res["contact[1].Fz"], F)
+
+
+def half_car_reference(t_eval):
+    """Half car by hand: q = [z, theta (nose down +), zf, zr], from static equilibrium."""
+    mb, I, wb, a = 1200.0, 1800.0, 2.6, 1.1
+    b = wb - a
+    mw = np.array([40.0, 35.0])
+    ks, cs, kt = np.array([2.2e4, 2.0e4]), np.array([1500.0, 1400.0]), np.array([2.0e5, 1.9e5])
+    Fs0 = mb * G * np.array([b, a]) / wb
+    Ft0 = Fs0 + mw * G
+    arm = np.array([-a, b])  # body point z = z + arm * theta
+
+    def parts(t, y):
+        z, th, zf, zr, vz, vth, vf, vr = y
+        zw, vw = np.array([zf, zr]), np.array([vf, vr])
+        s = V * t - np.array([0.0, wb])
+        r, dr, _ = bump(s)
+        Fs = Fs0 + ks * (zw - (z + arm * th)) + cs * (vw - (vz + arm * vth))
+        gap = Ft0 / kt + r - zw
+        Ft = np.where(gap > 0, np.maximum(0.0, kt * gap), 0.0)
+        return Fs, Ft
+
+    def rhs(t, y):
+        Fs, Ft = parts(t, y)
+        acc = [(Fs.sum() - mb * G) / mb, (arm * Fs).sum() / I, *((Ft - Fs - mw * G) / mw)]
+        return [*y[4:], *acc]
+
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(8), method="DOP853", rtol=1e-10, atol=1e-13, t_eval=t_eval,
+                    max_step=2e-4)
+    Ft = np.array([parts(t, y)[1] for t, y in zip(sol.t, sol.y.T)])
+    return sol, Ft
+
+
+@pytest.mark.parametrize("h", [1e-3, 5e-3])
+def test_half_car_bump(fmus, h):
+    _, path = fmus["half_bump"]
+    out = ["body.z", "body.pitch", "wheel[1].z", "wheel[2].z", "contact[1].Fz", "contact[2].Fz"]
+    res = run_fmu(path, h, 2.0, out)
+    sol, Ft = half_car_reference(res["time"])
+    for j, name in enumerate(out[:4]):
+        peaks_close(res[name], sol.y[j])
+    peaks_close(-res["contact[1].Fz"], Ft[:, 0])
+    peaks_close(-res["contact[2].Fz"], Ft[:, 1])
+
+
+def rail_reference(t_eval, speed=40.0, bump_args=(2.0, 2.0, 0.002)):
+    """ICE 3 coach (R5 data, planar) by hand with Hertz contact, from static equilibrium."""
+    mc, Ic, mb, Ib, mw = 47800.0, 1957888.0, 3500.0, 3500.0 * 2.5 ** 2 / 12, 1800.0
+    k1, c1, k2, c2 = 2.4e6, 2.0e4, 0.7e6, 4.0e4
+    CH = 2 * (3.86e-8 * 0.46 ** -0.115) ** -1.5
+    l, b = 17.375 / 2, 2.5 / 2
+    F2 = (mc / 2) * G                       # secondary spring static force per bogie
+    F1 = (F2 + mb * G) / 2                  # primary per wheelset
+    F0 = F1 + mw * G                        # wheel-rail
+    d0 = (F0 / CH) ** (2 / 3)
+    offs = np.array([0.0, 2.5, 17.375, 17.375 + 2.5])
+
+    def forces(t, y):
+        q, v = y[:10], y[10:]
+        zc, thc, zb, thb, zw = q[0], q[1], q[[2, 4]], q[[3, 5]], q[6:]
+        vc, vthc, vb, vthb, vw = v[0], v[1], v[[2, 4]], v[[3, 5]], v[6:]
+        top = zc + np.array([-l, l]) * thc
+        vtop = vc + np.array([-l, l]) * vthc
+        S2 = F2 + k2 * (zb - top) + c2 * (vb - vtop)
+        arm = np.array([-b, b, -b, b])
+        bz, bth = np.repeat(zb, 2), np.repeat(thb, 2)
+        bvz, bvth = np.repeat(vb, 2), np.repeat(vthb, 2)
+        S1 = F1 + k1 * (zw - (bz + arm * bth)) + c1 * (vw - (bvz + arm * bvth))
+        r = bump(speed * t - offs, *bump_args)[0]
+        delta = d0 + r - zw
+        FH = CH * np.maximum(delta, 0.0) ** 1.5
+        return S2, S1, FH, arm
+
+    def rhs(t, y):
+        S2, S1, FH, arm = forces(t, y)
+        acc = np.empty(10)
+        acc[0] = (S2.sum() - mc * G) / mc
+        acc[1] = (np.array([-l, l]) * S2).sum() / Ic
+        for j in range(2):
+            s1 = S1[2 * j:2 * j + 2]
+            acc[2 + 2 * j] = (s1.sum() - S2[j] - mb * G) / mb
+            acc[3 + 2 * j] = (arm[2 * j:2 * j + 2] * s1).sum() / Ib
+        acc[6:] = (FH - S1 - mw * G) / mw
+        return np.concatenate([y[10:], acc])
+
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(20), method="DOP853", rtol=1e-10, atol=1e-14,
+                    t_eval=t_eval, max_step=2e-4)
+    FH = np.array([forces(t, y)[2] for t, y in zip(sol.t, sol.y.T)])
+    return sol, FH
+
+
+@pytest.mark.parametrize("h", [1e-3, 5e-3])
+def test_rail_car_hertz_bump(fmus, h):
+    _, path = fmus["rail_bump"]
+    out = ["body.z", "body.pitch", "bogie[1].z", "wheelset[1].z", "wheelset[4].z", "contact[1].Fz", "contact[4].Fz",
+           "body.az"]
+    res = run_fmu(path, h, 1.0, out)
+    sol, FH = rail_reference(res["time"])
+    peaks_close(res["body.z"], sol.y[0])
+    peaks_close(res["body.pitch"], sol.y[1])
+    peaks_close(res["bogie[1].z"], sol.y[2])
+    peaks_close(res["wheelset[1].z"], sol.y[6])
+    peaks_close(res["wheelset[4].z"], sol.y[9])
+    peaks_close(-res["contact[1].Fz"], FH[:, 0])
+    peaks_close(-res["contact[4].Fz"], FH[:, 3])
+
+
+def crossings(t, g):
+    """Linearly interpolated zero crossings of samples g(t)."""
+    idx = np.nonzero(np.sign(g[:-1]) != np.sign(g[1:]))[0]
+    return t[idx] - g[idx] * (t[idx + 1] - t[idx]) / (g[idx + 1] - g[idx])
+
+
+def test_lift_off_flight_time(fmus):
+    spec, path = fmus["qc_lift"]
+    p = dict(QC, tyre_damping=0.0)
+    speed, h, t_end = 15.0, 1e-3, 1.0
+    res = run_fmu(path, h, t_end, ["wheel[1].z", "contact[1].Fz", "contact[1].lifted", "contact[1].r"])
+    lifted = res["contact[1].lifted"] > 0.5
+    assert lifted.sum() > 20
+    assert np.all(res["contact[1].Fz"][lifted] == 0.0)
+    assert np.all(res["contact[1].Fz"][~lifted] < 0.0)
+    road = lambda s: bump(s, 3.0, 1.0, 0.08)
+    sol, F = quarter_car_reference(p, 0.0, speed, road, t_end, res["time"], events=True)
+    ev = np.sort(np.concatenate(sol.t_events))
+    assert len(ev) >= 2 and len(ev) % 2 == 0
+    flight_ref = np.sum(ev[1::2] - ev[0::2])
+    gap = (p["body_mass"] + p["wheel_mass"]) * G / p["tyre_stiffness"] + res["contact[1].r"] - res["wheel[1].z"]
+    cr = crossings(res["time"], gap)
+    assert len(cr) == len(ev)
+    flight = np.sum(cr[1::2] - cr[0::2])
+    assert flight == pytest.approx(flight_ref, rel=0.01)
+
+
+def test_state_rollback_is_exact(fmus):
+    _, path = fmus["qc_bump"]
+    inst = FmuInstance(path)
+    f = inst.fmu
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    names = ["body.z", "wheel[1].z", "contact[1].Fz", "contact[1].s"]
+    h = 2e-3
+    for i in range(300):
+        f.doStep(i * h, h)
+    state = f.getFMUstate()
+    blob = f.serializeFMUstate(state)
+    at_save = inst.get(names)
+    first = []
+    for i in range(300, 400):
+        f.doStep(i * h, h)
+        first.append(inst.get(names))
+    f.setFMUstate(state)
+    second = []
+    for i in range(300, 400):
+        f.doStep(i * h, h)
+        second.append(inst.get(names))
+    assert np.array_equal(first, second)
+    f.setFMUstate(f.deSerializeFMUstate(blob))
+    assert np.array_equal(inst.get(names), at_save)
+    f.doStep(300 * h, h)
+    assert np.array_equal(inst.get(names), first[0])
+    f.freeFMUstate(state)
+    inst.free()
+
+
+def test_parameters_speed_start_seed(tmp_path):
+    spec = load_vehicle(dict(type="quarter_car", speed=10.0, **QC,
+                             irregularity={"type": "iso8608", "class": "C", "seed": 4}))
+    path = build_vehicle_fmu(spec, tmp_path)
+    res = run_fmu(path, 1e-3, 0.5, ["contact[1].s", "contact[1].v", "contact[1].r"],
+                  parameters={"speed": 20.0, "start": -3.0, "acceleration": 2.0, "irregularity.seed": 11})
+    t = res["time"]
+    assert res["contact[1].s"] == pytest.approx(-3.0 + 20.0 * t + t * t, abs=1e-12)
+    assert res["contact[1].v"] == pytest.approx(20.0 + 2.0 * t, abs=1e-12)
+    from vehicle_fmu.vehicle_kernels.irregularity import build_profile
+    prof = build_profile(list(spec.irregularity), 11)
+    assert res["contact[1].r"] == pytest.approx(prof.exact(res["contact[1].s"])[0], abs=1e-8)
