@@ -1,0 +1,183 @@
+"""FMUs and reference runs shared by the interoperability tests.
+
+Every FMU here is built from the project's own builders; the reference history of
+each comparison is a plain fmpy loop written here, the same loop every foreign
+importer is asked to reproduce:
+
+    for n in 0 .. N-1:  set inputs at t_n;  read outputs;  doStep(t_n, h)
+    then once more at t_N: set inputs, read outputs.
+
+so row n of a history holds the outputs at t_n = n h with the inputs of t_n.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sysconfig
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Dict, Mapping, Sequence
+
+import numpy as np
+import scipy.io
+import scipy.sparse as sp
+
+from bridge_fmu.build import build_bridge_fmu, fe_model
+from bridge_fmu.spec import BridgeSpec, parse_bridge
+from orchestrator.errors import ProblemCollector
+from vehicle_fmu.build import build_vehicle_fmu
+from vehicle_fmu.spec import load_vehicle
+
+# The R2 beam of ../shared/REFERENCES.md: L = 25 m, E I = 3.5e10 * 1.3901 N m^2, mu = 18358 kg/m.
+SPAN = 25.0
+EI = 3.5e10 * 1.3901
+MU = 18358.0
+STATIC_MIDSPAN_PER_N = SPAN**3 / (48 * EI)     # m/N, midspan deflection of a simply supported beam
+
+
+def beam_table(**overrides) -> dict:
+    """A ``[bridge]`` table of the R2 beam with a midspan monitor, with overrides (None deletes)."""
+    table = {"type": "beam", "spans": [SPAN], "EI": EI, "mass_per_length": MU, "elements_per_span": 20,
+             "modes": 10, "monitor": [{"name": "mid", "s": SPAN / 2}]}
+    table.update(overrides)
+    return {k: v for k, v in table.items() if v is not None}
+
+
+def bridge_spec(table: Mapping, base_dir: Path = Path(".")) -> BridgeSpec:
+    problems = ProblemCollector("interop.toml")
+    spec = parse_bridge(dict(table), problems, "bridge", base_dir)
+    problems.raise_if_any()
+    return spec
+
+
+def write_beam_matrices(folder: Path, n_el: int = 20) -> dict:
+    """Write the R2 beam as FE software exports it (Matrix Market M, K; DOF and node CSVs).
+
+    Returns the ``[bridge]`` table of ``type = "matrices"`` that reads these files.
+    """
+    fe = fe_model(bridge_spec(beam_table(elements_per_span=n_el)))
+    folder.mkdir(parents=True, exist_ok=True)
+    scipy.io.mmwrite(str(folder / "M.mtx"), sp.coo_matrix(fe.M), symmetry="symmetric")
+    scipy.io.mmwrite(str(folder / "K.mtx"), sp.coo_matrix(fe.K), symmetry="symmetric")
+    with open(folder / "dofs.csv", "w", encoding="utf-8") as f:
+        f.write("node,dof\n")
+        for node, name in fe.dof_labels:
+            f.write(f"{node},{'UZ' if name == 'w' else 'RY'}\n")
+    with open(folder / "nodes.csv", "w", encoding="utf-8") as f:
+        f.write("node,x,y,z\n")
+        for i in range(n_el + 1):
+            f.write(f"{i + 1},{SPAN * i / n_el!r},0.0,0.0\n")
+    return {"type": "matrices", "mass_matrix": "M.mtx", "stiffness_matrix": "K.mtx", "dofs": "dofs.csv",
+            "nodes": "nodes.csv", "modes": 6, "path": [{"nodes": list(range(1, n_el + 2))}],
+            "monitor": [{"name": "mid", "s": SPAN / 2}]}
+
+
+#: Bridge FMU configurations of the compliance test: name -> (table overrides, contact paths).
+BRIDGE_CONFIGS: Dict[str, tuple] = {
+    "one_contact": ({}, (1,)),
+    "three_contacts": ({}, (1, 1, 1)),
+    "two_paths": ({"path": [{"offset": 0.7175}, {"offset": -0.7175}],
+                   "monitor": [{"name": "mid_left", "s": SPAN / 2, "path": 1},
+                               {"name": "mid_right", "s": SPAN / 2, "path": 2}]}, (1, 2, 1, 2)),
+    "no_monitor": ({"monitor": None}, (1,)),
+    "static_modes_count": ({"static_modes": 3}, (1, 1)),
+    "static_modes_positions": ({"static_modes": [5.0, 12.5]}, (1,)),
+    "continuous_two_spans": ({"spans": [20.0, 25.0], "EI": [EI, 1.2 * EI], "damping_ratio": 0.02,
+                              "monitor": [{"name": "mid1", "s": 10.0}, {"name": "mid2", "s": 32.5}]}, (1, 1)),
+    "matrices": (None, (1, 1)),      # imported Matrix Market files, see write_beam_matrices
+}
+
+#: Vehicle FMU configurations of the compliance test: name -> [vehicle] table.
+VEHICLE_CONFIGS: Dict[str, dict] = {
+    "moving_force": dict(type="moving_force", speed=25.0, loads=[-1e5, -1e5], offsets=[0.0, 3.0]),
+    "sprung_mass": dict(type="sprung_mass", speed=25.0, start=0.0, mass=5750.0, stiffness=1.595e6),
+    "sprung_mass_damped": dict(type="sprung_mass", speed=25.0, mass=5750.0, stiffness=1.595e6, damping=4e5),
+    "quarter_car": dict(type="quarter_car", speed=10.0, body_mass=400.0, wheel_mass=40.0,
+                        suspension_stiffness=2e4, tyre_stiffness=2e5, suspension_damping=1500.0,
+                        irregularity={"type": "iso8608", "class": "B", "seed": 1}),
+    "half_car": dict(type="half_car", speed=10.0, body_mass=1200.0, pitch_inertia=1800.0, wheelbase=2.6,
+                     cg_offset=1.1, wheel_mass=40.0, suspension_stiffness=2e4, tyre_stiffness=2e5),
+    "rail_car": dict(type="rail_car", preset="ice3", speed=40.0),
+    "hslm": dict(type="hslm", train="A1", speed=60.0),
+}
+
+
+def build_bridge_config(name: str, dest: Path) -> Path:
+    overrides, contact_paths = BRIDGE_CONFIGS[name]
+    dest.mkdir(parents=True, exist_ok=True)
+    if overrides is None:
+        table = write_beam_matrices(dest / "model")
+        spec = bridge_spec(table, dest / "model")
+    else:
+        spec = bridge_spec(beam_table(**overrides))
+    return build_bridge_fmu(spec, dest, contact_paths)
+
+
+def build_vehicle_config(name: str, dest: Path) -> Path:
+    dest.mkdir(parents=True, exist_ok=True)
+    return build_vehicle_fmu(load_vehicle(VEHICLE_CONFIGS[name]), dest / f"{name}.fmu")
+
+
+@dataclass(frozen=True)
+class MovingLoad:
+    """A constant vertical force on contact 1 moving at constant speed, zero-order hold (dFz = 0).
+
+    Attributes: ``s0`` (m) at t = 0, ``speed`` (m/s), ``Fz`` (N, < 0 for weight).
+    """
+
+    s0: float = 0.0
+    speed: float = 25.0
+    Fz: float = -1.0e5
+
+    def inputs(self, t: float) -> Dict[str, float]:
+        return {"contact[1].s": self.s0 + self.speed * t, "contact[1].v": self.speed,
+                "contact[1].Fz": self.Fz, "contact[1].dFz": 0.0}
+
+
+def fmpy_history(fmu: Path, h: float, n_steps: int, inputs: Callable[[float], Mapping[str, float]],
+                 outputs: Sequence[str]) -> np.ndarray:
+    """Drive ``fmu`` with fmpy's low-level API; returns shape (n_steps + 1, 1 + len(outputs)): time, outputs.
+
+    Row n: outputs at t_n = n h after the inputs of t_n were set (see the module docstring).
+    """
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = extract(str(fmu), unzipdir=tempfile.mkdtemp(prefix="interop_fmpy_"))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="reference")
+    out_refs = [vr[n] for n in outputs]
+    rows = np.empty((n_steps + 1, 1 + len(outputs)))
+    try:
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        for n in range(n_steps + 1):
+            t = n * h
+            values = inputs(t)
+            slave.setReal([vr[k] for k in values], list(values.values()))
+            rows[n, 0] = t
+            rows[n, 1:] = slave.getReal(out_refs)
+            if n < n_steps:
+                slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        slave.terminate()
+    finally:
+        slave.freeInstance()
+        shutil.rmtree(unzipped, ignore_errors=True)
+    return rows
+
+
+def libpython_path() -> Path:
+    """The shared libpython of this interpreter (../shared/REFERENCES.md R7)."""
+    return Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("LDLIBRARY")
+
+
+def max_relative_difference(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| / max |b|, column by column (each signal against its own scale)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    scale = np.maximum(np.abs(b).max(axis=0), np.finfo(float).tiny)
+    return float((np.abs(a - b) / scale).max())
