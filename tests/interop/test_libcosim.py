@@ -1,0 +1,104 @@
+"""Tier 3: the bridge FMU in importers we did not write, in-process: libcosim and ecos.
+
+Both load the FMU through their own FMI layer (libcosim: FMI Library; ecos: its own
+fmi4c-based loader) in this Python process. The load case is a constant force moving
+over the R2 beam at constant speed, inputs set before every step exactly as the
+fmpy reference loop sets them (:func:`fmpy_history`); the midspan monitor does not
+depend on the inputs after a step, so the histories must agree to round-off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from .interop_fmus import STATIC_MIDSPAN_PER_N, SPAN, MovingLoad, fmpy_history, max_relative_difference
+
+pytestmark = pytest.mark.integration
+
+H = 1e-3
+LOAD = MovingLoad(s0=0.0, speed=25.0, Fz=-1.0e5)
+N_STEPS = int(round(SPAN / LOAD.speed / H)) + 200     # over the beam and 0.2 s of free vibration
+TOLERANCE = 1e-9
+
+
+@pytest.fixture(scope="module")
+def reference(bridge_fmu):
+    return fmpy_history(bridge_fmu, H, N_STEPS, LOAD.inputs, ["monitor.mid.uz"])[:, 1]
+
+
+def libcosim_history(fmu, h, n_steps, load):
+    """Midspan deflection at t_0 .. t_N, with the inputs of t_n overridden before step n."""
+    from libcosimpy.CosimEnums import CosimExecutionState
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_step_size(step_size=int(round(h * 1e9)))    # libcosim time: ns
+    bridge = execution.add_local_slave(local_slave=CosimLocalSlave(fmu_path=str(fmu), instance_name="bridge"))
+    vr = {v.name.decode(): v.reference for v in execution.slave_variables(bridge)}
+    override = CosimManipulator.create_override()
+    execution.add_manipulator(manipulator=override)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer=observer)
+    names = list(load.inputs(0.0))
+    refs = [vr[n] for n in names]
+    mid = vr["monitor.mid.uz"]
+    history = np.zeros(n_steps + 1)     # q = 0 at t_0
+    for n in range(n_steps):
+        values = load.inputs(n * h)
+        assert override.slave_real_values(bridge, refs, [values[k] for k in names])
+        assert execution.step()
+        history[n + 1] = observer.last_real_values(bridge, [mid])[0]
+    status = execution.status()
+    assert status.current_time == n_steps * int(round(h * 1e9))
+    assert status.state != CosimExecutionState.ERROR.value
+    return history
+
+
+def ecos_history(fmu, h, n_steps, load):
+    from ecospy import EcosLib, EcosSimulation, EcosSimulationStructure
+
+    EcosLib.set_log_level("warn")
+    structure = EcosSimulationStructure()
+    structure.add_model("bridge", str(fmu))
+    sim = EcosSimulation(structure=structure, step_size=h)
+    history = np.zeros(n_steps + 1)
+    try:
+        sim.init()
+        for n in range(n_steps):
+            for name, value in load.inputs(n * h).items():
+                sim.set_real(f"bridge::{name}", value)
+            sim.step()
+            history[n + 1] = sim.get_real("bridge::monitor.mid.uz")
+        assert sim.get_time() == pytest.approx(n_steps * h, abs=1e-9)
+        sim.terminate()
+    finally:
+        sim.free()
+    return history
+
+
+def check_against_reference(history, reference):
+    assert history.shape == reference.shape
+    # the load case is what we think it is: 100 kN at alpha = v / (2 f1 L) = 0.12, DAF about 1.1 (R1)
+    assert 1.05 < reference.min() / (LOAD.Fz * STATIC_MIDSPAN_PER_N) < 1.15
+    rel = max_relative_difference(history, reference)
+    print(f"max relative difference to fmpy over {reference.size} samples: {rel:.3g}")
+    assert rel <= TOLERANCE
+
+
+def test_libcosim_runs_the_bridge_fmu_like_fmpy(bridge_fmu, reference):
+    pytest.importorskip("libcosimpy", reason="libcosimpy (PyPI) is not installed: pip install libcosimpy")
+    check_against_reference(libcosim_history(bridge_fmu, H, N_STEPS, LOAD), reference)
+
+
+def test_ecos_runs_the_bridge_fmu_like_fmpy(bridge_fmu, reference):
+    pytest.importorskip("ecospy", reason="ecospy (PyPI) is not installed: pip install ecospy")
+    try:
+        from ecospy import EcosLib  # loads libecosc.so, which needs libtbb.so.12
+    except OSError as exc:
+        pytest.skip(f"ecospy cannot load its native library ({exc}); install the Debian package libtbb12")
+    check_against_reference(ecos_history(bridge_fmu, H, N_STEPS, LOAD), reference)
