@@ -10,10 +10,12 @@ Beam sign convention: x along the deck from the entry, deflection w positive up
 (z), rotation theta = dw/dx. The bending moment reported by monitors is
 ``My = EI d2w/dx2``: positive when sagging.
 
-Conditioning: the stiffness of a Hermite element grows as EI / l^3, so elements much
-shorter than about 1/1000 of a span (thousands of elements per span) lose digits in
-double precision; the lowest frequencies of such a mesh are then off by 1e-4 or
-more. Long viaducts with many spans and ordinary element lengths are fine.
+Conditioning: the stiffness of a Hermite element grows as EI / l^3, so very short
+elements lose digits in double precision: with the diagonal scaling of the sparse
+solver, 5000 elements per span still give the first frequency to 2e-5, 50 000 give
+nonsense. Scenario files are limited to 2000 elements per span
+(``bridge_fmu.spec.MAX_ELEMENTS_PER_SPAN``); long viaducts with many spans and
+ordinary element lengths are fine.
 """
 
 from __future__ import annotations

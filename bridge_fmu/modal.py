@@ -185,15 +185,23 @@ def solve_eigenmodes(K: sp.spmatrix, M: sp.spmatrix, modes: int | None, max_freq
                 w2, V = w2[sel], V[:, sel]
         w2, V = w2[:want], V[:, :want]
     else:
-        Kc = sp.csc_matrix(K)
+        # Symmetric diagonal scaling D K D puts translations and rotations on one footing;
+        # without it the factorisation of a fine beam mesh loses several digits.
+        dk = K.diagonal()
+        if np.any(dk <= 0):
+            raise ModelError("K has a zero or negative diagonal entry: K is not positive definite")
+        D = sp.diags(1.0 / np.sqrt(dk))
+        Ks = sp.csc_matrix(D @ K @ D)
+        Ms = sp.csr_matrix(D @ M @ D)
         try:
-            lu = spla.splu(Kc)
+            lu = spla.splu(Ks)
         except RuntimeError as exc:
             raise ModelError(f"K is singular ({exc}): the model has unsupported rigid-body motion") from None
         op = spla.LinearOperator(K.shape, matvec=lu.solve, dtype=float)
         k = min(want, n - 1) if limit is None else min(max(want if modes else 20, 20), n - 1)
         while True:
-            w2, V = spla.eigsh(sp.csr_matrix(K), k=k, M=sp.csr_matrix(M), sigma=0.0, OPinv=op, which="LM")
+            w2, V = spla.eigsh(sp.csr_matrix(Ks), k=k, M=Ms, sigma=0.0, OPinv=op, which="LM")
+            V = D @ V
             order = np.argsort(w2)
             w2, V = w2[order], V[:, order]
             if limit is None or w2[-1] > limit or k >= n - 1 or (modes is not None and k >= want):

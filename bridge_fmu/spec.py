@@ -18,6 +18,8 @@ from bridge_fmu.modal import Damping
 from orchestrator.errors import ProblemCollector, ScenarioError
 
 BRIDGE_TYPES = ("beam", "matrices")
+#: Finer beam meshes lose the lowest frequencies to round-off (see bridge_fmu/fe.py).
+MAX_ELEMENTS_PER_SPAN = 2000
 COMMON_KEYS = {"type", "modes", "max_frequency", "damping_ratio", "rayleigh", "static_modes", "solver",
                "monitor", "path", "contact_paths"}
 BEAM_KEYS = COMMON_KEYS | {"spans", "EI", "mass_per_length", "elements_per_span", "supports", "mass_model",
@@ -254,6 +256,9 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
         eps = table.get("elements_per_span", 20)
         if not isinstance(eps, int) or isinstance(eps, bool) or eps < 1:
             problems.add(f"{key}.elements_per_span", f"expected a whole number >= 1, got {eps!r}")
+        elif eps > MAX_ELEMENTS_PER_SPAN:
+            problems.add(f"{key}.elements_per_span", f"{eps} is more than {MAX_ELEMENTS_PER_SPAN}: the stiffness of "
+                         f"such short Hermite elements is too ill-conditioned for double precision")
         else:
             kw["elements_per_span"] = eps
         sups = table.get("supports", ["pinned"] + ["roller"] * n_spans)

@@ -175,3 +175,8 @@ def test_missing_dof_column(tmp_path):
 def test_monitor_off_the_bridge():
     with pytest.raises(ScenarioError, match=r"bridge.monitor\[1\].s"):
         make_spec(monitor=[{"name": "mid", "s": 30.0}])
+
+
+def test_too_fine_a_mesh_is_refused():
+    with pytest.raises(ScenarioError, match=r"bridge.elements_per_span: 50000 is more than 2000"):
+        make_spec(elements_per_span=50000)
