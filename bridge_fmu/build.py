@@ -83,16 +83,20 @@ def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_mome
             Port(f"contact[{k}].Fz", "input", "N", f"vertical force of contact {k} on the bridge (weight: < 0)", start=0.0),
             Port(f"contact[{k}].dFz", "input", "N/s", f"slope of contact[{k}].Fz over the coming interval (0: hold)", start=0.0),
         ]
+    # Before the first step the modal accelerations follow the loads: p(s, Fz) of every contact.
+    loads = tuple(f"contact[{k}].{q}" for k in range(1, n + 1) for q in ("s", "Fz"))
     for k in range(1, n + 1):
         s, v = f"contact[{k}].s", f"contact[{k}].v"
         ports += [
             Port(f"contact[{k}].uz", "output", "m", f"bridge deflection under contact {k} (sagging < 0)", depends_on=(s,)),
             Port(f"contact[{k}].duz", "output", "m/s", f"total time derivative of contact[{k}].uz", depends_on=(s, v)),
-            Port(f"contact[{k}].dduz", "output", "m/s2", f"total second time derivative of contact[{k}].uz", depends_on=(s, v)),
+            Port(f"contact[{k}].dduz", "output", "m/s2", f"total second time derivative of contact[{k}].uz",
+                 depends_on=(s, v), initial_depends_on=tuple(dict.fromkeys(loads + (s, v)))),
         ]
     for name in monitors:
         ports += [Port(f"monitor.{name}.uz", "output", "m", f"deflection at monitor {name}"),
-                  Port(f"monitor.{name}.az", "output", "m/s2", f"vertical acceleration at monitor {name}")]
+                  Port(f"monitor.{name}.az", "output", "m/s2", f"vertical acceleration at monitor {name}",
+                       initial_depends_on=loads)]
         if has_moment:
             ports.append(Port(f"monitor.{name}.My", "output", "N.m", f"bending moment at monitor {name} (sagging > 0)"))
     return ports

@@ -43,6 +43,9 @@ class Port:
         Start value (required for inputs and parameters).
     depends_on : tuple of str
         For outputs: the inputs they depend on directly (direct feedthrough).
+    initial_depends_on : tuple of str, optional
+        For outputs: what they depend on before the first step (``InitialUnknowns``),
+        when that differs from ``depends_on``.
     """
 
     name: str
@@ -53,16 +56,21 @@ class Port:
     variability: str = "continuous"
     start: Optional[float] = None
     depends_on: tuple = field(default_factory=tuple)
+    initial_depends_on: Optional[tuple] = None
 
     def to_dict(self) -> Dict[str, Any]:
         d = asdict(self)
         d["depends_on"] = list(self.depends_on)
+        if self.initial_depends_on is not None:
+            d["initial_depends_on"] = list(self.initial_depends_on)
         return d
 
     @staticmethod
     def from_dict(d: Dict[str, Any]) -> "Port":
         d = dict(d)
         d["depends_on"] = tuple(d.get("depends_on", ()))
+        if d.get("initial_depends_on") is not None:
+            d["initial_depends_on"] = tuple(d["initial_depends_on"])
         return Port(**d)
 
 

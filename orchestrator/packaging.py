@@ -214,7 +214,10 @@ def _complete_model_description(root: ET.Element, ports: Sequence[Port], descrip
             node = ET.SubElement(structure, element)
             for p in outputs:
                 deps = []
-                for d in p.depends_on:
+                wanted = p.depends_on
+                if element == "InitialUnknowns" and p.initial_depends_on is not None:
+                    wanted = p.initial_depends_on
+                for d in wanted:
                     if d not in index:
                         raise RuntimeError(f"output {p.name} depends on unknown variable {d}")
                     deps.append(str(index[d]))

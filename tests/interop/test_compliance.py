@@ -186,13 +186,7 @@ def test_declared_feedthrough_covers_observed_in_step_mode(fmu_path):
     assert undeclared(observed, declared_dependencies(model_description(fmu_path), "Outputs")) == {}
 
 
-BEFORE_FIRST_STEP_DEFECT = pytest.mark.xfail(
-    strict=True,
-    reason="bridge FMU defect (reported, issue 8): before the first doStep, contact[k].dduz and "
-           "monitor.NAME.az come from qdd = p(s, Fz) - K q and so depend on every contact's s and Fz, "
-           "but ModelStructure/InitialUnknowns declares them like Outputs (dduz: s_k, v_k; az: none)")
-BEFORE_FIRST_STEP = [pytest.param(p, marks=BEFORE_FIRST_STEP_DEFECT) if p[0] == "bridge"
-                     else p for p in ALL_FMUS]
+BEFORE_FIRST_STEP = ALL_FMUS   # the bridge declares its load dependencies before the first step
 
 
 @pytest.mark.parametrize("fmu_path", BEFORE_FIRST_STEP, ids=ids(ALL_FMUS), indirect=True)
