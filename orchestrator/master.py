@@ -95,6 +95,7 @@ class Master:
         self.residuals: list[float] = []
         self.orders = np.array([c.order for c in conns], dtype=int)
         self.slope_mask = np.array([c.carries_slope for c in conns], dtype=bool)
+        self.start_mask = np.array([c.sample == "start" for c in conns], dtype=bool)
 
         src = lambda j: conns[j].source.instance  # noqa: E731
         dst = lambda j: conns[j].target.instance  # noqa: E731
@@ -211,6 +212,10 @@ class Master:
         wv = np.zeros((HISTORY, nc))
         ws = np.zeros((HISTORY, nc))
         for j in range(nc):
+            if self.start_mask[j]:
+                # the value at t_n: row 0 of the history, row 1 when row 0 holds y_{n+1}
+                wv[1 if interpolate[j] else 0, j] = 1.0
+                continue
             interp = bool(interpolate[j])
             avail = min(self.available + (1 if interp else 0), HISTORY)
             table = INTERPOLATION if interp else EXTRAPOLATION

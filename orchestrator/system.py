@@ -26,6 +26,9 @@ from orchestrator.fmi import FmuInfo, VariableInfo, read_fmu_info
 #: over the coming interval from the master (INTERFACE.md: ``contact[k].dFz``).
 GRADIENT_PARTNERS: Mapping[str, str] = MappingProxyType({"Fx": "dFx", "Fy": "dFy", "Fz": "dFz"})
 
+#: How a connection's input follows its source over an interval (see Connection).
+SAMPLES = ("interval", "start")
+
 
 def _frozen_map(m: Mapping[str, Any] | None) -> Mapping[str, Any]:
     return MappingProxyType(dict(m or {}))
@@ -67,11 +70,17 @@ class Connection:
         ``instance.variable``.
     extrapolation : int, optional
         Order 0, 1 or 2 for this connection; ``None`` takes the run's default.
+    sample : str
+        ``interval`` (default): the input follows the extrapolated (or, in a
+        Gauss-Seidel sweep, interpolated) source over the interval. ``start``: the
+        input is the source's value at ``t_n``, for FMUs that extrapolate that input
+        themselves (a bridge predicts ``s + v h``; a vehicle ``uz + duz tau``).
     """
 
     source: str
     target: str
     extrapolation: int | None = None
+    sample: str = "interval"
     key: str = field(default="", compare=False)
 
 
@@ -131,6 +140,7 @@ class ResolvedConnection:
     gradient: Endpoint | None  # the slope input set by the master, if any
     derivative: bool  # slope through fmi2SetRealInputDerivatives
     name: str  # "a.y -> b.u"
+    sample: str = "interval"
 
     @property
     def carries_slope(self) -> bool:
@@ -207,6 +217,8 @@ def assemble(system: System, default_order: int = 0, source: str | Path | None =
         order = default_order if c.extrapolation is None else c.extrapolation
         if not (isinstance(order, int) and 0 <= order <= MAX_ORDER):
             problems.add(f"{key}.extrapolation", f"extrapolation order must be 0, 1 or 2, got {order!r}")
+        if c.sample not in SAMPLES:
+            problems.add(f"{key}.sample", f"expected one of {list(SAMPLES)}, got {c.sample!r}")
         if dst is not None:
             if c.target in writers:
                 problems.add(f"{key}.to", f"input {c.target!r} has two writers: {writers[c.target]!r} and {c.source!r}")
@@ -227,10 +239,10 @@ def assemble(system: System, default_order: int = 0, source: str | Path | None =
     resolved = []
     for c, src, dst, order in pending:
         grad = gradients.get(c.target)
-        deriv = (grad is None and dst.variable.type == "Real"
+        deriv = (grad is None and c.sample == "interval" and dst.variable.type == "Real"
                  and infos[system.instances[dst.instance].name].can_interpolate_inputs)
         resolved.append(ResolvedConnection(src, dst, order if isinstance(order, int) else 0,
-                                           grad, deriv, f"{c.source} -> {c.target}"))
+                                           grad, deriv, f"{c.source} -> {c.target}", c.sample))
 
     record = []
     if system.record:

@@ -15,3 +15,25 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+# pythonfmu 0.7.0 FMUs run inside this interpreter; every loaded copy of its wrapper
+# library tears down static state after Python has finalised, which intermittently
+# aborts the process at exit ("corrupted double-linked list") after every test passed.
+# Leave without finalisation, keeping pytest's exit status. VBI_PYTEST_HARD_EXIT=0 turns it off.
+_exit_status: dict[str, int] = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _exit_status["code"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    import os
+    import sys
+
+    if os.environ.get("VBI_PYTEST_HARD_EXIT", "1") != "0" and "code" in _exit_status:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_exit_status["code"])
