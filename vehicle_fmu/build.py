@@ -93,6 +93,15 @@ def vehicle_parameters(spec: VehicleSpec) -> Dict[str, float]:
             "irregularity.seed": spec.seed}
 
 
+def vehicle_data(spec: VehicleSpec) -> bytes:
+    """The FMU's ``resources/vehicle.json``: assembled model, profile recipe, integrator limits."""
+    data = {"model": json.loads(spec.model.to_json()), "irregularity": list(spec.irregularity),
+            "patch_length": spec.patch_length, "max_substep": spec.max_substep,
+            "profile_frequency": profile_max_frequency(spec.irregularity),
+            "contact_paths": list(spec.contact_paths)}
+    return json.dumps(data).encode()
+
+
 def build_vehicle_fmu(spec: VehicleSpec, dest: Path) -> Path:
     """Build the self-contained vehicle FMU.
 
@@ -107,12 +116,8 @@ def build_vehicle_fmu(spec: VehicleSpec, dest: Path) -> Path:
     Path
         The FMU file.
     """
-    data = {"model": json.loads(spec.model.to_json()), "irregularity": list(spec.irregularity),
-            "patch_length": spec.patch_length, "max_substep": spec.max_substep,
-            "profile_frequency": profile_max_frequency(spec.irregularity),
-            "contact_paths": list(spec.contact_paths)}
     return build_fmu(
         SLAVE, Path(dest), vehicle_ports(spec), runtime=[KERNELS],
-        data_files={DATA_FILE: json.dumps(data).encode()},
+        data_files={DATA_FILE: vehicle_data(spec)},
         description=f"vbi-cosim vehicle: {spec.type}, {spec.n_contacts} contact(s)",
         default_experiment=DefaultExperiment(0.0, 1.0, 1e-3))

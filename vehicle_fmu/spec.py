@@ -74,7 +74,7 @@ class _Table:
             if default is _MISSING:
                 self.problems.add(self._k(name), f"required key is missing (a list of numbers in {unit})")
                 return None
-            return None if default is None else tuple(default for _ in range(length or 1)) if not isinstance(default, tuple) else default
+            return tuple(float(default) for _ in range(length or 1))
         v = self.table[name]
         if not isinstance(v, (list, tuple)):
             if not scalar_ok:
@@ -271,7 +271,8 @@ def profile_max_frequency(components: Sequence[Mapping]) -> float:
 
 
 # --- vehicle types ------------------------------------------------------------------------
-def _axle_keys(t: _Table, n: int) -> Dict[str, Any]:
+def _axle_keys(t: _Table, n: int | None) -> Dict[str, Any]:
+    """Per-axle keys: a number for every axle or a list of ``n`` numbers (n None: unknown)."""
     return dict(
         wheel_mass=t.numbers("wheel_mass", "kg", n, positive=True),
         suspension_stiffness=t.numbers("suspension_stiffness", "N/m", n, positive=True),
@@ -344,7 +345,7 @@ def _half_car(t, base_dir, g):
 
 def _truck(t, base_dir, g):
     off = t.numbers("axle_offsets", "m", scalar_ok=False, nonnegative=True, increasing=True)
-    n = len(off) if off else 1
+    n = len(off) if off else None
     if off is not None and (off[0] != 0.0 or len(off) < 2):
         t.problems.add(t._k("axle_offsets"), f"expected at least 2 offsets starting at 0 (the front axle), got {list(off)!r}")
     p = dict(body_mass=t.number("body_mass", "kg", positive=True),
@@ -359,7 +360,7 @@ def _tractor_semitrailer(t, base_dir, g):
     s_off = t.numbers("trailer_axle_offsets", "m", scalar_ok=False, positive=True, increasing=True)
     if t_off is not None and t_off[0] != 0.0:
         t.problems.add(t._k("tractor_axle_offsets"), f"must start at 0 (the front axle), got {list(t_off)!r}")
-    n = (len(t_off) if t_off else 1) + (len(s_off) if s_off else 1)
+    n = len(t_off) + len(s_off) if t_off and s_off else None
     p = dict(tractor_mass=t.number("tractor_mass", "kg", positive=True),
              tractor_pitch_inertia=t.number("tractor_pitch_inertia", "kg m^2", positive=True),
              tractor_axle_offsets=t_off, tractor_cg_offset=t.number("tractor_cg_offset", "m", nonnegative=True),

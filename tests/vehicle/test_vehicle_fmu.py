@@ -307,3 +307,35 @@ def test_parameters_speed_start_seed(tmp_path):
     from vehicle_fmu.vehicle_kernels.irregularity import build_profile
     prof = build_profile(list(spec.irregularity), 11)
     assert res["contact[1].r"] == pytest.approx(prof.exact(res["contact[1].s"])[0], abs=1e-8)
+
+
+def test_hslm_fmu_moving_forces(tmp_path):
+    spec = load_vehicle(dict(type="hslm", train="A1", speed=83.0, start=10.0))
+    path = build_vehicle_fmu(spec, tmp_path)
+    assert validate_fmu(str(path)) == []
+    names = [f"contact[{k}].{w}" for k in (1, 5, 50) for w in ("s", "Fz")]
+    res = run_fmu(path, 5e-3, 0.1, names)
+    t = res["time"]
+    assert res["contact[50].s"] == pytest.approx(10.0 - 397.525 + 83.0 * t, abs=1e-9)
+    assert res["contact[5].s"] == pytest.approx(10.0 - 20.525 + 83.0 * t, abs=1e-9)
+    assert np.all(res["contact[1].Fz"] == -170e3)
+
+
+@pytest.mark.parametrize("table", [
+    dict(type="tractor_semitrailer", tractor_mass=7000.0, tractor_pitch_inertia=2.0e4,
+         tractor_axle_offsets=[0.0, 3.6], tractor_cg_offset=1.5, kingpin_offset=3.3, trailer_mass=28000.0,
+         trailer_pitch_inertia=3.5e5, trailer_cg_offset=6.0, trailer_axle_offsets=[6.5, 7.8, 9.1],
+         wheel_mass=800.0, suspension_stiffness=8e5, tyre_stiffness=3e6, suspension_damping=1e4),
+    dict(type="train", preset="ice3", cars=2, car_spacing=25.675),
+], ids=["tractor_semitrailer", "train"])
+def test_fmu_rests_on_smooth_rigid_road(tmp_path, table):
+    spec = load_vehicle(dict(table, speed=30.0, start=0.0))
+    path = build_vehicle_fmu(spec, tmp_path)
+    dofs = [n for n in spec.model.dof_names]
+    res = run_fmu(path, 5e-3, 10.0, dofs + ["contact[1].Fz"])
+    worst = max(np.abs(res[n]).max() for n in dofs)
+    assert worst < 1e-9
+    weight = spec.model.weight
+    loads = run_fmu(path, 5e-3, 0.0, [f"contact[{k}].Fz" for k in range(1, spec.n_contacts + 1)])
+    total = -sum(v[0] for k, v in loads.items() if k != "time")
+    assert abs(total / weight - 1) < 1e-9

@@ -9,7 +9,7 @@ run while the cost per substep stays a handful of small matrix products.
 from __future__ import annotations
 
 import math
-from typing import Callable, Tuple
+from typing import Tuple
 
 import numpy as np
 
@@ -19,17 +19,19 @@ from .model import VehicleModel, accelerations
 #: per-step amplitude error of the fastest mode ~1e-7).
 RK4_SAFETY = 0.15
 
-Surface = Callable[[float], Tuple[np.ndarray, np.ndarray]]
-
-
 def substep_count(h: float, fastest_rate: float, max_substep: float) -> int:
     """Number of equal RK4 substeps for an interval of ``h`` seconds."""
     h_max = max_substep if fastest_rate <= 0 else min(max_substep, RK4_SAFETY / fastest_rate)
     return max(1, int(math.ceil(h / h_max - 1e-9)))
 
 
+def stage_times(h: float, n_sub: int) -> np.ndarray:
+    """Times into the interval at which RK4 samples the surface: every half substep, s."""
+    return np.arange(2 * n_sub + 1) * (h / (2 * n_sub))
+
+
 def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub: int,
-            surface: Surface) -> Tuple[np.ndarray, np.ndarray]:
+            r: np.ndarray, rd: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """State after ``h`` seconds.
 
     Parameters
@@ -40,9 +42,9 @@ def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub:
         Interval, s.
     n_sub : int
         Number of RK4 substeps.
-    surface : callable
-        ``surface(tau) -> (r, rd)``: track height (m) and its rate (m/s) under every
-        contact at ``tau`` seconds into the interval.
+    r, rd : ndarray, shape (2 n_sub + 1, n_contacts)
+        Track height (m) and its rate (m/s) under every contact at
+        :func:`stage_times` (``h / (2 n_sub)`` apart).
 
     Returns
     -------
@@ -51,20 +53,16 @@ def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub:
     if model.n_dofs == 0 or h <= 0.0:
         return x.copy(), xd.copy()
     dt = h / n_sub
-
-    def f(tau, x, xd):
-        r, rd = surface(tau)
-        return accelerations(model, x, xd, r, rd)[0]
-
+    f = lambda j, x, xd: accelerations(model, x, xd, r[j], rd[j])[0]
     for i in range(n_sub):
-        tau = i * dt
-        a1 = f(tau, x, xd)
+        j = 2 * i
+        a1 = f(j, x, xd)
         x2, v2 = x + 0.5 * dt * xd, xd + 0.5 * dt * a1
-        a2 = f(tau + 0.5 * dt, x2, v2)
+        a2 = f(j + 1, x2, v2)
         x3, v3 = x + 0.5 * dt * v2, xd + 0.5 * dt * a2
-        a3 = f(tau + 0.5 * dt, x3, v3)
+        a3 = f(j + 1, x3, v3)
         x4, v4 = x + dt * v3, xd + dt * a3
-        a4 = f(tau + dt, x4, v4)
+        a4 = f(j + 2, x4, v4)
         x = x + dt / 6.0 * (xd + 2 * v2 + 2 * v3 + v4)
         xd = xd + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
     return x, xd

@@ -36,6 +36,14 @@ def travelled(t: float, speed: float, acceleration: float) -> Tuple[float, float
     return speed * t + 0.5 * acceleration * t * t, speed + acceleration * t, acceleration
 
 
+def travelled_many(t: np.ndarray, speed: float, acceleration: float) -> Tuple[np.ndarray, np.ndarray]:
+    """Vectorised :func:`travelled`: distance (m) and speed (m/s) at times t (s)."""
+    t = np.asarray(t, dtype=float)
+    if acceleration < 0.0:
+        t = np.minimum(t, -speed / acceleration)
+    return speed * t + 0.5 * acceleration * t * t, speed + acceleration * t
+
+
 def contact_positions(t: float, start: float, speed: float, acceleration: float,
                       offsets: np.ndarray) -> Tuple[np.ndarray, float, float]:
     """Path coordinate of every contact, m, shape (n_contacts,), and the common v, a.

@@ -122,6 +122,7 @@ class VehicleModel:
                 Minv = np.zeros((0, 0))
             self._cache.update(
                 MinvK=Minv @ self.stiffness, MinvC=Minv @ self.damping,
+                MinvKC=np.hstack([Minv @ self.stiffness, Minv @ self.damping]),
                 MinvG=Minv @ self.gravity_load, MinvWt=Minv @ self.contact_map.T,
                 linear=self.contact_law == CONTACT_LAWS["linear"],
                 hertz=self.contact_law == CONTACT_LAWS["hertz"],
@@ -207,7 +208,7 @@ def accelerations(model: VehicleModel, x: np.ndarray, xd: np.ndarray, r: np.ndar
     ops = model.operators()
     W = model.contact_map
     F = contact_forces(model, r - W @ x, rd - W @ xd)
-    xdd = ops["MinvG"] - ops["MinvK"] @ x - ops["MinvC"] @ xd + ops["MinvWt"] @ F
+    xdd = ops["MinvG"] - ops["MinvKC"] @ np.concatenate([x, xd]) + ops["MinvWt"] @ F
     return xdd, F
 
 

@@ -13,9 +13,9 @@ from typing import Dict, Tuple
 
 import numpy as np
 
-from .integrate import advance, substep_count
+from .integrate import advance, stage_times, substep_count
 from .irregularity import Profile
-from .kinematics import contact_positions
+from .kinematics import contact_positions, travelled_many
 from .model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium
 
 
@@ -94,8 +94,15 @@ class VehicleRuntime:
     def step(self, x, xd, t: float, h: float, uz, duz, dduz) -> Tuple[np.ndarray, np.ndarray]:
         """State at ``t + h`` from the state at ``t`` (s), inputs held as a polynomial."""
         uz, duz, dduz = (np.asarray(a, dtype=float) for a in (uz, duz, dduz))
-        return advance(self.model, x, xd, h, self.substeps(h, t),
-                       lambda tau: self.surface(t + tau, tau, uz, duz, dduz))
+        n_sub = self.substeps(h, t)
+        tau = stage_times(h, n_sub)
+        dist, v = travelled_many(t + tau, self.motion.speed, self.motion.acceleration)
+        s = self.motion.start + dist[:, None] - self.model.contact_offsets[None, :]
+        r_irr, slope = self.profile.evaluate(s)
+        tc = tau[:, None]
+        r = r_irr + uz + duz * tc + 0.5 * dduz * tc * tc
+        rd = slope * v[:, None] + duz + dduz * tc
+        return advance(self.model, x, xd, h, n_sub, r, rd)
 
     def outputs(self, x, xd, t: float, tau: float, uz, duz, dduz) -> Dict[str, np.ndarray]:
         """Every output quantity at time ``t`` with the inputs' surface at ``tau``.
