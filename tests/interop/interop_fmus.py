@@ -181,3 +181,50 @@ def max_relative_difference(a: np.ndarray, b: np.ndarray) -> float:
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     scale = np.maximum(np.abs(b).max(axis=0), np.finfo(float).tiny)
     return float((np.abs(a - b) / scale).max())
+
+
+def fmpy_jacobi_history(bridge: Path, vehicle: Path, h: float, n_steps: int, n_contacts: int = 1) -> np.ndarray:
+    """The coupled vehicle-bridge run of libcosim's fixed-step (Jacobi) algorithm, replayed with fmpy.
+
+    One transfer of outputs to inputs after initialization, then per step: both FMUs
+    step on the inputs they hold, outputs are read right after the step and copied to
+    the connected inputs. Returns ``monitor.mid.uz`` at t_1 .. t_N, shape (n_steps,).
+    """
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    instances = []
+    for path, name in ((bridge, "bridge"), (vehicle, "vehicle")):
+        md = read_model_description(str(path))
+        unzipped = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="interop_jacobi_"))
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        instances.append((slave, {v.name: v.valueReference for v in md.modelVariables}, unzipped))
+    (b, vb, _), (v, vv, _) = instances
+    to_bridge = [f"contact[{k}].{p}" for k in range(1, n_contacts + 1) for p in ("s", "v", "Fz")]
+    to_vehicle = [f"contact[{k}].{p}" for k in range(1, n_contacts + 1) for p in ("uz", "duz", "dduz")]
+
+    def transfer():
+        from_vehicle = v.getReal([vv[n] for n in to_bridge])
+        from_bridge = b.getReal([vb[n] for n in to_vehicle])
+        b.setReal([vb[n] for n in to_bridge], from_vehicle)
+        v.setReal([vv[n] for n in to_vehicle], from_bridge)
+
+    history = np.empty(n_steps)
+    try:
+        transfer()
+        for n in range(n_steps):
+            b.doStep(currentCommunicationPoint=n * h, communicationStepSize=h)
+            v.doStep(currentCommunicationPoint=n * h, communicationStepSize=h)
+            history[n] = b.getReal([vb["monitor.mid.uz"]])[0]
+            transfer()
+    finally:
+        for slave, _, unzipped in instances:
+            slave.terminate()
+            slave.freeInstance()
+            shutil.rmtree(unzipped, ignore_errors=True)
+    return history

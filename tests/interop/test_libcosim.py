@@ -9,10 +9,14 @@ depend on the inputs after a step, so the histories must agree to round-off.
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from .interop_fmus import STATIC_MIDSPAN_PER_N, SPAN, MovingLoad, fmpy_history, max_relative_difference
+from .interop_fmus import (SPAN, STATIC_MIDSPAN_PER_N, MovingLoad, fmpy_history, fmpy_jacobi_history,
+                           max_relative_difference)
 
 pytestmark = pytest.mark.integration
 
@@ -20,6 +24,7 @@ H = 1e-3
 LOAD = MovingLoad(s0=0.0, speed=25.0, Fz=-1.0e5)
 N_STEPS = int(round(SPAN / LOAD.speed / H)) + 200     # over the beam and 0.2 s of free vibration
 TOLERANCE = 1e-9
+SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
 
 
 @pytest.fixture(scope="module")
@@ -102,3 +107,78 @@ def test_ecos_runs_the_bridge_fmu_like_fmpy(bridge_fmu, reference):
     except OSError as exc:
         pytest.skip(f"ecospy cannot load its native library ({exc}); install the Debian package libtbb12")
     check_against_reference(ecos_history(bridge_fmu, H, N_STEPS, LOAD), reference)
+
+
+# -- the worked example of docs/fmu_guide.md: vehicle and bridge coupled in libcosim ----
+
+R2_SCENARIO = """
+name = "R2 smooth: sprung mass on a simply supported beam"
+
+[bridge]
+type = "beam"
+spans = [25.0]
+EI = 4.865350e10
+mass_per_length = 18358.0
+elements_per_span = 40
+modes = 20
+
+[[bridge.monitor]]
+name = "mid"
+s = 12.5
+
+[vehicle]
+type = "sprung_mass"
+speed = 25.0
+start = 0.0
+mass = 5750.0
+stiffness = 1.595e6
+"""
+R2_PEAK, R2_PEAK_TIME = -0.41855e-3, 0.436      # m, s (../shared/REFERENCES.md R2, smooth road)
+
+
+def load_script(name):
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def r2_fmus(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("r2")
+    (folder / "r2.toml").write_text(R2_SCENARIO)
+    build = load_script("build_fmus")
+    assert build.main([str(folder / "r2.toml"), "-o", str(folder / "fmus")]) == 0
+    return folder / "fmus" / "VbiBridge.fmu", folder / "fmus" / "VbiVehicle.fmu"
+
+
+def test_worked_example_r2_in_libcosim(r2_fmus, tmp_path, capsys):
+    pytest.importorskip("libcosimpy", reason="libcosimpy (PyPI) is not installed: pip install libcosimpy")
+    example = load_script("libcosim_example")
+    bridge, vehicle = r2_fmus
+    csv = tmp_path / "r2.csv"
+    assert example.main([str(bridge), str(vehicle), "--step", "1e-3", "--stop", "1.0", "--csv", str(csv)]) == 0
+    assert "bridge.monitor.mid.uz: min -0.00041" in capsys.readouterr().out
+    data = np.genfromtxt(csv, delimiter=",", names=True, deletechars="")
+    assert data.dtype.names[0] == "time" and data["time"][-1] == pytest.approx(1.0)
+    mid = data["bridge.monitor.mid.uz"]
+
+    peak, t_peak = mid.min(), data["time"][mid.argmin()]
+    print(f"libcosim R2: peak {peak * 1e3:.5f} mm at {t_peak:.3f} s (R2 -0.41855 mm at 0.436 s)")
+    assert peak == pytest.approx(R2_PEAK, rel=5e-3)
+    assert t_peak == pytest.approx(R2_PEAK_TIME, abs=3e-3)
+    assert np.allclose(data["vehicle.contact[1].Fz"][:5], -5750.0 * 9.81, rtol=1e-3)    # starts in equilibrium
+
+    replay = fmpy_jacobi_history(bridge, vehicle, 1e-3, 1000)
+    rel = max_relative_difference(mid, replay)
+    print(f"libcosim vs the same Jacobi scheme under fmpy: max relative difference {rel:.3g}")
+    assert rel <= TOLERANCE
+
+
+def test_build_fmus_reports_every_problem(tmp_path, capsys):
+    bad = R2_SCENARIO.replace("mass = 5750.0", "mass = -5750.0").replace("modes = 20", "modes = 0")
+    (tmp_path / "bad.toml").write_text(bad)
+    assert load_script("build_fmus").main([str(tmp_path / "bad.toml"), "-o", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "bridge.modes" in err and "vehicle.mass" in err
+    assert not list(tmp_path.glob("*.fmu"))
