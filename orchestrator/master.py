@@ -186,10 +186,12 @@ class Master:
         """Advance every FMU by one exchange interval; return the new time in s."""
         n = self.n
         t = self.t0 + n * self.h
+        t_next = self.t0 + (n + 1) * self.h
         for a in self.adapters:
             a.time = t
-        self._advance(t, self.h)
-        t_next = self.t0 + (n + 1) * self.h
+        # The FMUs step by the difference of the two communication points, which is
+        # exact in floating point, so their own clocks land on t0 + (n + 1) h.
+        self._advance(t, t_next - t)
         for a in self.adapters:
             a.time = t_next
         self.settle()

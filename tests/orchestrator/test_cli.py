@@ -1,0 +1,170 @@
+"""The vbi CLI: exit codes and messages for good and bad input (issue 4's bad-input list)."""
+
+import csv
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from orchestrator.cli import main
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def system_file(tmp_path, body, name="system.toml"):
+    path = tmp_path / name
+    path.write_text(body)
+    return path
+
+
+GAIN_SYSTEM = """
+name = "two gains"
+[[fmu]]
+name = "a"
+path = "{a}"
+parameters = {{ k = 2.0 }}
+[[fmu]]
+name = "b"
+path = "{b}"
+[[connection]]
+from = "a.y"
+to = "b.u"
+{extra}
+[coupling]
+step = {step}
+scheme = "jacobi"
+[run]
+stop_time = 0.1
+"""
+
+
+def gains(tmp_path, gain_fmu, extra="", step="1e-3", a=None, b=None):
+    return system_file(tmp_path, GAIN_SYSTEM.format(a=a or gain_fmu, b=b or gain_fmu, extra=extra, step=step))
+
+
+def test_help_everywhere(capsys):
+    for argv in ([], ["run"], ["build"], ["validate"], ["inspect"], ["modes"]):
+        code, out, _ = run(capsys, *argv, "--help")
+        assert code == 0 and "usage: vbi" in out
+
+
+def test_no_command_and_bad_arguments_exit_2(capsys):
+    assert run(capsys)[0] == 2
+    code, _, err = run(capsys, "run", "--nonsense")
+    assert code == 2 and "unrecognized arguments: --nonsense" in err
+    code, _, err = run(capsys, "run")
+    assert code == 2 and "no scenario file given" in err
+
+
+def test_run_system_file_writes_results(capsys, tmp_path, gain_fmu):
+    path = gains(tmp_path, gain_fmu)
+    code, out, err = run(capsys, "run", path, "--out", tmp_path / "out", "--quiet")
+    assert code == 0, err
+    with open(tmp_path / "out" / "results.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0][:3] == ["time", "a.y", "a.t"]
+    assert len(rows) == 1 + 101
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["steps"] == 100 and summary["completed"] is True
+    assert (tmp_path / "out" / "plot.png").stat().st_size > 1000
+
+
+def test_validate_and_inspect(capsys, tmp_path, gain_fmu):
+    code, out, _ = run(capsys, "validate", gains(tmp_path, gain_fmu))
+    assert code == 0 and "OK - two gains: 2 FMU(s), 1 connection(s), jacobi, h = 0.001 s, 100 steps" in out
+    code, out, _ = run(capsys, "inspect", gain_fmu)
+    assert code == 0
+    assert "canGetAndSetFMUstate=True" in out
+    lines = [line.split() for line in out.splitlines()]
+    assert ["y", "output", "continuous", "Real", "1", "u"] in lines
+    assert ["t", "output", "continuous", "Real", "s", "none"] in lines
+    assert ["k", "parameter", "fixed", "Real", "1", "1", "-"] in lines
+
+
+def test_unknown_key(capsys, tmp_path, gain_fmu):
+    code, _, err = run(capsys, "run", gains(tmp_path, gain_fmu, extra="delay = 2"))
+    assert code == 2
+    assert "connection[1].delay: unknown key; allowed here: ['extrapolation', 'from', 'sample', 'to']" in err
+
+
+def test_missing_fmu_file(capsys, tmp_path, gain_fmu):
+    code, _, err = run(capsys, "run", gains(tmp_path, gain_fmu, a=tmp_path / "nowhere.fmu"))
+    assert code == 2 and f"fmu[1].path: FMU file not found: {tmp_path / 'nowhere.fmu'}" in err
+
+
+def test_corrupt_fmu_zip(capsys, tmp_path, gain_fmu):
+    broken = tmp_path / "broken.fmu"
+    broken.write_bytes(gain_fmu.read_bytes()[:2000])  # truncated archive
+    code, _, err = run(capsys, "run", gains(tmp_path, gain_fmu, b=broken))
+    assert code == 2 and "fmu[2].path: not an FMU (not a zip archive)" in err
+    empty = tmp_path / "empty.fmu"
+    with zipfile.ZipFile(empty, "w") as z:
+        z.writestr("readme.txt", "no model description")
+    code, _, err = run(capsys, "run", gains(tmp_path, gain_fmu, b=empty))
+    assert code == 2 and "fmu[2].path: cannot read the model description" in err
+
+
+def test_connection_to_missing_or_non_input_variable(capsys, tmp_path, gain_fmu):
+    extra = '[[connection]]\nfrom = "a.t"\nto = "b.nothing"\n[[connection]]\nfrom = "b.y"\nto = "a.t"'
+    code, _, err = run(capsys, "run", gains(tmp_path, gain_fmu, extra=extra))
+    assert code == 2
+    assert "connection[2].to: FMU instance 'b' has no variable 'nothing'" in err
+    assert "connection[3].to: 'a.t' is not an input (its causality is 'output')" in err
+
+
+def test_unit_mismatch(capsys, tmp_path, gain_fmu):
+    extra = '[[connection]]\nfrom = "b.t"\nto = "a.u"'  # s -> 1
+    code, _, err = run(capsys, "run", gains(tmp_path, gain_fmu, extra=extra))
+    assert code == 2 and "connection[2]: unit mismatch: 'b.t' is in 's', 'a.u' is in '1'" in err
+
+
+def test_two_writers(capsys, tmp_path, gain_fmu):
+    extra = '[[connection]]\nfrom = "a.y"\nto = "b.u"'
+    code, _, err = run(capsys, "run", gains(tmp_path, gain_fmu, extra=extra))
+    assert code == 2 and "connection[2].to: input 'b.u' has two writers: 'a.y' and 'a.y'" in err
+
+
+@pytest.mark.parametrize("step", ["0.0", "-1e-3"])
+def test_exchange_step_not_positive(capsys, tmp_path, gain_fmu, step):
+    code, _, err = run(capsys, "run", gains(tmp_path, gain_fmu, step=step))
+    assert code == 2 and f"coupling.step: must be > 0 s, got {float(step)!r}" in err
+
+
+def test_fmu_failing_at_half_a_second_keeps_partial_results(capsys, tmp_path, fail_fmu, gain_fmu):
+    path = system_file(tmp_path, f"""
+[[fmu]]
+name = "clock"
+path = "{fail_fmu}"
+parameters = {{ fail_at = 0.5 }}
+[[fmu]]
+name = "gain"
+path = "{gain_fmu}"
+[[connection]]
+from = "clock.y"
+to = "gain.u"
+[coupling]
+step = 0.01
+[run]
+stop_time = 1.0
+""")
+    code, _, err = run(capsys, "run", path, "--out", tmp_path / "out", "--quiet")
+    assert code == 1
+    assert "simulation failed: t = 0.5 s, FMU 'clock', in fmi2DoStep: fmi2DoStep returned fmi2Discard" in err
+    assert f"results up to that point are in {tmp_path / 'out'}" in err
+    data = np.genfromtxt(tmp_path / "out" / "results.csv", delimiter=",", names=True)
+    assert data["time"][-1] == pytest.approx(0.5) and len(data) == 51
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["completed"] is False
+
+
+def test_not_toml_and_missing_file(capsys, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("this is = = not toml")
+    code, _, err = run(capsys, "run", bad)
+    assert code == 2 and "not valid TOML" in err
+    code, _, err = run(capsys, "validate", tmp_path / "none.toml")
+    assert code == 2 and "scenario file not found" in err
