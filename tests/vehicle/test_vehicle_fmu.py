@@ -68,6 +68,7 @@ def fmus(tmp_path_factory):
                                         "height": BUMP_HEIGHT}),
         "rail_bump": dict(type="rail_car", preset="ice3", speed=40.0, start=0.0,
                           irregularity={"type": "cosine_bump", "start": 2.0, "length": 2.0, "height": 0.002}),
+        "rail_flat": dict(type="rail_car", preset="ice3", speed=40.0, start=0.0),
     }
     out = {}
     for name, table in specs.items():
@@ -76,11 +77,14 @@ def fmus(tmp_path_factory):
     return out
 
 
-def peaks_close(fmu_signal, ref_signal, rel=0.005):
+def peaks_close(fmu_signal, ref_signal, rel=0.005, floor=0.05):
+    """Maximum and minimum within ``rel`` of the reference's, each relative to itself
+    but at least to ``floor`` times the largest magnitude (a tiny overshoot is judged
+    against the response it belongs to)."""
     for agg in (np.max, np.min):
         a, b = agg(fmu_signal), agg(ref_signal)
         scale = np.abs(ref_signal).max()
-        assert abs(a - b) <= rel * max(abs(b), 0.05 * scale), (agg.__name__, a, b)
+        assert abs(a - b) <= rel * max(abs(b), floor * scale), (agg.__name__, a, b)
 
 
 def test_validator_has_no_findings(fmus):
@@ -234,6 +238,33 @@ def test_rail_car_hertz_bump(fmus, h):
     peaks_close(res["wheelset[4].z"], sol.y[9])
     peaks_close(-res["contact[1].Fz"], FH[:, 0])
     peaks_close(-res["contact[4].Fz"], FH[:, 3])
+
+
+@pytest.mark.parametrize("h,speed,length,check_force", [(1e-3, 40.0, 2.0, True), (5e-3, 20.0, 4.0, False)])
+def test_rail_car_hertz_bump_through_elastic_inputs(fmus, h, speed, length, check_force):
+    """The elastic input is a new quadratic in every interval, so the surface jumps by
+    O(h^3 d3uz/dt3) at each exchange; the Hertz contact (~3e9 N/m) turns such jumps
+    into force spikes. At 5 ms the displacements still match within 0.5 %, the
+    contact force does not (about 25 % on this bump): a documented limit."""
+    spec, path = fmus["rail_flat"]
+    offsets = spec.model.contact_offsets
+
+    def inputs(t):
+        r, dr, ddr = bump(speed * t - offsets, 2.0, length, 0.002)
+        out = {}
+        for k in range(4):
+            out.update({f"contact[{k + 1}].uz": float(r[k]), f"contact[{k + 1}].duz": float(dr[k] * speed),
+                        f"contact[{k + 1}].dduz": float(ddr[k] * speed ** 2)})
+        return out
+
+    out = ["body.z", "wheelset[1].z", "wheelset[4].z", "contact[1].Fz", "contact[4].Fz"]
+    res = run_fmu(path, h, 1.0, out, parameters={"speed": speed}, inputs=inputs)
+    sol, FH = rail_reference(res["time"], speed, (2.0, length, 0.002))
+    for name, ref in (("body.z", sol.y[0]), ("wheelset[1].z", sol.y[6]), ("wheelset[4].z", sol.y[9])):
+        peaks_close(res[name], ref, floor=1.0)
+    if check_force:
+        peaks_close(-res["contact[1].Fz"], FH[:, 0])
+        peaks_close(-res["contact[4].Fz"], FH[:, 3])
 
 
 def crossings(t, g):
