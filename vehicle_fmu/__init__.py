@@ -1,0 +1,11 @@
+"""vbi-cosim vehicles: planar vehicle models and the vehicle FMU.
+
+* :mod:`vehicle_fmu.spec` validates a scenario's ``[vehicle]`` table
+  (:func:`~vehicle_fmu.spec.parse_vehicle`);
+* :mod:`vehicle_fmu.build` builds the FMU (:func:`~vehicle_fmu.build.build_vehicle_fmu`);
+* :mod:`vehicle_fmu.vehicle_kernels` holds the pure-numpy models, irregularity,
+  kinematics and integrator (copied into the FMU);
+* ``vehicle_slave.py`` is the pythonfmu adapter that runs inside the FMU.
+
+See ``vehicle_fmu/README.md`` for the keys of every vehicle type.
+"""
