@@ -282,6 +282,7 @@ def _axle_keys(t: _Table, n: int | None) -> Dict[str, Any]:
 
 
 def _moving_force(t: _Table, base_dir: Path, g: float):
+    """``loads`` are Fz values as INTERFACE.md defines them: force on the bridge, weight < 0."""
     if t.has("axle_file"):
         if t.has("loads") or t.has("offsets"):
             t.problems.add(t._k("axle_file"), "give either axle_file or loads and offsets, not both")
@@ -289,14 +290,23 @@ def _moving_force(t: _Table, base_dir: Path, g: float):
         t.used.update({"loads", "offsets"})
         if fname is None:
             return None
-        data = read_csv_columns(Path(base_dir) / fname, ["offset", "load"], t.problems, t._k("axle_file"))
+        data = read_csv_columns(Path(base_dir) / fname, ["offset", "Fz"], t.problems, t._k("axle_file"))
         if data is None:
             return None
-        loads, offsets = tuple(data["load"].tolist()), tuple(data["offset"].tolist())
+        loads, offsets = tuple(data["Fz"].tolist()), tuple(data["offset"].tolist())
+        where = f"{fname!r} column 'Fz'"
     else:
         loads = t.numbers("loads", "N", scalar_ok=False)
         offsets = t.numbers("offsets", "m", None if loads is None else len(loads), scalar_ok=False, nonnegative=True)
+        where = None
     if loads is None or offsets is None:
+        return None
+    upward = [(i + 1, f) for i, f in enumerate(loads) if f > 0]
+    if upward:
+        i, f = upward[0]
+        key = t._k("axle_file") if where else f"{t._k('loads')}[{i}]"
+        t.problems.add(key, (f"{'row ' + str(i) + ' of ' + where + ': ' if where else ''}a load is Fz, the force on the "
+                             f"bridge (weight is negative, e.g. -170e3 N); got {f!r} > 0"))
         return None
     if len(loads) != len(offsets):
         t.problems.add(t._k("offsets"), f"expected {len(loads)} offsets (one per load), got {len(offsets)}")

@@ -98,7 +98,7 @@ def test_state_serialisation_round_trip_is_bit_exact(slave_class, tmp_path):
 
 def test_moving_forces_and_braking(slave_class, tmp_path):
     s = make(slave_class, tmp_path, dict(type="moving_force", speed=20.0, start=5.0, acceleration=-4.0,
-                                         loads=[100e3, 80e3], offsets=[0.0, 3.0]))
+                                         loads=[-100e3, -80e3], offsets=[0.0, 3.0]))
     assert get(s, "contact[1].Fz", "contact[2].Fz") == [-100e3, -80e3]
     h = 0.01
     for i in range(700):  # stops after 5 s, 50 m further

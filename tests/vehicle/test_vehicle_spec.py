@@ -45,19 +45,28 @@ def test_roughness_class_z():
 
 
 def test_axle_file_missing_column(tmp_path):
-    (tmp_path / "axles.csv").write_text("offset,weight\n0,100e3\n3.0,100e3\n")
+    (tmp_path / "axles.csv").write_text("offset,weight\n0,-100e3\n3.0,-100e3\n")
     spec, probs = problems_of(dict(type="moving_force", speed=30.0, axle_file="axles.csv"), tmp_path)
     assert spec is None
     assert len(probs) == 1
     assert probs[0].startswith("vehicle.axle_file: file ")
-    assert "has no column 'load'" in probs[0] and "['offset', 'weight']" in probs[0]
+    assert "has no column 'Fz'" in probs[0] and "['offset', 'weight']" in probs[0]
 
 
 def test_axle_file_good(tmp_path):
-    (tmp_path / "axles.csv").write_text("# a real train\noffset,load\n0,100e3\n3.0,120e3\n9.5,90e3\n")
+    (tmp_path / "axles.csv").write_text("# a real train\noffset,Fz\n0,-100e3\n3.0,-120e3\n9.5,-90e3\n")
     spec = load_vehicle(dict(type="moving_force", speed=30.0, axle_file="axles.csv"), base_dir=tmp_path)
     assert spec.n_contacts == 3
     assert list(spec.model.contact_load) == [100e3, 120e3, 90e3] and spec.contact_offsets == (0.0, 3.0, 9.5)
+    assert spec.model.weight == 310e3
+
+
+def test_moving_force_loads_are_fz():
+    spec = load_vehicle(dict(type="moving_force", speed=25.0, loads=[-1e5, -1e5], offsets=[0.0, 3.0]))
+    assert list(spec.model.contact_load) == [1e5, 1e5]
+    _, probs = problems_of(dict(type="moving_force", speed=25.0, loads=[-1e5, 1e5], offsets=[0.0, 3.0]))
+    assert probs == ["vehicle.loads[2]: a load is Fz, the force on the bridge (weight is negative, e.g. -170e3 N); "
+                     "got 100000.0 > 0"]
 
 
 def test_profile_csv_missing_column(tmp_path):

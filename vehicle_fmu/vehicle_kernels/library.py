@@ -99,16 +99,17 @@ class PlanarAssembly:
         )
 
 
-def moving_forces(loads: Sequence[float], offsets: Sequence[float]) -> VehicleModel:
+def moving_forces(Fz: Sequence[float], offsets: Sequence[float]) -> VehicleModel:
     """Constant moving forces, no dynamics.
 
     ::
 
-        | P1      | P2          | P3        loads P_k >= 0 (N) act DOWN on the track
-        v         v             v           Fz = -P_k
-        o---------o-------------o           offsets: 0, d2, d3 behind the first axle
+        | Fz1     | Fz2         | Fz3       Fz_k (N): force on the track, weight < 0
+        v         v             v           (INTERFACE.md); internally the contact
+        o---------o-------------o           load is -Fz_k (compression positive)
+        offsets: 0, d2, d3 behind the first axle
     """
-    loads = np.asarray(loads, dtype=float)
+    loads = -np.asarray(Fz, dtype=float)
     nc = len(loads)
     return VehicleModel(
         kind="moving_force", dof_names=(), dof_units=(), mass=np.zeros((0, 0)), gravity_load=np.zeros(0),
@@ -403,4 +404,4 @@ def hslm(name: str) -> VehicleModel:
     """HSLM-A train as moving forces (``name`` = ``A1`` .. ``A10``)."""
     t = HSLM_TRAINS[name]
     off = t.axle_offsets()
-    return moving_forces(np.full(len(off), t.axle_load), off)
+    return moving_forces(np.full(len(off), -t.axle_load), off)
