@@ -180,11 +180,9 @@ class FmuAdapter:
 
     # -- the chokepoint --------------------------------------------------------
     def _call(self, function: str, method: str, *args: Any) -> Any:
-        from fmpy.fmi1 import FMICallException
-
         try:
             return getattr(self._slave, method)(*args)
-        except FMICallException as exc:
+        except _fmi_call_exception() as exc:
             status = STATUS_NAMES[exc.status] if 0 <= exc.status < len(STATUS_NAMES) else f"status {exc.status}"
             raise FmiCallError(f"{function} returned {status}", status=status, time=self.time,
                                fmu=self.name, function=function) from exc
@@ -284,6 +282,19 @@ class FmuAdapter:
 
     def free_state(self, state: Any) -> None:
         self._call("fmi2FreeFMUstate", "freeFMUstate", state)
+
+
+_FMI_CALL_EXCEPTION: Any = None
+
+
+def _fmi_call_exception() -> type:
+    """fmpy's exception for a failed FMI call, imported once (fmpy loads lazily)."""
+    global _FMI_CALL_EXCEPTION
+    if _FMI_CALL_EXCEPTION is None:
+        from fmpy.fmi1 import FMICallException
+
+        _FMI_CALL_EXCEPTION = FMICallException
+    return _FMI_CALL_EXCEPTION
 
 
 def set_start_values(adapter: FmuAdapter, values: Mapping[str, Any]) -> None:

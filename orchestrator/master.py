@@ -88,7 +88,9 @@ class Master:
         self.conns = conns
         nc = len(conns)
         self.y = np.zeros(nc)  # source values at the current communication point
-        self.history = np.zeros((HISTORY, nc))  # y_n, y_{n-1}, y_{n-2}
+        # rows: newest (y_{n+1} of sources already stepped, or an iterate), y_n, y_{n-1}, y_{n-2}
+        self.stack = np.zeros((HISTORY + 1, nc))
+        self.history = self.stack[1:]  # a view: y_n, y_{n-1}, y_{n-2}
         self.available = 0
         self.scale = np.zeros(nc)  # running max |y|, for relative residuals
         self.iterations: list[int] = []
@@ -105,8 +107,16 @@ class Master:
                                        lambda j: conns[j].gradient.vr)
         self.derivative_targets = _group([j for j in range(nc) if conns[j].derivative], dst,
                                          lambda j: conns[j].target.vr)
+        self._by_instance: dict[str, dict[int, list[tuple[np.ndarray, list[int]]]]] = {}
+        for label, groups in (("targets", self.targets), ("gradients", self.gradient_targets),
+                              ("derivatives", self.derivative_targets), ("sources", self.sources)):
+            table: dict[int, list[tuple[np.ndarray, list[int]]]] = {}
+            for inst, idx, vrs in groups:
+                table.setdefault(inst, []).append((idx, vrs))
+            self._by_instance[label] = table
+        self.skip_unchanged = not self.iterative
         self.levels, self.loop = self._levels()
-        self._weights_cache: dict[tuple[int, bool], tuple[np.ndarray, np.ndarray]] = {}
+        self._weights_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
     # -- feedthrough levels --------------------------------------------------------
     def _levels(self):
@@ -162,6 +172,8 @@ class Master:
                 self._sweep(level)
 
     def check_finite(self, time: float) -> None:
+        if np.isfinite(self.y).all():
+            return
         bad = np.flatnonzero(~np.isfinite(self.y))
         if bad.size:
             c = self.conns[bad[0]]
@@ -170,8 +182,9 @@ class Master:
                                   variable=c.source.variable.name)
 
     def _push_history(self) -> None:
-        self.history[1:] = self.history[:-1].copy()
-        self.history[0] = self.y
+        self.stack[2:] = self.stack[1:-1].copy()
+        self.stack[1] = self.y
+        self.stack[0] = self.y
         self.available = min(self.available + 1, HISTORY)
         np.maximum(self.scale, np.abs(self.y), out=self.scale)
 
@@ -205,49 +218,54 @@ class Master:
 
     # -- inputs over the interval --------------------------------------------------
     def _weights(self, interpolate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Value and slope weights, shape (3, n_conn), for the current history length."""
-        key = (self.available, bool(interpolate.any()), interpolate.tobytes())
+        """Value and slope weights over ``self.stack``, shape (4, n_conn).
+
+        A connection marked in ``interpolate`` (its source is already at t_{n+1})
+        weighs rows 0..2 with an INTERPOLATION stencil, the others rows 1..3 with
+        an EXTRAPOLATION stencil; ``sample = start`` connections take row 1, y_n.
+        """
+        key = (self.available, id(interpolate))  # each master passes one fixed mask
         hit = self._weights_cache.get(key)
         if hit is not None:
             return hit
         nc = len(self.conns)
-        wv = np.zeros((HISTORY, nc))
-        ws = np.zeros((HISTORY, nc))
+        wv = np.zeros((HISTORY + 1, nc))
+        ws = np.zeros((HISTORY + 1, nc))
         for j in range(nc):
             if self.start_mask[j]:
-                # the value at t_n: row 0 of the history, row 1 when row 0 holds y_{n+1}
-                wv[1 if interpolate[j] else 0, j] = 1.0
+                wv[1, j] = 1.0
                 continue
             interp = bool(interpolate[j])
             avail = min(self.available + (1 if interp else 0), HISTORY)
             table = INTERPOLATION if interp else EXTRAPOLATION
             st = table[max(0, min(int(self.orders[j]), avail - 1))]
-            m = len(st.nodes)
+            rows = slice(0 if interp else 1, (0 if interp else 1) + len(st.nodes))
             if self.slope_mask[j] and not (interp and st.order == 0):
-                wv[:m, j] = st.start
-                ws[:m, j] = st.slope
+                wv[rows, j] = st.start
+                ws[rows, j] = st.slope
             else:
-                wv[:m, j] = st.mean
+                wv[rows, j] = st.mean
         self._weights_cache[key] = (wv, ws)
         return wv, ws
 
     def _set_inputs(self, inst: int, values: np.ndarray, slopes: np.ndarray) -> None:
         """Set instance ``inst``'s connected inputs (and slopes) for the interval."""
         adapter = self.adapters[inst]
-        for i, idx, vrs in self.targets:
-            if i == inst:
-                adapter.set_real(vrs, values[idx].tolist())
-        for i, idx, vrs in self.gradient_targets:
-            if i == inst:
-                adapter.set_real(vrs, (slopes[idx] / self.h).tolist())
-        for i, idx, vrs in self.derivative_targets:
-            if i == inst:
-                adapter.set_real_input_derivatives(vrs, (slopes[idx] / self.h).tolist())
+        for idx, vrs in self._by_instance["targets"].get(inst, ()):
+            v = values[idx]
+            # settle() left these inputs at y_n; in Jacobi and Gauss-Seidel nothing has
+            # touched them since, so an unchanged value needs no FMI call
+            if self.skip_unchanged and np.array_equal(v, self.y[idx]):
+                continue
+            adapter.set_real(vrs, v.tolist())
+        for idx, vrs in self._by_instance["gradients"].get(inst, ()):
+            adapter.set_real(vrs, (slopes[idx] / self.h).tolist())
+        for idx, vrs in self._by_instance["derivatives"].get(inst, ()):
+            adapter.set_real_input_derivatives(vrs, (slopes[idx] / self.h).tolist())
 
     def _read_outputs(self, inst: int, into: np.ndarray) -> None:
-        for i, idx, vrs in self.sources:
-            if i == inst:
-                into[idx] = self.adapters[inst].get_real(vrs)
+        for idx, vrs in self._by_instance["sources"].get(inst, ()):
+            into[idx] = self.adapters[inst].get_real(vrs)
 
 
 class JacobiMaster(Master):
@@ -261,8 +279,8 @@ class JacobiMaster(Master):
 
     def _advance(self, t: float, h: float) -> None:
         wv, ws = self._weights(self._interp)
-        values = (wv * self.history).sum(axis=0)
-        slopes = (ws * self.history).sum(axis=0)
+        values = (wv * self.stack).sum(axis=0)
+        slopes = (ws * self.stack).sum(axis=0)
         for inst in range(len(self.adapters)):
             self._set_inputs(inst, values, slopes)
         for a in self.adapters:
@@ -279,17 +297,16 @@ class GaussSeidelMaster(Master):
         position = {inst: k for k, inst in enumerate(self.assembly.order)}
         self._interp = np.array([position[c.source.instance] < position[c.target.instance]
                                  for c in self.conns], dtype=bool)
+        self._has_inputs = {c.target.instance for c in self.conns}
 
     def _advance(self, t: float, h: float) -> None:
         wv, ws = self._weights(self._interp)
-        newest = self.y.copy()
-        stacked = self.history.copy()
+        newest = self.stack[0]  # filled with y_{n+1} as each source steps
         for inst in self.assembly.order:
-            # columns of sources already at t_{n+1}: y_{n+1}, y_n, y_{n-1}
-            stacked[:, self._interp] = np.vstack([newest, self.history[:-1]])[:, self._interp]
-            values = (wv * stacked).sum(axis=0)
-            slopes = (ws * stacked).sum(axis=0)
-            self._set_inputs(inst, values, slopes)
+            if inst in self._has_inputs:
+                values = (wv * self.stack).sum(axis=0)
+                slopes = (ws * self.stack).sum(axis=0)
+                self._set_inputs(inst, values, slopes)
             self.adapters[inst].do_step(t, h)
             self._read_outputs(inst, newest)
 
@@ -325,9 +342,9 @@ class IterativeMaster(Master):
                 if k > 1:
                     for a, s in zip(self.adapters, states):
                         a.set_state(s)
-                stacked = np.vstack([x, self.history[:-1]])
-                values = (wv * stacked).sum(axis=0)
-                slopes = (ws * stacked).sum(axis=0)
+                self.stack[0] = x
+                values = (wv * self.stack).sum(axis=0)
+                slopes = (ws * self.stack).sum(axis=0)
                 for inst in range(len(self.adapters)):
                     self._set_inputs(inst, values, slopes)
                 for a in self.adapters:

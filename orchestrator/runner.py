@@ -270,6 +270,8 @@ class _Recorder:
         getters = {"Real": "get_real", "Integer": "get_integer", "Boolean": "get_boolean"}
         for inst, kind, cols, vrs in self.groups:
             self.row[cols] = getattr(self.adapters[inst], getters[kind])(vrs)
+        if np.isfinite(self.row).all():
+            return self.row.copy()
         bad = np.flatnonzero(~np.isfinite(self.row))
         if bad.size:
             ep = self.variables[bad[0]]

@@ -1,0 +1,142 @@
+"""A monolithic reference: bridge modes and vehicle equations in one ODE system.
+
+The co-simulation splits the coupled problem at the contacts and exchanges values
+every exchange step. This module solves the same equations, unsplit, with
+``scipy.integrate.solve_ivp`` at tight tolerances, so the difference between the two
+is the coupling error alone:
+
+    q'' + 2 zeta w q' + w^2 q = Phi(s)^T Fz,            Fz = -F (contact forces)
+    M x'' + C x' + K x = G + W^T F(r - W x, r' - W x'),
+    r = r_irr(s) + Phi(s) q,   r' = r_irr'(s) s' + Phi(s) q' + s' Phi'(s) q,
+
+with the contact positions s(t) from the vehicle's kinematics. The bridge starts at
+rest and undeformed, the vehicle in static equilibrium on the rigid track under it,
+as in the FMUs. Contact laws with kinks (lift-off) make the right-hand side
+non-smooth; use it for vehicles that stay in contact.
+"""
+
+from __future__ import annotations
+
+import time as wallclock
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from orchestrator.errors import SimulationError
+
+
+@dataclass(frozen=True)
+class MonolithicResult:
+    """Time series of the monolithic solution.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n,)
+        s.
+    monitors : dict of str to ndarray, shape (n,)
+        ``monitor.NAME.uz`` (m) for every bridge monitor.
+    contact_force : ndarray, shape (n, n_contacts)
+        Fz on the bridge, N.
+    vehicle_dofs : ndarray, shape (n, n_dofs)
+        Generalized displacements from the unloaded configuration.
+    wall_time_s : float
+    n_rhs : int
+        Right-hand-side evaluations.
+    """
+
+    time: np.ndarray
+    monitors: dict
+    contact_force: np.ndarray
+    vehicle_dofs: np.ndarray
+    wall_time_s: float
+    n_rhs: int
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.monitors[name]
+
+
+def solve_monolithic(scenario, times: np.ndarray, rtol: float = 1e-10, atol_scale: float = 1e-10,
+                     method: str = "DOP853") -> MonolithicResult:
+    """Solve a domain scenario's coupled equations in one ODE system.
+
+    Parameters
+    ----------
+    scenario : DomainScenario
+        From :func:`orchestrator.load_scenario`.
+    times : ndarray
+        Output times, s (from the scenario's start time).
+    rtol : float
+        Relative tolerance of ``solve_ivp``.
+    atol_scale : float
+        Absolute tolerances are this times the static scale of each unknown.
+    method : str
+        ``solve_ivp`` method.
+    """
+    from bridge_fmu.build import modal_model
+    from bridge_fmu.bridge_kernels import evaluate_shapes, shape_values
+    from vehicle_fmu.vehicle_kernels.irregularity import build_profile
+    from vehicle_fmu.vehicle_kernels.kinematics import contact_positions
+    from vehicle_fmu.vehicle_kernels.model import accelerations, contact_forces, static_equilibrium
+
+    bspec, vspec = scenario.bridge, scenario.vehicle
+    bridge = modal_model(bspec)
+    vm = vspec.model
+    profile = build_profile(vspec.irregularity, vspec.seed, vspec.patch_length)
+    paths = [p - 1 for p in vspec.contact_paths]
+    nm, nv, nc = bridge.n_modes, vm.n_dofs, vm.n_contacts
+    w, z = bridge.omega, bridge.damping_ratio
+    t0 = float(times[0])
+
+    def kin(t):
+        s, v, _ = contact_positions(t - t0, vspec.start, vspec.speed, vspec.acceleration, vm.contact_offsets)
+        return s, v
+
+    def shapes(s):
+        phi = np.zeros((nc, nm))
+        dphi = np.zeros((nc, nm))
+        for k in range(nc):
+            f, d, _ = evaluate_shapes(bridge.paths[paths[k]], s[k:k + 1])
+            phi[k], dphi[k] = f[0], d[0]
+        return phi, dphi
+
+    def forces(t, y):
+        q, qd, x, xd = y[:nm], y[nm:2 * nm], y[2 * nm:2 * nm + nv], y[2 * nm + nv:]
+        s, v = kin(t)
+        phi, dphi = shapes(s)
+        r_irr, slope = profile.evaluate(s)
+        r = r_irr + phi @ q
+        rd = slope * v + phi @ qd + v * (dphi @ q)
+        if nv:
+            xdd, F = accelerations(vm, x, xd, r, rd)
+        else:
+            xdd, F = np.zeros(0), contact_forces(vm, r - vm.contact_map @ x, rd - vm.contact_map @ xd)
+        return phi, xdd, F
+
+    n_rhs = [0]
+
+    def rhs(t, y):
+        n_rhs[0] += 1
+        phi, xdd, F = forces(t, y)
+        q, qd = y[:nm], y[nm:2 * nm]
+        qdd = phi.T @ (-F) - 2 * z * w * qd - w * w * q
+        return np.concatenate([qd, qdd, y[2 * nm + nv:], xdd])
+
+    s0, _ = kin(t0)
+    x0 = static_equilibrium(vm, profile.evaluate(s0)[0]) if nv else np.zeros(0)
+    y0 = np.concatenate([np.zeros(2 * nm), x0, np.zeros(nv)])
+    weight = max(abs(vm.weight), 1.0)
+    q_scale = weight * np.max(np.abs(shape_values(bridge.paths[0], np.linspace(0, bridge.paths[0].length, 9)))) / \
+        np.maximum(w * w, (w[w > 0].min() if np.any(w > 0) else 1.0) ** 2)
+    atol = np.concatenate([q_scale, q_scale * np.maximum(w, 1.0), np.full(nv, 1e-3), np.full(nv, 1e-2)]) * atol_scale
+    t_start = wallclock.perf_counter()
+    sol = solve_ivp(rhs, (t0, float(times[-1])), y0, method=method, rtol=rtol, atol=atol, t_eval=times)
+    if not sol.success:
+        raise SimulationError(f"monolithic reference did not converge: {sol.message}", time=float(sol.t[-1]))
+    wall = wallclock.perf_counter() - t_start
+    monitors = {}
+    for m in bspec.monitors:
+        phi_m = shape_values(bridge.paths[m.path - 1], np.array([m.s]))[0]
+        monitors[f"monitor.{m.name}.uz"] = phi_m @ sol.y[:nm]
+    Fz = np.array([-forces(t, sol.y[:, i])[2] for i, t in enumerate(sol.t)])
+    return MonolithicResult(sol.t, monitors, Fz, sol.y[2 * nm:2 * nm + nv].T, wall, n_rhs[0])
