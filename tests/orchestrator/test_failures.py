@@ -62,3 +62,31 @@ def test_nan_on_an_interface_names_time_fmu_and_variable(fail_fmu, gain_fmu, tmp
     assert "non-finite interface value nan" in str(err)
     assert (tmp_path / "results.csv").is_file()
     assert err.result.time[-1] == pytest.approx(0.5)
+
+
+def _declare_can_interpolate_inputs(src, dest):
+    """Copy an FMU, declaring canInterpolateInputs in its model description."""
+    import zipfile
+
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename == "modelDescription.xml":
+                assert b'canInterpolateInputs="false"' in data
+                data = data.replace(b'canInterpolateInputs="false"', b'canInterpolateInputs="true"', 1)
+            zout.writestr(info, data)
+    return dest
+
+
+def test_slopes_go_through_set_real_input_derivatives_when_an_fmu_can_interpolate(gain_fmu, tmp_path):
+    # pythonfmu 0.7.0 answers fmi2SetRealInputDerivatives with an error, which shows that
+    # the master took this path for an FMU that declares canInterpolateInputs
+    interp = _declare_can_interpolate_inputs(gain_fmu, tmp_path / "Interp.fmu")
+    system = System(instances=(FmuInstance("a", gain_fmu), FmuInstance("b", interp)),
+                    connections=(Connection("a.y", "b.u", extrapolation=1),))
+    with pytest.raises(FmiCallError) as info:
+        Orchestrator(system, RunOptions(step=0.01, stop_time=0.1)).run()
+    assert (info.value.fmu, info.value.function) == ("b", "fmi2SetRealInputDerivatives")
+    # a connection sampled at t_n passes no slope, so the same FMU runs
+    system = System(system.instances, (Connection("a.y", "b.u", sample="start"),))
+    assert Orchestrator(system, RunOptions(step=0.01, stop_time=0.1)).run().steps == 10

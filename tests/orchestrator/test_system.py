@@ -1,5 +1,6 @@
 """Assembly checks every connection against the FMUs and reports all problems at once."""
 
+import numpy as np
 import pytest
 
 from orchestrator.errors import ScenarioError
@@ -80,3 +81,14 @@ def test_auto_gradient_partner_by_name():
     from orchestrator.system import GRADIENT_PARTNERS
 
     assert GRADIENT_PARTNERS["Fz"] == "dFz"
+
+
+def test_output_interval_records_every_kth_step(gain_fmu):
+    system = System(instances=(FmuInstance("g", gain_fmu, {"k": 3.0, "u": 2.0}),))
+    result = Orchestrator(system, RunOptions(step=0.01, stop_time=1.0, output_interval=0.05)).run()
+    assert result.steps == 100
+    assert np.allclose(result.time, np.linspace(0.0, 1.0, 21), rtol=0, atol=1e-12)
+    assert np.allclose(result["g.t"], result.time)  # the FMU's clock lands on t0 + n h
+    assert np.all(result["g.y"] == 6.0)
+    with pytest.raises(ScenarioError, match="run.output_interval: must be a whole multiple of the exchange step"):
+        Orchestrator(system, RunOptions(step=0.01, stop_time=1.0, output_interval=0.015))
