@@ -55,28 +55,33 @@ def vehicle_ports(spec: VehicleSpec) -> List[Port]:
         else:
             feed[k] = (contact_name(k, "uz"),)
     all_feed = tuple(d for k in range(1, nc + 1) for d in feed[k])
+    # before the first step the start state is the static equilibrium on the current uz
+    supported = [k for k in range(1, nc + 1) if int(m.contact_law[k - 1]) != CONTACT_LAWS["force"]]
+    initial = tuple(dict.fromkeys(tuple(contact_name(k, "uz") for k in supported) + all_feed))
+    init_of = lambda own: tuple(dict.fromkeys(initial + own)) if supported else None
     for k in range(1, nc + 1):
         ports += [
             Port(contact_name(k, "s"), "output", "m", f"path coordinate of contact {k} (path {spec.contact_paths[k - 1]})"),
             Port(contact_name(k, "v"), "output", "m/s", "ds/dt"),
             Port(contact_name(k, "Fz"), "output", "N", "vertical force on the bridge (weight: Fz < 0)",
-                 depends_on=feed[k]),
+                 depends_on=feed[k], initial_depends_on=init_of(feed[k])),
             Port(contact_name(k, "wheel_load"), "output", "N", "contact force, compression positive (= -Fz)",
-                 depends_on=feed[k]),
+                 depends_on=feed[k], initial_depends_on=init_of(feed[k])),
             Port(contact_name(k, "r"), "output", "m", "track irregularity height under the contact"),
             Port(contact_name(k, "lifted"), "output", "1", "true while the contact is lifted off (force 0)",
-                 type="Boolean", variability="discrete", depends_on=feed[k]),
+                 type="Boolean", variability="discrete", depends_on=feed[k], initial_depends_on=init_of(feed[k])),
         ]
     for name, unit in zip(m.dof_names, m.dof_units):
         d, r, a = dof_port_names(name)
         rate_unit, acc_unit = ("m/s", "m/s2") if unit == "m" else ("rad/s", "rad/s2")
         ports += [
-            Port(d, "output", unit, "displacement from the static equilibrium on a flat rigid track"),
+            Port(d, "output", unit, "displacement from the static equilibrium on a flat rigid track",
+                 initial_depends_on=init_of(())),
             Port(r, "output", rate_unit, "velocity"),
-            Port(a, "output", acc_unit, "acceleration", depends_on=all_feed),
+            Port(a, "output", acc_unit, "acceleration", depends_on=all_feed, initial_depends_on=init_of(all_feed)),
         ]
     for name in suspension_port_names(m.suspension_names):
-        ports.append(Port(name, "output", "N", "suspension force, compression positive"))
+        ports.append(Port(name, "output", "N", "suspension force, compression positive", initial_depends_on=init_of(())))
     return ports
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from orchestrator.errors import ProblemCollector, ScenarioError
 from vehicle_fmu.vehicle_kernels import library
 from vehicle_fmu.vehicle_kernels.irregularity import FRA_CLASSES, ISO8608_CLASSES, SPECTRA
-from vehicle_fmu.vehicle_kernels.model import VehicleModel, static_equilibrium
+from vehicle_fmu.vehicle_kernels.model import VehicleModel, contact_forces, static_equilibrium
 
 _MISSING = object()
 
@@ -546,7 +546,11 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
         try:
             model = make(params)
             if model.n_dofs:
-                static_equilibrium(model)
+                x = static_equilibrium(model)
+                F = contact_forces(model, -model.contact_map @ x, np.zeros(model.n_contacts))
+                if np.any(F <= 0.0):
+                    raise ValueError(f"at rest on a flat road contact(s) {[int(k) + 1 for k in np.nonzero(F <= 0)[0]]} "
+                                     f"carry no load (contact forces {F.tolist()} N)")
         except (ValueError, np.linalg.LinAlgError) as e:
             problems.add(key, f"the {kind} parameters give no static equilibrium: {e}")
             model = None

@@ -53,6 +53,7 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         self._susp = idx(suspension_port_names(self.model.suspension_names))
         self._start_time = 0.0
         self._seed_built = None
+        self._in_init = False
         self._configure()
 
     # --- set-up -------------------------------------------------------------------
@@ -76,7 +77,11 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._start_time = float(start_time)
 
+    def enter_initialization_mode(self):
+        self._in_init = True
+
     def exit_initialization_mode(self):
+        self._in_init = False
         self._configure()
 
     # --- ports --------------------------------------------------------------------
@@ -85,6 +90,8 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         self._tau = 0.0
 
     def _compute_outputs(self):
+        if self._in_init:  # parameters and uz may have changed: the start state follows them
+            self._configure()
         v = self.values
         o = self.runtime.outputs(self.x, self.xd, self._time, self._tau,
                                  v[self._in["uz"]], v[self._in["duz"]], v[self._in["dduz"]])

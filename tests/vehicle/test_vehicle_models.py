@@ -218,3 +218,19 @@ def test_braking_vehicle_stops():
     assert v == pytest.approx(20 - 15) and s == pytest.approx([10 + 60 - 22.5, 10 + 60 - 22.5 - 2])
     s, v, a = contact_positions(9.0, 10.0, 20.0, -5.0, np.array([0.0]))
     assert v == 0.0 and a == 0.0 and s[0] == pytest.approx(50.0)
+
+
+def test_equilibrium_with_an_axle_hanging_over_a_dip():
+    # three axles on one rigid body are statically indeterminate: over a 10 cm dip the
+    # middle wheel hangs from its suspension and the outer axles carry the truck
+    m = models()["truck"]
+    r = np.array([0.0, -0.10, 0.0])
+    x = static_equilibrium(m, r)
+    F = contact_forces(m, r - m.contact_map @ x, np.zeros(3))
+    assert F[1] == 0.0 and np.all(F[[0, 2]] > 0)
+    assert abs(F.sum() / m.weight - 1) < 1e-9
+    S = (m.suspension_map @ x) * m.suspension_stiffness
+    assert S[m.suspension_names.index("suspension[2]")] == pytest.approx(-1000.0 * G, rel=1e-9)
+    # moments about the front axle: body on the front and rear suspensions
+    body = 2.0e4 * G
+    assert S[2] * 4.9 - 1000.0 * G * 3.6 == pytest.approx(body * 2.6, rel=1e-9)

@@ -104,3 +104,18 @@ def test_moving_forces_and_braking(slave_class, tmp_path):
     for i in range(700):  # stops after 5 s, 50 m further
         assert s.do_step(i * h, h)
     assert get(s, "contact[1].s", "contact[2].s", "contact[1].v") == pytest.approx([55.0, 52.0, 0.0])
+
+
+def test_initialization_mode_follows_parameters_and_uz(slave_class, tmp_path):
+    spec = load_vehicle(QC)
+    fmu_ports.write_ports(str(tmp_path / fmu_ports.PORTS_FILE), vbuild.vehicle_ports(spec))
+    (tmp_path / vbuild.DATA_FILE).write_bytes(vbuild.vehicle_data(spec))
+    s = slave_class(instance_name="vehicle", resources=str(tmp_path))
+    s.setup_experiment(0.0, None, None)
+    s.enter_initialization_mode()
+    s.set_real([s.port_index["start"], s.port_index["contact[1].uz"]], [-7.5, -2e-3])
+    assert get(s, "contact[1].s") == [-7.5]
+    # the start state is the static equilibrium on the deflected track: everything sinks by 2 mm
+    assert get(s, "body.z", "wheel[1].z", "contact[1].Fz") == pytest.approx([-2e-3, -2e-3, -440.0 * G], rel=1e-12)
+    s.exit_initialization_mode()
+    assert get(s, "contact[1].s", "body.z") == pytest.approx([-7.5, -2e-3], rel=1e-12)

@@ -217,7 +217,7 @@ def static_equilibrium(model: VehicleModel, r: np.ndarray | None = None,
     """Static equilibrium displacement on a rigid track of heights ``r``.
 
     Solves ``K x - W^T F(r - W x) = G`` by Newton's method from a linearised
-    start (exact in one step for linear contact laws).
+    start (one step for linear contact laws that stay closed).
 
     Parameters
     ----------
@@ -232,8 +232,9 @@ def static_equilibrium(model: VehicleModel, r: np.ndarray | None = None,
     Raises
     ------
     ValueError
-        When the vehicle has no stable static equilibrium with every contact
-        closed (e.g. a lifted wheel at rest).
+        When no equilibrium was found (e.g. a vehicle that no contact carries).
+        Contacts may be open at the equilibrium (a wheel hanging from its spring
+        over a dip).
     """
     n, nc = model.n_dofs, model.n_contacts
     r = np.zeros(nc) if r is None else np.asarray(r, dtype=float)
@@ -257,29 +258,31 @@ def static_equilibrium(model: VehicleModel, r: np.ndarray | None = None,
         F = contact_forces(model, d, np.zeros(nc))
         return G - K @ x + W.T @ F, d
 
+    # Semi-smooth Newton: an open contact gets a token tangent stiffness (1e-6 of its
+    # closed value) so the Jacobian stays regular while the force itself is exact.
+    k_lin = np.where(ops["linear"], model.contact_stiffness, 0.0)
     scale = max(float(np.abs(G).max()), 1.0)
     R, d = residual(x)
     for _ in range(max_iterations):
-        if np.all(d[~ops["force"]] > 0) and np.abs(R).max() <= 1e-14 * scale:
+        if np.abs(R).max() <= 1e-14 * scale:
             break
-        dF = np.where(ops["linear"], model.contact_stiffness, 0.0)
         dh = 1.5 * model.contact_stiffness * np.sqrt(np.maximum(d, d_floor))
-        dF = np.where(ops["hertz"], dh, dF)
+        dF = np.where(ops["hertz"], dh, k_lin) * np.where(d > 0, 1.0, 1e-6)
         J = K + W.T @ (dF[:, None] * W)
         step = np.linalg.solve(J, R)
         lam = 1.0
-        for _ in range(60):  # keep Hertz contacts closed and the residual falling
+        for _ in range(60):
             xn = x + lam * step
             Rn, dn = residual(xn)
-            if np.all(dn[ops["hertz"]] > 0) and np.abs(Rn).max() <= np.abs(R).max() * (1 - 1e-4 * lam) + 1e-15 * scale:
+            if np.abs(Rn).max() <= np.abs(R).max() * (1 - 1e-4 * lam) + 1e-15 * scale:
                 break
             lam *= 0.5
-        if np.abs(Rn).max() >= np.abs(R).max() and lam < 1e-12:
+        else:
             break
         x, R, d = xn, Rn, dn
-    if not (np.all(d[~ops["force"]] > 0) and np.abs(R).max() <= 1e-9 * scale):
-        raise ValueError("no static equilibrium with every contact closed "
-                         f"(contact compressions {d.tolist()} m, residual {np.abs(R).max():.3g})")
+    if not np.abs(R).max() <= 1e-9 * scale:
+        raise ValueError(f"no static equilibrium found (contact compressions {d.tolist()} m, "
+                         f"residual {np.abs(R).max():.3g} N)")
     return x
 
 
