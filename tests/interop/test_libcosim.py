@@ -101,9 +101,10 @@ def test_libcosim_runs_the_bridge_fmu_like_fmpy(bridge_fmu, reference):
 
 
 def test_ecos_runs_the_bridge_fmu_like_fmpy(bridge_fmu, reference):
-    pytest.importorskip("ecospy", reason="ecospy (PyPI) is not installed: pip install ecospy")
     try:
-        from ecospy import EcosLib  # loads libecosc.so, which needs libtbb.so.12
+        import ecospy  # noqa: F401 - importing loads libecosc.so, which needs libtbb.so.12
+    except ImportError:
+        pytest.skip("ecospy (PyPI) is not installed: pip install ecospy")
     except OSError as exc:
         pytest.skip(f"ecospy cannot load its native library ({exc}); install the Debian package libtbb12")
     check_against_reference(ecos_history(bridge_fmu, H, N_STEPS, LOAD), reference)
