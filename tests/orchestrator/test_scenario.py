@@ -88,7 +88,7 @@ def r2_file(tmp_path_factory):
     return path
 
 
-@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
+@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel", "iterative"])
 def test_r2_smooth_sprung_mass_with_vbi_run(tmp_path, r2_file, scheme, capsys, fmu_dir):
     text = r2_file.read_text().replace('scheme = "gauss-seidel"', f'scheme = "{scheme}"')
     path = tmp_path / f"r2_{scheme}.toml"
