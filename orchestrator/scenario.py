@@ -31,8 +31,8 @@ from orchestrator.system import Connection, FmuInstance, Gradient, Recorded, Sys
 
 SAMPLES = ("interval", "start")
 
-TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs"}
-TOP_KEYS_SYSTEM = {"name", "fmu", "connection", "gradient", "coupling", "run", "outputs"}
+TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs", "reference"}
+TOP_KEYS_SYSTEM = {"name", "fmu", "connection", "gradient", "coupling", "run", "outputs", "reference"}
 COUPLING_KEYS = {"step", "scheme", "extrapolation", "order", "tolerance", "max_iterations", "relaxation",
                  "auto_gradients"}
 RUN_KEYS_DOMAIN = {"start_time", "stop_time", "output_interval", "gravity"}
@@ -79,6 +79,7 @@ class DomainScenario:
     run: RunSpec
     outputs: OutputSpec
     source: Path | None = None
+    reference: tuple = ()   # ReferenceCheck entries of [[reference]] (orchestrator.reference)
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,7 @@ class SystemScenario:
     run: RunSpec
     outputs: OutputSpec
     source: Path | None = None
+    reference: tuple = ()
 
 
 Scenario = Union[DomainScenario, SystemScenario]
@@ -276,9 +278,11 @@ def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
         if run.stop_time is None and _exit_time(bridge, vehicle) is None:
             problems.add("run.stop_time", "required here: the vehicle never leaves the bridge "
                                           "(or the bridge has no length), so no default stop time exists")
+    from orchestrator.reference import parse_reference
+    reference = parse_reference(table["reference"], problems) if "reference" in table else ()
     if problems:
         return None
-    return DomainScenario(name, bridge, vehicle, coupling, run, outputs, source)
+    return DomainScenario(name, bridge, vehicle, coupling, run, outputs, source, reference)
 
 
 def _exit_time(bridge, vehicle) -> float | None:
@@ -337,9 +341,12 @@ def _parse_system(table, problems, source, base_dir) -> SystemScenario | None:
         val, slope = g.string("value", required=True), g.string("slope", required=True)
         if val is not None and slope is not None:
             gradients.append(Gradient(val, slope, key=key))
+    from orchestrator.reference import parse_reference
+    reference = parse_reference(table["reference"], problems) if "reference" in table else ()
     if problems:
         return None
-    return SystemScenario(name, tuple(fmus), tuple(connections), tuple(gradients), coupling, run, outputs, source)
+    return SystemScenario(name, tuple(fmus), tuple(connections), tuple(gradients), coupling, run, outputs, source,
+                          reference)
 
 
 # -- from scenario to system --------------------------------------------------------

@@ -1,0 +1,136 @@
+"""The ``[[reference]]`` tables of a scenario: what a run must reproduce, and against what.
+
+Each entry names a recorded quantity, how to reduce it to a figure (``statistic``) or
+which independent solution to compare its whole history with (``method``), the
+tolerance, and the source. The scenario suite (``tests/scenarios``) evaluates them;
+``vbi validate`` checks their form.
+
+    [[reference]]
+    quantity = "monitor.mid.uz"      # a results column
+    statistic = "min"                # min, max, absmax, time_of_min, time_of_max, time_of_absmax
+    expected = -0.41855e-3           # in the column's unit (s for time_of_*)
+    tolerance = 0.005                # relative (tolerance_kind = "absolute" for absolute)
+    source = "REFERENCES.md R2"
+
+    [[reference]]
+    quantity = "monitor.mid.uz"
+    method = "monolithic"            # or modal_moving_force, or limit
+    tolerance = 1e-3                 # relative L2 error of the history
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from orchestrator.errors import ProblemCollector
+
+STATISTICS = ("min", "max", "absmax", "time_of_min", "time_of_max", "time_of_absmax")
+#: Independent solutions a history or a figure can be compared with (evaluated by the scenario suite).
+METHODS = ("monolithic", "modal_moving_force", "limit")
+KEYS = {"quantity", "statistic", "expected", "tolerance", "tolerance_kind", "method", "source", "limit", "note"}
+
+
+@dataclass(frozen=True)
+class ReferenceCheck:
+    """One ``[[reference]]`` entry.
+
+    Attributes
+    ----------
+    quantity : str
+        Results column, e.g. ``monitor.mid.uz``.
+    statistic : str, optional
+        Reduction of the column to one figure.
+    expected : float, optional
+        The reference figure (with ``statistic``).
+    method : str, optional
+        An independent solution to compare with (see :data:`METHODS`).
+    tolerance : float
+        Relative (or absolute) tolerance.
+    tolerance_kind : str
+        ``relative`` or ``absolute``.
+    limit : float, optional
+        For ``method = "limit"``: a code limit the statistic is checked against (reported).
+    source : str
+        Where the reference comes from.
+    """
+
+    quantity: str
+    tolerance: float
+    source: str
+    statistic: str | None = None
+    expected: float | None = None
+    method: str | None = None
+    tolerance_kind: str = "relative"
+    limit: float | None = None
+    note: str = ""
+
+    def value(self, time: np.ndarray, series: np.ndarray) -> float:
+        """The statistic of a recorded series."""
+        return statistic(self.statistic, time, series)
+
+    def holds(self, got: float, expected: float) -> bool:
+        err = abs(got - expected)
+        return err <= (self.tolerance if self.tolerance_kind == "absolute" else self.tolerance * abs(expected))
+
+
+def statistic(name: str, time: np.ndarray, series: np.ndarray) -> float:
+    """``min``, ``max``, ``absmax`` of a series, or the time at which it occurs."""
+    series = np.asarray(series, dtype=float)
+    idx = {"min": np.argmin, "max": np.argmax}.get(name.removeprefix("time_of_"), lambda a: np.argmax(np.abs(a)))(series)
+    if name.startswith("time_of_"):
+        return float(time[idx])
+    return float(abs(series[idx]) if name == "absmax" else series[idx])
+
+
+def parse_reference(value: Any, problems: ProblemCollector, key: str = "reference") -> tuple:
+    """Validate ``[[reference]]`` entries; every problem goes to ``problems``."""
+    entries = value if isinstance(value, list) else [value]
+    out = []
+    for i, e in enumerate(entries):
+        k = f"{key}[{i + 1}]"
+        if not isinstance(e, dict):
+            problems.add(k, f"expected a table, got {e!r}")
+            continue
+        for extra in sorted(set(e) - KEYS):
+            problems.add(f"{k}.{extra}", f"unknown key; a reference takes {sorted(KEYS)}")
+        bad = False
+        q = e.get("quantity")
+        if not isinstance(q, str) or not q:
+            problems.add(f"{k}.quantity", f"expected a results column name such as 'monitor.mid.uz', got {q!r}")
+            bad = True
+        stat, method, expected = e.get("statistic"), e.get("method"), e.get("expected")
+        if stat is not None and stat not in STATISTICS:
+            problems.add(f"{k}.statistic", f"expected one of {list(STATISTICS)}, got {stat!r}")
+            bad = True
+        if method is not None and method not in METHODS:
+            problems.add(f"{k}.method", f"expected one of {list(METHODS)}, got {method!r}")
+            bad = True
+        if method is None and (stat is None or expected is None):
+            problems.add(k, "needs statistic and expected, or a method")
+            bad = True
+        if expected is not None and not (isinstance(expected, (int, float)) and not isinstance(expected, bool)):
+            problems.add(f"{k}.expected", f"expected a number, got {expected!r}")
+            bad = True
+        tol = e.get("tolerance")
+        if not isinstance(tol, (int, float)) or isinstance(tol, bool) or not tol > 0:
+            problems.add(f"{k}.tolerance", f"expected a positive number, got {tol!r}")
+            bad = True
+        kind = e.get("tolerance_kind", "relative")
+        if kind not in ("relative", "absolute"):
+            problems.add(f"{k}.tolerance_kind", f"expected 'relative' or 'absolute', got {kind!r}")
+            bad = True
+        src = e.get("source")
+        if not isinstance(src, str) or not src:
+            problems.add(f"{k}.source", "missing: where the reference comes from")
+            bad = True
+        lim = e.get("limit")
+        if method == "limit" and not isinstance(lim, (int, float)):
+            problems.add(f"{k}.limit", f"method 'limit' needs a numeric limit, got {lim!r}")
+            bad = True
+        if not bad:
+            out.append(ReferenceCheck(q, float(tol), src, stat, None if expected is None else float(expected),
+                                      method, kind, None if lim is None else float(lim), str(e.get("note", ""))))
+    return tuple(out)

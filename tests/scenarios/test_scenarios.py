@@ -1,0 +1,87 @@
+"""Tier 4: every scenario in scenarios/ against the independent references it names.
+
+Each scenario file carries ``[[reference]]`` tables (quantity, expected value or
+method, tolerance, source); this test runs the file as ``vbi run`` would and checks
+every one. Scenarios listed in SLOW run only with ``--run-slow``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import orchestrator as vbi
+from orchestrator.monolithic import solve_monolithic
+from orchestrator.reference import statistic
+
+from . import independent
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+#: Too long for CI (minutes each); run with --run-slow.
+SLOW: set[str] = set()
+
+
+def params():
+    for p in SCENARIOS:
+        marks = [pytest.mark.slow] if p.stem in SLOW else []
+        yield pytest.param(p, id=p.stem, marks=marks)
+
+
+def relative_l2(got: np.ndarray, ref: np.ndarray) -> float:
+    return float(np.linalg.norm(got - ref) / np.linalg.norm(ref))
+
+
+def independent_moving_force(scenario, times: np.ndarray, quantity: str) -> np.ndarray:
+    """The analytic-mode solution for a single simply supported span under moving forces."""
+    b, v = scenario.bridge, scenario.vehicle
+    assert b.type == "beam" and len(b.spans) == 1, "modal_moving_force needs a single simply supported span"
+    name, what = quantity.split(".")[1], quantity.split(".")[2]
+    mon = next(m for m in b.monitors if m.name == name)
+    if v.type == "hslm":
+        offsets, forces = independent.hslm_axles(dict(v.parameters)["train"])
+    else:
+        offsets, forces = np.array(dict(v.parameters)["offsets"]), -np.array(dict(v.parameters)["loads"])
+    n_modes = vbi_bridge_modes(b)
+    uz, az = independent.modal_moving_forces(b.spans[0], b.EI[0], b.mass_per_length[0], b.damping.ratio, n_modes,
+                                             v.speed, offsets, forces, times, mon.s, start=v.start)
+    return {"uz": uz, "az": az}[what]
+
+
+def vbi_bridge_modes(spec) -> int:
+    from bridge_fmu.build import modal_model
+    return modal_model(spec).n_modes
+
+
+@pytest.mark.parametrize("path", list(params()))
+def test_scenario(path: Path, tmp_path: Path):
+    scenario = vbi.load_scenario(path)
+    assert scenario.reference, f"{path.name} has no [[reference]]"
+    result = vbi.run_scenario(scenario, out_dir=tmp_path, cache_dir=tmp_path.parent / "fmu_cache")
+    assert (tmp_path / "results.csv").is_file() and (tmp_path / "summary.json").is_file()
+    report = []
+    for ref in scenario.reference:
+        series = result[ref.quantity]
+        if ref.method is None:
+            got = ref.value(result.time, series)
+            report.append((ref.quantity, ref.statistic, got, ref.expected))
+            assert ref.holds(got, ref.expected), f"{ref.quantity} {ref.statistic} = {got!r}, " \
+                f"expected {ref.expected!r} within {ref.tolerance} ({ref.source})"
+        elif ref.method == "monolithic":
+            mono = solve_monolithic(scenario, result.time)
+            err = relative_l2(series, mono[ref.quantity])
+            report.append((ref.quantity, "L2 vs monolithic", err, ref.tolerance))
+            assert err <= ref.tolerance, f"relative L2 error {err:.3g} > {ref.tolerance} ({ref.source})"
+        elif ref.method == "modal_moving_force":
+            ind = independent_moving_force(scenario, result.time, ref.quantity)
+            got, exp = ref.value(result.time, series), statistic(ref.statistic, result.time, ind)
+            report.append((ref.quantity, ref.statistic, got, exp))
+            assert ref.holds(got, exp), f"{ref.quantity} {ref.statistic} = {got!r}, independent {exp!r}"
+            if ref.limit is not None:
+                # the verdict on the code limit must agree with the independent solution's
+                assert (got <= ref.limit) == (exp <= ref.limit) or abs(exp - ref.limit) <= ref.tolerance * ref.limit
+        else:
+            pytest.fail(f"unknown reference method {ref.method}")
+    print(f"\n{path.name}: " + "; ".join(f"{q} {s}: {g:.6g} (ref {e:.6g})" for q, s, g, e in report))
