@@ -100,6 +100,14 @@ VEHICLE_CONFIGS: Dict[str, dict] = {
                      cg_offset=1.1, wheel_mass=40.0, suspension_stiffness=2e4, tyre_stiffness=2e5),
     "rail_car": dict(type="rail_car", preset="ice3", speed=40.0),
     "hslm": dict(type="hslm", train="A1", speed=60.0),
+    "truck": dict(type="truck", speed=15.0, body_mass=2e4, pitch_inertia=1e5, axle_offsets=[0.0, 3.5, 4.8],
+                  cg_offset=2.5, wheel_mass=700.0, suspension_stiffness=[1e6, 2e6, 2e6], tyre_stiffness=3e6),
+    "tractor_semitrailer": dict(type="tractor_semitrailer", speed=20.0, tractor_mass=7000.0,
+                                tractor_pitch_inertia=2.0e4, tractor_axle_offsets=[0.0, 3.6], tractor_cg_offset=1.5,
+                                kingpin_offset=3.3, trailer_mass=28000.0, trailer_pitch_inertia=3.5e5,
+                                trailer_cg_offset=6.0, trailer_axle_offsets=[6.5, 7.8, 9.1], wheel_mass=800.0,
+                                suspension_stiffness=8e5, tyre_stiffness=3e6, suspension_damping=1e4),
+    "train": dict(type="train", preset="ice3", speed=80.0, cars=2, car_spacing=25.675),
 }
 
 
