@@ -133,6 +133,18 @@ def test_package_layout_and_fmpy_reads_it(r2):
     assert float(de.get("startTime")) == 0.0 and float(de.get("stopTime")) == 1.0
 
 
+def test_fmpy_simulates_the_package(r2):
+    """fmpy's own SSP simulator (a plain Jacobi loop whose connectors start at 0) runs it too."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    _, package, _ = r2
+    rows = simulate_ssp(str(package), stop_time=1.0, step_size=1e-3)
+    mid = rows["bridge.monitor.mid.uz"]
+    print(f"SSP in fmpy.ssp: peak {mid.min() * 1e3:.5f} mm (R2 -0.41855 mm)")
+    assert mid.min() == pytest.approx(R2_PEAK, rel=5e-3)
+    assert rows["time"][mid.argmin()] == pytest.approx(R2_PEAK_TIME, abs=3e-3)
+
+
 def test_our_master_runs_the_package_like_the_scenario(ssp, r2, vbi_run, tmp_path):
     _, package, _ = r2
     assert ssp.main(["run", str(package), "--out", str(tmp_path / "out")]) == 0
