@@ -9,6 +9,7 @@ must equal fmpy's history of the same loop to round-off, for every output.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sysconfig
@@ -121,3 +122,29 @@ def test_without_libpython_the_host_says_why(host, bridge_fmu, tmp_path):
 def test_host_rejects_unknown_variable(host, bridge_fmu, tmp_path):
     proc = run_host(host, unzip(bridge_fmu, tmp_path / "fmu"), H, 1, {}, ["monitor.nowhere.uz"])
     assert proc.returncode == 2 and "the FMU has no variable monitor.nowhere.uz" in proc.stderr
+
+
+def documented_commands() -> str:
+    """The shell block after "Build and run:" in docs/fmu_guide.md, as written there."""
+    guide = (Path(__file__).resolve().parents[2] / "docs" / "fmu_guide.md").read_text(encoding="utf-8")
+    block = re.search(r"Build and run:\n\n((?:    .*\n)+)", guide)
+    assert block, "docs/fmu_guide.md lost its C host commands"
+    return "\n".join(line[4:] for line in block.group(1).splitlines())
+
+
+def test_the_documented_command_works(libpython, bridge_fmu, tmp_path):
+    """Run docs/fmu_guide.md's commands verbatim in a folder laid out like the project."""
+    if shutil.which("cc") is None or shutil.which("unzip") is None:
+        pytest.skip("the documented commands need cc and unzip on PATH")
+    (tmp_path / "tests").symlink_to(Path(__file__).resolve().parents[1])
+    (tmp_path / "fmus").mkdir()
+    shutil.copy(bridge_fmu, tmp_path / "fmus" / "VbiBridge.fmu")
+    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    proc = subprocess.run(["bash", "-euo", "pipefail", "-c", documented_commands()], cwd=tmp_path,
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    outputs = ["monitor.mid.uz", "contact[1].uz", "contact[1].duz", "contact[1].dduz"]
+    got = read_csv((tmp_path / "moving_force.csv").read_text(), outputs)
+    ref = fmpy_history(bridge_fmu, H, 1000, linear_inputs({"contact[1].s": (0.0, 25.0), "contact[1].v": (25.0, 0.0),
+                                                           "contact[1].Fz": (-1e5, 0.0)}), outputs)
+    assert max_relative_difference(got[:, 1:], ref[:, 1:]) <= TOLERANCE
