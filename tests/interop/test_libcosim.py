@@ -183,3 +183,13 @@ def test_build_fmus_reports_every_problem(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "bridge.modes" in err and "vehicle.mass" in err
     assert not list(tmp_path.glob("*.fmu"))
+
+
+def test_guide_shows_the_tested_scenario():
+    """docs/fmu_guide.md's r2.toml is the scenario the worked example above runs."""
+    import re
+
+    guide = (Path(__file__).resolve().parents[2] / "docs" / "fmu_guide.md").read_text(encoding="utf-8")
+    block = re.search(r"with `r2.toml`:\n\n```toml\n(.*?)```", guide, re.S)
+    assert block and block.group(1).strip() == R2_SCENARIO.strip()
+    assert "python scripts/libcosim_example.py fmus/VbiBridge.fmu fmus/VbiVehicle.fmu --step 1e-3 --stop 1.0" in guide
