@@ -78,7 +78,7 @@ def linear_inputs(inputs):
 
 
 def compare(host, libpython, fmu, tmp_path, inputs, n_steps):
-    outputs = [v for v in fmu_outputs(fmu)]
+    outputs = fmu_outputs(fmu)
     proc = run_host(host, unzip(fmu, tmp_path / "fmu"), H, n_steps, inputs, outputs, libpython)
     assert proc.returncode == 0, proc.stderr
     got = read_csv(proc.stdout, outputs)

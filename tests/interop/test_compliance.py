@@ -115,7 +115,7 @@ def test_bridge_ports_and_output_dependencies(bridge_fmus, config):
 
 # -- the probe: perturb each input, see which outputs move -------------------------
 
-def operating_point(name: str, causality_inputs: list) -> dict:
+def operating_point(causality_inputs: list) -> dict:
     """Input values away from every special case (contacts on the deck, forces and slopes nonzero)."""
     values = {}
     for i, n in enumerate(causality_inputs):
@@ -138,7 +138,7 @@ class Probe:
         self.fmu.instantiate()
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
-        self.base = operating_point(path.name, self.inputs)
+        self.base = operating_point(self.inputs)
         self.set(self.base)
 
     def set(self, values):
