@@ -211,3 +211,24 @@ def test_export_of_a_bad_scenario_lists_every_problem(ssp, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "coupling.scheme" in err and "vehicle.mass" in err
     assert not (tmp_path / "bad.ssp").exists()
+
+
+def test_the_r2_scenario_file_round_trips(ssp, tmp_path):
+    """scenarios/b1_r2_smooth.toml as committed (Gauss-Seidel, order 1, dFz from the master)."""
+    import orchestrator as vbi
+
+    scenario = Path(__file__).resolve().parents[2] / "scenarios" / "b1_r2_smooth.toml"
+    if not scenario.is_file():
+        pytest.skip(f"{scenario} is not in this checkout")
+    package = ssp.export_ssp(scenario, tmp_path / "b1.ssp", tmp_path / "cache")
+    from fmpy.ssp.ssd import read_ssd
+    read_ssd(str(package), validate=True)
+    sc = vbi.load_scenario(scenario)
+    expected = vbi.Orchestrator(vbi.to_system(sc, tmp_path / "cache"), vbi.run_options(sc)).run()
+    got = ssp.run_ssp(package)
+    assert np.array_equal(got.time, expected.time)
+    assert np.array_equal(got["monitor.mid.uz"], expected["monitor.mid.uz"])
+    assert got["monitor.mid.uz"].min() == pytest.approx(R2_PEAK, rel=5e-3)
+    if importlib.util.find_spec("libcosimpy") is not None:
+        mid, _ = libcosim_midspan(package)      # libcosim runs its own Jacobi on the same package
+        assert mid.min() == pytest.approx(R2_PEAK, rel=5e-3)
