@@ -62,6 +62,7 @@ def test_scenario(path: Path, tmp_path: Path):
     result = vbi.run_scenario(scenario, out_dir=tmp_path, cache_dir=tmp_path.parent / "fmu_cache")
     assert (tmp_path / "results.csv").is_file() and (tmp_path / "summary.json").is_file()
     report = []
+    mono = None
     for ref in scenario.reference:
         series = result[ref.quantity]
         if ref.method is None:
@@ -70,7 +71,7 @@ def test_scenario(path: Path, tmp_path: Path):
             assert ref.holds(got, ref.expected), f"{ref.quantity} {ref.statistic} = {got!r}, " \
                 f"expected {ref.expected!r} within {ref.tolerance} ({ref.source})"
         elif ref.method == "monolithic":
-            mono = solve_monolithic(scenario, result.time)
+            mono = mono or solve_monolithic(scenario, result.time)
             err = relative_l2(series, mono[ref.quantity])
             report.append((ref.quantity, "L2 vs monolithic", err, ref.tolerance))
             assert err <= ref.tolerance, f"relative L2 error {err:.3g} > {ref.tolerance} ({ref.source})"
