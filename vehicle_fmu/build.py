@@ -54,7 +54,9 @@ def vehicle_ports(spec: VehicleSpec) -> List[Port]:
             feed[k] = (contact_name(k, "uz"), contact_name(k, "duz"))
         else:
             feed[k] = (contact_name(k, "uz"),)
-    all_feed = tuple(d for k in range(1, nc + 1) for d in feed[k])
+        if m.contact_mass[k - 1] > 0:  # a wheelset riding on the track: its inertia follows dduz
+            feed[k] = feed[k] + (contact_name(k, "dduz"),)
+    all_feed = tuple(d for k in range(1, nc + 1) for d in feed[k] if not d.endswith(".dduz"))
     # before the first step the start state is the static equilibrium on the current uz
     supported = [k for k in range(1, nc + 1) if int(m.contact_law[k - 1]) != CONTACT_LAWS["force"]]
     initial = tuple(dict.fromkeys(tuple(contact_name(k, "uz") for k in supported) + all_feed))

@@ -399,13 +399,24 @@ def _rail_data(t: _Table) -> Dict[str, Any]:
     return p
 
 
+def _rail_contact(t: _Table) -> str | None:
+    return t.choice("contact", ["hertz", "rigid"], "hertz", what="rail contact model")
+
+
 def _rail_car(t, base_dir, g):
     p = _rail_data(t)
-    return p, lambda p: library.rail_car(library.RailCarData(**p), gravity=g)
+    p["contact"] = _rail_contact(t)
+
+    def make(p):
+        q = dict(p)
+        contact = q.pop("contact")
+        return library.rail_car(library.RailCarData(**q), gravity=g, contact=contact)
+    return p, make
 
 
 def _train(t, base_dir, g):
     p = _rail_data(t)
+    p["contact"] = _rail_contact(t)
     p["cars"] = t.integer("cars", minimum=1)
     p["car_spacing"] = t.number("car_spacing", "m", positive=True)
     if None not in (p["car_spacing"], p["bogie_spacing"], p["bogie_wheelbase"]) and \
@@ -415,8 +426,8 @@ def _train(t, base_dir, g):
 
     def make(p):
         q = dict(p)
-        n, spacing = q.pop("cars"), q.pop("car_spacing")
-        return library.train(library.RailCarData(**q), n, spacing, gravity=g)
+        n, spacing, contact = q.pop("cars"), q.pop("car_spacing"), q.pop("contact")
+        return library.train(library.RailCarData(**q), n, spacing, gravity=g, contact=contact)
     return p, make
 
 

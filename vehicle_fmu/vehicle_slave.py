@@ -97,10 +97,10 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
                                  v[self._in["uz"]], v[self._in["duz"]], v[self._in["dduz"]])
         v[self._out["s"]] = o["s"]
         v[self._out["v"]] = o["v"]
-        v[self._out["Fz"]] = -o["F"]
-        v[self._out["wheel_load"]] = o["F"]
+        v[self._out["Fz"]] = -o["load"]
+        v[self._out["wheel_load"]] = o["load"]
         v[self._out["r"]] = o["r"]
-        v[self._out["lifted"]] = o["F"] == 0.0
+        v[self._out["lifted"]] = o["load"] == 0.0
         v[self._dof] = o["dof"]
         v[self._dof_rate] = o["dof_rate"]
         v[self._dof_acc] = o["dof_acc"]

@@ -69,6 +69,9 @@ def fmus(tmp_path_factory):
         "rail_bump": dict(type="rail_car", preset="ice3", speed=40.0, start=0.0,
                           irregularity={"type": "cosine_bump", "start": 2.0, "length": 2.0, "height": 0.002}),
         "rail_flat": dict(type="rail_car", preset="ice3", speed=40.0, start=0.0),
+        "rail_rigid_bump": dict(type="rail_car", preset="ice3", contact="rigid", speed=30.0, start=0.0,
+                                irregularity={"type": "cosine_bump", "start": 2.0, "length": 3.0, "height": 0.002}),
+        "rail_rigid_flat": dict(type="rail_car", preset="ice3", contact="rigid", speed=30.0, start=0.0),
     }
     out = {}
     for name, table in specs.items():
@@ -265,6 +268,69 @@ def test_rail_car_hertz_bump_through_elastic_inputs(fmus, h, speed, length, chec
     if check_force:
         peaks_close(-res["contact[1].Fz"], FH[:, 0])
         peaks_close(-res["contact[4].Fz"], FH[:, 3])
+
+
+def rigid_rail_reference(t_eval, speed, bump_args):
+    """ICE 3 coach with the wheelsets on the rail (6 DOF) by hand, from static equilibrium:
+    primary force S1 = F1 + k1 (r - z_b) + c1 (r' - z_b'), rail load S1 + m_w (g + r'')."""
+    mc, Ic, mb, Ib, mw = 47800.0, 1957888.0, 3500.0, 3500.0 * 2.5 ** 2 / 12, 1800.0
+    k1, c1, k2, c2 = 2.4e6, 2.0e4, 0.7e6, 4.0e4
+    l, b = 17.375 / 2, 2.5 / 2
+    F2 = mc / 2 * G
+    F1 = (F2 + mb * G) / 2
+    offs = np.array([0.0, 2.5, 17.375, 17.375 + 2.5])
+    arm = np.array([-b, b, -b, b])
+
+    def forces(t, y):
+        q, v = y[:6], y[6:]
+        top, vtop = q[0] + np.array([-l, l]) * q[1], v[0] + np.array([-l, l]) * v[1]
+        zb, vb = q[[2, 4]], v[[2, 4]]
+        S2 = F2 + k2 * (zb - top) + c2 * (vb - vtop)
+        pz = np.repeat(zb, 2) + arm * np.repeat(q[[3, 5]], 2)
+        pv = np.repeat(vb, 2) + arm * np.repeat(v[[3, 5]], 2)
+        r, dr, ddr = bump(speed * t - offs, *bump_args)
+        S1 = F1 + k1 * (r - pz) + c1 * (dr * speed - pv)
+        return S2, S1, S1 + mw * (G + ddr * speed ** 2)
+
+    def rhs(t, y):
+        S2, S1, _ = forces(t, y)
+        acc = np.empty(6)
+        acc[0] = (S2.sum() - mc * G) / mc
+        acc[1] = (np.array([-l, l]) * S2).sum() / Ic
+        for j in range(2):
+            s1 = S1[2 * j:2 * j + 2]
+            acc[2 + 2 * j] = (s1.sum() - S2[j] - mb * G) / mb
+            acc[3 + 2 * j] = (arm[2 * j:2 * j + 2] * s1).sum() / Ib
+        return np.concatenate([y[6:], acc])
+
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(12), method="DOP853", rtol=1e-10, atol=1e-14,
+                    t_eval=t_eval, max_step=2e-4)
+    load = np.array([forces(t, y)[2] for t, y in zip(sol.t, sol.y.T)])
+    return sol, load
+
+
+@pytest.mark.parametrize("h", [1e-3, 5e-3])
+@pytest.mark.parametrize("via", ["profile", "inputs"])
+def test_rigid_contact_rail_car_bump(fmus, h, via):
+    speed, bump_args = 30.0, (2.0, 3.0, 0.002)
+    spec, path = fmus["rail_rigid_bump" if via == "profile" else "rail_rigid_flat"]
+    offsets = spec.model.contact_offsets
+
+    def inputs(t):
+        r, dr, ddr = bump(speed * t - offsets, *bump_args)
+        out = {}
+        for k in range(4):
+            out.update({f"contact[{k + 1}].uz": float(r[k]), f"contact[{k + 1}].duz": float(dr[k] * speed),
+                        f"contact[{k + 1}].dduz": float(ddr[k] * speed ** 2)})
+        return out
+
+    out = ["body.z", "body.pitch", "bogie[1].z", "bogie[2].pitch", "contact[1].Fz", "contact[4].Fz"]
+    res = run_fmu(path, h, 1.0, out, inputs=inputs if via == "inputs" else None)
+    sol, load = rigid_rail_reference(res["time"], speed, bump_args)
+    for name, j in (("body.z", 0), ("body.pitch", 1), ("bogie[1].z", 2), ("bogie[2].pitch", 5)):
+        peaks_close(res[name], sol.y[j], floor=1.0 if via == "inputs" else 0.05)
+    peaks_close(-res["contact[1].Fz"], load[:, 0])
+    peaks_close(-res["contact[4].Fz"], load[:, 3])
 
 
 def crossings(t, g):

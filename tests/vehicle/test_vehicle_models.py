@@ -30,6 +30,7 @@ def models():
         "truck": lib.rigid_truck(**TRUCK, gravity=G),
         "tractor_semitrailer": lib.tractor_semitrailer(**TST, gravity=G),
         "rail_car": lib.rail_car(ICE3, gravity=G),
+        "rail_car_rigid": lib.rail_car(ICE3, gravity=G, contact="rigid"),
         "train": lib.train(ICE3, 2, 25.675, gravity=G),
     }
 
@@ -145,6 +146,27 @@ def test_rail_car_frequencies_and_wheelset_loads_by_hand():
     assert 150 < natural_frequencies(model).max() < 260
 
 
+def test_rigid_contact_rail_car_by_hand():
+    """Wheelsets on the rail: q = [zc, thc, zb1, thb1, zb2, thb2], primary springs to the track."""
+    d = ICE3
+    e = np.eye(6)
+    l, b = d.bogie_spacing / 2, d.bogie_wheelbase / 2
+    car = lambda x: e[0] + x * e[1]
+    bogie = lambda j, x: e[2 + 2 * j] + x * e[3 + 2 * j]
+    springs = [(car(-l), bogie(0, 0.0), d.secondary_stiffness), (car(l), bogie(1, 0.0), d.secondary_stiffness)]
+    contacts = [(bogie(j, x), d.primary_stiffness) for j in range(2) for x in (-b, b)]
+    _, K = geometric_matrices([], [], springs, contacts, 6)
+    M = np.diag([d.body_mass, d.body_pitch_inertia] + [d.bogie_mass, d.bogie_pitch_inertia] * 2)
+    m = models()["rail_car_rigid"]
+    assert m.n_dofs == 6
+    assert natural_frequencies(m) == pytest.approx(eig_hz(M, K), rel=1e-10)
+    # load on the rail per wheelset: a quarter of body, half a bogie, and the wheelset itself
+    from vehicle_fmu.vehicle_kernels.model import track_loads
+    x = static_equilibrium(m)
+    F = track_loads(m, contact_forces(m, -m.contact_map @ x, np.zeros(4)), 0.0)
+    assert F == pytest.approx(np.full(4, (d.body_mass / 4 + d.bogie_mass / 2 + d.wheelset_mass) * G), rel=1e-12)
+
+
 def test_train_is_cars_side_by_side():
     f_car = natural_frequencies(models()["rail_car"])
     f_train = natural_frequencies(models()["train"])
@@ -163,12 +185,14 @@ def test_half_car_static_axle_loads_by_hand():
 
 @pytest.mark.parametrize("kind", list(models()))
 def test_static_loads_sum_to_weight(kind):
+    from vehicle_fmu.vehicle_kernels.model import track_loads
     m = models()[kind]
     x = static_equilibrium(m)
-    F = contact_forces(m, -m.contact_map @ x, np.zeros(m.n_contacts))
+    F = track_loads(m, contact_forces(m, -m.contact_map @ x, np.zeros(m.n_contacts)), 0.0)
     masses = {"sprung_mass": 5750.0, "quarter_car": 440.0, "half_car": 1275.0,
               "truck": 2.0e4 + 2700.0, "tractor_semitrailer": 35000.0 + 3900.0,
-              "rail_car": 47800.0 + 2 * 3500.0 + 4 * 1800.0, "train": 2 * (47800.0 + 2 * 3500.0 + 4 * 1800.0)}
+              "rail_car": 47800.0 + 2 * 3500.0 + 4 * 1800.0,
+              "rail_car_rigid": 47800.0 + 2 * 3500.0 + 4 * 1800.0, "train": 2 * (47800.0 + 2 * 3500.0 + 4 * 1800.0)}
     assert abs(F.sum() / (masses[kind] * G) - 1.0) < 1e-9
     assert np.all(F > 0)
 

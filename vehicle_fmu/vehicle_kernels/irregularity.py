@@ -79,13 +79,17 @@ SPECTRA: Dict[str, Spectrum] = {
 
 
 class Profile:
-    """Base class: ``evaluate(s) -> (r, dr/ds)``, ``integral(s)``, ``smoothed(L)``."""
+    """Base class: ``evaluate(s) -> (r, dr/ds)``, ``curvature(s)``, ``integral(s)``, ``smoothed(L)``."""
 
     def evaluate(self, s: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:  # pragma: no cover
         raise NotImplementedError
 
     def integral(self, s: np.ndarray) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError
+
+    def curvature(self, s: np.ndarray) -> np.ndarray:
+        """Second derivative d2r/ds2, 1/m (0 across kinks and steps: their impulses are dropped)."""
+        return np.zeros_like(np.asarray(s, dtype=float))
 
     def smoothed(self, patch_length: float) -> "Profile":
         return self if patch_length <= 0 else PatchAverage(self, patch_length)
@@ -158,6 +162,12 @@ class CosineBump(Profile):
         return (np.where(inside, 0.5 * self.height * (1 - np.cos(ph)), 0.0),
                 np.where(inside, 0.5 * self.height * k * np.sin(ph), 0.0))
 
+    def curvature(self, s):
+        s = np.asarray(s, dtype=float)
+        k = 2 * np.pi / self.length
+        inside = (s >= self.start) & (s <= self.start + self.length)
+        return np.where(inside, 0.5 * self.height * k * k * np.cos(k * (s - self.start)), 0.0)
+
     def integral(self, s):
         s = np.asarray(s, dtype=float)
         k = 2 * np.pi / self.length
@@ -186,6 +196,12 @@ class Sine(Profile):
         ph = self._phase(s)
         return (np.where(inside, self.amplitude * np.sin(ph), 0.0),
                 np.where(inside, self.amplitude * k * np.cos(ph), 0.0))
+
+    def curvature(self, s):
+        s = np.asarray(s, dtype=float)
+        k = 2 * np.pi / self.wavelength
+        inside = (s >= self.start) & (s <= self.end)
+        return np.where(inside, -self.amplitude * k * k * np.sin(self._phase(s)), 0.0)
 
     def integral(self, s):
         s = np.asarray(s, dtype=float)
@@ -230,6 +246,12 @@ class Tabulated(Profile):
         dr = ((6 * t2 - 6 * t) * z0 + (3 * t2 - 4 * t + 1) * m0 + (-6 * t2 + 6 * t) * z1 + (3 * t2 - 2 * t) * m1) / h
         outside = (s < self.s[0]) | (s > self.s[-1])
         return r, np.where(outside, 0.0, dr)
+
+    def curvature(self, s):
+        s, i, h, t = self._locate(s)
+        z0, z1, m0, m1 = self.z[i], self.z[i + 1], self.m[i] * h, self.m[i + 1] * h
+        c = ((12 * t - 6) * z0 + (6 * t - 4) * m0 + (6 - 12 * t) * z1 + (6 * t - 2) * m1) / (h * h)
+        return np.where((s < self.s[0]) | (s > self.s[-1]), 0.0, c)
 
     def integral(self, s):
         s, i, h, t = self._locate(s)
@@ -302,6 +324,15 @@ class Harmonic(Profile):
             r[sel], d[sel] = self._block(int(b)).evaluate(s[sel])
         return r, d
 
+    def curvature(self, s):
+        s = np.asarray(s, dtype=float)
+        blocks = np.floor(s / (self.ds * self.BLOCK)).astype(int)
+        out = np.empty(s.shape)
+        for b in np.unique(blocks):
+            sel = blocks == b
+            out[sel] = self._block(int(b)).curvature(s[sel])
+        return out
+
     def integral(self, s):
         s = np.asarray(s, dtype=float)
         k = 2 * np.pi * self.frequencies
@@ -326,6 +357,9 @@ class Sum(Profile):
             d += pd
         return r, d
 
+    def curvature(self, s):
+        return sum(p.curvature(s) for p in self.parts)
+
     def integral(self, s):
         return sum(p.integral(s) for p in self.parts)
 
@@ -345,6 +379,11 @@ class PatchAverage(Profile):
         r = (self.base.integral(s + h) - self.base.integral(s - h)) / self.length
         d = (self.base.evaluate(s + h)[0] - self.base.evaluate(s - h)[0]) / self.length
         return r, d
+
+    def curvature(self, s):
+        s = np.asarray(s, dtype=float)
+        h = 0.5 * self.length
+        return (self.base.evaluate(s + h)[1] - self.base.evaluate(s - h)[1]) / self.length
 
     def integral(self, s):  # pragma: no cover - a second smoothing is not offered
         raise NotImplementedError("a patch average cannot be smoothed again")

@@ -41,6 +41,7 @@ class PlanarAssembly:
         self.bodies: Dict[str, Tuple[int, int | None, float]] = {}
         self.springs: List[Tuple[np.ndarray, float, float, str]] = []
         self.contacts: List[Tuple[np.ndarray, str, float, float, float]] = []
+        self.contact_masses: List[float] = []
 
     def _dof(self, name: str, unit: str, inertia: float, translational: bool) -> int:
         self.names.append(name)
@@ -67,8 +68,11 @@ class PlanarAssembly:
     def add_spring(self, upper: np.ndarray, lower: np.ndarray, stiffness: float, damping: float, name: str) -> None:
         self.springs.append((upper, lower, stiffness, damping, name))
 
-    def add_contact(self, point: np.ndarray, law: str, stiffness: float, damping: float, offset: float) -> None:
+    def add_contact(self, point: np.ndarray, law: str, stiffness: float, damping: float, offset: float,
+                    riding_mass: float = 0.0) -> None:
+        """A contact element below ``point``; ``riding_mass`` (kg) rides rigidly on the track under it."""
         self.contacts.append((point, law, stiffness, damping, offset))
+        self.contact_masses.append(riding_mass)
 
     def finish(self, kind: str, transform: np.ndarray | None = None,
                generalized_names: Sequence[str] | None = None,
@@ -95,7 +99,8 @@ class PlanarAssembly:
             contact_damping=np.array([c[3] for c in self.contacts], dtype=float),
             contact_load=np.zeros(len(self.contacts)),
             contact_offsets=np.array([c[4] for c in self.contacts], dtype=float),
-            weight=float(sum(m for m, t in zip(self.masses, self.translational) if t) * self.g),
+            weight=float((sum(m for m, t in zip(self.masses, self.translational) if t) + sum(self.contact_masses)) * self.g),
+            contact_mass=np.array(self.contact_masses, dtype=float), gravity=float(self.g),
         )
 
 
@@ -117,7 +122,7 @@ def moving_forces(Fz: Sequence[float], offsets: Sequence[float]) -> VehicleModel
         suspension_names=(), contact_map=np.zeros((nc, 0)),
         contact_law=np.full(nc, CONTACT_LAWS["force"], dtype=int), contact_stiffness=np.zeros(nc),
         contact_damping=np.zeros(nc), contact_load=loads, contact_offsets=np.asarray(offsets, dtype=float),
-        weight=float(np.sum(loads)))
+        weight=float(np.sum(loads)), contact_mass=np.zeros(nc), gravity=0.0)
 
 
 def sprung_mass(mass: float, stiffness: float, damping: float = 0.0, gravity: float = 9.81) -> VehicleModel:
@@ -302,26 +307,32 @@ RAIL_CAR_PRESETS: Dict[str, RailCarData] = {
 }
 
 
-def _add_rail_car(a: PlanarAssembly, data: RailCarData, prefix: str, lead: float, first_wheel: int) -> None:
+def _add_rail_car(a: PlanarAssembly, data: RailCarData, prefix: str, lead: float, first_wheel: int,
+                  contact: str = "hertz") -> None:
     Lb, b = data.bogie_spacing, data.bogie_wheelbase
     body_cg = lead + (Lb + b) / 2.0
     a.add_body(f"{prefix}body", data.body_mass, data.body_pitch_inertia, body_cg)
     for j, bc in enumerate((lead + b / 2.0, lead + b / 2.0 + Lb)):
         a.add_body(f"{prefix}bogie[{j + 1}]", data.bogie_mass, data.bogie_pitch_inertia, bc)
     wheel_offsets = [lead, lead + b, lead + Lb, lead + Lb + b]
-    for i in range(4):
-        a.add_body(f"wheelset[{first_wheel + i}]", data.wheelset_mass)
+    if contact == "hertz":
+        for i in range(4):
+            a.add_body(f"wheelset[{first_wheel + i}]", data.wheelset_mass)
     for j, bc in enumerate((lead + b / 2.0, lead + b / 2.0 + Lb)):
         a.add_spring(a.point(f"{prefix}body", bc), a.point(f"{prefix}bogie[{j + 1}]", bc),
                      data.secondary_stiffness, data.secondary_damping, f"{prefix}secondary[{j + 1}]")
     for i, d in enumerate(wheel_offsets):
         bogie = f"{prefix}bogie[{i // 2 + 1}]"
-        a.add_spring(a.point(bogie, d), a.point(f"wheelset[{first_wheel + i}]"),
-                     data.primary_stiffness, data.primary_damping, f"{prefix}primary[{i + 1}]")
-        a.add_contact(a.point(f"wheelset[{first_wheel + i}]"), "hertz", data.hertz_constant, 0.0, d)
+        if contact == "hertz":
+            a.add_spring(a.point(bogie, d), a.point(f"wheelset[{first_wheel + i}]"),
+                         data.primary_stiffness, data.primary_damping, f"{prefix}primary[{i + 1}]")
+            a.add_contact(a.point(f"wheelset[{first_wheel + i}]"), "hertz", data.hertz_constant, 0.0, d)
+        else:  # the wheelset follows the rail: the primary suspension is the contact element
+            a.add_contact(a.point(bogie, d), "linear", data.primary_stiffness, data.primary_damping, d,
+                          riding_mass=data.wheelset_mass)
 
 
-def rail_car(data: RailCarData, gravity: float = 9.81) -> VehicleModel:
+def rail_car(data: RailCarData, gravity: float = 9.81, contact: str = "hertz") -> VehicleModel:
     """Rail car, 10 DOF: body bounce and pitch, two bogies bounce and pitch, four wheelsets.
 
     ::
@@ -335,13 +346,20 @@ def rail_car(data: RailCarData, gravity: float = 9.81) -> VehicleModel:
              (w1)   (w2)                    (w3)   (w4)   wheelset[i].z
         ======o======o=======================o======o=====  Hertz: F = C_H delta^1.5
              d=0    d=b                    d=L_b  d=L_b+b
+
+    ``contact = "rigid"``: 6 DOF; the wheelsets follow the rail (no Hertz spring,
+    no wheelset DOF), the primary spring-damper is the contact element and each
+    wheelset adds ``m_w (g + r'')`` to its load on the track (r'' includes the
+    bridge's ``dduz``). Far softer coupling for a co-simulation master; the load
+    is clipped at 0 (reported lifted) but the wheelset never leaves the rail.
     """
     a = PlanarAssembly(gravity)
-    _add_rail_car(a, data, "", 0.0, 1)
+    _add_rail_car(a, data, "", 0.0, 1, contact)
     return a.finish("rail_car")
 
 
-def train(data: RailCarData, n_cars: int, car_spacing: float, gravity: float = 9.81) -> VehicleModel:
+def train(data: RailCarData, n_cars: int, car_spacing: float, gravity: float = 9.81,
+          contact: str = "hertz") -> VehicleModel:
     """A consist of ``n_cars`` identical rail cars, uncoupled vertically.
 
     ::
@@ -351,11 +369,12 @@ def train(data: RailCarData, n_cars: int, car_spacing: float, gravity: float = 9
         (w1)(w2)    (w3)(w4)        (w5)(w6)    (w7)(w8)
         |<------ car_spacing ------>|   leading wheelset to leading wheelset
 
-    DOFs ``car[j].body.z`` etc., wheelsets numbered through the train.
+    DOFs ``car[j].body.z`` etc., wheelsets numbered through the train; ``contact``
+    as for :func:`rail_car`.
     """
     a = PlanarAssembly(gravity)
     for j in range(n_cars):
-        _add_rail_car(a, data, f"car[{j + 1}].", j * car_spacing, 4 * j + 1)
+        _add_rail_car(a, data, f"car[{j + 1}].", j * car_spacing, 4 * j + 1, contact)
     return a.finish("train")
 
 

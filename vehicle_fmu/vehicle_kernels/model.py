@@ -73,6 +73,12 @@ class VehicleModel:
         Distance of each contact behind the leading contact, m (first is 0).
     weight : float
         Total weight carried by the contacts, N.
+    contact_mass : ndarray, shape (n_contacts,)
+        Mass that rides rigidly on the track at the contact, below the contact
+        element (a wheelset in rigid contact), kg: it adds ``m (g + r'')`` to the
+        load on the track and is no DOF.
+    gravity : float
+        m/s^2.
     """
 
     kind: str
@@ -91,6 +97,8 @@ class VehicleModel:
     contact_load: np.ndarray
     contact_offsets: np.ndarray
     weight: float
+    contact_mass: np.ndarray
+    gravity: float
     _cache: Dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -149,7 +157,7 @@ class VehicleModel:
         n = len(d["dof_names"])
         kw: Dict[str, Any] = {}
         for name, v in d.items():
-            if name in ("kind", "weight"):
+            if name in ("kind", "weight", "gravity"):
                 kw[name] = v
             elif name in ("dof_names", "dof_units", "suspension_names"):
                 kw[name] = tuple(v)
@@ -184,6 +192,18 @@ def contact_forces(model: VehicleModel, delta: np.ndarray, delta_rate: np.ndarra
     d_pos = np.where(closed, delta, 0.0)
     linear = np.maximum(ops["k_lin"] * delta + ops["c_lin"] * delta_rate, 0.0) * closed
     return linear + ops["c_hertz"] * d_pos * np.sqrt(d_pos) + ops["load"]
+
+
+def track_loads(model: VehicleModel, F: np.ndarray, r_acc: np.ndarray | float = 0.0) -> np.ndarray:
+    """Compressive load on the track at each contact, N (>= 0, exactly 0 when lifted).
+
+    The contact element's force ``F`` plus weight and inertia of the mass riding
+    rigidly on the track, ``contact_mass (g + r'')``, with ``r_acc = r''`` the
+    vertical acceleration of the track surface under the contact (m/s^2).
+    """
+    if not np.any(model.contact_mass):
+        return F
+    return np.maximum(0.0, F + model.contact_mass * (model.gravity + r_acc))
 
 
 def accelerations(model: VehicleModel, x: np.ndarray, xd: np.ndarray, r: np.ndarray,

@@ -16,7 +16,7 @@ import numpy as np
 from .integrate import advance, stage_times, substep_count
 from .irregularity import Profile
 from .kinematics import contact_positions, travelled_many
-from .model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium
+from .model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium, track_loads
 
 
 @dataclass(frozen=True)
@@ -110,13 +110,15 @@ class VehicleRuntime:
         Returns
         -------
         dict
-            ``s``, ``v`` (per contact), ``F`` (compressive contact force, N), ``r``
+            ``s``, ``v`` (per contact), ``F`` (compressive force of the contact
+            element, N), ``load`` (compressive load on the track, N: F plus any
+            mass riding on the track), ``r``
             (irregularity height, m), ``dof`` (displacement from the flat-road
             equilibrium), ``dof_rate``, ``dof_acc``, ``suspension`` (force, N,
             compression positive).
         """
         uz, duz, dduz = (np.asarray(a, dtype=float) for a in (uz, duz, dduz))
-        s, v, _ = self.kinematics(t)
+        s, v, acc = self.kinematics(t)
         r_irr, slope = self.profile.evaluate(s)
         r = r_irr + uz + duz * tau + 0.5 * dduz * tau * tau
         rd = slope * v + duz + dduz * tau
@@ -127,7 +129,12 @@ class VehicleRuntime:
             W = self.model.contact_map
             F = contact_forces(self.model, r - W @ x, rd - W @ xd)
         m = self.model
+        if np.any(m.contact_mass):
+            r_acc = self.profile.curvature(s) * v * v + slope * acc + dduz
+            load = track_loads(m, F, r_acc)
+        else:
+            load = F
         susp = (m.suspension_stiffness * (m.suspension_map @ x) + m.suspension_damping * (m.suspension_map @ xd)
                 if len(m.suspension_names) else np.zeros(0))
-        return dict(s=s, v=np.full(self.nc, v), F=F, r=r_irr, dof=x - self.x_flat, dof_rate=xd,
+        return dict(s=s, v=np.full(self.nc, v), F=F, load=load, r=r_irr, dof=x - self.x_flat, dof_rate=xd,
                     dof_acc=xdd, suspension=susp)
