@@ -28,6 +28,10 @@ def bump(s, start=BUMP_START, length=BUMP_LENGTH, height=BUMP_HEIGHT):
             np.where(inside, height / 2 * k * k * np.cos(ph), 0.0))
 
 
+def qc_bump_reference(t_eval):
+    return quarter_car_reference(QC, 0.0, V, bump, float(t_eval[-1]), t_eval)
+
+
 def quarter_car_reference(p, start, speed, road, t_end, t_eval, events=None):
     """Quarter car from its free-body diagrams, coordinates from static equilibrium."""
     mb, mw, ks, kt, cs, ct = (p[k] for k in ("body_mass", "wheel_mass", "suspension_stiffness", "tyre_stiffness",
@@ -46,7 +50,7 @@ def quarter_car_reference(p, start, speed, road, t_end, t_eval, events=None):
         return [vb, vw, (Fs - mb * G) / mb, (Ft - Fs - mw * G) / mw]
 
     sol = solve_ivp(rhs, (0.0, t_end), [0.0, 0.0, 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-13,
-                    t_eval=t_eval, max_step=2e-4, events=events and [lambda t, y: tyre(t, y)[1]])
+                    t_eval=t_eval, max_step=1e-3, events=events and [lambda t, y: tyre(t, y)[1]])
     F = np.array([tyre(t, y)[0] for t, y in zip(sol.t, sol.y.T)])
     return sol, F
 
@@ -78,6 +82,21 @@ def fmus(tmp_path_factory):
         spec = load_vehicle(table)
         out[name] = (spec, build_vehicle_fmu(spec, d / f"{name}.fmu"))
     return out
+
+
+_REFERENCES = {}
+
+
+def reference(fn, t, *args):
+    """``fn(t_grid, *args) -> (sol, forces)`` solved once per arguments on a 1 ms grid
+    (every exchange step here is a multiple of 1 ms), sampled at the times t."""
+    key = (fn.__name__, round(float(t[-1]), 9)) + args
+    if key not in _REFERENCES:
+        grid = np.arange(int(round(t[-1] / 1e-3)) + 1) * 1e-3
+        _REFERENCES[key] = fn(grid, *args)
+    sol, forces = _REFERENCES[key]
+    idx = np.rint(np.asarray(t) / 1e-3).astype(int)
+    return sol.y[:, idx], forces[idx]
 
 
 def peaks_close(fmu_signal, ref_signal, rel=0.005, floor=0.05):
@@ -117,9 +136,9 @@ def test_quarter_car_bump_road_profile(fmus, h):
     _, path = fmus["qc_bump"]
     out = ["body.z", "wheel[1].z", "contact[1].Fz", "body.az"]
     res = run_fmu(path, h, T_END, out)
-    sol, F = quarter_car_reference(QC, 0.0, V, bump, T_END, res["time"])
-    peaks_close(res["body.z"], sol.y[0])
-    peaks_close(res["wheel[1].z"], sol.y[1])
+    y, F = reference(qc_bump_reference, res["time"])
+    peaks_close(res["body.z"], y[0])
+    peaks_close(res["wheel[1].z"], y[1])
     peaks_close(-res["contact[1].Fz"], F)
 
 
@@ -132,9 +151,9 @@ def test_quarter_car_bump_through_elastic_inputs(fmus, h):
         return {"contact[1].uz": float(r), "contact[1].duz": float(dr * V), "contact[1].dduz": float(ddr * V * V)}
 
     res = run_fmu(path, h, T_END, ["body.z", "wheel[1].z", "contact[1].Fz"], inputs=inputs)
-    sol, F = quarter_car_reference(QC, 0.0, V, bump, T_END, res["time"])
-    peaks_close(res["body.z"], sol.y[0])
-    peaks_close(res["wheel[1].z"], sol.y[1])
+    y, F = reference(qc_bump_reference, res["time"])
+    peaks_close(res["body.z"], y[0])
+    peaks_close(res["wheel[1].z"], y[1])
     peaks_close(-res["contact[1].Fz"], F)
 
 
@@ -164,7 +183,7 @@ def half_car_reference(t_eval):
         return [*y[4:], *acc]
 
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(8), method="DOP853", rtol=1e-10, atol=1e-13, t_eval=t_eval,
-                    max_step=2e-4)
+                    max_step=1e-3)
     Ft = np.array([parts(t, y)[1] for t, y in zip(sol.t, sol.y.T)])
     return sol, Ft
 
@@ -174,9 +193,9 @@ def test_half_car_bump(fmus, h):
     _, path = fmus["half_bump"]
     out = ["body.z", "body.pitch", "wheel[1].z", "wheel[2].z", "contact[1].Fz", "contact[2].Fz"]
     res = run_fmu(path, h, 2.0, out)
-    sol, Ft = half_car_reference(res["time"])
+    y, Ft = reference(half_car_reference, res["time"])
     for j, name in enumerate(out[:4]):
-        peaks_close(res[name], sol.y[j])
+        peaks_close(res[name], y[j])
     peaks_close(-res["contact[1].Fz"], Ft[:, 0])
     peaks_close(-res["contact[2].Fz"], Ft[:, 1])
 
@@ -222,7 +241,7 @@ def rail_reference(t_eval, speed=40.0, bump_args=(2.0, 2.0, 0.002)):
         return np.concatenate([y[10:], acc])
 
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(20), method="DOP853", rtol=1e-10, atol=1e-14,
-                    t_eval=t_eval, max_step=2e-4)
+                    t_eval=t_eval, max_step=1e-3)
     FH = np.array([forces(t, y)[2] for t, y in zip(sol.t, sol.y.T)])
     return sol, FH
 
@@ -233,12 +252,12 @@ def test_rail_car_hertz_bump(fmus, h):
     out = ["body.z", "body.pitch", "bogie[1].z", "wheelset[1].z", "wheelset[4].z", "contact[1].Fz", "contact[4].Fz",
            "body.az"]
     res = run_fmu(path, h, 1.0, out)
-    sol, FH = rail_reference(res["time"])
-    peaks_close(res["body.z"], sol.y[0])
-    peaks_close(res["body.pitch"], sol.y[1])
-    peaks_close(res["bogie[1].z"], sol.y[2])
-    peaks_close(res["wheelset[1].z"], sol.y[6])
-    peaks_close(res["wheelset[4].z"], sol.y[9])
+    y, FH = reference(rail_reference, res["time"], 40.0, (2.0, 2.0, 0.002))
+    peaks_close(res["body.z"], y[0])
+    peaks_close(res["body.pitch"], y[1])
+    peaks_close(res["bogie[1].z"], y[2])
+    peaks_close(res["wheelset[1].z"], y[6])
+    peaks_close(res["wheelset[4].z"], y[9])
     peaks_close(-res["contact[1].Fz"], FH[:, 0])
     peaks_close(-res["contact[4].Fz"], FH[:, 3])
 
@@ -262,8 +281,8 @@ def test_rail_car_hertz_bump_through_elastic_inputs(fmus, h, speed, length, chec
 
     out = ["body.z", "wheelset[1].z", "wheelset[4].z", "contact[1].Fz", "contact[4].Fz"]
     res = run_fmu(path, h, 1.0, out, parameters={"speed": speed}, inputs=inputs)
-    sol, FH = rail_reference(res["time"], speed, (2.0, length, 0.002))
-    for name, ref in (("body.z", sol.y[0]), ("wheelset[1].z", sol.y[6]), ("wheelset[4].z", sol.y[9])):
+    y, FH = reference(rail_reference, res["time"], speed, (2.0, length, 0.002))
+    for name, ref in (("body.z", y[0]), ("wheelset[1].z", y[6]), ("wheelset[4].z", y[9])):
         peaks_close(res[name], ref, floor=1.0)
     if check_force:
         peaks_close(-res["contact[1].Fz"], FH[:, 0])
@@ -304,7 +323,7 @@ def rigid_rail_reference(t_eval, speed, bump_args):
         return np.concatenate([y[6:], acc])
 
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(12), method="DOP853", rtol=1e-10, atol=1e-14,
-                    t_eval=t_eval, max_step=2e-4)
+                    t_eval=t_eval, max_step=1e-3)
     load = np.array([forces(t, y)[2] for t, y in zip(sol.t, sol.y.T)])
     return sol, load
 
@@ -326,9 +345,9 @@ def test_rigid_contact_rail_car_bump(fmus, h, via):
 
     out = ["body.z", "body.pitch", "bogie[1].z", "bogie[2].pitch", "contact[1].Fz", "contact[4].Fz"]
     res = run_fmu(path, h, 1.0, out, inputs=inputs if via == "inputs" else None)
-    sol, load = rigid_rail_reference(res["time"], speed, bump_args)
+    y, load = reference(rigid_rail_reference, res["time"], speed, bump_args)
     for name, j in (("body.z", 0), ("body.pitch", 1), ("bogie[1].z", 2), ("bogie[2].pitch", 5)):
-        peaks_close(res[name], sol.y[j], floor=1.0 if via == "inputs" else 0.05)
+        peaks_close(res[name], y[j], floor=1.0 if via == "inputs" else 0.05)
     peaks_close(-res["contact[1].Fz"], load[:, 0])
     peaks_close(-res["contact[4].Fz"], load[:, 3])
 

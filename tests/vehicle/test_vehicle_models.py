@@ -197,7 +197,7 @@ def test_static_loads_sum_to_weight(kind):
     assert np.all(F > 0)
 
 
-@pytest.mark.parametrize("kind", [k for k in models() if k != "train"])  # train: through the FMU
+@pytest.mark.parametrize("kind", [k for k in models() if k not in ("train", "rail_car")])  # these: through the FMU
 def test_rests_on_smooth_rigid_road_for_10_s(kind):
     m = models()[kind]
     rt = VehicleRuntime(m, Flat(), Motion(speed=20.0, start=-5.0))
