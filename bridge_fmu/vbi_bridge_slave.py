@@ -33,7 +33,7 @@ class VbiBridge(ArraySlave, Fmi2Slave):
     author = "vbi-cosim"
     description = "Modally reduced bridge loaded by moving contact points (vbi-cosim)"
 
-    _state_attrs = ("q", "qd", "qdd", "started")
+    _state_attrs = ("q", "qd", "qdd", "started", "s_eval")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -68,6 +68,11 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         self.qd = np.zeros(n_m)
         self.qdd = np.zeros(n_m)
         self.started = False
+        # Where the outputs are evaluated: the s inputs, and after a step the positions
+        # s + v h the step predicted, until the master sets s again (a master that reads
+        # outputs straight after the step then sees them at the new time).
+        self.s_eval = self.values[self.i_s].copy()
+        self._s_contact = {int(vr): k for k, vr in enumerate(self.i_s)}
         self._coeffs = {}
         self._last_points = {}
 
@@ -109,7 +114,7 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         if not self.started:
             # before the first step the acceleration follows the inputs set at the start time
             self.qdd = self._modal_acceleration(self._generalized_force(vals[self.i_s], vals[self.i_F]))
-        s, v = vals[self.i_s], vals[self.i_v]
+        s, v = self.s_eval, vals[self.i_v]
         Q = np.stack([self.q, self.qd, self.qdd], axis=1)
         for path, k in self.groups:
             block, P = self._points(path, s[k])
@@ -123,6 +128,13 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         if self.has_moment:
             vals[self.i_m_My] = self.mon_moment @ self.q
 
+    def set_real(self, vrs, values):
+        super().set_real(vrs, values)
+        for vr, value in zip(vrs, values):
+            k = self._s_contact.get(vr)
+            if k is not None:
+                self.s_eval[k] = value
+
     def do_step(self, current_time, step_size):
         vals = self.values
         s, v = vals[self.i_s], vals[self.i_v]
@@ -131,6 +143,7 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         p1 = self._generalized_force(s + v * step_size, F + dF * step_size)
         self.q, self.qd = modal_step(self.q, self.qd, p0, p1, self._coefficients(step_size))
         self.qdd = self._modal_acceleration(p1)
+        self.s_eval = s + v * step_size
         self.started = True
         self._dirty = True
         return True

@@ -179,9 +179,6 @@ def test_libcosim_runs_the_package(r2, vbi_run):
     assert rel_ours <= 1e-4
 
 
-@pytest.mark.xfail(strict=False, reason="issue 8 acceptance (<= 1e-6 vs vbi run) needs the bridge FMU to evaluate "
-                                        "contact outputs at s + v h right after a step (as the vehicle FMU does); "
-                                        "today libcosim sees them at the old s: 4.4e-5")
 def test_libcosim_equals_vbi_run_to_1e_6(r2, vbi_run):
     pytest.importorskip("libcosimpy", reason="libcosimpy (PyPI) is not installed: pip install libcosimpy")
     mid, _ = libcosim_midspan(r2[1])
