@@ -24,16 +24,20 @@ CASES = {
 }
 
 
-@pytest.fixture(scope="module")
-def bridge_fmu(tmp_path_factory):
+def r2_bridge(dest, n_contacts=1, modes=20):
     from bridge_fmu.build import build_bridge_fmu
     from bridge_fmu.spec import parse_bridge
     pc = ProblemCollector()
     spec = parse_bridge({"type": "beam", "spans": [L], "EI": 3.5e10 * 1.3901, "mass_per_length": 18358.0,
-                         "elements_per_span": 40, "modes": 20, "damping_ratio": 0.0,
+                         "elements_per_span": 40, "modes": modes, "damping_ratio": 0.0,
                          "monitor": [{"name": "mid", "s": L / 2}]}, pc)
     pc.raise_if_any()
-    return build_bridge_fmu(spec, tmp_path_factory.mktemp("r2_bridge") / "bridge.fmu", contact_paths=(1,))
+    return build_bridge_fmu(spec, dest, contact_paths=(1,) * n_contacts)
+
+
+@pytest.fixture(scope="module")
+def bridge_fmu(tmp_path_factory):
+    return r2_bridge(tmp_path_factory.mktemp("r2_bridge") / "bridge.fmu")
 
 
 @pytest.fixture(scope="module")
@@ -46,9 +50,10 @@ def vehicle_fmus(tmp_path_factory):
     return out
 
 
-def couple(vehicle_path, bridge_path, acceleration, h):
+def couple(vehicle_path, bridge_path, acceleration, h, n_contacts=1, t_end=None):
     """Gauss-Seidel: vehicle over [t, t+h] on the bridge's deflection polynomial at t,
-    then the bridge with the force slope over the interval; returns t, midspan uz."""
+    then the bridge with the force slope over the interval; returns t, midspan uz and
+    the bridge's midspan acceleration. Runs until every contact has left the beam."""
     veh, bri = FmuInstance(vehicle_path, "vehicle"), FmuInstance(bridge_path, "bridge")
     for inst in (veh, bri):
         inst.fmu.setupExperiment(startTime=0.0)
@@ -56,37 +61,112 @@ def couple(vehicle_path, bridge_path, acceleration, h):
     veh.set({"acceleration": acceleration})
     for inst in (veh, bri):
         inst.fmu.exitInitializationMode()
-    vout = ["contact[1].s", "contact[1].v", "contact[1].Fz"]
-    bout = ["contact[1].uz", "contact[1].duz", "contact[1].dduz"]
-    s, v, Fz = veh.get(vout)
-    bri.set({"contact[1].s": s, "contact[1].v": v, "contact[1].Fz": Fz, "contact[1].dFz": 0.0})
-    veh.set(dict(zip(["contact[1].uz", "contact[1].duz", "contact[1].dduz"], bri.get(bout))))
-    s, v, Fz = veh.get(vout)
-    times, mid = [0.0], [bri.get(["monitor.mid.uz"])[0]]
+    ks = range(1, n_contacts + 1)
+    names = lambda *what: [f"contact[{k}].{w}" for k in ks for w in what]
+    vout, bout = names("s", "v", "Fz"), names("uz", "duz", "dduz")
+    state = veh.get(vout)
+    bri.set(dict(zip(vout, state)) | dict.fromkeys(names("dFz"), 0.0))
+    veh.set(dict(zip(bout, bri.get(bout))))
+    state = veh.get(vout)
+    times, mid = [0.0], [bri.get(["monitor.mid.uz", "monitor.mid.az"])]
     n = 0
-    while s < L:
+    while state[3 * (n_contacts - 1)] < L if t_end is None else n * h < t_end - 1e-12:
         t = n * h
         veh.fmu.doStep(t, h)
-        s1, v1, Fz1 = veh.get(vout)
-        bri.set({"contact[1].s": s, "contact[1].v": v, "contact[1].Fz": Fz, "contact[1].dFz": (Fz1 - Fz) / h})
+        new = veh.get(vout)
+        slopes = (new[2::3] - state[2::3]) / h
+        bri.set(dict(zip(vout, state)) | dict(zip(names("dFz"), slopes)))
         bri.fmu.doStep(t, h)
-        bri.set({"contact[1].s": s1, "contact[1].v": v1, "contact[1].Fz": Fz1, "contact[1].dFz": 0.0})
-        veh.set(dict(zip(["contact[1].uz", "contact[1].duz", "contact[1].dduz"], bri.get(bout))))
-        s, v, Fz = veh.get(vout)
+        bri.set(dict(zip(vout, new)) | dict.fromkeys(names("dFz"), 0.0))
+        veh.set(dict(zip(bout, bri.get(bout))))
+        state = veh.get(vout)
         n += 1
         times.append(n * h)
-        mid.append(bri.get(["monitor.mid.uz"])[0])
+        mid.append(bri.get(["monitor.mid.uz", "monitor.mid.az"]))
     veh.free()
     bri.free()
-    return np.array(times), np.array(mid)
+    mid = np.array(mid)
+    return np.array(times), mid[:, 0], mid[:, 1]
 
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_r2_peak_midspan_deflection(case, bridge_fmu, vehicle_fmus):
     _, accel, peak, t_peak = CASES[case]
-    t, uz = couple(vehicle_fmus[case], bridge_fmu, accel, 1e-3)
+    t, uz, _ = couple(vehicle_fmus[case], bridge_fmu, accel, 1e-3)
     i = int(np.argmin(uz))
     print(f"{case}: peak {uz[i] * 1e3:.5f} mm at {t[i]:.3f} s (R2 {peak * 1e3:.5f} mm at {t_peak} s), "
           f"error {(uz[i] - peak) / abs(peak) * 100:+.3f} %")
     assert uz[i] == pytest.approx(peak, rel=0.005)
     assert t[i] == pytest.approx(t_peak, abs=0.01)
+
+
+def rigid_coach_on_beam_reference(speed, n_modes=20):
+    """ICE 3 coach with its wheelsets riding on the simply supported beam, by hand:
+    sine modes, the coach of REFERENCES.md R5 (6 DOF), rail load S1 + m_w (g + w''),
+    w'' the total acceleration of the beam under the wheelset (its Q'' enters the
+    modal mass matrix). Monolithic, solve_ivp rtol 1e-10. Returns t, midspan w."""
+    from scipy.integrate import solve_ivp
+    EI, mu, g = 3.5e10 * 1.3901, 18358.0, 9.81
+    mc, Ic, mb, Ib, mw = 47800.0, 1957888.0, 3500.0, 3500.0 * 2.5 ** 2 / 12, 1800.0
+    k1, c1, k2, c2 = 2.4e6, 2.0e4, 0.7e6, 4.0e4
+    l, b = 17.375 / 2, 2.5 / 2
+    F2, offs, arm = mc / 2 * g, np.array([0.0, 2.5, 17.375, 19.875]), np.array([-b, b, -b, b])
+    F1 = (F2 + mb * g) / 2
+    j = np.arange(1, n_modes + 1)
+    kap = j * np.pi / L
+    Mj, wj2 = mu * L / 2, (kap ** 2 * np.sqrt(EI / mu)) ** 2
+
+    def rhs(t, y):
+        Q, Qd, q, v = y[:n_modes], y[n_modes:2 * n_modes], y[2 * n_modes:2 * n_modes + 6], y[2 * n_modes + 6:]
+        s = speed * t - offs
+        on = ((s >= 0) & (s <= L))[:, None]
+        phi, dphi, ddphi = (on * np.sin(np.outer(s, kap)), on * kap * np.cos(np.outer(s, kap)),
+                            on * -(kap ** 2) * np.sin(np.outer(s, kap)))
+        r, rd = phi @ Q, phi @ Qd + speed * (dphi @ Q)
+        r_acc_rest = 2 * speed * (dphi @ Qd) + speed ** 2 * (ddphi @ Q)   # w'' without the Q'' part
+        top, vtop = q[0] + np.array([-l, l]) * q[1], v[0] + np.array([-l, l]) * v[1]
+        S2 = F2 + k2 * (q[[2, 4]] - top) + c2 * (v[[2, 4]] - vtop)
+        pz = np.repeat(q[[2, 4]], 2) + arm * np.repeat(q[[3, 5]], 2)
+        pv = np.repeat(v[[2, 4]], 2) + arm * np.repeat(v[[3, 5]], 2)
+        S1 = F1 + k1 * (r - pz) + c1 * (rd - pv)
+        # (M + m_w Phi^T Phi) Q'' = -Phi^T (S1 + m_w (g + rest)) - M w^2 Q
+        A = np.diag(np.full(n_modes, Mj)) + mw * phi.T @ phi
+        Qdd = np.linalg.solve(A, -phi.T @ (S1 + mw * (g + r_acc_rest)) - Mj * wj2 * Q)
+        acc = np.empty(6)
+        acc[0] = (S2.sum() - mc * g) / mc
+        acc[1] = (np.array([-l, l]) * S2).sum() / Ic
+        for i in range(2):
+            s1 = S1[2 * i:2 * i + 2]
+            acc[2 + 2 * i] = (s1.sum() - S2[i] - mb * g) / mb
+            acc[3 + 2 * i] = (arm[2 * i:2 * i + 2] * s1).sum() / Ib
+        return np.concatenate([Qd, Qdd, v, acc])
+
+    t_end = (L + offs[-1]) / speed
+    sol = solve_ivp(rhs, (0.0, t_end), np.zeros(2 * n_modes + 12), method="DOP853", rtol=1e-10, atol=1e-15,
+                    max_step=1e-3, dense_output=True)
+    t = np.linspace(0.0, t_end, 20001)
+    return t, np.sin(kap * L / 2) @ sol.sol(t)[:n_modes]
+
+
+@pytest.fixture(scope="module")
+def coach_reference():
+    return rigid_coach_on_beam_reference(40.0, n_modes=10)
+
+
+@pytest.mark.parametrize("contact,h", [("rigid", 5e-3), ("hertz", 5e-4)])
+def test_coach_coupled(contact, h, coach_reference, tmp_path):
+    """The ICE 3 coach coupled through the two FMUs: with rigid wheel-rail contact at
+    5 ms, with Hertz contact at 0.5 ms (explicit coupling of the ~200 Hz contact mode
+    needs h well below 1/200 s); peak midspan deflection within 0.5 % of the monolithic
+    rigid-contact solution written here (the Hertz compliance changes it by < 0.05 %)."""
+    speed = 40.0
+    spec = load_vehicle(dict(type="rail_car", preset="ice3", contact=contact, speed=speed, start=0.0))
+    vehicle = build_vehicle_fmu(spec, tmp_path / "coach.fmu")
+    bridge = r2_bridge(tmp_path / "bridge4.fmu", n_contacts=4, modes=10)
+    t_ref, w_ref = coach_reference
+    t, uz, az = couple(vehicle, bridge, 0.0, h, n_contacts=4)
+    print(f"{contact} coach at h = {h * 1e3:g} ms: peak {uz.min() * 1e3:.5f} mm (monolithic rigid "
+          f"{w_ref.min() * 1e3:.5f} mm), |az| max {np.abs(az).max():.3g} m/s2")
+    assert uz.min() == pytest.approx(w_ref.min(), rel=0.005)
+    assert t[np.argmin(uz)] == pytest.approx(t_ref[np.argmin(w_ref)], abs=0.01)
+    assert np.abs(az).max() < 5.0
