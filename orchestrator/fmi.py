@@ -122,6 +122,7 @@ def read_fmu_info(path: str | Path, key: str = "") -> FmuInfo:
     cs = md.coSimulation
     if cs is None:
         raise ScenarioError([_problem(key, f"{path} does not support co-simulation")])
+    _check_binary(path, cs.modelIdentifier, key)
     deps: dict[str, tuple[str, ...] | None] = {}
     for unknown in md.outputs:
         deps[unknown.variable.name] = (None if unknown.dependencies is None
@@ -145,6 +146,19 @@ def read_fmu_info(path: str | Path, key: str = "") -> FmuInfo:
         default_step=float(de.stepSize) if de is not None and de.stepSize is not None else None,
         default_stop=float(de.stopTime) if de is not None and de.stopTime is not None else None,
     )
+
+
+def _check_binary(path: Path, model_identifier: str, key: str) -> None:
+    """The FMU must carry a shared library for this platform (checked before running)."""
+    from fmpy import platform, sharedLibraryExtension
+
+    wanted = f"binaries/{platform}/{model_identifier}{sharedLibraryExtension}"
+    with zipfile.ZipFile(path) as z:
+        names = z.namelist()
+    if wanted not in names:
+        have = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
+        raise ScenarioError([_problem(key, f"{path} has no binary for this platform ({wanted} is missing; "
+                                           f"it has binaries for {have or 'no platform'})")])
 
 
 def _problem(key: str, message: str) -> Problem:

@@ -92,3 +92,16 @@ def test_output_interval_records_every_kth_step(gain_fmu):
     assert np.all(result["g.y"] == 6.0)
     with pytest.raises(ScenarioError, match="run.output_interval: must be a whole multiple of the exchange step"):
         Orchestrator(system, RunOptions(step=0.01, stop_time=1.0, output_interval=0.015))
+
+
+def test_fmu_without_a_binary_for_this_platform(tmp_path, gain_fmu):
+    import zipfile
+
+    stripped = tmp_path / "NoBinary.fmu"
+    with zipfile.ZipFile(gain_fmu) as zin, zipfile.ZipFile(stripped, "w") as zout:
+        for info in zin.infolist():
+            if not info.filename.startswith("binaries/linux64/"):
+                zout.writestr(info, zin.read(info.filename))
+    with pytest.raises(ScenarioError, match=r"fmu\[1\].path: .*NoBinary.fmu has no binary for this platform "
+                                            r"\(binaries/linux64/VbiGain.so is missing; it has binaries for \['win64'\]\)"):
+        assemble(System(instances=(FmuInstance("g", stripped),)))
