@@ -424,8 +424,8 @@ def to_system(scenario: Scenario, cache_dir: Path | None = None) -> System:
     instances = (FmuInstance("vehicle", vehicle_fmu, vehicle_parameters(scenario.vehicle)),
                  FmuInstance("bridge", bridge_fmu))
     record = _domain_record(scenario, n)
-    return System(instances, tuple(conns), gradients, record, gauss_seidel_order=("vehicle", "bridge"),
-                  auto_gradients=False)
+    order = scenario.coupling.order or ("vehicle", "bridge")
+    return System(instances, tuple(conns), gradients, record, gauss_seidel_order=order, auto_gradients=False)
 
 
 def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:

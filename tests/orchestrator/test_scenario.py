@@ -149,3 +149,13 @@ def test_modes_build_and_validate_commands(tmp_path, r2_file, capsys):
     assert "OK - R2 smooth" in capsys.readouterr().out
     assert main(["build", "bridge", str(r2_file)]) == 2
     assert "the output folder -o is required" in capsys.readouterr().err
+
+
+def test_domain_gauss_seidel_order_can_be_given(tmp_path):
+    text = DEFAULT.replace('scheme = "gauss-seidel"', 'scheme = "gauss-seidel"\norder = ["bridge", "vehicle"]')
+    system = to_system(parse_scenario_text(text), tmp_path / "cache")
+    assert system.gauss_seidel_order == ("bridge", "vehicle")
+    assert to_system(parse_scenario_text(DEFAULT), tmp_path / "cache").gauss_seidel_order == ("vehicle", "bridge")
+    bad = DEFAULT.replace('scheme = "gauss-seidel"', 'scheme = "gauss-seidel"\norder = ["bridge"]')
+    with pytest.raises(ScenarioError, match="coupling.order: must list every instance exactly once"):
+        Orchestrator(to_system(parse_scenario_text(bad), tmp_path / "cache"), run_options(parse_scenario_text(bad)))
