@@ -59,10 +59,11 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no summary")
 
     b = sub.add_parser("build", help="build a scenario's FMUs",
+                       usage="vbi build [-h] [bridge|vehicle] FILE [-o DIR] [--cache DIR]",
                        description="vbi build FILE: build the bridge and vehicle FMUs of a scenario into "
                                    "the cache. vbi build bridge FILE -o DIR / vbi build vehicle FILE -o DIR: "
                                    "build one of them into DIR.")
-    b.add_argument("what", nargs="+", metavar="[bridge|vehicle] FILE", help="what to build and from which file")
+    b.add_argument("what", nargs="+", metavar="ARG", help="FILE, or bridge FILE, or vehicle FILE")
     b.add_argument("-o", "--out", type=Path, default=None, help="output folder (bridge/vehicle)")
     b.add_argument("--cache", type=Path, default=None, help="FMU cache folder (default: $VBI_FMU_CACHE or ./fmus)")
 
