@@ -103,6 +103,9 @@ def test_r2_smooth_sprung_mass_with_vbi_run(tmp_path, r2_file, scheme, capsys, f
     assert peak_mm == pytest.approx(R2_PEAK_MM, rel=5e-3)
     assert summary["monitors"]["mid"]["uz_min_time"] == pytest.approx(R2_PEAK_T, abs=5e-3)
     assert summary["steps"] == 1000
+    # the minimum INTERFACE.md promises
+    assert {"uz_min", "uz_max", "az_absmax"} <= set(summary["monitors"]["mid"])
+    assert summary["wall_time_s"] > 0 and summary["monitors"]["mid"]["az_absmax"] > 0
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     assert header[:2] == ["time", "monitor.mid.uz"] and "contact[1].Fz" in header
     assert (out / "plot.png").is_file()
