@@ -13,7 +13,8 @@ feedthrough declared in ``ModelStructure`` (a bridge's ``contact[k].uz`` depends
 Over an interval, an input is seen through the stencils of
 :mod:`orchestrator.extrapolation`: plain inputs get the stencil's mean over the
 interval; inputs with a gradient partner (``Fz`` -> ``dFz``) or of an FMU that can
-interpolate inputs get the value at ``t_n`` and the stencil's secant slope.
+interpolate inputs get the value at ``t_n`` and the slope of the straight line that
+carries the stencil's impulse over the interval.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
-from orchestrator.errors import ScenarioError, SimulationError
+from orchestrator.errors import SimulationError
 from orchestrator.extrapolation import EXTRAPOLATION, INTERPOLATION, MAX_ORDER
 from orchestrator.fmi import FmuAdapter
 from orchestrator.system import Assembly
@@ -398,7 +399,3 @@ SCHEMES: dict[str, type[Master]] = {
     IterativeMaster.name: IterativeMaster,
 }
 
-
-def check_scheme(name: str, key: str = "coupling.scheme") -> None:
-    if name not in SCHEMES:
-        raise ScenarioError(f"{key}: unknown scheme {name!r}; expected one of {sorted(SCHEMES)}")

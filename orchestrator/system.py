@@ -226,7 +226,10 @@ def assemble(system: System, default_order: int = 0, source: str | Path | None =
                 writers[c.target] = c.source
         if src is None or dst is None:
             continue
-        if src.variable.type != dst.variable.type:
+        if src.variable.type != "Real" or dst.variable.type != "Real":
+            problems.add(key, f"only Real variables can be connected: {c.source!r} is {src.variable.type}, "
+                              f"{c.target!r} is {dst.variable.type}")
+        elif src.variable.type != dst.variable.type:
             problems.add(key, f"type mismatch: {c.source!r} is {src.variable.type}, {c.target!r} is {dst.variable.type}")
         elif src.variable.unit != dst.variable.unit:
             problems.add(key, f"unit mismatch: {c.source!r} is in {src.variable.unit!r}, "
