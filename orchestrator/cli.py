@@ -235,6 +235,7 @@ def _build_one(kind: str, path: Path, out: Path | None) -> int:
         gravity = table.get("run", {}).get("gravity", 9.81) if isinstance(table.get("run"), dict) else 9.81
         spec = parse_vehicle(table["vehicle"], problems, "vehicle", path.parent, gravity=gravity)
         problems.raise_if_any()
+        assert spec is not None
         out.mkdir(parents=True, exist_ok=True)
         fmu = build_vehicle_fmu(spec, out)
     print(fmu)

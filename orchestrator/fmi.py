@@ -17,7 +17,7 @@ import shutil
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from orchestrator.errors import Problem, ScenarioError, SimulationError
 
@@ -197,7 +197,8 @@ class FmuAdapter:
         try:
             return getattr(self._slave, method)(*args)
         except _fmi_call_exception() as exc:
-            status = STATUS_NAMES[exc.status] if 0 <= exc.status < len(STATUS_NAMES) else f"status {exc.status}"
+            code = int(getattr(exc, "status", -1))
+            status = STATUS_NAMES[code] if 0 <= code < len(STATUS_NAMES) else f"status {code}"
             raise FmiCallError(f"{function} returned {status}", status=status, time=self.time,
                                fmu=self.name, function=function) from exc
         except (OSError, ValueError, TypeError, ArithmeticError) as exc:
@@ -301,7 +302,7 @@ class FmuAdapter:
 _FMI_CALL_EXCEPTION: Any = None
 
 
-def _fmi_call_exception() -> type:
+def _fmi_call_exception() -> type[Exception]:
     """fmpy's exception for a failed FMI call, imported once (fmpy loads lazily)."""
     global _FMI_CALL_EXCEPTION
     if _FMI_CALL_EXCEPTION is None:
@@ -319,7 +320,7 @@ def set_start_values(adapter: FmuAdapter, values: Mapping[str, Any]) -> None:
         vrs, vals = by_type.setdefault(var.type, ([], []))
         vrs.append(var.value_reference)
         vals.append(value)
-    setters = {"Real": adapter.set_real, "Integer": adapter.set_integer,
+    setters: dict[str, Callable[[Sequence[int], Sequence[Any]], None]] = {"Real": adapter.set_real, "Integer": adapter.set_integer,
                "Enumeration": adapter.set_integer, "Boolean": adapter.set_boolean,
                "String": adapter.set_string}
     for kind, (vrs, vals) in by_type.items():

@@ -62,6 +62,11 @@ def _group(indices, key: Callable[[int], int], vr: Callable[[int], int]) -> list
     return [(inst, np.array(js, dtype=int), [vr(j) for j in js]) for inst, js in groups.items()]
 
 
+def _gradient_vr(c) -> int:
+    assert c.gradient is not None
+    return c.gradient.vr
+
+
 class Master:
     """Base class: holds the interface state and steps with :meth:`step`.
 
@@ -105,7 +110,7 @@ class Master:
         self.sources = _group(range(nc), src, lambda j: conns[j].source.vr)
         self.targets = _group(range(nc), dst, lambda j: conns[j].target.vr)
         self.gradient_targets = _group([j for j in range(nc) if conns[j].gradient is not None], dst,
-                                       lambda j: conns[j].gradient.vr)
+                                       lambda j: _gradient_vr(conns[j]))
         self.derivative_targets = _group([j for j in range(nc) if conns[j].derivative], dst,
                                          lambda j: conns[j].target.vr)
         self._by_instance: dict[str, dict[int, list[tuple[np.ndarray, list[int]]]]] = {}
@@ -132,7 +137,7 @@ class Master:
                         deps is None or other.target.variable.name in deps):
                     feeders.add(k)
             depends.append(feeders)
-        level = {}
+        level: dict[int, int] = {}
         remaining = set(range(len(conns)))
         depth = 0
         while remaining:

@@ -106,7 +106,7 @@ class Result:
             "exchange_step": self.exchange_step,
             "end_time": _f(self.time[-1]) if self.time.size else None,
         }
-        if self.iterations is not None and self.iterations.size:
+        if self.iterations is not None and self.iterations.size and self.residuals is not None:
             out["iterations"] = {"mean": _f(np.mean(self.iterations)), "max": int(np.max(self.iterations)),
                                  "total": int(np.sum(self.iterations))}
             out["max_residual"] = _f(np.max(self.residuals))

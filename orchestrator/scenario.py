@@ -115,8 +115,16 @@ class _Table:
     def _k(self, name: str) -> str:
         return f"{self.key}.{name}" if self.key else name
 
-    def number(self, name: str, default: float | None = None, *, positive: bool = False,
-               nonnegative: bool = False, required: bool = False, unit: str = "") -> float | None:
+    def number(self, name: str, default: float, *, positive: bool = False, nonnegative: bool = False,
+               unit: str = "") -> float:
+        """A number with a default (returned when the key is absent or wrong)."""
+        v = self.optional_number(name, positive=positive, nonnegative=nonnegative, unit=unit)
+        return default if v is None else v
+
+    def optional_number(self, name: str, *, positive: bool = False, nonnegative: bool = False,
+                        required: bool = False, unit: str = "") -> float | None:
+        """A number, or None when absent (a problem when ``required``) or wrong."""
+        default = None
         if name not in self.table:
             if required:
                 self.problems.add(self._k(name), f"required key missing ({unit or 'a number'})")
@@ -143,8 +151,15 @@ class _Table:
             return default
         return v
 
-    def string(self, name: str, default: str | None = None, choices: tuple[str, ...] | None = None,
-               required: bool = False) -> str | None:
+    def string(self, name: str, default: str, choices: tuple[str, ...] | None = None) -> str:
+        """A string with a default (returned when the key is absent or wrong)."""
+        v = self.optional_string(name, choices)
+        return default if v is None else v
+
+    def optional_string(self, name: str, choices: tuple[str, ...] | None = None,
+                        required: bool = False) -> str | None:
+        """A string, or None when absent (a problem when ``required``) or wrong."""
+        default = None
         if name not in self.table:
             if required:
                 self.problems.add(self._k(name), "required key missing (a string)")
@@ -249,8 +264,8 @@ def _parse_common(table, problems, domain: bool) -> tuple[CouplingSpec, RunSpec,
     r = _Table(table.get("run", {}), problems, "run", RUN_KEYS_DOMAIN if domain else RUN_KEYS_SYSTEM)
     run = RunSpec(
         start_time=r.number("start_time", 0.0, unit="s"),
-        stop_time=r.number("stop_time", None, positive=True, required=not domain, unit="s"),
-        output_interval=r.number("output_interval", None, positive=True, unit="s"),
+        stop_time=r.optional_number("stop_time", positive=True, required=not domain, unit="s"),
+        output_interval=r.optional_number("output_interval", positive=True, unit="s"),
         gravity=r.number("gravity", 9.81, nonnegative=True, unit="m/s^2") if domain else 9.81,
     )
     o = _Table(table.get("outputs", {}), problems, "outputs", OUTPUT_KEYS)
@@ -314,8 +329,8 @@ def _parse_system(table, problems, source, base_dir) -> SystemScenario | None:
     for i, t in enumerate(top.tables("fmu")):
         key = f"fmu[{i + 1}]"
         f = _Table(t, problems, key, {"name", "path", "parameters"})
-        inst = f.string("name", required=True)
-        path = f.string("path", required=True)
+        inst = f.optional_string("name", required=True)
+        path = f.optional_string("path", required=True)
         params = f.table.get("parameters", {})
         if not isinstance(params, Mapping):
             problems.add(f"{key}.parameters", f"expected a table of start values, got {params!r}")
@@ -329,7 +344,7 @@ def _parse_system(table, problems, source, base_dir) -> SystemScenario | None:
     for j, t in enumerate(top.tables("connection")):
         key = f"connection[{j + 1}]"
         c = _Table(t, problems, key, {"from", "to", "extrapolation", "sample"})
-        src, dst = c.string("from", required=True), c.string("to", required=True)
+        src, dst = c.optional_string("from", required=True), c.optional_string("to", required=True)
         order = c.integer("extrapolation", -1, 0, 2)
         sample = c.string("sample", "interval", SAMPLES)
         if src is not None and dst is not None:
@@ -338,7 +353,7 @@ def _parse_system(table, problems, source, base_dir) -> SystemScenario | None:
     for j, t in enumerate(top.tables("gradient")):
         key = f"gradient[{j + 1}]"
         g = _Table(t, problems, key, {"value", "slope"})
-        val, slope = g.string("value", required=True), g.string("slope", required=True)
+        val, slope = g.optional_string("value", required=True), g.optional_string("slope", required=True)
         if val is not None and slope is not None:
             gradients.append(Gradient(val, slope, key=key))
     from orchestrator.reference import parse_reference

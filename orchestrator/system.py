@@ -264,10 +264,10 @@ def assemble(system: System, default_order: int = 0, source: str | Path | None =
                 if v.type in ("Real", "Integer", "Boolean"):
                     record.append((Recorded(f"{name}.{v.name}", f"{name}.{v.name}"), Endpoint(index[name], v)))
 
-    order = _gauss_seidel_order(system, index, resolved, problems)
+    gs_order = _gauss_seidel_order(system, index, resolved, problems)
     problems.raise_if_any()
     return Assembly(system, tuple(infos[i.name] for i in system.instances), tuple(resolved),
-                    tuple(record), order)
+                    tuple(record), gs_order)
 
 
 def _check_parameters(inst: FmuInstance, info: FmuInfo, key: str, problems: ProblemCollector) -> None:
