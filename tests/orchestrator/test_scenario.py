@@ -162,3 +162,11 @@ def test_domain_gauss_seidel_order_can_be_given(tmp_path):
     bad = DEFAULT.replace('scheme = "gauss-seidel"', 'scheme = "gauss-seidel"\norder = ["bridge"]')
     with pytest.raises(ScenarioError, match="coupling.order: must list every instance exactly once"):
         Orchestrator(to_system(parse_scenario_text(bad), tmp_path / "cache"), run_options(parse_scenario_text(bad)))
+
+
+def test_stop_time_is_required_when_the_vehicle_never_leaves():
+    text = DEFAULT.replace("start = 0.0 ", "acceleration = -40.0\nstart = 0.0 ")
+    with pytest.raises(ScenarioError, match="run.stop_time: required here: the vehicle never leaves the bridge"):
+        parse_scenario_text(text)
+    scenario = parse_scenario_text(text.replace("[run]", "[run]\nstop_time = 0.5"))
+    assert run_options(scenario).stop_time == 0.5
