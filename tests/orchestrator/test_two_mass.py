@@ -66,7 +66,7 @@ def test_extrapolation_0_converges_with_order_1(system, scheme):
 @pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
 def test_extrapolation_1_converges_with_order_2(system, scheme):
     slope, _ = observed_order(system, scheme, 1)
-    assert slope >= 1.99
+    assert slope >= 2.0  # measured 2.0001 (jacobi), 2.0006 (gauss-seidel)
 
 
 def test_extrapolation_2_converges_with_order_3(system):
