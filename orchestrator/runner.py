@@ -208,6 +208,9 @@ class Orchestrator:
                     a.terminate()
             except SimulationError as exc:
                 error = exc
+            except KeyboardInterrupt:
+                t_stop = master.t0 + master.n * master.h if master is not None else opts.start_time
+                error = SimulationError("interrupted", time=t_stop)
             finally:
                 for a in adapters:
                     a.free()
