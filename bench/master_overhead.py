@@ -138,7 +138,8 @@ def main(argv=None) -> int:
                f"Machine: {machine()}\n\nTwo trivial pythonfmu FMUs (y = k u and a clock) coupled both ways; "
                f"every output recorded every step. Per-step cost from the difference of a {args.steps}-step "
                f"and a {max(1, args.steps // 4)}-step run (setup drops out), median of {args.repeats} "
-               f"interleaved runs. Command: `python -m bench.master_overhead --record`.\n\n{text}")
+               f"interleaved runs; load average {os.getloadavg()[0]:.1f} when recorded (other jobs on the "
+               f"machine make these figures noisy). Command: `python -m bench.master_overhead --record`.\n\n{text}")
     return 0
 
 
