@@ -7,271 +7,26 @@ table that had problems. See ``VEHICLE_TYPES`` for the keys of each type.
 
 from __future__ import annotations
 
-import csv
 import hashlib
-import io
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Mapping, Sequence, Tuple
+from typing import Any, Callable, Dict, Mapping, Tuple
 
 import numpy as np
 
-from orchestrator.errors import ProblemCollector, ScenarioError
+from orchestrator.errors import ProblemCollector
+from vehicle_fmu.irregularity_spec import parse_irregularity, profile_max_frequency
+from vehicle_fmu.tables import MISSING, Table, read_csv_columns
 from vehicle_fmu.vehicle_kernels import library
-from vehicle_fmu.vehicle_kernels.irregularity import FRA_CLASSES, ISO8608_CLASSES, SPECTRA
 from vehicle_fmu.vehicle_kernels.model import VehicleModel, contact_forces, static_equilibrium
 
-_MISSING = object()
-
-
-class _Table:
-    """Reads typed keys from one TOML table, recording problems; ``finish`` flags unknown keys."""
-
-    def __init__(self, table: Mapping, problems: ProblemCollector, key: str):
-        self.table, self.problems, self.key = table, problems, key
-        self.used: set = set()
-
-    def _k(self, name: str) -> str:
-        return f"{self.key}.{name}"
-
-    def has(self, name: str) -> bool:
-        return name in self.table
-
-    def number(self, name: str, unit: str, default: Any = _MISSING, minimum: float | None = None,
-               positive: bool = False, nonnegative: bool = False) -> float | None:
-        self.used.add(name)
-        if name not in self.table:
-            if default is _MISSING:
-                self.problems.add(self._k(name), f"required key is missing (a number in {unit})")
-                return None
-            return default
-        return self._check_number(self._k(name), self.table[name], unit, minimum, positive, nonnegative)
-
-    def _check_number(self, key, v, unit, minimum=None, positive=False, nonnegative=False):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            self.problems.add(key, f"expected a finite number in {unit}, got {v!r}")
-            return None
-        v = float(v)
-        if positive and not v > 0:
-            self.problems.add(key, f"must be > 0 {unit}, got {v!r}")
-            return None
-        if nonnegative and v < 0:
-            self.problems.add(key, f"must be >= 0 {unit}, got {v!r}")
-            return None
-        if minimum is not None and v < minimum:
-            self.problems.add(key, f"must be >= {minimum} {unit}, got {v!r}")
-            return None
-        return v
-
-    def numbers(self, name: str, unit: str, length: int | None = None, scalar_ok: bool = True,
-                default: Any = _MISSING, positive: bool = False, nonnegative: bool = False,
-                increasing: bool = False) -> Tuple[float, ...] | None:
-        """A number (broadcast to ``length``) or a list of numbers."""
-        self.used.add(name)
-        if name not in self.table:
-            if default is _MISSING:
-                self.problems.add(self._k(name), f"required key is missing (a list of numbers in {unit})")
-                return None
-            return tuple(float(default) for _ in range(length or 1))
-        v = self.table[name]
-        if not isinstance(v, (list, tuple)):
-            if not scalar_ok:
-                self.problems.add(self._k(name), f"expected a list of numbers in {unit}, got {v!r}")
-                return None
-            x = self._check_number(self._k(name), v, unit, None, positive, nonnegative)
-            return None if x is None else tuple(x for _ in range(length or 1))
-        if length is not None and len(v) != length:
-            self.problems.add(self._k(name), f"expected {length} values (one per axle), got {len(v)}: {list(v)!r}")
-            return None
-        if not v:
-            self.problems.add(self._k(name), f"expected a non-empty list of numbers in {unit}")
-            return None
-        out = [self._check_number(f"{self._k(name)}[{i + 1}]", x, unit, None, positive, nonnegative)
-               for i, x in enumerate(v)]
-        if any(x is None for x in out):
-            return None
-        if increasing and any(b <= a for a, b in zip(out, out[1:])):
-            self.problems.add(self._k(name), f"must be strictly increasing, got {out!r}")
-            return None
-        return tuple(out)
-
-    def integer(self, name: str, default: Any = _MISSING, minimum: int | None = None) -> int | None:
-        self.used.add(name)
-        if name not in self.table:
-            if default is _MISSING:
-                self.problems.add(self._k(name), "required key is missing (an integer)")
-                return None
-            return default
-        v = self.table[name]
-        if isinstance(v, bool) or not isinstance(v, int):
-            self.problems.add(self._k(name), f"expected an integer, got {v!r}")
-            return None
-        if minimum is not None and v < minimum:
-            self.problems.add(self._k(name), f"must be >= {minimum}, got {v!r}")
-            return None
-        return v
-
-    def choice(self, name: str, choices: Sequence, default: Any = _MISSING, what: str = "value"):
-        self.used.add(name)
-        if name not in self.table:
-            if default is _MISSING:
-                self.problems.add(self._k(name), f"required key is missing (one of {list(choices)!r})")
-                return None
-            return default
-        v = self.table[name]
-        if v not in choices or isinstance(v, bool):
-            self.problems.add(self._k(name), f"unknown {what} {v!r}; expected one of {list(choices)!r}")
-            return None
-        return v
-
-    def string(self, name: str, default: Any = _MISSING) -> str | None:
-        self.used.add(name)
-        if name not in self.table:
-            if default is _MISSING:
-                self.problems.add(self._k(name), "required key is missing (a string)")
-                return None
-            return default
-        v = self.table[name]
-        if not isinstance(v, str) or not v:
-            self.problems.add(self._k(name), f"expected a non-empty string, got {v!r}")
-            return None
-        return v
-
-    def finish(self, allowed_extra: Sequence[str] = ()) -> None:
-        for name in self.table:
-            if name not in self.used and name not in allowed_extra:
-                self.problems.add(self._k(name), f"unknown key (value {self.table[name]!r}); "
-                                  f"keys here are {sorted(self.used | set(allowed_extra))!r}")
-
-
-def read_csv_columns(path: Path, columns: Sequence[str], problems: ProblemCollector, key: str
-                     ) -> Dict[str, np.ndarray] | None:
-    """Read numeric columns by header name from a CSV file (``#`` lines are comments)."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        problems.add(key, f"cannot read file {str(path)!r}: {e.strerror or e}")
-        return None
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    rows = list(csv.reader(io.StringIO("\n".join(lines))))
-    if not rows:
-        problems.add(key, f"file {str(path)!r} is empty; expected a header with columns {list(columns)!r}")
-        return None
-    header = [h.strip() for h in rows[0]]
-    missing = [c for c in columns if c not in header]
-    if missing:
-        problems.add(key, f"file {str(path)!r} has no column {', '.join(map(repr, missing))}; "
-                          f"its header is {header!r}, expected columns {list(columns)!r}")
-        return None
-    idx = [header.index(c) for c in columns]
-    data: Dict[str, List[float]] = {c: [] for c in columns}
-    for line_no, row in enumerate(rows[1:], start=2):
-        for c, i in zip(columns, idx):
-            try:
-                v = float(row[i])
-                if not math.isfinite(v):
-                    raise ValueError
-            except (IndexError, ValueError):
-                problems.add(key, f"file {str(path)!r} row {line_no}, column {c!r}: expected a finite number, "
-                                  f"got {row[i] if i < len(row) else ''!r}")
-                return None
-            data[c].append(v)
-    if len(data[columns[0]]) < 1:
-        problems.add(key, f"file {str(path)!r} has a header but no data rows")
-        return None
-    return {c: np.array(v) for c, v in data.items()}
-
-
-# --- irregularity ---------------------------------------------------------------------
-IRREGULARITY_TYPES = ("none", "iso8608", "fra", "german", "step", "ramp", "cosine_bump", "sine", "csv")
-
-
-def _parse_component(t: _Table, base_dir: Path) -> Tuple[Dict[str, Any] | None, int | None]:
-    kind = t.choice("type", IRREGULARITY_TYPES, what="irregularity type")
-    seed = None
-    comp: Dict[str, Any] = {"type": kind}
-    if kind in SPECTRA:
-        if kind == "iso8608":
-            comp["class"] = t.choice("class", list(ISO8608_CLASSES), what="ISO 8608 road class")
-        elif kind == "fra":
-            comp["class"] = t.choice("class", list(FRA_CLASSES), what="FRA track class")
-        lo = t.number("min_frequency", "cycles/m", SPECTRA[kind].min_frequency, positive=True)
-        hi = t.number("max_frequency", "cycles/m", SPECTRA[kind].max_frequency, positive=True)
-        if lo is not None and hi is not None and hi <= lo:
-            t.problems.add(t._k("max_frequency"), f"must exceed min_frequency = {lo!r} cycles/m, got {hi!r}")
-        comp.update(min_frequency=lo, max_frequency=hi, harmonics=t.integer("harmonics", 1000, minimum=1))
-        seed = t.integer("seed", None, minimum=0)
-    elif kind == "step":
-        comp.update(position=t.number("position", "m"), height=t.number("height", "m"))
-    elif kind == "ramp":
-        comp.update(start=t.number("start", "m"), end=t.number("end", "m"), height=t.number("height", "m"))
-        if comp["start"] is not None and comp["end"] is not None and comp["end"] <= comp["start"]:
-            t.problems.add(t._k("end"), f"must be > start = {comp['start']!r} m, got {comp['end']!r}")
-    elif kind == "cosine_bump":
-        comp.update(start=t.number("start", "m"), length=t.number("length", "m", positive=True),
-                    height=t.number("height", "m"))
-    elif kind == "sine":
-        comp.update(amplitude=t.number("amplitude", "m"), wavelength=t.number("wavelength", "m", positive=True),
-                    phase=t.number("phase", "rad", 0.0))
-        for bound in ("start", "end"):
-            if t.has(bound):
-                comp[bound] = t.number(bound, "m")
-    elif kind == "csv":
-        fname = t.string("file")
-        s_col, z_col = t.string("s_column", "s"), t.string("z_column", "z")
-        if fname is not None and s_col and z_col:
-            data = read_csv_columns(Path(base_dir) / fname, [s_col, z_col], t.problems, t._k("file"))
-            if data is not None:
-                s = data[s_col]
-                if len(s) < 2 or np.any(np.diff(s) <= 0):
-                    t.problems.add(t._k("file"), f"file {fname!r}: column {s_col!r} must be strictly increasing "
-                                                 f"with at least 2 rows")
-                else:
-                    comp = {"type": "table", "s": s.tolist(), "z": data[z_col].tolist()}
-    t.finish()
-    return comp, seed
-
-
-def _parse_irregularity(value: Any, problems: ProblemCollector, key: str, base_dir: Path):
-    tables = value if isinstance(value, list) else [value]
-    comps, seeds = [], []
-    for i, tab in enumerate(tables):
-        k = f"{key}[{i + 1}]" if isinstance(value, list) else key
-        if not isinstance(tab, Mapping):
-            problems.add(k, f"expected a table with a 'type' key, got {tab!r}")
-            continue
-        c, seed = _parse_component(_Table(tab, problems, k), base_dir)
-        if seed is not None:
-            seeds.append((k, seed))
-        if c is not None and c.get("type") not in (None, "none"):
-            comps.append(c)
-    if len({s for _, s in seeds}) > 1:
-        problems.add(key, f"random components must share one seed, got {[(k + '.seed', s) for k, s in seeds]!r}")
-    return tuple(comps), (seeds[0][1] if seeds else 0)
-
-
-def profile_max_frequency(components: Sequence[Mapping]) -> float:
-    """Highest spatial frequency of the profile content, cycles/m (sets the substep)."""
-    f = 0.0
-    for c in components:
-        t = c["type"]
-        if t in SPECTRA:
-            f = max(f, c["max_frequency"])
-        elif t == "ramp":
-            f = max(f, 1.0 / (c["end"] - c["start"]))
-        elif t == "cosine_bump":
-            f = max(f, 1.0 / c["length"])
-        elif t == "sine":
-            f = max(f, 1.0 / c["wavelength"])
-        elif t == "table":
-            f = max(f, 0.5 / float(np.min(np.diff(c["s"]))))
-    return f
+__all__ = ["VEHICLE_TYPES", "VehicleSpec", "parse_vehicle", "check_contact_paths", "load_vehicle",
+           "profile_max_frequency"]
 
 
 # --- vehicle types ------------------------------------------------------------------------
-def _axle_keys(t: _Table, n: int | None) -> Dict[str, Any]:
+def _axle_keys(t: Table, n: int | None) -> Dict[str, Any]:
     """Per-axle keys: a number for every axle or a list of ``n`` numbers (n None: unknown)."""
     return dict(
         wheel_mass=t.numbers("wheel_mass", "kg", n, positive=True),
@@ -281,16 +36,16 @@ def _axle_keys(t: _Table, n: int | None) -> Dict[str, Any]:
         tyre_damping=t.numbers("tyre_damping", "N s/m", n, default=0.0, nonnegative=True))
 
 
-def _moving_force(t: _Table, base_dir: Path, g: float):
+def _moving_force(t: Table, base_dir: Path, g: float):
     """``loads`` are Fz values as INTERFACE.md defines them: force on the bridge, weight < 0."""
     if t.has("axle_file"):
         if t.has("loads") or t.has("offsets"):
-            t.problems.add(t._k("axle_file"), "give either axle_file or loads and offsets, not both")
+            t.problems.add(t.key_of("axle_file"), "give either axle_file or loads and offsets, not both")
         fname = t.string("axle_file")
         t.used.update({"loads", "offsets"})
         if fname is None:
             return None
-        data = read_csv_columns(Path(base_dir) / fname, ["offset", "Fz"], t.problems, t._k("axle_file"))
+        data = read_csv_columns(Path(base_dir) / fname, ["offset", "Fz"], t.problems, t.key_of("axle_file"))
         if data is None:
             return None
         loads, offsets = tuple(data["Fz"].tolist()), tuple(data["offset"].tolist())
@@ -304,15 +59,15 @@ def _moving_force(t: _Table, base_dir: Path, g: float):
     upward = [(i + 1, f) for i, f in enumerate(loads) if f > 0]
     if upward:
         i, f = upward[0]
-        key = t._k("axle_file") if where else f"{t._k('loads')}[{i}]"
+        key = t.key_of("axle_file") if where else f"{t.key_of('loads')}[{i}]"
         t.problems.add(key, (f"{'row ' + str(i) + ' of ' + where + ': ' if where else ''}a load is Fz, the force on the "
                              f"bridge (weight is negative, e.g. -170e3 N); got {f!r} > 0"))
         return None
     if len(loads) != len(offsets):
-        t.problems.add(t._k("offsets"), f"expected {len(loads)} offsets (one per load), got {len(offsets)}")
+        t.problems.add(t.key_of("offsets"), f"expected {len(loads)} offsets (one per load), got {len(offsets)}")
         return None
     if offsets[0] != 0.0 or any(b < a for a, b in zip(offsets, offsets[1:])):
-        t.problems.add(t._k("offsets"), f"must start at 0 (the leading contact) and not decrease, got {list(offsets)!r}")
+        t.problems.add(t.key_of("offsets"), f"must start at 0 (the leading contact) and not decrease, got {list(offsets)!r}")
         return None
     return {"loads": loads, "offsets": offsets}, lambda p: library.moving_forces(p["loads"], p["offsets"])
 
@@ -343,7 +98,7 @@ def _half_car(t, base_dir, g):
              wheelbase=t.number("wheelbase", "m", positive=True), cg_offset=t.number("cg_offset", "m", nonnegative=True))
     p.update(_axle_keys(t, 2))
     if p["wheelbase"] is not None and p["cg_offset"] is not None and p["cg_offset"] > p["wheelbase"]:
-        t.problems.add(t._k("cg_offset"), f"must lie between the axles (0 .. {p['wheelbase']!r} m behind the front axle), "
+        t.problems.add(t.key_of("cg_offset"), f"must lie between the axles (0 .. {p['wheelbase']!r} m behind the front axle), "
                                           f"got {p['cg_offset']!r}")
 
     def make(p):
@@ -357,7 +112,7 @@ def _truck(t, base_dir, g):
     off = t.numbers("axle_offsets", "m", scalar_ok=False, nonnegative=True, increasing=True)
     n = len(off) if off else None
     if off is not None and (off[0] != 0.0 or len(off) < 2):
-        t.problems.add(t._k("axle_offsets"), f"expected at least 2 offsets starting at 0 (the front axle), got {list(off)!r}")
+        t.problems.add(t.key_of("axle_offsets"), f"expected at least 2 offsets starting at 0 (the front axle), got {list(off)!r}")
     p = dict(body_mass=t.number("body_mass", "kg", positive=True),
              pitch_inertia=t.number("pitch_inertia", "kg m^2", positive=True),
              axle_offsets=off, cg_offset=t.number("cg_offset", "m", nonnegative=True))
@@ -369,7 +124,7 @@ def _tractor_semitrailer(t, base_dir, g):
     t_off = t.numbers("tractor_axle_offsets", "m", scalar_ok=False, nonnegative=True, increasing=True)
     s_off = t.numbers("trailer_axle_offsets", "m", scalar_ok=False, positive=True, increasing=True)
     if t_off is not None and t_off[0] != 0.0:
-        t.problems.add(t._k("tractor_axle_offsets"), f"must start at 0 (the front axle), got {list(t_off)!r}")
+        t.problems.add(t.key_of("tractor_axle_offsets"), f"must start at 0 (the front axle), got {list(t_off)!r}")
     n = len(t_off) + len(s_off) if t_off and s_off else None
     p = dict(tractor_mass=t.number("tractor_mass", "kg", positive=True),
              tractor_pitch_inertia=t.number("tractor_pitch_inertia", "kg m^2", positive=True),
@@ -388,18 +143,18 @@ _RAIL_UNITS = {"body_mass": "kg", "body_pitch_inertia": "kg m^2", "bogie_mass": 
                "hertz_constant": "N/m^1.5"}
 
 
-def _rail_data(t: _Table) -> Dict[str, Any]:
+def _rail_data(t: Table) -> Dict[str, Any]:
     preset = t.choice("preset", list(library.RAIL_CAR_PRESETS), None, what="rail car preset")
     base = library.RAIL_CAR_PRESETS[preset].__dict__ if preset else {}
     p: Dict[str, Any] = {}
     for name, unit in _RAIL_UNITS.items():
         damping = name.endswith("damping")
-        p[name] = t.number(name, unit, base.get(name, 0.0 if damping else _MISSING),
+        p[name] = t.number(name, unit, base.get(name, 0.0 if damping else MISSING),
                            positive=not damping, nonnegative=damping)
     return p
 
 
-def _rail_contact(t: _Table) -> str | None:
+def _rail_contact(t: Table) -> str | None:
     return t.choice("contact", ["hertz", "rigid"], "hertz", what="rail contact model")
 
 
@@ -421,7 +176,7 @@ def _train(t, base_dir, g):
     p["car_spacing"] = t.number("car_spacing", "m", positive=True)
     if None not in (p["car_spacing"], p["bogie_spacing"], p["bogie_wheelbase"]) and \
             p["car_spacing"] <= p["bogie_spacing"] + p["bogie_wheelbase"]:
-        t.problems.add(t._k("car_spacing"), f"must exceed bogie_spacing + bogie_wheelbase = "
+        t.problems.add(t.key_of("car_spacing"), f"must exceed bogie_spacing + bogie_wheelbase = "
                                             f"{p['bogie_spacing'] + p['bogie_wheelbase']!r} m, got {p['car_spacing']!r}")
 
     def make(p):
@@ -531,7 +286,7 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
     if not isinstance(table, Mapping):
         problems.add(key, f"expected a table, got {table!r}")
         return None
-    t = _Table(table, problems, key)
+    t = Table(table, problems, key)
     kind = t.choice("type", list(VEHICLE_TYPES), what="vehicle type")
     speed = t.number("speed", "m/s", nonnegative=True)
     start = t.number("start", "m", 0.0)
@@ -543,7 +298,7 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
     comps, seed = (), 0
     t.used.add("irregularity")
     if "irregularity" in table:
-        comps, seed = _parse_irregularity(table["irregularity"], problems, f"{key}.irregularity", base_dir)
+        comps, seed = parse_irregularity(table["irregularity"], problems, f"{key}.irregularity", base_dir)
     built = None
     if kind is not None:
         built = VEHICLE_TYPES[kind](t, base_dir, gravity)

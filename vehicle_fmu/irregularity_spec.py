@@ -1,0 +1,98 @@
+"""The ``irregularity`` key of a ``[vehicle]`` table: components of the track profile."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Dict, Mapping, Sequence, Tuple
+
+import numpy as np
+
+from orchestrator.errors import ProblemCollector
+from vehicle_fmu.tables import Table, read_csv_columns
+from vehicle_fmu.vehicle_kernels.irregularity import FRA_CLASSES, ISO8608_CLASSES, SPECTRA
+
+IRREGULARITY_TYPES = ("none", "iso8608", "fra", "german", "step", "ramp", "cosine_bump", "sine", "csv")
+
+
+def _parse_component(t: Table, base_dir: Path) -> Tuple[Dict[str, Any] | None, int | None]:
+    kind = t.choice("type", IRREGULARITY_TYPES, what="irregularity type")
+    seed = None
+    comp: Dict[str, Any] = {"type": kind}
+    if kind in SPECTRA:
+        if kind == "iso8608":
+            comp["class"] = t.choice("class", list(ISO8608_CLASSES), what="ISO 8608 road class")
+        elif kind == "fra":
+            comp["class"] = t.choice("class", list(FRA_CLASSES), what="FRA track class")
+        lo = t.number("min_frequency", "cycles/m", SPECTRA[kind].min_frequency, positive=True)
+        hi = t.number("max_frequency", "cycles/m", SPECTRA[kind].max_frequency, positive=True)
+        if lo is not None and hi is not None and hi <= lo:
+            t.problems.add(t.key_of("max_frequency"), f"must exceed min_frequency = {lo!r} cycles/m, got {hi!r}")
+        comp.update(min_frequency=lo, max_frequency=hi, harmonics=t.integer("harmonics", 1000, minimum=1))
+        seed = t.integer("seed", None, minimum=0)
+    elif kind == "step":
+        comp.update(position=t.number("position", "m"), height=t.number("height", "m"))
+    elif kind == "ramp":
+        comp.update(start=t.number("start", "m"), end=t.number("end", "m"), height=t.number("height", "m"))
+        if comp["start"] is not None and comp["end"] is not None and comp["end"] <= comp["start"]:
+            t.problems.add(t.key_of("end"), f"must be > start = {comp['start']!r} m, got {comp['end']!r}")
+    elif kind == "cosine_bump":
+        comp.update(start=t.number("start", "m"), length=t.number("length", "m", positive=True),
+                    height=t.number("height", "m"))
+    elif kind == "sine":
+        comp.update(amplitude=t.number("amplitude", "m"), wavelength=t.number("wavelength", "m", positive=True),
+                    phase=t.number("phase", "rad", 0.0))
+        for bound in ("start", "end"):
+            if t.has(bound):
+                comp[bound] = t.number(bound, "m")
+    elif kind == "csv":
+        fname = t.string("file")
+        s_col, z_col = t.string("s_column", "s"), t.string("z_column", "z")
+        if fname is not None and s_col and z_col:
+            data = read_csv_columns(Path(base_dir) / fname, [s_col, z_col], t.problems, t.key_of("file"))
+            if data is not None:
+                s = data[s_col]
+                if len(s) < 2 or np.any(np.diff(s) <= 0):
+                    t.problems.add(t.key_of("file"), f"file {fname!r}: column {s_col!r} must be strictly increasing "
+                                                 f"with at least 2 rows")
+                else:
+                    comp = {"type": "table", "s": s.tolist(), "z": data[z_col].tolist()}
+    t.finish()
+    return comp, seed
+
+
+def parse_irregularity(value: Any, problems: ProblemCollector, key: str, base_dir: Path):
+    tables = value if isinstance(value, list) else [value]
+    comps, seeds = [], []
+    for i, tab in enumerate(tables):
+        k = f"{key}[{i + 1}]" if isinstance(value, list) else key
+        if not isinstance(tab, Mapping):
+            problems.add(k, f"expected a table with a 'type' key, got {tab!r}")
+            continue
+        c, seed = _parse_component(Table(tab, problems, k), base_dir)
+        if seed is not None:
+            seeds.append((k, seed))
+        if c is not None and c.get("type") not in (None, "none"):
+            comps.append(c)
+    if len({s for _, s in seeds}) > 1:
+        problems.add(key, f"random components must share one seed, got {[(k + '.seed', s) for k, s in seeds]!r}")
+    return tuple(comps), (seeds[0][1] if seeds else 0)
+
+
+def profile_max_frequency(components: Sequence[Mapping]) -> float:
+    """Highest spatial frequency of the profile content, cycles/m (sets the substep)."""
+    f = 0.0
+    for c in components:
+        t = c["type"]
+        if t in SPECTRA:
+            f = max(f, c["max_frequency"])
+        elif t == "ramp":
+            f = max(f, 1.0 / (c["end"] - c["start"]))
+        elif t == "cosine_bump":
+            f = max(f, 1.0 / c["length"])
+        elif t == "sine":
+            f = max(f, 1.0 / c["wavelength"])
+        elif t == "table":
+            f = max(f, 0.5 / float(np.min(np.diff(c["s"]))))
+    return f
+
+
