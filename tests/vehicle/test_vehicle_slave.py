@@ -119,3 +119,17 @@ def test_initialization_mode_follows_parameters_and_uz(slave_class, tmp_path):
     assert get(s, "body.z", "wheel[1].z", "contact[1].Fz") == pytest.approx([-2e-3, -2e-3, -440.0 * G], rel=1e-12)
     s.exit_initialization_mode()
     assert get(s, "contact[1].s", "body.z") == pytest.approx([-7.5, -2e-3], rel=1e-12)
+
+
+def test_nonzero_start_time(slave_class, tmp_path):
+    spec = load_vehicle(dict(QC, start=2.0))
+    fmu_ports.write_ports(str(tmp_path / fmu_ports.PORTS_FILE), vbuild.vehicle_ports(spec))
+    (tmp_path / vbuild.DATA_FILE).write_bytes(vbuild.vehicle_data(spec))
+    s = slave_class(instance_name="vehicle", resources=str(tmp_path))
+    s.setup_experiment(100.0, None, None)
+    s.enter_initialization_mode()
+    s.exit_initialization_mode()
+    for n in range(10):
+        assert s.do_step(100.0 + n * 0.01, 0.01)
+    assert get(s, "contact[1].s") == pytest.approx([2.0 + 10.0 * 0.1], rel=1e-12)
+    assert not s.do_step(0.1, 0.01)
