@@ -173,11 +173,14 @@ def _train(t, base_dir, g):
     p = _rail_data(t)
     p["contact"] = _rail_contact(t)
     p["cars"] = t.integer("cars", minimum=1)
-    p["car_spacing"] = t.number("car_spacing", "m", positive=True)
-    if None not in (p["car_spacing"], p["bogie_spacing"], p["bogie_wheelbase"]) and \
-            p["car_spacing"] <= p["bogie_spacing"] + p["bogie_wheelbase"]:
-        t.problems.add(t.key_of("car_spacing"), f"must exceed bogie_spacing + bogie_wheelbase = "
-                                            f"{p['bogie_spacing'] + p['bogie_wheelbase']!r} m, got {p['car_spacing']!r}")
+    n_gaps = None if p["cars"] is None else max(p["cars"] - 1, 1)
+    spacing = t.numbers("car_spacing", "m", n_gaps, positive=True)
+    p["car_spacing"] = spacing
+    car_length = (None if None in (p["bogie_spacing"], p["bogie_wheelbase"])
+                  else p["bogie_spacing"] + p["bogie_wheelbase"])
+    if spacing is not None and car_length is not None and min(spacing) <= car_length:
+        t.problems.add(t.key_of("car_spacing"), f"must exceed bogie_spacing + bogie_wheelbase = {car_length!r} m "
+                                                f"(leading wheelset to leading wheelset), got {list(spacing)!r}")
 
     def make(p):
         q = dict(p)

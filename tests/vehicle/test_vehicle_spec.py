@@ -111,6 +111,11 @@ def test_rail_preset_override_and_train():
                              hertz_constant=1.0e11, paths=[1] * 12))
     assert spec.n_contacts == 12 and spec.model.n_dofs == 30
     assert dict(spec.parameters)["hertz_constant"] == 1.0e11
+    spec = load_vehicle(dict(type="train", preset="ice3", speed=80.0, cars=3, car_spacing=[24.775, 26.0]))
+    assert spec.contact_offsets[4] == 24.775 and spec.contact_offsets[8] == 24.775 + 26.0
+    _, probs = problems_of(dict(type="train", preset="ice3", speed=80.0, cars=3, car_spacing=[24.775, 12.0]))
+    assert probs == ["vehicle.car_spacing: must exceed bogie_spacing + bogie_wheelbase = 19.875 m (leading wheelset "
+                     "to leading wheelset), got [24.775, 12.0]"]
     _, probs = problems_of(dict(type="rail_car", speed=80.0, body_mass=4e4))
     assert "vehicle.bogie_mass: required key is missing (a number in kg)" in probs
 

@@ -358,7 +358,7 @@ def rail_car(data: RailCarData, gravity: float = 9.81, contact: str = "hertz") -
     return a.finish("rail_car")
 
 
-def train(data: RailCarData, n_cars: int, car_spacing: float, gravity: float = 9.81,
+def train(data: RailCarData, n_cars: int, car_spacing, gravity: float = 9.81,
           contact: str = "hertz") -> VehicleModel:
     """A consist of ``n_cars`` identical rail cars, uncoupled vertically.
 
@@ -369,12 +369,16 @@ def train(data: RailCarData, n_cars: int, car_spacing: float, gravity: float = 9
         (w1)(w2)    (w3)(w4)        (w5)(w6)    (w7)(w8)
         |<------ car_spacing ------>|   leading wheelset to leading wheelset
 
-    DOFs ``car[j].body.z`` etc., wheelsets numbered through the train; ``contact``
-    as for :func:`rail_car`.
+    ``car_spacing`` (m): one value for every pair of neighbours or a list of
+    ``n_cars - 1``. DOFs ``car[j].body.z`` etc., wheelsets numbered through the
+    train; ``contact`` as for :func:`rail_car`.
     """
+    gaps = np.broadcast_to(np.atleast_1d(np.asarray(car_spacing, dtype=float)), (max(n_cars - 1, 0),)) \
+        if np.size(car_spacing) == 1 else np.asarray(car_spacing, dtype=float)
+    leads = np.concatenate([[0.0], np.cumsum(gaps)])
     a = PlanarAssembly(gravity)
     for j in range(n_cars):
-        _add_rail_car(a, data, f"car[{j + 1}].", j * car_spacing, 4 * j + 1, contact)
+        _add_rail_car(a, data, f"car[{j + 1}].", float(leads[j]), 4 * j + 1, contact)
     return a.finish("train")
 
 
