@@ -8,6 +8,8 @@
     vbi validate FILE                 check a file, run nothing
     vbi inspect FMU                   variables, causality, units, capabilities
     vbi modes FILE                    the bridge's natural frequencies and modal masses
+    vbi export-ssp FILE -o OUT.ssp    an SSP 1.0 package of a scenario (FMUs, connections, parameters)
+    vbi run OUT.ssp [--out DIR]       run an SSP package with our master
 
 Exit codes: 0 success, 1 the simulation failed, 2 bad scenario or arguments. Errors
 are printed as one message, never as a traceback.
@@ -79,6 +81,14 @@ def _parser() -> argparse.ArgumentParser:
     m = sub.add_parser("modes", help="natural frequencies of a scenario's bridge",
                        description="Compute and print the bridge's kept modes (frequency, modal mass).")
     m.add_argument("file", type=Path)
+
+    e = sub.add_parser("export-ssp", help="write an SSP 1.0 package of a scenario",
+                       description="Build (or take from the cache) a scenario's FMUs and write an SSP 1.0 "
+                                   "package: SystemStructure.ssd with the FMUs, connections and parameter "
+                                   "values. Run it with `vbi run OUT.ssp` or any SSP importer.")
+    e.add_argument("file", type=Path, help="scenario or system file (TOML)")
+    e.add_argument("-o", "--out", type=Path, required=True, help="the .ssp file to write")
+    e.add_argument("--cache", type=Path, default=None, help="FMU cache folder (default: $VBI_FMU_CACHE or ./fmus)")
     return p
 
 
@@ -137,6 +147,8 @@ def cmd_run(args) -> int:
     from orchestrator.runner import Orchestrator
     from orchestrator.scenario import run_options, to_system
 
+    if args.file is not None and args.file.suffix.lower() == ".ssp" and not args.default:
+        return _run_ssp(args)
     scenario, stem = _load(args.file, args.default)
     out = args.out if args.out is not None else Path("results") / stem
     opts = run_options(scenario, output_dir=out, progress=not args.quiet)
@@ -156,7 +168,41 @@ def cmd_run(args) -> int:
                       (f", |az| max {m['az_absmax']:.4g} m/s2" if m.get("az_absmax") is not None else ""))
         if result.iterations is not None:
             print(f"  iterations per step: mean {result.iterations.mean():.2f}, max {result.iterations.max()}")
+    if scenario.reference:
+        from orchestrator.reference import add_to_summary, reference_figures
+
+        figures = reference_figures(scenario.reference, result)
+        add_to_summary(out, figures)
+        if not args.quiet:
+            for f in figures:
+                print("  reference: " + f["text"])
+    if not args.quiet:
         print(f"results in {out}")
+    return EXIT_OK
+
+
+def _run_ssp(args) -> int:
+    import dataclasses
+
+    from orchestrator.runner import Orchestrator
+    from orchestrator.ssp import read_ssp
+
+    if not args.file.is_file():
+        raise ScenarioError(f"file not found: {args.file}")
+    system, opts = read_ssp(args.file)
+    out = args.out if args.out is not None else Path("results") / args.file.stem
+    opts = dataclasses.replace(opts, output_dir=out, plot=not args.no_plot, progress=not args.quiet)
+    result = Orchestrator(system, opts, source=args.file).run()
+    if not args.quiet:
+        print(f"{args.file}: {result.steps} steps of {opts.step:g} s ({opts.scheme}) in {result.wall_time_s:.2f} s")
+        print(f"results in {out}")
+    return EXIT_OK
+
+
+def cmd_export_ssp(args) -> int:
+    from orchestrator.ssp import export_ssp
+
+    print(export_ssp(args.file, args.out, args.cache))
     return EXIT_OK
 
 
@@ -303,7 +349,7 @@ def cmd_modes(args) -> int:
 
 
 COMMANDS = {"run": cmd_run, "build": cmd_build, "validate": cmd_validate, "inspect": cmd_inspect,
-            "modes": cmd_modes}
+            "modes": cmd_modes, "export-ssp": cmd_export_ssp}
 
 
 if __name__ == "__main__":  # python -m orchestrator.cli

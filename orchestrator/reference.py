@@ -134,3 +134,51 @@ def parse_reference(value: Any, problems: ProblemCollector, key: str = "referenc
             out.append(ReferenceCheck(q, float(tol), src, stat, None if expected is None else float(expected),
                                       method, kind, None if lim is None else float(lim), str(e.get("note", ""))))
     return tuple(out)
+
+
+def reference_figures(checks, result) -> list[dict]:
+    """What a run shows of each reference: the statistic, and the verdict where one is possible.
+
+    A reference with an ``expected`` figure gets ``holds``; one with a code ``limit``
+    gets ``within_limit``; a ``method`` reference (an independent solution the
+    scenario suite computes) is reported with its statistic only.
+    """
+    out = []
+    for c in checks:
+        if c.quantity not in result.columns:
+            out.append({"quantity": c.quantity, "error": "not recorded", "text": f"{c.quantity}: not recorded"})
+            continue
+        entry: dict = {"quantity": c.quantity, "source": c.source}
+        text = c.quantity
+        if c.statistic is not None:
+            value = c.value(result.time, result[c.quantity])
+            entry.update(statistic=c.statistic, value=value)
+            text += f" {c.statistic} = {value:.6g}"
+            if c.expected is not None:
+                entry.update(expected=c.expected, tolerance=c.tolerance, holds=bool(c.holds(value, c.expected)))
+                text += f" (reference {c.expected:.6g} +- {c.tolerance:g}{'' if c.tolerance_kind == 'absolute' else ' rel.'}: " \
+                        f"{'holds' if entry['holds'] else 'DOES NOT HOLD'})"
+            if c.limit is not None:
+                entry.update(limit=c.limit, within_limit=bool(value <= c.limit))
+                text += f"; limit {c.limit:g}: {'holds' if value <= c.limit else 'EXCEEDED'}"
+        if c.method is not None:
+            entry["method"] = c.method
+            text += f" [checked against: {c.method}, by tests/scenarios]"
+        entry["text"] = text
+        out.append(entry)
+    return out
+
+
+def add_to_summary(out_dir, figures: list[dict]) -> None:
+    """Add ``reference`` to the run's summary.json."""
+    import json
+    from pathlib import Path
+
+    path = Path(out_dir) / "summary.json"
+    if not path.is_file():
+        return
+    data = json.loads(path.read_text(encoding="utf-8"))
+    data["reference"] = [{k: v for k, v in f.items() if k != "text"} for f in figures]
+    tmp = path.with_suffix(".json.part")
+    tmp.write_text(json.dumps(data, indent=2), encoding="utf-8")
+    tmp.replace(path)

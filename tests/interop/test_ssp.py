@@ -1,4 +1,4 @@
-"""Tier 3: SSP 1.0 export of a scenario (scripts/vbi_ssp.py), read by fmpy, run by libcosim and by our master.
+"""Tier 3: SSP 1.0 export of a scenario (orchestrator/ssp.py, vbi export-ssp), read by fmpy, run by libcosim and by our master.
 
 The system is R2's smooth sprung mass (../shared/REFERENCES.md) with the scheme
 libcosim's fixed-step algorithm uses: Jacobi, inputs held over the step
@@ -14,6 +14,8 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 import pytest
+
+from orchestrator.cli import main as vbi_main
 
 from .interop_fmus import fmpy_jacobi_history, max_relative_difference
 
@@ -62,7 +64,8 @@ def load_script(name):
 
 @pytest.fixture(scope="module")
 def ssp(tmp_path_factory):
-    return load_script("vbi_ssp")
+    from orchestrator import ssp as module
+    return module
 
 
 @pytest.fixture(scope="module")
@@ -147,7 +150,7 @@ def test_fmpy_simulates_the_package(r2):
 
 def test_our_master_runs_the_package_like_the_scenario(ssp, r2, vbi_run, tmp_path):
     _, package, _ = r2
-    assert ssp.main(["run", str(package), "--out", str(tmp_path / "out")]) == 0
+    assert vbi_main(["run", str(package), "--out", str(tmp_path / "out"), "-q"]) == 0
     header = (tmp_path / "out" / "results.csv").read_text().splitlines()[0].split(",")
     assert header[0] == "time" and "monitor.mid.uz" in header and "contact[1].Fz" in header
     result = ssp.run_ssp(package)
@@ -204,7 +207,7 @@ def test_export_of_a_bad_scenario_lists_every_problem(ssp, tmp_path, capsys):
     bad = SCENARIO.format(speed=25.0).replace('scheme = "jacobi"', 'scheme = "sideways"').replace(
         "mass = 5750.0", "mass = -1.0")
     (tmp_path / "bad.toml").write_text(bad)
-    assert ssp.main(["export", str(tmp_path / "bad.toml"), "-o", str(tmp_path / "bad.ssp")]) == 2
+    assert vbi_main(["export-ssp", str(tmp_path / "bad.toml"), "-o", str(tmp_path / "bad.ssp")]) == 2
     err = capsys.readouterr().err
     assert "coupling.scheme" in err and "vehicle.mass" in err
     assert not (tmp_path / "bad.ssp").exists()

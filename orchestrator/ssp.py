@@ -1,7 +1,7 @@
 """SSP 1.0 packages of vbi-cosim systems: export a scenario, run a package with our master.
 
-    python scripts/vbi_ssp.py export SCENARIO.toml -o system.ssp [--cache DIR]
-    python scripts/vbi_ssp.py run system.ssp --out DIR
+    vbi export-ssp SCENARIO.toml -o system.ssp [--cache DIR]
+    vbi run system.ssp --out DIR
 
 ``export`` builds (or takes from the FMU cache) the scenario's FMUs and writes an
 SSP 1.0 archive: ``SystemStructure.ssd`` at its root and the FMUs under
@@ -22,15 +22,13 @@ A package from another tool (no vbi-cosim annotation) runs with the defaults of 
 system file: Jacobi, extrapolation order 1, automatic gradient partners, the
 step from the OSP annotation or 1 ms.
 
-This module uses only the public API of ``orchestrator``; it is meant to become
-``vbi export-ssp`` and the ``.ssp`` branch of ``vbi run``.
+This module uses only the public API of ``orchestrator``; the CLI's ``export-ssp``
+and the ``.ssp`` branch of ``run`` call it.
 """
 
 from __future__ import annotations
 
-import argparse
 import hashlib
-import sys
 import tempfile
 import zipfile
 from pathlib import Path
@@ -261,33 +259,3 @@ def run_ssp(path: str | Path, out_dir: str | Path | None = None, plot: bool = Fa
     system, opts = read_ssp(path)
     opts = dataclasses.replace(opts, output_dir=Path(out_dir) if out_dir is not None else None, plot=plot)
     return Orchestrator(system, opts, source=Path(path)).run()
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description="SSP 1.0 packages of vbi-cosim systems.")
-    sub = parser.add_subparsers(dest="command", required=True)
-    e = sub.add_parser("export", help="write the SSP package of a scenario")
-    e.add_argument("scenario", type=Path)
-    e.add_argument("-o", "--out", type=Path, default=Path("system.ssp"))
-    e.add_argument("--cache", type=Path, default=None, help="FMU cache folder")
-    r = sub.add_parser("run", help="run an SSP package with the vbi-cosim master")
-    r.add_argument("package", type=Path)
-    r.add_argument("--out", "-o", type=Path, default=None)
-    args = parser.parse_args(argv)
-    try:
-        if args.command == "export":
-            print(export_ssp(args.scenario, args.out, args.cache))
-        else:
-            result = run_ssp(args.package, args.out)
-            print(f"{result.steps} steps; results in {args.out}" if args.out else f"{result.steps} steps")
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except SimulationError as exc:
-        print(f"simulation failed: {exc}", file=sys.stderr)
-        return 1
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

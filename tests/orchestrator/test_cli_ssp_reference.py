@@ -1,0 +1,45 @@
+"""`vbi export-ssp`, `vbi run X.ssp`, and reference figures in `vbi run`'s summary."""
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIO = ROOT / "scenarios" / "a_moving_force_alpha03.toml"
+
+
+def read_csv(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def test_run_reports_reference_figures(tmp_path, capsys):
+    assert main(["run", str(SCENARIO), "--out", str(tmp_path / "run"), "--cache", str(tmp_path / "c"), "--no-plot"]) == 0
+    out = capsys.readouterr().out
+    assert "reference: monitor.mid.uz min = " in out and "holds" in out
+    (ref,) = json.loads((tmp_path / "run" / "summary.json").read_text())["reference"]
+    assert ref["statistic"] == "min" and ref["holds"] is True
+    assert abs(ref["value"] / ref["expected"] - 1) <= ref["tolerance"]
+
+
+def test_export_ssp_and_run_it_like_the_scenario(tmp_path):
+    cache = str(tmp_path / "c")
+    package = tmp_path / "mf.ssp"
+    assert main(["export-ssp", str(SCENARIO), "-o", str(package), "--cache", cache]) == 0
+    assert package.is_file()
+    assert main(["run", str(package), "--out", str(tmp_path / "ssp"), "--no-plot", "-q"]) == 0
+    assert main(["run", str(SCENARIO), "--out", str(tmp_path / "toml"), "--cache", cache, "--no-plot", "-q"]) == 0
+    h1, a = read_csv(tmp_path / "ssp" / "results.csv")
+    h2, b = read_csv(tmp_path / "toml" / "results.csv")
+    col1, col2 = h1.index("monitor.mid.uz"), h2.index("monitor.mid.uz")
+    assert np.array_equal(a[:, col1], b[:, col2])
+
+
+def test_missing_ssp_file_is_a_clear_error(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "none.ssp")]) == 2
+    assert "file not found" in capsys.readouterr().err
