@@ -8,35 +8,37 @@ from scipy.signal import welch
 from vehicle_fmu.vehicle_kernels import irregularity as irr
 
 
-@pytest.fixture(scope="module")
-def class_c_10km():
-    prof = irr.build_profile([{"type": "iso8608", "class": "C", "min_frequency": 0.0078, "max_frequency": 4.0,
-                               "harmonics": 1000}], seed=7)
+ISO_C = [{"type": "iso8608", "class": "C", "min_frequency": 0.0078, "max_frequency": 4.0, "harmonics": 1000}]
+
+
+def class_c_10km(seed):
+    prof = irr.build_profile(ISO_C, seed=seed)
     ds = 0.1  # Nyquist 5 cycles/m, above the 4 cycles/m band edge
     s = np.arange(0.0, 10_000.0, ds)
     return prof, s, prof.exact(s, slope=False)[0], ds
 
 
-def test_iso8608_welch_psd_at_octave_centres(class_c_10km):
-    _, s, r, ds = class_c_10km
+@pytest.mark.parametrize("seed", [7, 3, 5])
+def test_iso8608_welch_psd_at_octave_centres(seed):
+    _, s, r, ds = class_c_10km(seed)
     n, p = welch(r, fs=1 / ds, nperseg=2 ** 14, detrend="constant")
     g0 = 256e-6
     for m in range(-7, 2):  # octave-band centres 2^(m + 1/2): 0.011 .. 2.83 cycles/m
         c = 2.0 ** (m + 0.5)
-        band = (n >= c * 2 ** (-1 / 6)) & (n <= c * 2 ** (1 / 6))
+        band = (n >= c * 2 ** (-1 / 6)) & (n <= c * 2 ** (1 / 6))  # the third-octave around the centre
         assert band.sum() >= 3
         measured = p[band].mean()
         expected = (g0 * (n[band] / 0.1) ** -2).mean()
         assert measured == pytest.approx(expected, rel=0.30), f"centre {c:.4g} cycles/m"
 
 
-def test_same_seed_same_profile_other_seed_other_profile(class_c_10km):
-    prof, s, r, _ = class_c_10km
-    again = irr.build_profile([{"type": "iso8608", "class": "C", "min_frequency": 0.0078, "max_frequency": 4.0,
-                                "harmonics": 1000}], seed=7)
-    assert np.array_equal(again.exact(s[:5000], slope=False)[0], r[:5000])
+def test_same_seed_same_profile_other_seed_other_profile():
+    s = np.arange(0.0, 500.0, 0.1)
+    r = irr.build_profile(ISO_C, seed=7).exact(s, slope=False)[0]
+    again = irr.build_profile(ISO_C, seed=7)
+    assert np.array_equal(again.exact(s, slope=False)[0], r)
     other = irr.build_profile([{"type": "iso8608", "class": "C"}], seed=8)
-    assert not np.allclose(other.exact(s[:5000], slope=False)[0], r[:5000])
+    assert not np.allclose(other.exact(s, slope=False)[0], r)
 
 
 def test_tabulated_harmonic_matches_direct_sum():
@@ -57,8 +59,12 @@ def test_harmonic_variance_equals_integral_of_psd(spectrum, cls):
     spec = irr.SPECTRA[spectrum]
     prof = irr.random_profile(spectrum, cls, seed=3)
     expected = quad(lambda n: float(spec.psd(np.array(n), cls)), spec.min_frequency, spec.max_frequency,
-                    limit=200)[0]
-    assert 0.5 * np.sum(prof.amplitudes ** 2) == pytest.approx(expected, rel=1e-6)
+                    limit=400, epsrel=1e-12)[0]
+    assert 0.5 * np.sum(prof.amplitudes ** 2) == pytest.approx(expected, rel=1e-9)
+    cells = irr.frequency_cells(spec.min_frequency, spec.max_frequency, 1000)
+    assert cells[0] == spec.min_frequency and cells[-1] == spec.max_frequency
+    assert np.all(np.diff(cells)[:-1] >= 1e-3 * (1 - 1e-12))
+    assert np.all((prof.frequencies > cells[:-1]) & (prof.frequencies < cells[1:]))
 
 
 def test_fra_and_german_spectra_formulas():

@@ -5,9 +5,10 @@ bridge; it returns the height (m, z up) and the slope dr/ds, from which the vert
 rate seen by a contact moving at v is ``dr/ds * v``.
 
 Random profiles are sums of harmonics (the spectral representation method):
-``r(s) = sum_i A_i cos(2 pi n_i s + phi_i)``, ``A_i = sqrt(2 G(n_i) dn_i)`` with
-``G`` the one-sided displacement PSD in m^3 (m^2 per cycle/m), frequencies ``n_i``
-jittered inside logarithmic bins and phases uniform, both drawn from
+``r(s) = sum_i A_i cos(2 pi n_i s + phi_i)``, ``A_i^2 / 2`` = the one-sided
+displacement PSD ``G`` (m^3, m^2 per cycle/m) integrated over cell i; the cells are
+logarithmic but at least 1e-3 cycles/m wide, frequencies ``n_i`` are jittered in
+the middle half of their cell and phases uniform, both drawn from
 ``numpy.random.Generator(PCG64(SeedSequence([seed, component])))`` so a seed gives
 the same profile on every machine.
 
@@ -389,9 +390,26 @@ class PatchAverage(Profile):
         raise NotImplementedError("a patch average cannot be smoothed again")
 
 
+def frequency_cells(min_frequency: float, max_frequency: float, n_harmonics: int,
+                    min_spacing: float = 1e-3) -> np.ndarray:
+    """Edges of the frequency cells, cycles/m: logarithmic (``n_harmonics`` cells over
+    the band) but never narrower than ``min_spacing``.
+
+    Cells finer than a record can resolve add no realism, and their random phases
+    make the low-frequency power of a finite record scatter (neighbours closer than
+    1/length beat coherently over the whole record); 1e-3 cycles/m keeps the lowest
+    ISO octave of a 10 km record within about +-20 %.
+    """
+    q = (max_frequency / min_frequency) ** (1.0 / n_harmonics)
+    edges = [min_frequency]
+    while edges[-1] < max_frequency * (1 - 1e-12):
+        edges.append(min(max_frequency, edges[-1] + max(edges[-1] * (q - 1.0), min_spacing)))
+    return np.array(edges)
+
+
 def random_profile(spectrum: str, class_value, seed: int, component: int = 0,
                    min_frequency: float | None = None, max_frequency: float | None = None,
-                   n_harmonics: int = 1000) -> Harmonic:
+                   n_harmonics: int = 1000, min_spacing: float = 1e-3) -> Harmonic:
     """Harmonic superposition of a spectrum of :data:`SPECTRA` (see module docstring).
 
     Parameters
@@ -407,21 +425,28 @@ def random_profile(spectrum: str, class_value, seed: int, component: int = 0,
     min_frequency, max_frequency : float, optional
         Band in cycles/m (default from the spectrum).
     n_harmonics : int
-        Number of harmonics, logarithmically spaced.
+        Number of logarithmic cells over the band (fewer where ``min_spacing`` rules).
+    min_spacing : float
+        Narrowest cell, cycles/m (:func:`frequency_cells`).
+
+    Each harmonic carries the PSD integrated over its cell; its frequency is drawn
+    in the middle half of the cell, its phase uniformly.
     """
     spec = SPECTRA[spectrum]
     lo = spec.min_frequency if min_frequency is None else min_frequency
     hi = spec.max_frequency if max_frequency is None else max_frequency
+    edges = frequency_cells(lo, hi, n_harmonics, min_spacing)
+    m = len(edges) - 1
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(seed), int(component)])))
-    edges = np.geomspace(lo, hi, n_harmonics + 1)
     width = np.diff(edges)
-    n = edges[:-1] + rng.uniform(0.0, 1.0, n_harmonics) * width
-    phases = rng.uniform(0.0, 2 * np.pi, n_harmonics)
-    # amplitude from the PSD integrated over the bin (midpoint-free, robust to steep spectra)
-    fine = np.geomspace(lo, hi, 8 * n_harmonics + 1)
-    g = spec.psd(fine, class_value)
-    cum = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(fine))])
-    power = np.diff(cum[::8])
+    n = edges[:-1] + (0.25 + 0.5 * rng.uniform(0.0, 1.0, m)) * width
+    phases = rng.uniform(0.0, 2 * np.pi, m)
+    # the PSD integrated over each cell: Simpson's rule on 64 log-spaced intervals
+    f = edges[:-1, None] * (edges[1:] / edges[:-1])[:, None] ** np.linspace(0.0, 1.0, 65)[None, :]
+    u = np.log(f)
+    g = spec.psd(f, class_value) * f          # integrate G dn = G n d(ln n)
+    du = u[:, 1] - u[:, 0]
+    power = du / 3 * (g[:, 0] + g[:, -1] + 4 * g[:, 1:-1:2].sum(axis=1) + 2 * g[:, 2:-1:2].sum(axis=1))
     return Harmonic(np.sqrt(2.0 * power), n, phases)
 
 
