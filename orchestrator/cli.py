@@ -10,6 +10,7 @@
     vbi modes FILE                    the bridge's natural frequencies and modal masses
     vbi export-ssp FILE -o OUT.ssp    an SSP 1.0 package of a scenario (FMUs, connections, parameters)
     vbi run OUT.ssp [--out DIR]       run an SSP package with our master
+    vbi sweep FILE --vary KEY=VALUES  speed sweeps and parameter studies (docs/sweeps.md)
 
 Exit codes: 0 success, 1 the simulation failed, 2 bad scenario or arguments. Errors
 are printed as one message, never as a traceback.
@@ -89,6 +90,27 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("file", type=Path, help="scenario or system file (TOML)")
     e.add_argument("-o", "--out", type=Path, required=True, help="the .ssp file to write")
     e.add_argument("--cache", type=Path, default=None, help="FMU cache folder (default: $VBI_FMU_CACHE or ./fmus)")
+
+    w = sub.add_parser("sweep", help="run a scenario over a grid of parameter values",
+                       description="Run the cartesian product of the variations (--vary, and the scenario's "
+                                   "[sweep.vary] table) and write sweep.csv (one row per run), "
+                                   "sweep_summary.json and envelope.png into the output folder. "
+                                   "See docs/sweeps.md.")
+    w.add_argument("file", type=Path, help="domain scenario (TOML)")
+    w.add_argument("--vary", action="append", default=[], metavar="KEY=VALUES",
+                   help="e.g. vehicle.speed=40:120:1, vehicle.speed=200:360:10kmh, vehicle.train=A1..A10, "
+                        "vehicle.irregularity.seed=1:50 (repeat for more keys)")
+    w.add_argument("--out", "-o", type=Path, default=None,
+                   help="output folder (default: results/<file name without .toml>-sweep)")
+    w.add_argument("-j", "--jobs", type=int, default=None, help="local worker processes (default: CPU count)")
+    w.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on this Dask scheduler")
+    w.add_argument("--dask-local", type=int, default=None, metavar="N", help="run on a Dask LocalCluster of N workers")
+    w.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for a Dask scheduler (default 10)")
+    w.add_argument("--resume", action="store_true", help="continue the sweep in the output folder")
+    w.add_argument("--keep-runs", action="store_true", help="keep each run's results.csv and summary.json")
+    w.add_argument("--cache", type=Path, default=None, help="FMU cache folder (default: $VBI_FMU_CACHE or ./fmus)")
+    w.add_argument("--no-plot", action="store_true", help="do not write the plots")
+    w.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no summary")
     return p
 
 
@@ -348,8 +370,53 @@ def cmd_modes(args) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args) -> int:
+    from orchestrator.sweep import (ExecutorSpec, SweepOptions, build_fmus, load_sweep_source, open_executor,
+                                    plan_sweep, prepare_out_dir, run_sweep)
+    from orchestrator.sweep_spec import parse_vary
+
+    if args.jobs is not None and args.jobs < 1:
+        raise ScenarioError(f"-j: expected at least 1 process, got {args.jobs}")
+    variations = [parse_vary(v) for v in args.vary]
+    source = load_sweep_source(args.file)
+    plan = plan_sweep(source, variations, args.cache, build=False)     # validate before anything else
+    spec = ExecutorSpec(args.jobs, args.scheduler, args.dask_local, args.timeout)
+    out = args.out if args.out is not None else Path("results") / f"{args.file.stem}-sweep"
+    opts = SweepOptions(out, resume=args.resume, keep_runs=args.keep_runs, plot=not args.no_plot,
+                        progress=not args.quiet)
+    prepare_out_dir(plan, opts)                                         # another sweep there: stop now
+    with open_executor(spec) as executor:                               # a silent scheduler: stop now
+        plan = build_fmus(plan)                                         # once per structural variant
+        if not args.quiet:
+            print(f"{source.path}: {plan.n_runs} runs (" +
+                  " x ".join(f"{len(v.values)} {v.key}" for v in plan.variations) +
+                  f"), {plan.n_fmu_builds} FMU pair(s), on {spec.label}")
+        outcome = run_sweep(plan, opts, executor)
+    if not args.quiet:
+        if outcome.n_resumed:
+            print(f"resumed: {outcome.n_resumed} run(s) already done, {outcome.n_ran} run now")
+        for p in outcome.peaks:
+            curve = ", ".join(f"{k} = {v}" for k, v in p["curve"].items()) or "all runs"
+            print(f"  {curve}: peak {p['quantity']} {p['value']:.4g} at {p['speed']:g} m/s "
+                  f"({p['speed'] * 3.6:.4g} km/h; parabola {p['speed_refined']:.5g} m/s)")
+        print(f"{outcome.n_ran} run(s) in {outcome.wall_time_s:.1f} s"
+              + (f" ({60 * outcome.n_ran / outcome.wall_time_s:.1f} runs/min)" if outcome.wall_time_s > 0 else ""))
+    for e in outcome.errors:
+        print(f"error: {e}", file=sys.stderr)
+    if outcome.failed:
+        print(f"{len(outcome.failed)} run(s) failed (see the error column of sweep.csv): {list(outcome.failed)[:20]}",
+              file=sys.stderr)
+    if outcome.missing:
+        print(f"{len(outcome.missing)} of {outcome.n_runs} run(s) missing; `vbi sweep ... --resume` runs them",
+              file=sys.stderr)
+        return EXIT_FAILED
+    if not args.quiet:
+        print(f"table in {outcome.table}")
+    return EXIT_FAILED if outcome.failed else EXIT_OK
+
+
 COMMANDS = {"run": cmd_run, "build": cmd_build, "validate": cmd_validate, "inspect": cmd_inspect,
-            "modes": cmd_modes, "export-ssp": cmd_export_ssp}
+            "modes": cmd_modes, "export-ssp": cmd_export_ssp, "sweep": cmd_sweep}
 
 
 if __name__ == "__main__":  # python -m orchestrator.cli

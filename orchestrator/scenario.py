@@ -31,7 +31,8 @@ from orchestrator.system import Connection, FmuInstance, Gradient, Recorded, Sys
 
 SAMPLES = ("interval", "start")
 
-TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs", "reference"}
+#: ``sweep``: the defaults of ``vbi sweep`` (validated by orchestrator.sweep_spec; ``vbi run`` ignores it).
+TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs", "reference", "sweep"}
 TOP_KEYS_SYSTEM = {"name", "fmu", "connection", "gradient", "coupling", "run", "outputs", "reference"}
 COUPLING_KEYS = {"step", "scheme", "extrapolation", "order", "tolerance", "max_iterations", "relaxation",
                  "auto_gradients"}
