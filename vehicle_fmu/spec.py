@@ -257,7 +257,11 @@ class VehicleSpec:
                 "contact_paths": list(self.contact_paths), "max_substep": self.max_substep}
 
     def build_key(self) -> str:
+        """Content hash of :meth:`build_data`."""
         return hashlib.sha256(json.dumps(self.build_data(), sort_keys=True).encode()).hexdigest()
+
+    def __hash__(self) -> int:  # the profile components are dicts: hash their content
+        return hash((self.build_key(), self.speed, self.start, self.acceleration, self.seed))
 
 
 _COMMON = ("type", "speed", "start", "acceleration", "irregularity", "patch_length", "path", "paths", "max_substep")

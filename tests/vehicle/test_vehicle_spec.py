@@ -125,6 +125,8 @@ def test_build_key_ignores_fmu_parameters():
     b = load_vehicle(dict(QC, speed=30.0, start=-20.0, irregularity={"type": "iso8608", "class": "B", "seed": 9}))
     c = load_vehicle(dict(QC, tyre_stiffness=3e5))
     assert vehicle_build_key(a) == vehicle_build_key(b) != vehicle_build_key(c)
+    assert hash(a) != hash(b) and a == load_vehicle(dict(QC, speed=10.0, irregularity={"type": "iso8608",
+                                                                                      "class": "B", "seed": 1}))
     assert vehicle_parameters(b) == {"speed": 30.0, "start": -20.0, "acceleration": 0.0, "irregularity.seed": 9}
 
 
