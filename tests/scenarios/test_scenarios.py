@@ -21,7 +21,7 @@ from . import independent
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 #: Too long for CI (minutes each); run with --run-slow.
-SLOW: set[str] = set()
+SLOW: set[str] = {"e2_ice3_eight_coaches_slow"}
 
 
 def params():
