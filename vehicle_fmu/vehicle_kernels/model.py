@@ -129,7 +129,6 @@ class VehicleModel:
             else:
                 Minv = np.zeros((0, 0))
             self._cache.update(
-                MinvK=Minv @ self.stiffness, MinvC=Minv @ self.damping,
                 MinvKC=np.hstack([Minv @ self.stiffness, Minv @ self.damping]),
                 MinvG=Minv @ self.gravity_load, MinvWt=Minv @ self.contact_map.T,
                 linear=self.contact_law == CONTACT_LAWS["linear"],

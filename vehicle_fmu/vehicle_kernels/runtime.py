@@ -71,12 +71,6 @@ class VehicleRuntime:
         m = self.motion
         return contact_positions(t, m.start, m.speed, m.acceleration, self.model.contact_offsets)
 
-    def surface(self, t: float, tau: float, uz, duz, dduz) -> Tuple[np.ndarray, np.ndarray]:
-        """Track height (m) and rate (m/s) under every contact at time t, tau into the interval."""
-        s, v, _ = self.kinematics(t)
-        r, slope = self.profile.evaluate(s)
-        return (r + uz + duz * tau + 0.5 * dduz * tau * tau, slope * v + duz + dduz * tau)
-
     def initial_state(self, uz=None) -> Tuple[np.ndarray, np.ndarray]:
         """Static equilibrium at t = 0 on the track under the contacts (rigid, plus uz)."""
         uz = np.zeros(self.nc) if uz is None else np.asarray(uz, dtype=float)
@@ -85,8 +79,9 @@ class VehicleRuntime:
         return static_equilibrium(self.model, r), np.zeros(self.n)
 
     def substeps(self, h: float, t: float) -> int:
+        """RK4 substeps for the interval [t, t + h]."""
         h_max = self.max_substep
-        _, v, _ = self.kinematics(t)
+        v = max(self.kinematics(t)[1], self.kinematics(t + h)[1])
         if self.profile_frequency > 0 and v > 0:
             h_max = min(h_max, 1.0 / (20.0 * self.profile_frequency * v))
         return substep_count(h, self.rate, h_max)
