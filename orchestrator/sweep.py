@@ -246,8 +246,8 @@ def execute_run(task: RunTask) -> dict[str, Any]:
             if m.get("uz_min") is not None and m.get("uz_max") is not None:
                 entry["uz_absmax"] = max(abs(m["uz_min"]), abs(m["uz_max"]))
             record["monitors"][name] = entry
-        if task.keep_series:
-            record["_result"] = result
+        if task.keep_series:   # plain mappings, so that it pickles back to this process
+            record["_result"] = dataclasses.replace(result, series=dict(result.series), extra=dict(result.extra))
     record["wall_time_s"] = time.perf_counter() - wall0
     return record
 
