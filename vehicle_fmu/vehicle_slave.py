@@ -53,6 +53,7 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         self._susp = idx(suspension_port_names(self.model.suspension_names))
         self._start_time = 0.0
         self._seed_built = None
+        self.runtime = None
         self._in_init = False
         self._configure()
 
@@ -67,8 +68,9 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
             self.profile = build_profile(self.data["irregularity"], seed, self.data["patch_length"])
             self._seed_built = seed
         motion = Motion(self._param("speed"), self._param("start"), self._param("acceleration"))
-        self.runtime = VehicleRuntime(self.model, self.profile, motion, self.data["max_substep"],
-                                      self.data["profile_frequency"])
+        if getattr(self, "runtime", None) is None or self.runtime.motion != motion or self.runtime.profile is not self.profile:
+            self.runtime = VehicleRuntime(self.model, self.profile, motion, self.data["max_substep"],
+                                          self.data["profile_frequency"])
         self.x, self.xd = self.runtime.initial_state(self.values[self._in["uz"]])
         self._time = 0.0
         self._tau = 0.0
