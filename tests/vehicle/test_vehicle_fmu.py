@@ -455,3 +455,14 @@ def test_fmu_rests_on_smooth_rigid_road(tmp_path, table):
     loads = run_fmu(path, 5e-3, 0.0, [f"contact[{k}].Fz" for k in range(1, spec.n_contacts + 1)])
     total = -sum(v[0] for k, v in loads.items() if k != "time")
     assert abs(total / weight - 1) < 1e-9
+
+
+def test_tyre_patch_and_step_through_the_fmu(tmp_path):
+    """A 2 cm step seen through a 0.3 m tyre patch: a linear ramp over the patch length."""
+    spec = load_vehicle(dict(type="quarter_car", speed=10.0, start=0.0, **QC, patch_length=0.3,
+                             irregularity={"type": "step", "position": 2.0, "height": 0.02}))
+    path = build_vehicle_fmu(spec, tmp_path)
+    res = run_fmu(path, 1e-3, 0.4, ["contact[1].s", "contact[1].r"])
+    s = res["contact[1].s"]
+    expected = 0.02 * np.clip((s - (2.0 - 0.15)) / 0.3, 0.0, 1.0)
+    assert res["contact[1].r"] == pytest.approx(expected, abs=1e-15)
