@@ -13,11 +13,14 @@ is not a zip, or a zip without a readable ``modelDescription.xml`` into a
 
 from __future__ import annotations
 
+import ctypes
 import shutil
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
 
 from orchestrator.errors import Problem, ScenarioError, SimulationError
 
@@ -190,10 +193,32 @@ class FmuAdapter:
         self._unzip_dir = Path(unzip_dir)
         self._slave: Any = None
         self._instantiated = False
+        # Per value-reference list (by identity; the list is kept alive here): a ctypes
+        # array of the references and a value buffer with a numpy view on it, so a
+        # repeated get/set with the same list builds nothing.
+        self._buffers: dict[int, tuple[Any, ...]] = {}
+        # Output cache for the per-step calls (after the first doStep only): a miss reads
+        # every Real output in one call; setting inputs makes stale only the outputs that
+        # depend on them (ModelStructure), stepping or restoring a state makes all stale.
+        out = [v for v in info.variables.values() if v.causality == "output" and v.type == "Real"]
+        self._out_vrs = [v.value_reference for v in out]
+        self._out_pos = {vr: k for k, vr in enumerate(self._out_vrs)}
+        self._known = np.zeros(len(out))
+        self._fresh = np.zeros(len(out), dtype=bool)
+        self._caching = False
+        self._depends: dict[int, np.ndarray] = {}   # input vr -> positions of the outputs depending on it
+        everything = np.arange(len(out))
+        inputs = [v for v in info.variables.values() if v.causality in ("input", "parameter")]
+        for inp in inputs:
+            self._depends[inp.value_reference] = np.array(
+                [k for k, v in enumerate(out) if v.depends_on is None or inp.name in v.depends_on], dtype=int)
+        self._all_outputs = everything
         self._load()
 
     # -- the chokepoint --------------------------------------------------------
     def _call(self, function: str, method: str, *args: Any) -> Any:
+        if method[:3] != "get":
+            self._fresh[:] = False     # anything but a get may change outputs
         try:
             return getattr(self._slave, method)(*args)
         except _fmi_call_exception() as exc:
@@ -214,6 +239,10 @@ class FmuAdapter:
             self._slave = FMU2Slave(guid=self.info.guid, unzipDirectory=str(self._unzip_dir),
                                     modelIdentifier=self.info.model_identifier,
                                     instanceName=self.name)
+            # the raw C functions (fmpy set their argtypes), for the per-step calls
+            self._c_get_real = getattr(self._slave.dll, "fmi2GetReal")
+            self._c_set_real = getattr(self._slave.dll, "fmi2SetReal")
+            self._c_do_step = getattr(self._slave.dll, "fmi2DoStep")
         except Exception as exc:  # fmpy raises bare Exception when the binary is missing
             raise FmiCallError(f"cannot load the FMU's shared library: {exc}", status="exception",
                                time=None, fmu=self.name, function="load") from exc
@@ -264,6 +293,65 @@ class FmuAdapter:
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         self._call("fmi2SetReal", "setReal", vrs, values)
 
+    def _buffer(self, vrs: Sequence[int]) -> tuple[Any, ...]:
+        """(vrs, ctypes vrs, ctypes values, numpy view of the values, output positions, stale-on-set positions)."""
+        hit = self._buffers.get(id(vrs))
+        if hit is None or hit[0] is not vrs:
+            n = len(vrs)
+            c_vrs = (ctypes.c_uint * n)(*vrs)
+            c_vals = (ctypes.c_double * n)()
+            view = np.frombuffer(c_vals, dtype=np.float64, count=n) if n else np.zeros(0)
+            pos = (np.array([self._out_pos[vr] for vr in vrs], dtype=int)
+                   if all(vr in self._out_pos for vr in vrs) else None)
+            stale = [self._depends.get(vr, self._all_outputs) for vr in vrs]
+            stale_pos = np.unique(np.concatenate(stale)) if stale else np.zeros(0, dtype=int)
+            hit = (vrs, c_vrs, c_vals, view, pos, stale_pos)
+            self._buffers[id(vrs)] = hit
+        return hit
+
+    def get_real_array(self, vrs: Sequence[int]) -> np.ndarray:
+        """The values ``fmi2GetReal`` returns for ``vrs``, in a buffer kept for ``vrs``.
+
+        The returned view is valid until the next call with the same list; ``vrs``
+        should be a list the caller keeps (buffers are cached by its identity). After
+        the first step, outputs the FMU cannot have changed since they were last read
+        (no step, no state restored, no input set they depend on) come from the cache.
+        """
+        _, c_vrs, c_vals, view, pos, _ = self._buffer(vrs)
+        if self._caching and pos is not None:
+            if not self._fresh[pos].all():
+                _, c_all, c_all_vals, all_view, _, _ = self._buffer(self._out_vrs)
+                self._check(self._c_get_real, "fmi2GetReal", self._slave.component, c_all, len(self._out_vrs),
+                            c_all_vals)
+                self._known[:] = all_view
+                self._fresh[:] = True
+            np.take(self._known, pos, out=view)
+            return view
+        self._check(self._c_get_real, "fmi2GetReal", self._slave.component, c_vrs, len(vrs), c_vals)
+        return view
+
+    def set_real_array(self, vrs: Sequence[int], values: np.ndarray) -> None:
+        """``fmi2SetReal`` from a float array (same values as :meth:`set_real` with ``values.tolist()``)."""
+        _, c_vrs, c_vals, view, _, stale = self._buffer(vrs)
+        view[:] = values
+        self._fresh[stale] = False
+        self._check(self._c_set_real, "fmi2SetReal", self._slave.component, c_vrs, len(vrs), c_vals)
+
+    def _stale(self) -> None:
+        self._fresh[:] = False
+
+    def _check(self, fn: Any, function: str, *args: Any) -> None:
+        """Call a raw FMI function; a status worse than fmi2Warning is an FmiCallError (as in :meth:`_call`)."""
+        try:
+            status = fn(*args)
+        except (OSError, ValueError, TypeError, ArithmeticError) as exc:
+            raise FmiCallError(f"{function} failed: {exc}", status="exception", time=self.time,
+                               fmu=self.name, function=function) from exc
+        if status > 1:
+            name = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"status {status}"
+            raise FmiCallError(f"{function} returned {name}", status=name, time=self.time,
+                               fmu=self.name, function=function)
+
     def get_integer(self, vrs: Sequence[int]) -> list[int]:
         return self._call("fmi2GetInteger", "getInteger", vrs)
 
@@ -286,7 +374,9 @@ class FmuAdapter:
     # -- stepping and state -----------------------------------------------------
     def do_step(self, current_time: float, step_size: float) -> None:
         self.time = current_time
-        self._call("fmi2DoStep", "doStep", current_time, step_size, True)
+        self._fresh[:] = False
+        self._caching = True
+        self._check(self._c_do_step, "fmi2DoStep", self._slave.component, current_time, step_size, 1)
         self.time = current_time + step_size
 
     def get_state(self) -> Any:

@@ -161,9 +161,9 @@ class Master:
     def _sweep(self, level) -> None:
         sources, targets = level
         for inst, idx, vrs in sources:
-            self.y[idx] = self.adapters[inst].get_real(vrs)
+            self.y[idx] = self.adapters[inst].get_real_array(vrs)
         for inst, idx, vrs in targets:
-            self.adapters[inst].set_real(vrs, self.y[idx].tolist())
+            self.adapters[inst].set_real_array(vrs, self.y[idx])
 
     def settle(self) -> None:
         """Make every connected input equal to its source's current output."""
@@ -263,15 +263,15 @@ class Master:
             # touched them since, so an unchanged value needs no FMI call
             if self.skip_unchanged and np.array_equal(v, self.y[idx]):
                 continue
-            adapter.set_real(vrs, v.tolist())
+            adapter.set_real_array(vrs, v)
         for idx, vrs in self._by_instance["gradients"].get(inst, ()):
-            adapter.set_real(vrs, (slopes[idx] / self.h).tolist())
+            adapter.set_real_array(vrs, slopes[idx] / self.h)
         for idx, vrs in self._by_instance["derivatives"].get(inst, ()):
             adapter.set_real_input_derivatives(vrs, (slopes[idx] / self.h).tolist())
 
     def _read_outputs(self, inst: int, into: np.ndarray) -> None:
         for idx, vrs in self._by_instance["sources"].get(inst, ()):
-            into[idx] = self.adapters[inst].get_real(vrs)
+            into[idx] = self.adapters[inst].get_real_array(vrs)
 
 
 class JacobiMaster(Master):
@@ -357,7 +357,7 @@ class IterativeMaster(Master):
                     a.time = t
                     a.do_step(t, h)
                 for inst, idx, vrs in self.targets:
-                    self.adapters[inst].set_real(vrs, x[idx].tolist())
+                    self.adapters[inst].set_real_array(vrs, x[idx])
                 for inst in range(len(self.adapters)):
                     self._read_outputs(inst, g)
                 r = g - x

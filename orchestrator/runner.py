@@ -270,7 +270,7 @@ class _Recorder:
         self.row = np.zeros(len(self.columns))
 
     def read(self, t: float) -> np.ndarray:
-        getters = {"Real": "get_real", "Integer": "get_integer", "Boolean": "get_boolean"}
+        getters = {"Real": "get_real_array", "Integer": "get_integer", "Boolean": "get_boolean"}
         for inst, kind, cols, vrs in self.groups:
             self.row[cols] = getattr(self.adapters[inst], getters[kind])(vrs)
         if np.isfinite(self.row).all():
