@@ -72,30 +72,42 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         # s + v h the step predicted, until the master sets s again (a master that reads
         # outputs straight after the step then sees them at the new time).
         self.s_eval = self.values[self.i_s].copy()
-        self._s_contact = {int(vr): k for k, vr in enumerate(self.i_s)}
+        # value reference -> contact whose s it is (-1: not an s input)
+        self._s_contact = np.full(self.values.size, -1, dtype=int)
+        self._s_contact[self.i_s] = np.arange(n_c)
+        self._Q = np.zeros((n_m, 3))
         self._coeffs = {}
         self._last_points = {}
 
     def _points(self, path, s):
-        """Gathered segment coefficients and powers of x for points on one path.
+        """The points of one path that are on the bridge: their positions in ``s``,
+        gathered segment coefficients and powers of x (points off the bridge load
+        nothing and see zero deflection, so they are left out of the arithmetic).
 
         The last result per path is kept: the positions the outputs were evaluated at
         are, in a master's loop, the start positions of the next step.
         """
         hit = self._last_points.get(path)
         if hit is not None and np.array_equal(hit[0], s):
-            return hit[1], hit[2]
+            return hit[1], hit[2], hit[3]
         shapes = self.paths[path]
         seg, x, on = locate(shapes, s)
+        if on.all():
+            sel = None
+        else:
+            sel = np.flatnonzero(on)
+            seg, x, on = seg[sel], x[sel], on[sel]
         block, P = shapes.coef[seg], powers(x, on)
-        self._last_points[path] = (s.copy(), block, P)
-        return block, P
+        self._last_points[path] = (s.copy(), sel, block, P)
+        return sel, block, P
 
     def _generalized_force(self, s, F):
         p = np.zeros(self.omega.size)
         for path, k in self.groups:
-            block, P = self._points(path, s[k])
-            p += generalized_force(block, P, F[k])
+            sel, block, P = self._points(path, s[k])
+            Fk = F[k] if sel is None else F[k][sel]
+            if Fk.size:
+                p += generalized_force(block, P, Fk)
         return p
 
     def _coefficients(self, h):
@@ -115,9 +127,19 @@ class VbiBridge(ArraySlave, Fmi2Slave):
             # before the first step the acceleration follows the inputs set at the start time
             self.qdd = self._modal_acceleration(self._generalized_force(vals[self.i_s], vals[self.i_F]))
         s, v = self.s_eval, vals[self.i_v]
-        Q = np.stack([self.q, self.qd, self.qdd], axis=1)
+        Q = self._Q
+        Q[:, 0] = self.q
+        Q[:, 1] = self.qd
+        Q[:, 2] = self.qdd
         for path, k in self.groups:
-            block, P = self._points(path, s[k])
+            sel, block, P = self._points(path, s[k])
+            if sel is not None:
+                vals[self.i_uz[k]] = 0.0
+                vals[self.i_duz[k]] = 0.0
+                vals[self.i_dduz[k]] = 0.0
+                k = k[sel]
+                if not k.size:
+                    continue
             u, du, ddu = path_response(block, P, Q)      # columns: of q, q', q''
             vk = v[k]
             vals[self.i_uz[k]] = u[:, 0]
@@ -130,10 +152,11 @@ class VbiBridge(ArraySlave, Fmi2Slave):
 
     def set_real(self, vrs, values):
         super().set_real(vrs, values)
-        for vr, value in zip(vrs, values):
-            k = self._s_contact.get(vr)
-            if k is not None:
-                self.s_eval[k] = value
+        vrs = np.asarray(vrs, dtype=int)
+        k = self._s_contact[vrs]
+        hit = k >= 0
+        if hit.any():
+            self.s_eval[k[hit]] = self.values[vrs[hit]]
 
     def do_step(self, current_time, step_size):
         vals = self.values
