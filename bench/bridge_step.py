@@ -1,8 +1,10 @@
 """Bridge FMU cost per exchange step under fmpy, next to the bare fmpy + pythonfmu floor.
 
 Each exchange step does what a master does: set the contact inputs (s, v, Fz, dFz of
-every contact), doStep, read the contact outputs (uz, duz, dduz) and one monitor.
-The floor is the same loop over a trivial pythonfmu FMU (y = k u, one set, one get).
+every contact) in one fmi2SetReal, doStep, read the contact outputs (uz, duz, dduz)
+and one monitor in one fmi2GetReal. The contacts are spread over the span (distinct
+elements, all on the bridge) and move at 10 m/s. The floor is the same loop over a
+trivial pythonfmu FMU (y = k u, one set, one get).
 Cases are interleaved, medians of ``--repeats`` runs.
 
     python -m bench.bridge_step [--steps N] [--repeats R] [--record]
@@ -11,6 +13,7 @@ Cases are interleaved, medians of ``--repeats`` runs.
 from __future__ import annotations
 
 import argparse
+import ctypes
 import shutil
 import tempfile
 from pathlib import Path
@@ -27,7 +30,9 @@ from orchestrator.fmu_ports import Port
 from orchestrator.packaging import build_fmu
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = ((10, 1), (50, 10), (200, 50))
+MODES = (10, 50, 200, 800)
+CONTACTS = (1, 10, 50, 100)
+CASES = tuple((m, c) for m in MODES for c in CONTACTS)
 
 
 def bridge_spec(modes: int):
@@ -46,9 +51,14 @@ def gain_fmu(dest: Path) -> Path:
 
 
 class Loop:
-    """An instantiated FMU and the value references one exchange step touches."""
+    """An instantiated FMU and the value references one exchange step touches.
 
-    def __init__(self, path: Path, inputs: list[str], outputs: list[str]):
+    The FMI calls go straight to the C functions fmpy loaded, with the value
+    reference and value arrays built once (what the orchestrator's FmuAdapter does),
+    so the harness adds as little as possible to the FMU's own cost.
+    """
+
+    def __init__(self, path: Path, inputs: list[str], outputs: list[str], n_contacts: int = 0):
         md = read_model_description(str(path))
         self.dir = extract(str(path))
         vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -58,20 +68,34 @@ class Loop:
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
-        self.vin = [vr[n] for n in inputs]
-        self.vout = [vr[n] for n in outputs]
-        self.n_in = len(inputs)
+        self.n_in, self.n_out = len(inputs), len(outputs)
+        self.c_vin = (ctypes.c_uint * self.n_in)(*[vr[n] for n in inputs])
+        self.c_vout = (ctypes.c_uint * self.n_out)(*[vr[n] for n in outputs])
+        self.c_in = (ctypes.c_double * self.n_in)()
+        self.c_out = (ctypes.c_double * self.n_out)()
+        self.inp = np.frombuffer(self.c_in, dtype=np.float64)
+        self.n_contacts = n_contacts
+        # contacts spread over the first 23 m of the 25 m span (distinct elements), all moving at 10 m/s
+        self.s0 = 1.0 + 23.0 * np.arange(n_contacts) / max(n_contacts, 1)
         self.t = 0
 
     def steps(self, n: int, h: float = 1e-3) -> None:
-        fmu, vin, vout = self.fmu, self.vin, self.vout
-        values = [0.0] * self.n_in
+        dll, comp = self.fmu.dll, self.fmu.component
+        set_real, get_real, do_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+        c_vin, c_vout, c_in, c_out, n_in, n_out = self.c_vin, self.c_vout, self.c_in, self.c_out, self.n_in, self.n_out
+        inp, nc = self.inp, self.n_contacts
+        if nc:
+            inp[1::4] = 10.0                                   # v
+            inp[2::4] = -1.0e5                                 # Fz
         for _ in range(n):
             t = self.t * h
-            values[::4] = [1.0 + 10.0 * t] * len(values[::4])  # contacts move along the bridge
-            fmu.setReal(vin, values)
-            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            fmu.getReal(vout)
+            if nc:
+                inp[0::4] = 1.0 + (self.s0 - 1.0 + 10.0 * t) % 23.0
+            else:
+                inp[:] = t
+            assert set_real(comp, c_vin, n_in, c_in) <= 1
+            assert do_step(comp, t, h, 1) <= 1
+            assert get_real(comp, c_vout, n_out, c_out) <= 1
             self.t += 1
 
     def close(self) -> None:
@@ -86,11 +110,13 @@ def run(steps: int = 2000, repeats: int = 5, cases=CASES) -> list[dict]:
         tmp = Path(tmp)
         floor = Loop(gain_fmu(tmp / "gain"), ["u"], ["y"])
         loops = {}
+        specs = {}
         for modes, contacts in cases:
-            path = build_bridge_fmu(bridge_spec(modes), tmp / f"b{modes}_{contacts}", (1,) * contacts)
+            spec = specs.setdefault(modes, bridge_spec(modes))
+            path = build_bridge_fmu(spec, tmp / f"b{modes}_{contacts}", (1,) * contacts)
             ins = [f"contact[{k}].{q}" for k in range(1, contacts + 1) for q in ("s", "v", "Fz", "dFz")]
             outs = [f"contact[{k}].{q}" for k in range(1, contacts + 1) for q in ("uz", "duz", "dduz")] + ["monitor.mid.uz"]
-            loops[(modes, contacts)] = Loop(path, ins, outs)
+            loops[(modes, contacts)] = Loop(path, ins, outs, contacts)
         times: dict = {"floor": []}
         times.update({c: [] for c in loops})
         for _ in range(repeats):              # interleaved: one run of each per round

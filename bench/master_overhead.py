@@ -56,8 +56,15 @@ def run_master(fmu: Path, steps: int, scheme: str, order: int, h: float = 1e-3) 
     return time.perf_counter() - t
 
 
-def run_bare(fmu: Path, steps: int, h: float = 1e-3) -> float:
-    """The same FMUs and FMI traffic, hand-written against fmpy."""
+def run_bare(fmu: Path, steps: int, h: float = 1e-3, raw: bool = False) -> float:
+    """The same FMUs and FMI traffic, hand-written against fmpy.
+
+    ``raw``: call the C functions fmpy loaded directly, with the value-reference and
+    value arrays built once (the lowest cost a Python master can have per FMI call);
+    otherwise through fmpy's ``FMU2Slave.getReal``/``setReal``/``doStep``.
+    """
+    import ctypes
+
     import numpy as np
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
@@ -79,7 +86,25 @@ def run_bare(fmu: Path, steps: int, h: float = 1e-3) -> float:
     a, b = slaves
     out = np.empty((steps + 1, 4))
     yt = [vr["y"], vr["t"]]
-    for n in range(steps):
+    if raw:
+        u1, t1, y1 = ((ctypes.c_uint * 1)(vr[k]) for k in ("u", "t", "y"))
+        c_yt = (ctypes.c_uint * 2)(*yt)
+        v1, v2 = (ctypes.c_double * 1)(), (ctypes.c_double * 2)()
+        ca, cb = a.component, b.component
+        ga, sa, da = a.dll.fmi2GetReal, a.dll.fmi2SetReal, a.dll.fmi2DoStep
+        gb, sb, db = b.dll.fmi2GetReal, b.dll.fmi2SetReal, b.dll.fmi2DoStep
+        for n in range(steps):
+            t = n * h
+            dt = (n + 1) * h - t
+            if ga(ca, t1, 1, v1) > 1 or sb(cb, u1, 1, v1) > 1 or gb(cb, y1, 1, v1) > 1 or sa(ca, u1, 1, v1) > 1:
+                raise RuntimeError("FMI call failed")
+            if da(ca, t, dt, 1) > 1 or db(cb, t, dt, 1) > 1:
+                raise RuntimeError("fmi2DoStep failed")
+            ga(ca, c_yt, 2, v2)
+            out[n + 1, :2] = v2
+            gb(cb, c_yt, 2, v2)
+            out[n + 1, 2:] = v2
+    for n in range(0 if raw else steps):
         t = n * h
         b.setReal([vr["u"]], a.getReal([vr["t"]]))
         a.setReal([vr["u"]], b.getReal([vr["y"]]))
@@ -98,7 +123,8 @@ def run_bare(fmu: Path, steps: int, h: float = 1e-3) -> float:
 def measure(steps: int, repeats: int, fmu: Path) -> list[tuple]:
     """Rows (case, µs per step) with medians over ``repeats`` interleaved runs."""
     short = max(1, steps // 4)
-    cases = [("bare fmpy loop", lambda n: run_bare(fmu, n))]
+    cases = [("bare loop, raw FMI C calls (floor)", lambda n: run_bare(fmu, n, raw=True)),
+             ("bare loop through fmpy's FMU2Slave API", lambda n: run_bare(fmu, n))]
     cases += [(f"orchestrator {s}, extrapolation {o}", lambda n, s=s, o=o: run_master(fmu, n, s, o))
               for s, o in SCHEMES]
     per_step: dict[str, list[float]] = {name: [] for name, _ in cases}
@@ -111,7 +137,7 @@ def measure(steps: int, repeats: int, fmu: Path) -> list[tuple]:
 
 def format_rows(rows: list[tuple]) -> tuple[list[str], list[list[str]]]:
     floor = rows[0][1]
-    header = ["case", "µs per exchange step (median)", "overhead over bare loop, µs", "× bare loop"]
+    header = ["case", "µs per exchange step (median)", "over the floor, µs", "× floor"]
     body = [[name, f"{us:.1f}", "-" if k == 0 else f"{us - floor:.1f}", f"{us / floor:.2f}"]
             for k, (name, us) in enumerate(rows)]
     return header, body

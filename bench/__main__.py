@@ -1,0 +1,243 @@
+"""All of issue 6's benchmarks in one invocation: ``python -m bench [--quick] [--record]``.
+
+Sections, each with its cases interleaved (one run of every case per round, medians):
+
+1. moving force over a 25 m beam, 100 and 400 elements: vbi vs OpenSeesPy vs monolithic;
+2. growth with FE size (10^3, 10^4, 10^5 DOF viaducts): reduction and run times;
+3. bridge FMU cost per exchange step against modes and contacts;
+4. master overhead per step against the bare fmpy + pythonfmu floor;
+5. HSLM-A1 at 300 km/h over a 20 m bridge, end to end.
+
+``--record`` rewrites BENCHMARKS.md (machine, date, package versions, load average,
+every table, the targets met and missed) and ``bench/scaling.png``. ``--quick`` is a
+fast pass with fewer repeats and the small sizes only (not for the record).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import sys
+import tempfile
+import time
+from importlib import metadata
+from pathlib import Path
+
+from bench import bridge_step, growth, hslm, master_overhead, moving_force, opensees_beam
+from bench.common import BENCHMARKS_MD, ROOT, machine, table
+
+PLOT = ROOT / "bench" / "scaling.png"
+PREAMBLE = Path(__file__).with_name("preamble.md")
+
+
+def versions() -> str:
+    out = []
+    for pkg in ("numpy", "scipy", "fmpy", "pythonfmu", "openseespy", "matplotlib"):
+        try:
+            out.append(f"{pkg} {metadata.version(pkg)}")
+        except metadata.PackageNotFoundError:
+            out.append(f"{pkg} (not installed)")
+    return ", ".join(out)
+
+
+def loadavg() -> str:
+    try:
+        return " / ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
+
+
+def bridge_step_md(rows, steps, repeats) -> str:
+    floor = rows[0]["us_per_step"]
+    grid = {(r["modes"], r["contacts"]): r["us_per_step"] for r in rows[1:]}
+    modes = sorted({m for m, _ in grid})
+    contacts = sorted({c for _, c in grid})
+    body = table(["modes \\ contacts"] + [str(c) for c in contacts],
+                 [[m] + [f"{grid[(m, c)]:.1f}" if (m, c) in grid else "-" for c in contacts] for m in modes])
+    return (f"One exchange step through fmpy's FMU2Slave = set s, v, Fz, dFz of every contact (one setReal), "
+            f"doStep, get uz, duz, dduz of every contact and one monitor (one getReal). µs per exchange step, "
+            f"median of {repeats} interleaved runs of {steps} steps. The floor, the same loop over a trivial "
+            f"pythonfmu FMU (y = k u: one setReal, doStep, one getReal), is {floor:.1f} µs.\n\n{body}")
+
+
+def master_md(rows, steps, repeats) -> str:
+    header, body = master_overhead.format_rows(rows)
+    return (f"Two trivial pythonfmu FMUs (y = k u and a clock) coupled both ways (a.t -> b.u, b.y -> a.u); every "
+            f"output recorded every step. The bare loops do the same FMI traffic written by hand: the floor calls "
+            f"the FMI C functions fmpy loaded with arrays built once (what the orchestrator's FmuAdapter does since "
+            f"this issue), the other goes through fmpy's FMU2Slave methods. "
+            f"Per-step cost from the difference of a {steps}-step and a {max(1, steps // 4)}-step run (setup drops "
+            f"out), median of {repeats} interleaved runs.\n\n{table(header, body)}")
+
+
+def targets(mf, gr, bs, mo) -> list[tuple[str, str, str]]:
+    """(target, measured, met?) rows."""
+    out = []
+    by = {(r["elements"], r["tool"]): r for r in mf}
+    for n_el, want in ((100, 10.0), (400, 30.0)):
+        v, o = by.get((n_el, moving_force.VBI)), by.get((n_el, moving_force.OPENSEES))
+        if v is None or o is None:
+            out.append((f"vbi >= {want:.0f}x faster than OpenSeesPy at {n_el} elements", "not measured", "-"))
+            continue
+        ratio = o["run_s"] / v["run_s"]
+        acc = abs(v["daf_error"]) <= abs(o["daf_error"]) + 5e-4
+        out.append((f"vbi >= {want:.0f}x faster than OpenSeesPy at {n_el} elements, equal or better DAF error",
+                    f"{ratio:.2f}x (DAF error vbi {100 * v['daf_error']:+.3f} %, OpenSees {100 * o['daf_error']:+.3f} %)",
+                    "met" if ratio >= want and acc else "**missed**"))
+    if gr:
+        done = [r for r in gr if r["vbi_s"] is not None]
+        if len(done) >= 2:
+            g = done[-1]["vbi_s"] / done[0]["vbi_s"]
+            out.append((f"vbi run time within 2x from {done[0]['dofs']} to {done[-1]['dofs']} DOF once reduced",
+                        f"{g:.2f}x", "met" if g <= 2 else "**missed**"))
+        if len(done) < len(gr):
+            out.append((f"vbi run time at {gr[-1]['dofs']} DOF", "not measured: the reduction did not finish", "**missed**"))
+        big = gr[-1]
+        if big["dofs"] < 9e4:
+            out.append(("modal reduction of 10^5 DOF under 60 s", "not measured (--quick)", "-"))
+        elif big["reduction_s"] is None:
+            out.append((f"modal reduction of {big['dofs']} DOF under 60 s",
+                        f"stopped after {big['budget_s']:.0f} s without finishing", "**missed**"))
+        else:
+            out.append((f"modal reduction of {big['dofs']} DOF under 60 s", f"{big['reduction_s']:.1f} s",
+                        "met" if big["reduction_s"] < 60 else "**missed**"))
+    if mo:
+        floor = mo[0][1]
+        for name, us in mo[1:]:
+            if name.startswith("bare"):
+                continue
+            out.append((f"master overhead <= 1.5x the floor: {name}", f"{us / floor:.2f}x ({us:.1f} vs {floor:.1f} µs)",
+                        "met" if us / floor <= 1.5 else "**missed**"))
+    grid = {(r["modes"], r["contacts"]): r["us_per_step"] for r in bs[1:]}
+    if (200, 50) in grid:
+        us = grid[(200, 50)]
+        out.append(("bridge step cost <= 50 µs at (200 modes, 50 contacts)", f"{us:.1f} µs",
+                    "met" if us <= 50 else "**missed**"))
+    return out
+
+
+def plot(gr, bs, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    if gr:
+        done = [r for r in gr if r["vbi_s"] is not None]
+        d = [r["dofs"] for r in done]
+        a.loglog(d, [r["vbi_s"] for r in done], "o-", label="vbi run (reduced, 10 modes)")
+        a.loglog(d, [r["reduction_s"] for r in done], "s--", label="vbi modal reduction")
+        a.loglog(d, [r["build_s"] for r in done], "^:", label="vbi FMU build incl. reduction")
+        os_rows = [r for r in gr if r["opensees_s"] is not None]
+        if os_rows:
+            a.loglog([r["dofs"] for r in os_rows], [r["opensees_s"] for r in os_rows], "d-", label="OpenSeesPy run")
+        a.set_xlabel("FE model size (free DOFs)")
+        a.set_ylabel("wall time (s)")
+        a.set_title("Moving force, 408 steps: cost vs FE size")
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(fontsize=8)
+    grid = {(r["modes"], r["contacts"]): r["us_per_step"] for r in bs[1:]}
+    for c in sorted({c for _, c in grid}):
+        ms = sorted(m for m, cc in grid if cc == c)
+        b.loglog(ms, [grid[(m, c)] for m in ms], "o-", label=f"{c} contact(s)")
+    b.axhline(bs[0]["us_per_step"], color="k", ls=":", label="bare fmpy + pythonfmu floor")
+    b.axhline(50, color="r", ls="--", lw=0.8, label="target at (200, 50)")
+    b.set_xlabel("modes")
+    b.set_ylabel("µs per exchange step")
+    b.set_title("Bridge FMU cost per exchange step")
+    b.grid(True, which="both", alpha=0.3)
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="fast pass: fewer repeats, small sizes (not for the record)")
+    ap.add_argument("--record", action="store_true", help="rewrite BENCHMARKS.md and bench/scaling.png")
+    ap.add_argument("--repeats", type=int, default=None, help="timed runs per case (default 5, --quick 3)")
+    ap.add_argument("--only", default="12345", help="sections to run, e.g. 13 (default all)")
+    args = ap.parse_args(argv)
+    repeats = args.repeats or (3 if args.quick else 5)
+    started = datetime.datetime.now(datetime.timezone.utc)
+    load0 = loadavg()
+    has_os = opensees_beam.available()
+    sections: list[tuple[str, str]] = []
+    mf = gr = bs = mo = []
+    wall = {}
+
+    def section(title, md):
+        sections.append((title, md))
+        print(f"\n## {title}\n\n{md}\n", flush=True)
+
+    if "1" in args.only:
+        t = time.perf_counter()
+        mf = moving_force.run(elements=(100, 400), repeats=repeats, opensees=has_os)
+        section("1-2a. Moving force over a 25 m beam: vbi-cosim vs OpenSeesPy vs monolithic",
+                moving_force.markdown(mf, repeats))
+        wall["1"] = time.perf_counter() - t
+    if "2" in args.only:
+        t = time.perf_counter()
+        gr = growth.run(spans=(12, 125) if args.quick else growth.SPANS, repeats=repeats, opensees=has_os)
+        section("2b. Growth with FE size (10^3, 10^4, 10^5 DOF)", growth.markdown(gr, repeats))
+        wall["2"] = time.perf_counter() - t
+    if "3" in args.only:
+        t = time.perf_counter()
+        steps = 300 if args.quick else 2000
+        cases = ((10, 1), (50, 10), (200, 50), (200, 100)) if args.quick else bridge_step.CASES
+        bs = bridge_step.run(steps=steps, repeats=repeats, cases=cases)
+        section("3. Bridge FMU cost per exchange step vs modes and contacts", bridge_step_md(bs, steps, repeats))
+        wall["3"] = time.perf_counter() - t
+    if "4" in args.only:
+        t = time.perf_counter()
+        steps = 1000 if args.quick else 4000
+        with tempfile.TemporaryDirectory(prefix="vbi_bench_") as tmp:
+            mo = master_overhead.measure(steps, repeats, master_overhead.build_gains(Path(tmp)))
+        section("4. Master overhead per exchange step vs the bare fmpy + pythonfmu floor", master_md(mo, steps, repeats))
+        wall["4"] = time.perf_counter() - t
+    if "5" in args.only:
+        t = time.perf_counter()
+        hs = hslm.run(repeats=repeats, opensees=has_os)
+        section("5. HSLM-A1 at 300 km/h over a 20 m bridge, end to end", hslm.markdown(hs, repeats))
+        wall["5"] = time.perf_counter() - t
+    tg = targets(mf, gr, bs, mo)
+    tg_md = table(["target (issue 6)", "measured", ""], tg)
+    print("\n## Targets\n\n" + tg_md)
+    if args.record:
+        if bs or gr:
+            plot(gr, bs, PLOT)
+        head = [
+            "# Benchmarks",
+            "",
+            "Figures measured by `bench/` (issue 6); never asserted in tests. Reproduce with `python -m bench --record` "
+            "(OpenSeesPy: `pip install -e \".[bench]\"` and the Debian packages libblas3 liblapack3; ~"
+            f"{sum(wall.values()) / 60:.0f} min here).",
+            "",
+            f"- Machine: {machine()}",
+            f"- Packages: {versions()}",
+            f"- Run: {started:%Y-%m-%d %H:%M} UTC, repeats {repeats}{', --quick' if args.quick else ''}; "
+            f"load average (1/5/15 min) {load0} at the start, {loadavg()} at the end. The machine's 2 cores are "
+            "shared with other jobs: absolute times are noisy, the ratios within a section (interleaved runs) less so.",
+            "",
+            "## Targets",
+            "",
+            tg_md,
+            "",
+        ]
+        if PREAMBLE.exists():
+            head += [PREAMBLE.read_text().strip(), ""]
+        body = [f"## {title}\n\n{md}\n" for title, md in sections]
+        if PLOT.exists():
+            body.append("## Scaling plot\n\n![scaling](bench/scaling.png)\n")
+        BENCHMARKS_MD.write_text("\n".join(head) + "\n" + "\n".join(body))
+        print(f"\nwrote {BENCHMARKS_MD} and {PLOT}")
+    return 0
+
+
+if __name__ == "__main__":
+    code = main()
+    sys.stdout.flush()
+    os._exit(code)  # pythonfmu's wrapper may crash the interpreter's teardown
