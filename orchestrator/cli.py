@@ -401,8 +401,10 @@ def cmd_sweep(args) -> int:
                   f"({p['speed'] * 3.6:.4g} km/h; parabola {p['speed_refined']:.5g} m/s)")
         print(f"{outcome.n_ran} run(s) in {outcome.wall_time_s:.1f} s"
               + (f" ({60 * outcome.n_ran / outcome.wall_time_s:.1f} runs/min)" if outcome.wall_time_s > 0 else ""))
-    for e in outcome.errors:
+    for e in outcome.errors[:5]:
         print(f"error: {e}", file=sys.stderr)
+    if len(outcome.errors) > 5:
+        print(f"... and {len(outcome.errors) - 5} more worker failures", file=sys.stderr)
     if outcome.failed:
         print(f"{len(outcome.failed)} run(s) failed (see the error column of sweep.csv): {list(outcome.failed)[:20]}",
               file=sys.stderr)

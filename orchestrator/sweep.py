@@ -235,6 +235,8 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         record["error"] = f"bad scenario: {exc}"
         result = None
     except SimulationError as exc:
+        if exc.message == "interrupted":    # Ctrl-C reached the worker: no record, the run stays to do
+            raise RuntimeError(f"run {task.index} interrupted") from None
         record["error"] = str(exc)
         result = getattr(exc, "result", None)
     if result is not None:
@@ -296,11 +298,18 @@ def open_executor(spec: ExecutorSpec) -> Iterator[cf.Executor]:
     # threads is inherited.
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(["orchestrator.sweep"])
-    ex = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+    ex = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_ignore_sigint)
     try:
         yield ex
     finally:
         ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _ignore_sigint() -> None:
+    """Pool workers leave Ctrl-C to the main process, which stops the sweep cleanly."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @contextlib.contextmanager
@@ -454,23 +463,36 @@ def run_sweep(plan: SweepPlan, opts: SweepOptions, executor: cf.Executor) -> Swe
     futures: dict[cf.Future, int] = {}
     errors: list[str] = []
     ran = 0
+
+    collected: set[cf.Future] = set()
+
+    def collect(fut: cf.Future) -> None:
+        nonlocal ran
+        collected.add(fut)
+        i = futures[fut]
+        try:
+            record = fut.result()
+        except Exception as exc:  # noqa: BLE001 - a worker that died: the run stays missing
+            errors.append(f"run {i}: worker failed ({type(exc).__name__}: {exc})")
+            return
+        _store(record, runs, opts.keep_runs)
+        ran += 1
+        if bar is not None:
+            bar.update(1)
+
     try:
         for i, values in todo:
             futures[executor.submit(execute_run, plan.task(i, values, opts.keep_runs))] = i
         for fut in cf.as_completed(futures):
-            i = futures[fut]
-            try:
-                record = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a worker that died: the run stays missing
-                errors.append(f"run {i}: worker failed ({type(exc).__name__}: {exc})")
-                continue
-            _store(record, runs, opts.keep_runs)
-            ran += 1
-            if bar is not None:
-                bar.update(1)
+            collect(fut)
     except KeyboardInterrupt:
-        for fut in futures:
-            fut.cancel()
+        running = [f for f in futures if f not in collected and not f.cancel()]
+        import sys
+
+        print(f"\ninterrupted: {len(done) + ran} of {plan.n_runs} run(s) done; waiting for the {len(running)} "
+              f"started one(s) (Ctrl-C again to abandon them); `--resume` continues", file=sys.stderr)
+        for fut in cf.as_completed(running):
+            collect(fut)
         raise
     finally:
         if bar is not None:

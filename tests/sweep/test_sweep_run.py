@@ -195,3 +195,23 @@ def test_scheduler_that_does_not_answer(sweep_files, tmp_path, capsys):
 def test_bad_jobs(sweep_files, tmp_path, capsys):
     assert main(["sweep", str(sweep_files["sprung"]), "--vary", SPEEDS, "--out", str(tmp_path / "j0"), "-j", "0"]) == 2
     assert "-j: expected at least 1 process, got 0" in capsys.readouterr().err
+
+
+def test_ctrl_c_stops_cleanly_and_resume_completes(reference, sweep_files, tmp_path, fmu_cache):
+    out = tmp_path / "interrupted"
+    cmd = [sys.executable, "-m", "orchestrator.cli", "sweep", str(sweep_files["sprung"]), "--vary", SPEEDS,
+           "--out", str(out), "-q", "-j", "2"]
+    env = {**ENV, "VBI_FMU_CACHE": str(fmu_cache)}
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list((out / "runs").glob("r*.json"))) < 2:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)         # Ctrl-C reaches the sweep and its workers
+    _, err = proc.communicate(timeout=120)
+    records = [json.loads(p.read_text()) for p in (out / "runs").glob("r*.json")]
+    if len(records) < N_RUNS:                  # (the sweep may have finished first)
+        assert proc.returncode == 1 and "interrupted" in err and "--resume" in err
+    assert all(r["completed"] and not r["error"] for r in records)   # no run recorded as interrupted
+    assert subprocess.run(cmd + ["--resume"], cwd=ROOT, env=env, timeout=300).returncode == 0
+    assert (out / "sweep.csv").read_text() == (reference / "sweep.csv").read_text()
