@@ -60,7 +60,13 @@ def _parse_component(t: Table, base_dir: Path) -> Tuple[Dict[str, Any] | None, i
     return comp, seed
 
 
-def parse_irregularity(value: Any, problems: ProblemCollector, key: str, base_dir: Path):
+def parse_irregularity(value: Any, problems: ProblemCollector, key: str,
+                       base_dir: Path) -> Tuple[Tuple[Dict[str, Any], ...], int]:
+    """Validate ``irregularity`` (a table or an array of tables).
+
+    Returns the JSON-able components (CSV data embedded) and the common seed (0 if
+    no random component gives one).
+    """
     tables = value if isinstance(value, list) else [value]
     comps, seeds = [], []
     for i, tab in enumerate(tables):

@@ -36,10 +36,12 @@ class Table:
         return f"{self.key}.{name}"
 
     def has(self, name: str) -> bool:
+        """Whether the table gives ``name``."""
         return name in self.table
 
     def number(self, name: str, unit: str, default: Any = MISSING, minimum: float | None = None,
                positive: bool = False, nonnegative: bool = False) -> float | None:
+        """A finite number in ``unit`` (default when absent; None and a problem when bad)."""
         self.used.add(name)
         if name not in self.table:
             if default is MISSING:
@@ -97,6 +99,7 @@ class Table:
         return tuple(out)
 
     def integer(self, name: str, default: Any = MISSING, minimum: int | None = None) -> int | None:
+        """An integer (not a bool), at least ``minimum``."""
         self.used.add(name)
         if name not in self.table:
             if default is MISSING:
@@ -112,7 +115,8 @@ class Table:
             return None
         return v
 
-    def choice(self, name: str, choices: Sequence, default: Any = MISSING, what: str = "value"):
+    def choice(self, name: str, choices: Sequence, default: Any = MISSING, what: str = "value") -> Any:
+        """One of ``choices``; the problem names the value and lists the choices."""
         self.used.add(name)
         if name not in self.table:
             if default is MISSING:
@@ -126,6 +130,7 @@ class Table:
         return v
 
     def string(self, name: str, default: Any = MISSING) -> str | None:
+        """A non-empty string."""
         self.used.add(name)
         if name not in self.table:
             if default is MISSING:
@@ -139,6 +144,7 @@ class Table:
         return v
 
     def finish(self, allowed_extra: Sequence[str] = ()) -> None:
+        """A problem for every key that no reader asked for (unknown keys)."""
         for name in self.table:
             if name not in self.used and name not in allowed_extra:
                 self.problems.add(self.key_of(name), f"unknown key (value {self.table[name]!r}); "

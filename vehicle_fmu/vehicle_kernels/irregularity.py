@@ -83,9 +83,11 @@ class Profile:
     """Base class: ``evaluate(s) -> (r, dr/ds)``, ``curvature(s)``, ``integral(s)``, ``smoothed(L)``."""
 
     def evaluate(self, s: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:  # pragma: no cover
+        """Height r (m, z up) and slope dr/ds at path coordinates ``s`` (m), same shape as s."""
         raise NotImplementedError
 
     def integral(self, s: np.ndarray) -> np.ndarray:  # pragma: no cover
+        """An antiderivative of r, m^2 (for the tyre-patch average)."""
         raise NotImplementedError
 
     def curvature(self, s: np.ndarray) -> np.ndarray:
@@ -93,10 +95,13 @@ class Profile:
         return np.zeros_like(np.asarray(s, dtype=float))
 
     def smoothed(self, patch_length: float) -> "Profile":
+        """The moving average over a tyre patch of ``patch_length`` m (itself if 0)."""
         return self if patch_length <= 0 else PatchAverage(self, patch_length)
 
 
 class Flat(Profile):
+    """A smooth track, r = 0."""
+
     def evaluate(self, s):
         s = np.asarray(s, dtype=float)
         return np.zeros_like(s), np.zeros_like(s)
@@ -346,6 +351,8 @@ class Harmonic(Profile):
 
 
 class Sum(Profile):
+    """The sum of several profiles (e.g. a bump on a random road)."""
+
     def __init__(self, parts: Sequence[Profile]):
         self.parts = list(parts)
 

@@ -58,6 +58,7 @@ class PlanarAssembly:
         self.bodies[name] = (iz, ip, cg_offset)
 
     def point(self, body: str, offset: float | None = None) -> np.ndarray:
+        """Row vector: vertical displacement of the point of ``body`` at ``offset`` (m behind the lead)."""
         iz, ip, cg = self.bodies[body]
         row = np.zeros(len(self.names))
         row[iz] = 1.0
@@ -66,6 +67,7 @@ class PlanarAssembly:
         return row
 
     def add_spring(self, upper: np.ndarray, lower: np.ndarray, stiffness: float, damping: float, name: str) -> None:
+        """A suspension element between two points (N/m, N s/m); force positive in compression."""
         self.springs.append((upper, lower, stiffness, damping, name))
 
     def add_contact(self, point: np.ndarray, law: str, stiffness: float, damping: float, offset: float,
@@ -77,6 +79,7 @@ class PlanarAssembly:
     def finish(self, kind: str, transform: np.ndarray | None = None,
                generalized_names: Sequence[str] | None = None,
                generalized_units: Sequence[str] | None = None) -> VehicleModel:
+        """The assembled model, optionally in generalized coordinates ``physical = transform @ q``."""
         n = len(self.names)
         pad = lambda row: np.concatenate([row, np.zeros(n - len(row))])
         M = np.diag(self.masses)

@@ -142,6 +142,7 @@ class VehicleModel:
 
     # --- serialisation (the FMU receives the assembled model as JSON) ---------------
     def to_json(self) -> str:
+        """The model as JSON (floats written exactly), for the FMU's resources."""
         d = {}
         for name in self.__dataclass_fields__:
             if name == "_cache":
@@ -152,6 +153,7 @@ class VehicleModel:
 
     @staticmethod
     def from_json(text: str) -> "VehicleModel":
+        """Inverse of :meth:`to_json`."""
         d = json.loads(text)
         n = len(d["dof_names"])
         kw: Dict[str, Any] = {}
