@@ -45,6 +45,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Mapping, Sequence
 
+import numpy as np
+
 from orchestrator.errors import Problem, ScenarioError, SimulationError
 from orchestrator.sweep_spec import SweepSettings, Variation, apply, merge, parse_sweep_table
 
@@ -504,7 +506,7 @@ def run_sweep(plan: SweepPlan, opts: SweepOptions, executor: cf.Executor) -> Swe
     plots: tuple[Path, ...] = ()
     peaks: tuple[dict, ...] = ()
     if not missing:
-        rows = table_rows(plan, [records[i] for i in sorted(records)])
+        rows = table_rows(plan, [records[i] for i in sorted(records)], static_deflections_by_variant(plan))
         table = write_table(rows, out)
         peaks = tuple(curve_peaks(plan, rows))
         if opts.plot:
@@ -528,13 +530,39 @@ def _progress_bar(total: int, initial: int, enabled: bool):
 
 
 # -- the table ------------------------------------------------------------------------
-def table_rows(plan: SweepPlan, records: Sequence[dict]) -> list[dict[str, Any]]:
+def static_deflections_by_variant(plan: SweepPlan) -> dict[tuple, dict[str, float]]:
+    """Structural values -> monitor -> static sag (m), for the DAF (:mod:`orchestrator.sweep_static`).
+
+    A variant whose static deflection cannot be computed gets none (its DAF stays
+    empty) and a warning: the sweep's runs are not lost over it.
+    """
+    import sys
+
+    from orchestrator.sweep_static import static_deflections
+
+    structural = [v for v in plan.variations if v.key in plan.structural]
+    out: dict[tuple, dict[str, float]] = {}
+    for combo in itertools.product(*(v.values for v in structural)):
+        scenario = _parse_variant(plan.source, dict(zip(plan.structural, combo)), "structural variant")
+        try:
+            out[combo] = static_deflections(scenario)
+        except (ScenarioError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            print(f"warning: no static deflection (DAF) for {dict(zip(plan.structural, combo))}: {exc}",
+                  file=sys.stderr)
+            out[combo] = {}
+    return out
+
+
+def table_rows(plan: SweepPlan, records: Sequence[dict],
+               static: Mapping[tuple, Mapping[str, float]] | None = None) -> list[dict[str, Any]]:
     """One row per run, in run order: ``run``, the varied values, the figures.
 
     Per monitor ``monitor.NAME.az_absmax`` (m/s^2), ``uz_min``, ``uz_max``,
-    ``uz_absmax`` (m), ``My_absmax`` (N m) where recorded; ``deck.az_absmax`` and
-    ``deck.uz_absmax`` are the largest over the monitors. No wall times: the table
-    is the same whichever executor ran it.
+    ``uz_absmax`` (m), ``My_absmax`` (N m) where recorded, and with ``static``
+    (structural values -> monitor -> static sag) ``uz_static`` (m) and
+    ``DAF = uz_min / uz_static``; ``deck.az_absmax``, ``deck.uz_absmax`` and
+    ``deck.DAF`` are the largest over the monitors. No wall times: the table is the
+    same whichever executor ran it.
     """
     monitors: list[str] = []
     for r in records:
@@ -547,18 +575,27 @@ def table_rows(plan: SweepPlan, records: Sequence[dict]) -> list[dict[str, Any]]
         row.update({v.key: r["values"][v.key] for v in plan.variations})
         row["completed"] = r["completed"]
         row["steps"] = r["steps"]
-        az, uz = [], []
+        az, uz, dafs = [], [], []
         for m in monitors:
             entry = r["monitors"].get(m, {})
             for q in FIGURES:
                 if any(rr["monitors"].get(m, {}).get(q) is not None for rr in records):
                     row[f"monitor.{m}.{q}"] = entry.get(q)
+            if static is not None:
+                u_static = static.get(tuple(r["values"][k] for k in plan.structural), {}).get(m)
+                daf = (entry["uz_min"] / u_static if u_static and entry.get("uz_min") is not None else None)
+                row[f"monitor.{m}.uz_static"] = u_static
+                row[f"monitor.{m}.DAF"] = daf
+                if daf is not None:
+                    dafs.append(daf)
             if entry.get("az_absmax") is not None:
                 az.append(entry["az_absmax"])
             if entry.get("uz_absmax") is not None:
                 uz.append(entry["uz_absmax"])
         row["deck.az_absmax"] = max(az) if az else None
         row["deck.uz_absmax"] = max(uz) if uz else None
+        if static is not None:
+            row["deck.DAF"] = max(dafs) if dafs else None
         row["error"] = r["error"] or ""
         rows.append(row)
     return rows

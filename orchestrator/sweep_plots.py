@@ -1,7 +1,7 @@
 """Plots of a sweep table.
 
 ``envelope.png``: the Eurocode envelope, peak deck acceleration (m/s^2, with the
-limit line) and peak deck displacement (mm) against speed (km/h), one curve per
+limit line), peak deck displacement (mm) and DAF against speed (km/h), one curve per
 combination of the other varied keys (one per train in an HSLM sweep). With a varied
 seed (random irregularity) the envelope is the largest over the seeds, and
 ``roughness.png`` shows their mean and 95th percentile against speed.
@@ -17,7 +17,8 @@ import numpy as np
 ENVELOPE_PNG = "envelope.png"
 ROUGHNESS_PNG = "roughness.png"
 _QUANTITIES = (("deck.az_absmax", "peak deck acceleration (m/s²)", 1.0),
-               ("deck.uz_absmax", "peak deck displacement (mm)", 1e3))
+               ("deck.uz_absmax", "peak deck displacement (mm)", 1e3),
+               ("deck.DAF", "DAF (peak / static sag)", 1.0))
 
 
 def _curves(plan, rows: Sequence[dict[str, Any]], quantity: str):
@@ -46,8 +47,10 @@ def write_sweep_plots(plan, rows: Sequence[dict[str, Any]], out_dir: Path) -> li
     limit = plan.source.settings.acceleration_limit
     seeded = any(v.is_seed for v in plan.variations)
     paths = []
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 7.5))
-    for ax, (q, label, scale) in zip(axes, _QUANTITIES):
+    quantities = [q for q in _QUANTITIES if any(row.get(q[0]) is not None for row in rows)]
+    fig, axes = plt.subplots(len(quantities), 1, sharex=True, figsize=(9, 3.2 * len(quantities)), squeeze=False)
+    axes = axes[:, 0]
+    for ax, (q, label, scale) in zip(axes, quantities):
         for name, (speeds, values) in _curves(plan, rows, q).items():
             ax.plot(speeds * 3.6, [v.max() * scale for v in values], marker="." if len(speeds) < 40 else None,
                     label=name)
@@ -62,8 +65,10 @@ def write_sweep_plots(plan, rows: Sequence[dict[str, Any]], out_dir: Path) -> li
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
     if seeded:
-        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 7.5))
-        for ax, (q, label, scale) in zip(axes, _QUANTITIES):
+        fig, axes = plt.subplots(len(quantities), 1, sharex=True, figsize=(9, 3.2 * len(quantities)),
+                                 squeeze=False)
+        axes = axes[:, 0]
+        for ax, (q, label, scale) in zip(axes, quantities):
             for k, (name, (speeds, values)) in enumerate(_curves(plan, rows, q).items()):
                 color = f"C{k % 10}"
                 ax.plot(speeds * 3.6, [v.mean() * scale for v in values], color=color, label=f"{name}: mean")
