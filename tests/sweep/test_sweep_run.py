@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import pytest
 
 from orchestrator.cli import main
-from orchestrator.sweep import load_sweep_source, plan_sweep, read_table
+from orchestrator.sweep import (ExecutorSpec, SweepOptions, build_fmus, load_sweep_source, open_executor, plan_sweep,
+                                read_table, run_sweep)
 from orchestrator.sweep_spec import parse_vary
 
 from .conftest import ENV, ROOT
@@ -215,3 +218,42 @@ def test_ctrl_c_stops_cleanly_and_resume_completes(reference, sweep_files, tmp_p
     assert all(r["completed"] and not r["error"] for r in records)   # no run recorded as interrupted
     assert subprocess.run(cmd + ["--resume"], cwd=ROOT, env=env, timeout=300).returncode == 0
     assert (out / "sweep.csv").read_text() == (reference / "sweep.csv").read_text()
+
+
+def test_on_an_existing_dask_scheduler(reference, sweep_files, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    import logging
+
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=logging.ERROR) as cluster:
+        out = tmp_path / "sched"
+        assert main(["sweep", str(sweep_files["sprung"]), "--vary", "vehicle.speed=15:17", "--out", str(out),
+                     "-q", "--scheduler", cluster.scheduler_address]) == 0
+    ref = read_table(reference / "sweep.csv")[:3]
+    assert [r["deck.az_absmax"] for r in read_table(out / "sweep.csv")] == [r["deck.az_absmax"] for r in ref]
+
+
+class _LosesRun2(cf.Executor):
+    """Runs in this process, but the worker of run 2 'dies' (as a broken process pool reports it)."""
+
+    def submit(self, fn, task, /):
+        fut: cf.Future = cf.Future()
+        if task.index == 2:
+            fut.set_exception(BrokenProcessPool("a worker died"))
+        else:
+            fut.set_result(fn(task))
+        return fut
+
+
+def test_a_lost_worker_leaves_its_run_missing_and_resume_runs_it(reference, sweep_files, tmp_path, fmu_cache):
+    source = load_sweep_source(sweep_files["sprung"])
+    plan = build_fmus(plan_sweep(source, [parse_vary("vehicle.speed=15:18:1")], fmu_cache, build=False))
+    out = tmp_path / "lost"
+    outcome = run_sweep(plan, SweepOptions(out, plot=False, progress=False), _LosesRun2())
+    assert outcome.missing == (2,) and outcome.table is None and "run 2: worker failed" in outcome.errors[0]
+    assert not (out / "sweep.csv").exists()
+    with open_executor(ExecutorSpec(jobs=1)) as ex:
+        outcome = run_sweep(plan, SweepOptions(out, resume=True, plot=False, progress=False), ex)
+    assert outcome.n_resumed == 3 and outcome.n_ran == 1 and outcome.missing == ()
+    ref = {r["vehicle.speed"]: r["deck.az_absmax"] for r in read_table(reference / "sweep.csv")}
+    assert [r["deck.az_absmax"] for r in read_table(out / "sweep.csv")] == [ref[f"{s}.0"] for s in (15, 16, 17, 18)]
