@@ -38,6 +38,8 @@ def _axle_keys(t: Table, n: int | None) -> Dict[str, Any]:
 
 def _moving_force(t: Table, base_dir: Path, g: float):
     """``loads`` are Fz values as INTERFACE.md defines them: force on the bridge, weight < 0."""
+    loads: Tuple[float, ...] | None
+    offsets: Tuple[float, ...] | None
     if t.has("axle_file"):
         if t.has("loads") or t.has("offsets"):
             t.problems.add(t.key_of("axle_file"), "give either axle_file or loads and offsets, not both")
@@ -302,7 +304,8 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
     max_sub = t.number("max_substep", "s", 1e-3, positive=True)
     if speed is not None and accel is not None and speed == 0.0 and accel < 0.0:
         problems.add(f"{key}.acceleration", f"a vehicle at rest cannot brake (speed 0, acceleration {accel!r})")
-    comps, seed = (), 0
+    comps: Tuple[Dict[str, Any], ...] = ()
+    seed = 0
     t.used.add("irregularity")
     if "irregularity" in table:
         comps, seed = parse_irregularity(table["irregularity"], problems, f"{key}.irregularity", base_dir)
@@ -330,6 +333,9 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
     paths = _parse_paths(table, problems, key, model.n_contacts if model is not None else None)
     if model is None or paths is None or len(problems.problems) != n_before:
         return None
+    # no problems: every reader returned a value
+    assert built is not None and kind is not None and speed is not None and start is not None
+    assert accel is not None and patch is not None and max_sub is not None
     params, _ = built
     return VehicleSpec(type=kind, speed=speed, start=start, acceleration=accel,
                        parameters=tuple(sorted(params.items())), irregularity=comps, seed=seed,

@@ -53,7 +53,6 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         self._susp = idx(suspension_port_names(self.model.suspension_names))
         self._start_time = 0.0
         self._seed_built = None
-        self.runtime = None
         self._in_init = False
         self._configure()
 
@@ -68,9 +67,11 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
             self.profile = build_profile(self.data["irregularity"], seed, self.data["patch_length"])
             self._seed_built = seed
         motion = Motion(self._param("speed"), self._param("start"), self._param("acceleration"))
-        if getattr(self, "runtime", None) is None or self.runtime.motion != motion or self.runtime.profile is not self.profile:
-            self.runtime = VehicleRuntime(self.model, self.profile, motion, self.data["max_substep"],
-                                          self.data["profile_frequency"])
+        rt = getattr(self, "runtime", None)
+        if rt is None or rt.motion != motion or rt.profile is not self.profile:
+            rt = VehicleRuntime(self.model, self.profile, motion, self.data["max_substep"],
+                                self.data["profile_frequency"])
+        self.runtime: VehicleRuntime = rt
         self.x, self.xd = self.runtime.initial_state(self.values[self._in["uz"]])
         self._time = 0.0
         self._tau = 0.0

@@ -31,7 +31,7 @@ shapes and tabulated data.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Dict, List, Mapping, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Mapping, Sequence, Tuple
 
 import numpy as np
 
@@ -66,7 +66,7 @@ def german_psd(n: np.ndarray, _unused=None) -> np.ndarray:
 class Spectrum:
     """A named PSD with its class parameter key and default band (cycles/m)."""
 
-    psd: Callable[[np.ndarray, object], np.ndarray]
+    psd: Callable[[np.ndarray, Any], np.ndarray]
     class_key: str | None
     min_frequency: float
     max_frequency: float

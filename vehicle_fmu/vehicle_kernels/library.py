@@ -39,7 +39,7 @@ class PlanarAssembly:
         self.masses: List[float] = []
         self.translational: List[bool] = []
         self.bodies: Dict[str, Tuple[int, int | None, float]] = {}
-        self.springs: List[Tuple[np.ndarray, float, float, str]] = []
+        self.springs: List[Tuple[np.ndarray, np.ndarray, float, float, str]] = []
         self.contacts: List[Tuple[np.ndarray, str, float, float, float]] = []
         self.contact_masses: List[float] = []
 
@@ -107,7 +107,7 @@ class PlanarAssembly:
         )
 
 
-def moving_forces(Fz: Sequence[float], offsets: Sequence[float]) -> VehicleModel:
+def moving_forces(Fz: Sequence[float] | np.ndarray, offsets: Sequence[float] | np.ndarray) -> VehicleModel:
     """Constant moving forces, no dynamics.
 
     ::
@@ -409,11 +409,10 @@ class HslmTrain:
     def axle_offsets(self) -> np.ndarray:
         """Axle positions behind the first axle, m, ascending; 2N + 14 axles."""
         N, D, d = self.n_coaches, self.coach_length, self.bogie_axle_spacing
-        front = [0.0, 3.0, 14.0, 17.0, 20.525, 20.525 + d]  # power car, end-coach bogie
+        front = np.array([0.0, 3.0, 14.0, 17.0, 20.525, 20.525 + d])  # power car, end-coach bogie
         centres = 18.7625 + D * np.arange(1, N + 2)
         middle = np.ravel(np.column_stack([centres - d / 2, centres + d / 2]))
         length = 2 * (18.7625 + D * (N + 2) / 2.0)  # symmetric about the middle bogie
-        front = np.array(front)
         return np.concatenate([front, middle, (length - front)[::-1]])
 
 
