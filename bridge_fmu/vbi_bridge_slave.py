@@ -88,7 +88,7 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         are, in a master's loop, the start positions of the next step.
         """
         hit = self._last_points.get(path)
-        if hit is not None and np.array_equal(hit[0], s):
+        if hit is not None and hit[0].shape == s.shape and (hit[0] == s).all():
             return hit[1], hit[2], hit[3]
         shapes = self.paths[path]
         seg, x, on = locate(shapes, s)

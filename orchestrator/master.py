@@ -261,7 +261,7 @@ class Master:
             v = values[idx]
             # settle() left these inputs at y_n; in Jacobi and Gauss-Seidel nothing has
             # touched them since, so an unchanged value needs no FMI call
-            if self.skip_unchanged and np.array_equal(v, self.y[idx]):
+            if self.skip_unchanged and (v == self.y[idx]).all():
                 continue
             adapter.set_real_array(vrs, v)
         for idx, vrs in self._by_instance["gradients"].get(inst, ()):
@@ -304,6 +304,9 @@ class GaussSeidelMaster(Master):
         self._interp = np.array([position[c.source.instance] < position[c.target.instance]
                                  for c in self.conns], dtype=bool)
         self._has_inputs = {c.target.instance for c in self.conns}
+        # only outputs an FMU later in the order interpolates need reading mid-step; the
+        # rest of row 0 is overwritten with the settled values at the end of the step
+        self._feeds_later = {c.source.instance for c, later in zip(self.conns, self._interp) if later}
 
     def _advance(self, t: float, h: float) -> None:
         wv, ws = self._weights(self._interp)
@@ -314,7 +317,8 @@ class GaussSeidelMaster(Master):
                 slopes = (ws * self.stack).sum(axis=0)
                 self._set_inputs(inst, values, slopes)
             self.adapters[inst].do_step(t, h)
-            self._read_outputs(inst, newest)
+            if inst in self._feeds_later:
+                self._read_outputs(inst, newest)
 
 
 class IterativeMaster(Master):
