@@ -618,9 +618,12 @@ def write_table(rows: Sequence[dict[str, Any]], out: Path) -> Path:
     except ImportError:
         return path
     data = {c: [row.get(c) for row in rows] for c in columns}
-    for c, vals in data.items():     # a column of ints and floats is a float column
-        if any(isinstance(v, float) for v in vals) and all(isinstance(v, (int, float)) or v is None for v in vals):
+    for c, vals in data.items():
+        kinds = {type(v) for v in vals if v is not None}
+        if kinds == {int, float}:       # a column of ints and floats is a float column
             data[c] = [None if v is None else float(v) for v in vals]
+        elif len(kinds) > 1:            # e.g. --vary KEY=A1,5: a column of text
+            data[c] = [None if v is None else str(v) for v in vals]
     fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{TABLE_PARQUET}.", suffix=".tmp")
     os.close(fd)
     pq.write_table(pa.Table.from_pydict(data), tmp)
