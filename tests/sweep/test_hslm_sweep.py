@@ -56,3 +56,16 @@ def test_each_run_agrees_with_the_independent_solution(a1_sweep):
         _, az = independent.modal_moving_forces(b.spans[0], b.EI[0], b.mass_per_length[0], b.damping.ratio, 3,
                                                 v, offsets, forces, times, 10.0)
         assert float(row["monitor.mid.az_absmax"]) == pytest.approx(np.abs(az).max(), rel=0.01), v
+
+
+def test_the_scenario_s_own_sweep_is_every_train_over_140_to_420_kmh():
+    from orchestrator.sweep import load_sweep_source, plan_sweep
+
+    source = load_sweep_source(SCENARIO)
+    assert source.settings.acceleration_limit == 3.5
+    plan = plan_sweep(source, [], build=False)
+    train, speed = plan.variations
+    assert train.values == tuple(f"A{i}" for i in range(1, 11))
+    assert speed.values[0] == pytest.approx(140 / 3.6) and speed.values[-1] == pytest.approx(420 / 3.6)
+    assert len(speed.values) == 57 and plan.n_runs == 570
+    assert plan.structural == ("vehicle.train",)        # one FMU pair per train, none per speed
