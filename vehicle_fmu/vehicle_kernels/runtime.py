@@ -88,6 +88,8 @@ class VehicleRuntime:
 
     def step(self, x, xd, t: float, h: float, uz, duz, dduz) -> Tuple[np.ndarray, np.ndarray]:
         """State at ``t + h`` from the state at ``t`` (s), inputs held as a polynomial."""
+        if self.n == 0:                 # moving forces: no state to advance (what advance() returns)
+            return x.copy(), xd.copy()
         uz, duz, dduz = (np.asarray(a, dtype=float) for a in (uz, duz, dduz))
         n_sub = self.substeps(h, t)
         tau = stage_times(h, n_sub)
