@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import json
 import os
 import sys
 import tempfile
@@ -28,7 +29,8 @@ from bench import bridge_step, growth, hslm, master_overhead, moving_force, open
 from bench.common import BENCHMARKS_MD, ROOT, machine, table
 
 PLOT = ROOT / "bench" / "scaling.png"
-PREAMBLE = Path(__file__).with_name("preamble.md")
+RESULTS = ROOT / "bench" / "results.json"
+PREAMBLE = Path(__file__).with_name("notes.md")
 
 
 def versions() -> str:
@@ -160,13 +162,21 @@ def main(argv=None) -> int:
     ap.add_argument("--record", action="store_true", help="rewrite BENCHMARKS.md and bench/scaling.png")
     ap.add_argument("--repeats", type=int, default=None, help="timed runs per case (default 5, --quick 3)")
     ap.add_argument("--only", default="12345", help="sections to run, e.g. 13 (default all)")
+    ap.add_argument("--render", action="store_true", help="only rewrite BENCHMARKS.md from bench/results.json")
     args = ap.parse_args(argv)
+    if args.render:
+        render()
+        return 0
     repeats = args.repeats or (3 if args.quick else 5)
     started = datetime.datetime.now(datetime.timezone.utc)
     load0 = loadavg()
     has_os = opensees_beam.available()
     sections: list[tuple[str, str]] = []
-    mf = gr = bs = mo = []
+    mf: list = []
+    gr: list = []
+    bs: list = []
+    mo: list = []
+    hs: list = []
     wall = {}
 
     def section(title, md):
@@ -181,7 +191,8 @@ def main(argv=None) -> int:
         wall["1"] = time.perf_counter() - t
     if "2" in args.only:
         t = time.perf_counter()
-        gr = growth.run(spans=(12, 125) if args.quick else growth.SPANS, repeats=repeats, opensees=has_os)
+        gr = growth.run(spans=(12, 125) if args.quick else growth.SPANS, repeats=repeats, opensees=has_os,
+                        build_budget_s=120.0 if args.quick else 900.0)
         section("2b. Growth with FE size (10^3, 10^4, 10^5 DOF)", growth.markdown(gr, repeats))
         wall["2"] = time.perf_counter() - t
     if "3" in args.only:
@@ -193,48 +204,75 @@ def main(argv=None) -> int:
         wall["3"] = time.perf_counter() - t
     if "4" in args.only:
         t = time.perf_counter()
-        steps = 1000 if args.quick else 4000
+        steps = 1000 if args.quick else 8000
+        reps = repeats if args.quick else max(7, repeats)
         with tempfile.TemporaryDirectory(prefix="vbi_bench_") as tmp:
-            mo = master_overhead.measure(steps, repeats, master_overhead.build_gains(Path(tmp)))
-        section("4. Master overhead per exchange step vs the bare fmpy + pythonfmu floor", master_md(mo, steps, repeats))
+            mo = master_overhead.measure(steps, reps, master_overhead.build_gains(Path(tmp)))
+        section("4. Master overhead per exchange step vs the bare fmpy + pythonfmu floor", master_md(mo, steps, reps))
         wall["4"] = time.perf_counter() - t
     if "5" in args.only:
         t = time.perf_counter()
         hs = hslm.run(repeats=repeats, opensees=has_os)
         section("5. HSLM-A1 at 300 km/h over a 20 m bridge, end to end", hslm.markdown(hs, repeats))
         wall["5"] = time.perf_counter() - t
-    tg = targets(mf, gr, bs, mo)
+    run_meta = {"started": f"{started:%Y-%m-%d %H:%M} UTC", "repeats": repeats, "quick": args.quick,
+                "load_start": load0, "load_end": loadavg(), "machine": machine(), "packages": versions(),
+                "minutes": sum(wall.values()) / 60}
+    if not args.record:
+        tg = targets(mf, gr, bs, mo)
+        print("\n## Targets\n\n" + table(["target (issue 6)", "measured", ""], tg))
+        return 0
+    # merge with the sections of the last recorded run that were not run now
+    saved = json.loads(RESULTS.read_text()) if RESULTS.exists() else {"sections": {}}
+    for key, (title, md), rows in zip(sorted(wall), sections, [r for k, r in (("1", mf), ("2", gr), ("3", bs),
+                                                                              ("4", mo), ("5", hs)) if k in wall]):
+        saved["sections"][key] = {"title": title, "md": md, "rows": rows, "run": run_meta}
+    RESULTS.write_text(json.dumps(saved, indent=1, default=float))
+    render()
+    return 0
+
+
+def render() -> None:
+    """BENCHMARKS.md and the plot from bench/results.json (and bench/notes.md)."""
+    saved = json.loads(RESULTS.read_text())["sections"]
+    rows = {k: saved[k]["rows"] if k in saved else [] for k in "12345"}
+    mo = [tuple(r) for r in rows["4"]]
+    tg = targets(rows["1"], rows["2"], rows["3"], mo)
     tg_md = table(["target (issue 6)", "measured", ""], tg)
     print("\n## Targets\n\n" + tg_md)
-    if args.record:
-        if bs or gr:
-            plot(gr, bs, PLOT)
-        head = [
-            "# Benchmarks",
-            "",
-            "Figures measured by `bench/` (issue 6); never asserted in tests. Reproduce with `python -m bench --record` "
-            "(OpenSeesPy: `pip install -e \".[bench]\"` and the Debian packages libblas3 liblapack3; ~"
-            f"{sum(wall.values()) / 60:.0f} min here).",
-            "",
-            f"- Machine: {machine()}",
-            f"- Packages: {versions()}",
-            f"- Run: {started:%Y-%m-%d %H:%M} UTC, repeats {repeats}{', --quick' if args.quick else ''}; "
-            f"load average (1/5/15 min) {load0} at the start, {loadavg()} at the end. The machine's 2 cores are "
-            "shared with other jobs: absolute times are noisy, the ratios within a section (interleaved runs) less so.",
-            "",
-            "## Targets",
-            "",
-            tg_md,
-            "",
-        ]
-        if PREAMBLE.exists():
-            head += [PREAMBLE.read_text().strip(), ""]
-        body = [f"## {title}\n\n{md}\n" for title, md in sections]
-        if PLOT.exists():
-            body.append("## Scaling plot\n\n![scaling](bench/scaling.png)\n")
-        BENCHMARKS_MD.write_text("\n".join(head) + "\n" + "\n".join(body))
-        print(f"\nwrote {BENCHMARKS_MD} and {PLOT}")
-    return 0
+    if rows["3"] or rows["2"]:
+        plot(rows["2"], rows["3"], PLOT)
+    runs = {json.dumps(v["run"], sort_keys=True): v["run"] for v in saved.values()}
+    run_lines = [f"- Run: {r['started']}, repeats {r['repeats']}{', --quick' if r['quick'] else ''}, ~{r['minutes']:.0f} "
+                 f"min; load average (1/5/15 min) {r['load_start']} at the start, {r['load_end']} at the end."
+                 for r in runs.values()]
+    first = next(iter(runs.values()))
+    head = [
+        "# Benchmarks",
+        "",
+        "Figures measured by `bench/` (issue 6); never asserted in tests. Reproduce with `python -m bench --record` "
+        "(all sections interleaved case by case in one invocation; `--only 13` reruns some sections and keeps the "
+        "others from `bench/results.json`; `--render` rewrites this file from it). OpenSeesPy: "
+        "`pip install -e \".[bench]\"` and the Debian packages libblas3 liblapack3.",
+        "",
+        f"- Machine: {first['machine']}",
+        f"- Packages: {first['packages']}",
+        *run_lines,
+        "- The machine's 2 cores are shared with other engineers' jobs (load averages above): absolute times are "
+        "noisy, the ratios within a section (interleaved runs, medians) less so.",
+        "",
+        "## Targets",
+        "",
+        tg_md,
+        "",
+    ]
+    if PREAMBLE.exists():
+        head += [PREAMBLE.read_text().strip(), ""]
+    body = [f"## {saved[k]['title']}\n\n{saved[k]['md']}\n" for k in sorted(saved)]
+    if PLOT.exists():
+        body.append("## Scaling plot\n\n![scaling](bench/scaling.png)\n")
+    BENCHMARKS_MD.write_text("\n".join(head) + "\n" + "\n".join(body))
+    print(f"\nwrote {BENCHMARKS_MD} and {PLOT}")
 
 
 if __name__ == "__main__":
