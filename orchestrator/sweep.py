@@ -354,6 +354,7 @@ class SweepOptions:
     keep_runs: bool = False
     plot: bool = True
     progress: bool = True
+    in_flight: int = 256     # runs handed to the executor at a time
 
 
 @dataclass(frozen=True)
@@ -482,13 +483,37 @@ def run_sweep(plan: SweepPlan, opts: SweepOptions, executor: cf.Executor) -> Swe
         if bar is not None:
             bar.update(1)
 
+    # at most opts.in_flight runs handed to the executor at a time: a sweep of 10^5 runs
+    # does not hold 10^5 tasks, and Ctrl-C has few started runs to wait for
+    pending = iter(todo)
+    active: set[cf.Future] = set()
+    broken = False
+
+    def top_up() -> None:
+        nonlocal broken
+        while not broken and len(active) < opts.in_flight:
+            item = next(pending, None)
+            if item is None:
+                return
+            try:
+                fut = executor.submit(execute_run, plan.task(item[0], item[1], opts.keep_runs))
+            except cf.BrokenExecutor as exc:     # e.g. a pool whose worker died: stop submitting
+                errors.append(f"run {item[0]} and later: not submitted ({type(exc).__name__}: {exc})")
+                broken = True
+                return
+            futures[fut] = item[0]
+            active.add(fut)
+
     try:
-        for i, values in todo:
-            futures[executor.submit(execute_run, plan.task(i, values, opts.keep_runs))] = i
-        for fut in cf.as_completed(futures):
-            collect(fut)
+        top_up()
+        while active:
+            finished, _ = cf.wait(active, return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                active.discard(fut)
+                collect(fut)
+            top_up()
     except KeyboardInterrupt:
-        running = [f for f in futures if f not in collected and not f.cancel()]
+        running = [f for f in active if f not in collected and not f.cancel()]
         import sys
 
         print(f"\ninterrupted: {len(done) + ran} of {plan.n_runs} run(s) done; waiting for the {len(running)} "

@@ -257,3 +257,29 @@ def test_a_lost_worker_leaves_its_run_missing_and_resume_runs_it(reference, swee
     assert outcome.n_resumed == 3 and outcome.n_ran == 1 and outcome.missing == ()
     ref = {r["vehicle.speed"]: r["deck.az_absmax"] for r in read_table(reference / "sweep.csv")}
     assert [r["deck.az_absmax"] for r in read_table(out / "sweep.csv")] == [ref[f"{s}.0"] for s in (15, 16, 17, 18)]
+
+
+class _BreaksAfterTwo(cf.Executor):
+    """Runs 0 and 1 in this process; then the pool is broken and refuses new work."""
+
+    def __init__(self):
+        self.n = 0
+
+    def submit(self, fn, task, /):
+        self.n += 1
+        if self.n > 2:
+            raise BrokenProcessPool("a child process terminated abruptly")
+        fut: cf.Future = cf.Future()
+        fut.set_result(fn(task))
+        return fut
+
+
+def test_a_broken_pool_stops_submitting_and_resume_finishes(reference, sweep_files, tmp_path, fmu_cache):
+    source = load_sweep_source(sweep_files["sprung"])
+    plan = build_fmus(plan_sweep(source, [parse_vary("vehicle.speed=15:18:1")], fmu_cache, build=False))
+    out = tmp_path / "broken"
+    outcome = run_sweep(plan, SweepOptions(out, plot=False, progress=False, in_flight=1), _BreaksAfterTwo())
+    assert outcome.missing == (2, 3) and "run 2 and later: not submitted" in outcome.errors[0]
+    with open_executor(ExecutorSpec(jobs=2)) as ex:
+        outcome = run_sweep(plan, SweepOptions(out, resume=True, plot=False, progress=False, in_flight=1), ex)
+    assert (outcome.n_resumed, outcome.n_ran, outcome.missing) == (2, 2, ())
