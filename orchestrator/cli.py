@@ -377,6 +377,8 @@ def cmd_sweep(args) -> int:
 
     if args.jobs is not None and args.jobs < 1:
         raise ScenarioError(f"-j: expected at least 1 process, got {args.jobs}")
+    if args.jobs is not None and (args.scheduler or args.dask_local):
+        raise ScenarioError("-j sets local processes; with --scheduler or --dask-local the Dask workers run the sweep")
     variations = [parse_vary(v) for v in args.vary]
     source = load_sweep_source(args.file)
     plan = plan_sweep(source, variations, args.cache, build=False)     # validate before anything else
