@@ -315,6 +315,10 @@ def cmd_validate(args) -> int:
     from orchestrator.system import System, assemble
 
     scenario = load_scenario(args.file)
+    if scenario.source is not None and Path(scenario.source).is_file():
+        from orchestrator.sweep_spec import parse_sweep_table
+
+        parse_sweep_table(_read_toml(Path(scenario.source)).get("sweep"), scenario.source)
     opts = run_options(scenario)
     problems = opts.problems()
     problems.source = scenario.source

@@ -43,3 +43,12 @@ def test_export_ssp_and_run_it_like_the_scenario(tmp_path):
 def test_missing_ssp_file_is_a_clear_error(tmp_path, capsys):
     assert main(["run", str(tmp_path / "none.ssp")]) == 2
     assert "file not found" in capsys.readouterr().err
+
+
+def test_validate_checks_the_sweep_table(tmp_path, capsys):
+    text = (ROOT / "scenarios" / "g_hslm_sweep_20m.toml").read_text().replace("[sweep]", "[sweep]\ncolour = 1", 1)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    assert main(["validate", str(bad)]) == 2
+    assert "sweep.colour: unknown key" in capsys.readouterr().err
+    assert main(["validate", str(ROOT / "scenarios" / "g_hslm_sweep_20m.toml")]) == 0
