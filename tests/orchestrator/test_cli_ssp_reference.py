@@ -46,7 +46,9 @@ def test_missing_ssp_file_is_a_clear_error(tmp_path, capsys):
 
 
 def test_validate_checks_the_sweep_table(tmp_path, capsys):
-    text = (ROOT / "scenarios" / "g_hslm_sweep_20m.toml").read_text().replace("[sweep]", "[sweep]\ncolour = 1", 1)
+    import re
+    text = re.sub(r"^\[sweep\]$", "[sweep]\ncolour = 1", (ROOT / "scenarios" / "g_hslm_sweep_20m.toml").read_text(),
+                  count=1, flags=re.M)
     bad = tmp_path / "bad.toml"
     bad.write_text(text)
     assert main(["validate", str(bad)]) == 2
