@@ -57,8 +57,10 @@ def bridge_step_md(rows, steps, repeats) -> str:
     contacts = sorted({c for _, c in grid})
     body = table(["modes \\ contacts"] + [str(c) for c in contacts],
                  [[m] + [f"{grid[(m, c)]:.1f}" if (m, c) in grid else "-" for c in contacts] for m in modes])
-    return (f"One exchange step through fmpy's FMU2Slave = set s, v, Fz, dFz of every contact (one setReal), "
-            f"doStep, get uz, duz, dduz of every contact and one monitor (one getReal). µs per exchange step, "
+    return (f"One exchange step = set s, v, Fz, dFz of every contact (one fmi2SetReal), doStep, get uz, duz, "
+            f"dduz of every contact and one monitor (one fmi2GetReal), called straight into the C functions fmpy "
+            f"loaded, arrays built once (as the orchestrator does); contacts spread over the span (distinct elements, "
+            f"all on the bridge), moving at 10 m/s. µs per exchange step, "
             f"median of {repeats} interleaved runs of {steps} steps. The floor, the same loop over a trivial "
             f"pythonfmu FMU (y = k u: one setReal, doStep, one getReal), is {floor:.1f} µs.\n\n{body}")
 

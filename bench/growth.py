@@ -65,19 +65,25 @@ def build_with_budget(n_el: int, step: float, cache: str, n_sp: int, budget_s: f
 
 
 def run(spans=SPANS, step: float = 1e-3, repeats: int = 5, opensees: bool | None = None,
-        opensees_budget_s: float = 60.0, n_el: int = ELEMENTS_PER_SPAN, build_budget_s: float = 600.0) -> list[dict]:
-    """One row per size. A build (modal reduction) over ``build_budget_s`` is stopped and reported."""
+        opensees_budget_s: float = 60.0, n_el: int = ELEMENTS_PER_SPAN, build_budget_s: float = 600.0,
+        isolate: bool = True) -> list[dict]:
+    """One row per size. A build (modal reduction) over ``build_budget_s`` is stopped and reported
+    (``isolate``: builds run in a child process, which makes the budget possible)."""
     if opensees is None:
         opensees = opensees_beam.available()
     rows = []
     with tempfile.TemporaryDirectory() as cache:
         os_skip = not opensees
         for n_sp in spans:
-            built = build_with_budget(n_el, step, cache, n_sp, build_budget_s)
             vbi = None
-            if built is not None:
-                vbi = VbiMovingForce(n_el, step, Path(cache), spans=(L,) * n_sp)    # from the cache just built
-                vbi.build_s, vbi.reduction_s = built
+            if isolate:
+                built = build_with_budget(n_el, step, cache, n_sp, build_budget_s)
+                if built is not None:
+                    vbi = VbiMovingForce(n_el, step, Path(cache), spans=(L,) * n_sp)    # from the cache just built
+                    vbi.build_s, vbi.reduction_s = built
+            else:
+                vbi = VbiMovingForce(n_el, step, Path(cache), spans=(L,) * n_sp)
+                built = (vbi.build_s, vbi.reduction_s)
             os_tool = None if os_skip else OpenSees(n_el, step, spans=(L,) * n_sp)
             times: dict[str, list[float]] = {"vbi": [], "opensees": []}
             daf: dict[str, float] = {}

@@ -206,6 +206,7 @@ class FmuAdapter:
         self._known = np.zeros(len(out))
         self._fresh = np.zeros(len(out), dtype=bool)
         self._caching = False
+        self._all_fresh = False   # shortcut: every entry of _fresh is True
         self._depends: dict[int, np.ndarray] = {}   # input vr -> positions of the outputs depending on it
         everything = np.arange(len(out))
         inputs = [v for v in info.variables.values() if v.causality in ("input", "parameter")]
@@ -219,6 +220,7 @@ class FmuAdapter:
     def _call(self, function: str, method: str, *args: Any) -> Any:
         if method[:3] != "get":
             self._fresh[:] = False     # anything but a get may change outputs
+            self._all_fresh = False
         try:
             return getattr(self._slave, method)(*args)
         except _fmi_call_exception() as exc:
@@ -319,13 +321,14 @@ class FmuAdapter:
         """
         _, c_vrs, c_vals, view, pos, _ = self._buffer(vrs)
         if self._caching and pos is not None:
-            if not self._fresh[pos].all():
+            if not (self._all_fresh or self._fresh[pos].all()):
                 _, c_all, c_all_vals, all_view, _, _ = self._buffer(self._out_vrs)
                 self._check(self._c_get_real, "fmi2GetReal", self._slave.component, c_all, len(self._out_vrs),
                             c_all_vals)
                 self._known[:] = all_view
                 self._fresh[:] = True
-            np.take(self._known, pos, out=view)
+                self._all_fresh = True
+            self._known.take(pos, out=view)
             return view
         self._check(self._c_get_real, "fmi2GetReal", self._slave.component, c_vrs, len(vrs), c_vals)
         return view
@@ -335,10 +338,9 @@ class FmuAdapter:
         _, c_vrs, c_vals, view, _, stale = self._buffer(vrs)
         view[:] = values
         self._fresh[stale] = False
+        self._all_fresh = False
         self._check(self._c_set_real, "fmi2SetReal", self._slave.component, c_vrs, len(vrs), c_vals)
 
-    def _stale(self) -> None:
-        self._fresh[:] = False
 
     def _check(self, fn: Any, function: str, *args: Any) -> None:
         """Call a raw FMI function; a status worse than fmi2Warning is an FmiCallError (as in :meth:`_call`)."""
@@ -375,6 +377,7 @@ class FmuAdapter:
     def do_step(self, current_time: float, step_size: float) -> None:
         self.time = current_time
         self._fresh[:] = False
+        self._all_fresh = False
         self._caching = True
         self._check(self._c_do_step, "fmi2DoStep", self._slave.component, current_time, step_size, 1)
         self.time = current_time + step_size

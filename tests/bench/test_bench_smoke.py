@@ -26,7 +26,7 @@ def test_moving_force_benchmark_runs():
 
 
 def test_growth_benchmark_runs():
-    rows = growth.run(spans=(1, 2), repeats=1, n_el=4, opensees=HAS_OPENSEES)
+    rows = growth.run(spans=(1, 2), repeats=1, n_el=4, opensees=HAS_OPENSEES, isolate=False)
     assert [r["spans"] for r in rows] == [1, 2]
     assert all(r["reduction_s"] > 0 for r in rows)
     assert "DOF" in growth.markdown(rows, 1)
