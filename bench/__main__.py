@@ -254,8 +254,9 @@ def render() -> None:
         "",
         "Figures measured by `bench/` (issue 6); never asserted in tests. Reproduce with `python -m bench --record` "
         "(all sections interleaved case by case in one invocation; `--only 13` reruns some sections and keeps the "
-        "others from `bench/results.json`; `--render` rewrites this file from it). OpenSeesPy: "
-        "`pip install -e \".[bench]\"` and the Debian packages libblas3 liblapack3.",
+        "others from `bench/results.json`; `--render` rewrites this file from it; `--quick` is a fast pass, not for "
+        "the record). OpenSeesPy, optional for the test suite: `sudo apt-get install libblas3 liblapack3` then "
+        "`pip install -e \".[bench]\"`; without it the OpenSees rows are left out.",
         "",
         f"- Machine: {first['machine']}",
         f"- Packages: {first['packages']}",
