@@ -219,7 +219,7 @@ def main(argv=None) -> int:
         wall["5"] = time.perf_counter() - t
     run_meta = {"started": f"{started:%Y-%m-%d %H:%M} UTC", "repeats": repeats, "quick": args.quick,
                 "load_start": load0, "load_end": loadavg(), "machine": machine(), "packages": versions(),
-                "minutes": sum(wall.values()) / 60}
+                "minutes": (datetime.datetime.now(datetime.timezone.utc) - started).total_seconds() / 60}
     if not args.record:
         tg = targets(mf, gr, bs, mo)
         print("\n## Targets\n\n" + table(["target (issue 6)", "measured", ""], tg))
