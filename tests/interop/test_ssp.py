@@ -21,7 +21,6 @@ from .interop_fmus import fmpy_jacobi_history, max_relative_difference
 
 pytestmark = pytest.mark.integration
 
-SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
 R2_PEAK, R2_PEAK_TIME = -0.41855e-3, 0.436      # m, s (R2 smooth road)
 SCENARIO = """
 name = "R2 smooth, Jacobi"
@@ -53,13 +52,6 @@ extrapolation = 0
 [run]
 stop_time = 1.0
 """
-
-
-def load_script(name):
-    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")
