@@ -1,0 +1,79 @@
+"""Record, or compare against a record, the histories of every scenario in scenarios/.
+
+A refactoring that moves code must not change a single bit of any result. Run this
+before the change to write one ``.npz`` per scenario (every recorded series and the
+time column), and after it with ``--compare`` to check them bit for bit::
+
+    python scripts/record_histories.py record /tmp/before
+    python scripts/record_histories.py compare /tmp/before     # exit 1 on any difference
+
+Only the public API (``orchestrator.load_scenario``, ``to_system``, ``run_options``,
+``Orchestrator``) is used, so the same script runs on both sides of a move. Slow
+scenarios (``e2_*``) are included only with ``--slow``. FMUs are built into a private
+cache per call, so the FMUs themselves are rebuilt from the code under test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SLOW = {"e2_ice3_eight_coaches_slow"}
+
+
+def scenario_files(slow: bool) -> list[Path]:
+    return [p for p in sorted((ROOT / "scenarios").glob("*.toml")) if slow or p.stem not in SLOW]
+
+
+def history(path: Path, cache: Path) -> dict[str, np.ndarray]:
+    import orchestrator as vbi
+
+    scenario = vbi.load_scenario(path)
+    result = vbi.Orchestrator(vbi.to_system(scenario, cache), vbi.run_options(scenario)).run()
+    series = {"time": np.asarray(result.time)}
+    for name in result.columns:
+        series[name] = np.asarray(result[name])
+    return series
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("mode", choices=("record", "compare"))
+    ap.add_argument("folder", type=Path)
+    ap.add_argument("--slow", action="store_true", help="include the slow scenarios")
+    ap.add_argument("--only", nargs="*", default=None, help="scenario stems to run (default: all)")
+    args = ap.parse_args(argv)
+    args.folder.mkdir(parents=True, exist_ok=True)
+    failures = 0
+    with tempfile.TemporaryDirectory(prefix="vbi_hist_") as tmp:
+        for path in scenario_files(args.slow):
+            if args.only and path.stem not in args.only:
+                continue
+            got = history(path, Path(tmp))
+            target = args.folder / f"{path.stem}.npz"
+            if args.mode == "record":
+                np.savez(target, **got)
+                print(f"{path.stem}: {len(got) - 1} series x {got['time'].size} rows recorded")
+                continue
+            with np.load(target) as ref:
+                ref_names, got_names = set(ref.files), set(got)
+                bad = sorted(ref_names ^ got_names)
+                for name in sorted(ref_names & got_names):
+                    a, b = ref[name], got[name]
+                    if a.shape != b.shape or a.tobytes() != b.tobytes():
+                        bad.append(name)
+            failures += bool(bad)
+            print(f"{path.stem}: " + ("identical" if not bad else f"DIFFERS in {bad[:5]}"))
+    sys.stdout.flush()
+    # pythonfmu 0.7.0 can abort at interpreter teardown after several FMUs were loaded
+    os._exit(1 if failures else 0)
+
+
+if __name__ == "__main__":
+    main()
