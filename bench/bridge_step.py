@@ -25,9 +25,9 @@ from fmpy.fmi2 import FMU2Slave
 from bench.common import machine, median_time, record, table
 from bridge_fmu.build import build_bridge_fmu
 from bridge_fmu.spec import parse_bridge
-from orchestrator.errors import ProblemCollector
-from orchestrator.fmu_ports import Port
-from orchestrator.packaging import build_fmu
+from vbi_common.errors import ProblemCollector
+from vbi_common.fmu_ports import Port
+from vbi_common.packaging.pythonfmu_build import build_fmu
 
 ROOT = Path(__file__).resolve().parents[1]
 MODES = (10, 50, 200, 800)

@@ -27,10 +27,10 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from orchestrator.fmu_ports import Port  # noqa: E402
-from orchestrator.packaging import build_fmu  # noqa: E402
-from orchestrator.runner import Orchestrator, RunOptions  # noqa: E402
-from orchestrator.system import Connection, FmuInstance, System  # noqa: E402
+from orchestrator.cosim.runner import Orchestrator, RunOptions  # noqa: E402
+from orchestrator.cosim.system import Connection, FmuInstance, System  # noqa: E402
+from vbi_common.fmu_ports import Port  # noqa: E402
+from vbi_common.packaging.pythonfmu_build import build_fmu  # noqa: E402
 
 GAIN_PORTS = [
     Port("u", "input", "1", "input", start=0.0),

@@ -25,9 +25,10 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from bench.common import machine, record, table  # noqa: E402
-from orchestrator.sweep import (ExecutorSpec, SweepOptions, build_fmus, load_sweep_source,  # noqa: E402
-                                open_executor, plan_sweep, run_sweep)
-from orchestrator.sweep_spec import parse_vary  # noqa: E402
+from orchestrator.sweeps.plan import SweepOptions, build_fmus, load_sweep_source, plan_sweep  # noqa: E402
+from orchestrator.sweeps.run import run_sweep  # noqa: E402
+from orchestrator.sweeps.spec import parse_vary  # noqa: E402
+from orchestrator.sweeps.worker import ExecutorSpec, open_executor  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "g_hslm_sweep_20m.toml"
 SECTION = "Sweep rate"

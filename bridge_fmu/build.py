@@ -13,9 +13,10 @@ from bridge_fmu.bridge_kernels import evaluate_shapes
 from bridge_fmu.fe import FEModel, ModelError, assemble_beam
 from bridge_fmu.modal import ModalModel, ReductionOptions, reduce_model
 from bridge_fmu.spec import BridgeSpec
-from orchestrator.errors import Problem, ScenarioError
-from orchestrator.fmu_ports import Port
-from orchestrator.packaging import DefaultExperiment, build_fmu
+from vbi_common.errors import Problem, ScenarioError
+from vbi_common.fmu_ports import Port
+from vbi_common.packaging.cache_key import build_digest
+from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
 
 HERE = Path(__file__).resolve().parent
 SLAVE_SCRIPT = HERE / "vbi_bridge_slave.py"
@@ -171,19 +172,9 @@ def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] 
     )
 
 
-def _source_digest() -> str:
-    h = hashlib.sha256()
-    from orchestrator import fmu_ports, packaging
-    files = sorted(HERE.rglob("*.py")) + [Path(fmu_ports.__file__), Path(packaging.__file__)]
-    for f in files:
-        if "__pycache__" not in f.parts:
-            h.update(f.read_bytes())
-    return h.hexdigest()
-
-
 def bridge_build_key(spec: BridgeSpec, contact_paths: Sequence[int] | None = None) -> str:
     """A text that changes whenever the built FMU would change (for content-hash caching)."""
-    parts = [repr(spec), repr(tuple(contact_paths or spec.contact_paths or (1,))), _source_digest()]
+    parts = [repr(spec), repr(tuple(contact_paths or spec.contact_paths or (1,))), build_digest([HERE])]
     for f in (spec.mass_matrix, spec.stiffness_matrix, spec.dofs, spec.nodes):
         if f is not None:
             parts.append(hashlib.sha256(Path(f).read_bytes()).hexdigest())

@@ -10,7 +10,7 @@ Inputs (the ``[bridge]`` table with ``type = "matrices"``):
 * each ``[[bridge.path]]`` as an ordered list of node ids; the deflection along it is
   the C2 cubic spline through the nodes' ``vertical_dof`` displacements.
 
-Every check failure is a :class:`~orchestrator.errors.ScenarioError` naming the key,
+Every check failure is a :class:`~vbi_common.errors.ScenarioError` naming the key,
 the file and what is wrong.
 """
 
@@ -25,7 +25,7 @@ import scipy.sparse as sp
 
 from bridge_fmu.fe import FEModel
 from bridge_fmu.paths import SplinePath
-from orchestrator.errors import Problem, ScenarioError
+from vbi_common.errors import Problem, ScenarioError
 
 #: Relative asymmetry |A - A^T|_max / |A|_max above which a matrix is rejected.
 SYMMETRY_TOLERANCE = 1e-8

@@ -15,7 +15,7 @@ from typing import Any
 
 from bridge_fmu.fe import SUPPORTS, Support
 from bridge_fmu.modal import Damping
-from orchestrator.errors import ProblemCollector, ScenarioError
+from vbi_common.errors import ProblemCollector, ScenarioError
 
 BRIDGE_TYPES = ("beam", "matrices")
 #: Finer beam meshes lose the lowest frequencies to round-off (see bridge_fmu/fe.py).

@@ -22,7 +22,7 @@ try:
 except ImportError:  # imported from the source tree (tests of the slave class)
     from bridge_fmu.bridge_kernels import (PathShapes, generalized_force, locate, modal_coefficients, modal_step,
                                            path_response, powers)
-    from orchestrator.fmu_ports import ArraySlave
+    from vbi_common.fmu_ports import ArraySlave
 
 MODEL_FILE = "bridge_model.npz"
 #: How many step sizes keep their transition coefficients.

@@ -1,5 +1,10 @@
 """vbi-cosim orchestrator: the FMI 2.0 co-simulation master, scenarios and the `vbi` CLI.
 
+Subpackages, by concern (docs/architecture.md has the picture and the import rules):
+``cosim`` (FMI adapter, system assembly, master, runner, results), ``scenarios``
+(scenario files to a System), ``references`` (monolithic solver, reference tables),
+``sweeps``, ``ssp`` and ``cli``. This module re-exports the public API.
+
 Python API::
 
     import orchestrator as vbi
@@ -12,20 +17,22 @@ Python API::
 or, in one call, ``vbi.run_scenario(path, out_dir="results/r2")``.
 """
 
-__version__ = "0.1.0"
-
-from orchestrator.errors import Problem, ScenarioError, SimulationError
-from orchestrator.master import SCHEMES, IterationOptions
-from orchestrator.results import Result, write_results
-from orchestrator.runner import Orchestrator, RunOptions
-from orchestrator.scenario import (DomainScenario, SystemScenario, load_scenario, parse_scenario_text,
-                                   run_options, to_system)
-from orchestrator.system import Connection, FmuInstance, Gradient, Recorded, System, assemble
+from orchestrator.cosim.master import IterationOptions
+from orchestrator.cosim.results import Result, write_results
+from orchestrator.cosim.runner import Orchestrator, RunOptions
+from orchestrator.cosim.schemes import SCHEMES
+from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System, assemble
+from orchestrator.scenarios.model import DomainScenario, SystemScenario
+from orchestrator.scenarios.parse import load_scenario, parse_scenario_text
+from orchestrator.scenarios.systems import run_options, to_system
+from vbi_common import __version__
+from vbi_common.errors import Problem, ScenarioError, SimulationError
 
 __all__ = [
     "Connection", "DomainScenario", "FmuInstance", "Gradient", "IterationOptions", "Orchestrator", "Problem",
     "Recorded", "Result", "RunOptions", "SCHEMES", "ScenarioError", "SimulationError", "System", "SystemScenario",
-    "assemble", "load_scenario", "parse_scenario_text", "run_options", "run_scenario", "to_system", "write_results",
+    "__version__", "assemble", "load_scenario", "parse_scenario_text", "run_options", "run_scenario", "to_system",
+    "write_results",
 ]
 
 

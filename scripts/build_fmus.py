@@ -24,7 +24,7 @@ except ImportError:  # Python 3.10
 
 from bridge_fmu.build import build_bridge_fmu
 from bridge_fmu.spec import parse_bridge
-from orchestrator.errors import ProblemCollector, ScenarioError
+from vbi_common.errors import ProblemCollector, ScenarioError
 from vehicle_fmu.build import build_vehicle_fmu
 from vehicle_fmu.spec import parse_vehicle
 

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 import orchestrator as vbi
-from orchestrator.monolithic import solve_monolithic
+from orchestrator.references.monolithic import solve_monolithic
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {"b1_r2_smooth": "R2 sprung mass, smooth road", "c_quarter_car_iso8608_B": "quarter car, ISO 8608 class B"}

@@ -5,7 +5,11 @@
 * :mod:`vehicle_fmu.build` builds the FMU (:func:`~vehicle_fmu.build.build_vehicle_fmu`);
 * :mod:`vehicle_fmu.vehicle_kernels` holds the pure-numpy models, irregularity,
   kinematics and integrator (copied into the FMU);
-* ``vehicle_slave.py`` is the pythonfmu adapter that runs inside the FMU.
+* ``vehicle_slave.py`` is the pythonfmu adapter that runs inside the FMU;
+* ``vehicle_fmu/native/``: the C runtime of the native vehicle FMU.
 
 See ``vehicle_fmu/README.md`` for the keys of every vehicle type.
+
+May import: ``vbi_common``, numpy, scipy (and pythonfmu in the slave). Never
+``orchestrator``: the master sees the vehicle only through FMI.
 """

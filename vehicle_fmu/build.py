@@ -14,8 +14,9 @@ import json
 from pathlib import Path
 from typing import Dict, List
 
-from orchestrator.fmu_ports import Port
-from orchestrator.packaging import DefaultExperiment, build_fmu
+from vbi_common.fmu_ports import Port
+from vbi_common.packaging.cache_key import build_digest
+from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
 from vehicle_fmu.spec import VehicleSpec, profile_max_frequency
 from vehicle_fmu.vehicle_kernels.model import CONTACT_LAWS
 from vehicle_fmu.vehicle_kernels.naming import contact_name, dof_port_names, suspension_port_names
@@ -90,8 +91,7 @@ def vehicle_ports(spec: VehicleSpec) -> List[Port]:
 def vehicle_build_key(spec: VehicleSpec) -> str:
     """Content hash of everything the built FMU depends on (not its parameters)."""
     blob = json.dumps(spec.build_data(), sort_keys=True)
-    code = b"".join(p.read_bytes() for p in sorted([SLAVE, *KERNELS.glob("*.py")]))
-    return hashlib.sha256(blob.encode() + code).hexdigest()
+    return hashlib.sha256(blob.encode() + build_digest([HERE]).encode()).hexdigest()
 
 
 def vehicle_parameters(spec: VehicleSpec) -> Dict[str, float]:

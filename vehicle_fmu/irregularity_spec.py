@@ -7,9 +7,9 @@ from typing import Any, Dict, Mapping, Sequence, Tuple
 
 import numpy as np
 
-from orchestrator.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector
 from vehicle_fmu.tables import Table, read_csv_columns
-from vehicle_fmu.vehicle_kernels.irregularity import FRA_CLASSES, ISO8608_CLASSES, SPECTRA
+from vehicle_fmu.vehicle_kernels.spectra import FRA_CLASSES, ISO8608_CLASSES, SPECTRA
 
 IRREGULARITY_TYPES = ("none", "iso8608", "fra", "german", "step", "ramp", "cosine_bump", "sine", "csv")
 

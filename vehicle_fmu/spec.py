@@ -15,7 +15,7 @@ from typing import Any, Callable, Dict, Mapping, Tuple
 
 import numpy as np
 
-from orchestrator.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector
 from vehicle_fmu.irregularity_spec import parse_irregularity, profile_max_frequency
 from vehicle_fmu.tables import MISSING, Table, read_csv_columns
 from vehicle_fmu.vehicle_kernels import library

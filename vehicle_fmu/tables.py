@@ -10,7 +10,7 @@ from typing import Any, Dict, List, Mapping, Sequence, Tuple
 
 import numpy as np
 
-from orchestrator.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector
 
 MISSING = object()
 

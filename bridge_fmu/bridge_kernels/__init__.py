@@ -2,6 +2,8 @@
 
 This package is copied into every bridge FMU (as the top-level package
 ``bridge_kernels``), so it imports nothing but numpy and its own modules.
+
+May import: numpy and its own modules only (it runs inside the FMU).
 """
 
 from .integrator import ModalCoefficients, modal_coefficients, modal_step

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from bridge_fmu.spec import parse_bridge
-from orchestrator.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector
 
 L = 25.0
 EI = 3.5e10 * 1.3901

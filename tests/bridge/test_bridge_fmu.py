@@ -163,7 +163,7 @@ def test_build_into_new_folder_and_contact_path_check(tmp_path):
     target = tmp_path / "a" / "b"
     path = build_bridge_fmu(make_spec(), target, (1,))
     assert path.parent == target and path.name == "VbiBridge.fmu"
-    from orchestrator.errors import ScenarioError
+    from vbi_common.errors import ScenarioError
     with pytest.raises(ScenarioError, match=r"contacts on path\(s\) \[2\], but the bridge has 1 path"):
         build_bridge_fmu(make_spec(), tmp_path, (1, 2))
 

@@ -5,7 +5,7 @@ import re
 import numpy as np
 from fmpy.validation import validate_fmu
 
-from orchestrator.cli import main
+from orchestrator.cli.main import main
 
 from .conftest import EI, MU, L
 

@@ -5,8 +5,8 @@ import pytest
 
 from bridge_fmu.bridge_kernels import shape_values
 from bridge_fmu.fe import SUPPORTS, Support, assemble_beam
-from bridge_fmu.modal import (Damping, ReductionOptions, format_modes_table, reduce_model,
-                              solve_eigenmodes, static_correction_modes)
+from bridge_fmu.modal import Damping, ReductionOptions, reduce_model, solve_eigenmodes, static_correction_modes
+from bridge_fmu.report import format_modes_table
 
 from .conftest import EI, MU, L
 

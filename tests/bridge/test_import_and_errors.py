@@ -10,7 +10,7 @@ import scipy.sparse as sp
 from bridge_fmu.bridge_kernels import shape_values
 from bridge_fmu.build import fe_model, modal_model
 from bridge_fmu.spec import parse_bridge
-from orchestrator.errors import ProblemCollector, ScenarioError
+from vbi_common.errors import ProblemCollector, ScenarioError
 
 from .conftest import EI, MU, L, make_spec
 

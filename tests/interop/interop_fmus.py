@@ -25,7 +25,7 @@ import scipy.sparse as sp
 
 from bridge_fmu.build import build_bridge_fmu, fe_model
 from bridge_fmu.spec import BridgeSpec, parse_bridge
-from orchestrator.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector
 from vehicle_fmu.build import build_vehicle_fmu
 from vehicle_fmu.spec import load_vehicle
 

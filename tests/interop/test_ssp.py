@@ -15,7 +15,7 @@ from xml.etree import ElementTree as ET
 import numpy as np
 import pytest
 
-from orchestrator.cli import main as vbi_main
+from orchestrator.cli.main import main as vbi_main
 
 from .interop_fmus import fmpy_jacobi_history, max_relative_difference
 
@@ -56,7 +56,7 @@ stop_time = 1.0
 
 @pytest.fixture(scope="module")
 def ssp(tmp_path_factory):
-    from orchestrator import ssp as module
+    from orchestrator.ssp import package as module
     return module
 
 

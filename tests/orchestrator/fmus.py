@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.fmu_ports import Port
-from orchestrator.packaging import build_fmu
+from vbi_common.fmu_ports import Port
+from vbi_common.packaging.pythonfmu_build import build_fmu
 
 SOURCES = Path(__file__).resolve().parents[1] / "fmu_sources"
 

@@ -7,7 +7,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
+from orchestrator.cli.main import main
 
 
 def run(capsys, *argv):

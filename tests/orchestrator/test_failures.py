@@ -6,10 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from orchestrator.errors import SimulationError
-from orchestrator.fmi import FmiCallError
-from orchestrator.runner import Orchestrator, RunOptions
-from orchestrator.system import Connection, FmuInstance, System
+from orchestrator.cosim.fmi import FmiCallError
+from orchestrator.cosim.runner import Orchestrator, RunOptions
+from orchestrator.cosim.system import Connection, FmuInstance, System
+from vbi_common.errors import SimulationError
 
 
 def _system(fail_fmu, gain_fmu, mode):

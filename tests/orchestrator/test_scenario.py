@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 from orchestrator import load_scenario, run_options, to_system
-from orchestrator.builtin import DEFAULT
-from orchestrator.cli import main
-from orchestrator.errors import ScenarioError
-from orchestrator.runner import Orchestrator
-from orchestrator.scenario import DomainScenario, parse_scenario_text
+from orchestrator.cli.main import main
+from orchestrator.cosim.runner import Orchestrator
+from orchestrator.scenarios.builtin import DEFAULT
+from orchestrator.scenarios.model import DomainScenario
+from orchestrator.scenarios.parse import parse_scenario_text
+from vbi_common.errors import ScenarioError
 
 R2_PEAK_MM = -0.41855  # REFERENCES.md R2, smooth road, c_v = 0 (VBI-2D analytical, 100 modes)
 R2_PEAK_T = 0.436

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from orchestrator.errors import ScenarioError
-from orchestrator.runner import Orchestrator, RunOptions
-from orchestrator.system import Connection, FmuInstance, Gradient, System, assemble
+from orchestrator.cosim.runner import Orchestrator, RunOptions
+from orchestrator.cosim.system import Connection, FmuInstance, Gradient, System, assemble
+from vbi_common.errors import ScenarioError
 
 
 def test_every_problem_is_reported_together(mass_fmu, spring_mass_fmu, gain_fmu):
@@ -78,7 +78,7 @@ def test_bad_run_options_are_scenario_errors(gain_fmu):
 
 def test_auto_gradient_partner_by_name():
     # "Fz" inputs get "dFz" partners when the FMU has that input and nobody writes it
-    from orchestrator.system import GRADIENT_PARTNERS
+    from orchestrator.cosim.system import GRADIENT_PARTNERS
 
     assert GRADIENT_PARTNERS["Fz"] == "dFz"
 

@@ -12,9 +12,9 @@ undamped 2-DOF system, x(t) = V diag(cos w t) V^-1 x(0).
 import numpy as np
 import pytest
 
-from orchestrator.master import IterationOptions
-from orchestrator.runner import Orchestrator, RunOptions
-from orchestrator.system import Connection, FmuInstance, Gradient, Recorded, System
+from orchestrator.cosim.master import IterationOptions
+from orchestrator.cosim.runner import Orchestrator, RunOptions
+from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System
 
 M1, K1, M2, K2, KC = 1.0, 100.0, 2.0, 50.0, 200.0
 X10 = 0.01
@@ -108,7 +108,7 @@ def test_iterative_beats_explicit_of_the_same_order(system):
 
 
 def test_iteration_limit_stops_the_run(system):
-    from orchestrator.errors import SimulationError
+    from vbi_common.errors import SimulationError
 
     with pytest.raises(SimulationError, match="did not converge in 2 iterations") as info:
         error(system, "iterative", 1, 1e-3, iteration=IterationOptions(tolerance=1e-14, max_iterations=2))

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import orchestrator as vbi
-from orchestrator.builtin import DEFAULT
-from orchestrator.reference import statistic
+from orchestrator.references.checks import statistic
+from orchestrator.scenarios.builtin import DEFAULT
 
 
 def test_bad_reference_entries_are_named():

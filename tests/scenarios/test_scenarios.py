@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import orchestrator as vbi
-from orchestrator.monolithic import solve_monolithic
-from orchestrator.reference import statistic
+from orchestrator.references.checks import statistic
+from orchestrator.references.monolithic import solve_monolithic
 
 from . import independent
 

@@ -12,8 +12,8 @@ import math
 
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.sweep import read_table
+from orchestrator.cli.main import main
+from orchestrator.sweeps.table import read_table
 
 MOVING_FORCE = """\
 name = "sweep test: one moving force over a 10 m beam (R1)"

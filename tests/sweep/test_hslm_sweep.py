@@ -13,9 +13,9 @@ import json
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.scenario import load_scenario
-from orchestrator.sweep import read_table
+from orchestrator.cli.main import main
+from orchestrator.scenarios.parse import load_scenario
+from orchestrator.sweeps.table import read_table
 
 from ..scenarios import independent
 from .conftest import ROOT
@@ -59,7 +59,7 @@ def test_each_run_agrees_with_the_independent_solution(a1_sweep):
 
 
 def test_the_scenario_s_own_sweep_is_every_train_over_140_to_420_kmh():
-    from orchestrator.sweep import load_sweep_source, plan_sweep
+    from orchestrator.sweeps.plan import load_sweep_source, plan_sweep
 
     source = load_sweep_source(SCENARIO)
     assert source.settings.acceleration_limit == 3.5

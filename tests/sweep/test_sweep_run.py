@@ -14,10 +14,12 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.sweep import (ExecutorSpec, SweepOptions, build_fmus, load_sweep_source, open_executor, plan_sweep,
-                                read_table, run_sweep)
-from orchestrator.sweep_spec import parse_vary
+from orchestrator.cli.main import main
+from orchestrator.sweeps.plan import SweepOptions, build_fmus, load_sweep_source, plan_sweep
+from orchestrator.sweeps.run import run_sweep
+from orchestrator.sweeps.spec import parse_vary
+from orchestrator.sweeps.table import read_table
+from orchestrator.sweeps.worker import ExecutorSpec, open_executor
 
 from .conftest import ENV, ROOT
 

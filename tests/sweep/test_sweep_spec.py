@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from orchestrator.errors import ScenarioError
-from orchestrator.sweep_spec import apply, merge, parse_sweep_table, parse_vary
+from orchestrator.sweeps.spec import apply, merge, parse_sweep_table, parse_vary
+from vbi_common.errors import ScenarioError
 
 
 def test_numeric_range_is_inclusive_and_clean():

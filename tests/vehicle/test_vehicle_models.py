@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from vehicle_fmu.vehicle_kernels import library as lib
-from vehicle_fmu.vehicle_kernels.irregularity import Flat
 from vehicle_fmu.vehicle_kernels.model import contact_forces, natural_frequencies, static_equilibrium
+from vehicle_fmu.vehicle_kernels.profiles import Flat
 from vehicle_fmu.vehicle_kernels.runtime import Motion, VehicleRuntime
 
 G = 9.81

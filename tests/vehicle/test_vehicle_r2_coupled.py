@@ -5,11 +5,11 @@ vehicle), against the table of R2 (peak midspan deflection within 0.5 %)."""
 
 import numpy as np
 import pytest
+from vehicle_fmu_runner import FmuInstance
 
-from orchestrator.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector
 from vehicle_fmu.build import build_vehicle_fmu
 from vehicle_fmu.spec import load_vehicle
-from vehicle_fmu_runner import FmuInstance
 
 pytestmark = pytest.mark.integration
 

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from orchestrator import fmu_ports
+from vbi_common import fmu_ports
 from vehicle_fmu import build as vbuild
 from vehicle_fmu.spec import load_vehicle
 

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.errors import ProblemCollector, ScenarioError
+from vbi_common.errors import ProblemCollector, ScenarioError
 from vehicle_fmu.build import vehicle_build_key, vehicle_parameters
 from vehicle_fmu.spec import check_contact_paths, load_vehicle, parse_vehicle
 

@@ -16,95 +16,17 @@ relative to the static equilibrium on a flat rigid road.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Sequence, Tuple
+from typing import Dict, Sequence
 
 import numpy as np
 
+from .assembly import PlanarAssembly
 from .model import CONTACT_LAWS, VehicleModel
+from .rail import HERTZ_CONSTANT_PER_WHEEL, RAIL_CAR_PRESETS, RailCarData, rail_car, train
 
-
-class PlanarAssembly:
-    """Collects bodies, springs and contacts in physical coordinates.
-
-    ``point(body, offset)`` returns the row vector giving the vertical displacement
-    of a point of a body; springs and contacts are defined between such points. A
-    constraint transformation ``physical = T @ generalized`` may be applied at the end
-    (articulations).
-    """
-
-    def __init__(self, gravity: float):
-        self.g = gravity
-        self.names: List[str] = []
-        self.units: List[str] = []
-        self.masses: List[float] = []
-        self.translational: List[bool] = []
-        self.bodies: Dict[str, Tuple[int, int | None, float]] = {}
-        self.springs: List[Tuple[np.ndarray, np.ndarray, float, float, str]] = []
-        self.contacts: List[Tuple[np.ndarray, str, float, float, float]] = []
-        self.contact_masses: List[float] = []
-
-    def _dof(self, name: str, unit: str, inertia: float, translational: bool) -> int:
-        self.names.append(name)
-        self.units.append(unit)
-        self.masses.append(inertia)
-        self.translational.append(translational)
-        return len(self.names) - 1
-
-    def add_body(self, name: str, mass: float, pitch_inertia: float | None = None,
-                 cg_offset: float = 0.0) -> None:
-        """A rigid body: bounce ``NAME.z`` and, with an inertia, pitch ``NAME.pitch``."""
-        iz = self._dof(f"{name}.z", "m", mass, True)
-        ip = None if pitch_inertia is None else self._dof(f"{name}.pitch", "rad", pitch_inertia, False)
-        self.bodies[name] = (iz, ip, cg_offset)
-
-    def point(self, body: str, offset: float | None = None) -> np.ndarray:
-        """Row vector: vertical displacement of the point of ``body`` at ``offset`` (m behind the lead)."""
-        iz, ip, cg = self.bodies[body]
-        row = np.zeros(len(self.names))
-        row[iz] = 1.0
-        if ip is not None and offset is not None:
-            row[ip] = offset - cg
-        return row
-
-    def add_spring(self, upper: np.ndarray, lower: np.ndarray, stiffness: float, damping: float, name: str) -> None:
-        """A suspension element between two points (N/m, N s/m); force positive in compression."""
-        self.springs.append((upper, lower, stiffness, damping, name))
-
-    def add_contact(self, point: np.ndarray, law: str, stiffness: float, damping: float, offset: float,
-                    riding_mass: float = 0.0) -> None:
-        """A contact element below ``point``; ``riding_mass`` (kg) rides rigidly on the track under it."""
-        self.contacts.append((point, law, stiffness, damping, offset))
-        self.contact_masses.append(riding_mass)
-
-    def finish(self, kind: str, transform: np.ndarray | None = None,
-               generalized_names: Sequence[str] | None = None,
-               generalized_units: Sequence[str] | None = None) -> VehicleModel:
-        """The assembled model, optionally in generalized coordinates ``physical = transform @ q``."""
-        n = len(self.names)
-        pad = lambda row: np.concatenate([row, np.zeros(n - len(row))])
-        M = np.diag(self.masses)
-        G = np.array([-m * self.g if t else 0.0 for m, t in zip(self.masses, self.translational)])
-        S = np.array([pad(lo) - pad(up) for up, lo, *_ in self.springs]).reshape(-1, n)
-        W = np.array([pad(p) for p, *_ in self.contacts]).reshape(-1, n)
-        T = np.eye(n) if transform is None else transform
-        names = tuple(self.names) if generalized_names is None else tuple(generalized_names)
-        units = tuple(self.units) if generalized_units is None else tuple(generalized_units)
-        return VehicleModel(
-            kind=kind, dof_names=names, dof_units=units,
-            mass=T.T @ M @ T, gravity_load=T.T @ G,
-            suspension_map=S @ T,
-            suspension_stiffness=np.array([s[2] for s in self.springs], dtype=float),
-            suspension_damping=np.array([s[3] for s in self.springs], dtype=float),
-            suspension_names=tuple(s[4] for s in self.springs),
-            contact_map=W @ T,
-            contact_law=np.array([CONTACT_LAWS[c[1]] for c in self.contacts], dtype=int),
-            contact_stiffness=np.array([c[2] for c in self.contacts], dtype=float),
-            contact_damping=np.array([c[3] for c in self.contacts], dtype=float),
-            contact_load=np.zeros(len(self.contacts)),
-            contact_offsets=np.array([c[4] for c in self.contacts], dtype=float),
-            weight=float((sum(m for m, t in zip(self.masses, self.translational) if t) + sum(self.contact_masses)) * self.g),
-            contact_mass=np.array(self.contact_masses, dtype=float), gravity=float(self.g),
-        )
+__all__ = ["HERTZ_CONSTANT_PER_WHEEL", "HSLM_TRAINS", "RAIL_CAR_PRESETS", "HslmTrain", "PlanarAssembly", "RailCarData",
+           "hslm", "moving_forces", "quarter_car", "rail_car", "rigid_truck", "sprung_mass", "tractor_semitrailer",
+           "train"]
 
 
 def moving_forces(Fz: Sequence[float] | np.ndarray, offsets: Sequence[float] | np.ndarray) -> VehicleModel:
@@ -256,133 +178,6 @@ def tractor_semitrailer(tractor_mass: float, tractor_pitch_inertia: float, tract
     names = [a.names[0], a.names[1], a.names[3]] + a.names[4:]
     units = [a.units[0], a.units[1], a.units[3]] + a.units[4:]
     return a.finish("tractor_semitrailer", T, names, units)
-
-
-@dataclass(frozen=True)
-class RailCarData:
-    """Planar rail-car parameters (one wheel pair per wheelset, both rails lumped).
-
-    Attributes
-    ----------
-    body_mass, bogie_mass, wheelset_mass : float
-        kg.
-    body_pitch_inertia, bogie_pitch_inertia : float
-        kg m^2.
-    bogie_spacing, bogie_wheelbase : float
-        Distance between bogie centres and between the axles of a bogie, m.
-    primary_stiffness, primary_damping : float
-        Per wheelset (both sides), N/m and N s/m.
-    secondary_stiffness, secondary_damping : float
-        Per bogie (both sides), N/m and N s/m.
-    hertz_constant : float
-        C_H of the wheelset (both wheels), N/m^1.5.
-    """
-
-    body_mass: float
-    body_pitch_inertia: float
-    bogie_mass: float
-    bogie_pitch_inertia: float
-    wheelset_mass: float
-    bogie_spacing: float
-    bogie_wheelbase: float
-    primary_stiffness: float
-    primary_damping: float
-    secondary_stiffness: float
-    secondary_damping: float
-    hertz_constant: float
-
-
-#: Hertz constant of one wheel, N/m^1.5: delta = G F^(2/3) with
-#: G = 3.86 R^-0.115 1e-8 m/N^(2/3) (conical wheel profile, R = 0.46 m), C_H = G^-1.5.
-HERTZ_CONSTANT_PER_WHEEL = (3.86e-8 * 0.46 ** -0.115) ** -1.5
-
-#: ICE 3 / Velaro coach of REFERENCES.md R5, planar: suspension values are the 3D
-#: per-side values doubled; bogie pitch inertia ASSUMED m_b b^2 / 12 (uniform bar of
-#: the wheelbase length, 1822.9 kg m^2); C_H of two wheels.
-RAIL_CAR_PRESETS: Dict[str, RailCarData] = {
-    "ice3": RailCarData(
-        body_mass=47800.0, body_pitch_inertia=1957888.0, bogie_mass=3500.0,
-        bogie_pitch_inertia=3500.0 * 2.5 ** 2 / 12.0, wheelset_mass=1800.0,
-        bogie_spacing=17.375, bogie_wheelbase=2.5,
-        primary_stiffness=2 * 1.2e6, primary_damping=2 * 1.0e4,
-        secondary_stiffness=2 * 0.35e6, secondary_damping=2 * 2.0e4,
-        hertz_constant=2 * HERTZ_CONSTANT_PER_WHEEL),
-}
-
-
-def _add_rail_car(a: PlanarAssembly, data: RailCarData, prefix: str, lead: float, first_wheel: int,
-                  contact: str = "hertz") -> None:
-    Lb, b = data.bogie_spacing, data.bogie_wheelbase
-    body_cg = lead + (Lb + b) / 2.0
-    a.add_body(f"{prefix}body", data.body_mass, data.body_pitch_inertia, body_cg)
-    for j, bc in enumerate((lead + b / 2.0, lead + b / 2.0 + Lb)):
-        a.add_body(f"{prefix}bogie[{j + 1}]", data.bogie_mass, data.bogie_pitch_inertia, bc)
-    wheel_offsets = [lead, lead + b, lead + Lb, lead + Lb + b]
-    if contact == "hertz":
-        for i in range(4):
-            a.add_body(f"wheelset[{first_wheel + i}]", data.wheelset_mass)
-    for j, bc in enumerate((lead + b / 2.0, lead + b / 2.0 + Lb)):
-        a.add_spring(a.point(f"{prefix}body", bc), a.point(f"{prefix}bogie[{j + 1}]", bc),
-                     data.secondary_stiffness, data.secondary_damping, f"{prefix}secondary[{j + 1}]")
-    for i, d in enumerate(wheel_offsets):
-        bogie = f"{prefix}bogie[{i // 2 + 1}]"
-        if contact == "hertz":
-            a.add_spring(a.point(bogie, d), a.point(f"wheelset[{first_wheel + i}]"),
-                         data.primary_stiffness, data.primary_damping, f"{prefix}primary[{i + 1}]")
-            a.add_contact(a.point(f"wheelset[{first_wheel + i}]"), "hertz", data.hertz_constant, 0.0, d)
-        else:  # the wheelset follows the rail: the primary suspension is the contact element
-            a.add_contact(a.point(bogie, d), "linear", data.primary_stiffness, data.primary_damping, d,
-                          riding_mass=data.wheelset_mass)
-
-
-def rail_car(data: RailCarData, gravity: float = 9.81, contact: str = "hertz") -> VehicleModel:
-    """Rail car, 10 DOF: body bounce and pitch, two bogies bounce and pitch, four wheelsets.
-
-    ::
-
-           bogie_spacing L_b between bogie centres, wheelbase b
-          +-----------------------x-----------------------+  body.z, body.pitch
-          +-----------------------------------------------+
-                 |  |  secondary[1]             |  |  secondary[2]
-             +---------+ bogie[1]           +---------+ bogie[2]   (.z, .pitch)
-              |  |  |  |  primary[1..4]      |  |  |  |
-             (w1)   (w2)                    (w3)   (w4)   wheelset[i].z
-        ======o======o=======================o======o=====  Hertz: F = C_H delta^1.5
-             d=0    d=b                    d=L_b  d=L_b+b
-
-    ``contact = "rigid"``: 6 DOF; the wheelsets follow the rail (no Hertz spring,
-    no wheelset DOF), the primary spring-damper is the contact element and each
-    wheelset adds ``m_w (g + r'')`` to its load on the track (r'' includes the
-    bridge's ``dduz``). Far softer coupling for a co-simulation master; the load
-    is clipped at 0 (reported lifted) but the wheelset never leaves the rail.
-    """
-    a = PlanarAssembly(gravity)
-    _add_rail_car(a, data, "", 0.0, 1, contact)
-    return a.finish("rail_car")
-
-
-def train(data: RailCarData, n_cars: int, car_spacing, gravity: float = 9.81,
-          contact: str = "hertz") -> VehicleModel:
-    """A consist of ``n_cars`` identical rail cars, uncoupled vertically.
-
-    ::
-
-        car[1]                      car[2]
-        [==== body ====]            [==== body ====]   ...
-        (w1)(w2)    (w3)(w4)        (w5)(w6)    (w7)(w8)
-        |<------ car_spacing ------>|   leading wheelset to leading wheelset
-
-    ``car_spacing`` (m): one value for every pair of neighbours or a list of
-    ``n_cars - 1``. DOFs ``car[j].body.z`` etc., wheelsets numbered through the
-    train; ``contact`` as for :func:`rail_car`.
-    """
-    gaps = np.broadcast_to(np.atleast_1d(np.asarray(car_spacing, dtype=float)), (max(n_cars - 1, 0),)) \
-        if np.size(car_spacing) == 1 else np.asarray(car_spacing, dtype=float)
-    leads = np.concatenate([[0.0], np.cumsum(gaps)])
-    a = PlanarAssembly(gravity)
-    for j in range(n_cars):
-        _add_rail_car(a, data, f"car[{j + 1}].", float(leads[j]), 4 * j + 1, contact)
-    return a.finish("train")
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,9 @@ from typing import Dict, Tuple
 import numpy as np
 
 from .integrate import advance, stage_times, substep_count
-from .irregularity import Profile
 from .kinematics import contact_positions, travelled_many
 from .model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium, track_loads
+from .profiles import Profile
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector
 
 STATISTICS = ("min", "max", "absmax", "time_of_min", "time_of_max", "time_of_absmax")
 #: Independent solutions a history or a figure can be compared with (evaluated by the scenario suite).

@@ -35,9 +35,12 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
-from orchestrator import (Connection, FmuInstance, Gradient, Orchestrator, Recorded, RunOptions, ScenarioError,
-                          SimulationError, System, load_scenario, run_options, to_system)
-from orchestrator.fmi import read_fmu_info
+from orchestrator.cosim.fmu_info import read_fmu_info
+from orchestrator.cosim.runner import Orchestrator, RunOptions
+from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System
+from orchestrator.scenarios.parse import load_scenario
+from orchestrator.scenarios.systems import run_options, to_system
+from vbi_common.errors import ScenarioError, SimulationError
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -229,7 +232,7 @@ def read_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> tuple[Sy
         system = System(tuple(instances), connections)
         return system, RunOptions(step=step, stop_time=stop, start_time=start, name=root.get("name", ""))
 
-    from orchestrator import IterationOptions
+    from orchestrator.cosim.master import IterationOptions
 
     c = vbi.find("vbi:Coupling", NS)     # one element: SSP allows one per Annotation
     connections = tuple(Connection(el.get("start"), el.get("end"), sample=el.get("sample", "interval"),

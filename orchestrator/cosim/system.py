@@ -4,7 +4,7 @@ A :class:`System` is plain data. :func:`assemble` reads every FMU's model descri
 and checks the system against it, collecting every problem (unknown instance or
 variable, wrong causality, type or unit mismatch, two writers to one input, bad
 gradient partners, unknown recorded variables) into one
-:class:`~orchestrator.errors.ScenarioError`. Nothing is instantiated here.
+:class:`~vbi_common.errors.ScenarioError`. Nothing is instantiated here.
 
 Variables are named ``instance.variable`` (``bridge.contact[1].Fz``); an instance
 name has no dot, so the first dot separates the two.
@@ -17,9 +17,9 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Mapping
 
-from orchestrator.errors import ProblemCollector, ScenarioError
-from orchestrator.extrapolation import MAX_ORDER
-from orchestrator.fmi import FmuInfo, VariableInfo, read_fmu_info
+from orchestrator.cosim.extrapolation import MAX_ORDER
+from orchestrator.cosim.fmu_info import FmuInfo, VariableInfo, read_fmu_info
+from vbi_common.errors import ProblemCollector, ScenarioError
 
 #: Gradient partners found by name: an input whose last name segment is a key here,
 #: connected, next to an unconnected Real input named by the value, gets its slope

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from orchestrator.errors import SimulationError
+from vbi_common.errors import SimulationError
 
 
 @dataclass(frozen=True)
@@ -73,8 +73,8 @@ def solve_monolithic(scenario, times: np.ndarray, rtol: float = 1e-10, atol_scal
     method : str
         ``solve_ivp`` method.
     """
-    from bridge_fmu.build import modal_model
     from bridge_fmu.bridge_kernels import evaluate_shapes, shape_values
+    from bridge_fmu.build import modal_model
     from vehicle_fmu.vehicle_kernels.irregularity import build_profile
     from vehicle_fmu.vehicle_kernels.kinematics import contact_positions
     from vehicle_fmu.vehicle_kernels.model import accelerations, contact_forces, static_equilibrium

@@ -35,7 +35,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Mapping, MutableMapping, Sequence
 
-from orchestrator.errors import ProblemCollector, ScenarioError
+from vbi_common.errors import ProblemCollector, ScenarioError
 
 #: Keys of the ``[sweep]`` table.
 SWEEP_KEYS = {"vary", "acceleration_limit"}

@@ -2,8 +2,8 @@
 
 The orchestrator instantiates and initialises the FMUs, hands them to the master of
 the chosen scheme, records the chosen variables every output interval and writes
-the result files. When a run fails, the :class:`~orchestrator.errors.SimulationError`
-carries the partial :class:`~orchestrator.results.Result` (``error.result``), and the
+the result files. When a run fails, the :class:`~vbi_common.errors.SimulationError`
+carries the partial :class:`~orchestrator.cosim.results.Result` (``error.result``), and the
 files up to that point are on disk when an output folder was given
 (``error.results_path``).
 """
@@ -18,12 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.errors import ProblemCollector, SimulationError
-from orchestrator.extrapolation import MAX_ORDER
-from orchestrator.fmi import FmuAdapter, set_start_values
-from orchestrator.master import SCHEMES, IterationOptions, Master
-from orchestrator.results import Result, write_results
-from orchestrator.system import Assembly, System, assemble
+from orchestrator.cosim.extrapolation import MAX_ORDER
+from orchestrator.cosim.fmi import FmuAdapter, set_start_values
+from orchestrator.cosim.master import IterationOptions, Master
+from orchestrator.cosim.results import Result, write_results
+from orchestrator.cosim.schemes import SCHEMES
+from orchestrator.cosim.system import Assembly, System, assemble
+from vbi_common.errors import ProblemCollector, SimulationError
 
 #: Relative tolerance when checking that times are whole multiples of the step.
 TIME_TOL = 1e-9
@@ -42,7 +43,7 @@ class RunOptions:
     start_time : float
         s.
     scheme : str
-        ``jacobi``, ``gauss-seidel`` or ``iterative`` (see :data:`~orchestrator.master.SCHEMES`).
+        ``jacobi``, ``gauss-seidel`` or ``iterative`` (see :data:`~orchestrator.cosim.schemes.SCHEMES`).
     extrapolation : int
         Default extrapolation order (0, 1, 2) of connections that set none.
     output_interval : float, optional

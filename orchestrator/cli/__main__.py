@@ -1,0 +1,5 @@
+"""``python -m orchestrator.cli ARGS``: the same as ``vbi ARGS``."""
+
+from orchestrator.cli.main import main
+
+main()

@@ -1,0 +1,104 @@
+"""``vbi build``: a scenario's FMUs into the cache or a folder, or one of them into a folder.
+
+    vbi build FILE [--cache DIR]          both FMUs into the cache (default $VBI_FMU_CACHE or ./fmus)
+    vbi build FILE -o DIR [--cache C]     both FMUs into DIR (through the cache C when given)
+    vbi build bridge FILE -o DIR [--cache C]
+    vbi build vehicle FILE -o DIR [--cache C]
+
+In a folder the FMUs are named by their model identifier (``VbiBridge.fmu``,
+``VbiVehicle.fmu``); every written path is printed.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Callable
+
+from orchestrator.cli.common import EXIT_OK, bridge_spec, read_toml
+from vbi_common.errors import ProblemCollector, ScenarioError
+
+USAGE = "usage: vbi build FILE [-o DIR] | vbi build bridge FILE -o DIR | vbi build vehicle FILE -o DIR"
+
+
+def cmd_build(args) -> int:
+    from orchestrator.scenarios.model import DomainScenario
+    from orchestrator.scenarios.parse import load_scenario
+    from orchestrator.scenarios.systems import build_domain_fmus, default_cache_dir
+
+    what = list(args.what)
+    kind = what.pop(0) if what and what[0] in ("bridge", "vehicle") else None
+    if len(what) != 1:
+        raise ScenarioError(USAGE)
+    path = Path(what[0])
+    if kind is not None:
+        if args.out is None:
+            raise ScenarioError(f"vbi build {kind} FILE -o DIR: the output folder -o is required")
+        fmu = _build_one(kind, path, args.out, args.cache)
+        print(f"{kind} FMU: {fmu}")
+        return EXIT_OK
+    scenario = load_scenario(path)
+    if not isinstance(scenario, DomainScenario):
+        raise ScenarioError(f"{path} is a system file; its FMUs are already built")
+    if args.out is None:
+        bridge, vehicle = build_domain_fmus(scenario, args.cache)
+        where = f" (cache {args.cache if args.cache is not None else default_cache_dir()})"
+    else:
+        bridge = _deliver("bridge", *_bridge_build(scenario.bridge, scenario.vehicle.contact_paths), args.out,
+                          args.cache)
+        vehicle = _deliver("vehicle", *_vehicle_build(scenario.vehicle), args.out, args.cache)
+        where = ""
+    print(f"bridge FMU:  {bridge}\nvehicle FMU: {vehicle}{where}")
+    return EXIT_OK
+
+
+def _bridge_build(spec, contact_paths) -> tuple[str, Callable[[Path], Path]]:
+    from bridge_fmu.build import bridge_build_key, build_bridge_fmu
+
+    return bridge_build_key(spec, contact_paths), lambda dest: build_bridge_fmu(spec, dest, contact_paths)
+
+
+def _vehicle_build(spec) -> tuple[str, Callable[[Path], Path]]:
+    from vehicle_fmu.build import build_vehicle_fmu, vehicle_build_key
+
+    return vehicle_build_key(spec), lambda dest: build_vehicle_fmu(spec, dest)
+
+
+def _deliver(stem: str, key: str, build: Callable[[Path], Path], out: Path, cache: Path | None) -> Path:
+    """Build into ``out`` directly, or take the FMU from (or build it into) ``cache`` and copy it to ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    if cache is None:
+        return Path(build(out))
+    from orchestrator.cosim.fmu_info import read_fmu_info
+    from orchestrator.scenarios.systems import cached_fmu
+
+    cached = cached_fmu(Path(cache), stem, key, build)
+    target = out / f"{read_fmu_info(cached).model_identifier}.fmu"
+    shutil.copyfile(cached, target)
+    return target
+
+
+def _build_one(kind: str, path: Path, out: Path, cache: Path | None) -> Path:
+    table = read_toml(path)
+    if kind == "bridge":
+        spec = bridge_spec(path, table)
+        contact_paths = spec.contact_paths
+        if "vehicle" in table:
+            from orchestrator.scenarios.model import DomainScenario
+            from orchestrator.scenarios.parse import load_scenario
+
+            scenario = load_scenario(path)
+            if isinstance(scenario, DomainScenario):
+                contact_paths = scenario.vehicle.contact_paths
+        return _deliver("bridge", *_bridge_build(spec, contact_paths), out, cache)
+    from vehicle_fmu.spec import parse_vehicle
+
+    problems = ProblemCollector(path)
+    if "vehicle" not in table:
+        problems.add("vehicle", "required table [vehicle] missing")
+        problems.raise_if_any()
+    gravity = table.get("run", {}).get("gravity", 9.81) if isinstance(table.get("run"), dict) else 9.81
+    spec = parse_vehicle(table["vehicle"], problems, "vehicle", path.parent, gravity=gravity)
+    problems.raise_if_any()
+    assert spec is not None
+    return _deliver("vehicle", *_vehicle_build(spec), out, cache)

@@ -1,0 +1,33 @@
+"""What the commands share: exit codes and reading a scenario's tables for one FMU."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from vbi_common.errors import ScenarioError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+def read_toml(path: Path) -> dict:
+    import tomllib
+
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"cannot read {path}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"not valid TOML: {exc}", path) from None
+
+
+def bridge_spec(path: Path, table: dict):
+    from bridge_fmu.spec import parse_bridge
+    from vbi_common.errors import ProblemCollector
+
+    problems = ProblemCollector(path)
+    if "bridge" not in table:
+        problems.add("bridge", "required table [bridge] missing")
+        problems.raise_if_any()
+    spec = parse_bridge(table["bridge"], problems, "bridge", path.parent)
+    problems.raise_if_any()
+    return spec

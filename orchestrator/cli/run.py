@@ -1,0 +1,87 @@
+"""``vbi run`` (a scenario, the built-in default, or an SSP package) and ``vbi export-ssp``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from orchestrator.cli.common import EXIT_OK
+from vbi_common.errors import ScenarioError
+
+
+def _load(args_file: Path | None, default: bool = False):
+    from orchestrator.scenarios.builtin import DEFAULT
+    from orchestrator.scenarios.parse import load_scenario, parse_scenario_text
+
+    if default:
+        if args_file is not None:
+            raise ScenarioError("give either FILE or --default, not both")
+        return parse_scenario_text(DEFAULT, source=None, base_dir=Path.cwd()), "default"
+    if args_file is None:
+        raise ScenarioError("no scenario file given (vbi run FILE, or vbi run --default)")
+    return load_scenario(args_file), args_file.stem
+
+
+def cmd_run(args) -> int:
+    from orchestrator.cosim.runner import Orchestrator
+    from orchestrator.scenarios.systems import run_options, to_system
+
+    if args.file is not None and args.file.suffix.lower() == ".ssp" and not args.default:
+        return _run_ssp(args)
+    scenario, stem = _load(args.file, args.default)
+    out = args.out if args.out is not None else Path("results") / stem
+    opts = run_options(scenario, output_dir=out, progress=not args.quiet)
+    if args.no_plot:
+        import dataclasses
+
+        opts = dataclasses.replace(opts, plot=False)
+    system = to_system(scenario, args.cache)
+    result = Orchestrator(system, opts, source=scenario.source).run()
+    if not args.quiet:
+        print(f"{scenario.name}: {result.steps} steps of {opts.step:g} s ({opts.scheme}) "
+              f"in {result.wall_time_s:.2f} s")
+        for name, m in result.summary()["monitors"].items():
+            if m.get("uz_min") is not None:
+                print(f"  monitor {name}: uz min {m['uz_min'] * 1e3:.5g} mm at {m['uz_min_time']:.4g} s, "
+                      f"max {m['uz_max'] * 1e3:.5g} mm" +
+                      (f", |az| max {m['az_absmax']:.4g} m/s2" if m.get("az_absmax") is not None else ""))
+        if result.iterations is not None:
+            print(f"  iterations per step: mean {result.iterations.mean():.2f}, max {result.iterations.max()}")
+    if scenario.reference:
+        from orchestrator.references.checks import add_to_summary, reference_figures
+
+        figures = reference_figures(scenario.reference, result)
+        add_to_summary(out, figures)
+        if not args.quiet:
+            for f in figures:
+                print("  reference: " + f["text"])
+    if not args.quiet:
+        print(f"results in {out}")
+    return EXIT_OK
+
+
+def _run_ssp(args) -> int:
+    import dataclasses
+
+    from orchestrator.cosim.runner import Orchestrator
+    from orchestrator.ssp.package import read_ssp
+
+    if not args.file.is_file():
+        raise ScenarioError(f"file not found: {args.file}")
+    if args.cache is not None:
+        raise ScenarioError(f"--cache {args.cache}: an SSP package carries its own FMUs, so no FMU cache is used; "
+                            "drop --cache")
+    system, opts = read_ssp(args.file)
+    out = args.out if args.out is not None else Path("results") / args.file.stem
+    opts = dataclasses.replace(opts, output_dir=out, plot=not args.no_plot, progress=not args.quiet)
+    result = Orchestrator(system, opts, source=args.file).run()
+    if not args.quiet:
+        print(f"{args.file}: {result.steps} steps of {opts.step:g} s ({opts.scheme}) in {result.wall_time_s:.2f} s")
+        print(f"results in {out}")
+    return EXIT_OK
+
+
+def cmd_export_ssp(args) -> int:
+    from orchestrator.ssp.package import export_ssp
+
+    print(export_ssp(args.file, args.out, args.cache))
+    return EXIT_OK

@@ -1,0 +1,141 @@
+"""What an FMU's model description declares, read before anything runs.
+
+:func:`read_fmu_info` turns a missing file, a file that is not a zip, a zip without a
+readable ``modelDescription.xml`` or an FMU without a binary for this platform into a
+:class:`~vbi_common.errors.ScenarioError`, because that happens before anything runs.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from vbi_common.errors import Problem, ScenarioError
+
+
+@dataclass(frozen=True)
+class VariableInfo:
+    """One scalar variable as an FMU's model description declares it.
+
+    ``depends_on`` lists the inputs an output depends on directly; ``None`` means
+    the FMU did not say, which FMI 2.0 reads as "all inputs".
+    """
+
+    name: str
+    value_reference: int
+    type: str
+    causality: str
+    variability: str
+    unit: str
+    start: Any
+    description: str
+    depends_on: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class FmuInfo:
+    """What the master needs to know about an FMU file before instantiating it."""
+
+    path: Path
+    model_name: str
+    model_identifier: str
+    fmi_version: str
+    guid: str
+    generation_tool: str
+    description: str
+    variables: Mapping[str, VariableInfo]
+    can_get_and_set_state: bool
+    can_interpolate_inputs: bool
+    max_output_derivative_order: int
+    can_handle_variable_step: bool
+    default_step: float | None
+    default_stop: float | None
+
+    def by_causality(self, causality: str) -> list[VariableInfo]:
+        return [v for v in self.variables.values() if v.causality == causality]
+
+
+def _unit_of(variable: Any) -> str:
+    if getattr(variable, "unit", None):
+        return variable.unit
+    declared = getattr(variable, "declaredType", None)
+    if declared is not None and getattr(declared, "unit", None):
+        return declared.unit
+    return "1"
+
+
+def read_fmu_info(path: str | Path, key: str = "") -> FmuInfo:
+    """Read and summarise an FMU's model description.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.fmu`` file.
+    key : str
+        Key path to name in a :class:`ScenarioError` (e.g. ``fmu[1].path``).
+
+    Raises
+    ------
+    ScenarioError
+        The file is missing, is not a zip archive, or has no valid FMI 2.0
+        co-simulation model description.
+    """
+    from fmpy import read_model_description
+
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError([_problem(key, f"FMU file not found: {path}")])
+    if not zipfile.is_zipfile(path):
+        raise ScenarioError([_problem(key, f"not an FMU (not a zip archive): {path}")])
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as exc:  # fmpy raises bare Exception, KeyError, XML errors ...
+        raise ScenarioError([_problem(key, f"cannot read the model description of {path}: {exc}")]) from exc
+    if md.fmiVersion != "2.0":
+        raise ScenarioError([_problem(key, f"{path} is an FMI {md.fmiVersion} FMU; only FMI 2.0 is supported")])
+    cs = md.coSimulation
+    if cs is None:
+        raise ScenarioError([_problem(key, f"{path} does not support co-simulation")])
+    _check_binary(path, cs.modelIdentifier, key)
+    deps: dict[str, tuple[str, ...] | None] = {}
+    for unknown in md.outputs:
+        deps[unknown.variable.name] = (None if unknown.dependencies is None
+                                       else tuple(v.name for v in unknown.dependencies))
+    variables = {}
+    for v in md.modelVariables:
+        variables[v.name] = VariableInfo(
+            name=v.name, value_reference=int(v.valueReference), type=v.type,
+            causality=v.causality, variability=v.variability, unit=_unit_of(v),
+            start=v.start, description=v.description or "", depends_on=deps.get(v.name),
+        )
+    de = md.defaultExperiment
+    return FmuInfo(
+        path=path, model_name=md.modelName, model_identifier=cs.modelIdentifier,
+        fmi_version=md.fmiVersion, guid=md.guid, generation_tool=md.generationTool or "",
+        description=md.description or "", variables=variables,
+        can_get_and_set_state=bool(cs.canGetAndSetFMUstate),
+        can_interpolate_inputs=bool(cs.canInterpolateInputs),
+        max_output_derivative_order=int(cs.maxOutputDerivativeOrder or 0),
+        can_handle_variable_step=bool(cs.canHandleVariableCommunicationStepSize),
+        default_step=float(de.stepSize) if de is not None and de.stepSize is not None else None,
+        default_stop=float(de.stopTime) if de is not None and de.stopTime is not None else None,
+    )
+
+
+def _check_binary(path: Path, model_identifier: str, key: str) -> None:
+    """The FMU must carry a shared library for this platform (checked before running)."""
+    from fmpy import platform, sharedLibraryExtension
+
+    wanted = f"binaries/{platform}/{model_identifier}{sharedLibraryExtension}"
+    with zipfile.ZipFile(path) as z:
+        names = z.namelist()
+    if wanted not in names:
+        have = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
+        raise ScenarioError([_problem(key, f"{path} has no binary for this platform ({wanted} is missing; "
+                                           f"it has binaries for {have or 'no platform'})")])
+
+
+def _problem(key: str, message: str) -> Problem:
+    return Problem(key, message)

@@ -1,0 +1,85 @@
+"""What a scenario file says, as frozen dataclasses (docs/scenarios.md lists every key).
+
+A **domain scenario** holds the validated bridge and vehicle specs
+(:class:`bridge_fmu.spec.BridgeSpec`, :class:`vehicle_fmu.spec.VehicleSpec`); a **system
+file** names FMU files, their start values and connections. Both share the coupling,
+run and output tables.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Union
+
+from orchestrator.cosim.master import IterationOptions
+from orchestrator.cosim.system import Connection, FmuInstance, Gradient
+
+SAMPLES = ("interval", "start")
+
+#: ``sweep``: the defaults of ``vbi sweep`` (validated by orchestrator.sweeps.spec; ``vbi run`` ignores it).
+TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs", "reference", "sweep"}
+TOP_KEYS_SYSTEM = {"name", "fmu", "connection", "gradient", "coupling", "run", "outputs", "reference"}
+COUPLING_KEYS = {"step", "scheme", "extrapolation", "order", "tolerance", "max_iterations", "relaxation",
+                 "auto_gradients"}
+RUN_KEYS_DOMAIN = {"start_time", "stop_time", "output_interval", "gravity"}
+RUN_KEYS_SYSTEM = {"start_time", "stop_time", "output_interval"}
+OUTPUT_KEYS = {"variables", "plot"}
+
+
+@dataclass(frozen=True)
+class CouplingSpec:
+    """``[coupling]``: exchange step (s), scheme, default extrapolation order, iteration."""
+
+    step: float = 1e-3
+    scheme: str = "gauss-seidel"
+    extrapolation: int = 1
+    order: tuple[str, ...] = ()
+    iteration: IterationOptions = field(default_factory=IterationOptions)
+    auto_gradients: bool = True
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """``[run]``: times in s, gravity in m/s^2. ``stop_time`` None: derived (domain only)."""
+
+    start_time: float = 0.0
+    stop_time: float | None = None
+    output_interval: float | None = None
+    gravity: float = 9.81
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    """``[outputs]``: variables to record (empty: the defaults) and whether to plot."""
+
+    variables: tuple[str, ...] = ()
+    plot: bool = True
+
+
+@dataclass(frozen=True)
+class DomainScenario:
+    name: str
+    bridge: Any  # bridge_fmu.spec.BridgeSpec
+    vehicle: Any  # vehicle_fmu.spec.VehicleSpec
+    coupling: CouplingSpec
+    run: RunSpec
+    outputs: OutputSpec
+    source: Path | None = None
+    reference: tuple = ()   # ReferenceCheck entries of [[reference]] (orchestrator.references.checks)
+
+
+@dataclass(frozen=True)
+class SystemScenario:
+    name: str
+    fmus: tuple[FmuInstance, ...]
+    connections: tuple[Connection, ...]
+    gradients: tuple[Gradient, ...]
+    coupling: CouplingSpec
+    run: RunSpec
+    outputs: OutputSpec
+    source: Path | None = None
+    reference: tuple = ()
+
+
+Scenario = Union[DomainScenario, SystemScenario]

@@ -1,0 +1,201 @@
+"""Scenario files (TOML) validated into frozen dataclasses.
+
+Two kinds of file (``docs/scenarios.md`` documents every key):
+
+* a **domain scenario** with ``[bridge]`` and ``[vehicle]`` tables (validated by
+  :func:`bridge_fmu.spec.parse_bridge` and :func:`vehicle_fmu.spec.parse_vehicle`),
+  which :func:`orchestrator.scenarios.systems.to_system` turns into built, cached FMUs and the connections of
+  INTERFACE.md;
+* a **system file** with ``[[fmu]]`` and ``[[connection]]`` tables naming any FMU
+  files, their start values and connections.
+
+Both share ``[coupling]``, ``[run]`` and ``[outputs]``. Every problem is reported
+with its key path in one :class:`~vbi_common.errors.ScenarioError`, before anything
+runs. Never ``eval``, never pickle: the file is data.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from pathlib import Path
+from typing import Any, Mapping
+
+from orchestrator.cosim.master import IterationOptions
+from orchestrator.cosim.schemes import SCHEMES
+from orchestrator.cosim.system import Connection, FmuInstance, Gradient
+from orchestrator.scenarios.model import (COUPLING_KEYS, OUTPUT_KEYS, RUN_KEYS_DOMAIN, RUN_KEYS_SYSTEM, SAMPLES,
+                                          TOP_KEYS_DOMAIN, TOP_KEYS_SYSTEM, CouplingSpec, DomainScenario, OutputSpec,
+                                          RunSpec, Scenario, SystemScenario)
+from orchestrator.scenarios.table import Table
+from vbi_common.errors import ProblemCollector, ScenarioError
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file.
+
+    Raises
+    ------
+    ScenarioError
+        The file is missing, is not valid TOML, or has any problem; every problem is
+        listed with its key path.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"cannot read scenario file {path}: {exc}") from None
+    return parse_scenario_text(text, source=path)
+
+
+def parse_scenario_text(text: str, source: Path | None = None, base_dir: Path | None = None) -> Scenario:
+    try:
+        table = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"not valid TOML: {exc}", source) from None
+    if base_dir is None:
+        base_dir = source.parent if source is not None else Path.cwd()
+    return parse_scenario(table, source=source, base_dir=base_dir)
+
+
+def parse_scenario(table: Mapping[str, Any], source: Path | None = None, base_dir: Path = Path(".")) -> Scenario:
+    """Validate a parsed scenario table (domain scenario or system file)."""
+    problems = ProblemCollector(source)
+    if "fmu" in table:
+        scenario: Scenario | None = _parse_system(table, problems, source, base_dir)
+    elif "bridge" in table or "vehicle" in table:
+        scenario = _parse_domain(table, problems, source, base_dir)
+    else:
+        problems.add("", "a scenario needs [bridge] and [vehicle] tables, or [[fmu]] tables (a system file)")
+        scenario = None
+    problems.raise_if_any()
+    assert scenario is not None
+    return scenario
+
+
+def _name(table: Mapping[str, Any], problems: ProblemCollector, source: Path | None) -> str:
+    name = table.get("name", source.stem if source is not None else "scenario")
+    if not isinstance(name, str):
+        problems.add("name", f"expected a string, got {name!r}")
+        return "scenario"
+    return name
+
+
+def _parse_common(table, problems, domain: bool) -> tuple[CouplingSpec, RunSpec, OutputSpec]:
+    c = Table(table.get("coupling", {}), problems, "coupling", COUPLING_KEYS)
+    step = c.number("step", 1e-3, positive=True, unit="s")
+    scheme = c.string("scheme", "gauss-seidel", tuple(SCHEMES))
+    extrapolation = c.integer("extrapolation", 1, 0, 2)
+    order = c.strings("order")
+    iteration = IterationOptions(
+        tolerance=c.number("tolerance", 1e-10, positive=True),
+        max_iterations=c.integer("max_iterations", 50, 1),
+        relaxation=c.number("relaxation", 1.0, positive=True),
+    )
+    if iteration.relaxation > 2:
+        problems.add("coupling.relaxation", f"must be in (0, 2], got {iteration.relaxation!r}")
+    coupling = CouplingSpec(step, scheme, extrapolation, order, iteration, c.boolean("auto_gradients", True))
+    r = Table(table.get("run", {}), problems, "run", RUN_KEYS_DOMAIN if domain else RUN_KEYS_SYSTEM)
+    run = RunSpec(
+        start_time=r.number("start_time", 0.0, unit="s"),
+        stop_time=r.optional_number("stop_time", positive=True, required=not domain, unit="s"),
+        output_interval=r.optional_number("output_interval", positive=True, unit="s"),
+        gravity=r.number("gravity", 9.81, nonnegative=True, unit="m/s^2") if domain else 9.81,
+    )
+    o = Table(table.get("outputs", {}), problems, "outputs", OUTPUT_KEYS)
+    outputs = OutputSpec(o.strings("variables"), o.boolean("plot", True))
+    return coupling, run, outputs
+
+
+def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
+    for k in sorted(set(table) - TOP_KEYS_DOMAIN):
+        hint = " ([[fmu]] tables make a system file; they cannot be mixed with [bridge])" if k in TOP_KEYS_SYSTEM else ""
+        problems.add(k, f"unknown key; allowed at the top of a scenario: {sorted(TOP_KEYS_DOMAIN)}{hint}")
+    for k in ("bridge", "vehicle"):
+        if k not in table:
+            problems.add(k, f"required table [{k}] missing")
+    name = _name(table, problems, source)
+    coupling, run, outputs = _parse_common(table, problems, domain=True)
+    from bridge_fmu.spec import parse_bridge
+    from vehicle_fmu.spec import check_contact_paths, parse_vehicle
+
+    bridge = parse_bridge(table["bridge"], problems, "bridge", base_dir) if "bridge" in table else None
+    vehicle = (parse_vehicle(table["vehicle"], problems, "vehicle", base_dir, gravity=run.gravity)
+               if "vehicle" in table else None)
+    if bridge is not None and vehicle is not None:
+        check_contact_paths(vehicle, bridge.n_paths, problems)
+        if run.stop_time is None and exit_time(bridge, vehicle) is None:
+            problems.add("run.stop_time", "required here: the vehicle never leaves the bridge "
+                                          "(or the bridge has no length), so no default stop time exists")
+    from orchestrator.references.checks import parse_reference
+    reference = parse_reference(table["reference"], problems) if "reference" in table else ()
+    if problems:
+        return None
+    return DomainScenario(name, bridge, vehicle, coupling, run, outputs, source, reference)
+
+
+def exit_time(bridge, vehicle) -> float | None:
+    """Time in s at which the last contact leaves the bridge, or None."""
+    length = bridge.length
+    if length is None:
+        return None
+    distance = length - (vehicle.start - max(vehicle.contact_offsets, default=0.0))
+    v, a = vehicle.speed, vehicle.acceleration
+    if distance <= 0:
+        return None
+    if abs(a) < 1e-15:
+        return distance / v if v > 0 else None
+    disc = v * v + 2 * a * distance
+    if disc < 0:
+        return None  # brakes to rest on the bridge
+    return (-v + math.sqrt(disc)) / a
+
+
+def _parse_system(table, problems, source, base_dir) -> SystemScenario | None:
+    for k in sorted(set(table) - TOP_KEYS_SYSTEM):
+        hint = " (a system file names its FMUs in [[fmu]]; [bridge]/[vehicle] belong to domain scenarios)" \
+            if k in TOP_KEYS_DOMAIN else ""
+        problems.add(k, f"unknown key; allowed at the top of a system file: {sorted(TOP_KEYS_SYSTEM)}{hint}")
+    name = _name(table, problems, source)
+    coupling, run, outputs = _parse_common(table, problems, domain=False)
+    top = Table(table, ProblemCollector(), "", set(table))
+    fmus = []
+    for i, t in enumerate(top.tables("fmu")):
+        key = f"fmu[{i + 1}]"
+        f = Table(t, problems, key, {"name", "path", "parameters"})
+        inst = f.optional_string("name", required=True)
+        path = f.optional_string("path", required=True)
+        params = f.table.get("parameters", {})
+        if not isinstance(params, Mapping):
+            problems.add(f"{key}.parameters", f"expected a table of start values, got {params!r}")
+            params = {}
+        if inst is not None and path is not None:
+            p = Path(os.path.expanduser(path))
+            fmus.append(FmuInstance(inst, p if p.is_absolute() else base_dir / p, dict(params), key=key))
+    if not fmus:
+        problems.add("fmu", "a system file needs at least one [[fmu]] table")
+    connections = []
+    for j, t in enumerate(top.tables("connection")):
+        key = f"connection[{j + 1}]"
+        c = Table(t, problems, key, {"from", "to", "extrapolation", "sample"})
+        src, dst = c.optional_string("from", required=True), c.optional_string("to", required=True)
+        order = c.integer("extrapolation", -1, 0, 2)
+        sample = c.string("sample", "interval", SAMPLES)
+        if src is not None and dst is not None:
+            connections.append(Connection(src, dst, None if order < 0 else order, sample=sample, key=key))
+    gradients = []
+    for j, t in enumerate(top.tables("gradient")):
+        key = f"gradient[{j + 1}]"
+        g = Table(t, problems, key, {"value", "slope"})
+        val, slope = g.optional_string("value", required=True), g.optional_string("slope", required=True)
+        if val is not None and slope is not None:
+            gradients.append(Gradient(val, slope, key=key))
+    from orchestrator.references.checks import parse_reference
+    reference = parse_reference(table["reference"], problems) if "reference" in table else ()
+    if problems:
+        return None
+    return SystemScenario(name, tuple(fmus), tuple(connections), tuple(gradients), coupling, run, outputs, source,
+                          reference)

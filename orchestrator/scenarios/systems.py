@@ -1,0 +1,125 @@
+"""From a scenario to a System: the FMUs built (or taken from the cache) and connected.
+
+A domain scenario's bridge and vehicle FMUs are built by :mod:`bridge_fmu.build` and
+:mod:`vehicle_fmu.build` and cached under a content hash of everything that goes into
+them; the connections are those of INTERFACE.md.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+from pathlib import Path
+
+from orchestrator.cosim.runner import RunOptions
+from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System
+from orchestrator.scenarios.model import DomainScenario, Scenario, SystemScenario
+from orchestrator.scenarios.parse import exit_time
+
+
+def default_cache_dir() -> Path:
+    """``$VBI_FMU_CACHE`` or ``./fmus``: where built FMUs are cached by content hash."""
+    return Path(os.environ.get("VBI_FMU_CACHE", "fmus"))
+
+
+def run_options(scenario: Scenario, output_dir: Path | None = None, progress: bool = False) -> RunOptions:
+    """The RunOptions of a scenario (stop time derived for domain scenarios if not given)."""
+    c, r = scenario.coupling, scenario.run
+    stop = r.stop_time
+    if stop is None:
+        assert isinstance(scenario, DomainScenario)
+        t_exit = exit_time(scenario.bridge, scenario.vehicle)
+        assert t_exit is not None
+        n = math.ceil(t_exit / c.step - 1e-9)
+        stop = r.start_time + n * c.step
+    return RunOptions(step=c.step, stop_time=stop, start_time=r.start_time, scheme=c.scheme,
+                      extrapolation=c.extrapolation, output_interval=r.output_interval, iteration=c.iteration,
+                      output_dir=output_dir, plot=scenario.outputs.plot, progress=progress, name=scenario.name)
+
+
+def cached_fmu(cache_dir: Path, stem: str, key: str, build) -> Path:
+    """The FMU ``cache_dir/STEM-DIGEST.fmu`` for the build key ``key``, built by ``build(dest)`` if missing.
+
+    The build writes a private temporary name first and is renamed into place, so
+    concurrent processes never see a half-written FMU.
+    """
+    digest = hashlib.sha256(key.encode("utf-8")).hexdigest()[:20]
+    target = cache_dir / f"{stem}-{digest}.fmu"
+    if target.is_file():
+        return target
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    part = cache_dir / f".{stem}-{digest}.{os.getpid()}.fmu"
+    built = Path(build(part))
+    os.replace(built, target)
+    return target
+
+
+def build_domain_fmus(scenario: DomainScenario, cache_dir: Path | None = None) -> tuple[Path, Path]:
+    """Build (or reuse from the cache) the bridge and vehicle FMUs; return their paths."""
+    from bridge_fmu.build import bridge_build_key, build_bridge_fmu
+    from vehicle_fmu.build import build_vehicle_fmu, vehicle_build_key
+
+    cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    paths = scenario.vehicle.contact_paths
+    bridge = cached_fmu(cache, "bridge", bridge_build_key(scenario.bridge, paths),
+                     lambda dest: build_bridge_fmu(scenario.bridge, dest, paths))
+    vehicle = cached_fmu(cache, "vehicle", vehicle_build_key(scenario.vehicle),
+                      lambda dest: build_vehicle_fmu(scenario.vehicle, dest))
+    return bridge, vehicle
+
+
+#: Domain connections (INTERFACE.md): vehicle -> bridge, bridge -> vehicle, per contact.
+#: Kinematics are sampled at t_n: the bridge predicts s + v h and the vehicle
+#: uz + duz tau + dduz tau^2 / 2 themselves; Fz follows the coupling's extrapolation
+#: and passes its slope on as dFz.
+VEHICLE_TO_BRIDGE = (("s", "start"), ("v", "start"), ("Fz", "interval"))
+BRIDGE_TO_VEHICLE = (("uz", "start"), ("duz", "start"), ("dduz", "start"))
+
+
+def to_system(scenario: Scenario, cache_dir: Path | None = None) -> System:
+    """The System of a scenario; a domain scenario's FMUs are built or taken from the cache."""
+    if isinstance(scenario, SystemScenario):
+        record = tuple(Recorded(v, v) for v in scenario.outputs.variables)
+        return System(scenario.fmus, scenario.connections, scenario.gradients, record,
+                      scenario.coupling.order, scenario.coupling.auto_gradients)
+    from vehicle_fmu.build import vehicle_parameters
+
+    bridge_fmu, vehicle_fmu = build_domain_fmus(scenario, cache_dir)
+    n = scenario.vehicle.n_contacts
+    conns = []
+    for k in range(1, n + 1):
+        for q, sample in VEHICLE_TO_BRIDGE:
+            conns.append(Connection(f"vehicle.contact[{k}].{q}", f"bridge.contact[{k}].{q}", sample=sample))
+        for q, sample in BRIDGE_TO_VEHICLE:
+            conns.append(Connection(f"bridge.contact[{k}].{q}", f"vehicle.contact[{k}].{q}", sample=sample))
+    gradients = tuple(Gradient(f"bridge.contact[{k}].Fz", f"bridge.contact[{k}].dFz") for k in range(1, n + 1))
+    instances = (FmuInstance("vehicle", vehicle_fmu, vehicle_parameters(scenario.vehicle)),
+                 FmuInstance("bridge", bridge_fmu))
+    record = _domain_record(scenario, n)
+    order = scenario.coupling.order or ("vehicle", "bridge")
+    return System(instances, tuple(conns), gradients, record, gauss_seidel_order=order, auto_gradients=False)
+
+
+def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:
+    if scenario.outputs.variables:
+        out = []
+        for v in scenario.outputs.variables:
+            if v.startswith(("bridge.", "vehicle.")):
+                out.append(Recorded(v, v))
+            elif v.startswith("monitor.") or v.endswith((".uz", ".duz", ".dduz")) and v.startswith("contact["):
+                out.append(Recorded(f"bridge.{v}", v))
+            else:
+                out.append(Recorded(f"vehicle.{v}", v))
+        return tuple(out)
+    rec = []
+    for m in scenario.bridge.monitors:
+        for q in ("uz", "az"):
+            rec.append(Recorded(f"bridge.monitor.{m.name}.{q}", f"monitor.{m.name}.{q}"))
+        if scenario.bridge.type == "beam":
+            rec.append(Recorded(f"bridge.monitor.{m.name}.My", f"monitor.{m.name}.My"))
+    for k in range(1, n + 1):
+        rec.append(Recorded(f"vehicle.contact[{k}].s", f"contact[{k}].s"))
+        rec.append(Recorded(f"vehicle.contact[{k}].Fz", f"contact[{k}].Fz"))
+        rec.append(Recorded(f"bridge.contact[{k}].uz", f"contact[{k}].uz"))
+    return tuple(rec)

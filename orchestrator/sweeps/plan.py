@@ -1,0 +1,184 @@
+"""A sweep's plan: the scenario read for a sweep, its variations, and one FMU pair per
+structural variant (a speed, start, acceleration or seed is an FMU parameter, so a speed
+sweep uses one vehicle FMU); validated before anything is written or run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator, Mapping, Sequence
+
+from orchestrator.sweeps.spec import SweepSettings, Variation, apply, merge, parse_sweep_table
+from vbi_common.errors import Problem, ScenarioError
+
+
+# -- the plan -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SweepSource:
+    """A scenario file read for a sweep: its table (without ``[sweep]``) and settings."""
+
+    path: Path
+    table: Mapping[str, Any]
+    text_sha256: str
+    settings: SweepSettings
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """One run, as sent to a worker (plain data: it pickles to any Dask worker)."""
+
+    index: int
+    values: tuple[tuple[str, Any], ...]
+    table: Mapping[str, Any]
+    source: str
+    base_dir: str
+    cache_dir: str
+    keep_series: bool
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """A validated sweep: the variations, the structural variants and their FMUs."""
+
+    source: SweepSource
+    variations: tuple[Variation, ...]
+    cache_dir: Path
+    structural: tuple[str, ...] = ()    # keys whose values change an FMU
+    n_fmu_builds: int = 0
+
+    @property
+    def n_runs(self) -> int:
+        return math.prod(len(v.values) for v in self.variations)
+
+    def assignments(self) -> Iterator[tuple[int, dict[str, Any]]]:
+        keys = [v.key for v in self.variations]
+        for i, combo in enumerate(itertools.product(*(v.values for v in self.variations))):
+            yield i, dict(zip(keys, combo))
+
+    def task(self, index: int, values: Mapping[str, Any], keep_series: bool) -> RunTask:
+        src = self.source
+        return RunTask(index, tuple(values.items()), apply(src.table, values), str(src.path),
+                       str(src.path.parent), str(self.cache_dir), keep_series)
+
+    def manifest(self) -> dict[str, Any]:
+        return {"scenario": str(self.source.path), "scenario_sha256": self.source.text_sha256,
+                "variations": [{"key": v.key, "values": list(v.values)} for v in self.variations],
+                "runs": self.n_runs}
+
+
+def load_sweep_source(path: str | Path) -> SweepSource:
+    """Read a scenario file for a sweep (its ``[sweep]`` table is taken apart)."""
+    import tomllib
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"cannot read scenario file {path}: {exc}") from None
+    try:
+        table = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"not valid TOML: {exc}", path) from None
+    settings = parse_sweep_table(table.pop("sweep", None), path)
+    return SweepSource(path, table, hashlib.sha256(text.encode()).hexdigest(), settings)
+
+
+def parse_variant(source: SweepSource, values: Mapping[str, Any], where: str):
+    from orchestrator.scenarios.model import DomainScenario
+    from orchestrator.scenarios.parse import parse_scenario
+
+    try:
+        scenario = parse_scenario(apply(source.table, values), source=source.path, base_dir=source.path.parent)
+    except ScenarioError as exc:
+        shown = ", ".join(f"{k} = {v!r}" for k, v in values.items())
+        raise ScenarioError([Problem(p.key, f"{p.message} (with {shown})" if shown else p.message)
+                             for p in exc.problems], source.path) from None
+    if not isinstance(scenario, DomainScenario):
+        raise ScenarioError(f"{source.path} is a system file; vbi sweep runs domain scenarios "
+                            f"(with [bridge] and [vehicle])")
+    return scenario
+
+
+def _build_keys(scenario) -> tuple[str, str]:
+    from bridge_fmu.build import bridge_build_key
+    from vehicle_fmu.build import vehicle_build_key
+
+    return bridge_build_key(scenario.bridge, scenario.vehicle.contact_paths), vehicle_build_key(scenario.vehicle)
+
+
+def plan_sweep(source: SweepSource, cli_variations: Sequence[Variation], cache_dir: Path | None = None,
+               build: bool = True) -> SweepPlan:
+    """Validate a sweep and (``build``) build its FMUs into the cache; write nothing else.
+
+    Every value of every variation is applied alone to the scenario and validated, so a
+    key that does not exist or a bad value is found before anything runs. A variation
+    whose values change no FMU build key is parametric (speed, seed, start); the
+    others are structural, and one FMU pair is built per combination of their values.
+
+    Raises
+    ------
+    ScenarioError
+        No variation, a bad key or value, a system file.
+    """
+    from orchestrator.scenarios.systems import default_cache_dir
+
+    variations = merge(source.settings.variations, cli_variations)
+    if not variations:
+        raise ScenarioError(f"{source.path}: nothing to vary; give --vary KEY=VALUES "
+                            f"(e.g. --vary vehicle.speed=40:120:1) or a [sweep.vary] table")
+    base = parse_variant(source, {}, "the scenario")
+    base_keys = _build_keys(base)
+    structural = []
+    problems: list[Problem] = []
+    for v in variations:
+        keys, bad = set(), []
+        for x in v.values:
+            try:
+                keys.add(_build_keys(parse_variant(source, {v.key: x}, "varied")))
+            except ScenarioError as exc:
+                bad.append(exc)
+        if bad:
+            more = f" (and {len(bad) - 1} more of its values)" if len(bad) > 1 else ""
+            problems.extend(Problem(p.key, p.message + more) for p in bad[0].problems)
+        elif keys != {base_keys}:
+            structural.append(v)
+    if problems:
+        raise ScenarioError(problems, source.path)
+    cache = Path(cache_dir if cache_dir is not None else default_cache_dir()).resolve()
+    plan = SweepPlan(source, variations, cache, tuple(v.key for v in structural))
+    return build_fmus(plan) if build else plan
+
+
+def build_fmus(plan: SweepPlan) -> SweepPlan:
+    """Build (or find in the cache) one FMU pair per structural variant; the plan with their count."""
+    from orchestrator.scenarios.systems import build_domain_fmus
+
+    structural = [v for v in plan.variations if v.key in plan.structural]
+    seen: set[tuple[str, str]] = set()
+    for combo in itertools.product(*(v.values for v in structural)):
+        values = dict(zip((v.key for v in structural), combo))
+        scenario = parse_variant(plan.source, values, "structural variant")
+        keys = _build_keys(scenario)
+        if keys not in seen:
+            seen.add(keys)
+            build_domain_fmus(scenario, plan.cache_dir)
+    return dataclasses.replace(plan, n_fmu_builds=len(seen))
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """Output folder, resume, per-run results, plots and progress bar."""
+
+    out_dir: Path
+    resume: bool = False
+    keep_runs: bool = False
+    plot: bool = True
+    progress: bool = True
+    in_flight: int = 256     # runs handed to the executor at a time

@@ -1,0 +1,152 @@
+"""One run in a worker, and the executors that run them.
+
+The runs go to a ``concurrent.futures`` executor, either a local process pool or a
+Dask cluster's (``distributed.Client.get_executor``): one code path, no scheduler of
+our own. A worker returns its record to the main process, which writes it.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import dataclasses
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+from orchestrator.sweeps.plan import RunTask
+from vbi_common.errors import ScenarioError, SimulationError
+
+
+# -- one run (in a worker) ------------------------------------------------------------
+def execute_run(task: RunTask) -> dict[str, Any]:
+    """Run one variant and return its record (and, when asked, its Result as ``_result``).
+
+    A failed simulation is a record with ``completed`` false and the error; a scenario
+    problem of this particular combination too (it is deterministic: rerunning cannot
+    help).
+    """
+    from orchestrator.cosim.runner import Orchestrator
+    from orchestrator.scenarios.parse import parse_scenario
+    from orchestrator.scenarios.systems import run_options, to_system
+
+    values = dict(task.values)
+    record: dict[str, Any] = {"index": task.index, "values": values, "completed": False, "error": None,
+                              "steps": 0, "wall_time_s": None, "monitors": {}}
+    wall0 = time.perf_counter()
+    try:
+        scenario = parse_scenario(task.table, source=Path(task.source), base_dir=Path(task.base_dir))
+        opts = run_options(scenario)
+        system = to_system(scenario, Path(task.cache_dir))
+        result = Orchestrator(system, opts, source=task.source).run()
+    except ScenarioError as exc:
+        record["error"] = f"bad scenario: {exc}"
+        result = None
+    except SimulationError as exc:
+        if exc.message == "interrupted":    # Ctrl-C reached the worker: no record, the run stays to do
+            raise RuntimeError(f"run {task.index} interrupted") from None
+        record["error"] = str(exc)
+        result = getattr(exc, "result", None)
+    if result is not None:
+        summary = result.summary()
+        record["completed"] = bool(summary["completed"])
+        record["steps"] = summary["steps"]
+        for name, m in summary["monitors"].items():
+            entry = {k: m.get(k) for k in ("az_absmax", "uz_min", "uz_max", "My_absmax")}
+            if m.get("uz_min") is not None and m.get("uz_max") is not None:
+                entry["uz_absmax"] = max(abs(m["uz_min"]), abs(m["uz_max"]))
+            record["monitors"][name] = entry
+        if task.keep_series:   # plain mappings, so that it pickles back to this process
+            record["_result"] = dataclasses.replace(result, series=dict(result.series), extra=dict(result.extra))
+    record["wall_time_s"] = time.perf_counter() - wall0
+    return record
+
+
+# -- executors ------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ExecutorSpec:
+    """Where the runs go: ``jobs`` local processes, or Dask (``scheduler`` / ``dask_local``)."""
+
+    jobs: int | None = None
+    scheduler: str | None = None
+    dask_local: int | None = None
+    timeout: float = 10.0     # s to wait for a Dask scheduler
+
+    @property
+    def label(self) -> str:
+        if self.scheduler:
+            return f"Dask scheduler {self.scheduler}"
+        if self.dask_local:
+            return f"Dask LocalCluster of {self.dask_local} worker(s)"
+        return f"{self.jobs or os.cpu_count() or 1} local process(es)"
+
+
+@contextlib.contextmanager
+def open_executor(spec: ExecutorSpec) -> Iterator[cf.Executor]:
+    """A ``concurrent.futures.Executor`` for the runs.
+
+    Raises
+    ------
+    ScenarioError
+        Dask asked for but not installed, or the scheduler does not answer.
+    """
+    if spec.scheduler and spec.dask_local:
+        raise ScenarioError("give either --scheduler or --dask-local, not both")
+    if spec.scheduler or spec.dask_local:
+        with _dask_executor(spec) as ex:
+            yield ex
+        return
+    import multiprocessing
+
+    jobs = spec.jobs or os.cpu_count() or 1
+    if jobs < 1:
+        raise ScenarioError(f"-j: expected at least 1 process, got {jobs}")
+    # forkserver: workers are forked from a clean server process and leave through
+    # os._exit, so a pythonfmu teardown crash cannot hit them; nothing of the parent's
+    # threads is inherited.
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["orchestrator.sweeps.worker"])
+    ex = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_ignore_sigint)
+    try:
+        yield ex
+    finally:
+        ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _ignore_sigint() -> None:
+    """Pool workers leave Ctrl-C to the main process, which stops the sweep cleanly."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _dask_executor(spec: ExecutorSpec) -> Iterator[cf.Executor]:
+    try:
+        import distributed
+    except ImportError:
+        raise ScenarioError("--scheduler and --dask-local need Dask: pip install 'vbi-cosim[dask]' "
+                            "(dask[distributed])") from None
+    import logging
+
+    cluster = None
+    if spec.scheduler:
+        try:
+            client = distributed.Client(spec.scheduler, timeout=f"{spec.timeout}s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ScenarioError(f"--scheduler {spec.scheduler}: no Dask scheduler answered within "
+                                f"{spec.timeout:g} s ({type(exc).__name__}: {exc})") from None
+    else:
+        if spec.dask_local is None or spec.dask_local < 1:
+            raise ScenarioError(f"--dask-local: expected at least 1 worker, got {spec.dask_local}")
+        cluster = distributed.LocalCluster(n_workers=spec.dask_local, threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=logging.ERROR)
+        client = distributed.Client(cluster)
+    try:
+        yield client.get_executor(pure=False)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,226 @@
+"""The house rules of docs/architecture.md, checked on the project's own imports.
+
+Every ``import`` and ``from ... import`` of the product packages is read from the source
+(AST, module level and inside functions alike) and resolved to a project module. The
+test fails on
+
+- an import cycle among project modules (function-level imports count);
+- an import of ``orchestrator`` from ``bridge_fmu/`` or ``vehicle_fmu/``;
+- an import from a higher package into the foundation ``vbi_common``;
+- an import that breaks a subpackage's declared layer (the table ``MAY_IMPORT``, the
+  same rules each subpackage's ``__init__`` docstring states);
+- a product module longer than ``MAX_LINES``.
+
+Inside an FMU the slave scripts import their runtime by its bare name (``fmu_ports``,
+``bridge_kernels``, ``vehicle_kernels``); those names resolve to the modules they are
+copies of.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("vbi_common", "bridge_fmu", "vehicle_fmu", "orchestrator")
+#: Bare names the FMU slaves import inside an FMU, and what they are copies of.
+IN_FMU = {"fmu_ports": "vbi_common.fmu_ports", "bridge_kernels": "bridge_fmu.bridge_kernels",
+          "vehicle_kernels": "vehicle_fmu.vehicle_kernels"}
+MAX_LINES = 420
+
+#: Layer -> the layers it may import (besides itself). A layer is a top-level package or
+#: an orchestrator subpackage; ``orchestrator`` alone is its ``__init__`` (the public API).
+MAY_IMPORT: dict[str, set[str]] = {
+    "vbi_common": set(),
+    "bridge_fmu": {"vbi_common"},
+    "vehicle_fmu": {"vbi_common"},
+    "orchestrator.cosim": {"vbi_common"},
+    "orchestrator.references": {"vbi_common", "bridge_fmu", "vehicle_fmu"},
+    "orchestrator.scenarios": {"vbi_common", "bridge_fmu", "vehicle_fmu", "orchestrator.cosim",
+                               "orchestrator.references"},
+    "orchestrator.ssp": {"vbi_common", "orchestrator.cosim", "orchestrator.scenarios"},
+    "orchestrator.sweeps": {"vbi_common", "bridge_fmu", "vehicle_fmu", "orchestrator.cosim",
+                            "orchestrator.scenarios", "orchestrator.references"},
+    "orchestrator": {"vbi_common", "orchestrator.cosim", "orchestrator.scenarios"},
+    "orchestrator.cli": {"vbi_common", "bridge_fmu", "vehicle_fmu", "orchestrator.cosim", "orchestrator.scenarios",
+                         "orchestrator.references", "orchestrator.ssp", "orchestrator.sweeps", "orchestrator"},
+}
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def project_modules() -> dict[str, Path]:
+    found = {}
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            if "__pycache__" not in path.parts:
+                found[module_name(path)] = path
+    return found
+
+
+MODULES = project_modules()
+
+
+def resolve(name: str) -> str | None:
+    """The project module an imported dotted name refers to (longest known prefix), or None."""
+    head = name.split(".")[0]
+    if head in IN_FMU:
+        name = IN_FMU[head] + name[len(head):]
+    parts = name.split(".")
+    for n in range(len(parts), 0, -1):
+        candidate = ".".join(parts[:n])
+        if candidate in MODULES:
+            return candidate
+    return None
+
+
+def imports_of(module: str) -> list[tuple[str, int]]:
+    """(imported project module, line) for every import in ``module``, at any depth."""
+    path = MODULES[module]
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - (node.level - 1)]
+                stem = ".".join(base + ([node.module] if node.module else []))
+            else:
+                stem = node.module or ""
+            # ``from pkg import sub`` imports the submodule when there is one
+            targets = [f"{stem}.{a.name}" if f"{stem}.{a.name}" in MODULES else stem for a in node.names]
+        else:
+            continue
+        for t in targets:
+            r = resolve(t)
+            if r is not None and r != module:
+                found.append((r, node.lineno))
+    return found
+
+
+GRAPH = {m: imports_of(m) for m in MODULES}
+
+
+def layer(module: str) -> str:
+    parts = module.split(".")
+    if parts[0] == "orchestrator" and len(parts) > 1:
+        return ".".join(parts[:2])
+    return parts[0]
+
+
+def find_cycle(graph: dict[str, list[tuple[str, int]]]) -> list[str] | None:
+    """One import cycle as a list of modules (first == last), or None."""
+    WHITE, GREY, BLACK = 0, 1, 2
+    colour = dict.fromkeys(graph, WHITE)
+    stack: list[str] = []
+
+    def visit(m: str) -> list[str] | None:
+        colour[m] = GREY
+        stack.append(m)
+        for dep, _ in graph[m]:
+            if colour[dep] == GREY:
+                return stack[stack.index(dep):] + [dep]
+            if colour[dep] == WHITE:
+                cycle = visit(dep)
+                if cycle:
+                    return cycle
+        stack.pop()
+        colour[m] = BLACK
+        return None
+
+    for m in sorted(graph):
+        if colour[m] == WHITE:
+            cycle = visit(m)
+            if cycle:
+                return cycle
+    return None
+
+
+def test_the_walker_sees_the_known_imports():
+    """Guard against a walker that finds nothing: a few imports that must be there."""
+    assert any(d == "bridge_fmu.modal" for d, _ in GRAPH["bridge_fmu.build"])
+    assert any(d == "vbi_common.fmu_ports" for d, _ in GRAPH["vehicle_fmu.vehicle_slave"])   # bare in-FMU name
+    # a function-level import is seen
+    assert any(d == "bridge_fmu.importer" for d, _ in GRAPH["bridge_fmu.build"])
+
+
+def test_cycle_detection_finds_a_planted_cycle():
+    graph = {"a": [("b", 1)], "b": [("c", 1)], "c": [("a", 1)], "d": []}
+    assert find_cycle(graph) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": [("b", 1)], "b": []}) is None
+
+
+def test_no_import_cycles():
+    cycle = find_cycle(GRAPH)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+@pytest.mark.parametrize("pkg", ["bridge_fmu", "vehicle_fmu"])
+def test_fmu_packages_never_import_the_orchestrator(pkg):
+    bad = [f"{m}:{line} imports {d}" for m, deps in GRAPH.items() if m.split(".")[0] == pkg
+           for d, line in deps if d.split(".")[0] == "orchestrator"]
+    assert not bad, "\n".join(bad)
+
+
+def test_foundation_imports_nothing_above_it():
+    bad = [f"{m}:{line} imports {d}" for m, deps in GRAPH.items() if m.split(".")[0] == "vbi_common"
+           for d, line in deps if d.split(".")[0] != "vbi_common"]
+    assert not bad, "\n".join(bad)
+
+
+def test_every_import_respects_its_layer():
+    unknown = sorted({layer(m) for m in MODULES} - set(MAY_IMPORT))
+    assert not unknown, f"layers without rules in MAY_IMPORT: {unknown}"
+    bad = [f"{m}:{line} ({layer(m)}) imports {d} ({layer(d)})" for m, deps in GRAPH.items() for d, line in deps
+           if layer(d) != layer(m) and layer(d) not in MAY_IMPORT[layer(m)]]
+    assert not bad, "\n".join(bad)
+
+
+def test_every_subpackage_says_what_it_owns_and_may_import():
+    for name, path in MODULES.items():
+        if path.name != "__init__.py" or name.count(".") > 1:
+            continue
+        doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
+        if name in ("orchestrator",):
+            continue
+        assert "May import" in doc, f"{path.relative_to(ROOT)}: the docstring does not say what it may import"
+
+
+def test_no_product_module_is_too_long():
+    long = {str(p.relative_to(ROOT)): n for p in MODULES.values()
+            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
+    assert not long, f"modules over {MAX_LINES} lines (split by responsibility): {long}"
+
+
+def test_the_architecture_doc_names_files_that_exist():
+    doc = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    import re
+
+    named = set(re.findall(r"`((?:vbi_common|bridge_fmu|vehicle_fmu|orchestrator|scenarios|tests)/[\w/.\-]+)`", doc))
+    assert len(named) >= 10, "docs/architecture.md names too few files"
+    missing = sorted(n for n in named if not (ROOT / n.rstrip("/")).exists())
+    assert not missing, f"docs/architecture.md names files that do not exist: {missing}"
+
+
+#: What runs inside a pythonfmu FMU, and so may import only its own kind.
+IN_FMU_MODULES = ("vbi_common.fmu_ports", "bridge_fmu.bridge_kernels", "vehicle_fmu.vehicle_kernels",
+                  "bridge_fmu.vbi_bridge_slave", "vehicle_fmu.vehicle_slave")
+
+
+def _in_fmu(module: str) -> bool:
+    return any(module == m or module.startswith(m + ".") for m in IN_FMU_MODULES)
+
+
+def test_what_runs_inside_an_fmu_imports_only_what_travels_with_it():
+    bad = [f"{m}:{line} imports {d}" for m, deps in GRAPH.items() if _in_fmu(m)
+           for d, line in deps if not _in_fmu(d)]
+    assert not bad, "\n".join(bad)

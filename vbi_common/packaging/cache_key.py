@@ -1,0 +1,57 @@
+"""Content digests for the FMU cache: every file that goes into an FMU, or shapes it.
+
+A cached FMU is reused when its key is unchanged, so the key must cover everything the
+FMU is made of: the builder package (slave script, kernels, model-data writers, native
+sources), this packaging code (it writes ``modelDescription.xml`` and copies
+:mod:`vbi_common.fmu_ports` into every pythonfmu FMU) and the pythonfmu version (its
+wrapper binary goes into the FMU).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from importlib import metadata
+from pathlib import Path
+from typing import Iterable
+
+from vbi_common import fmu_ports
+
+PACKAGING_DIR = Path(__file__).resolve().parent
+#: Never part of an FMU: byte-code caches.
+_SKIP_PARTS = {"__pycache__"}
+_SKIP_SUFFIXES = {".pyc", ".pyo"}
+
+
+def _files(item: Path) -> list[Path]:
+    if item.is_dir():
+        return sorted(p for p in item.rglob("*") if p.is_file() and not _SKIP_PARTS & set(p.parts)
+                      and p.suffix not in _SKIP_SUFFIXES)
+    return [item]
+
+
+def packaging_files() -> list[Path]:
+    """The packaging code and the in-FMU port module: they shape every FMU we build."""
+    return _files(PACKAGING_DIR) + [Path(fmu_ports.__file__).resolve()]
+
+
+def digest_files(builder: Iterable[Path]) -> list[Path]:
+    """Every file :func:`build_digest` covers, in the order it hashes them."""
+    return [f for item in [*builder, *packaging_files()] for f in _files(Path(item).resolve())]
+
+
+def build_digest(builder: Iterable[Path]) -> str:
+    """SHA-256 over the given files and folders (recursively), the packaging code and pythonfmu's version.
+
+    Parameters
+    ----------
+    builder : iterable of Path
+        Files or folders of the FMU builder (e.g. the ``bridge_fmu`` package folder).
+    """
+    h = hashlib.sha256()
+    for f in digest_files(builder):
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    try:
+        h.update(metadata.version("pythonfmu").encode())
+    except metadata.PackageNotFoundError:
+        h.update(b"no pythonfmu")
+    return h.hexdigest()
