@@ -1,0 +1,73 @@
+"""ANSYS MAPDL .full import: the real file shipped with ansys-mapdl-reader (REFERENCES.md R6)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bridge_fmu.importers.keys import ImportSpec
+from bridge_fmu.importers.units import UNIT_SYSTEMS
+from bridge_fmu.modal import solve_eigenmodes
+from vbi_common.errors import ScenarioError
+
+#: REFERENCES.md R6: the package's own known_result, Hz.
+R6_HZ = [1283.200, 1283.200, 5781.975, 6919.399, 6919.399, 10172.615]
+#: The centre line x = y = 0.5 of HexBeam.cdb, from the clamped end z = 0 to z = 5.
+CENTRE_LINE = (19,) + tuple(range(285, 304)) + (40,)
+
+
+@pytest.fixture(scope="module")
+def examples():
+    from ansys.mapdl.reader import examples
+    return examples
+
+
+def _load(**kw):
+    from bridge_fmu.importers.ansys import load_ansys
+    return load_ansys(ImportSpec("ansys", **kw))
+
+
+def _frequencies(fe, n=6):
+    w2, _ = solve_eigenmodes(fe.K, fe.M, n, None)
+    return np.sqrt(w2) / (2 * np.pi)
+
+
+def test_r6_frequencies_and_path(examples):
+    fe = _load(file=Path(examples.fullfile), nodes=Path(examples.hexarchivefile), vertical_dof="UX",
+               path_nodes=(CENTRE_LINE,))
+    assert fe.n_dofs == 963 - 63
+    assert np.round(_frequencies(fe), 3).tolist() == R6_HZ
+    assert fe.paths[0].length == pytest.approx(5.0)
+    assert fe.paths[0].w_dof[0] == -1 and np.all(fe.paths[0].w_dof[1:] >= 0)   # node 19 is clamped
+    assert np.count_nonzero(fe.vertical) == 300 and set(d for _, d in fe.dof_labels) == {"UX", "UY", "UZ"}
+
+
+def test_units_scale_frequencies_consistently(examples, tmp_path):
+    """The same numbers read as mm-t-s: K/M unchanged for translations, so the same frequencies."""
+    f_si = _frequencies(_load(file=Path(examples.fullfile)))
+    fe = _load(file=Path(examples.fullfile), units=UNIT_SYSTEMS["mm-t-s"])
+    assert np.allclose(_frequencies(fe), f_si, rtol=1e-9)
+    fe_si = _load(file=Path(examples.fullfile))
+    assert fe.M.diagonal().max() == pytest.approx(1e3 * fe_si.M.diagonal().max())
+
+
+def test_csv_nodes_and_unknown_node(examples, tmp_path):
+    from ansys.mapdl.reader import Archive
+    a = Archive(examples.hexarchivefile, parse_vtk=False, read_eblock=False)
+    csv = tmp_path / "nodes.csv"
+    csv.write_text("node,x,y,z\n" + "".join(f"{n},{x},{y},{z}\n" for n, (x, y, z) in zip(a.nnum, a.nodes)))
+    fe = _load(file=Path(examples.fullfile), nodes=csv, vertical_dof="UY", path_nodes=(CENTRE_LINE,))
+    assert fe.paths[0].length == pytest.approx(5.0)
+    with pytest.raises(ScenarioError, match=r"bridge.path\[1\].nodes: node ids \[9999\] are not in .*nodes.csv"):
+        _load(file=Path(examples.fullfile), nodes=csv, path_nodes=((19, 9999),))
+    with pytest.raises(ScenarioError, match=r"bridge.path\[1\].nodes: a path needs node coordinates"):
+        _load(file=Path(examples.fullfile), path_nodes=(CENTRE_LINE,))
+
+
+def test_wrong_files_are_named(examples, tmp_path):
+    junk = tmp_path / "junk.full"
+    junk.write_bytes(b"not an ansys file" * 10)
+    with pytest.raises(ScenarioError, match=r"bridge.file: .*junk.full is not a readable MAPDL binary file"):
+        _load(file=junk)
+    with pytest.raises(ScenarioError, match=r"bridge.file: .*file.rst is a MAPDL .*, expected a .full file"):
+        _load(file=Path(examples.rstfile))
