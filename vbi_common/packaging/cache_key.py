@@ -17,15 +17,17 @@ from typing import Iterable
 from vbi_common import fmu_ports
 
 PACKAGING_DIR = Path(__file__).resolve().parent
-#: Never part of an FMU: byte-code caches.
+#: Source files: what an FMU is made of. Compiled binaries are covered by their sources
+#: (and the build code that sets the compiler flags), so build products written into the
+#: tree at install or test time never change a key.
+SOURCE_SUFFIXES = {".py", ".c", ".h"}
 _SKIP_PARTS = {"__pycache__"}
-_SKIP_SUFFIXES = {".pyc", ".pyo"}
 
 
 def _files(item: Path) -> list[Path]:
     if item.is_dir():
-        return sorted(p for p in item.rglob("*") if p.is_file() and not _SKIP_PARTS & set(p.parts)
-                      and p.suffix not in _SKIP_SUFFIXES)
+        return sorted(p for p in item.rglob("*") if p.is_file() and p.suffix in SOURCE_SUFFIXES
+                      and not _SKIP_PARTS & set(p.parts))
     return [item]
 
 
