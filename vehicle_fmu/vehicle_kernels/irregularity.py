@@ -8,9 +8,10 @@ Random profiles are sums of harmonics (the spectral representation method):
 ``r(s) = sum_i A_i cos(2 pi n_i s + phi_i)``, ``A_i^2 / 2`` = the one-sided
 displacement PSD ``G`` (m^3, m^2 per cycle/m) integrated over cell i; the cells are
 logarithmic but at least 1e-3 cycles/m wide, frequencies ``n_i`` are jittered in
-the middle half of their cell and phases uniform, both drawn from
-``numpy.random.Generator(PCG64(SeedSequence([seed, component])))`` so a seed gives
-the same profile on every machine.
+the middle half of their cell and phases uniform, both drawn by the splitmix64
+generator of :mod:`.harmonics` (stream = the component's index among the random
+ones), so a seed gives the same profile on every machine and in both FMU backends
+(the native runtime implements :mod:`.harmonics` alike).
 
 Spectra (methods as data, :data:`SPECTRA`):
 
@@ -34,17 +35,21 @@ from typing import Dict, List, Mapping, Sequence, Tuple
 
 import numpy as np
 
+from .harmonics import BLOCK, block_table, cell_amplitudes, draw_harmonics, frequency_cells, knot_spacing
 from .profiles import CosineBump, Flat, Profile, Ramp, Sine, Step, Sum, Tabulated
-from .spectra import SPECTRA
+from .spectra import SPECTRA, fra_psd, german_psd, iso8608_psd
+
+__all__ = ["Harmonic", "frequency_cells", "spectrum_cells", "random_profile", "build_profile", "SPECTRA",
+           "fra_psd", "german_psd", "iso8608_psd", "BLOCK"]
 
 
 class Harmonic(Profile):
     """Sum of harmonics ``sum A_i cos(2 pi n_i s + phi_i)``.
 
     Evaluated through a lazily filled table (blocks of knots spaced 1/32 of the
-    shortest wavelength, exact values and slopes at the knots, cubic Hermite
-    between: relative error < 4e-6); the table is a pure function of s, so it does
-    not belong to the simulation state.
+    shortest wavelength, values and slopes at the knots from
+    :func:`.harmonics.block_table`, cubic Hermite between: relative error < 4e-6);
+    the table is a pure function of s, so it does not belong to the simulation state.
 
     Parameters
     ----------
@@ -56,13 +61,13 @@ class Harmonic(Profile):
         rad.
     """
 
-    BLOCK = 2048
+    BLOCK = BLOCK
 
     def __init__(self, amplitudes, frequencies, phases):
         self.amplitudes = np.asarray(amplitudes, dtype=float)
         self.frequencies = np.asarray(frequencies, dtype=float)
         self.phases = np.asarray(phases, dtype=float)
-        self.ds = 1.0 / (32.0 * float(self.frequencies.max())) if self.frequencies.size else 1.0
+        self.ds = knot_spacing(self.frequencies)
         self._blocks: Dict[int, Tabulated] = {}
 
     def exact(self, s, slope: bool = True) -> Tuple[np.ndarray, np.ndarray | None]:
@@ -82,8 +87,7 @@ class Harmonic(Profile):
     def _block(self, b: int) -> Tabulated:
         tab = self._blocks.get(b)
         if tab is None:
-            knots = (b * self.BLOCK + np.arange(self.BLOCK + 1)) * self.ds
-            r, d = self.exact(knots)
+            knots, r, d = block_table(self.amplitudes, self.frequencies, self.phases, self.ds, b)
             tab = self._blocks[b] = Tabulated(knots, r, d)
         return tab
 
@@ -118,22 +122,16 @@ class Harmonic(Profile):
         return Harmonic(self.amplitudes * np.sinc(self.frequencies * patch_length), self.frequencies, self.phases)
 
 
-
-def frequency_cells(min_frequency: float, max_frequency: float, n_harmonics: int,
-                    min_spacing: float = 1e-3) -> np.ndarray:
-    """Edges of the frequency cells, cycles/m: logarithmic (``n_harmonics`` cells over
-    the band) but never narrower than ``min_spacing``.
-
-    Cells finer than a record can resolve add no realism, and their random phases
-    make the low-frequency power of a finite record scatter (neighbours closer than
-    1/length beat coherently over the whole record); 1e-3 cycles/m keeps the lowest
-    ISO octave of a 10 km record within about +-20 %.
-    """
-    q = (max_frequency / min_frequency) ** (1.0 / n_harmonics)
-    edges = [min_frequency]
-    while edges[-1] < max_frequency * (1 - 1e-12):
-        edges.append(min(max_frequency, edges[-1] + max(edges[-1] * (q - 1.0), min_spacing)))
-    return np.array(edges)
+def spectrum_cells(spectrum: str, class_value, min_frequency: float | None = None,
+                   max_frequency: float | None = None, n_harmonics: int = 1000,
+                   min_spacing: float = 1e-3) -> Tuple[np.ndarray, np.ndarray]:
+    """Cell edges (cycles/m, shape (m + 1,)) and harmonic amplitudes (m, shape (m,)) of a
+    random component: everything about it that does not depend on the seed."""
+    spec = SPECTRA[spectrum]
+    lo = spec.min_frequency if min_frequency is None else min_frequency
+    hi = spec.max_frequency if max_frequency is None else max_frequency
+    edges = frequency_cells(lo, hi, n_harmonics, min_spacing)
+    return edges, cell_amplitudes(edges, lambda f: spec.psd(f, class_value))
 
 
 def random_profile(spectrum: str, class_value, seed: int, component: int = 0,
@@ -161,22 +159,10 @@ def random_profile(spectrum: str, class_value, seed: int, component: int = 0,
     Each harmonic carries the PSD integrated over its cell; its frequency is drawn
     in the middle half of the cell, its phase uniformly.
     """
-    spec = SPECTRA[spectrum]
-    lo = spec.min_frequency if min_frequency is None else min_frequency
-    hi = spec.max_frequency if max_frequency is None else max_frequency
-    edges = frequency_cells(lo, hi, n_harmonics, min_spacing)
-    m = len(edges) - 1
-    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(seed), int(component)])))
-    width = np.diff(edges)
-    n = edges[:-1] + (0.25 + 0.5 * rng.uniform(0.0, 1.0, m)) * width
-    phases = rng.uniform(0.0, 2 * np.pi, m)
-    # the PSD integrated over each cell: Simpson's rule on 64 log-spaced intervals
-    f = edges[:-1, None] * (edges[1:] / edges[:-1])[:, None] ** np.linspace(0.0, 1.0, 65)[None, :]
-    u = np.log(f)
-    g = spec.psd(f, class_value) * f          # integrate G dn = G n d(ln n)
-    du = u[:, 1] - u[:, 0]
-    power = du / 3 * (g[:, 0] + g[:, -1] + 4 * g[:, 1:-1:2].sum(axis=1) + 2 * g[:, 2:-1:2].sum(axis=1))
-    return Harmonic(np.sqrt(2.0 * power), n, phases)
+    edges, amplitudes = spectrum_cells(spectrum, class_value, min_frequency, max_frequency, n_harmonics,
+                                       min_spacing)
+    n, phases = draw_harmonics(edges[:-1], np.diff(edges), int(seed), int(component))
+    return Harmonic(amplitudes, n, phases)
 
 
 def build_profile(components: Sequence[Mapping], seed: int, patch_length: float = 0.0) -> Profile:

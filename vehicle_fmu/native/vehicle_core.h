@@ -1,0 +1,185 @@
+/*
+ * vehicle_core.h - the numerics core of the native vehicle FMU (C99, libc + libm).
+ *
+ * The C twin of vehicle_fmu/vehicle_kernels (model.py, runtime.py, integrate.py,
+ * kinematics.py, irregularity.py). It knows nothing of FMI: the model glue
+ * (vehicle_model.c) holds one vv_vehicle per FMU instance and calls the functions
+ * below. Every vehicle type is data: the Python build assembles the VehicleModel
+ * matrices and the irregularity recipe into resources/vehicle.bin (layout in
+ * vehicle_fmu/native/FORMAT.md, written by vehicle_fmu/native_data.py); this core
+ * integrates
+ *
+ *     M x'' + C x' + K x = G + W^T F(delta, delta'),   delta = r - W x
+ *
+ * with classical RK4 substeps exactly as the Python runtime does (same substep
+ * rule, same stage times, same operation order), so both backends agree to
+ * rounding.
+ *
+ * Memory: the caller owns it. vv_measure() validates a data file and says how many
+ * bytes one vehicle needs; vv_init() lays the vehicle out in that one block. No
+ * function allocates, none keeps global state; a vv_vehicle is used by one thread
+ * at a time.
+ */
+#ifndef VBI_VEHICLE_CORE_H
+#define VBI_VEHICLE_CORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define VV_MAGIC "VBIVEH\r\n"           /* 8 bytes, no terminator in the file */
+#define VV_VERSION 1u
+#define VV_ENDIAN_TAG 0x01020304u
+#define VV_HEADER_BYTES 96u
+
+/* Contact laws (vehicle_kernels.model.CONTACT_LAWS). */
+enum { VV_LAW_LINEAR = 0, VV_LAW_HERTZ = 1, VV_LAW_FORCE = 2 };
+
+/* Profile component types in the data file. */
+enum {
+    VV_COMP_RANDOM = 1,     /* harmonic superposition from a spectrum, seeded */
+    VV_COMP_STEP = 2,
+    VV_COMP_RAMP = 3,
+    VV_COMP_COSINE_BUMP = 4,
+    VV_COMP_SINE = 5,
+    VV_COMP_TABLE = 6
+};
+
+/* Return codes. */
+enum { VV_OK = 0, VV_ERROR = 1 };
+
+/* Knots per block of a harmonic profile table (irregularity.Harmonic.BLOCK). */
+#define VV_BLOCK 2048
+/* Knots per exactly evaluated anchor in a block; between anchors each harmonic is
+ * advanced by a complex rotation (see vv_profile.c). */
+#define VV_ANCHOR 64
+/* Largest accepted number of RK4 substeps in one exchange interval. */
+#define VV_MAX_SUBSTEPS 10000000L
+/* Largest accepted |path coordinate| of a contact, m. */
+#define VV_MAX_POSITION 1.0e12
+
+/* One block of a tabulated harmonic profile: knots, heights, slopes. */
+typedef struct {
+    int64_t index;          /* block number b: knots (b*VV_BLOCK + j) * ds */
+    int valid;
+    double *s, *z, *m;      /* VV_BLOCK + 1 each */
+} vv_block;
+
+/* One profile component. */
+typedef struct {
+    int type;               /* VV_COMP_* */
+    int count;              /* harmonic cells or table knots */
+    int stream;             /* random stream number (random components in order) */
+    int smoothed;           /* nonzero: evaluated as its tyre-patch average */
+    const double *p;        /* shape parameters (step 2, ramp 3, bump 3, sine 5) */
+    /* random: recipe from the file and the seeded harmonics */
+    const double *cell_lo, *cell_width, *cell_amp;  /* count each */
+    double *amp, *freq, *wave, *phase;              /* count each; wave = 2 pi freq */
+    double *rot_c, *rot_s;                          /* cos, sin of wave * ds */
+    double ds;                                      /* knot spacing, m */
+    int n_slots;
+    vv_block *slots;
+    double *work;           /* 2 * count doubles: rotating phasors */
+    /* table: knots, heights, slopes, running integral */
+    const double *ts, *tz, *tm, *tcum;
+} vv_component;
+
+/* Longitudinal motion (FMU parameters). */
+typedef struct {
+    double speed;           /* m/s, >= 0 */
+    double start;           /* m, path coordinate of the leading contact at t = 0 */
+    double acceleration;    /* m/s^2; negative brakes to rest */
+} vv_motion;
+
+/* The vehicle: model data (pointers into the caller's block), profile, scratch. */
+typedef struct {
+    int n, nc, ns, ncomp;
+    double gravity, rate, max_substep, profile_frequency, patch_length;
+    const double *x_flat;   /* n: static equilibrium on a flat rigid track */
+    const double *K;        /* n x n suspension stiffness */
+    const double *G;        /* n gravity load */
+    const double *minv_kc;  /* n x 2n: M^-1 [K C] */
+    const double *minv_g;   /* n: M^-1 G */
+    const double *minv_wt;  /* n x nc: M^-1 W^T */
+    const double *W;        /* nc x n contact map */
+    const double *S;        /* ns x n suspension map */
+    const double *susp_k, *susp_c;          /* ns */
+    const int32_t *law;     /* nc */
+    const double *c_stiff, *c_damp, *c_load, *c_offset, *c_mass; /* nc */
+    double *k_lin, *c_lin, *c_hertz, *load; /* nc: per-law coefficients */
+    int any_mass;           /* some contact carries a riding mass */
+    vv_component *comp;     /* ncomp */
+    /* scratch */
+    double *r, *rd, *r2, *rd2, *r3, *rd3;   /* nc: surface at stage times */
+    double *s_buf, *F, *d, *dd;             /* nc */
+    double *z, *a1, *a2, *a3, *a4, *x2, *v2, *x3, *v3, *x4, *v4; /* 2n / n */
+    double *J, *b, *xs, *xn, *R, *Rn, *step, *dF, *dn, *k0, *fixed, *d_floor; /* statics */
+    int *piv;
+    int64_t seed;           /* seed the random components were drawn with */
+    int seeded;
+    char *blob;             /* the model arrays (copied from the file) */
+} vv_vehicle;
+
+/* What vv_measure finds in a data file. */
+typedef struct {
+    int n, nc, ns, ncomp;
+    size_t bytes;           /* size of the block vv_init needs */
+} vv_layout;
+
+/* Outputs at one time (arrays of nc, n or ns). */
+typedef struct {
+    double *s, *F, *load, *r;       /* nc */
+    double v;
+    double *dof, *dof_rate, *dof_acc; /* n */
+    double *suspension;             /* ns */
+} vv_outputs;
+
+/* --- data file (vv_data.c) -------------------------------------------------- */
+
+/* Validate a data file held in memory; fill *out. On failure returns VV_ERROR with
+ * a message naming the field, the value and what was expected. */
+int vv_measure(const unsigned char *buf, size_t len, vv_layout *out, char *err, size_t errlen);
+
+/* Lay the vehicle out in `block` (layout->bytes, 8-byte aligned) and copy the data
+ * from `buf` (which must have passed vv_measure). */
+int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *layout,
+            const unsigned char *buf, size_t len, char *err, size_t errlen);
+
+/* --- profile (vv_profile.c) ----------------------------------------------------- */
+
+/* The irregularity generator (FORMAT.md, "Random profiles"): splitmix64. */
+uint64_t vv_splitmix64_mix(uint64_t z);
+uint64_t vv_stream_state(uint64_t seed, uint64_t stream);
+double vv_uniform(uint64_t state0, uint64_t draw);  /* draw-th uniform in [0,1), draw >= 1 */
+
+/* Draw the random components' frequencies and phases for `seed` (>= 0). */
+int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen);
+
+/* Height r (m) and slope dr/ds at path coordinate s (m); curvature d2r/ds2. */
+void vv_profile_eval(vv_vehicle *veh, double s, double *r, double *slope);
+double vv_profile_curvature(vv_vehicle *veh, double s);
+
+/* The exact harmonic sum of component c (tests). */
+void vv_harmonic_exact(const vv_component *c, double s, double *r, double *slope);
+
+/* --- dynamics (vv_dynamics.c) --------------------------------------------------- */
+
+void vv_travelled(double t, const vv_motion *m, double *dist, double *v, double *a);
+void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v);
+
+/* Number of RK4 substeps for [t, t + h]; 0 when h is too long (> VV_MAX_SUBSTEPS). */
+long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h);
+
+/* Static equilibrium on the track under the contacts at t = 0 (rigid, plus uz). */
+int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd,
+                     char *err, size_t errlen);
+
+/* State at t + h from the state at t (in place). */
+int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
+            const double *uz, const double *duz, const double *dduz, char *err, size_t errlen);
+
+/* Every output at time t with the inputs' surface at tau into the interval. */
+int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t,
+                  double tau, const double *uz, const double *duz, const double *dduz, vv_outputs *out,
+                  char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,268 @@
+/*
+ * vv_dynamics.c - kinematics, contact laws, RK4 substeps, outputs: the C twin of
+ * vehicle_kernels/kinematics.py, model.py (contact_forces, accelerations,
+ * track_loads), integrate.py and runtime.py. Operation order follows the numpy code.
+ */
+#include "vehicle_core.h"
+#include "vv_internal.h"
+
+#include <math.h>
+#include <stdio.h>
+
+/* integrate.RK4_SAFETY */
+static const double RK4_SAFETY = 0.15;
+
+/* --- kinematics ----------------------------------------------------------------------- */
+
+void vv_travelled(double t, const vv_motion *m, double *dist, double *v, double *a)
+{
+    if (m->acceleration < 0.0) {
+        double t_stop = -m->speed / m->acceleration;
+        if (t >= t_stop) {
+            *dist = m->speed * t_stop + 0.5 * m->acceleration * pow(t_stop, 2.0);
+            *v = 0.0;
+            *a = 0.0;
+            return;
+        }
+    }
+    *dist = m->speed * t + 0.5 * m->acceleration * t * t;
+    *v = m->speed + m->acceleration * t;
+    *a = m->acceleration;
+}
+
+void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v)
+{
+    if (m->acceleration < 0.0) {
+        double t_stop = -m->speed / m->acceleration;
+        t = t < t_stop ? t : t_stop;           /* numpy.minimum */
+    }
+    *dist = m->speed * t + 0.5 * m->acceleration * t * t;
+    *v = m->speed + m->acceleration * t;
+}
+
+long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h)
+{
+    double h_max = veh->max_substep, d, v0, v1, a;
+    vv_travelled(t, m, &d, &v0, &a);
+    vv_travelled(t + h, m, &d, &v1, &a);
+    double v = v0 >= v1 ? v0 : v1;
+    if (veh->profile_frequency > 0 && v > 0) {
+        double hp = 1.0 / (20.0 * veh->profile_frequency * v);
+        h_max = h_max < hp ? h_max : hp;
+    }
+    if (veh->rate > 0) {
+        double hr = RK4_SAFETY / veh->rate;
+        h_max = h_max < hr ? h_max : hr;
+    }
+    double n = ceil(h / h_max - 1e-9);
+    if (!(n <= (double)VV_MAX_SUBSTEPS))
+        return 0;
+    return n < 1.0 ? 1 : (long)n;
+}
+
+/* --- contact laws and accelerations ----------------------------------------------------- */
+
+/* model.contact_forces: F = max(0, k d + c d') [d > 0] + C_H d+^1.5 + load. */
+void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double *rate, double *F)
+{
+    for (int c = 0; c < veh->nc; c++) {
+        int closed = delta[c] > 0.0;
+        double dp = closed ? delta[c] : 0.0;
+        double lin = veh->k_lin[c] * delta[c] + veh->c_lin[c] * rate[c];
+        lin = (lin < 0.0) ? 0.0 : lin;       /* numpy.maximum: NaN stays NaN */
+        lin = lin * (double)closed;
+        F[c] = lin + veh->c_hertz[c] * dp * sqrt(dp) + veh->load[c];
+    }
+}
+
+/* model.accelerations: xdd and the contact forces F on the track (r, rd). */
+static void accelerations(vv_vehicle *veh, const double *x, const double *xd, const double *r,
+                          const double *rd, double *xdd)
+{
+    const int n = veh->n, nc = veh->nc;
+    for (int c = 0; c < nc; c++) {
+        const double *w = veh->W + (size_t)c * n;
+        double wx = 0.0, wv = 0.0;
+        for (int j = 0; j < n; j++) {
+            wx += w[j] * x[j];
+            wv += w[j] * xd[j];
+        }
+        veh->d[c] = r[c] - wx;
+        veh->dd[c] = rd[c] - wv;
+    }
+    vv_contact_forces(veh, veh->d, veh->dd, veh->F);
+    for (int j = 0; j < n; j++) {
+        veh->z[j] = x[j];
+        veh->z[n + j] = xd[j];
+    }
+    for (int i = 0; i < n; i++) {
+        const double *a = veh->minv_kc + (size_t)i * 2 * n;
+        double kc = 0.0;
+        for (int j = 0; j < 2 * n; j++)
+            kc += a[j] * veh->z[j];
+        const double *b = veh->minv_wt + (size_t)i * nc;
+        double wf = 0.0;
+        for (int c = 0; c < nc; c++)
+            wf += b[c] * veh->F[c];
+        xdd[i] = veh->minv_g[i] - kc + wf;
+    }
+}
+
+/* --- the surface under the contacts ------------------------------------------------------ */
+
+static int check_positions(const double *s, int nc, double t, char *err, size_t errlen)
+{
+    for (int c = 0; c < nc; c++) {
+        if (!(fabs(s[c]) <= VV_MAX_POSITION)) {
+            if (err)
+                snprintf(err, errlen, "contact %d is at s = %g m at t = %.17g s: expected a finite path "
+                         "coordinate within +-%g m (check speed, start and acceleration)",
+                         c + 1, s[c], t, VV_MAX_POSITION);
+            return VV_ERROR;
+        }
+    }
+    return VV_OK;
+}
+
+/* Surface height and rate at time t0 + tau (runtime.step's stage values). */
+static int surface(vv_vehicle *veh, const vv_motion *m, double t0, double tau, const double *uz,
+                   const double *duz, const double *dduz, double *r, double *rd, char *err, size_t errlen)
+{
+    double dist, v;
+    vv_travelled_many(t0 + tau, m, &dist, &v);
+    for (int c = 0; c < veh->nc; c++)
+        veh->s_buf[c] = m->start + dist - veh->c_offset[c];
+    if (check_positions(veh->s_buf, veh->nc, t0 + tau, err, errlen) != VV_OK)
+        return VV_ERROR;
+    for (int c = 0; c < veh->nc; c++) {
+        double ri, sl;
+        vv_profile_eval(veh, veh->s_buf[c], &ri, &sl);
+        r[c] = ri + uz[c] + duz[c] * tau + 0.5 * dduz[c] * tau * tau;
+        rd[c] = sl * v + duz[c] + dduz[c] * tau;
+    }
+    return VV_OK;
+}
+
+int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
+            const double *uz, const double *duz, const double *dduz, char *err, size_t errlen)
+{
+    if (!veh || !m || !x || !xd || !uz || !duz || !dduz)
+        return VV_ERROR;
+    const int n = veh->n;
+    if (n == 0 || h <= 0.0)      /* moving forces: no state to advance */
+        return VV_OK;
+    long n_sub = vv_substeps(veh, m, t, h);
+    if (n_sub == 0) {
+        if (err)
+            snprintf(err, errlen, "a communication step of h = %g s needs more than %ld RK4 substeps: "
+                     "expected a shorter step", h, VV_MAX_SUBSTEPS);
+        return VV_ERROR;
+    }
+    const double half = h / (double)(2 * n_sub);
+    const double dt = h / (double)n_sub;
+    double *r0 = veh->r, *rd0 = veh->rd, *r1 = veh->r2, *rd1 = veh->rd2, *rn = veh->r3, *rdn = veh->rd3;
+    if (surface(veh, m, t, 0.0, uz, duz, dduz, r0, rd0, err, errlen) != VV_OK)
+        return VV_ERROR;
+    for (long i = 0; i < n_sub; i++) {
+        long j = 2 * i;
+        if (surface(veh, m, t, (double)(j + 1) * half, uz, duz, dduz, r1, rd1, err, errlen) != VV_OK ||
+            surface(veh, m, t, (double)(j + 2) * half, uz, duz, dduz, rn, rdn, err, errlen) != VV_OK)
+            return VV_ERROR;
+        accelerations(veh, x, xd, r0, rd0, veh->a1);
+        for (int k = 0; k < n; k++) {
+            veh->x2[k] = x[k] + 0.5 * dt * xd[k];
+            veh->v2[k] = xd[k] + 0.5 * dt * veh->a1[k];
+        }
+        accelerations(veh, veh->x2, veh->v2, r1, rd1, veh->a2);
+        for (int k = 0; k < n; k++) {
+            veh->x3[k] = x[k] + 0.5 * dt * veh->v2[k];
+            veh->v3[k] = xd[k] + 0.5 * dt * veh->a2[k];
+        }
+        accelerations(veh, veh->x3, veh->v3, r1, rd1, veh->a3);
+        for (int k = 0; k < n; k++) {
+            veh->x4[k] = x[k] + dt * veh->v3[k];
+            veh->v4[k] = xd[k] + dt * veh->a3[k];
+        }
+        accelerations(veh, veh->x4, veh->v4, rn, rdn, veh->a4);
+        for (int k = 0; k < n; k++) {
+            double xo = x[k], vo = xd[k];
+            x[k] = xo + dt / 6.0 * (vo + 2 * veh->v2[k] + 2 * veh->v3[k] + veh->v4[k]);
+            xd[k] = vo + dt / 6.0 * (veh->a1[k] + 2 * veh->a2[k] + 2 * veh->a3[k] + veh->a4[k]);
+        }
+        double *tr = r0, *trd = rd0;     /* the end of this substep starts the next */
+        r0 = rn;
+        rd0 = rdn;
+        rn = tr;
+        rdn = trd;
+    }
+    for (int k = 0; k < n; k++) {
+        if (!isfinite(x[k]) || !isfinite(xd[k])) {
+            if (err)
+                snprintf(err, errlen, "the vehicle state is not finite after the step from t = %.17g s "
+                         "(h = %g s): DOF %d", t, h, k + 1);
+            return VV_ERROR;
+        }
+    }
+    return VV_OK;
+}
+
+int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t,
+                  double tau, const double *uz, const double *duz, const double *dduz, vv_outputs *out,
+                  char *err, size_t errlen)
+{
+    if (!veh || !m || !x || !xd || !uz || !duz || !dduz || !out)
+        return VV_ERROR;
+    const int n = veh->n, nc = veh->nc, ns = veh->ns;
+    double dist, v, acc;
+    vv_travelled(t, m, &dist, &v, &acc);
+    for (int c = 0; c < nc; c++)
+        out->s[c] = m->start + dist - veh->c_offset[c];
+    if (check_positions(out->s, nc, t, err, errlen) != VV_OK)
+        return VV_ERROR;
+    out->v = v;
+    double *slope = veh->r2;
+    for (int c = 0; c < nc; c++) {
+        double ri, sl;
+        vv_profile_eval(veh, out->s[c], &ri, &sl);
+        out->r[c] = ri;
+        slope[c] = sl;
+        veh->r[c] = ri + uz[c] + duz[c] * tau + 0.5 * dduz[c] * tau * tau;
+        veh->rd[c] = sl * v + duz[c] + dduz[c] * tau;
+    }
+    if (n) {
+        accelerations(veh, x, xd, veh->r, veh->rd, out->dof_acc);
+    } else {
+        for (int c = 0; c < nc; c++) {
+            veh->d[c] = veh->r[c];
+            veh->dd[c] = veh->rd[c];
+        }
+        vv_contact_forces(veh, veh->d, veh->dd, veh->F);
+    }
+    for (int c = 0; c < nc; c++)
+        out->F[c] = veh->F[c];
+    if (veh->any_mass) {
+        for (int c = 0; c < nc; c++) {
+            double r_acc = vv_profile_curvature(veh, out->s[c]) * v * v + slope[c] * acc + dduz[c];
+            double l = out->F[c] + veh->c_mass[c] * (veh->gravity + r_acc);
+            out->load[c] = l < 0.0 ? 0.0 : l;     /* numpy.maximum(0, .) */
+        }
+    } else {
+        for (int c = 0; c < nc; c++)
+            out->load[c] = out->F[c];
+    }
+    for (int k = 0; k < n; k++) {
+        out->dof[k] = x[k] - veh->x_flat[k];
+        out->dof_rate[k] = xd[k];
+    }
+    for (int i = 0; i < ns; i++) {
+        const double *srow = veh->S + (size_t)i * n;
+        double e = 0.0, ed = 0.0;
+        for (int j = 0; j < n; j++) {
+            e += srow[j] * x[j];
+            ed += srow[j] * xd[j];
+        }
+        out->suspension[i] = veh->susp_k[i] * e + veh->susp_c[i] * ed;
+    }
+    return VV_OK;
+}
+

@@ -1,0 +1,218 @@
+/*
+ * vv_statics.c - static equilibrium K x - W^T F(r - W x) = G by semi-smooth Newton
+ * with a backtracking line search: the C twin of model.static_equilibrium (same
+ * start, same tangent, same acceptance tests). Dense LU with partial pivoting.
+ */
+#include "vehicle_core.h"
+#include "vv_internal.h"
+
+#include <math.h>
+#include <stdio.h>
+
+/* max |v_i|, NaN if any v_i is NaN (numpy's abs().max()). */
+static double max_abs(const double *v, int n)
+{
+    double m = 0.0;
+    for (int i = 0; i < n; i++) {
+        double a = fabs(v[i]);
+        if (isnan(a))
+            return a;
+        if (a > m)
+            m = a;
+    }
+    return m;
+}
+
+/* Solve A y = b in place (A n x n row-major is overwritten; b becomes y). */
+static int lu_solve(double *A, int n, double *b, int *piv)
+{
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        double best = fabs(A[(size_t)k * n + k]);
+        for (int i = k + 1; i < n; i++) {
+            double a = fabs(A[(size_t)i * n + k]);
+            if (a > best) {
+                best = a;
+                p = i;
+            }
+        }
+        if (!(best > 0.0))
+            return VV_ERROR;
+        piv[k] = p;
+        if (p != k) {
+            for (int j = 0; j < n; j++) {
+                double t = A[(size_t)k * n + j];
+                A[(size_t)k * n + j] = A[(size_t)p * n + j];
+                A[(size_t)p * n + j] = t;
+            }
+            double t = b[k];
+            b[k] = b[p];
+            b[p] = t;
+        }
+        for (int i = k + 1; i < n; i++) {
+            double f = A[(size_t)i * n + k] / A[(size_t)k * n + k];
+            A[(size_t)i * n + k] = f;
+            for (int j = k + 1; j < n; j++)
+                A[(size_t)i * n + j] -= f * A[(size_t)k * n + j];
+            b[i] -= f * b[k];
+        }
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        double acc = b[i];
+        for (int j = i + 1; j < n; j++)
+            acc -= A[(size_t)i * n + j] * b[j];
+        b[i] = acc / A[(size_t)i * n + i];
+    }
+    return VV_OK;
+}
+
+/* J = K + W^T diag(k) W */
+static void tangent(const vv_vehicle *veh, const double *k, double *J)
+{
+    const int n = veh->n, nc = veh->nc;
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j < n; j++) {
+            double acc = 0.0;
+            for (int c = 0; c < nc; c++)
+                acc += veh->W[(size_t)c * n + i] * (k[c] * veh->W[(size_t)c * n + j]);
+            J[(size_t)i * n + j] = veh->K[(size_t)i * n + j] + acc;
+        }
+    }
+}
+
+/* R = G - K x + W^T F(r - W x, 0); d = r - W x */
+static void residual(vv_vehicle *veh, const double *r, const double *x, double *R, double *d)
+{
+    const int n = veh->n, nc = veh->nc;
+    for (int c = 0; c < nc; c++) {
+        double wx = 0.0;
+        for (int j = 0; j < n; j++)
+            wx += veh->W[(size_t)c * n + j] * x[j];
+        d[c] = r[c] - wx;
+        veh->dd[c] = 0.0;
+    }
+    vv_contact_forces(veh, d, veh->dd, veh->F);
+    for (int i = 0; i < n; i++) {
+        double kx = 0.0, wf = 0.0;
+        for (int j = 0; j < n; j++)
+            kx += veh->K[(size_t)i * n + j] * x[j];
+        for (int c = 0; c < nc; c++)
+            wf += veh->W[(size_t)c * n + i] * veh->F[c];
+        R[i] = veh->G[i] - kx + wf;
+    }
+}
+
+int vv_static_equilibrium(vv_vehicle *veh, const double *r, double *x, char *err, size_t errlen)
+{
+    const int n = veh->n, nc = veh->nc;
+    if (n == 0)
+        return VV_OK;
+    double *k0 = veh->k0, *fixed = veh->fixed, *dfl = veh->d_floor, *J = veh->J;
+    double *R = veh->R, *Rn = veh->Rn, *step = veh->step, *xn = veh->xn, *dF = veh->dF;
+    double *d = veh->d, *dn = veh->dn;
+    int n_support = 0;
+    double gsum = 0.0, gmax = 0.0;
+    for (int c = 0; c < nc; c++)
+        n_support += veh->law[c] != VV_LAW_FORCE;
+    n_support = n_support > 1 ? n_support : 1;
+    for (int i = 0; i < n; i++) {
+        gsum += veh->G[i];
+        gmax = fabs(veh->G[i]) > gmax ? fabs(veh->G[i]) : gmax;
+    }
+    double mean_load = (fabs(gsum) > 1.0 ? fabs(gsum) : 1.0) / n_support;
+    double scale = gmax > 1.0 ? gmax : 1.0;
+    for (int c = 0; c < nc; c++) {
+        int hz = veh->law[c] == VV_LAW_HERTZ;
+        k0[c] = veh->law[c] == VV_LAW_LINEAR ? veh->c_stiff[c] : 0.0;
+        if (hz)
+            k0[c] = pow(veh->c_stiff[c], 2.0 / 3.0) * pow(mean_load, 1.0 / 3.0);
+        fixed[c] = veh->law[c] == VV_LAW_FORCE ? veh->c_load[c] : 0.0;
+        double cs = veh->c_stiff[c] > 1e-300 ? veh->c_stiff[c] : 1e-300;
+        dfl[c] = hz ? pow(1e-3 * mean_load / cs, 2.0 / 3.0) : 0.0;
+    }
+    tangent(veh, k0, J);
+    for (int i = 0; i < n; i++) {
+        double acc = 0.0;
+        for (int c = 0; c < nc; c++)
+            acc += veh->W[(size_t)c * n + i] * (k0[c] * r[c] + fixed[c]);
+        x[i] = veh->G[i] + acc;
+    }
+    if (lu_solve(J, n, x, veh->piv) != VV_OK) {
+        if (err)
+            snprintf(err, errlen, "no static equilibrium found: the linearised stiffness matrix is singular");
+        return VV_ERROR;
+    }
+    residual(veh, r, x, R, d);
+    for (int it = 0; it < 100; it++) {
+        double rmax = max_abs(R, n);
+        if (rmax <= 1e-14 * scale)
+            break;
+        for (int c = 0; c < nc; c++) {
+            double dm = d[c] > dfl[c] || isnan(d[c]) ? d[c] : dfl[c];   /* numpy.maximum */
+            double dh = 1.5 * veh->c_stiff[c] * sqrt(dm);
+            double kl = veh->law[c] == VV_LAW_LINEAR ? veh->c_stiff[c] : 0.0;
+            dF[c] = (veh->law[c] == VV_LAW_HERTZ ? dh : kl) * (d[c] > 0 ? 1.0 : 1e-6);
+        }
+        tangent(veh, dF, J);
+        for (int i = 0; i < n; i++)
+            step[i] = R[i];
+        if (lu_solve(J, n, step, veh->piv) != VV_OK)
+            break;
+        double lam = 1.0;
+        int accepted = 0;
+        for (int ls = 0; ls < 60; ls++) {
+            for (int i = 0; i < n; i++)
+                xn[i] = x[i] + lam * step[i];
+            residual(veh, r, xn, Rn, dn);
+            if (max_abs(Rn, n) <= rmax * (1 - 1e-4 * lam) + 1e-15 * scale) {
+                accepted = 1;
+                break;
+            }
+            lam *= 0.5;
+        }
+        if (!accepted)
+            break;
+        for (int i = 0; i < n; i++) {
+            x[i] = xn[i];
+            R[i] = Rn[i];
+        }
+        for (int c = 0; c < nc; c++)
+            d[c] = dn[c];
+    }
+    double rmax = max_abs(R, n);
+    if (!(rmax <= 1e-9 * scale)) {
+        if (err) {
+            int w = snprintf(err, errlen, "no static equilibrium found (contact compressions [");
+            for (int c = 0; c < nc && w > 0 && (size_t)w < errlen; c++)
+                w += snprintf(err + w, errlen - (size_t)w, "%s%.6g", c ? ", " : "", d[c]);
+            if (w > 0 && (size_t)w < errlen)
+                snprintf(err + w, errlen - (size_t)w, "] m, residual %.3g N)", rmax);
+        }
+        return VV_ERROR;
+    }
+    return VV_OK;
+}
+
+int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd,
+                     char *err, size_t errlen)
+{
+    if (!veh || !m || !uz || (veh->n && (!x || !xd)))
+        return VV_ERROR;
+    double dist, v, a;
+    vv_travelled(0.0, m, &dist, &v, &a);
+    double *r = veh->r3;
+    for (int c = 0; c < veh->nc; c++) {
+        double s = m->start + dist - veh->c_offset[c], ri, sl;
+        if (!(fabs(s) <= VV_MAX_POSITION)) {
+            if (err)
+                snprintf(err, errlen, "contact %d starts at s = %g m: expected a finite path coordinate "
+                         "within +-%g m (check start)", c + 1, s, VV_MAX_POSITION);
+            return VV_ERROR;
+        }
+        vv_profile_eval(veh, s, &ri, &sl);
+        r[c] = ri + uz[c];
+    }
+    for (int k = 0; k < veh->n; k++)
+        xd[k] = 0.0;
+    return vv_static_equilibrium(veh, r, x, err, errlen);
+}

@@ -1,0 +1,150 @@
+"""The native vehicle FMU's model data: ``resources/vehicle.bin`` and ``resources/vehicle_ports.bin``.
+
+The Python side assembles every vehicle type into one :class:`VehicleModel` and a
+profile recipe; this module writes them in the binary layout that the C runtime
+(``vehicle_fmu/native/``) reads and checks on load. The layout is documented in
+``vehicle_fmu/native/FORMAT.md``; :func:`read_header` is its reader for tests and tools.
+
+Seed-independent parts of the random profile components (cell edges and amplitudes)
+are written here; the frequencies and phases are drawn from the seed at
+initialisation by both backends alike (:mod:`vehicle_fmu.vehicle_kernels.harmonics`).
+"""
+
+from __future__ import annotations
+
+import struct
+from typing import Any, Dict, List, Mapping, Sequence
+
+import numpy as np
+
+from vbi_common.fmu_ports import Port
+from vehicle_fmu.vehicle_kernels.irregularity import spectrum_cells
+from vehicle_fmu.vehicle_kernels.model import VehicleModel, fastest_rate, static_equilibrium
+from vehicle_fmu.vehicle_kernels.profiles import Tabulated
+from vehicle_fmu.vehicle_kernels.spectra import SPECTRA
+
+MAGIC = b"VBIVEH\r\n"
+PORTS_MAGIC = b"VBIPORT\n"
+VERSION = 1
+PORTS_VERSION = 1
+ENDIAN_TAG = 0x01020304
+HEADER_BYTES = 96
+DATA_FILE = "vehicle.bin"
+PORTS_FILE = "vehicle_ports.bin"
+
+#: Component type codes (vehicle_core.h, VV_COMP_*).
+COMPONENT_CODES = {"random": 1, "step": 2, "ramp": 3, "cosine_bump": 4, "sine": 5, "table": 6}
+_HEADER = struct.Struct("<8sIIQiiiiddddddII")
+assert _HEADER.size == HEADER_BYTES
+
+#: What each port of the vehicle FMU is to the C glue (vehicle_model.c, ROLE_*), by
+#: the port-name suffix; parameters by their full name.
+PORT_ROLES = {"speed": 0, "start": 1, "acceleration": 2, "irregularity.seed": 3,
+              "uz": 4, "duz": 5, "dduz": 6, "s": 7, "v": 8, "Fz": 9, "wheel_load": 10, "r": 11, "lifted": 12,
+              "dof": 13, "dof_rate": 14, "dof_acc": 15, "suspension": 16}
+TYPE_CODES = {"Real": 0, "Integer": 1, "Boolean": 2}
+CAUSALITY_CODES = {"parameter": 0, "calculatedParameter": 1, "input": 2, "output": 3, "local": 4}
+VARIABILITY_CODES = {"constant": 0, "fixed": 1, "tunable": 2, "discrete": 3, "continuous": 4}
+
+
+def _f64(a) -> bytes:
+    return np.ascontiguousarray(np.asarray(a, dtype=float), dtype="<f8").tobytes()
+
+
+def _component(c: Mapping[str, Any], stream: int) -> bytes:
+    t = c["type"]
+    if t in SPECTRA:
+        edges, amplitudes = spectrum_cells(t, c.get("class"), c.get("min_frequency"), c.get("max_frequency"),
+                                           int(c.get("harmonics", 1000)))
+        m = len(amplitudes)
+        return (struct.pack("<iiii", COMPONENT_CODES["random"], m, stream, 0)
+                + _f64(edges[:-1]) + _f64(np.diff(edges)) + _f64(amplitudes))
+    if t == "table":
+        tab = Tabulated(c["s"], c["z"])
+        return (struct.pack("<iiii", COMPONENT_CODES["table"], len(tab.s), 0, 0)
+                + _f64(tab.s) + _f64(tab.z) + _f64(tab.m) + _f64(tab._cum))
+    params = {"step": ("position", "height"), "ramp": ("start", "end", "height"),
+              "cosine_bump": ("start", "length", "height")}
+    if t in params:
+        values = [c[k] for k in params[t]]
+    elif t == "sine":
+        values = [c["amplitude"], c["wavelength"], c.get("phase", 0.0), c.get("start", -np.inf),
+                  c.get("end", np.inf)]
+    else:
+        raise ValueError(f"unknown irregularity type {t!r}")
+    return struct.pack("<iiii", COMPONENT_CODES[t], len(values), 0, 0) + _f64(values)
+
+
+def native_data(model: VehicleModel, irregularity: Sequence[Mapping[str, Any]], patch_length: float,
+                max_substep: float, profile_frequency: float) -> bytes:
+    """``vehicle.bin`` for an assembled model and a profile recipe (FORMAT.md)."""
+    n, nc, ns = model.n_dofs, model.n_contacts, len(model.suspension_names)
+    x_flat = static_equilibrium(model)
+    rate = fastest_rate(model, x_flat)
+    ops = model.operators()
+    body = [_f64(x_flat), _f64(model.stiffness), _f64(model.gravity_load),
+            _f64(ops["MinvKC"].reshape(n, 2 * n)), _f64(ops["MinvG"]), _f64(ops["MinvWt"].reshape(n, nc)),
+            _f64(model.contact_map.reshape(nc, n)), _f64(model.suspension_map.reshape(ns, n)),
+            _f64(model.suspension_stiffness), _f64(model.suspension_damping),
+            np.asarray(model.contact_law, dtype="<i4").tobytes(),
+            _f64(model.contact_stiffness), _f64(model.contact_damping), _f64(model.contact_load),
+            _f64(model.contact_offsets), _f64(model.contact_mass)]
+    comps: List[bytes] = []
+    stream = 0
+    for c in irregularity:
+        comps.append(_component(c, stream))
+        stream += c["type"] in SPECTRA
+    payload = b"".join(body + comps)
+    size = HEADER_BYTES + len(payload)
+    header = _HEADER.pack(MAGIC, VERSION, ENDIAN_TAG, size, n, nc, ns, len(comps), model.gravity, rate,
+                          max_substep, profile_frequency, patch_length, model.weight, 0, 0)
+    return header + payload
+
+
+def read_header(blob: bytes) -> Dict[str, Any]:
+    """The header fields of a ``vehicle.bin`` (FORMAT.md), checked like the C reader does."""
+    if len(blob) < HEADER_BYTES:
+        raise ValueError(f"vehicle data of {len(blob)} bytes: expected at least {HEADER_BYTES}")
+    f = _HEADER.unpack_from(blob)
+    if f[0] != MAGIC:
+        raise ValueError(f"vehicle data: magic {f[0]!r}, expected {MAGIC!r}")
+    names = ("magic", "version", "endian_tag", "file_size", "n_dofs", "n_contacts", "n_suspension",
+             "n_components", "gravity", "fastest_rate", "max_substep", "profile_frequency", "patch_length",
+             "weight", "reserved0", "reserved1")
+    return dict(zip(names, f))
+
+
+def port_table(ports: Sequence[Port], guid: str) -> bytes:
+    """``vehicle_ports.bin``: every FMU variable with its value reference and its role (FORMAT.md)."""
+    rows = []
+    per_role: Dict[str, int] = {}
+    for vr, p in enumerate(ports):
+        if p.name in PORT_ROLES:
+            role, index = PORT_ROLES[p.name], 0
+        else:
+            role_name = _role_of(p.name)
+            role = PORT_ROLES[role_name]
+            index = per_role.get(role_name, 0)
+            per_role[role_name] = index + 1
+        name = p.name.encode()
+        rows.append(struct.pack("<BBBBIII", TYPE_CODES[p.type], CAUSALITY_CODES[p.causality],
+                                VARIABILITY_CODES[p.variability], role, vr, index, len(name)) + name)
+    g = guid.encode()
+    payload = struct.pack("<II", len(ports), len(g)) + g + b"".join(rows)
+    size = 24 + len(payload)
+    return struct.pack("<8sIIQ", PORTS_MAGIC, PORTS_VERSION, ENDIAN_TAG, size) + payload
+
+
+def _role_of(name: str) -> str:
+    """Role of a port that is not a parameter, from its name (vehicle_fmu.build.vehicle_ports)."""
+    if name.startswith("contact["):
+        return name.rsplit(".", 1)[1]
+    if name.endswith(".F"):
+        return "suspension"
+    if name.endswith((".vz", ".pitch_rate")):
+        return "dof_rate"
+    if name.endswith((".az", ".pitch_acc")):
+        return "dof_acc"
+    if name.endswith((".z", ".pitch")):
+        return "dof"
+    raise ValueError(f"port {name!r}: not a vehicle FMU port")
