@@ -1,0 +1,131 @@
+"""Model data and FMU of the full-order bridge (``route = "full"``).
+
+Called by :func:`bridge_fmu.build.build_bridge_fmu` with the FE model and the port
+table (so this module does not import it back). Damping of the full model:
+
+* ``rayleigh = {alpha, beta}``: ``C = alpha M + beta K``, as given;
+* ``damping_ratio = z`` (one value): Rayleigh damping with ratio z at the lowest and
+  at the highest mode the modal route would keep (``modes`` / ``max_frequency``);
+  modes in between get less, modes outside more (the usual Rayleigh fit);
+* ``damping_ratio = 0``: no damping matrix;
+* a list of ratios per mode has no full-order equivalent and is refused.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from bridge_fmu.fe import FEModel, ModelError
+from bridge_fmu.full.operators import path_operator
+from bridge_fmu.full.spec import FullSpec
+from bridge_fmu.full_kernels import METHODS, NewmarkMethod, generalized_alpha
+from vbi_common.errors import Problem, ScenarioError
+from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
+
+HERE = Path(__file__).resolve().parent
+SLAVE_SCRIPT = HERE / "vbi_full_bridge_slave.py"
+KERNELS = HERE.parent / "full_kernels"
+
+
+def method_of(full: FullSpec) -> NewmarkMethod:
+    """The integrator a ``[bridge.full]`` table names."""
+    if full.integrator == "generalized_alpha":
+        return generalized_alpha(full.rho_infinity)
+    return METHODS[full.integrator]
+
+
+def rayleigh_fit(omega_1: float, omega_2: float, ratio: float) -> tuple[float, float]:
+    """Rayleigh (alpha 1/s, beta s) with damping ``ratio`` at both circular frequencies."""
+    if omega_2 <= omega_1 * (1 + 1e-12):
+        return ratio * omega_1, ratio / omega_1          # both terms share the ratio at one frequency
+    s = omega_1 + omega_2
+    return 2.0 * ratio * omega_1 * omega_2 / s, 2.0 * ratio / s
+
+
+def damping_matrix(spec, fe: FEModel) -> tuple[sp.csr_matrix | None, str]:
+    """The damping matrix of the full model and a line saying what it is."""
+    d = spec.damping
+    if d.kind == "rayleigh":
+        alpha, beta = d.alpha, d.beta
+        text = f"Rayleigh alpha = {alpha:g} 1/s, beta = {beta:g} s"
+    elif d.kind == "per_mode":
+        raise ScenarioError(Problem("bridge.damping_ratio", "a list of modal damping ratios has no full-order "
+                                    "equivalent; give one damping_ratio or rayleigh = {alpha, beta} for "
+                                    "route = \"full\""), spec.source)
+    elif d.ratio == 0.0:
+        return None, "undamped"
+    else:
+        from bridge_fmu.modal import solve_eigenmodes
+        try:
+            w2, _ = solve_eigenmodes(fe.K, fe.M, spec.modes, spec.max_frequency, spec.solver,
+                                     check_rigid=not fe.supports_checked)
+        except ModelError as exc:
+            raise ScenarioError(Problem("bridge", str(exc)), spec.source) from None
+        w = np.sqrt(w2)
+        alpha, beta = rayleigh_fit(float(w[0]), float(w[-1]), d.ratio)
+        text = (f"Rayleigh fit of damping ratio {d.ratio:g} at {w[0] / 2 / np.pi:.4g} and "
+                f"{w[-1] / 2 / np.pi:.4g} Hz (alpha = {alpha:.4g} 1/s, beta = {beta:.4g} s)")
+    if alpha == 0.0 and beta == 0.0:
+        return None, "undamped"
+    return sp.csr_matrix(alpha * fe.M + beta * fe.K), text
+
+
+def _check(spec, fe: FEModel, key: str) -> None:
+    if not fe.paths:
+        raise ScenarioError(Problem("bridge.path", "the bridge FMU needs at least one [[bridge.path]]"), spec.source)
+    for m in spec.monitors:
+        if m.s > fe.paths[m.path - 1].length:
+            raise ScenarioError(Problem("bridge.monitor", f"monitor {m.name!r} at s = {m.s} m is off path {m.path} "
+                                        f"(length {fe.paths[m.path - 1].length:g} m)"), spec.source)
+    try:
+        spla.splu(sp.csc_matrix(fe.K))
+    except RuntimeError as exc:
+        raise ScenarioError(Problem(key, f"K is singular ({exc}): the model has unsupported rigid-body motion"),
+                            spec.source) from None
+
+
+def full_model_data(spec, fe: FEModel, contact_paths: Sequence[int], key: str = "bridge") -> tuple[bytes, str]:
+    """The ``.npz`` the full-order FMU runs on, and a description of the model."""
+    _check(spec, fe, key)
+    C, damping_text = damping_matrix(spec, fe)
+    full = spec.full or FullSpec()
+    method = method_of(full)
+    arrays: dict[str, np.ndarray] = {"n_dofs": np.array(fe.n_dofs), "n_paths": np.array(len(fe.paths)),
+                                     "contact_path": np.array([p - 1 for p in contact_paths], dtype=int),
+                                     "method": np.array([method.beta, method.gamma, method.alpha_m, method.alpha_f]),
+                                     "time_step": np.array(full.time_step or 0.0), "has_C": np.array(C is not None)}
+    for name, A in (("M", fe.M), ("K", fe.K)) + ((("C", C),) if C is not None else ()):
+        A = sp.csr_matrix(A)
+        arrays.update({f"{name}_data": A.data, f"{name}_indices": A.indices, f"{name}_indptr": A.indptr})
+    for p, path in enumerate(fe.paths):
+        op = path_operator(path)
+        arrays.update({f"path{p}_breaks": op.breaks, f"path{p}_idx": op.idx, f"path{p}_val": op.val})
+    has_moment = fe.flexural_rigidity is not None
+    arrays.update(monitor_names=np.array([m.name for m in spec.monitors], dtype=str),
+                  monitor_path=np.array([m.path - 1 for m in spec.monitors], dtype=int),
+                  monitor_s=np.array([m.s for m in spec.monitors], dtype=float),
+                  monitor_EI=np.array([fe.flexural_rigidity_at(m.s) or 0.0 if has_moment else 0.0
+                                       for m in spec.monitors], dtype=float),
+                  has_moment=np.array(has_moment))
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    sub = f"sub-steps <= {full.time_step:g} s" if full.time_step else "one step per exchange interval"
+    text = f"full order, {fe.n_dofs} DOFs, {method.name}, {sub}, {damping_text}"
+    return buf.getvalue(), text
+
+
+def build_full_fmu(spec, fe: FEModel, ports, dest: Path, contact_paths: Sequence[int], key: str = "bridge") -> Path:
+    """Build the full-order bridge FMU (a pythonfmu FMU; its slave needs numpy and scipy)."""
+    data, text = full_model_data(spec, fe, contact_paths, key)
+    return build_fmu(
+        SLAVE_SCRIPT, Path(dest), ports, runtime=[KERNELS],
+        data_files={"bridge_full_model.npz": data},
+        description=f"vbi-cosim bridge: {fe.description}; {text}; {len(contact_paths)} contact(s)",
+        default_experiment=DefaultExperiment(0.0, 1.0, 1e-3),
+    )
