@@ -36,10 +36,18 @@ def fe_model(spec: BridgeSpec) -> FEModel:
         except ModelError as exc:
             raise _fail(spec, "bridge.supports", exc) from None
     from bridge_fmu.importer import load_matrices
+    from bridge_fmu.importers.keys import load_imported
     try:
-        return load_matrices(spec)
+        return load_imported(spec.imported) if spec.imported is not None else load_matrices(spec)
     except ScenarioError as exc:
         raise exc.with_source(spec.source) if spec.source else exc from None
+
+
+def _model_key(spec: BridgeSpec) -> str:
+    """The scenario key that names the model's matrices (for errors)."""
+    if spec.imported is not None:
+        return spec.imported.main_key
+    return "bridge.stiffness_matrix" if spec.type == "matrices" else "bridge"
 
 
 def reduction_options(spec: BridgeSpec, fe: FEModel) -> ReductionOptions:
@@ -65,7 +73,7 @@ def modal_model(spec: BridgeSpec) -> ModalModel:
         if m.s > fe.paths[m.path - 1].length:
             raise ScenarioError(Problem("bridge.monitor", f"monitor {m.name!r} at s = {m.s} m is off path {m.path} "
                                         f"(length {fe.paths[m.path - 1].length:g} m)"), spec.source)
-    key = "bridge.stiffness_matrix" if spec.type == "matrices" else "bridge"
+    key = _model_key(spec)
     try:
         return reduce_model(fe, reduction_options(spec, fe))
     except ModelError as exc:
@@ -160,8 +168,11 @@ def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] 
     if contact_paths is None:
         contact_paths = spec.contact_paths or (1,)
     cp = _check_contact_paths(spec, contact_paths)
-    model = modal_model(spec)
     ports = bridge_ports(cp, [m.name for m in spec.monitors], spec.type == "beam")
+    if spec.route == "full":
+        from bridge_fmu.full.build import build_full_fmu
+        return build_full_fmu(spec, fe_model(spec), ports, Path(dest), cp, _model_key(spec))
+    model = modal_model(spec)
     first_f = float(model.frequency_hz[0])
     return build_fmu(
         SLAVE_SCRIPT, Path(dest), ports, runtime=[KERNELS],
@@ -175,7 +186,8 @@ def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] 
 def bridge_build_key(spec: BridgeSpec, contact_paths: Sequence[int] | None = None) -> str:
     """A text that changes whenever the built FMU would change (for content-hash caching)."""
     parts = [repr(spec), repr(tuple(contact_paths or spec.contact_paths or (1,))), build_digest([HERE])]
-    for f in (spec.mass_matrix, spec.stiffness_matrix, spec.dofs, spec.nodes):
+    for f in (spec.mass_matrix, spec.stiffness_matrix, spec.dofs, spec.nodes) + \
+            (spec.imported.files() if spec.imported is not None else ()):
         if f is not None:
             parts.append(hashlib.sha256(Path(f).read_bytes()).hexdigest())
     return "\n".join(parts)

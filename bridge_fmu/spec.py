@@ -14,14 +14,16 @@ from pathlib import Path
 from typing import Any
 
 from bridge_fmu.fe import SUPPORTS, Support
+from bridge_fmu.full.spec import FullSpec, parse_full
+from bridge_fmu.importers.keys import IMPORT_KEYS, IMPORT_TYPES, ImportSpec, parse_import
 from bridge_fmu.modal import Damping
 from vbi_common.errors import ProblemCollector, ScenarioError
 
-BRIDGE_TYPES = ("beam", "matrices")
+BRIDGE_TYPES = ("beam", "matrices") + IMPORT_TYPES
 #: Finer beam meshes lose the lowest frequencies to round-off (see bridge_fmu/fe.py).
 MAX_ELEMENTS_PER_SPAN = 2000
 COMMON_KEYS = {"type", "modes", "max_frequency", "damping_ratio", "rayleigh", "static_modes", "solver",
-               "monitor", "path", "contact_paths"}
+               "monitor", "path", "contact_paths", "route", "full"}
 BEAM_KEYS = COMMON_KEYS | {"spans", "EI", "mass_per_length", "elements_per_span", "supports", "mass_model",
                            "point_mass"}
 MATRIX_KEYS = COMMON_KEYS | {"mass_matrix", "stiffness_matrix", "dofs", "nodes", "vertical_dof"}
@@ -69,6 +71,9 @@ class BridgeSpec:
     nodes: Path | None = None
     vertical_dof: str = "UZ"
     path_nodes: tuple = ()
+    imported: ImportSpec | None = None     # types ansys, nastran (bridge_fmu.importers)
+    route: str = "modal"                   # or "full" (bridge_fmu.full)
+    full: FullSpec | None = None
     source: str | None = field(default=None, compare=False)
 
     @property
@@ -162,7 +167,7 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
     if btype not in BRIDGE_TYPES:
         problems.add(f"{key}.type", f"unknown bridge type {btype!r}; expected one of {list(BRIDGE_TYPES)}")
         return None
-    allowed = BEAM_KEYS if btype == "beam" else MATRIX_KEYS
+    allowed = BEAM_KEYS if btype == "beam" else MATRIX_KEYS if btype == "matrices" else COMMON_KEYS | IMPORT_KEYS[btype]
     for k in sorted(set(table) - allowed):
         problems.add(f"{key}.{k}", f"unknown key for a bridge of type {btype!r}; allowed: {sorted(allowed)}")
     kw: dict[str, Any] = {"type": btype}
@@ -231,7 +236,7 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
                 problems.add(f"{pk}.nodes", f"expected a list of at least two node ids (integers), got {ids!r}")
             else:
                 nodes.append(tuple(ids))
-        if not paths:
+        if not paths and btype == "matrices":
             problems.add(f"{key}.path", "an imported model needs at least one [[bridge.path]] with nodes = [...]")
         kw["path_nodes"] = tuple(nodes)
     n_paths = len(kw.get("path_offsets", ())) if btype == "beam" else len(kw["path_nodes"])
@@ -287,6 +292,8 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
             if m is not None:
                 out.append((float(s), m))
         kw["point_masses"] = tuple(out)
+    elif btype in IMPORT_TYPES:
+        kw["imported"] = parse_import(table, problems, key, Path(base_dir), kw["path_nodes"])
     else:
         base_dir = Path(base_dir)
         for name in ("mass_matrix", "stiffness_matrix", "dofs", "nodes"):
@@ -301,6 +308,8 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
         if not isinstance(vd, str) or not vd:
             problems.add(f"{key}.vertical_dof", f"expected a DOF name such as 'UZ', got {vd!r}")
         kw["vertical_dof"] = vd
+
+    kw["route"], kw["full"] = parse_full(table.get("full"), table.get("route", "modal"), problems, key)
 
     # static correction modes: a count (equally spaced per path) or positions on path 1.. (m)
     sm = table.get("static_modes", [])
