@@ -1,0 +1,234 @@
+/*
+ * bridge_core.c - numerics of the modal bridge (see bridge_core.h), the C twin of
+ * bridge_fmu/bridge_kernels/integrator.py and shapes.py: the same two formulas for
+ * the exact modal step, chosen by the same limits, in the same operation order
+ * where that is cheap to keep.
+ */
+#include <math.h>
+
+#include "bridge_core.h"
+
+/* ---- exact modal step ---------------------------------------------------------- */
+
+/* Series branch: exponential of the dimensionless augmented system
+ * z = [q, q' h, p h^2, p' h^3], dz/d(t/h) = G z, with
+ *     G = [[0, 1, 0, 0], [-theta^2, -2 zeta theta, 1, 0], [0, 0, 0, 1], [0, 0, 0, 0]],
+ * E = sum_k G^k / k! (VBI_SERIES_TERMS terms). The product term @ G uses only the
+ * non-zero entries of G, summed in the order of a dense product. */
+static void series(double theta, double zeta, double h, double out[VBI_MODAL_NCOEF])
+{
+    const double g10 = -theta * theta, g11 = -2.0 * zeta * theta;
+    double E[4][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
+    double T[4][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
+    for (int k = 1; k <= VBI_SERIES_TERMS; k++) {
+        const double dk = (double)k;
+        for (int i = 0; i < 4; i++) {
+            const double t0 = T[i][0], t1 = T[i][1], t2 = T[i][2];
+            const double n0 = t1 * g10;
+            const double n1 = t0 + t1 * g11;
+            const double n2 = t1;
+            const double n3 = t2;
+            T[i][0] = n0 / dk;
+            T[i][1] = n1 / dk;
+            T[i][2] = n2 / dk;
+            T[i][3] = n3 / dk;
+            E[i][0] += T[i][0];
+            E[i][1] += T[i][1];
+            E[i][2] += T[i][2];
+            E[i][3] += T[i][3];
+        }
+    }
+    const double h2 = h * h;
+    out[0] = E[0][0];
+    out[1] = E[0][1] * h;
+    out[2] = E[1][0] / h;
+    out[3] = E[1][1];
+    out[4] = (E[0][2] - E[0][3]) * h2;
+    out[5] = (E[1][2] - E[1][3]) * h;
+    out[6] = E[0][3] * h2;
+    out[7] = E[1][3] * h;
+}
+
+static double sinc(double x) { return x == 0.0 ? 1.0 : sin(x) / x; }
+
+static double sinhc(double x)
+{
+    if (x < 1e-3) {
+        const double x2 = x * x;
+        return 1.0 + x2 / 6.0 + x2 * x2 / 120.0;
+    }
+    return sinh(fmin(x, 700.0)) / x;
+}
+
+/* Closed form: homogeneous transition e^{-zeta theta} (C, S) with C = cos x | cosh x and
+ * S = sin x / x | sinh x / x, x = theta sqrt|1 - zeta^2|, plus the particular solution
+ * of a linear load; exponentials combined before evaluation for strong overdamping. */
+static void closed_form(double w, double zeta, double h, double out[VBI_MODAL_NCOEF])
+{
+    const double theta = w * h;
+    const double zt = zeta * theta;
+    const double disc = 1.0 - zeta * zeta;
+    const double x = theta * sqrt(fabs(disc));
+    double EC, ES;
+    if (disc >= 0.0) {
+        const double e = exp(-zt);
+        EC = e * cos(x);
+        ES = e * sinc(x);
+    } else if (x < 0.1) {
+        const double e = exp(-zt);
+        EC = e * cosh(x);
+        ES = e * sinhc(x);
+    } else {
+        const double e_plus = exp(fmin(x - zt, 0.0)); /* x < zeta theta for zeta > 1 */
+        const double e_minus = exp(-x - zt);
+        EC = 0.5 * (e_plus + e_minus);
+        ES = (e_plus - e_minus) / (2.0 * x);
+    }
+    const double a11 = EC + zt * ES;
+    const double a12 = h * ES;
+    const double a21 = -w * theta * ES;
+    const double a22 = EC - zt * ES;
+    const double w2 = w * w;
+    /* particular solution q_p = a + b t for p = p0 + r t: b = r / w^2, a = p0 / w^2 - 2 zeta r / w^3 */
+    const double u_q = (1.0 - a11) / w2;
+    const double u_v = -a21 / w2;
+    const double w_q = -2.0 * zeta / (w2 * w) * (1.0 - a11) + (h - a12) / w2;
+    const double w_v = -2.0 * zeta / (w2 * w) * (-a21) + (1.0 - a22) / w2;
+    const double c1q = w_q / h, c1v = w_v / h;
+    out[0] = a11;
+    out[1] = a12;
+    out[2] = a21;
+    out[3] = a22;
+    out[4] = u_q - c1q;
+    out[5] = u_v - c1v;
+    out[6] = c1q;
+    out[7] = c1v;
+}
+
+void vbi_modal_coefficients(size_t n, const double *omega, const double *zeta, double h, double *coef)
+{
+    for (size_t j = 0; j < n; j++) {
+        double c[VBI_MODAL_NCOEF];
+        const double theta = omega[j] * h;
+        if (theta <= VBI_SERIES_THETA_MAX && 2.0 * zeta[j] * theta <= VBI_SERIES_DAMPING_THETA_MAX)
+            series(theta, zeta[j], h, c);
+        else
+            closed_form(omega[j], zeta[j], h, c);
+        for (int k = 0; k < VBI_MODAL_NCOEF; k++) coef[(size_t)k * n + j] = c[k];
+    }
+}
+
+void vbi_modal_step(size_t n, const double *coef, const double *q, const double *qd, const double *p0,
+                    const double *p1, double *q1, double *qd1)
+{
+    const double *a11 = coef, *a12 = coef + n, *a21 = coef + 2 * n, *a22 = coef + 3 * n;
+    const double *c0q = coef + 4 * n, *c0v = coef + 5 * n, *c1q = coef + 6 * n, *c1v = coef + 7 * n;
+    for (size_t j = 0; j < n; j++) {
+        /* integrator.py modal_step: ((a11 q + a12 qd) + c0q p0) + c1q p1 */
+        q1[j] = a11[j] * q[j] + a12[j] * qd[j] + c0q[j] * p0[j] + c1q[j] * p1[j];
+        qd1[j] = a21[j] * q[j] + a22[j] * qd[j] + c0v[j] * p0[j] + c1v[j] * p1[j];
+    }
+}
+
+void vbi_modal_acceleration(size_t n, const double *two_zeta_omega, const double *omega2, const double *q,
+                            const double *qd, const double *p, double *qdd)
+{
+    for (size_t j = 0; j < n; j++) qdd[j] = p[j] - two_zeta_omega[j] * qd[j] - omega2[j] * q[j];
+}
+
+/* ---- shapes along a path ------------------------------------------------------- */
+
+int vbi_path_locate(const VbiPathShapes *path, double s, size_t hint, size_t *seg, double *x)
+{
+    const size_t ns = path->n_segments;
+    const double *b = path->breaks;
+    if (!(s >= b[0] && s <= b[ns])) return 0;
+    size_t i;
+    if (hint < ns && (hint == 0 || b[hint] <= s) && (hint == ns - 1 || s < b[hint + 1])) {
+        i = hint;
+    } else {
+        /* the largest i in [0, ns - 1] with i == 0 or b[i] <= s */
+        size_t lo = 0, hi = ns - 1;
+        while (lo < hi) {
+            const size_t mid = lo + (hi - lo + 1) / 2;
+            if (b[mid] <= s) lo = mid;
+            else hi = mid - 1;
+        }
+        i = lo;
+    }
+    *seg = i;
+    *x = s - b[i];
+    return 1;
+}
+
+void vbi_shape_rows(size_t n, const double *seg_coef, double x, double *phi, double *dphi, double *ddphi)
+{
+    const double *c0 = seg_coef, *c1 = seg_coef + n, *c2 = seg_coef + 2 * n, *c3 = seg_coef + 3 * n;
+    for (size_t j = 0; j < n; j++) {
+        phi[j] = ((c3[j] * x + c2[j]) * x + c1[j]) * x + c0[j];
+        dphi[j] = (3.0 * c3[j] * x + 2.0 * c2[j]) * x + c1[j];
+        ddphi[j] = 6.0 * c3[j] * x + 2.0 * c2[j];
+    }
+}
+
+void vbi_axpy(size_t n, double a, const double *x, double *y)
+{
+    for (size_t j = 0; j < n; j++) y[j] += a * x[j];
+}
+
+double vbi_dot(size_t n, const double *a, const double *b)
+{
+    double s0 = 0.0, s1 = 0.0;
+    size_t j = 0;
+    for (; j + 1 < n; j += 2) {
+        s0 += a[j] * b[j];
+        s1 += a[j + 1] * b[j + 1];
+    }
+    if (j < n) s0 += a[j] * b[j];
+    return s0 + s1;
+}
+
+void vbi_contact_dots(size_t n, const double *phi, const double *dphi, const double *ddphi, const double *q,
+                      const double *qd, const double *qdd, double out[6])
+{
+    /* two partial sums per product, as vbi_dot, in one pass over the modes */
+    double a[6] = {0, 0, 0, 0, 0, 0}, b[6] = {0, 0, 0, 0, 0, 0};
+    size_t j = 0;
+    for (; j + 1 < n; j += 2) {
+        a[0] += phi[j] * q[j];
+        b[0] += phi[j + 1] * q[j + 1];
+        a[1] += phi[j] * qd[j];
+        b[1] += phi[j + 1] * qd[j + 1];
+        a[2] += phi[j] * qdd[j];
+        b[2] += phi[j + 1] * qdd[j + 1];
+        a[3] += dphi[j] * q[j];
+        b[3] += dphi[j + 1] * q[j + 1];
+        a[4] += dphi[j] * qd[j];
+        b[4] += dphi[j + 1] * qd[j + 1];
+        a[5] += ddphi[j] * q[j];
+        b[5] += ddphi[j + 1] * q[j + 1];
+    }
+    if (j < n) {
+        a[0] += phi[j] * q[j];
+        a[1] += phi[j] * qd[j];
+        a[2] += phi[j] * qdd[j];
+        a[3] += dphi[j] * q[j];
+        a[4] += dphi[j] * qd[j];
+        a[5] += ddphi[j] * q[j];
+    }
+    for (int k = 0; k < 6; k++) out[k] = a[k] + b[k];
+}
+
+void vbi_contact_outputs(const double dots[6], double v, double *uz, double *duz, double *dduz)
+{
+    *uz = dots[0];
+    *duz = dots[1] + v * dots[3];
+    *dduz = dots[2] + 2.0 * v * dots[4] + v * v * dots[5];
+}
+
+int vbi_all_finite(size_t n, const double *x)
+{
+    for (size_t j = 0; j < n; j++)
+        if (!isfinite(x[j])) return 0;
+    return 1;
+}

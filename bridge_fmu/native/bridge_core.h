@@ -1,0 +1,83 @@
+/*
+ * bridge_core.h - numerics of the modal bridge: pure functions over arrays.
+ *
+ * The C twin of bridge_fmu/bridge_kernels (integrator.py, shapes.py). Nothing here
+ * knows FMI, allocates or keeps state: the caller owns every array.
+ *
+ * Modal equations (mass-normalised), per mode j over [t_n, t_n + h]:
+ *
+ *     q'' + 2 zeta w q' + w^2 q = p(t),   p linear from p0 to p1,
+ *     [q, q']_{n+1} = A [q, q']_n + c0 p0 + c1 p1            (exact)
+ *
+ * Mode shapes along a path: one cubic per segment,
+ *     phi_j(s) = sum_k coef[seg][k][j] (s - breaks[seg])^k,  k = 0..3.
+ */
+#ifndef VBI_BRIDGE_CORE_H
+#define VBI_BRIDGE_CORE_H
+
+#include <stddef.h>
+
+#include "vbi_model.h" /* VBI_HIDDEN */
+
+/* Coefficient arrays per step size, each of n_modes values, stored one after the
+ * other: a11, a12, a21, a22, c0q, c0v, c1q, c1v (integrator.py ModalCoefficients). */
+#define VBI_MODAL_NCOEF 8
+
+/* Limits of the series branch (integrator.py: SERIES_THETA_MAX etc.). */
+#define VBI_SERIES_THETA_MAX 0.5
+#define VBI_SERIES_DAMPING_THETA_MAX 1.0
+#define VBI_SERIES_TERMS 32
+
+/* Exact transition coefficients for step h > 0 of n modes (omega >= 0 rad/s, any
+ * zeta >= 0) into coef[VBI_MODAL_NCOEF * n]. Power series of the augmented system
+ * where w h <= 0.5 and 2 zeta w h <= 1 (rigid modes w = 0 included), closed form
+ * elsewhere. Non-finite results are possible only for non-finite or absurd h. */
+VBI_HIDDEN void vbi_modal_coefficients(size_t n, const double *omega, const double *zeta, double h, double *coef);
+
+/* One exact step: (q1, qd1) from (q, qd) and the loads p0, p1 (per unit modal mass). */
+VBI_HIDDEN void vbi_modal_step(size_t n, const double *coef, const double *q, const double *qd, const double *p0,
+                               const double *p1, double *q1, double *qd1);
+
+/* Modal accelerations qdd = p - (2 zeta w) qd - w^2 q; two_zeta_omega[j] = (2 zeta_j) w_j,
+ * omega2[j] = w_j w_j. */
+VBI_HIDDEN void vbi_modal_acceleration(size_t n, const double *two_zeta_omega, const double *omega2, const double *q,
+                                       const double *qd, const double *p, double *qdd);
+
+/* One path: n_segments cubics between n_segments + 1 increasing breaks (breaks[0] = 0);
+ * coef[seg][k][mode], shape (n_segments, 4, n_modes), C order. */
+typedef struct {
+    size_t n_segments;
+    const double *breaks;
+    const double *coef;
+} VbiPathShapes;
+
+/* The segment a point s lies on (shapes.py locate: the count of interior breaks <= s)
+ * and its local coordinate *x = s - breaks[seg]. Returns 0 when s is outside
+ * [breaks[0], breaks[n_segments]] (rigid ground), 1 when on the path. `hint` is a
+ * segment to try first (any value is safe). */
+VBI_HIDDEN int vbi_path_locate(const VbiPathShapes *path, double s, size_t hint, size_t *seg, double *x);
+
+/* Mode shapes, slopes (1/m) and curvatures (1/m^2) of all n modes at local coordinate
+ * x of one segment; seg_coef = path->coef + seg * 4 * n. */
+VBI_HIDDEN void vbi_shape_rows(size_t n, const double *seg_coef, double x, double *phi, double *dphi,
+                               double *ddphi);
+
+/* y += a x. */
+VBI_HIDDEN void vbi_axpy(size_t n, double a, const double *x, double *y);
+
+/* sum_j a_j b_j, summed in a fixed order (two interleaved partial sums). */
+VBI_HIDDEN double vbi_dot(size_t n, const double *a, const double *b);
+
+/* Response at one contact from its shape rows: out[0..5] = phi.q, phi.qd, phi.qdd,
+ * dphi.q, dphi.qd, ddphi.q. */
+VBI_HIDDEN void vbi_contact_dots(size_t n, const double *phi, const double *dphi, const double *ddphi,
+                                 const double *q, const double *qd, const double *qdd, double out[6]);
+
+/* Deflection and its total time derivatives along a point moving at speed v (INTERFACE.md):
+ * uz = phi q, duz = phi qd + v phi' q, dduz = phi qdd + 2 v phi' qd + v^2 phi'' q. */
+VBI_HIDDEN void vbi_contact_outputs(const double dots[6], double v, double *uz, double *duz, double *dduz);
+
+/* 1 if all n values are finite. */
+VBI_HIDDEN int vbi_all_finite(size_t n, const double *x);
+
+#endif /* VBI_BRIDGE_CORE_H */

@@ -1,0 +1,103 @@
+/*
+ * bridge_data.h - the bridge model file resources/bridge_model.bin (written by
+ * bridge_fmu/native_data.py; the layout is documented there and in docs/fmu_guide.md).
+ *
+ * Little-endian, every field 8-byte aligned, version 1:
+ *
+ *   offset  type        field
+ *   0       char[8]     magic "VBIBRDG\0"
+ *   8       u32         version (1)
+ *   12      u32         byte-order mark 0x01020304
+ *   16      u64         file size in bytes (including the checksum)
+ *   24      u64         n_modes            (>= 1)
+ *   32      u64         n_paths            (>= 1)
+ *   40      u64         n_contacts         (>= 1)
+ *   48      u64         n_monitors         (>= 0)
+ *   56      u64         flags              (bit 0: monitors have bending-moment rows)
+ *   64      u64         n_variables
+ *   72      u64         names_size         (bytes, a multiple of 8)
+ *   80      char[64]    GUID, NUL-terminated, zero padded
+ *   144     f64[n_modes]                    omega, rad/s (>= 0)
+ *           f64[n_modes]                    damping ratio (>= 0)
+ *           u64[n_paths]                    n_segments of each path (>= 1)
+ *           per path p: f64[n_segments_p + 1] breaks (m; breaks[0] = 0, increasing)
+ *                       f64[n_segments_p * 4 * n_modes] coef[seg][k][mode]
+ *           u64[n_contacts]                 path of each contact (0-based)
+ *           f64[n_monitors * n_modes]       monitor shape rows (m per unit modal coordinate)
+ *           f64[n_monitors * n_modes]       monitor bending-moment rows (N m), zero without flag bit 0
+ *           per variable (value reference order): u32 role, u32 index, f64 start
+ *           char[names_size]                variable names, NUL-terminated, in order, zero padded
+ *           u64                             FNV-1a 64 checksum of all bytes before it
+ *
+ * Roles (BridgeRole) and their 0-based index: contact inputs s, v, Fz, dFz; contact
+ * outputs uz, duz, dduz (index = contact); monitor outputs uz, az, My (index = monitor).
+ */
+#ifndef VBI_BRIDGE_DATA_H
+#define VBI_BRIDGE_DATA_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "bridge_core.h"
+
+#define VBI_BRIDGE_MAGIC "VBIBRDG"
+#define VBI_BRIDGE_VERSION 1u
+#define VBI_BRIDGE_BYTE_ORDER 0x01020304u
+#define VBI_BRIDGE_HEADER_SIZE 144u
+#define VBI_BRIDGE_GUID_SIZE 64u
+#define VBI_BRIDGE_FILE "bridge_model.bin"
+
+typedef enum {
+    ROLE_S = 0,
+    ROLE_V = 1,
+    ROLE_FZ = 2,
+    ROLE_DFZ = 3,
+    ROLE_UZ = 4,
+    ROLE_DUZ = 5,
+    ROLE_DDUZ = 6,
+    ROLE_MONITOR_UZ = 7,
+    ROLE_MONITOR_AZ = 8,
+    ROLE_MONITOR_MY = 9,
+    ROLE_COUNT = 10
+} BridgeRole;
+
+typedef struct {
+    unsigned int role;  /* BridgeRole */
+    unsigned int index; /* contact or monitor, 0-based */
+    double start;
+} BridgeVariable;
+
+/* Counts from the header (bridge_data_header). */
+typedef struct {
+    size_t n_modes, n_paths, n_contacts, n_monitors, n_variables, names_size;
+    int has_moment;
+    char guid[VBI_BRIDGE_GUID_SIZE];
+} BridgeCounts;
+
+/* Pointers into the file's bytes (which the caller keeps alive, 8-byte aligned). */
+typedef struct {
+    BridgeCounts counts;
+    const double *omega, *zeta;
+    VbiPathShapes *paths;    /* caller's array of n_paths */
+    size_t *contact_path;    /* caller's array of n_contacts */
+    const double *monitor_phi, *monitor_moment;
+    BridgeVariable *variables; /* caller's array of n_variables */
+    const char **names;        /* caller's array of n_variables */
+    unsigned char *seen;       /* caller's scratch of n_variables bytes */
+} BridgeData;
+
+/* Check magic, version, byte order, sizes and checksum of the file's bytes and read
+ * the counts. Returns 0 on success, else -1 with a message in err. */
+VBI_HIDDEN int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *counts, char *err,
+                                  size_t err_size);
+
+/* Fill `data` (whose caller arrays are sized from the counts) from the bytes and check
+ * every value: finite numbers, omega and damping >= 0, increasing breaks from 0,
+ * contact paths in range, each variable (role, index) exactly once. 0 or -1 + err. */
+VBI_HIDDEN int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *data, char *err,
+                                size_t err_size);
+
+/* 64-bit FNV-1a of n bytes. */
+VBI_HIDDEN uint64_t bridge_fnv1a(const unsigned char *bytes, size_t n);
+
+#endif /* VBI_BRIDGE_DATA_H */

@@ -1,0 +1,185 @@
+/*
+ * vbi_instance.c - services of the FMI 2.0 wrapper to itself and to models:
+ * memory from the host's allocator, messages through the host's logger, state
+ * names, resource URIs. No global mutable state.
+ */
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "vbi_instance.h"
+
+void *vbi_calloc(const VbiEnv *env, size_t count, size_t size)
+{
+    if (!env) return NULL;
+    if (count == 0 || size == 0) count = size = 1;
+    if (count > (size_t)-1 / size) {
+        vbi_log(env, VBI_ERROR, "cannot allocate %zu x %zu bytes (the size overflows)", count, size);
+        return NULL;
+    }
+    void *p = env->callbacks.allocateMemory(count, size);
+    if (!p) {
+        vbi_log(env, VBI_ERROR, "out of memory (%zu x %zu bytes)", count, size);
+        return NULL;
+    }
+    /* FMI 2.0 asks allocateMemory for zeroed memory (calloc semantics); do not rely on it. */
+    memset(p, 0, count * size);
+    return p;
+}
+
+void vbi_free(const VbiEnv *env, void *p)
+{
+    if (env && p) env->callbacks.freeMemory(p);
+}
+
+const char *vbi_instance_name(const VbiEnv *env)
+{
+    return env && env->instance_name ? env->instance_name : "";
+}
+
+static unsigned int category_of(VbiStatus status)
+{
+    switch (status) {
+    case VBI_OK: return VBI_LOG_ALL;
+    case VBI_WARNING: return VBI_LOG_WARNING;
+    case VBI_DISCARD: return VBI_LOG_DISCARD;
+    default: return VBI_LOG_ERROR;
+    }
+}
+
+static const char *category_name(VbiStatus status)
+{
+    switch (status) {
+    case VBI_OK: return "logAll";
+    case VBI_WARNING: return "logStatusWarning";
+    case VBI_DISCARD: return "logStatusDiscard";
+    default: return "logStatusError";
+    }
+}
+
+/* Errors and discards are always reported; warnings unless logging is on with a
+ * category list without logStatusWarning; debug messages only when logging is on. */
+static int wanted(const VbiEnv *env, VbiStatus status)
+{
+    unsigned int cat = category_of(status);
+    if (status >= VBI_DISCARD) return 1;
+    if (!env->logging_on) return status == VBI_WARNING;
+    return (env->categories & cat) != 0;
+}
+
+void vbi_log(const VbiEnv *env, VbiStatus status, const char *format, ...)
+{
+    if (!env || !format || !env->callbacks.logger || !env->message || !env->escaped) return;
+    if (!wanted(env, status)) return;
+    int used = 0;
+    if (env->function) used = snprintf(env->message, VBI_MESSAGE_SIZE, "%s: ", env->function);
+    if (used < 0 || used >= VBI_MESSAGE_SIZE) used = 0;
+    va_list args;
+    va_start(args, format);
+    vsnprintf(env->message + used, VBI_MESSAGE_SIZE - (size_t)used, format, args);
+    va_end(args);
+    /* The logger's message is a printf format (FMI 2.0): double every '%'. */
+    size_t j = 0;
+    for (const char *p = env->message; *p && j + 2 < 2 * VBI_MESSAGE_SIZE; p++) {
+        env->escaped[j++] = *p;
+        if (*p == '%') env->escaped[j++] = '%';
+    }
+    env->escaped[j] = '\0';
+    env->callbacks.logger(env->callbacks.componentEnvironment, vbi_instance_name(env), (fmi2Status)status,
+                          category_name(status), env->escaped);
+}
+
+static const char *const STATE_NAMES[VBI_N_MACHINE_STATES] = {
+    "startAndEnd", "instantiated", "initializationMode", "stepComplete", "stepInProgress",
+    "stepFailed", "stepCanceled", "terminated", "error", "fatal"};
+
+const char *vbi_state_name(unsigned int state)
+{
+    for (int i = 0; i < VBI_N_MACHINE_STATES; i++)
+        if (state == (1u << i)) return STATE_NAMES[i];
+    return "unknown";
+}
+
+void vbi_state_list(unsigned int mask, char *buf, size_t size)
+{
+    if (!buf || size == 0) return;
+    buf[0] = '\0';
+    size_t used = 0;
+    for (int i = 0; i < VBI_N_MACHINE_STATES; i++) {
+        if (!(mask & (1u << i))) continue;
+        int n = snprintf(buf + used, size - used, "%s%s", used ? ", " : "", STATE_NAMES[i]);
+        if (n < 0 || (size_t)n >= size - used) return;
+        used += (size_t)n;
+    }
+}
+
+uint64_t vbi_hash(const char *text)
+{
+    uint64_t h = UINT64_C(14695981039346656037);
+    for (const unsigned char *p = (const unsigned char *)text; p && *p; p++) {
+        h ^= *p;
+        h *= UINT64_C(1099511628211);
+    }
+    return h;
+}
+
+char *vbi_strdup(const VbiEnv *env, const char *text)
+{
+    size_t n = strlen(text);
+    char *copy = vbi_calloc(env, n + 1, 1);
+    if (copy) memcpy(copy, text, n + 1);
+    return copy;
+}
+
+static int hex_value(char c)
+{
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+char *vbi_resource_path(const VbiEnv *env, const char *location)
+{
+    const char *p = location;
+    if (strncmp(p, "file:", 5) == 0) {
+        p += 5;
+        if (strncmp(p, "//", 2) == 0) {
+            p += 2;
+            if (strncmp(p, "localhost/", 10) == 0) p += 9;
+            else if (*p != '/') {
+                vbi_log(env, VBI_ERROR, "the resource location %s names a remote host; a local file URI "
+                        "(file:///path/to/resources) is expected", location);
+                return NULL;
+            }
+        }
+    } else if (strstr(p, "://")) {
+        vbi_log(env, VBI_ERROR, "the resource location %s is not a file URI (file:///path/to/resources)", location);
+        return NULL;
+    }
+    char *path = vbi_calloc(env, strlen(p) + 1, 1);
+    if (!path) return NULL;
+    size_t j = 0;
+    for (; *p; p++) {
+        if (*p == '%') {
+            int hi = hex_value(p[1]), lo = hi >= 0 ? hex_value(p[2]) : -1;
+            if (hi < 0 || lo < 0 || (hi == 0 && lo == 0)) {
+                vbi_log(env, VBI_ERROR, "the resource location %s has a bad percent escape", location);
+                vbi_free(env, path);
+                return NULL;
+            }
+            path[j++] = (char)(hi * 16 + lo);
+            p += 2;
+        } else {
+            path[j++] = *p;
+        }
+    }
+    while (j > 1 && path[j - 1] == '/') j--;
+    path[j] = '\0';
+    if (j == 0) {
+        vbi_log(env, VBI_ERROR, "the resource location '%s' is empty", location);
+        vbi_free(env, path);
+        return NULL;
+    }
+    return path;
+}
