@@ -132,7 +132,7 @@ def initial_acceleration(M: sp.spmatrix, C: sp.spmatrix | None, K: sp.spmatrix, 
     if C is not None:
         r = r - C @ v
     M = sp.csr_matrix(M)
-    massive = np.diff(M.indptr) > 0
+    massive = np.asarray(abs(M).sum(axis=1)).ravel() > 0
     a = np.zeros_like(r)
     if massive.any():
         idx = np.nonzero(massive)[0]
