@@ -44,11 +44,14 @@ def test_state_roll_back_and_step_size_change(fmu):
     d.fmu.setFMUstate(state)
     assert _record(d, 0.1, 1e-3, 50) == first
     restored = d.fmu.deSerializeFMUstate(d.fmu.serializeFMUstate(state))
-    coarse = _record(d, 0.15, 2e-3, 20)                  # another step size: refactorised
+    d.fmu.setFMUstate(restored)
+    coarse = _record(d, 0.1, 2e-3, 25)                   # another step size: refactorised
     d.fmu.setFMUstate(restored)
     assert _record(d, 0.1, 1e-3, 50) == first            # and back: the first factorisation again
     d.fmu.setFMUstate(restored)
-    assert _record(d, 0.15, 2e-3, 20) == coarse
+    assert _record(d, 0.1, 2e-3, 25) == coarse
+    # the coarse run ends where the fine one does, to the accuracy of the method
+    assert coarse[-1][3] == pytest.approx(first[-1][3], rel=1e-2)
     d.fmu.freeFMUstate(state)
     d.fmu.freeFMUstate(restored)
     d.close()
