@@ -127,8 +127,9 @@ def port_table(ports: Sequence[Port], guid: str) -> bytes:
             index = per_role.get(role_name, 0)
             per_role[role_name] = index + 1
         name = p.name.encode()
-        rows.append(struct.pack("<BBBBIII", TYPE_CODES[p.type], CAUSALITY_CODES[p.causality],
-                                VARIABILITY_CODES[p.variability], role, vr, index, len(name)) + name)
+        start = 0.0 if p.start is None else float(p.start)
+        rows.append(struct.pack("<BBBBIIId", TYPE_CODES[p.type], CAUSALITY_CODES[p.causality],
+                                VARIABILITY_CODES[p.variability], role, vr, index, len(name), start) + name)
     g = guid.encode()
     payload = struct.pack("<II", len(ports), len(g)) + g + b"".join(rows)
     size = 24 + len(payload)

@@ -1,0 +1,493 @@
+/*
+ * vehicle_model.c - the vehicle model of vbi-cosim's FMI 2.0 wrapper
+ * (vbi_common/native/fmi2/vbi_model.h): the C twin of vehicle_fmu/vehicle_slave.py.
+ *
+ * It holds one vv_vehicle (vehicle_core.h) and translates ports to core arguments.
+ * resources/vehicle.bin is the model (FORMAT.md), resources/vehicle_ports.bin the
+ * variable table: every port with its type, causality, variability, value reference,
+ * start value and role (which quantity of which contact or DOF it is), in the order
+ * of vehicle_fmu.build.vehicle_ports, the same table modelDescription.xml is written
+ * from. Value references are global (a position in that table, as in the pythonfmu
+ * FMU), so each type's variable array has holes where the other types sit; a get or
+ * set through a hole is refused with a message.
+ *
+ * Semantics as the Python slave: parameters speed, start, acceleration and
+ * irregularity.seed; during initialisation every output read starts the vehicle
+ * again from the static equilibrium on the current uz; outputs after fmi2DoStep are
+ * at the step's end with the surface the interval's inputs describe there
+ * (uz + duz h + dduz h^2/2), and once any Real is set they describe the surface at
+ * the current time. The vehicle takes uz, duz, dduz as the interval's polynomial and
+ * does not interpolate inputs: canInterpolateInputs = false.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "vbi_model.h"
+#include "vehicle_core.h"
+#include "vehicle_ports.h"
+
+typedef struct {
+    const VbiEnv *env;
+    vv_vehicle veh;
+    void *block;
+    VehiclePorts pt;
+    size_t n_ports;
+    /* state: values[n_ports] | x[n] | xd[n] | time | tau | start_time | in_init */
+    size_t state_len;
+    double *state, *values, *x, *xd, *scalars;
+    double *uz, *duz, *dduz, *xs, *vs; /* scratch */
+    vv_outputs out;
+    double *out_buf;
+    int dirty;
+    char err[VBI_MESSAGE_SIZE];
+} Vehicle;
+
+#define TIME(v) ((v)->scalars[0])
+#define TAU(v) ((v)->scalars[1])
+#define START_TIME(v) ((v)->scalars[2])
+#define IN_INIT(v) ((v)->scalars[3])
+
+static double value_of(const Vehicle *v, int role, size_t index)
+{
+    return v->values[v->pt.port_of_role[role][index]];
+}
+
+static void gather_inputs(Vehicle *v)
+{
+    for (int c = 0; c < v->veh.nc; c++) {
+        v->uz[c] = value_of(v, ROLE_UZ, (size_t)c);
+        v->duz[c] = value_of(v, ROLE_DUZ, (size_t)c);
+        v->dduz[c] = value_of(v, ROLE_DDUZ, (size_t)c);
+    }
+}
+
+static vv_motion motion(const Vehicle *v)
+{
+    vv_motion m;
+    m.speed = value_of(v, ROLE_SPEED, 0);
+    m.start = value_of(v, ROLE_START, 0);
+    m.acceleration = value_of(v, ROLE_ACCELERATION, 0);
+    return m;
+}
+
+/* (Re)start from the parameters: the seeded profile and the static equilibrium on uz
+ * (vehicle_slave._configure). */
+static VbiStatus configure(Vehicle *v)
+{
+    vv_motion m = motion(v);
+    if (!(m.speed >= 0.0)) {
+        vbi_log(v->env, VBI_ERROR, "speed = %g m/s: expected a speed >= 0", m.speed);
+        return VBI_ERROR;
+    }
+    double seed = value_of(v, ROLE_SEED, 0);
+    if (!(seed >= 0.0)) {
+        vbi_log(v->env, VBI_ERROR, "irregularity.seed = %.0f: expected an integer >= 0", seed);
+        return VBI_ERROR;
+    }
+    if (!v->veh.seeded || v->veh.seed != (int64_t)seed) {
+        if (vv_seed(&v->veh, (int64_t)seed, v->err, sizeof v->err) != VV_OK) {
+            vbi_log(v->env, VBI_ERROR, "%s", v->err);
+            return VBI_ERROR;
+        }
+    }
+    gather_inputs(v);
+    if (vv_initial_state(&v->veh, &m, v->uz, v->x, v->xd, v->err, sizeof v->err) != VV_OK) {
+        vbi_log(v->env, VBI_ERROR, "%s (speed %g m/s, start %g m, acceleration %g m/s2)", v->err, m.speed,
+                m.start, m.acceleration);
+        return VBI_ERROR;
+    }
+    TIME(v) = 0.0;
+    TAU(v) = 0.0;
+    v->dirty = 1;
+    return VBI_OK;
+}
+
+static VbiStatus compute_outputs(Vehicle *v)
+{
+    if (IN_INIT(v) != 0.0) {   /* parameters and uz may have changed: the start state follows them */
+        VbiStatus st = configure(v);
+        if (st != VBI_OK)
+            return st;
+    }
+    vv_motion m = motion(v);
+    gather_inputs(v);
+    if (vv_outputs_at(&v->veh, &m, v->x, v->xd, TIME(v), TAU(v), v->uz, v->duz, v->dduz, &v->out, v->err,
+                      sizeof v->err) != VV_OK) {
+        vbi_log(v->env, VBI_ERROR, "%s", v->err);
+        return VBI_ERROR;
+    }
+    double *val = v->values;
+    const VehiclePorts *p = &v->pt;
+    for (int c = 0; c < v->veh.nc; c++) {
+        double load = v->out.load[c];
+        val[p->port_of_role[ROLE_S][c]] = v->out.s[c];
+        val[p->port_of_role[ROLE_V][c]] = v->out.v;
+        val[p->port_of_role[ROLE_FZ][c]] = -load;
+        val[p->port_of_role[ROLE_WHEEL_LOAD][c]] = load;
+        val[p->port_of_role[ROLE_R][c]] = v->out.r[c];
+        val[p->port_of_role[ROLE_LIFTED][c]] = load == 0.0 ? 1.0 : 0.0;
+    }
+    for (int k = 0; k < v->veh.n; k++) {
+        val[p->port_of_role[ROLE_DOF][k]] = v->out.dof[k];
+        val[p->port_of_role[ROLE_DOF_RATE][k]] = v->out.dof_rate[k];
+        val[p->port_of_role[ROLE_DOF_ACC][k]] = v->out.dof_acc[k];
+    }
+    for (int i = 0; i < v->veh.ns; i++)
+        val[p->port_of_role[ROLE_SUSPENSION][i]] = v->out.suspension[i];
+    for (size_t i = 0; i < v->n_ports; i++) {
+        if (p->ports[i].causality == VBI_OUTPUT && !isfinite(val[i])) {
+            vbi_log(v->env, VBI_ERROR, "%s evaluates to %g at t = %.17g s", p->ports[i].name, val[i],
+                    TIME(v) + START_TIME(v));
+            return VBI_ERROR;
+        }
+    }
+    v->dirty = 0;
+    return VBI_OK;
+}
+
+/* ---- values ------------------------------------------------------------------------ */
+
+/* The port behind (type, vr), or -1 after a message (a hole: another type sits there). */
+static long port(Vehicle *v, VbiType type, unsigned int vr)
+{
+    long i = v->pt.port_of_vr[type][vr];
+    if (i < 0)
+        vbi_log(v->env, VBI_ERROR, "value reference %u is not a %s variable of this FMU", vr,
+                type == VBI_REAL ? "Real" : type == VBI_INTEGER ? "Integer" : "Boolean");
+    return i;
+}
+
+static VbiStatus fetch(Vehicle *v, VbiType type, const unsigned int vr[], size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        long p = port(v, type, vr[i]);
+        if (p < 0)
+            return VBI_ERROR;
+        if (v->dirty && v->pt.ports[p].causality == VBI_OUTPUT) {
+            VbiStatus st = compute_outputs(v);
+            if (st != VBI_OK)
+                return st;
+        }
+    }
+    return VBI_OK;
+}
+
+static VbiStatus vehicle_get_real(void *model, const unsigned int vr[], size_t n, double value[])
+{
+    Vehicle *v = model;
+    VbiStatus st = fetch(v, VBI_REAL, vr, n);
+    if (st != VBI_OK)
+        return st;
+    for (size_t i = 0; i < n; i++)
+        value[i] = v->values[v->pt.port_of_vr[VBI_REAL][vr[i]]];
+    return VBI_OK;
+}
+
+static VbiStatus vehicle_get_integer(void *model, const unsigned int vr[], size_t n, int value[])
+{
+    Vehicle *v = model;
+    VbiStatus st = fetch(v, VBI_INTEGER, vr, n);
+    if (st != VBI_OK)
+        return st;
+    for (size_t i = 0; i < n; i++)
+        value[i] = (int)v->values[v->pt.port_of_vr[VBI_INTEGER][vr[i]]];
+    return VBI_OK;
+}
+
+static VbiStatus vehicle_get_boolean(void *model, const unsigned int vr[], size_t n, int value[])
+{
+    Vehicle *v = model;
+    VbiStatus st = fetch(v, VBI_BOOLEAN, vr, n);
+    if (st != VBI_OK)
+        return st;
+    for (size_t i = 0; i < n; i++)
+        value[i] = v->values[v->pt.port_of_vr[VBI_BOOLEAN][vr[i]]] != 0.0;
+    return VBI_OK;
+}
+
+static VbiStatus vehicle_set_real(void *model, const unsigned int vr[], size_t n, const double value[])
+{
+    Vehicle *v = model;
+    for (size_t i = 0; i < n; i++)
+        if (port(v, VBI_REAL, vr[i]) < 0)
+            return VBI_ERROR;
+    for (size_t i = 0; i < n; i++)
+        v->values[v->pt.port_of_vr[VBI_REAL][vr[i]]] = value[i];
+    TAU(v) = 0.0;
+    v->dirty = 1;
+    return VBI_OK;
+}
+
+static VbiStatus vehicle_set_integer(void *model, const unsigned int vr[], size_t n, const int value[])
+{
+    Vehicle *v = model;
+    for (size_t i = 0; i < n; i++) {
+        long p = port(v, VBI_INTEGER, vr[i]);
+        if (p < 0)
+            return VBI_ERROR;
+        if (v->pt.ports[p].role == ROLE_SEED && value[i] < 0) {
+            vbi_log(v->env, VBI_ERROR, "irregularity.seed = %d: expected an integer >= 0; nothing was set", value[i]);
+            return VBI_ERROR;
+        }
+    }
+    for (size_t i = 0; i < n; i++)
+        v->values[v->pt.port_of_vr[VBI_INTEGER][vr[i]]] = (double)value[i];
+    v->dirty = 1;
+    return VBI_OK;
+}
+
+static const VbiVariable *vehicle_variables(const void *model, VbiType type, size_t *count)
+{
+    const Vehicle *v = model;
+    if (type > VBI_BOOLEAN) {
+        *count = 0;
+        return NULL;
+    }
+    *count = v->pt.count[type];
+    return v->pt.count[type] ? v->pt.vars[type] : NULL;
+}
+
+static const char *vehicle_variable_name(const void *model, VbiType type, unsigned int vr)
+{
+    const Vehicle *v = model;
+    if (type > VBI_BOOLEAN || vr >= v->pt.count[type] || v->pt.port_of_vr[type][vr] < 0)
+        return "(no variable of this type at this value reference)";
+    return v->pt.ports[v->pt.port_of_vr[type][vr]].name;
+}
+
+/* ---- life cycle and stepping ---------------------------------------------------------- */
+
+static VbiStatus vehicle_enter_initialization(void *model, double t0)
+{
+    Vehicle *v = model;
+    START_TIME(v) = t0;
+    IN_INIT(v) = 1.0;
+    v->dirty = 1;
+    return VBI_OK;
+}
+
+static VbiStatus vehicle_exit_initialization(void *model)
+{
+    Vehicle *v = model;
+    IN_INIT(v) = 0.0;
+    return configure(v);
+}
+
+static VbiStatus vehicle_do_step(void *model, double t, double h)
+{
+    Vehicle *v = model;
+    double tt = t - START_TIME(v);
+    if (fabs(tt - TIME(v)) > 1e-9 * fmax(1.0, fabs(tt))) {
+        vbi_log(v->env, VBI_ERROR, "fmi2DoStep at t = %.17g s, but the vehicle state is at t = %.17g s", t,
+                TIME(v) + START_TIME(v));
+        return VBI_ERROR;
+    }
+    vv_motion m = motion(v);
+    gather_inputs(v);
+    const int n = v->veh.n;
+    memcpy(v->xs, v->x, (size_t)n * sizeof(double));
+    memcpy(v->vs, v->xd, (size_t)n * sizeof(double));
+    if (vv_step(&v->veh, &m, v->xs, v->vs, TIME(v), h, v->uz, v->duz, v->dduz, v->err, sizeof v->err) != VV_OK) {
+        vbi_log(v->env, VBI_DISCARD, "%s", v->err);
+        return VBI_DISCARD;
+    }
+    memcpy(v->x, v->xs, (size_t)n * sizeof(double));
+    memcpy(v->xd, v->vs, (size_t)n * sizeof(double));
+    TIME(v) = tt + h;
+    TAU(v) = h;
+    v->dirty = 1;
+    return VBI_OK;
+}
+
+static void vehicle_reset(void *model)
+{
+    Vehicle *v = model;
+    for (size_t i = 0; i < v->n_ports; i++)
+        v->values[i] = v->pt.ports[i].start;
+    START_TIME(v) = 0.0;
+    IN_INIT(v) = 0.0;
+    if (configure(v) != VBI_OK)
+        vbi_log(v->env, VBI_WARNING, "the start values give no initial state (see above); set other parameters "
+                "before fmi2ExitInitializationMode");
+}
+
+static size_t vehicle_state_size(const void *model)
+{
+    const Vehicle *v = model;
+    return v->state_len * sizeof(double);
+}
+
+static void vehicle_get_state(const void *model, void *buffer)
+{
+    const Vehicle *v = model;
+    memcpy(buffer, v->state, v->state_len * sizeof(double));
+}
+
+static VbiStatus vehicle_set_state(void *model, const void *buffer)
+{
+    Vehicle *v = model;
+    const double *s = buffer;
+    for (size_t i = v->n_ports; i < v->state_len; i++) {
+        if (!isfinite(s[i])) {
+            vbi_log(v->env, VBI_ERROR, "the FMU state holds a non-finite vehicle state (entry %zu = %g): "
+                    "a corrupted state", i, s[i]);
+            return VBI_ERROR;
+        }
+    }
+    double seed = s[v->pt.port_of_role[ROLE_SEED][0]];
+    if (!(seed >= 0.0 && seed <= 2147483647.0)) {
+        vbi_log(v->env, VBI_ERROR, "the FMU state holds irregularity.seed = %g: a corrupted state", seed);
+        return VBI_ERROR;
+    }
+    memcpy(v->state, buffer, v->state_len * sizeof(double));
+    if (!v->veh.seeded || v->veh.seed != (int64_t)seed) {
+        if (vv_seed(&v->veh, (int64_t)seed, v->err, sizeof v->err) != VV_OK) {
+            vbi_log(v->env, VBI_ERROR, "%s", v->err);
+            return VBI_ERROR;
+        }
+    }
+    v->dirty = 1;
+    return VBI_OK;
+}
+
+static void vehicle_destroy(void *model, const VbiEnv *env)
+{
+    Vehicle *v = model;
+    if (!v)
+        return;
+    vehicle_ports_free(&v->pt, env);
+    vbi_free(env, v->block);
+    vbi_free(env, v->state);
+    vbi_free(env, v->out_buf);
+    vbi_free(env, v);
+}
+
+static unsigned char *read_file(const VbiEnv *env, const char *dir, const char *name, size_t *size)
+{
+    const size_t n = strlen(dir) + strlen(name) + 2;
+    char *path = vbi_calloc(env, n, 1);
+    if (!path)
+        return NULL;
+    snprintf(path, n, "%s/%s", dir, name);
+    unsigned char *bytes = NULL;
+    FILE *f = fopen(path, "rb");
+    long len = -1;
+    if (!f) {
+        vbi_log(env, VBI_ERROR, "cannot open the vehicle data %s: %s", path, strerror(errno));
+        goto done;
+    }
+    if (fseek(f, 0, SEEK_END) == 0)
+        len = ftell(f);
+    if (len < 0 || fseek(f, 0, SEEK_SET) != 0) {
+        vbi_log(env, VBI_ERROR, "cannot read the vehicle data %s", path);
+        goto done;
+    }
+    bytes = vbi_calloc(env, len > 0 ? (size_t)len : 1, 1);
+    if (bytes && len > 0 && fread(bytes, 1, (size_t)len, f) != (size_t)len) {
+        vbi_log(env, VBI_ERROR, "cannot read the %ld bytes of the vehicle data %s", len, path);
+        vbi_free(env, bytes);
+        bytes = NULL;
+    }
+    *size = (size_t)len;
+done:
+    if (f)
+        fclose(f);
+    vbi_free(env, path);
+    return bytes;
+}
+
+static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const char *guid)
+{
+    Vehicle *v = vbi_calloc(env, 1, sizeof *v);
+    if (!v)
+        return NULL;
+    v->env = env;
+    size_t size = 0, psize = 0;
+    unsigned char *data = read_file(env, resource_dir, VV_DATA_FILE, &size);
+    unsigned char *pdata = data ? read_file(env, resource_dir, VV_PORTS_FILE, &psize) : NULL;
+    vv_layout lay;
+    if (!data || !pdata)
+        goto fail;
+    if (vv_measure(data, size, &lay, v->err, sizeof v->err) != VV_OK) {
+        vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VV_DATA_FILE, v->err);
+        goto fail;
+    }
+    v->block = vbi_calloc(env, 1, lay.bytes);
+    if (!v->block)
+        goto fail;
+    if (vv_init(&v->veh, v->block, lay.bytes, &lay, data, size, v->err, sizeof v->err) != VV_OK) {
+        vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VV_DATA_FILE, v->err);
+        goto fail;
+    }
+    if (vehicle_ports_read(&v->pt, env, pdata, psize, lay.n, lay.nc, lay.ns, v->err, sizeof v->err) != 0) {
+        vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VV_PORTS_FILE, v->err);
+        goto fail;
+    }
+    if (strcmp(v->pt.guid, guid) != 0) {
+        vbi_log(env, VBI_ERROR, "the GUID %s passed to fmi2Instantiate is not the model data's %s (%s/%s): "
+                "modelDescription.xml and the resources come from different builds", guid, v->pt.guid,
+                resource_dir, VV_PORTS_FILE);
+        goto fail;
+    }
+    vbi_free(env, data);
+    vbi_free(env, pdata);
+    data = pdata = NULL;
+    const size_t n = (size_t)lay.n, nc = (size_t)lay.nc, ns = (size_t)lay.ns;
+    v->n_ports = v->pt.n_ports;
+    v->state_len = v->n_ports + 2 * n + 4;
+    v->state = vbi_calloc(env, v->state_len, sizeof(double));
+    v->out_buf = vbi_calloc(env, 7 * nc + 5 * n + ns + 1, sizeof(double));
+    if (!v->state || !v->out_buf)
+        goto fail;
+    v->values = v->state;
+    v->x = v->values + v->n_ports;
+    v->xd = v->x + n;
+    v->scalars = v->xd + n;
+    double *o = v->out_buf;
+    v->uz = o, o += nc;
+    v->duz = o, o += nc;
+    v->dduz = o, o += nc;
+    v->out.s = o, o += nc;
+    v->out.F = o, o += nc;
+    v->out.load = o, o += nc;
+    v->out.r = o, o += nc;
+    v->out.dof = o, o += n;
+    v->out.dof_rate = o, o += n;
+    v->out.dof_acc = o, o += n;
+    v->xs = o, o += n;
+    v->vs = o, o += n;
+    v->out.suspension = o;
+    for (size_t i = 0; i < v->n_ports; i++)
+        v->values[i] = v->pt.ports[i].start;
+    IN_INIT(v) = 0.0;
+    if (configure(v) != VBI_OK)
+        goto fail;
+    return v;
+fail:
+    vbi_free(env, data);
+    vbi_free(env, pdata);
+    vehicle_destroy(v, env);
+    return NULL;
+}
+
+const VbiModelType vbi_model = {
+    .name = "VbiVehicle",
+    .create = vehicle_create,
+    .destroy = vehicle_destroy,
+    .reset = vehicle_reset,
+    .variables = vehicle_variables,
+    .variable_name = vehicle_variable_name,
+    .get_real = vehicle_get_real,
+    .set_real = vehicle_set_real,
+    .get_integer = vehicle_get_integer,
+    .set_integer = vehicle_set_integer,
+    .get_boolean = vehicle_get_boolean,
+    .enter_initialization = vehicle_enter_initialization,
+    .exit_initialization = vehicle_exit_initialization,
+    .do_step = vehicle_do_step,
+    .state_size = vehicle_state_size,
+    .get_state = vehicle_get_state,
+    .set_state = vehicle_set_state,
+};
