@@ -37,8 +37,9 @@ def _curves(plan, rows: Sequence[dict[str, Any]], quantity: str):
 
 def write_sweep_plots(plan, rows: Sequence[dict[str, Any]], out_dir: Path) -> list[Path]:
     """Write the plots a sweep supports (a speed must be varied); return their paths."""
-    if not any(v.is_speed for v in plan.variations):
-        return []
+    quantities = [q for q in _QUANTITIES if any(row.get(q[0]) is not None for row in rows)]
+    if not any(v.is_speed for v in plan.variations) or not quantities:
+        return []     # no speed varied, or no run completed: nothing to plot
     import matplotlib
 
     matplotlib.use("Agg")
@@ -47,7 +48,6 @@ def write_sweep_plots(plan, rows: Sequence[dict[str, Any]], out_dir: Path) -> li
     limit = plan.source.settings.acceleration_limit
     seeded = any(v.is_seed for v in plan.variations)
     paths = []
-    quantities = [q for q in _QUANTITIES if any(row.get(q[0]) is not None for row in rows)]
     fig, axes = plt.subplots(len(quantities), 1, sharex=True, figsize=(9, 3.2 * len(quantities)), squeeze=False)
     axes = axes[:, 0]
     for ax, (q, label, scale) in zip(axes, quantities):

@@ -34,9 +34,16 @@ def sweep(file: Path, out: Path, *args: str) -> int:
 @pytest.fixture(scope="module")
 def reference(sweep_files, tmp_path_factory, fmu_cache) -> Path:
     """The uninterrupted sweep at -j 1."""
-    os.environ["VBI_FMU_CACHE"] = str(fmu_cache)
-    out = tmp_path_factory.mktemp("sweep_ref") / "j1"
-    assert sweep(sweep_files["sprung"], out, "-j", "1") == 0
+    saved = os.environ.get("VBI_FMU_CACHE")
+    os.environ["VBI_FMU_CACHE"] = str(fmu_cache)     # module scope: monkeypatch is per test
+    try:
+        out = tmp_path_factory.mktemp("sweep_ref") / "j1"
+        assert sweep(sweep_files["sprung"], out, "-j", "1") == 0
+    finally:
+        if saved is None:
+            os.environ.pop("VBI_FMU_CACHE", None)
+        else:
+            os.environ["VBI_FMU_CACHE"] = saved
     return out
 
 

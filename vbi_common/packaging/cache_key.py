@@ -9,6 +9,7 @@ wrapper binary goes into the FMU).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from importlib import metadata
 from pathlib import Path
@@ -49,8 +50,15 @@ def build_digest(builder: Iterable[Path]) -> str:
     builder : iterable of Path
         Files or folders of the FMU builder (e.g. the ``bridge_fmu`` package folder).
     """
+    return _digest(tuple(str(Path(b).resolve()) for b in builder))
+
+
+@functools.lru_cache(maxsize=None)
+def _digest(builder: tuple[str, ...]) -> str:
+    # once per process: the sources do not change under a running program, and a sweep
+    # asks for the key of every variant
     h = hashlib.sha256()
-    for f in digest_files(builder):
+    for f in digest_files(map(Path, builder)):
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
     try:
         h.update(metadata.version("pythonfmu").encode())
