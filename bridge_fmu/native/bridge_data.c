@@ -16,14 +16,14 @@
 #define MAX_VARIABLES (1u << 26)
 #define MAX_NAMES (1u << 30)
 
-uint64_t bridge_fnv1a(const unsigned char *bytes, size_t n)
+static uint64_t u64_at(const unsigned char *bytes, size_t offset);
+
+uint64_t bridge_checksum(const unsigned char *bytes, size_t n)
 {
-    uint64_t h = UINT64_C(14695981039346656037);
-    for (size_t i = 0; i < n; i++) {
-        h ^= bytes[i];
-        h *= UINT64_C(1099511628211);
-    }
-    return h;
+    uint64_t sum = 0;
+    for (size_t i = 0; 8 * i + 8 <= n; i++)
+        sum += (u64_at(bytes, 8 * i) ^ UINT64_C(0x9E3779B97F4A7C15)) * (2 * (uint64_t)i + 1);
+    return sum;
 }
 
 static uint64_t u64_at(const unsigned char *bytes, size_t offset)
@@ -74,6 +74,7 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
         FAIL("layout version %u; this runtime reads version %u (rebuild the FMU)", (unsigned)version,
              VBI_BRIDGE_VERSION);
     uint64_t file_size = u64_at(bytes, 16);
+    if (size % 8) FAIL("the file has %zu bytes, not a whole number of 8-byte words", size);
     if (file_size != size)
         FAIL("the header says %llu bytes, the file has %zu (truncated or padded)", (unsigned long long)file_size,
              size);
@@ -111,7 +112,7 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
     uint64_t expected = VBI_BRIDGE_HEADER_SIZE + body_size(counts, bytes, 1);
     if (expected != size)
         FAIL("the counts in the header need %llu bytes, the file has %zu", (unsigned long long)expected, size);
-    uint64_t stored = u64_at(bytes, size - 8), actual = bridge_fnv1a(bytes, size - 8);
+    uint64_t stored = u64_at(bytes, size - 8), actual = bridge_checksum(bytes, size - 8);
     if (stored != actual) FAIL("checksum mismatch (the file is corrupted)");
     return 0;
 }

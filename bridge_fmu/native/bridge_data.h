@@ -27,7 +27,9 @@
  *           f64[n_monitors * n_modes]       monitor bending-moment rows (N m), zero without flag bit 0
  *           per variable (value reference order): u32 role, u32 index, f64 start
  *           char[names_size]                variable names, NUL-terminated, in order, zero padded
- *           u64                             FNV-1a 64 checksum of all bytes before it
+ *           u64                             checksum of all words before it:
+ *                                           sum_i (w_i ^ 0x9E3779B97F4A7C15) (2 i + 1) mod 2^64
+ *                                           over the 8-byte little-endian words w_i
  *
  * Roles (BridgeRole) and their 0-based index: contact inputs s, v, Fz, dFz; contact
  * outputs uz, duz, dduz (index = contact); monitor outputs uz, az, My (index = monitor).
@@ -97,7 +99,7 @@ VBI_HIDDEN int bridge_data_header(const unsigned char *bytes, size_t size, Bridg
 VBI_HIDDEN int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *data, char *err,
                                 size_t err_size);
 
-/* 64-bit FNV-1a of n bytes. */
-VBI_HIDDEN uint64_t bridge_fnv1a(const unsigned char *bytes, size_t n);
+/* The file's checksum over the whole 8-byte words of n bytes (see the layout). */
+VBI_HIDDEN uint64_t bridge_checksum(const unsigned char *bytes, size_t n);
 
 #endif /* VBI_BRIDGE_DATA_H */

@@ -1,0 +1,202 @@
+"""The model file of the native bridge FMU: ``resources/bridge_model.bin``.
+
+The C runtime (``bridge_fmu/native/bridge_data.c``) reads this file at
+``fmi2Instantiate`` and checks every field. The numbers are those of the pythonfmu
+FMU's ``bridge_model.npz`` (:func:`bridge_fmu.build.model_data`), so both backends run
+on one set of data. Layout, little-endian, every field 8-byte aligned (version 1):
+
+======  ==============================  ==================================================
+offset  type                            field
+======  ==============================  ==================================================
+0       char[8]                         magic ``VBIBRDG\\0``
+8       u32                             layout version (1)
+12      u32                             byte-order mark 0x01020304
+16      u64                             file size, bytes (including the checksum)
+24      u64 x 4                         n_modes, n_paths, n_contacts, n_monitors
+56      u64                             flags (bit 0: monitors carry bending-moment rows)
+64      u64                             n_variables
+72      u64                             names_size (bytes, a multiple of 8)
+80      char[64]                        GUID (also modelDescription.xml's ``guid``)
+144     f64[n_modes] x 2                circular frequencies (rad/s), damping ratios
+..      u64[n_paths]                    segments per path
+..      per path: f64[n_seg + 1]        breaks (m, from 0, increasing)
+..      per path: f64[n_seg, 4, n_m]    cubic coefficients ``coef[seg][k][mode]``
+..      u64[n_contacts]                 path of each contact (0-based)
+..      f64[n_monitors, n_modes] x 2    monitor shape rows (m), bending-moment rows (N m)
+..      (u32, u32, f64)[n_variables]    per value reference: role, index, start value
+..      char[names_size]                variable names, NUL-terminated, zero padded
+end-8   u64                             checksum of every word before it (:func:`checksum`)
+======  ==============================  ==================================================
+
+Roles: contact inputs ``s`` 0, ``v`` 1, ``Fz`` 2, ``dFz`` 3, contact outputs ``uz`` 4,
+``duz`` 5, ``dduz`` 6 (index: the contact, 0-based); monitor outputs ``uz`` 7, ``az`` 8,
+``My`` 9 (index: the monitor). The value reference of a variable is its position in
+the port table (:func:`bridge_fmu.build.bridge_ports`), as in the pythonfmu FMU.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import re
+import struct
+import uuid
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from vbi_common.fmu_ports import Port
+
+FILE_NAME = "bridge_model.bin"
+MAGIC = b"VBIBRDG\0"
+VERSION = 1
+BYTE_ORDER = 0x01020304
+HEADER = struct.Struct("<8sIIQQQQQQQQ64s")
+GUID_SIZE = 64
+CONTACT_ROLES = {"s": 0, "v": 1, "Fz": 2, "dFz": 3, "uz": 4, "duz": 5, "dduz": 6}
+MONITOR_ROLES = {"uz": 7, "az": 8, "My": 9}
+_CONTACT = re.compile(r"contact\[(\d+)\]\.(\w+)$")
+_MONITOR = re.compile(r"monitor\.(.+)\.(\w+)$")
+
+
+def checksum(data: bytes) -> int:
+    """The file's checksum: sum over its 8-byte little-endian words w_i of
+    (w_i XOR 0x9E3779B97F4A7C15) * (2 i + 1), modulo 2^64 (any change of one word changes it)."""
+    if len(data) % 8:
+        raise ValueError("the checksum covers whole 8-byte words")
+    w = np.frombuffer(data, dtype="<u8")
+    odd = np.arange(1, 2 * w.size, 2, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        return int(np.sum((w ^ np.uint64(0x9E3779B97F4A7C15)) * odd, dtype=np.uint64))
+
+
+def port_roles(ports: Sequence[Port], monitor_names: Sequence[str]) -> list[tuple[int, int]]:
+    """(role, 0-based index) of every port, in value-reference order."""
+    monitors = {name: i for i, name in enumerate(monitor_names)}
+    out = []
+    for p in ports:
+        m = _CONTACT.match(p.name)
+        if m and m.group(2) in CONTACT_ROLES:
+            out.append((CONTACT_ROLES[m.group(2)], int(m.group(1)) - 1))
+            continue
+        m = _MONITOR.match(p.name)
+        if m and m.group(1) in monitors and m.group(2) in MONITOR_ROLES:
+            out.append((MONITOR_ROLES[m.group(2)], monitors[m.group(1)]))
+            continue
+        raise ValueError(f"port {p.name!r} is not a bridge port the native runtime knows")
+    return out
+
+
+def _f64(a) -> bytes:
+    return np.ascontiguousarray(np.asarray(a, dtype="<f8")).tobytes()
+
+
+def _u64(a) -> bytes:
+    return np.ascontiguousarray(np.asarray(a, dtype="<u8")).tobytes()
+
+
+def write_bridge_model(arrays: Mapping[str, np.ndarray], ports: Sequence[Port]) -> tuple[bytes, str]:
+    """The model file and its GUID.
+
+    Parameters
+    ----------
+    arrays : mapping of str to ndarray
+        The arrays of :func:`bridge_fmu.build.model_data` (``omega``, ``damping_ratio``,
+        ``n_paths``, ``contact_path`` (0-based), ``path{p}_breaks``, ``path{p}_coef``,
+        ``monitor_names``, ``monitor_phi``, ``monitor_moment``, ``has_moment``).
+    ports : sequence of Port
+        The FMU's port table (value-reference order).
+
+    Returns
+    -------
+    blob : bytes
+    guid : str
+        Derived from the content, so the same model gives the same GUID.
+    """
+    omega = np.asarray(arrays["omega"], dtype=float)
+    n_modes = omega.size
+    n_paths = int(arrays["n_paths"])
+    contact_path = np.asarray(arrays["contact_path"], dtype=np.int64)
+    names = [str(n) for n in arrays["monitor_names"]]
+    phi = np.asarray(arrays["monitor_phi"], dtype=float).reshape(len(names), n_modes)
+    moment = np.asarray(arrays["monitor_moment"], dtype=float).reshape(len(names), n_modes)
+    has_moment = bool(arrays["has_moment"])
+    roles = port_roles(ports, names)
+
+    body = io.BytesIO()
+    body.write(_f64(omega))
+    body.write(_f64(np.broadcast_to(np.asarray(arrays["damping_ratio"], dtype=float), omega.shape)))
+    breaks = [np.asarray(arrays[f"path{p}_breaks"], dtype=float) for p in range(n_paths)]
+    coefs = [np.asarray(arrays[f"path{p}_coef"], dtype=float) for p in range(n_paths)]
+    for p, (b, c) in enumerate(zip(breaks, coefs)):
+        if c.shape != (b.size - 1, 4, n_modes):
+            raise ValueError(f"path {p + 1}: coefficients of shape {c.shape}, expected {(b.size - 1, 4, n_modes)}")
+    body.write(_u64([b.size - 1 for b in breaks]))
+    for b, c in zip(breaks, coefs):
+        body.write(_f64(b))
+        body.write(_f64(c))
+    body.write(_u64(contact_path))
+    body.write(_f64(phi))
+    body.write(_f64(moment if has_moment else np.zeros_like(moment)))
+    for (role, index), port in zip(roles, ports):
+        body.write(struct.pack("<IId", role, index, float(port.start or 0.0)))
+    text = b"".join(p.name.encode("utf-8") + b"\0" for p in ports)
+    text += b"\0" * (-len(text) % 8)
+    body.write(text)
+    payload = body.getvalue()
+
+    size = HEADER.size + len(payload) + 8
+
+    def header(guid: bytes) -> bytes:
+        return HEADER.pack(MAGIC, VERSION, BYTE_ORDER, size, n_modes, n_paths, contact_path.size, len(names),
+                           int(has_moment), len(ports), len(text), guid)
+
+    digest = hashlib.sha256(header(b"") + payload).digest()
+    guid = "{" + str(uuid.UUID(bytes=digest[:16], version=4)) + "}"
+    head = header(guid.encode("ascii"))
+    blob = head + payload
+    return blob + struct.pack("<Q", checksum(blob)), guid
+
+
+def read_bridge_model(blob: bytes) -> dict:
+    """Header fields and arrays of a model file (for tests and inspection).
+
+    Raises ValueError on a bad magic, version, size or checksum.
+    """
+    if len(blob) < HEADER.size + 8:
+        raise ValueError(f"{len(blob)} bytes is too short for a bridge model file")
+    (magic, version, order, size, n_modes, n_paths, n_contacts, n_monitors, flags, n_vars, names_size,
+     guid) = HEADER.unpack_from(blob)
+    if magic != MAGIC:
+        raise ValueError("not a vbi-cosim bridge model (bad magic bytes)")
+    if version != VERSION or order != BYTE_ORDER:
+        raise ValueError(f"layout version {version}, byte order 0x{order:08x}; expected {VERSION}, 0x{BYTE_ORDER:08x}")
+    if size != len(blob):
+        raise ValueError(f"the header says {size} bytes, the file has {len(blob)}")
+    if struct.unpack_from("<Q", blob, size - 8)[0] != checksum(blob[:-8]):
+        raise ValueError("checksum mismatch")
+    pos = HEADER.size
+
+    def take(dtype, count):
+        nonlocal pos
+        a = np.frombuffer(blob, dtype=dtype, count=count, offset=pos)
+        pos += a.nbytes
+        return a
+
+    out = {"guid": guid.rstrip(b"\0").decode("ascii"), "has_moment": bool(flags & 1),
+           "omega": take("<f8", n_modes), "damping_ratio": take("<f8", n_modes)}
+    segs = take("<u8", n_paths)
+    out["paths"] = []
+    for ns in segs:
+        b = take("<f8", int(ns) + 1)
+        c = take("<f8", int(ns) * 4 * n_modes).reshape(int(ns), 4, n_modes)
+        out["paths"].append((b, c))
+    out["contact_path"] = take("<u8", n_contacts)
+    out["monitor_phi"] = take("<f8", n_monitors * n_modes).reshape(n_monitors, n_modes)
+    out["monitor_moment"] = take("<f8", n_monitors * n_modes).reshape(n_monitors, n_modes)
+    table = np.frombuffer(blob, dtype=np.dtype([("role", "<u4"), ("index", "<u4"), ("start", "<f8")]),
+                          count=n_vars, offset=pos)
+    pos += table.nbytes
+    out["variables"] = table
+    out["names"] = blob[pos:pos + names_size].rstrip(b"\0").decode("utf-8").split("\0") if n_vars else []
+    return out

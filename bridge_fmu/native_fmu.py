@@ -1,0 +1,54 @@
+"""The native bridge FMU: the C runtime of ``bridge_fmu/native`` on the model data of
+:func:`bridge_fmu.build.model_data`, packaged by :mod:`vbi_common.packaging.native`.
+
+Same variables (names, order, value references, units, causality, ``ModelStructure``)
+and semantics as the pythonfmu bridge FMU; in addition it declares
+``canInterpolateInputs``: the first derivative of ``contact[k].Fz`` set with
+``fmi2SetRealInputDerivatives`` is the force slope of the next step (over ``dFz``);
+derivatives of the other inputs are accepted and ignored (docs/fmu_guide.md).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from bridge_fmu.native_data import FILE_NAME, write_bridge_model
+from vbi_common.fmu_ports import Port
+from vbi_common.native.build_native import NativeModel, read_manifest
+from vbi_common.packaging.native import DefaultExperiment, build_native_fmu
+
+NATIVE_DIR = Path(__file__).resolve().parent / "native"
+
+
+def native_model() -> NativeModel:
+    """The bridge's native model folder (sources, headers, model identifier)."""
+    return read_manifest(NATIVE_DIR)
+
+
+def build_native_bridge_fmu(dest: Path, ports: Sequence[Port], npz_data: bytes, description: str,
+                            default_experiment: DefaultExperiment | None = None) -> Path:
+    """Write the native bridge FMU.
+
+    Parameters
+    ----------
+    dest : Path
+        A folder (the FMU is ``VbiBridge.fmu`` in it) or a ``.fmu`` file name.
+    ports : sequence of Port
+        :func:`bridge_fmu.build.bridge_ports`.
+    npz_data : bytes
+        :func:`bridge_fmu.build.model_data` (the pythonfmu FMU's data, converted here).
+
+    Raises
+    ------
+    vbi_common.native.build_native.NativeBuildError
+        The library is missing and cannot be compiled here.
+    """
+    with np.load(io.BytesIO(npz_data), allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    blob, guid = write_bridge_model(arrays, ports)
+    return build_native_fmu(native_model(), Path(dest), ports, guid, {FILE_NAME: blob}, description,
+                            default_experiment, can_interpolate_inputs=True)
