@@ -1,0 +1,59 @@
+"""``vbi modes FILE`` on scenarios holding only ``[bridge]``: ANSYS (R6), NASTRAN, and their errors."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.importers.nastran_beam import analytic_frequencies, write_model
+from tests.importers.test_ansys import CENTRE_LINE, R6_HZ
+
+
+def vbi(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "orchestrator.cli.main", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=120)
+
+
+def frequencies(stdout: str) -> np.ndarray:
+    rows = re.findall(r"^\s+\d+\s+eigen\s+(\S+)", stdout, flags=re.M)
+    return np.array([float(x) for x in rows])
+
+
+def test_vbi_modes_on_the_r6_full_file(tmp_path):
+    from ansys.mapdl.reader import examples
+    f = tmp_path / "r6.toml"
+    f.write_text(f'[bridge]\ntype = "ansys"\nfile = "{examples.fullfile}"\nmodes = 6\n')
+    r = vbi("modes", f, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert np.round(frequencies(r.stdout), 3).tolist() == R6_HZ
+    assert "ANSYS model file.full, 900 free DOFs, 63 constrained" in r.stdout
+    # with coordinates and a path along the centre line (vertical = UX for this cantilever)
+    f.write_text(f'[bridge]\ntype = "ansys"\nfile = "{examples.fullfile}"\nnodes = "{examples.hexarchivefile}"\n'
+                 f'vertical_dof = "UX"\nmodes = 6\n[[bridge.path]]\nnodes = {list(CENTRE_LINE)}\n')
+    r = vbi("modes", f, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert np.round(frequencies(r.stdout), 3).tolist() == R6_HZ
+
+
+def test_vbi_modes_on_a_nastran_beam(tmp_path):
+    write_model(tmp_path, 100, 1e-3, 1e3)                  # mm-t-s
+    f = tmp_path / "nas.toml"
+    f.write_text('[bridge]\ntype = "nastran"\nop4 = "beam.op4"\nbdf = "beam.bdf"\nunits = "mm-t-s"\nmodes = 8\n')
+    r = vbi("modes", f, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert np.allclose(frequencies(r.stdout), analytic_frequencies(8), rtol=1e-4, atol=0)
+
+
+def test_bad_import_keys_are_listed_together(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text('[bridge]\ntype = "nastran"\nop4 = "missing.op4"\nunits = "furlongs"\nvertical_dof = "R2"\n'
+                 'spc = 0\nfile = "x.full"\n')
+    r = vbi("modes", f, cwd=tmp_path)
+    assert r.returncode == 2
+    for text in ("bridge.file: unknown key for a bridge of type 'nastran'", "bridge.op4: file not found",
+                 "bridge.bdf: missing: the bulk data file", "bridge.units: unknown unit system 'furlongs'",
+                 "bridge.vertical_dof: 'R2' is a rotation", "bridge.spc: expected an SPC set id"):
+        assert text in r.stderr, r.stderr
