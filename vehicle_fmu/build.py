@@ -88,10 +88,27 @@ def vehicle_ports(spec: VehicleSpec) -> List[Port]:
     return ports
 
 
-def vehicle_build_key(spec: VehicleSpec) -> str:
-    """Content hash of everything the built FMU depends on (not its parameters)."""
+#: FMU backends: ``native`` (the C runtime of vehicle_fmu/native, no Python needed to run
+#: it) and ``python`` (pythonfmu + vehicle_slave.py, the readable reference).
+BACKENDS = ("native", "python")
+
+
+def _check_backend(backend: str) -> None:
+    if backend not in BACKENDS:
+        raise ValueError(f"vehicle FMU backend {backend!r}: expected one of {list(BACKENDS)}")
+
+
+def vehicle_build_key(spec: VehicleSpec, backend: str = "native") -> str:
+    """Content hash of everything the built FMU depends on (not its parameters): the
+    spec's build data, the backend and every file that goes into that backend's FMU
+    (the package's Python and C sources, the wrapper and its build script)."""
+    _check_backend(backend)
     blob = json.dumps(spec.build_data(), sort_keys=True)
-    return hashlib.sha256(blob.encode() + build_digest([HERE]).encode()).hexdigest()
+    code: List[Path] = [HERE]
+    if backend == "native":
+        from vehicle_fmu.native_fmu import native_files
+        code += native_files()
+    return hashlib.sha256(blob.encode() + backend.encode() + build_digest(code).encode()).hexdigest()
 
 
 def vehicle_parameters(spec: VehicleSpec) -> Dict[str, float]:
@@ -109,7 +126,7 @@ def vehicle_data(spec: VehicleSpec) -> bytes:
     return json.dumps(data).encode()
 
 
-def build_vehicle_fmu(spec: VehicleSpec, dest: Path) -> Path:
+def build_vehicle_fmu(spec: VehicleSpec, dest: Path, backend: str = "native") -> Path:
     """Build the self-contained vehicle FMU.
 
     Parameters
@@ -117,14 +134,26 @@ def build_vehicle_fmu(spec: VehicleSpec, dest: Path) -> Path:
     spec : VehicleSpec
     dest : Path
         A folder (the FMU is ``VbiVehicle.fmu`` inside) or a ``.fmu`` file name.
+    backend : str
+        ``native`` (default: compiled C, needs no Python to run) or ``python``
+        (pythonfmu); same variables and results (to rounding).
 
     Returns
     -------
     Path
         The FMU file.
+
+    Raises
+    ------
+    vbi_common.native.build_native.NativeBuildError
+        Native backend: the library is missing and cannot be compiled here.
     """
+    _check_backend(backend)
+    description = f"vbi-cosim vehicle: {spec.type}, {spec.n_contacts} contact(s)"
+    experiment = DefaultExperiment(0.0, 1.0, 1e-3)
+    if backend == "native":
+        from vehicle_fmu.native_fmu import build_native_vehicle_fmu
+        return build_native_vehicle_fmu(spec, Path(dest), vehicle_ports(spec), description, experiment)
     return build_fmu(
         SLAVE, Path(dest), vehicle_ports(spec), runtime=[KERNELS],
-        data_files={DATA_FILE: vehicle_data(spec)},
-        description=f"vbi-cosim vehicle: {spec.type}, {spec.n_contacts} contact(s)",
-        default_experiment=DefaultExperiment(0.0, 1.0, 1e-3))
+        data_files={DATA_FILE: vehicle_data(spec)}, description=description, default_experiment=experiment)

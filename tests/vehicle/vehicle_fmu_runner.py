@@ -19,6 +19,7 @@ class FmuInstance:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.fmu.instantiate()
+        self.initialized = False  # fmi2Terminate is allowed only after initialisation (FMI 2.0)
 
     def vr(self, names):
         return [self.vars[n].valueReference for n in names]
@@ -40,7 +41,8 @@ class FmuInstance:
         return np.array([out[n] for n in names])
 
     def free(self):
-        self.fmu.terminate()
+        if self.initialized:
+            self.fmu.terminate()
         self.fmu.freeInstance()
 
 
@@ -59,6 +61,7 @@ def run_fmu(path, h: float, t_end: float, outputs: Sequence[str], parameters: Ma
     if inputs:
         inst.set(inputs(0.0))
     f.exitInitializationMode()
+    inst.initialized = True
     n = int(round(t_end / h))
     rows = []
     for i in range(n + 1):
