@@ -148,7 +148,8 @@ def _check_contact_paths(spec: BridgeSpec, contact_paths: Sequence[int]) -> tupl
     return cp
 
 
-def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] | None = None) -> Path:
+def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] | None = None,
+                     backend: str = "native") -> Path:
     """Build the bridge FMU.
 
     Parameters
@@ -159,12 +160,19 @@ def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] 
     contact_paths : sequence of int, optional
         1-based path of each contact point; default ``spec.contact_paths`` or one
         contact on path 1.
+    backend : str
+        ``native`` (default): the C runtime of ``bridge_fmu/native``, no Python needed
+        to run the FMU; ``python``: the pythonfmu FMU. ``native`` falls back to
+        ``python`` where it is unavailable (:func:`bridge_fmu.native_fmu.resolve_backend`).
 
     Returns
     -------
     Path
         The FMU file.
     """
+    from bridge_fmu.native_fmu import resolve_backend
+
+    backend = resolve_backend(backend, spec.route)
     if contact_paths is None:
         contact_paths = spec.contact_paths or (1,)
     cp = _check_contact_paths(spec, contact_paths)
@@ -174,18 +182,32 @@ def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] 
         return build_full_fmu(spec, fe_model(spec), ports, Path(dest), cp, _model_key(spec))
     model = modal_model(spec)
     first_f = float(model.frequency_hz[0])
+    description = (f"vbi-cosim bridge: {model.fe.description}; {model.n_modes} modes "
+                   f"({first_f:.4g} .. {float(model.frequency_hz[-1]):.4g} Hz); {len(cp)} contact(s)")
+    if backend == "native":
+        from bridge_fmu.native_fmu import build_native_bridge_fmu
+        return build_native_bridge_fmu(Path(dest), ports, model_data(spec, model, cp), description,
+                                       DefaultExperiment(0.0, 1.0, 1e-3))
     return build_fmu(
         SLAVE_SCRIPT, Path(dest), ports, runtime=[KERNELS],
         data_files={"bridge_model.npz": model_data(spec, model, cp)},
-        description=f"vbi-cosim bridge: {model.fe.description}; {model.n_modes} modes "
-                    f"({first_f:.4g} .. {float(model.frequency_hz[-1]):.4g} Hz); {len(cp)} contact(s)",
+        description=description,
         default_experiment=DefaultExperiment(0.0, 1.0, 1e-3),
     )
 
 
-def bridge_build_key(spec: BridgeSpec, contact_paths: Sequence[int] | None = None) -> str:
-    """A text that changes whenever the built FMU would change (for content-hash caching)."""
-    parts = [repr(spec), repr(tuple(contact_paths or spec.contact_paths or (1,))), build_digest([HERE])]
+def bridge_build_key(spec: BridgeSpec, contact_paths: Sequence[int] | None = None, backend: str = "native") -> str:
+    """A text that changes whenever the built FMU would change (for content-hash caching).
+
+    Covers the backend actually used and every file that goes into that FMU (for
+    ``native``: the C sources of bridge_fmu/native and of the wrapper, its build code).
+    """
+    from bridge_fmu.native_fmu import native_key_files, resolve_backend
+
+    backend = resolve_backend(backend, spec.route)
+    builder = [HERE, *native_key_files()] if backend == "native" else [HERE]
+    parts = [repr(spec), repr(tuple(contact_paths or spec.contact_paths or (1,))), f"backend={backend}",
+             build_digest(builder)]
     for f in (spec.mass_matrix, spec.stiffness_matrix, spec.dofs, spec.nodes) + \
             (spec.imported.files() if spec.imported is not None else ()):
         if f is not None:

@@ -11,14 +11,17 @@ derivatives of the other inputs are accepted and ignored (docs/fmu_guide.md).
 from __future__ import annotations
 
 import io
+import sys
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from bridge_fmu.native_data import FILE_NAME, write_bridge_model
+from vbi_common.errors import Problem, ScenarioError
 from vbi_common.fmu_ports import Port
-from vbi_common.native.build_native import NativeModel, read_manifest
+from vbi_common.native.build_native import (MANIFEST, WRAPPER_DIR, NativeBuildError, NativeModel, ensure_library,
+                                            read_manifest)
 from vbi_common.packaging.native import DefaultExperiment, build_native_fmu
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"
@@ -52,3 +55,51 @@ def build_native_bridge_fmu(dest: Path, ports: Sequence[Port], npz_data: bytes, 
     blob, guid = write_bridge_model(arrays, ports)
     return build_native_fmu(native_model(), Path(dest), ports, guid, {FILE_NAME: blob}, description,
                             default_experiment, can_interpolate_inputs=True)
+
+
+#: ``--backend`` / ``[run] backend`` values: the native C runtime (default) or pythonfmu.
+BACKENDS = ("native", "python")
+_said: set[str] = set()
+
+
+def _say_once(key: str, text: str) -> None:
+    if key not in _said:
+        _said.add(key)
+        print(text, file=sys.stderr)
+
+
+def resolve_backend(backend: str = "native", route: str = "modal") -> str:
+    """The backend a bridge FMU is built with: ``backend``, or ``python`` where native is unavailable.
+
+    ``native`` falls back to ``python`` (saying so once per process on stderr) when the
+    native library is missing and cannot be compiled here (no C compiler), and for the
+    full-order route (``route = "full"``), which has no C runtime.
+
+    Raises
+    ------
+    ScenarioError
+        ``backend`` is not one of :data:`BACKENDS`.
+    """
+    if backend not in BACKENDS:
+        raise ScenarioError(Problem("run.backend", f"expected one of {list(BACKENDS)}, got {backend!r}"))
+    if backend == "python":
+        return "python"
+    if route == "full":
+        _say_once("full", "vbi: the full-order bridge route (route = \"full\") has no native runtime; "
+                          "its FMU is built with the Python backend (pythonfmu)")
+        return "python"
+    try:
+        ensure_library(native_model())
+    except (NativeBuildError, OSError) as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        _say_once("fallback", f"vbi: the native bridge FMU cannot be built here ({reason}); falling back to the "
+                              "Python backend (pythonfmu). Install a C compiler and reinstall (pip install -e .) "
+                              "for native FMUs.")
+        return "python"
+    return "native"
+
+
+def native_key_files() -> list[Path]:
+    """What a native bridge FMU is made of beyond the bridge_fmu package: the wrapper's
+    sources and build code (vbi_common/native) and the manifest."""
+    return [WRAPPER_DIR.parent, NATIVE_DIR / MANIFEST]

@@ -5,6 +5,9 @@
     vbi build bridge FILE -o DIR [--cache C]
     vbi build vehicle FILE -o DIR [--cache C]
 
+``--backend native|python`` (default: the file's ``[run] backend``, else native) chooses
+compiled C FMUs or pythonfmu FMUs.
+
 In a folder the FMUs are named by their model identifier (``VbiBridge.fmu``,
 ``VbiVehicle.fmu``); every written path is printed.
 """
@@ -34,28 +37,31 @@ def cmd_build(args) -> int:
     if kind is not None:
         if args.out is None:
             raise ScenarioError(f"vbi build {kind} FILE -o DIR: the output folder -o is required")
-        fmu = _build_one(kind, path, args.out, args.cache)
+        fmu = _build_one(kind, path, args.out, args.cache, args.backend)
         print(f"{kind} FMU: {fmu}")
         return EXIT_OK
-    scenario = load_scenario(path)
+    from orchestrator.cli.run import with_backend
+
+    scenario = with_backend(load_scenario(path), args.backend)
     if not isinstance(scenario, DomainScenario):
         raise ScenarioError(f"{path} is a system file; its FMUs are already built")
     if args.out is None:
         bridge, vehicle = build_domain_fmus(scenario, args.cache)
         where = f" (cache {args.cache if args.cache is not None else default_cache_dir()})"
     else:
-        bridge = _deliver("bridge", *_bridge_build(scenario.bridge, scenario.vehicle.contact_paths), args.out,
-                          args.cache)
+        bridge = _deliver("bridge", *_bridge_build(scenario.bridge, scenario.vehicle.contact_paths,
+                                                   scenario.run.backend), args.out, args.cache)
         vehicle = _deliver("vehicle", *_vehicle_build(scenario.vehicle), args.out, args.cache)
         where = ""
     print(f"bridge FMU:  {bridge}\nvehicle FMU: {vehicle}{where}")
     return EXIT_OK
 
 
-def _bridge_build(spec, contact_paths) -> tuple[str, Callable[[Path], Path]]:
+def _bridge_build(spec, contact_paths, backend: str = "native") -> tuple[str, Callable[[Path], Path]]:
     from bridge_fmu.build import bridge_build_key, build_bridge_fmu
 
-    return bridge_build_key(spec, contact_paths), lambda dest: build_bridge_fmu(spec, dest, contact_paths)
+    return (bridge_build_key(spec, contact_paths, backend),
+            lambda dest: build_bridge_fmu(spec, dest, contact_paths, backend))
 
 
 def _vehicle_build(spec) -> tuple[str, Callable[[Path], Path]]:
@@ -78,8 +84,11 @@ def _deliver(stem: str, key: str, build: Callable[[Path], Path], out: Path, cach
     return target
 
 
-def _build_one(kind: str, path: Path, out: Path, cache: Path | None) -> Path:
+def _build_one(kind: str, path: Path, out: Path, cache: Path | None, backend: str | None = None) -> Path:
     table = read_toml(path)
+    if backend is None:
+        run = table.get("run", {})
+        backend = run.get("backend", "native") if isinstance(run, dict) else "native"
     if kind == "bridge":
         spec = bridge_spec(path, table)
         contact_paths = spec.contact_paths
@@ -90,7 +99,7 @@ def _build_one(kind: str, path: Path, out: Path, cache: Path | None) -> Path:
             scenario = load_scenario(path)
             if isinstance(scenario, DomainScenario):
                 contact_paths = scenario.vehicle.contact_paths
-        return _deliver("bridge", *_bridge_build(spec, contact_paths), out, cache)
+        return _deliver("bridge", *_bridge_build(spec, contact_paths, backend), out, cache)
     from vehicle_fmu.spec import parse_vehicle
 
     problems = ProblemCollector(path)

@@ -63,15 +63,21 @@ def _parser() -> argparse.ArgumentParser:
                    help="FMU cache folder (default: $VBI_FMU_CACHE or ./fmus)")
     r.add_argument("--no-plot", action="store_true", help="do not write plot.png")
     r.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no summary")
+    r.add_argument("--backend", choices=("native", "python"), default=None,
+                   help="build the FMUs as compiled C (native, the default) or with pythonfmu (python); "
+                        "overrides [run] backend")
 
     b = sub.add_parser("build", help="build a scenario's FMUs",
-                       usage="vbi build [-h] [bridge|vehicle] FILE [-o DIR] [--cache DIR]",
+                       usage="vbi build [-h] [bridge|vehicle] FILE [-o DIR] [--cache DIR] [--backend native|python]",
                        description="vbi build FILE: build the bridge and vehicle FMUs of a scenario into "
                                    "the cache. vbi build bridge FILE -o DIR / vbi build vehicle FILE -o DIR: "
                                    "build one of them into DIR.")
     b.add_argument("what", nargs="+", metavar="ARG", help="FILE, or bridge FILE, or vehicle FILE")
     b.add_argument("-o", "--out", type=Path, default=None, help="output folder (bridge/vehicle)")
     b.add_argument("--cache", type=Path, default=None, help="FMU cache folder (default: $VBI_FMU_CACHE or ./fmus)")
+    b.add_argument("--backend", choices=("native", "python"), default=None,
+                   help="build the FMUs as compiled C (native, the default) or with pythonfmu (python); "
+                        "overrides [run] backend")
 
     v = sub.add_parser("validate", help="check a scenario or system file without running it",
                        description="Check a file: every problem is listed with its key path. "

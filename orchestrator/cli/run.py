@@ -21,6 +21,17 @@ def _load(args_file: Path | None, default: bool = False):
     return load_scenario(args_file), args_file.stem
 
 
+def with_backend(scenario, backend: str | None):
+    """The scenario with ``[run] backend`` replaced by ``--backend`` (when given, domain scenarios)."""
+    import dataclasses
+
+    from orchestrator.scenarios.model import DomainScenario
+
+    if backend is None or not isinstance(scenario, DomainScenario):
+        return scenario
+    return dataclasses.replace(scenario, run=dataclasses.replace(scenario.run, backend=backend))
+
+
 def cmd_run(args) -> int:
     from orchestrator.cosim.runner import Orchestrator
     from orchestrator.scenarios.systems import run_options, to_system
@@ -28,6 +39,7 @@ def cmd_run(args) -> int:
     if args.file is not None and args.file.suffix.lower() == ".ssp" and not args.default:
         return _run_ssp(args)
     scenario, stem = _load(args.file, args.default)
+    scenario = with_backend(scenario, getattr(args, "backend", None))
     out = args.out if args.out is not None else Path("results") / stem
     opts = run_options(scenario, output_dir=out, progress=not args.quiet)
     if args.no_plot:

@@ -22,7 +22,7 @@ TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs", "r
 TOP_KEYS_SYSTEM = {"name", "fmu", "connection", "gradient", "coupling", "run", "outputs", "reference"}
 COUPLING_KEYS = {"step", "scheme", "extrapolation", "order", "tolerance", "max_iterations", "relaxation",
                  "auto_gradients"}
-RUN_KEYS_DOMAIN = {"start_time", "stop_time", "output_interval", "gravity"}
+RUN_KEYS_DOMAIN = {"start_time", "stop_time", "output_interval", "gravity", "backend"}
 RUN_KEYS_SYSTEM = {"start_time", "stop_time", "output_interval"}
 OUTPUT_KEYS = {"variables", "plot"}
 
@@ -41,12 +41,17 @@ class CouplingSpec:
 
 @dataclass(frozen=True)
 class RunSpec:
-    """``[run]``: times in s, gravity in m/s^2. ``stop_time`` None: derived (domain only)."""
+    """``[run]``: times in s, gravity in m/s^2. ``stop_time`` None: derived (domain only).
+
+    ``backend``: how a domain scenario's FMUs are built, ``native`` (compiled C, the
+    default) or ``python`` (pythonfmu); ``vbi run/build --backend`` overrides it.
+    """
 
     start_time: float = 0.0
     stop_time: float | None = None
     output_interval: float | None = None
     gravity: float = 9.81
+    backend: str = "native"
 
 
 @dataclass(frozen=True)

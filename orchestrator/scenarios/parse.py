@@ -104,6 +104,7 @@ def _parse_common(table, problems, domain: bool) -> tuple[CouplingSpec, RunSpec,
         stop_time=r.optional_number("stop_time", positive=True, required=not domain, unit="s"),
         output_interval=r.optional_number("output_interval", positive=True, unit="s"),
         gravity=r.number("gravity", 9.81, nonnegative=True, unit="m/s^2") if domain else 9.81,
+        backend=r.string("backend", "native", ("native", "python")) if domain else "native",
     )
     o = Table(table.get("outputs", {}), problems, "outputs", OUTPUT_KEYS)
     outputs = OutputSpec(o.strings("variables"), o.boolean("plot", True))

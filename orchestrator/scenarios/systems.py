@@ -62,8 +62,9 @@ def build_domain_fmus(scenario: DomainScenario, cache_dir: Path | None = None) -
 
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     paths = scenario.vehicle.contact_paths
-    bridge = cached_fmu(cache, "bridge", bridge_build_key(scenario.bridge, paths),
-                     lambda dest: build_bridge_fmu(scenario.bridge, dest, paths))
+    backend = scenario.run.backend
+    bridge = cached_fmu(cache, "bridge", bridge_build_key(scenario.bridge, paths, backend),
+                        lambda dest: build_bridge_fmu(scenario.bridge, dest, paths, backend))
     vehicle = cached_fmu(cache, "vehicle", vehicle_build_key(scenario.vehicle),
                       lambda dest: build_vehicle_fmu(scenario.vehicle, dest))
     return bridge, vehicle
