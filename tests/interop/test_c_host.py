@@ -113,8 +113,14 @@ def test_c_host_equals_fmpy_four_contacts_on_two_paths(host, libpython, bridge_f
     assert res["contact[4].uz"][0] == 0.0 and res["contact[4].uz"][500] < 0.0     # off the deck, then on it
 
 
-def test_without_libpython_the_host_says_why(host, bridge_fmu, tmp_path):
-    proc = run_host(host, unzip(bridge_fmu, tmp_path / "fmu"), H, 1, {}, ["monitor.mid.uz"])
+def test_without_libpython_the_host_says_why(host, tmp_path):
+    """A pythonfmu FMU (--backend python) needs libpython in the host; the native one does not (tests/native)."""
+    from bridge_fmu.build import build_bridge_fmu
+
+    from .interop_fmus import beam_table, bridge_spec
+
+    fmu = build_bridge_fmu(bridge_spec(beam_table()), tmp_path, (1,), backend="python")
+    proc = run_host(host, unzip(fmu, tmp_path / "fmu"), H, 1, {}, ["monitor.mid.uz"])
     assert proc.returncode == 1
     assert "cannot load" in proc.stderr and "undefined symbol: _Py" in proc.stderr
 
