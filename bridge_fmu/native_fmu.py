@@ -10,6 +10,7 @@ derivatives of the other inputs are accepted and ignored (docs/fmu_guide.md).
 
 from __future__ import annotations
 
+import functools
 import io
 import sys
 from pathlib import Path
@@ -88,15 +89,23 @@ def resolve_backend(backend: str = "native", route: str = "modal") -> str:
         _say_once("full", "vbi: the full-order bridge route (route = \"full\") has no native runtime; "
                           "its FMU is built with the Python backend (pythonfmu)")
         return "python"
-    try:
-        ensure_library(native_model())
-    except (NativeBuildError, OSError) as exc:
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    reason = _native_unavailable()
+    if reason is not None:
         _say_once("fallback", f"vbi: the native bridge FMU cannot be built here ({reason}); falling back to the "
                               "Python backend (pythonfmu). Install a C compiler and reinstall (pip install -e .) "
                               "for native FMUs.")
         return "python"
     return "native"
+
+
+@functools.lru_cache(maxsize=None)
+def _native_unavailable() -> str | None:
+    """Why the native library cannot be had in this process (None: it is there, compiled if it was stale)."""
+    try:
+        ensure_library(native_model())
+    except (NativeBuildError, OSError) as exc:
+        return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    return None
 
 
 def native_key_files() -> list[Path]:
