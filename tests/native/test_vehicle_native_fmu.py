@@ -1,0 +1,201 @@
+"""Tier 3: the native vehicle FMU against the pythonfmu one, both run under fmpy.
+
+Every vehicle type, built with both backends and driven with the same scripted bridge
+deflections (and the lift-off case of tests/vehicle without them), agrees to 1e-10
+relative L2 on every output; FMU states are saved and restored bit for bit; the
+binary needs no Python; broken model data is refused with a message.
+"""
+
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract
+from fmpy.validation import validate_fmu
+
+from vbi_common.native.build_native import find_compiler
+from vehicle_fmu.build import build_vehicle_fmu, vehicle_build_key
+from vehicle_fmu.spec import load_vehicle
+from vehicle_native_cases import CASES, bridge_inputs
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "vehicle"))
+from vehicle_fmu_runner import FmuInstance, run_fmu  # noqa: E402  (the tests/vehicle helper)
+
+pytestmark = [pytest.mark.integration,
+              pytest.mark.skipif(find_compiler() is None, reason="no C compiler: the native FMU cannot be built")]
+
+H, T_END = 2e-3, 0.5
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    d = tmp_path_factory.mktemp("vehicle_native")
+    out = {}
+    for name, table in CASES.items():
+        spec = load_vehicle(table)
+        out[name] = (spec, build_vehicle_fmu(spec, d / f"{name}_native.fmu"),
+                     build_vehicle_fmu(spec, d / f"{name}_python.fmu", backend="python"))
+    return out
+
+
+def output_names(path):
+    inst = FmuInstance(path)
+    names = [v.name for v in inst.md.modelVariables if v.causality == "output"]
+    inst.free()
+    return names
+
+
+def scripted(spec, scale=1.0):
+    inputs = bridge_inputs(spec.n_contacts)
+
+    def at(t):
+        u = inputs(t)
+        return {f"contact[{k + 1}].{w}": scale * float(u[w][k]) for k in range(spec.n_contacts) for w in u}
+    return at
+
+
+def assert_agree(a, b, names):
+    for n in names:
+        x, y = a[n], b[n]
+        floor = 1e-12 * np.sqrt(len(y)) * max(np.abs(y).max(), 1e-300)
+        assert np.linalg.norm(x - y) <= 1e-10 * np.linalg.norm(y) + floor, n
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_both_backends_agree_on_every_output(built, case):
+    spec, native, python = built[case]
+    names = output_names(native)
+    assert names == output_names(python)
+    if case == "quarter_car_lift":   # the lift-off case of tests/vehicle: rigid road, 1 ms
+        a = run_fmu(native, 1e-3, 1.0, names)
+        b = run_fmu(python, 1e-3, 1.0, names)
+        lifted = a["contact[1].lifted"] > 0.5
+        assert lifted.sum() > 20 and np.array_equal(lifted, b["contact[1].lifted"] > 0.5)
+    else:
+        a = run_fmu(native, H, T_END, names, inputs=scripted(spec))
+        b = run_fmu(python, H, T_END, names, inputs=scripted(spec))
+    assert_agree(a, b, names)
+
+
+def test_parameters_of_a_cached_fmu(built):
+    """One FMU serves a sweep: speed, start, acceleration and seed set at initialisation."""
+    spec, native, python = built["quarter_car_iso"]
+    names = output_names(native)
+    params = {"speed": 14.0, "start": -2.0, "acceleration": -1.5, "irregularity.seed": 99}
+    a = run_fmu(native, H, T_END, names, parameters=params, inputs=scripted(spec))
+    b = run_fmu(python, H, T_END, names, parameters=params, inputs=scripted(spec))
+    assert_agree(a, b, names)
+    other = run_fmu(native, H, T_END, ["contact[1].r"], inputs=scripted(spec))
+    assert not np.allclose(other["contact[1].r"], a["contact[1].r"])
+    t = a["time"]
+    assert a["contact[1].s"] == pytest.approx(-2.0 + 14.0 * t - 0.75 * t * t, abs=1e-12)
+
+
+def test_native_fmu_is_valid_and_needs_no_python(built):
+    _, native, _ = built["rail_car_hertz"]
+    assert validate_fmu(str(native)) == []
+    with zipfile.ZipFile(native) as z:
+        names = z.namelist()
+        assert "resources/vehicle.bin" in names and "resources/vehicle_ports.bin" in names
+        assert any(n.startswith("sources/") and n.endswith("vehicle_model.c") for n in names)
+        binary = [n for n in names if n.startswith("binaries/")]
+    assert len(binary) == 1
+    readelf = shutil.which("readelf")
+    if readelf:
+        d = extract(str(native))
+        dyn = subprocess.run([readelf, "-d", f"{d}/{binary[0]}"], capture_output=True, text=True, check=True).stdout
+        needed = [line for line in dyn.splitlines() if "NEEDED" in line]
+        assert needed and not any("python" in line for line in needed), needed
+
+
+def test_cache_key_depends_on_the_backend(built):
+    spec = built["quarter_car_iso"][0]
+    assert vehicle_build_key(spec) == vehicle_build_key(spec, "native") != vehicle_build_key(spec, "python")
+    with pytest.raises(ValueError, match="backend 'fortran': expected one of"):
+        vehicle_build_key(spec, "fortran")
+
+
+@pytest.mark.parametrize("case", ["quarter_car_iso", "rail_car_hertz", "tractor_semitrailer"])
+def test_state_save_and_restore_is_bit_identical(built, case):
+    spec, native, _ = built[case]
+    names = output_names(native)
+    inputs = scripted(spec)
+    inst = FmuInstance(native)
+    f = inst.fmu
+    f.setupExperiment(startTime=0.25)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    inst.initialized = True
+
+    def run(i0, i1):
+        rows = []
+        for i in range(i0, i1):
+            t = 0.25 + i * H
+            inst.set(inputs(t - 0.25))
+            rows.append(inst.get(names))
+            f.doStep(t, H)
+        return np.array(rows)
+
+    run(0, 60)
+    state = f.getFMUstate()
+    blob = f.serializeFMUstate(state)
+    at_save = inst.get(names)
+    first = run(60, 120)
+    f.setFMUstate(state)
+    assert np.array_equal(inst.get(names), at_save)
+    assert np.array_equal(run(60, 120), first)
+    f.setFMUstate(f.deSerializeFMUstate(blob))
+    assert np.array_equal(run(60, 120), first)
+    f.freeFMUstate(state)
+    # into another instance of the same FMU
+    other = FmuInstance(native, name="other")
+    g = other.fmu
+    g.setupExperiment(startTime=0.25)
+    g.enterInitializationMode()
+    g.exitInitializationMode()
+    g.setFMUstate(g.deSerializeFMUstate(blob))
+    rows = []
+    for i in range(60, 120):
+        t = 0.25 + i * H
+        other.set(inputs(t - 0.25))
+        rows.append(other.get(names))
+        g.doStep(t, H)
+    assert np.array_equal(np.array(rows), first)
+    other.free()
+    inst.free()
+
+
+def test_broken_model_data_is_refused_with_a_message(built, tmp_path, capsys):
+    _, native, _ = built["quarter_car_iso"]
+    d = tmp_path / "broken"
+    with zipfile.ZipFile(native) as z:
+        z.extractall(d)
+    data = d / "resources" / "vehicle.bin"
+    blob = bytearray(data.read_bytes())
+    blob[8] = 9                          # layout version 9
+    data.write_bytes(bytes(blob))
+    broken = tmp_path / "broken.fmu"
+    with zipfile.ZipFile(broken, "w") as z:
+        for p in sorted(d.rglob("*")):
+            if p.is_file():
+                z.write(p, p.relative_to(d))
+    with pytest.raises(Exception):
+        FmuInstance(broken)
+    out = capsys.readouterr().out
+    assert "vehicle.bin: vehicle data: layout version 9" in out and "rebuild the FMU" in out
+
+
+def test_wrong_guid_is_refused(built, capsys):
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    _, native, _ = built["half_car"]
+    md = read_model_description(str(native))
+    fmu = FMU2Slave(guid="{00000000-0000-4000-8000-000000000000}", unzipDirectory=extract(str(native)),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="wrong")
+    with pytest.raises(Exception):
+        fmu.instantiate()
+    assert "modelDescription.xml and the resources come from different builds" in capsys.readouterr().out
