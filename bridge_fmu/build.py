@@ -36,7 +36,7 @@ def fe_model(spec: BridgeSpec) -> FEModel:
         except ModelError as exc:
             raise _fail(spec, "bridge.supports", exc) from None
     from bridge_fmu.importer import load_matrices
-    from bridge_fmu.importers.keys import load_imported
+    from bridge_fmu.importers.load import load_imported
     try:
         return load_imported(spec.imported) if spec.imported is not None else load_matrices(spec)
     except ScenarioError as exc:

@@ -227,6 +227,21 @@ def assemble_beam(
     paths = tuple(HermitePath(x, w_dof, r_dof, float(off)) for off in path_offsets)
     starts = np.concatenate([[0.0], np.cumsum(spans)])
     rigidity = tuple((float(starts[i]), float(starts[i + 1]), float(EI[i])) for i in range(n_spans))
-    desc = f"Euler-Bernoulli beam, {n_spans} span(s) {list(map(float, spans))} m, {ne} elements, " \
+    desc = f"Euler-Bernoulli beam, {summarise_spans(spans)}, {ne} elements, " \
            f"{'lumped' if lumped_mass else 'consistent'} mass"
     return FEModel(M, K, labels, paths, vertical, rigidity, desc, supports_checked=True)
+
+
+def summarise_spans(spans) -> str:
+    """``[25.0, 25.0, 30.0]`` -> ``"2 spans of 25 m, 1 span of 30 m"`` (runs of equal spans)."""
+    parts = []
+    i = 0
+    spans = [float(x) for x in spans]
+    while i < len(spans):
+        j = i
+        while j + 1 < len(spans) and spans[j + 1] == spans[i]:
+            j += 1
+        n = j - i + 1
+        parts.append(f"{n} span{'s' if n > 1 else ''} of {spans[i]:g} m")
+        i = j + 1
+    return ", ".join(parts)

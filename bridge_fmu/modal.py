@@ -14,7 +14,7 @@ K-orthogonal to every other mode, so the modal equations stay decoupled.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as la
@@ -110,6 +110,7 @@ class ModalModel:
     paths: tuple
     path_offsets: tuple
     fe: FEModel
+    vectors: np.ndarray | None = field(default=None, compare=False, repr=False)   # (n_dofs, n_modes), M-normalised
 
     @property
     def frequency_hz(self) -> np.ndarray:
@@ -282,4 +283,4 @@ def reduce_model(fe: FEModel, options: ReductionOptions) -> ModalModel:
     total = float(fe.vertical @ (fe.M @ fe.vertical))
     shapes = tuple(p.shapes(V) for p in fe.paths)
     return ModalModel(omega, zeta, tuple(kinds), gamma**2, total, shapes,
-                      tuple(p.offset for p in fe.paths), fe)
+                      tuple(p.offset for p in fe.paths), fe, V)

@@ -24,4 +24,7 @@ def format_modes_table(model: ModalModel) -> str:
 
 def modes_table(spec: BridgeSpec) -> str:
     """The table that ``vbi modes`` prints, for a validated ``BridgeSpec``."""
-    return format_modes_table(modal_model(spec))
+    from bridge_fmu.truncation import format_truncation
+    model = modal_model(spec)
+    extra = format_truncation(model)
+    return format_modes_table(model) + ("\n" + extra if extra else "")

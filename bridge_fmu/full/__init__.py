@@ -8,4 +8,7 @@ numpy and scipy in the importing Python).
 
 Modules: ``spec`` (the ``[bridge.full]`` table), ``operators`` (path rows of the FE
 model), ``build`` (model data and the FMU), ``vbi_full_bridge_slave`` (the slave).
+
+May import: vbi_common, bridge_fmu (fe, paths, modal, full_kernels), numpy, scipy; the
+slave only what travels with it (``full_kernels``, ``fmu_ports``, numpy, scipy, pythonfmu).
 """

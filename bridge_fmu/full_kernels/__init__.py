@@ -2,6 +2,8 @@
 
 Copied into every full-order bridge FMU as the top-level package ``full_kernels``; it
 imports numpy, scipy and its own modules only.
+
+May import: numpy, scipy and its own modules only (it runs inside the FMU).
 """
 
 from .contacts import PathOperator, locate, load_vector, point_values, powers

@@ -157,12 +157,3 @@ def parse_import(table: dict, problems: ProblemCollector, key: str, base_dir: Pa
     if len(problems.problems) > start:
         return None
     return ImportSpec(**kw)
-
-
-def load_imported(imp: ImportSpec):
-    """The FEModel of an import (reads the files; errors name the file and key)."""
-    if imp.kind == "ansys":
-        from bridge_fmu.importers.ansys import load_ansys
-        return load_ansys(imp)
-    from bridge_fmu.importers.nastran import load_nastran
-    return load_nastran(imp)
