@@ -1,0 +1,36 @@
+"""Fuzz the native vehicle FMU: random FMI calls and values (NaN, Inf, huge, negative or
+zero steps, wrong times, calls out of order, corrupted states), in a subprocess so that
+a crash is a failure and not the end of the test run. Each call must return what the
+standard prescribes: an error comes with a message, an OK output is finite."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from vbi_common.native.build_native import find_compiler
+from vehicle_fmu.build import build_vehicle_fmu
+from vehicle_fmu.spec import load_vehicle
+from vehicle_native_cases import CASES
+
+pytestmark = [pytest.mark.integration,
+              pytest.mark.skipif(find_compiler() is None, reason="no C compiler: the native FMU cannot be built")]
+
+DRIVER = Path(__file__).resolve().parent / "vehicle_fuzz_driver.py"
+
+
+@pytest.mark.parametrize("case,seed", [("quarter_car_iso", 1), ("rail_car_rigid", 2), ("hslm", 3),
+                                       ("tractor_semitrailer", 4)])
+def test_random_calls_never_crash_nor_return_nan(tmp_path, case, seed):
+    fmu = build_vehicle_fmu(load_vehicle(CASES[case]), tmp_path / f"{case}.fmu")
+    proc = subprocess.run([sys.executable, str(DRIVER), str(fmu), str(seed), "10000"], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, f"the fuzz driver died (status {proc.returncode}):\n{proc.stderr[-3000:]}"
+    report = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert report["violations"] == []
+    stats = report["stats"]
+    # the fuzz reached the interesting places: OK steps, refused steps, restored states
+    assert stats.get("doStep:ok", 0) > 500 and stats.get("doStep:3", 0) > 100
+    assert stats.get("setFMUstate:ok", 0) > 100 and stats.get("setReal:ok", 0) > 500
