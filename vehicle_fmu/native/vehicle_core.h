@@ -73,7 +73,7 @@ typedef struct {
     const double *p;        /* shape parameters (step 2, ramp 3, bump 3, sine 5) */
     /* random: recipe from the file and the seeded harmonics */
     const double *cell_lo, *cell_width, *cell_amp;  /* count each */
-    double *amp, *freq, *wave, *phase;              /* count each; wave = 2 pi freq */
+    double *amp, *freq, *wave, *phase, *amp_wave;   /* count each; wave = 2 pi freq */
     double *rot_c, *rot_s;                          /* cos, sin of wave * ds */
     double ds;                                      /* knot spacing, m */
     int n_slots;

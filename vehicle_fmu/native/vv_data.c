@@ -172,6 +172,7 @@ static int read_component(reader *rd, const vv_vehicle *veh, vv_component *c, in
         cp->freq = take_doubles(rd, m);
         cp->wave = take_doubles(rd, m);
         cp->phase = take_doubles(rd, m);
+        cp->amp_wave = take_doubles(rd, m);
         cp->rot_c = take_doubles(rd, m);
         cp->rot_s = take_doubles(rd, m);
         cp->work = take_doubles(rd, 2 * m);

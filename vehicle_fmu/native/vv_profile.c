@@ -70,6 +70,7 @@ int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen)
             cp->wave[i] = TWO_PI * cp->freq[i];
             cp->amp[i] = veh->patch_length > 0.0 ? cp->cell_amp[i] * sinc(cp->freq[i] * veh->patch_length)
                                                 : cp->cell_amp[i];
+            cp->amp_wave[i] = cp->amp[i] * cp->wave[i];
             if (i == 0 || cp->freq[i] > fmax)
                 fmax = cp->freq[i];
         }
@@ -166,10 +167,9 @@ static void fill_block(vv_component *c, vv_block *blk, int64_t b)
     const double ds = c->ds;
     for (int j = 0; j <= VV_BLOCK; j++) {
         blk->s[j] = (double)(b * VV_BLOCK + j) * ds;
-        blk->z[j] = 0.0;
-        blk->m[j] = 0.0;
     }
     double *cs = c->work, *sn = c->work + m;
+    const double *amp = c->amp, *aw = c->amp_wave, *rc = c->rot_c, *rs = c->rot_s;
     for (int a = 0; a <= VV_BLOCK; a += VV_ANCHOR) {
         for (int i = 0; i < m; i++) {
             double ph = blk->s[a] * c->wave[i] + c->phase[i];
@@ -178,16 +178,30 @@ static void fill_block(vv_component *c, vv_block *blk, int64_t b)
         }
         int last = a == VV_BLOCK ? a : a + VV_ANCHOR - 1;
         for (int j = a; j <= last; j++) {
-            double r = 0.0, d = 0.0;
-            for (int i = 0; i < m; i++) {
-                r += c->amp[i] * cs[i];
-                d += (c->amp[i] * c->wave[i]) * sn[i];
-                double cn = cs[i] * c->rot_c[i] - sn[i] * c->rot_s[i];
-                sn[i] = sn[i] * c->rot_c[i] + cs[i] * c->rot_s[i];
-                cs[i] = cn;
+            /* two harmonics per pass with their own partial sums (the adds need not wait
+             * for each other); each harmonic is advanced by ds once it has been summed */
+            double r0 = 0.0, r1 = 0.0, d0 = 0.0, d1 = 0.0;
+            int i = 0;
+            for (; i + 2 <= m; i += 2) {
+                double c0 = cs[i], s0 = sn[i], c1 = cs[i + 1], s1 = sn[i + 1];
+                r0 += amp[i] * c0;
+                d0 += aw[i] * s0;
+                r1 += amp[i + 1] * c1;
+                d1 += aw[i + 1] * s1;
+                cs[i] = c0 * rc[i] - s0 * rs[i];
+                sn[i] = s0 * rc[i] + c0 * rs[i];
+                cs[i + 1] = c1 * rc[i + 1] - s1 * rs[i + 1];
+                sn[i + 1] = s1 * rc[i + 1] + c1 * rs[i + 1];
             }
-            blk->z[j] = r;
-            blk->m[j] = -d;
+            if (i < m) {
+                double c0 = cs[i], s0 = sn[i];
+                r0 += amp[i] * c0;
+                d0 += aw[i] * s0;
+                cs[i] = c0 * rc[i] - s0 * rs[i];
+                sn[i] = s0 * rc[i] + c0 * rs[i];
+            }
+            blk->z[j] = r0 + r1;
+            blk->m[j] = -(d0 + d1);
         }
     }
     blk->index = b;
