@@ -6,6 +6,11 @@ time column), and after it with ``--compare`` to check them bit for bit::
 
     python scripts/record_histories.py record /tmp/before
     python scripts/record_histories.py compare /tmp/before     # exit 1 on any difference
+    python scripts/record_histories.py compare /tmp/before --rtol 1e-12
+
+``--cache DIR`` keeps the FMUs so that both sides run the same FMUs (a change of the
+master alone); ``--rtol`` compares each series within a tolerance relative to its
+largest magnitude instead of bit for bit.
 
 Only the public API (``orchestrator.load_scenario``, ``to_system``, ``run_options``,
 ``Orchestrator``) is used, so the same script runs on both sides of a move. Slow
@@ -31,15 +36,28 @@ def scenario_files(slow: bool) -> list[Path]:
     return [p for p in sorted((ROOT / "scenarios").glob("*.toml")) if slow or p.stem not in SLOW]
 
 
-def history(path: Path, cache: Path) -> dict[str, np.ndarray]:
+def history(path: Path, cache: Path, backend: str | None = None) -> dict[str, np.ndarray]:
+    import dataclasses
+
     import orchestrator as vbi
 
     scenario = vbi.load_scenario(path)
+    if backend is not None and hasattr(scenario.run, "backend"):
+        scenario = dataclasses.replace(scenario, run=dataclasses.replace(scenario.run, backend=backend))
     result = vbi.Orchestrator(vbi.to_system(scenario, cache), vbi.run_options(scenario)).run()
     series = {"time": np.asarray(result.time)}
     for name in result.columns:
         series[name] = np.asarray(result[name])
     return series
+
+
+def relative_difference(a: np.ndarray, b: np.ndarray) -> float:
+    """Largest |a - b| over the series, relative to its largest |a| (inf if not finite)."""
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        return 0.0 if a.tobytes() == b.tobytes() else float("inf")
+    scale = float(np.max(np.abs(a))) if a.size else 0.0
+    diff = float(np.max(np.abs(a - b))) if a.size else 0.0
+    return diff / scale if scale > 0.0 else diff
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,14 +66,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("folder", type=Path)
     ap.add_argument("--slow", action="store_true", help="include the slow scenarios")
     ap.add_argument("--only", nargs="*", default=None, help="scenario stems to run (default: all)")
+    ap.add_argument("--cache", type=Path, default=None,
+                    help="FMU cache to use and keep (default: a private one per call, FMUs rebuilt)")
+    ap.add_argument("--backend", choices=("native", "python"), default=None,
+                    help="build the scenarios' FMUs with this backend (default: each scenario's own)")
+    ap.add_argument("--rtol", type=float, default=0.0,
+                    help="compare: relative tolerance (of each series' max |value|); 0 = bit for bit")
     args = ap.parse_args(argv)
     args.folder.mkdir(parents=True, exist_ok=True)
     failures = 0
     with tempfile.TemporaryDirectory(prefix="vbi_hist_") as tmp:
+        cache = args.cache if args.cache is not None else Path(tmp)
         for path in scenario_files(args.slow):
             if args.only and path.stem not in args.only:
                 continue
-            got = history(path, Path(tmp))
+            got = history(path, cache, args.backend)
             target = args.folder / f"{path.stem}.npz"
             if args.mode == "record":
                 np.savez(target, **got)
@@ -64,12 +89,26 @@ def main(argv: list[str] | None = None) -> int:
             with np.load(target) as ref:
                 ref_names, got_names = set(ref.files), set(got)
                 bad = sorted(ref_names ^ got_names)
+                worst = 0.0
                 for name in sorted(ref_names & got_names):
                     a, b = ref[name], got[name]
-                    if a.shape != b.shape or a.tobytes() != b.tobytes():
+                    if a.shape != b.shape:
                         bad.append(name)
+                    elif args.rtol == 0.0:
+                        if a.tobytes() != b.tobytes():
+                            bad.append(name)
+                    else:
+                        rel = relative_difference(a, b)
+                        worst = max(worst, rel)
+                        if not rel <= args.rtol:
+                            bad.append(name)
             failures += bool(bad)
-            print(f"{path.stem}: " + ("identical" if not bad else f"DIFFERS in {bad[:5]}"))
+            if bad:
+                print(f"{path.stem}: DIFFERS in {bad[:5]}")
+            elif args.rtol == 0.0:
+                print(f"{path.stem}: identical")
+            else:
+                print(f"{path.stem}: within rtol {args.rtol:g} (largest {worst:.3g})")
     sys.stdout.flush()
     # pythonfmu 0.7.0 can abort at interpreter teardown after several FMUs were loaded
     os._exit(1 if failures else 0)

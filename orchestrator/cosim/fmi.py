@@ -1,26 +1,34 @@
 """The one chokepoint between the orchestrator and the FMUs' FMI functions.
 
-Every FMI call the master makes goes through :class:`FmuAdapter`. A call that returns
-a status worse than ``fmi2Warning`` (or that fails to load at all) becomes an
-:class:`FmiCallError`, a :class:`~vbi_common.errors.SimulationError` that names the
-FMU instance, the FMI function, the status and the simulation time. Only this module
-and :mod:`orchestrator.cosim.fmu_info` (which reads model descriptions) import fmpy.
+:class:`FmuAdapter` is the only place that loads an FMU's library, resolves its FMI
+functions (:meth:`FmuAdapter.functions`: the pointers the compiled loop calls) and turns
+a status worse than ``fmi2Warning`` into an :class:`FmiCallError`, a
+:class:`~vbi_common.errors.SimulationError` that names the FMU instance, the FMI
+function, the status and the simulation time: for the life-cycle calls it makes itself
+and, through :meth:`FmuAdapter.call_error`, for the statuses the loop reports.
+
+Each FMU file is unzipped once per process (:func:`unzipped`), wherever many runs and
+instances use it; its library stays loaded. Only this module and
+:mod:`orchestrator.cosim.fmu_info` (which reads model descriptions) import fmpy.
 """
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import shutil
+import tempfile
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
-
-import numpy as np
 
 from orchestrator.cosim.fmu_info import FmuInfo
 from vbi_common.errors import SimulationError
 
 #: FMI 2.0 status codes, in order.
 STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
+#: The FMI functions :meth:`FmuAdapter.functions` resolves (a missing one is 0).
+LOOP_FUNCTIONS = ("fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2SetRealInputDerivatives",
+                  "fmi2DoStep", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate")
 
 
 class FmiCallError(SimulationError):
@@ -37,8 +45,40 @@ class FmiCallError(SimulationError):
         super().__init__(message, time=time, fmu=fmu, function=function)
 
 
+def status_name(code: int) -> str:
+    return STATUS_NAMES[code] if 0 <= code < len(STATUS_NAMES) else f"status {code}"
+
+
+# -- unzipped once per process ---------------------------------------------------------
+_UNZIPPED: dict[tuple[str, int, int], Path] = {}
+_UNZIP_ROOT: list[Path] = []
+
+
+def unzipped(path: Path) -> Path:
+    """The folder this process extracted the FMU file ``path`` into (extracting it first).
+
+    Keyed by the resolved path, size and modification time, so a file rebuilt in place
+    is extracted anew; the folders go when the process ends.
+    """
+    path = Path(path).resolve()
+    st = path.stat()
+    key = (str(path), st.st_size, st.st_mtime_ns)
+    hit = _UNZIPPED.get(key)
+    if hit is not None:
+        return hit
+    from fmpy import extract
+
+    if not _UNZIP_ROOT:
+        _UNZIP_ROOT.append(Path(tempfile.mkdtemp(prefix="vbi_fmus_")))
+        atexit.register(shutil.rmtree, str(_UNZIP_ROOT[0]), True)
+    folder = _UNZIP_ROOT[0] / f"{len(_UNZIPPED)}_{path.stem}"
+    extract(str(path), unzipdir=str(folder))
+    _UNZIPPED[key] = folder
+    return folder
+
+
 class FmuAdapter:
-    """One instantiated co-simulation FMU; every FMI call of the master goes here.
+    """One co-simulation FMU instance; every FMI call of the master starts here.
 
     Parameters
     ----------
@@ -46,77 +86,54 @@ class FmuAdapter:
         From :func:`read_fmu_info`.
     instance_name : str
         The instance name used in errors and in ``fmi2Instantiate``.
-    unzip_dir : Path
-        Where to extract the FMU (an empty or missing folder).
 
     Notes
     -----
-    ``time`` is the simulation time the adapter reports in errors; the master sets
-    it before each call that may fail at a known time.
+    ``time`` is the simulation time the adapter reports in errors of the calls it makes
+    itself; the loop reports its own times.
     """
 
-    def __init__(self, info: FmuInfo, instance_name: str, unzip_dir: Path):
+    def __init__(self, info: FmuInfo, instance_name: str):
         self.info = info
         self.name = instance_name
         self.time: float | None = None
-        self._unzip_dir = Path(unzip_dir)
         self._slave: Any = None
         self._instantiated = False
-        # Per value-reference list (by identity; the list is kept alive here): a ctypes
-        # array of the references and a value buffer with a numpy view on it, so a
-        # repeated get/set with the same list builds nothing.
-        self._buffers: dict[int, tuple[Any, ...]] = {}
-        # Output cache for the per-step calls (after the first doStep only): a miss reads
-        # every Real output in one call; setting inputs makes stale only the outputs that
-        # depend on them (ModelStructure), stepping or restoring a state makes all stale.
-        out = [v for v in info.variables.values() if v.causality == "output" and v.type == "Real"]
-        self._out_vrs = [v.value_reference for v in out]
-        self._out_pos = {vr: k for k, vr in enumerate(self._out_vrs)}
-        self._known = np.zeros(len(out))
-        self._fresh = np.zeros(len(out), dtype=bool)
-        self._caching = False
-        self._all_fresh = False   # shortcut: every entry of _fresh is True
-        self._depends: dict[int, np.ndarray] = {}   # input vr -> positions of the outputs depending on it
-        everything = np.arange(len(out))
-        inputs = [v for v in info.variables.values() if v.causality in ("input", "parameter")]
-        for inp in inputs:
-            self._depends[inp.value_reference] = np.array(
-                [k for k, v in enumerate(out) if v.depends_on is None or inp.name in v.depends_on], dtype=int)
-        self._all_outputs = everything
-        self._load()
+        try:
+            from fmpy.fmi2 import FMU2Slave
+
+            self._slave = FMU2Slave(guid=info.guid, unzipDirectory=str(unzipped(info.path)),
+                                    modelIdentifier=info.model_identifier, instanceName=instance_name)
+        except Exception as exc:  # fmpy raises bare Exception when the binary is missing
+            raise FmiCallError(f"cannot load the FMU's shared library: {exc}", status="exception",
+                               time=None, fmu=instance_name, function="load") from exc
 
     # -- the chokepoint --------------------------------------------------------
+    def call_error(self, function: str, status: int, time: float | None) -> FmiCallError:
+        """The error for ``function`` having returned ``status`` at ``time``."""
+        name = status_name(status)
+        return FmiCallError(f"{function} returned {name}", status=name, time=time, fmu=self.name, function=function)
+
     def _call(self, function: str, method: str, *args: Any) -> Any:
-        if method[:3] != "get":
-            self._fresh[:] = False     # anything but a get may change outputs
-            self._all_fresh = False
         try:
             return getattr(self._slave, method)(*args)
         except _fmi_call_exception() as exc:
-            code = int(getattr(exc, "status", -1))
-            status = STATUS_NAMES[code] if 0 <= code < len(STATUS_NAMES) else f"status {code}"
-            raise FmiCallError(f"{function} returned {status}", status=status, time=self.time,
-                               fmu=self.name, function=function) from exc
+            raise self.call_error(function, int(getattr(exc, "status", -1)), self.time) from exc
         except (OSError, ValueError, TypeError, ArithmeticError) as exc:
             raise FmiCallError(f"{function} failed: {exc}", status="exception", time=self.time,
                                fmu=self.name, function=function) from exc
 
-    def _load(self) -> None:
-        from fmpy import extract
-        from fmpy.fmi2 import FMU2Slave
+    def raw(self, function: str) -> Any:
+        """The FMI function ``function`` of the library (a ctypes function), or None."""
+        return getattr(self._slave.dll, function, None)
 
-        try:
-            extract(str(self.info.path), unzipdir=str(self._unzip_dir))
-            self._slave = FMU2Slave(guid=self.info.guid, unzipDirectory=str(self._unzip_dir),
-                                    modelIdentifier=self.info.model_identifier,
-                                    instanceName=self.name)
-            # the raw C functions (fmpy set their argtypes), for the per-step calls
-            self._c_get_real = getattr(self._slave.dll, "fmi2GetReal")
-            self._c_set_real = getattr(self._slave.dll, "fmi2SetReal")
-            self._c_do_step = getattr(self._slave.dll, "fmi2DoStep")
-        except Exception as exc:  # fmpy raises bare Exception when the binary is missing
-            raise FmiCallError(f"cannot load the FMU's shared library: {exc}", status="exception",
-                               time=None, fmu=self.name, function="load") from exc
+    def functions(self) -> dict[str, int]:
+        """The component handle and the addresses of :data:`LOOP_FUNCTIONS` (0: not exported)."""
+        table = {"component": int(self._slave.component or 0)}
+        for name in LOOP_FUNCTIONS:
+            fn = self.raw(name)
+            table[name] = int(ctypes.cast(fn, ctypes.c_void_p).value or 0) if fn is not None else 0
+        return table
 
     # -- life cycle --------------------------------------------------------------
     def instantiate(self) -> None:
@@ -128,6 +145,10 @@ class FmuAdapter:
             raise FmiCallError(f"fmi2Instantiate failed: {exc}", status="exception", time=self.time,
                                fmu=self.name, function="fmi2Instantiate") from exc
         self._instantiated = True
+
+    def reset(self) -> None:
+        """Back to the state right after instantiation (a reused instance of a sweep)."""
+        self._call("fmi2Reset", "reset")
 
     def setup_experiment(self, start_time: float, stop_time: float | None) -> None:
         self._call("fmi2SetupExperiment", "setupExperiment", None, start_time, stop_time)
@@ -142,86 +163,24 @@ class FmuAdapter:
         self._call("fmi2Terminate", "terminate")
 
     def free(self) -> None:
-        """Free the instance and unload the library; safe to call twice."""
+        """Free the instance; safe to call twice."""
         if self._slave is None:
             return
         slave, self._slave = self._slave, None
-        try:
-            if self._instantiated:
-                self._instantiated = False
-                fn = slave.fmi2FreeInstance
-                fn(slave.component)
-            # The shared library stays loaded on purpose: a pythonfmu FMU runs in this
-            # very interpreter, and Python objects created through its wrapper can
-            # outlive the instance; unloading the library under them is not safe.
-        finally:
-            shutil.rmtree(self._unzip_dir, ignore_errors=True)
+        if self._instantiated:
+            self._instantiated = False
+            slave.fmi2FreeInstance(slave.component)
+        # The shared library stays loaded on purpose: a pythonfmu FMU runs in this very
+        # interpreter, and Python objects created through its wrapper can outlive the
+        # instance; unloading the library under them is not safe. Other instances and
+        # runs of this process load the same unzipped copy again.
 
-    # -- values --------------------------------------------------------------
+    # -- values (start values, and the reference loop of the tests) ----------------
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         return self._call("fmi2GetReal", "getReal", vrs)
 
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         self._call("fmi2SetReal", "setReal", vrs, values)
-
-    def _buffer(self, vrs: Sequence[int]) -> tuple[Any, ...]:
-        """(vrs, ctypes vrs, ctypes values, numpy view of the values, output positions, stale-on-set positions)."""
-        hit = self._buffers.get(id(vrs))
-        if hit is None or hit[0] is not vrs:
-            n = len(vrs)
-            c_vrs = (ctypes.c_uint * n)(*vrs)
-            c_vals = (ctypes.c_double * n)()
-            view = np.frombuffer(c_vals, dtype=np.float64, count=n) if n else np.zeros(0)
-            pos = (np.array([self._out_pos[vr] for vr in vrs], dtype=int)
-                   if all(vr in self._out_pos for vr in vrs) else None)
-            stale = [self._depends.get(vr, self._all_outputs) for vr in vrs]
-            stale_pos = np.unique(np.concatenate(stale)) if stale else np.zeros(0, dtype=int)
-            hit = (vrs, c_vrs, c_vals, view, pos, stale_pos)
-            self._buffers[id(vrs)] = hit
-        return hit
-
-    def get_real_array(self, vrs: Sequence[int]) -> np.ndarray:
-        """The values ``fmi2GetReal`` returns for ``vrs``, in a buffer kept for ``vrs``.
-
-        The returned view is valid until the next call with the same list; ``vrs``
-        should be a list the caller keeps (buffers are cached by its identity). After
-        the first step, outputs the FMU cannot have changed since they were last read
-        (no step, no state restored, no input set they depend on) come from the cache.
-        """
-        _, c_vrs, c_vals, view, pos, _ = self._buffer(vrs)
-        if self._caching and pos is not None:
-            if not (self._all_fresh or self._fresh[pos].all()):
-                _, c_all, c_all_vals, all_view, _, _ = self._buffer(self._out_vrs)
-                self._check(self._c_get_real, "fmi2GetReal", self._slave.component, c_all, len(self._out_vrs),
-                            c_all_vals)
-                self._known[:] = all_view
-                self._fresh[:] = True
-                self._all_fresh = True
-            self._known.take(pos, out=view)
-            return view
-        self._check(self._c_get_real, "fmi2GetReal", self._slave.component, c_vrs, len(vrs), c_vals)
-        return view
-
-    def set_real_array(self, vrs: Sequence[int], values: np.ndarray) -> None:
-        """``fmi2SetReal`` from a float array (same values as :meth:`set_real` with ``values.tolist()``)."""
-        _, c_vrs, c_vals, view, _, stale = self._buffer(vrs)
-        view[:] = values
-        self._fresh[stale] = False
-        self._all_fresh = False
-        self._check(self._c_set_real, "fmi2SetReal", self._slave.component, c_vrs, len(vrs), c_vals)
-
-
-    def _check(self, fn: Any, function: str, *args: Any) -> None:
-        """Call a raw FMI function; a status worse than fmi2Warning is an FmiCallError (as in :meth:`_call`)."""
-        try:
-            status = fn(*args)
-        except (OSError, ValueError, TypeError, ArithmeticError) as exc:
-            raise FmiCallError(f"{function} failed: {exc}", status="exception", time=self.time,
-                               fmu=self.name, function=function) from exc
-        if status > 1:
-            name = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"status {status}"
-            raise FmiCallError(f"{function} returned {name}", status=name, time=self.time,
-                               fmu=self.name, function=function)
 
     def get_integer(self, vrs: Sequence[int]) -> list[int]:
         return self._call("fmi2GetInteger", "getInteger", vrs)
@@ -238,40 +197,17 @@ class FmuAdapter:
     def set_string(self, vrs: Sequence[int], values: Sequence[str]) -> None:
         self._call("fmi2SetString", "setString", vrs, values)
 
-    def set_real_input_derivatives(self, vrs: Sequence[int], slopes: Sequence[float]) -> None:
-        """First time derivatives of Real inputs over the coming step (1/s times unit)."""
-        self._call("fmi2SetRealInputDerivatives", "setRealInputDerivatives", vrs, [1] * len(vrs), slopes)
 
-    # -- stepping and state -----------------------------------------------------
-    def do_step(self, current_time: float, step_size: float) -> None:
-        self.time = current_time
-        self._fresh[:] = False
-        self._all_fresh = False
-        self._caching = True
-        self._check(self._c_do_step, "fmi2DoStep", self._slave.component, current_time, step_size, 1)
-        self.time = current_time + step_size
-
-    def get_state(self) -> Any:
-        return self._call("fmi2GetFMUstate", "getFMUstate")
-
-    def set_state(self, state: Any) -> None:
-        self._call("fmi2SetFMUstate", "setFMUstate", state)
-
-    def free_state(self, state: Any) -> None:
-        self._call("fmi2FreeFMUstate", "freeFMUstate", state)
-
-
-_FMI_CALL_EXCEPTION: Any = None
+_FMI_CALL_EXCEPTION: list[type[Exception]] = []
 
 
 def _fmi_call_exception() -> type[Exception]:
     """fmpy's exception for a failed FMI call, imported once (fmpy loads lazily)."""
-    global _FMI_CALL_EXCEPTION
-    if _FMI_CALL_EXCEPTION is None:
+    if not _FMI_CALL_EXCEPTION:
         from fmpy.fmi1 import FMICallException
 
-        _FMI_CALL_EXCEPTION = FMICallException
-    return _FMI_CALL_EXCEPTION
+        _FMI_CALL_EXCEPTION.append(FMICallException)
+    return _FMI_CALL_EXCEPTION[0]
 
 
 def set_start_values(adapter: FmuAdapter, values: Mapping[str, Any]) -> None:
@@ -282,8 +218,8 @@ def set_start_values(adapter: FmuAdapter, values: Mapping[str, Any]) -> None:
         vrs, vals = by_type.setdefault(var.type, ([], []))
         vrs.append(var.value_reference)
         vals.append(value)
-    setters: dict[str, Callable[[Sequence[int], Sequence[Any]], None]] = {"Real": adapter.set_real, "Integer": adapter.set_integer,
-               "Enumeration": adapter.set_integer, "Boolean": adapter.set_boolean,
-               "String": adapter.set_string}
+    setters: dict[str, Callable[[Sequence[int], Sequence[Any]], None]] = {
+        "Real": adapter.set_real, "Integer": adapter.set_integer, "Enumeration": adapter.set_integer,
+        "Boolean": adapter.set_boolean, "String": adapter.set_string}
     for kind, (vrs, vals) in by_type.items():
         setters[kind](vrs, vals)

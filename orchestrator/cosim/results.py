@@ -12,6 +12,7 @@ import csv
 import json
 import math
 import re
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -48,6 +49,10 @@ class Result:
         False when the run stopped with an error; the series end there.
     error : str, optional
     name : str
+    timing : dict of str to float
+        Where the wall time went, s: ``instantiate_s`` (instances, initialisation),
+        ``loop_s`` (the exchange steps); :func:`write_results` adds ``write_results_s``
+        (CSV and JSON) and ``write_plot_s``.
     """
 
     time: np.ndarray
@@ -62,6 +67,7 @@ class Result:
     error: str | None = None
     name: str = ""
     extra: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    timing: dict[str, float] = field(default_factory=dict, compare=False)
 
     def __getitem__(self, column: str) -> np.ndarray:
         return self.series[column]
@@ -121,6 +127,7 @@ def _f(x: Any) -> float | None:
 
 def write_results(result: Result, out_dir: str | Path, plot: bool = True) -> Path:
     """Write results.csv, summary.json and (optionally) plot.png into ``out_dir``."""
+    t0 = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / RESULTS_CSV, "w", newline="", encoding="utf-8") as f:
@@ -132,8 +139,11 @@ def write_results(result: Result, out_dir: str | Path, plot: bool = True) -> Pat
     with open(out / SUMMARY_JSON, "w", encoding="utf-8") as f:
         json.dump(result.summary(), f, indent=2)
         f.write("\n")
+    t1 = time.perf_counter()
+    result.timing["write_results_s"] = t1 - t0
     if plot:
         write_plot(result, out / PLOT_PNG)
+        result.timing["write_plot_s"] = time.perf_counter() - t1
     return out
 
 

@@ -11,7 +11,6 @@ files up to that point are on disk when an output folder was given
 from __future__ import annotations
 
 import math
-import tempfile
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 
 from orchestrator.cosim.extrapolation import MAX_ORDER
 from orchestrator.cosim.fmi import FmuAdapter, set_start_values
+from orchestrator.cosim.instances import InstancePool
 from orchestrator.cosim.master import IterationOptions, Master
 from orchestrator.cosim.results import Result, write_results
 from orchestrator.cosim.schemes import SCHEMES
@@ -28,6 +28,8 @@ from vbi_common.errors import ProblemCollector, SimulationError
 
 #: Relative tolerance when checking that times are whole multiples of the step.
 TIME_TOL = 1e-9
+#: Steps the compiled loop runs between returns to Python (progress bar, Ctrl-C).
+CHUNK_STEPS = 2048
 
 
 @dataclass(frozen=True)
@@ -162,8 +164,14 @@ class Orchestrator:
                                              "cannot get and set its state (canGetAndSetFMUstate)")
         p.raise_if_any()
 
-    def run(self) -> Result:
+    def run(self, instances: InstancePool | None = None) -> Result:
         """Run from start to stop time and return the recorded series.
+
+        Parameters
+        ----------
+        instances : InstancePool, optional
+            Take the FMU instances from here (reset) and give them back after a
+            successful run, instead of instantiating and freeing them (sweeps).
 
         Raises
         ------
@@ -176,52 +184,43 @@ class Orchestrator:
         n_steps = opts.n_steps
         every = opts.output_every
         n_out = n_steps // every + 1
-        record = self.assembly.record
-        columns = [r.column for r, _ in record]
-        data = np.full((n_out, len(columns)), np.nan)
+        columns = [r.column for r, _ in self.assembly.record]
         times = opts.start_time + every * opts.step * np.arange(n_out)
-        rows = 0
         master: Master | None = None
         adapters: list[FmuAdapter] = []
         error: SimulationError | None = None
-        with tempfile.TemporaryDirectory(prefix="vbi_run_") as tmp:
-            try:
-                adapters = self._instantiate(Path(tmp))
-                master = SCHEMES[opts.scheme](self.assembly, adapters, opts.start_time, opts.step,
-                                              opts.iteration)
-                self._initialize(adapters, master)
-                reader = _Recorder(self.assembly, adapters)
-                data[0] = reader.read(opts.start_time)
-                rows = 1
-                bar = _progress(n_steps, opts.progress)
-                try:
-                    for n in range(n_steps):
-                        t = master.step()
-                        if (n + 1) % every == 0:
-                            data[rows] = reader.read(t)
-                            rows += 1
-                        if bar is not None and (n + 1) % 64 == 0:
-                            bar.update(64)
-                finally:
-                    if bar is not None:
-                        bar.close()
-                for a in adapters:
-                    a.terminate()
-            except SimulationError as exc:
-                error = exc
-            except KeyboardInterrupt:
-                t_stop = master.t0 + master.n * master.h if master is not None else opts.start_time
-                error = SimulationError("interrupted", time=t_stop)
-            finally:
-                for a in adapters:
-                    a.free()
+        timing: dict[str, float] = {}
+        pool = instances if instances is not None else InstancePool(keep=False)
+        try:
+            t = wallclock.perf_counter()
+            for inst, info in zip(self.assembly.system.instances, self.assembly.infos):
+                adapters.append(pool.acquire(info, inst.name, opts.start_time))
+            master = SCHEMES[opts.scheme](self.assembly, adapters, opts.start_time, opts.step, opts.iteration,
+                                          every=every, steps=n_steps)
+            self._initialize(adapters, master)
+            master.record()
+            timing["instantiate_s"] = wallclock.perf_counter() - t
+            t = wallclock.perf_counter()
+            self._loop(master, n_steps, every, opts.progress)
+            timing["loop_s"] = wallclock.perf_counter() - t
+            for a in adapters:
+                a.terminate()
+        except SimulationError as exc:
+            error = exc
+        except KeyboardInterrupt:
+            error = SimulationError("interrupted", time=master.time if master is not None else opts.start_time)
+        finally:
+            pool.release(adapters, reusable=error is None)
+        rows = master.rows if master is not None else 0
+        data = master.data if master is not None else np.zeros((0, len(columns)))
         result = Result(
-            time=times[:rows].copy(), series={c: data[:rows, k].copy() for k, c in enumerate(columns)},
+            time=times[:rows].copy(), series={c: data[:, k].copy() for k, c in enumerate(columns)},
             steps=master.n if master is not None else 0,
             wall_time_s=wallclock.perf_counter() - wall0, scheme=opts.scheme, exchange_step=opts.step,
-            iterations=np.array(master.iterations) if master is not None and master.iterative else None,
-            residuals=np.array(master.residuals) if master is not None and master.iterative else None,
+            iterations=master.iterations.copy() if master is not None and master.iterative else None,
+            residuals=master.residuals.copy() if master is not None and master.iterative else None,
             completed=error is None, error=str(error) if error is not None else None, name=opts.name,
+            timing=timing,
         )
         if opts.output_dir is not None:
             path = write_results(result, opts.output_dir, plot=opts.plot)
@@ -232,14 +231,20 @@ class Orchestrator:
             raise error
         return result
 
-    def _instantiate(self, tmp: Path) -> list[FmuAdapter]:
-        adapters = []
-        for k, (inst, info) in enumerate(zip(self.assembly.system.instances, self.assembly.infos)):
-            adapter = FmuAdapter(info, inst.name, tmp / f"{k}_{inst.name}")
-            adapters.append(adapter)
-            adapter.time = self.options.start_time
-            adapter.instantiate()
-        return adapters
+    @staticmethod
+    def _loop(master: Master, n_steps: int, every: int, progress: bool) -> None:
+        """The compiled loop in chunks: progress and Ctrl-C between them, nothing else."""
+        bar = _progress(n_steps) if progress else None
+        chunk = max(every, (CHUNK_STEPS // every) * every)
+        try:
+            while master.n < n_steps:
+                done = master.n
+                master.run(min(chunk, n_steps - done))
+                if bar is not None:
+                    bar.update(master.n - done)
+        finally:
+            if bar is not None:
+                bar.close()
 
     def _initialize(self, adapters: list[FmuAdapter], master: Master) -> None:
         opts = self.options
@@ -254,39 +259,7 @@ class Orchestrator:
         master.start()
 
 
-class _Recorder:
-    """Reads the recorded variables, one FMI call per instance and type."""
-
-    def __init__(self, assembly: Assembly, adapters: list[FmuAdapter]):
-        self.adapters = adapters
-        self.names = assembly.names
-        groups: dict[tuple[int, str], tuple[list[int], list[int]]] = {}
-        self.columns = [r.column for r, _ in assembly.record]
-        self.variables = [ep for _, ep in assembly.record]
-        for k, (_, ep) in enumerate(assembly.record):
-            cols, vrs = groups.setdefault((ep.instance, ep.variable.type), ([], []))
-            cols.append(k)
-            vrs.append(ep.vr)
-        self.groups = [(inst, kind, np.array(cols, dtype=int), vrs) for (inst, kind), (cols, vrs) in groups.items()]
-        self.row = np.zeros(len(self.columns))
-
-    def read(self, t: float) -> np.ndarray:
-        getters = {"Real": "get_real_array", "Integer": "get_integer", "Boolean": "get_boolean"}
-        for inst, kind, cols, vrs in self.groups:
-            self.row[cols] = getattr(self.adapters[inst], getters[kind])(vrs)
-        if np.isfinite(self.row).all():
-            return self.row.copy()
-        bad = np.flatnonzero(~np.isfinite(self.row))
-        if bad.size:
-            ep = self.variables[bad[0]]
-            raise SimulationError(f"non-finite value {float(self.row[bad[0]])!r} of a recorded variable",
-                                  time=t, fmu=self.names[ep.instance], variable=ep.variable.name)
-        return self.row.copy()
-
-
-def _progress(total: int, enabled: bool):
-    if not enabled:
-        return None
+def _progress(total: int):
     from tqdm import tqdm
 
     return tqdm(total=total, unit="step", delay=1.0, leave=False, dynamic_ncols=True)

@@ -1,0 +1,87 @@
+"""FMU instances for runs: fresh for one run, or kept and reset across the runs of a sweep.
+
+:class:`InstancePool` hands out instantiated :class:`~orchestrator.cosim.fmi.FmuAdapter`
+objects. With ``keep=False`` (one run) every instance is new and freed at the end.
+With ``keep=True`` (a sweep worker) an instance that finished a run cleanly goes back
+to the pool and is handed out again after ``fmi2Reset``, which the FMI 2.0 standard
+defines as the state right after instantiation; an instance of a failed run is freed,
+never reused. Instances are matched by FMU file (path, size and modification time:
+a rebuilt file gets new instances) and instance name, which goes into
+``fmi2Instantiate`` and the error messages.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable
+
+from orchestrator.cosim.fmi import FmuAdapter
+from orchestrator.cosim.fmu_info import FmuInfo
+
+
+def _key(info: FmuInfo, name: str) -> tuple[str, int, int, str]:
+    path = Path(info.path).resolve()
+    st = path.stat()
+    return str(path), st.st_size, st.st_mtime_ns, name
+
+
+class InstancePool:
+    """Instantiated FMUs, reused across runs when ``keep`` is set.
+
+    Parameters
+    ----------
+    keep : bool
+        Keep the instances of successful runs for the next run (reset first).
+    """
+
+    def __init__(self, keep: bool = True):
+        self.keep = keep
+        self._idle: dict[tuple[str, int, int, str], list[FmuAdapter]] = {}
+        self._keys: dict[int, tuple[str, int, int, str]] = {}
+        self.created = 0
+        self.reused = 0
+
+    def acquire(self, info: FmuInfo, name: str, time: float | None = None) -> FmuAdapter:
+        """An instance of ``info`` named ``name``: a kept one after ``fmi2Reset``, or a new one."""
+        key = _key(info, name)
+        idle = self._idle.get(key)
+        if idle:
+            adapter = idle.pop()
+            adapter.time = time
+            try:
+                adapter.reset()
+            except Exception:
+                adapter.free()
+                raise
+            adapter.info = info
+            self.reused += 1
+        else:
+            adapter = FmuAdapter(info, name)
+            adapter.time = time
+            try:
+                adapter.instantiate()
+            except Exception:
+                adapter.free()
+                raise
+            self.created += 1
+        self._keys[id(adapter)] = key
+        return adapter
+
+    def release(self, adapters: Iterable[FmuAdapter], reusable: bool) -> None:
+        """Give instances back: kept when ``keep`` and ``reusable``, else freed."""
+        for adapter in adapters:
+            key = self._keys.pop(id(adapter), None)
+            if self.keep and reusable and key is not None:
+                self._idle.setdefault(key, []).append(adapter)
+            else:
+                adapter.free()
+
+    def close(self) -> None:
+        """Free every kept instance."""
+        for idle in self._idle.values():
+            for adapter in idle:
+                adapter.free()
+        self._idle.clear()
+
+    def __len__(self) -> int:
+        return sum(len(v) for v in self._idle.values())

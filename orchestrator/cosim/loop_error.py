@@ -1,0 +1,68 @@
+"""What the loop reports when a step fails, and the typed error it becomes.
+
+The compiled loop (and the reference of the tests) stops at the first failure and
+returns a :class:`LoopError`: the outcome, the simulation time, the FMU, the FMI
+function and status, the connection or column. :func:`raise_loop_error` turns it into
+the error users see: an :class:`~orchestrator.cosim.fmi.FmiCallError` (built by the
+FMU's adapter, the one place that turns statuses into errors) or a
+:class:`~vbi_common.errors.SimulationError` naming the time, the FMU and the variable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, NoReturn, Sequence
+
+from vbi_common.errors import SimulationError
+
+if TYPE_CHECKING:
+    from orchestrator.cosim.fmi import FmuAdapter
+    from orchestrator.cosim.system import Assembly
+
+# enum VbiOutcome of vbi_cosim.h
+OK, FMI_STATUS, NONFINITE_INTERFACE, NONFINITE_ITERATION, NONFINITE_RECORD, NOT_CONVERGED, RECORD_FULL, BAD_PLAN = \
+    range(8)
+#: enum VbiFunction of vbi_cosim.h -> the FMI function's name.
+FUNCTIONS = ("", "fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2SetRealInputDerivatives",
+             "fmi2DoStep", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate")
+
+
+@dataclass(frozen=True)
+class LoopError:
+    """A failed step, as the loop saw it (fields as ``VbiError`` in vbi_cosim.h)."""
+
+    outcome: int
+    time: float
+    fmu: int = -1
+    function: int = 0
+    status: int = 0
+    index: int = -1
+    value: float = 0.0
+    residual: float = 0.0
+    iterations: int = 0
+    message: str = ""
+
+
+def raise_loop_error(err: LoopError, assembly: Assembly, adapters: Sequence[FmuAdapter], *,
+                     max_iterations: int = 0, tolerance: float = 0.0) -> NoReturn:
+    """Raise the typed error for ``err``."""
+    names = assembly.names
+    if err.outcome == FMI_STATUS:
+        raise adapters[err.fmu].call_error(FUNCTIONS[err.function], err.status, err.time)
+    if err.outcome == NONFINITE_INTERFACE:
+        c = assembly.connections[err.index]
+        raise SimulationError(f"non-finite interface value {err.value!r} (connection {c.name})", time=err.time,
+                              fmu=names[c.source.instance], variable=c.source.variable.name)
+    if err.outcome == NONFINITE_ITERATION:
+        c = assembly.connections[err.index]
+        raise SimulationError("non-finite interface value during iteration", time=err.time,
+                              fmu=names[c.source.instance], variable=c.source.variable.name)
+    if err.outcome == NONFINITE_RECORD:
+        _, ep = assembly.record[err.index]
+        raise SimulationError(f"non-finite value {err.value!r} of a recorded variable", time=err.time,
+                              fmu=names[ep.instance], variable=ep.variable.name)
+    if err.outcome == NOT_CONVERGED:
+        raise SimulationError(f"iterative coupling did not converge in {max_iterations} iterations "
+                              f"(residual {err.residual:.3g} > tolerance {tolerance:g})", time=err.time)
+    raise SimulationError(f"internal error of the co-simulation loop (outcome {err.outcome}): {err.message}",
+                          time=err.time)

@@ -1,0 +1,225 @@
+"""The ctypes mirror of ``vbi_cosim.h`` and the executor that runs a Plan in C.
+
+:class:`CompiledLoop` fills one ``VbiCosim`` from a :class:`~orchestrator.cosim.plan.Plan`,
+the FMUs' function pointers (resolved by :meth:`FmuAdapter.functions`) and buffers it
+owns (numpy arrays the C loop writes: history, recorded rows, iteration statistics),
+and calls the library. Every call returns ``None`` or a
+:class:`~orchestrator.cosim.loop_error.LoopError` read from ``VbiCosim.error``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from typing import Any, Sequence
+
+import numpy as np
+
+from orchestrator.cosim.loop_error import LoopError
+from orchestrator.cosim.plan import HISTORY, ROWS, Group, Plan
+
+ABI = 1
+_P = ctypes.c_void_p
+_I32 = ctypes.c_int32
+_I64 = ctypes.c_int64
+_D = ctypes.c_double
+_PD = ctypes.POINTER(ctypes.c_double)
+_PI32 = ctypes.POINTER(ctypes.c_int32)
+_PU32 = ctypes.POINTER(ctypes.c_uint32)
+
+#: VbiFmu field order: the component, then the FMI functions by their FMI names.
+FMI_FUNCTIONS = ("fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2SetRealInputDerivatives",
+                 "fmi2DoStep", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate")
+
+
+class VbiFmu(ctypes.Structure):
+    _fields_ = [("component", _P)] + [(name, _P) for name in FMI_FUNCTIONS]
+
+
+class VbiGroup(ctypes.Structure):
+    _fields_ = [("fmu", _I32), ("n", _I32), ("vrs", _PU32), ("index", _PI32)]
+
+
+class VbiError(ctypes.Structure):
+    _fields_ = [("outcome", _I32), ("function", _I32), ("status", _I32), ("fmu", _I32), ("index", _I32),
+                ("iterations", _I32), ("time", _D), ("value", _D), ("residual", _D),
+                ("message", ctypes.c_char * 200)]
+
+
+class VbiCosim(ctypes.Structure):
+    _fields_ = [
+        ("abi", _I32), ("scheme", _I32), ("n_fmus", _I32), ("n_conn", _I32), ("fmus", ctypes.POINTER(VbiFmu)),
+        ("sources", ctypes.POINTER(VbiGroup)), ("targets", ctypes.POINTER(VbiGroup)),
+        ("gradients", ctypes.POINTER(VbiGroup)), ("derivatives", ctypes.POINTER(VbiGroup)),
+        ("n_levels", _I32), ("n_level_groups", _I32), ("loop", _I32), ("loop_passes", _I32),
+        ("loop_tolerance", _D),
+        ("level_src_start", _PI32), ("level_src_count", _PI32), ("level_tgt_start", _PI32),
+        ("level_tgt_count", _PI32), ("level_groups", ctypes.POINTER(VbiGroup)), ("level_reuse", _PI32),
+        ("order", _PI32), ("feeds_later", _PI32),
+        ("value_weights", _PD), ("slope_weights", _PD), ("end_weights", _PD),
+        ("skip_unchanged", _I32), ("max_iterations", _I32), ("tolerance", _D), ("relaxation", _D),
+        ("t0", _D), ("h", _D),
+        ("n_columns", _I32), ("every", _I32), ("row_capacity", _I64), ("n_record_groups", _I32),
+        ("record_groups", ctypes.POINTER(VbiGroup)), ("record_types", _PI32), ("column_from_conn", _PI32),
+        ("y", _PD), ("stack", _PD), ("scale", _PD), ("scratch", _PD), ("states", ctypes.POINTER(_P)),
+        ("iscratch", _PI32), ("max_group", _I32), ("data", _PD), ("iterations", _PI32), ("residuals", _PD),
+        ("stats_capacity", _I64),
+        ("n", _I64), ("rows", _I64), ("available", _I32), ("valid", _I32), ("error", VbiError),
+    ]
+
+
+def declare(lib: ctypes.CDLL) -> ctypes.CDLL:
+    """Set the signatures of the library's functions; check its ABI and struct size."""
+    lib.vbi_cosim_size.restype = ctypes.c_size_t
+    lib.vbi_cosim_size.argtypes = []
+    lib.vbi_cosim_abi.restype = _I32
+    lib.vbi_cosim_abi.argtypes = []
+    for name in ("vbi_cosim_validate", "vbi_cosim_start"):
+        getattr(lib, name).restype = _I32
+        getattr(lib, name).argtypes = [ctypes.POINTER(VbiCosim)]
+    for name in ("vbi_cosim_settle", "vbi_cosim_record"):
+        getattr(lib, name).restype = _I32
+        getattr(lib, name).argtypes = [ctypes.POINTER(VbiCosim), _D]
+    lib.vbi_cosim_run.restype = _I32
+    lib.vbi_cosim_run.argtypes = [ctypes.POINTER(VbiCosim), _I64]
+    if lib.vbi_cosim_abi() != ABI or lib.vbi_cosim_size() != ctypes.sizeof(VbiCosim):
+        raise OSError(f"the compiled loop has ABI {lib.vbi_cosim_abi()} and a VbiCosim of {lib.vbi_cosim_size()} "
+                      f"bytes; this Python side expects ABI {ABI} and {ctypes.sizeof(VbiCosim)} bytes (rebuild it: "
+                      "pip install -e .)")
+    return lib
+
+
+def _ptr(a: np.ndarray, kind: Any) -> Any:
+    return a.ctypes.data_as(kind) if a.size else ctypes.cast(None, kind)
+
+
+class CompiledLoop:
+    """Runs a Plan in the compiled library on the given buffers (see :class:`~orchestrator.cosim.master.Master`).
+
+    Parameters
+    ----------
+    lib : ctypes.CDLL
+        From :func:`orchestrator.cosim.native.library`.
+    plan : Plan
+    functions : sequence of dict
+        Per FMU: ``component`` and the addresses of :data:`FMI_FUNCTIONS` (0 if absent).
+    buffers : LoopBuffers
+        The arrays the loop reads and writes (kept alive by the caller).
+    """
+
+    def __init__(self, lib: ctypes.CDLL, plan: Plan, functions: Sequence[dict[str, int]], buffers: Any,
+                 t0: float, h: float, every: int, tolerance: float, max_iterations: int, relaxation: float):
+        self._lib = lib
+        self._keep: list[Any] = []   # every ctypes array the struct points into
+        c = VbiCosim()
+        c.abi, c.scheme, c.n_fmus, c.n_conn = ABI, plan.scheme, plan.n_fmus, plan.n_conn
+        fmus = (VbiFmu * plan.n_fmus)()
+        for k, f in enumerate(functions):
+            fmus[k].component = f["component"]
+            for name in FMI_FUNCTIONS:
+                setattr(fmus[k], name, f.get(name) or None)
+        c.fmus = self._hold(fmus)
+        c.sources, c.targets = self._groups(plan.sources), self._groups(plan.targets)
+        c.gradients, c.derivatives = self._groups(plan.gradients), self._groups(plan.derivatives)
+        level_groups: list[Group] = []
+        starts: list[list[int]] = [[], [], [], []]
+        reuse: list[int] = []
+        for lv in plan.levels:
+            starts[0].append(len(level_groups))
+            starts[1].append(len(lv.sources))
+            level_groups += lv.sources
+            reuse += [int(r) for r in lv.reuse]
+            starts[2].append(len(level_groups))
+            starts[3].append(len(lv.targets))
+            level_groups += lv.targets
+            reuse += [0] * len(lv.targets)
+        c.n_levels, c.n_level_groups, c.loop = len(plan.levels), len(level_groups), int(plan.loop)
+        c.loop_passes, c.loop_tolerance = buffers.loop_passes, buffers.loop_tolerance
+        arrays = [self._int32(s) for s in starts]
+        c.level_src_start, c.level_src_count, c.level_tgt_start, c.level_tgt_count = arrays
+        c.level_groups = self._groups(level_groups)
+        c.level_reuse = self._int32(reuse)
+        c.order, c.feeds_later = self._int32(plan.order), self._int32(plan.feeds_later)
+        c.value_weights = self._double(plan.value_weights)
+        c.slope_weights = self._double(plan.slope_weights)
+        c.end_weights = self._double(plan.end_weights)
+        c.skip_unchanged, c.max_iterations = int(plan.skip_unchanged), max_iterations
+        c.tolerance, c.relaxation, c.t0, c.h = tolerance, relaxation, t0, h
+        c.n_columns, c.every, c.row_capacity = plan.n_columns, every, buffers.data.shape[0]
+        c.n_record_groups = len(plan.record_groups)
+        c.record_groups = self._groups(plan.record_groups)
+        c.record_types = self._int32(plan.record_types)
+        c.column_from_conn = self._int32(plan.column_from_conn)
+        b = buffers
+        c.y, c.stack, c.scale = _ptr(b.y, _PD), _ptr(b.stack, _PD), _ptr(b.scale, _PD)
+        c.scratch = _ptr(b.scratch, _PD)
+        states = (_P * plan.n_fmus)()
+        c.states = self._hold(states)
+        c.iscratch, c.max_group = _ptr(b.iscratch, _PI32), plan.max_group
+        c.data = _ptr(b.data, _PD)
+        c.iterations, c.residuals = _ptr(b.iterations, _PI32), _ptr(b.residuals, _PD)
+        c.stats_capacity = b.iterations.size
+        self._c = c
+        self._ref = ctypes.byref(c)
+        if lib.vbi_cosim_validate(self._ref) != 0:
+            raise ValueError(f"the compiled loop refused its plan: {c.error.message.decode(errors='replace')}")
+
+    def _hold(self, obj: Any) -> Any:
+        self._keep.append(obj)
+        return obj
+
+    def _int32(self, values: Any) -> Any:
+        a = np.ascontiguousarray(values, dtype=np.int32)
+        self._keep.append(a)
+        return _ptr(a, _PI32)
+
+    def _double(self, values: np.ndarray) -> Any:
+        a = np.ascontiguousarray(values, dtype=np.float64)
+        self._keep.append(a)
+        return _ptr(a, _PD)
+
+    def _groups(self, groups: Sequence[Group]) -> Any:
+        arr = (VbiGroup * max(1, len(groups)))()
+        for k, g in enumerate(groups):
+            vrs = np.ascontiguousarray(g.vrs, dtype=np.uint32)
+            idx = np.ascontiguousarray(g.index, dtype=np.int32)
+            self._keep += [vrs, idx]
+            arr[k].fmu, arr[k].n = g.fmu, g.n
+            arr[k].vrs, arr[k].index = _ptr(vrs, _PU32), _ptr(idx, _PI32)
+        return self._hold(arr)
+
+    # -- progress -----------------------------------------------------------------
+    @property
+    def steps(self) -> int:
+        return int(self._c.n)
+
+    @property
+    def rows(self) -> int:
+        return int(self._c.rows)
+
+    @property
+    def available(self) -> int:
+        return int(self._c.available)
+
+    def _outcome(self, rc: int) -> LoopError | None:
+        if rc == 0:
+            return None
+        e = self._c.error
+        return LoopError(outcome=int(e.outcome), function=int(e.function), status=int(e.status), fmu=int(e.fmu),
+                         index=int(e.index), time=float(e.time), value=float(e.value), residual=float(e.residual),
+                         iterations=int(e.iterations), message=e.message.decode(errors="replace"))
+
+    # -- the loop ---------------------------------------------------------------------
+    def settle(self, time: float) -> LoopError | None:
+        return self._outcome(self._lib.vbi_cosim_settle(self._ref, time))
+
+    def start(self) -> LoopError | None:
+        return self._outcome(self._lib.vbi_cosim_start(self._ref))
+
+    def record(self, time: float) -> LoopError | None:
+        return self._outcome(self._lib.vbi_cosim_record(self._ref, time))
+
+    def run(self, steps: int) -> LoopError | None:
+        return self._outcome(self._lib.vbi_cosim_run(self._ref, steps))
+
+
+__all__ = ["ABI", "CompiledLoop", "FMI_FUNCTIONS", "HISTORY", "ROWS", "declare"]

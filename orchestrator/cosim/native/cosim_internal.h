@@ -1,0 +1,52 @@
+/*
+ * cosim_internal.h - shared by the loop's C files: the FMI calls with their status
+ * checks (the one place a status becomes an error), the weighted stencil sums and the
+ * scratch layout. Not part of the library's interface.
+ */
+#ifndef COSIM_INTERNAL_H
+#define COSIM_INTERNAL_H
+
+#include "vbi_cosim.h"
+
+#define VBI_VALID 0x56424931 /* "VBI1": set by vbi_cosim_validate */
+
+/* Scratch buffers, each n_conn long, then one of max_group values. */
+enum { SCR_VALUES = 0, SCR_SLOPES, SCR_BEFORE, SCR_X, SCR_G, SCR_R, SCR_R_PREV, SCR_DR, SCR_BUF };
+
+static inline double *scratch(VbiCosim *p, int which) {
+    return p->scratch + (size_t)which * (size_t)p->n_conn;
+}
+
+/* sum over the stack rows of weight * value, row 0 first: the same operations in the
+ * same order as the reference's numpy (w * stack).sum(axis=0), so the same bits */
+static inline double weighted(const double *w, const double *stack, int32_t nc, int32_t j) {
+    double acc = w[j] * stack[j];
+    for (int r = 1; r < VBI_ROWS; ++r)
+        acc = acc + w[(size_t)r * (size_t)nc + (size_t)j] * stack[(size_t)r * (size_t)nc + (size_t)j];
+    return acc;
+}
+
+/* weights for the current history length, [VBI_ROWS][n_conn] */
+static inline const double *weights_now(const VbiCosim *p, const double *w) {
+    int a = p->available < 1 ? 1 : p->available;
+    return w + (size_t)(a - 1) * VBI_ROWS * (size_t)p->n_conn;
+}
+
+int32_t cosim_fail(VbiCosim *p, int32_t outcome, int32_t fmu, int32_t index, double time);
+int32_t cosim_fmi(VbiCosim *p, fmi2Status status, int32_t function, int32_t fmu, double time);
+
+/* y[index[k]] = value of vrs[k], one fmi2GetReal */
+int32_t cosim_get(VbiCosim *p, const VbiGroup *g, double *into, double time);
+/* vrs[k] = from[index[k]] (divided by `divide` when not 1), one fmi2SetReal */
+int32_t cosim_set(VbiCosim *p, const VbiGroup *g, const double *from, double divide, double time);
+int32_t cosim_set_derivatives(VbiCosim *p, const VbiGroup *g, const double *slopes, double time);
+int32_t cosim_do_step(VbiCosim *p, int32_t fmu, double t, double h, fmi2Boolean no_rollback);
+
+/* the connected inputs (values, slopes) of one FMU for the coming interval */
+int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, const double *values, const double *slopes, double t);
+/* values and slopes of every connection an FMU takes, from the stack */
+void cosim_inputs_of(VbiCosim *p, int32_t fmu, double *values, double *slopes);
+
+int32_t cosim_advance_iterative(VbiCosim *p, double t, double h);
+
+#endif

@@ -1,0 +1,253 @@
+/*
+ * cosim_loop.c - one exchange step and the run: Jacobi and Gauss-Seidel advances, the
+ * settle sweep, the finiteness check, the history and the recording.
+ *
+ * A step from t_n = t0 + n h to t_{n+1} = t0 + (n + 1) h (times never accumulated; the
+ * FMUs step by the difference of the two, which is exact in floating point, so their
+ * clocks land on t_{n+1}):
+ *
+ *   advance    the scheme sets each FMU's inputs for the interval (the stencil's value
+ *              and slope over the history) and steps the FMUs
+ *   settle     every connected input := its source's output at t_{n+1}, level by level
+ *              along the declared feedthrough (an algebraic loop: swept to a fixed point)
+ *   check      every interface value finite
+ *   history    y_{n+1} pushed; the running max |y| updated
+ *   record     every `every` steps one row
+ *
+ * Issue 14 (interface energy, adaptive steps) plugs in here: the energy residual after
+ * `settle` from the values in y, a step controller around `step` (rejection through the
+ * state functions the iterative scheme already uses), and weights for non-uniform
+ * history spacing in place of the fixed tables of weights_now().
+ */
+#include <math.h>
+#include <string.h>
+
+#include "cosim_internal.h"
+
+size_t vbi_cosim_size(void) { return sizeof(VbiCosim); }
+
+int32_t vbi_cosim_abi(void) { return VBI_COSIM_ABI; }
+
+static int32_t usable(VbiCosim *p) {
+    if (p == NULL)
+        return VBI_BAD_PLAN;
+    if (p->valid != VBI_VALID) {
+        strncpy(p->error.message, "the plan was not validated (vbi_cosim_validate)", VBI_MESSAGE - 1);
+        p->error.outcome = VBI_BAD_PLAN;
+        return VBI_BAD_PLAN;
+    }
+    p->error.outcome = VBI_OK;
+    return VBI_OK;
+}
+
+/* -- settling ------------------------------------------------------------------------ */
+static int32_t sweep(VbiCosim *p, int32_t level, int reuse, double time) {
+    int32_t rc;
+    const int32_t s0 = p->level_src_start[level], sn = p->level_src_count[level];
+    const int32_t t0 = p->level_tgt_start[level], tn = p->level_tgt_count[level];
+    for (int32_t g = s0; g < s0 + sn; ++g) {
+        const VbiGroup *grp = &p->level_groups[g];
+        if (reuse && p->level_reuse[g]) {
+            for (int32_t k = 0; k < grp->n; ++k)
+                p->y[grp->index[k]] = p->stack[grp->index[k]];
+        } else if ((rc = cosim_get(p, grp, p->y, time)) != VBI_OK) {
+            return rc;
+        }
+    }
+    for (int32_t g = t0; g < t0 + tn; ++g)
+        if ((rc = cosim_set(p, &p->level_groups[g], p->y, 1.0, time)) != VBI_OK)
+            return rc;
+    return VBI_OK;
+}
+
+static int settled(const VbiCosim *p, const double *before) {
+    for (int32_t j = 0; j < p->n_conn; ++j) {
+        double mag = fabs(p->y[j]);
+        /* as numpy's maximum: a NaN magnitude stays NaN, and the comparison fails */
+        double floor_ = isnan(mag) ? mag : (mag > 1e-300 ? mag : 1e-300);
+        if (!(fabs(p->y[j] - before[j]) <= p->loop_tolerance * floor_))
+            return 0;
+    }
+    return 1;
+}
+
+static int32_t settle(VbiCosim *p, int reuse, double time) {
+    int32_t rc;
+    for (int32_t l = 0; l < p->n_levels; ++l) {
+        if (p->loop && l == p->n_levels - 1) {
+            double *before = scratch(p, SCR_BEFORE);
+            for (int32_t pass = 0; pass < p->loop_passes; ++pass) {
+                memcpy(before, p->y, sizeof(double) * (size_t)p->n_conn);
+                if ((rc = sweep(p, l, 0, time)) != VBI_OK)
+                    return rc;
+                if (settled(p, before))
+                    break;
+            }
+        } else if ((rc = sweep(p, l, reuse && l == 0, time)) != VBI_OK) {
+            return rc;
+        }
+    }
+    return VBI_OK;
+}
+
+static int32_t check_finite(VbiCosim *p, double time) {
+    for (int32_t j = 0; j < p->n_conn; ++j) {
+        if (!isfinite(p->y[j])) {
+            p->error.value = p->y[j];
+            return cosim_fail(p, VBI_NONFINITE_INTERFACE, -1, j, time);
+        }
+    }
+    return VBI_OK;
+}
+
+static void push_history(VbiCosim *p) {
+    const size_t nc = (size_t)p->n_conn;
+    double *s = p->stack;
+    memmove(s + 2 * nc, s + nc, sizeof(double) * nc * (VBI_ROWS - 2));
+    memcpy(s + nc, p->y, sizeof(double) * nc);
+    memcpy(s, p->y, sizeof(double) * nc);
+    if (p->available < VBI_HISTORY)
+        p->available += 1;
+    for (size_t j = 0; j < nc; ++j) {
+        double a = fabs(p->y[j]);
+        if (a > p->scale[j] || isnan(a))
+            p->scale[j] = a;
+    }
+}
+
+/* -- recording ----------------------------------------------------------------------- */
+static int32_t record_row(VbiCosim *p, double time) {
+    if (p->rows >= p->row_capacity)
+        return cosim_fail(p, VBI_RECORD_FULL, -1, -1, time);
+    double *row = p->data + (size_t)p->rows * (size_t)p->n_columns;
+    double *buf = scratch(p, SCR_BUF);
+    int32_t rc;
+    for (int32_t g = 0; g < p->n_record_groups; ++g) {
+        const VbiGroup *grp = &p->record_groups[g];
+        const VbiFmu *f = &p->fmus[grp->fmu];
+        if (grp->n == 0)
+            continue;
+        switch (p->record_types[g]) {
+        case VBI_REAL:
+            rc = cosim_fmi(p, f->get_real(f->component, grp->vrs, (size_t)grp->n, buf), VBI_F_GET_REAL,
+                           grp->fmu, time);
+            for (int32_t k = 0; rc == VBI_OK && k < grp->n; ++k)
+                row[grp->index[k]] = buf[k];
+            break;
+        case VBI_INTEGER:
+            rc = cosim_fmi(p, f->get_integer(f->component, grp->vrs, (size_t)grp->n, p->iscratch),
+                           VBI_F_GET_INTEGER, grp->fmu, time);
+            for (int32_t k = 0; rc == VBI_OK && k < grp->n; ++k)
+                row[grp->index[k]] = (double)p->iscratch[k];
+            break;
+        default:
+            rc = cosim_fmi(p, f->get_boolean(f->component, grp->vrs, (size_t)grp->n, p->iscratch),
+                           VBI_F_GET_BOOLEAN, grp->fmu, time);
+            for (int32_t k = 0; rc == VBI_OK && k < grp->n; ++k)
+                row[grp->index[k]] = p->iscratch[k] != fmi2False ? 1.0 : 0.0;
+            break;
+        }
+        if (rc != VBI_OK)
+            return rc;
+    }
+    for (int32_t c = 0; c < p->n_columns; ++c)
+        if (p->column_from_conn[c] >= 0)
+            row[c] = p->y[p->column_from_conn[c]];
+    for (int32_t c = 0; c < p->n_columns; ++c) {
+        if (!isfinite(row[c])) {
+            p->error.value = row[c];
+            return cosim_fail(p, VBI_NONFINITE_RECORD, -1, c, time);
+        }
+    }
+    p->rows += 1;
+    return VBI_OK;
+}
+
+/* -- the schemes' advances ---------------------------------------------------------- */
+static int32_t advance_jacobi(VbiCosim *p, double t, double h) {
+    double *values = scratch(p, SCR_VALUES), *slopes = scratch(p, SCR_SLOPES);
+    int32_t rc;
+    for (int32_t i = 0; i < p->n_fmus; ++i)
+        cosim_inputs_of(p, i, values, slopes);
+    for (int32_t i = 0; i < p->n_fmus; ++i)
+        if ((rc = cosim_set_inputs(p, i, values, slopes, t)) != VBI_OK)
+            return rc;
+    for (int32_t i = 0; i < p->n_fmus; ++i)
+        if ((rc = cosim_do_step(p, i, t, h, fmi2True)) != VBI_OK)
+            return rc;
+    return VBI_OK;
+}
+
+/* FMUs step one after another; later ones interpolate the new outputs (stack row 0) of
+ * earlier ones, read right after their step. */
+static int32_t advance_gauss_seidel(VbiCosim *p, double t, double h) {
+    double *values = scratch(p, SCR_VALUES), *slopes = scratch(p, SCR_SLOPES);
+    int32_t rc;
+    for (int32_t k = 0; k < p->n_fmus; ++k) {
+        const int32_t i = p->order[k];
+        if (p->targets[i].n > 0) {
+            cosim_inputs_of(p, i, values, slopes);
+            if ((rc = cosim_set_inputs(p, i, values, slopes, t)) != VBI_OK)
+                return rc;
+        }
+        if ((rc = cosim_do_step(p, i, t, h, fmi2True)) != VBI_OK)
+            return rc;
+        if (p->feeds_later[i] && (rc = cosim_get(p, &p->sources[i], p->stack, t + h)) != VBI_OK)
+            return rc;
+    }
+    return VBI_OK;
+}
+
+static int32_t step(VbiCosim *p) {
+    const double t = p->t0 + (double)p->n * p->h;
+    const double t_next = p->t0 + (double)(p->n + 1) * p->h;
+    int32_t rc;
+    switch (p->scheme) {
+    case VBI_JACOBI:
+        rc = advance_jacobi(p, t, t_next - t);
+        break;
+    case VBI_GAUSS_SEIDEL:
+        rc = advance_gauss_seidel(p, t, t_next - t);
+        break;
+    default:
+        rc = cosim_advance_iterative(p, t, t_next - t);
+        break;
+    }
+    if (rc != VBI_OK)
+        return rc;
+    if ((rc = settle(p, p->scheme == VBI_GAUSS_SEIDEL, t_next)) != VBI_OK)
+        return rc;
+    if ((rc = check_finite(p, t_next)) != VBI_OK)
+        return rc;
+    push_history(p);
+    p->n += 1;
+    return VBI_OK;
+}
+
+/* -- entry points -------------------------------------------------------------------- */
+int32_t vbi_cosim_settle(VbiCosim *p, double time) {
+    int32_t rc = usable(p);
+    return rc != VBI_OK ? rc : settle(p, 0, time);
+}
+
+int32_t vbi_cosim_start(VbiCosim *p) {
+    int32_t rc = usable(p);
+    if (rc != VBI_OK || (rc = settle(p, 0, p->t0)) != VBI_OK || (rc = check_finite(p, p->t0)) != VBI_OK)
+        return rc;
+    push_history(p);
+    return VBI_OK;
+}
+
+int32_t vbi_cosim_record(VbiCosim *p, double time) {
+    int32_t rc = usable(p);
+    return rc != VBI_OK ? rc : record_row(p, time);
+}
+
+int32_t vbi_cosim_run(VbiCosim *p, int64_t steps) {
+    int32_t rc = usable(p);
+    for (int64_t k = 0; rc == VBI_OK && k < steps; ++k) {
+        if ((rc = step(p)) == VBI_OK && p->n % p->every == 0)
+            rc = record_row(p, p->t0 + (double)p->n * p->h);
+    }
+    return rc;
+}

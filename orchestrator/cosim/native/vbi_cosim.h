@@ -1,0 +1,213 @@
+/*
+ * vbi_cosim.h - the compiled co-simulation loop of the vbi-cosim master.
+ *
+ * One exchange interval [t_n, t_n + h] of a fixed-step scheme (Jacobi, Gauss-Seidel,
+ * iterative with rollback and Aitken relaxation), the settle sweep along the declared
+ * direct feedthrough, the finiteness checks, the interface history and the recording at
+ * the output interval, for any FMI 2.0 co-simulation FMU: every FMI call goes through
+ * the function pointers and component handles in VbiFmu.
+ *
+ * The Python side (orchestrator/cosim/master.py, loop.py) loads and initialises the
+ * FMUs, fills one VbiCosim with the precomputed tables (connection groups, settle
+ * levels, stencil weights) and caller-owned buffers, and calls the functions below.
+ * Nothing here allocates, and there is no global mutable state: everything lives in
+ * the caller's VbiCosim. A function returns VBI_OK (0) or an outcome code, with the
+ * details (time, FMU, FMI function, status, connection or column) in VbiCosim.error,
+ * from which the Python side raises its typed errors.
+ *
+ * Arrays of weights are laid out [available - 1][row][connection] (C order), with
+ * available = 1..VBI_HISTORY history values and rows of the stack: row 0 is the newest
+ * value (y_{n+1} of a source already stepped, or an iterate), rows 1..3 are y_n,
+ * y_{n-1}, y_{n-2}.
+ */
+#ifndef VBI_COSIM_H
+#define VBI_COSIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "fmi2FunctionTypes.h"
+
+#if defined(_WIN32)
+#define VBI_COSIM_EXPORT __declspec(dllexport)
+#else
+#define VBI_COSIM_EXPORT __attribute__((visibility("default")))
+#endif
+
+/* Bump when VbiCosim, VbiFmu, VbiGroup or VbiError change: the Python mirror checks it. */
+#define VBI_COSIM_ABI 1
+/* History values kept per connection: y_n, y_{n-1}, y_{n-2} (extrapolation order <= 2). */
+#define VBI_HISTORY 3
+#define VBI_ROWS (VBI_HISTORY + 1)
+#define VBI_MESSAGE 200
+
+enum VbiScheme { VBI_JACOBI = 0, VBI_GAUSS_SEIDEL = 1, VBI_ITERATIVE = 2 };
+
+/* The FMI function an error came from (VbiError.function). */
+enum VbiFunction {
+    VBI_F_NONE = 0,
+    VBI_F_GET_REAL,
+    VBI_F_SET_REAL,
+    VBI_F_GET_INTEGER,
+    VBI_F_GET_BOOLEAN,
+    VBI_F_SET_REAL_INPUT_DERIVATIVES,
+    VBI_F_DO_STEP,
+    VBI_F_GET_FMU_STATE,
+    VBI_F_SET_FMU_STATE,
+    VBI_F_FREE_FMU_STATE
+};
+
+/* What went wrong (VbiError.outcome and the return value of every function). */
+enum VbiOutcome {
+    VBI_OK = 0,
+    VBI_FMI_STATUS,          /* an FMI function returned worse than fmi2Warning: fmu, function, status */
+    VBI_NONFINITE_INTERFACE, /* a connection's source value after settling: index = connection, value */
+    VBI_NONFINITE_ITERATION, /* an iterate of the iterative scheme: index = connection */
+    VBI_NONFINITE_RECORD,    /* a recorded value: index = column, value */
+    VBI_NOT_CONVERGED,       /* iterative scheme: iterations, residual */
+    VBI_RECORD_FULL,         /* more output rows than row_capacity */
+    VBI_BAD_PLAN             /* a table or pointer is invalid: message */
+};
+
+/* Per-variable type of a record group. */
+enum VbiType { VBI_REAL = 0, VBI_INTEGER = 1, VBI_BOOLEAN = 2 };
+
+/* One FMU instance: its component and the FMI functions the loop calls. A function the
+ * plan does not need may be NULL (checked by vbi_cosim_validate). */
+typedef struct {
+    fmi2Component component;
+    fmi2GetRealTYPE *get_real;
+    fmi2SetRealTYPE *set_real;
+    fmi2GetIntegerTYPE *get_integer;
+    fmi2GetBooleanTYPE *get_boolean;
+    fmi2SetRealInputDerivativesTYPE *set_real_input_derivatives;
+    fmi2DoStepTYPE *do_step;
+    fmi2GetFMUstateTYPE *get_fmu_state;
+    fmi2SetFMUstateTYPE *set_fmu_state;
+    fmi2FreeFMUstateTYPE *free_fmu_state;
+} VbiFmu;
+
+/* One FMI call on one FMU: n value references and, per reference, the connection (or,
+ * for record groups, the column) its value belongs to. n = 0: no call. */
+typedef struct {
+    int32_t fmu;
+    int32_t n;
+    const fmi2ValueReference *vrs;
+    const int32_t *index;
+} VbiGroup;
+
+typedef struct {
+    int32_t outcome;  /* enum VbiOutcome */
+    int32_t function; /* enum VbiFunction */
+    int32_t status;   /* the fmi2Status returned */
+    int32_t fmu;      /* FMU index, -1 if none */
+    int32_t index;    /* connection or column, -1 if none */
+    int32_t iterations;
+    double time;      /* simulation time of the failing call or check, s */
+    double value;     /* the non-finite value */
+    double residual;  /* iterative: the last residual */
+    char message[VBI_MESSAGE];
+} VbiError;
+
+typedef struct {
+    /* -- what the caller configures once (read-only to the loop) ----------------------- */
+    int32_t abi;     /* VBI_COSIM_ABI */
+    int32_t scheme;  /* enum VbiScheme */
+    int32_t n_fmus;
+    int32_t n_conn;
+    const VbiFmu *fmus; /* [n_fmus] */
+
+    /* Per FMU (arrays of n_fmus groups, group k belongs to FMU k; n = 0 if none). */
+    const VbiGroup *sources;     /* every connection the FMU is the source of */
+    const VbiGroup *targets;     /* every connection the FMU is the target of */
+    const VbiGroup *gradients;   /* gradient inputs (dFz), index = the connection whose slope */
+    const VbiGroup *derivatives; /* targets whose slope goes through fmi2SetRealInputDerivatives */
+
+    /* The settle sweep: level l reads the groups level_groups[src_start[l] ..
+     * + src_count[l]) and then sets [tgt_start[l] .. + tgt_count[l]). When loop is set,
+     * the last level is an algebraic loop, swept up to loop_passes times until no source
+     * value changes by more than loop_tolerance relative. level_reuse[g] = 1: after a
+     * Gauss-Seidel advance, level group g takes the values its FMU's sources gave right
+     * after its step (stack row 0), which nothing can have changed since. */
+    int32_t n_levels;
+    int32_t n_level_groups;
+    int32_t loop;
+    int32_t loop_passes;
+    double loop_tolerance;
+    const int32_t *level_src_start, *level_src_count, *level_tgt_start, *level_tgt_count;
+    const VbiGroup *level_groups;
+    const int32_t *level_reuse;
+
+    /* Gauss-Seidel: the FMUs in stepping order, and per FMU whether a later FMU
+     * interpolates its new outputs (read them right after its step). */
+    const int32_t *order;       /* [n_fmus] */
+    const int32_t *feeds_later; /* [n_fmus] */
+
+    /* Stencil weights, [VBI_HISTORY][VBI_ROWS][n_conn]: the input value over the
+     * interval (mean, or the value at t_n where a slope is passed) and h times its slope. */
+    const double *value_weights;
+    const double *slope_weights;
+    /* Iterative: the first estimate of y_{n+1}, [VBI_HISTORY][VBI_HISTORY][n_conn] over
+     * y_n, y_{n-1}, y_{n-2}. */
+    const double *end_weights;
+    int32_t skip_unchanged; /* Jacobi, Gauss-Seidel: no fmi2SetReal for inputs that settling left equal */
+    int32_t max_iterations;
+    double tolerance;  /* iterative: largest residual relative to each variable's running max |y| */
+    double relaxation; /* iterative: initial Aitken factor */
+
+    double t0; /* start time, s: t_n = t0 + n h */
+    double h;  /* exchange step, s */
+
+    /* Recording: every `every` steps one row of n_columns values into data; a column
+     * is either column_from_conn[c] >= 0 (that connection's settled source value, which
+     * nothing has changed since it was read) or read by one of the record groups
+     * (record_types[g]: enum VbiType). */
+    int32_t n_columns;
+    int32_t every;
+    int64_t row_capacity;
+    int32_t n_record_groups;
+    const VbiGroup *record_groups;
+    const int32_t *record_types;
+    const int32_t *column_from_conn; /* [n_columns] */
+
+    /* -- caller-owned buffers the loop writes ------------------------------------------ */
+    double *y;        /* [n_conn] source values at the current communication point */
+    double *stack;    /* [VBI_ROWS][n_conn] */
+    double *scale;    /* [n_conn] running max |y| */
+    double *scratch;  /* [8 n_conn + max_group] */
+    fmi2FMUstate *states; /* [n_fmus]: the iterative scheme's saved states */
+    int32_t *iscratch; /* [max_group]: integer values, derivative orders */
+    int32_t max_group; /* largest n of any group */
+    double *data;     /* [row_capacity][n_columns] */
+    int32_t *iterations; /* [stats_capacity] per step, iterative */
+    double *residuals;   /* [stats_capacity] */
+    int64_t stats_capacity;
+
+    /* -- progress, written by the loop ---------------------------------------------------- */
+    int64_t n;         /* exchange steps done */
+    int64_t rows;      /* rows recorded */
+    int32_t available; /* history values, 0..VBI_HISTORY */
+    int32_t valid;     /* set by vbi_cosim_validate */
+    VbiError error;
+} VbiCosim;
+
+/* sizeof(VbiCosim), for the Python mirror's check. */
+VBI_COSIM_EXPORT size_t vbi_cosim_size(void);
+VBI_COSIM_EXPORT int32_t vbi_cosim_abi(void);
+
+/* Check every table, index and pointer the plan uses; VBI_BAD_PLAN with a message. */
+VBI_COSIM_EXPORT int32_t vbi_cosim_validate(VbiCosim *p);
+
+/* Make every connected input equal to its source's current output (no history). */
+VBI_COSIM_EXPORT int32_t vbi_cosim_settle(VbiCosim *p, double time);
+
+/* After initialisation: settle at t0, check, start the history. */
+VBI_COSIM_EXPORT int32_t vbi_cosim_start(VbiCosim *p);
+
+/* Record one row at `time` (the row at t0; the loop records the others itself). */
+VBI_COSIM_EXPORT int32_t vbi_cosim_record(VbiCosim *p, double time);
+
+/* Advance up to `steps` exchange intervals, recording every `every` steps. */
+VBI_COSIM_EXPORT int32_t vbi_cosim_run(VbiCosim *p, int64_t steps);
+
+#endif

@@ -1,0 +1,246 @@
+"""The tables of a run: what the compiled loop executes, computed once from an Assembly.
+
+A :class:`Plan` is plain data (numpy arrays): which FMI call reads or writes which
+value references into which connection, the settle levels along the declared direct
+feedthrough, the Gauss-Seidel order, the stencil weights of
+:mod:`orchestrator.cosim.extrapolation` for every history length, and the recording
+(which columns are read by which call, and which are a connection's settled value
+already). The loop that executes it is :mod:`orchestrator.cosim.native` (C); the
+reference of the tests (:mod:`orchestrator.cosim.reference_loop`) executes the same plan.
+
+Groups are in order of first appearance, as every call sequence of the master.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from orchestrator.cosim.extrapolation import EXTRAPOLATION, INTERPOLATION, MAX_ORDER
+from orchestrator.cosim.system import Assembly, ResolvedConnection
+
+HISTORY = MAX_ORDER + 1
+ROWS = HISTORY + 1
+#: Passes of the settling sweep over an algebraic loop before giving up on exactness.
+LOOP_PASSES = 50
+#: A loop pass changing no source value by more than this (relative) ends the loop.
+LOOP_TOLERANCE = 1e-14
+
+JACOBI, GAUSS_SEIDEL, ITERATIVE = 0, 1, 2
+REAL, INTEGER, BOOLEAN = 0, 1, 2
+_TYPES = {"Real": REAL, "Integer": INTEGER, "Boolean": BOOLEAN}
+
+
+@dataclass(frozen=True)
+class Group:
+    """One FMI call on one FMU: value references and the connection (or column) of each."""
+
+    fmu: int
+    vrs: np.ndarray    # uint32
+    index: np.ndarray  # int32
+
+    @property
+    def n(self) -> int:
+        return int(self.vrs.size)
+
+
+@dataclass(frozen=True)
+class Level:
+    sources: tuple[Group, ...]
+    targets: tuple[Group, ...]
+    reuse: tuple[bool, ...]  # per source group: take the value read right after a Gauss-Seidel step
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Everything the loop needs to know about a system and a scheme (see vbi_cosim.h)."""
+
+    scheme: int
+    n_fmus: int
+    n_conn: int
+    sources: tuple[Group, ...]
+    targets: tuple[Group, ...]
+    gradients: tuple[Group, ...]
+    derivatives: tuple[Group, ...]
+    levels: tuple[Level, ...]
+    loop: bool
+    order: np.ndarray        # int32 [n_fmus]
+    feeds_later: np.ndarray  # int32 [n_fmus]
+    value_weights: np.ndarray  # [HISTORY][ROWS][n_conn]
+    slope_weights: np.ndarray
+    end_weights: np.ndarray    # [HISTORY][HISTORY][n_conn]
+    skip_unchanged: bool
+    n_columns: int
+    record_groups: tuple[Group, ...]
+    record_types: np.ndarray      # int32, per record group
+    column_from_conn: np.ndarray  # int32 [n_columns], -1: read by a record group
+
+    @property
+    def max_group(self) -> int:
+        groups = [*self.sources, *self.targets, *self.gradients, *self.derivatives, *self.record_groups]
+        groups += [g for lv in self.levels for g in (*lv.sources, *lv.targets)]
+        return max([g.n for g in groups], default=0)
+
+
+def _group(fmu: int, vrs: Sequence[int], index: Sequence[int]) -> Group:
+    return Group(fmu, np.asarray(vrs, dtype=np.uint32), np.asarray(index, dtype=np.int32))
+
+
+def group_by_fmu(indices: Sequence[int], fmu_of: Callable[[int], int], vr_of: Callable[[int], int]) -> list[Group]:
+    """Group indices by FMU, FMUs in order of first appearance."""
+    found: dict[int, list[int]] = {}
+    for j in indices:
+        found.setdefault(fmu_of(j), []).append(j)
+    return [_group(f, [vr_of(j) for j in js], js) for f, js in found.items()]
+
+
+def _per_fmu(n_fmus: int, groups: list[Group]) -> tuple[Group, ...]:
+    by = {g.fmu: g for g in groups}
+    return tuple(by.get(i, _group(i, [], [])) for i in range(n_fmus))
+
+
+def feedthrough_levels(conns: Sequence[ResolvedConnection]) -> tuple[list[list[int]], bool]:
+    """Connections in settling order; the last group is an algebraic loop when the flag is set.
+
+    A connection's source value depends on the connections into its FMU's inputs that
+    the source declares (``ModelStructure``; none declared means all): its level is one
+    more than theirs.
+    """
+    depends: list[set[int]] = []
+    for c in conns:
+        deps = c.source.variable.depends_on
+        depends.append({k for k, other in enumerate(conns) if other.target.instance == c.source.instance
+                        and (deps is None or other.target.variable.name in deps)})
+    level: dict[int, int] = {}
+    remaining = set(range(len(conns)))
+    depth = 0
+    while remaining:
+        ready = {j for j in remaining if depends[j] <= set(level)}
+        if not ready:
+            break
+        for j in ready:
+            level[j] = depth
+        remaining -= ready
+        depth += 1
+    groups = [[j for j in sorted(level) if level[j] == d] for d in range(depth)]
+    if remaining:
+        groups.append(sorted(remaining))
+    return groups, bool(remaining)
+
+
+def stencil_weights(conns: Sequence[ResolvedConnection], interpolate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Value and slope weights over the stack, [HISTORY][ROWS][n_conn].
+
+    A connection marked in ``interpolate`` (its source is already at t_{n+1}) weighs
+    rows 0..2 with an INTERPOLATION stencil, the others rows 1..3 with an EXTRAPOLATION
+    stencil; ``sample = start`` connections take row 1, y_n. Inputs that carry a slope
+    get the stencil's value at t_n and its impulse-preserving slope, the others its mean.
+    """
+    nc = len(conns)
+    wv = np.zeros((HISTORY, ROWS, nc))
+    ws = np.zeros((HISTORY, ROWS, nc))
+    for available in range(1, HISTORY + 1):
+        for j, c in enumerate(conns):
+            if c.sample == "start":
+                wv[available - 1, 1, j] = 1.0
+                continue
+            interp = bool(interpolate[j])
+            avail = min(available + (1 if interp else 0), HISTORY)
+            table = INTERPOLATION if interp else EXTRAPOLATION
+            st = table[max(0, min(int(c.order), avail - 1))]
+            first = 0 if interp else 1
+            rows = slice(first, first + len(st.nodes))
+            if c.carries_slope and not (interp and st.order == 0):
+                wv[available - 1, rows, j] = st.start
+                ws[available - 1, rows, j] = st.slope
+            else:
+                wv[available - 1, rows, j] = st.mean
+    return wv, ws
+
+
+def end_weights(conns: Sequence[ResolvedConnection]) -> np.ndarray:
+    """The extrapolation's end value P(1) over y_n, y_{n-1}, y_{n-2}: [HISTORY][HISTORY][n_conn]."""
+    we = np.zeros((HISTORY, HISTORY, len(conns)))
+    for available in range(1, HISTORY + 1):
+        for j, c in enumerate(conns):
+            st = EXTRAPOLATION[max(0, min(int(c.order), available - 1))]
+            we[available - 1, :len(st.nodes), j] = st.end
+    return we
+
+
+def _recording(assembly: Assembly, loop_conns: set[int]) -> tuple[tuple[Group, ...], np.ndarray, np.ndarray]:
+    """Record groups by (FMU, type) and the columns that are a settled connection value.
+
+    A Real output that is the source of a connection outside an algebraic loop was read
+    by the settle sweep, and no input it depends on is set after that read (those are
+    set at lower levels), so its recorded value is that connection's ``y``.
+    """
+    conns = assembly.connections
+    settled = {}
+    for j, c in enumerate(conns):
+        if j not in loop_conns:
+            settled.setdefault((c.source.instance, c.source.vr), j)
+    from_conn = np.full(len(assembly.record), -1, dtype=np.int32)
+    found: dict[tuple[int, int], tuple[list[int], list[int]]] = {}
+    for col, (_, ep) in enumerate(assembly.record):
+        j = settled.get((ep.instance, ep.vr)) if ep.variable.type == "Real" else None
+        if j is not None:
+            from_conn[col] = j
+            continue
+        vrs, cols = found.setdefault((ep.instance, _TYPES[ep.variable.type]), ([], []))
+        vrs.append(ep.vr)
+        cols.append(col)
+    groups = tuple(_group(fmu, vrs, cols) for (fmu, _), (vrs, cols) in found.items())
+    types = np.array([kind for (_, kind) in found], dtype=np.int32)
+    return groups, types, from_conn
+
+
+def build_plan(assembly: Assembly, scheme: int, interpolate: np.ndarray) -> Plan:
+    """The plan of ``assembly`` under ``scheme`` (JACOBI, GAUSS_SEIDEL or ITERATIVE).
+
+    Parameters
+    ----------
+    interpolate : ndarray of bool, shape (n_conn,)
+        Connections whose source has stepped to t_{n+1} when their target's inputs are
+        set (Gauss-Seidel: the source is earlier in the order; iterative: all).
+    """
+    conns = assembly.connections
+    n_fmus = len(assembly.infos)
+    src = lambda j: conns[j].source.instance  # noqa: E731
+    dst = lambda j: conns[j].target.instance  # noqa: E731
+    everything = range(len(conns))
+    with_gradient = [j for j in everything if conns[j].gradient is not None]
+    gradients = group_by_fmu(with_gradient, dst, lambda j: conns[j].gradient.vr)  # type: ignore[union-attr]
+    derivatives = group_by_fmu([j for j in everything if conns[j].derivative], dst, lambda j: conns[j].target.vr)
+    order = np.asarray(assembly.order, dtype=np.int32)
+    feeds_later = np.zeros(n_fmus, dtype=np.int32)
+    if scheme == GAUSS_SEIDEL:
+        for j in everything:
+            if interpolate[j]:
+                feeds_later[src(j)] = 1
+    level_lists, loop = feedthrough_levels(conns)
+    levels = []
+    for k, js in enumerate(level_lists):
+        sources = group_by_fmu(js, src, lambda j: conns[j].source.vr)
+        targets = group_by_fmu(js, dst, lambda j: conns[j].target.vr)
+        # right after its Gauss-Seidel step an FMU that feeds later ones had every source
+        # read; first-level sources depend on no connected input, and nothing calls the
+        # FMU before the settle sweep, so those values are still its outputs
+        first = k == 0 and not (loop and k == len(level_lists) - 1)
+        reuse = tuple(bool(first and scheme == GAUSS_SEIDEL and feeds_later[g.fmu]) for g in sources)
+        levels.append(Level(tuple(sources), tuple(targets), reuse))
+    wv, ws = stencil_weights(conns, interpolate)
+    loop_conns = set(level_lists[-1]) if loop else set()
+    record_groups, record_types, from_conn = _recording(assembly, loop_conns)
+    return Plan(
+        scheme=scheme, n_fmus=n_fmus, n_conn=len(conns),
+        sources=_per_fmu(n_fmus, group_by_fmu(everything, src, lambda j: conns[j].source.vr)),
+        targets=_per_fmu(n_fmus, group_by_fmu(everything, dst, lambda j: conns[j].target.vr)),
+        gradients=_per_fmu(n_fmus, gradients), derivatives=_per_fmu(n_fmus, derivatives),
+        levels=tuple(levels), loop=loop, order=order, feeds_later=feeds_later,
+        value_weights=wv, slope_weights=ws, end_weights=end_weights(conns),
+        skip_unchanged=scheme != ITERATIVE, n_columns=len(assembly.record),
+        record_groups=record_groups, record_types=record_types, column_from_conn=from_conn,
+    )

@@ -1,0 +1,248 @@
+"""The reference loop: the compiled loop's algorithm in plain Python, for checking it.
+
+The tests run every scheme through both this and the compiled loop
+(:mod:`orchestrator.cosim.native`) and require the same results; it is written for
+reading (numpy over the same plan, the same FMI calls by the same function pointers,
+the same order of floating-point operations), not for speed. The product uses it only
+where the compiled loop cannot be built (no C compiler): see the argument in
+:mod:`orchestrator.cosim.native`. The C sources (``native/cosim_loop.c``,
+``native/cosim_iterative.c``) say what each step does; this module follows them
+function by function.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from typing import Any, Sequence
+
+import numpy as np
+
+from orchestrator.cosim.loop_error import (FMI_STATUS, FUNCTIONS, NONFINITE_INTERFACE, NONFINITE_ITERATION,
+                                           NONFINITE_RECORD, NOT_CONVERGED, RECORD_FULL, LoopError)
+from orchestrator.cosim.plan import GAUSS_SEIDEL, HISTORY, INTEGER, JACOBI, REAL, Group, Plan
+
+
+class _Failed(Exception):
+    def __init__(self, error: LoopError):
+        self.error = error
+
+
+class ReferenceLoop:
+    """Runs a Plan in Python on the same buffers as :class:`~orchestrator.cosim.native.abi.CompiledLoop`."""
+
+    def __init__(self, plan: Plan, adapters: Sequence[Any], buffers: Any, t0: float, h: float, every: int,
+                 tolerance: float, max_iterations: int, relaxation: float):
+        self.plan, self.b = plan, buffers
+        self.t0, self.h, self.every = t0, h, every
+        self.tolerance, self.max_iterations, self.relaxation = tolerance, max_iterations, relaxation
+        self.fmi = [{name: a.raw(f"fmi2{name}") for name in ("GetReal", "SetReal", "GetInteger", "GetBoolean",
+                     "SetRealInputDerivatives", "DoStep", "GetFMUstate", "SetFMUstate", "FreeFMUstate")}
+                    for a in adapters]
+        self.components = [a.functions()["component"] for a in adapters]
+        self.steps = 0
+        self.rows = 0
+        self.available = 0
+
+    # -- FMI calls by pointer, statuses checked --------------------------------------
+    def _fmi(self, fmu: int, function: str, time: float, *args: Any) -> None:
+        status = self.fmi[fmu][function](self.components[fmu], *args)
+        if status > 1:
+            raise _Failed(LoopError(FMI_STATUS, time, fmu=fmu, function=FUNCTIONS.index(f"fmi2{function}"),
+                                    status=int(status)))
+
+    def _get(self, g: Group, into: np.ndarray, time: float) -> None:
+        if g.n:
+            buf = (ctypes.c_double * g.n)()
+            self._fmi(g.fmu, "GetReal", time, (ctypes.c_uint * g.n)(*g.vrs), g.n, buf)
+            into[g.index] = np.frombuffer(buf, dtype=np.float64)
+
+    def _set(self, g: Group, values: np.ndarray, time: float, function: str = "SetReal") -> None:
+        if g.n:
+            args: list[Any] = [(ctypes.c_uint * g.n)(*g.vrs), g.n]
+            if function == "SetRealInputDerivatives":
+                args.append((ctypes.c_int * g.n)(*([1] * g.n)))
+            self._fmi(g.fmu, function, time, *args, (ctypes.c_double * g.n)(*values[g.index]))
+
+    # -- inputs over the interval -------------------------------------------------------
+    def _weights(self, w: np.ndarray) -> np.ndarray:
+        return w[max(1, self.available) - 1]
+
+    def _inputs(self) -> tuple[np.ndarray, np.ndarray]:
+        stack = self.b.stack
+        return ((self._weights(self.plan.value_weights) * stack).sum(axis=0),
+                (self._weights(self.plan.slope_weights) * stack).sum(axis=0))
+
+    def _set_inputs(self, fmu: int, values: np.ndarray, slopes: np.ndarray, t: float) -> None:
+        g = self.plan.targets[fmu]
+        if not (self.plan.skip_unchanged and g.n and (values[g.index] == self.b.y[g.index]).all()):
+            self._set(g, values, t)
+        self._set(self.plan.gradients[fmu], slopes / self.h, t)
+        self._set(self.plan.derivatives[fmu], slopes / self.h, t, "SetRealInputDerivatives")
+
+    # -- settling, checks, history, recording ------------------------------------------
+    def _sweep(self, level: Any, reuse: bool, time: float) -> None:
+        for g, from_row0 in zip(level.sources, level.reuse):
+            if reuse and from_row0:
+                self.b.y[g.index] = self.b.stack[0, g.index]
+            else:
+                self._get(g, self.b.y, time)
+        for g in level.targets:
+            self._set(g, self.b.y, time)
+
+    def _settle(self, reuse: bool, time: float) -> None:
+        y = self.b.y
+        for k, level in enumerate(self.plan.levels):
+            if self.plan.loop and k == len(self.plan.levels) - 1:
+                for _ in range(self.b.loop_passes):
+                    before = y.copy()
+                    self._sweep(level, False, time)
+                    if np.all(np.abs(y - before) <= self.b.loop_tolerance * np.maximum(np.abs(y), 1e-300)):
+                        break
+            else:
+                self._sweep(level, reuse and k == 0, time)
+
+    def _check_finite(self, time: float) -> None:
+        bad = np.flatnonzero(~np.isfinite(self.b.y))
+        if bad.size:
+            raise _Failed(LoopError(NONFINITE_INTERFACE, time, index=int(bad[0]), value=float(self.b.y[bad[0]])))
+
+    def _push_history(self) -> None:
+        s = self.b.stack
+        s[2:] = s[1:-1].copy()
+        s[1] = self.b.y
+        s[0] = self.b.y
+        self.available = min(self.available + 1, HISTORY)
+        np.maximum(self.b.scale, np.abs(self.b.y), out=self.b.scale)
+
+    def _record(self, time: float) -> None:
+        if self.rows >= self.b.data.shape[0]:
+            raise _Failed(LoopError(RECORD_FULL, time))
+        row = self.b.data[self.rows]
+        for g, kind in zip(self.plan.record_groups, self.plan.record_types):
+            if not g.n:
+                continue
+            vrs = (ctypes.c_uint * g.n)(*g.vrs)
+            if kind == REAL:
+                real = (ctypes.c_double * g.n)()
+                self._fmi(g.fmu, "GetReal", time, vrs, g.n, real)
+                row[g.index] = list(real)
+                continue
+            ints = (ctypes.c_int * g.n)()
+            self._fmi(g.fmu, "GetInteger" if kind == INTEGER else "GetBoolean", time, vrs, g.n, ints)
+            row[g.index] = [float(v) for v in ints] if kind == INTEGER else [1.0 if v else 0.0 for v in ints]
+        cols = np.flatnonzero(self.plan.column_from_conn >= 0)
+        row[cols] = self.b.y[self.plan.column_from_conn[cols]]
+        bad = np.flatnonzero(~np.isfinite(row))
+        if bad.size:
+            raise _Failed(LoopError(NONFINITE_RECORD, time, index=int(bad[0]), value=float(row[bad[0]])))
+        self.rows += 1
+
+    # -- the schemes ----------------------------------------------------------------------
+    def _jacobi(self, t: float, h: float) -> None:
+        values, slopes = self._inputs()
+        for i in range(self.plan.n_fmus):
+            self._set_inputs(i, values, slopes, t)
+        for i in range(self.plan.n_fmus):
+            self._fmi(i, "DoStep", t, t, h, 1)
+
+    def _gauss_seidel(self, t: float, h: float) -> None:
+        for i in self.plan.order:
+            if self.plan.targets[i].n:
+                values, slopes = self._inputs()
+                self._set_inputs(int(i), values, slopes, t)
+            self._fmi(int(i), "DoStep", t, t, h, 1)
+            if self.plan.feeds_later[i]:
+                self._get(self.plan.sources[i], self.b.stack[0], t + h)
+
+    def _iterative(self, t: float, h: float) -> None:
+        n_fmus, nc = self.plan.n_fmus, self.plan.n_conn
+        we = self.plan.end_weights[max(1, self.available) - 1]
+        x = (we * self.b.stack[1:]).sum(axis=0)
+        states = [ctypes.c_void_p() for _ in range(n_fmus)]
+        got = 0
+        try:
+            for i in range(n_fmus):
+                self._fmi(i, "GetFMUstate", t, ctypes.byref(states[i]))
+                got += 1
+            omega, r_prev, residual = self.relaxation, None, 0.0
+            for k in range(1, self.max_iterations + 1):
+                if k > 1:
+                    for i in range(n_fmus):
+                        self._fmi(i, "SetFMUstate", t, states[i])
+                self.b.stack[0] = x
+                values, slopes = self._inputs()
+                for i in range(n_fmus):
+                    self._set_inputs(i, values, slopes, t)
+                for i in range(n_fmus):
+                    self._fmi(i, "DoStep", t, t, h, 0)
+                for g in self.plan.targets:
+                    self._set(g, x, t + h)
+                g_val = np.zeros(nc)
+                for g in self.plan.sources:
+                    self._get(g, g_val, t + h)
+                r = g_val - x
+                scale = np.maximum(np.maximum(self.b.scale, np.abs(g_val)), 1e-300)
+                residual = float(np.max(np.abs(r) / scale)) if r.size else 0.0
+                if not np.isfinite(residual):
+                    bad = np.flatnonzero(~np.isfinite(g_val))
+                    j = int(bad[0]) if bad.size else 0
+                    raise _Failed(LoopError(NONFINITE_ITERATION, t + h, index=j, value=float(g_val[j]),
+                                            iterations=k))
+                if residual <= self.tolerance:
+                    break
+                if r_prev is not None:
+                    dr = r - r_prev
+                    denom = float(dr @ dr)
+                    if denom > 0.0:
+                        omega = -omega * float(r_prev @ dr) / denom
+                x = x + omega * r
+                r_prev = r
+            else:
+                raise _Failed(LoopError(NOT_CONVERGED, t + h, residual=residual, iterations=self.max_iterations))
+            self.b.stack[0] = x
+            if self.steps < self.b.iterations.size:
+                self.b.iterations[self.steps] = k
+                self.b.residuals[self.steps] = residual
+        finally:
+            for i in range(got):
+                self.fmi[i]["FreeFMUstate"](self.components[i], ctypes.byref(states[i]))
+
+    def _step(self) -> None:
+        t = self.t0 + self.steps * self.h
+        t_next = self.t0 + (self.steps + 1) * self.h
+        advance = {JACOBI: self._jacobi, GAUSS_SEIDEL: self._gauss_seidel}.get(self.plan.scheme, self._iterative)
+        advance(t, t_next - t)
+        self._settle(self.plan.scheme == GAUSS_SEIDEL, t_next)
+        self._check_finite(t_next)
+        self._push_history()
+        self.steps += 1
+
+    # -- the interface of the compiled loop ------------------------------------------------
+    @staticmethod
+    def _guard(fn: Any, *args: Any) -> LoopError | None:
+        try:
+            fn(*args)
+        except _Failed as failed:
+            return failed.error
+        return None
+
+    def settle(self, time: float) -> LoopError | None:
+        return self._guard(self._settle, False, time)
+
+    def start(self) -> LoopError | None:
+        def start() -> None:
+            self._settle(False, self.t0)
+            self._check_finite(self.t0)
+            self._push_history()
+        return self._guard(start)
+
+    def record(self, time: float) -> LoopError | None:
+        return self._guard(self._record, time)
+
+    def run(self, steps: int) -> LoopError | None:
+        def run() -> None:
+            for _ in range(steps):
+                self._step()
+                if self.steps % self.every == 0:
+                    self._record(self.t0 + self.steps * self.h)
+        return self._guard(run)
