@@ -5,7 +5,8 @@ with a ``native.json`` manifest (``bridge_fmu/native``, ``vehicle_fmu/native``) 
 compiled with the FMI 2.0 wrapper by ``vbi_common/native/build_native.py`` into
 ``<folder>/_build/<platform>/<ModelIdentifier>.so`` (for a wheel also copied into the
 build tree). Without a C compiler the install still succeeds: the missing library is
-reported here, and ``vbi`` says once that it falls back to the Python backend.
+reported here, and ``vbi`` says once that it falls back to the Python backend (for the
+co-simulation loop of ``orchestrator/cosim/native``: to the reference loop).
 """
 
 import importlib.util
@@ -34,14 +35,17 @@ class BuildPyWithNative(build_py):
     def run(self):
         super().run()
         builder = _builder()
-        for manifest in sorted(ROOT.glob(f"*/native/{builder.MANIFEST}")):
+        # FMU models (bridge_fmu/native, vehicle_fmu/native) and the orchestrator's compiled
+        # co-simulation loop (orchestrator/cosim/native, "fmi_wrapper": false)
+        manifests = [*ROOT.glob(f"*/native/{builder.MANIFEST}"), *ROOT.glob(f"*/*/native/{builder.MANIFEST}")]
+        for manifest in sorted(manifests):
             try:
                 model = builder.read_manifest(manifest.parent)
                 lib = builder.compile_library(model)
             except (builder.NativeBuildError, OSError) as exc:
                 reason = str(exc).strip().splitlines()[0] if str(exc).strip() else repr(exc)
                 print(f"vbi-cosim: the native library of {manifest.parent.relative_to(ROOT)} was not built "
-                      f"({reason}); vbi falls back to the Python backend for it", file=sys.stderr)
+                      f"({reason}); vbi falls back to Python for it", file=sys.stderr)
                 continue
             print(f"vbi-cosim: built {lib.relative_to(ROOT)}")
             if not getattr(self, "editable_mode", False):

@@ -72,11 +72,21 @@ class NativeModel:
 
 
 def read_manifest(folder: Path) -> NativeModel:
+    """The model (or library) a folder's ``native.json`` describes.
+
+    ``"fmi_wrapper": false`` marks a library that is not an FMU (the orchestrator's
+    compiled co-simulation loop, which calls FMUs): it is built from the folder's own
+    sources, with only the FMI 2.0 standard headers of the wrapper on the include path.
+    """
     folder = Path(folder).resolve()
     with open(folder / MANIFEST, encoding="utf-8") as f:
         m = json.load(f)
-    sources = tuple(WRAPPER_DIR / s for s in WRAPPER_SOURCES) + tuple(folder / s for s in m["sources"])
-    headers = tuple(WRAPPER_DIR / h for h in WRAPPER_HEADERS) + tuple(folder / h for h in m.get("headers", ()))
+    wrapped = m.get("fmi_wrapper", True)
+    standard = tuple(h for h in WRAPPER_HEADERS if h.startswith("fmi2"))
+    sources = (tuple(WRAPPER_DIR / s for s in WRAPPER_SOURCES) if wrapped else ()) + tuple(
+        folder / s for s in m["sources"])
+    headers = tuple(WRAPPER_DIR / h for h in (WRAPPER_HEADERS if wrapped else standard)) + tuple(
+        folder / h for h in m.get("headers", ()))
     missing = [str(p) for p in sources + headers if not p.is_file()]
     if missing:
         raise NativeBuildError(f"{folder / MANIFEST} lists files that do not exist: {missing}")
