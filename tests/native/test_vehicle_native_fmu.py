@@ -199,3 +199,25 @@ def test_wrong_guid_is_refused(built, capsys):
     with pytest.raises(Exception):
         fmu.instantiate()
     assert "modelDescription.xml and the resources come from different builds" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="fmpy's source-FMU build needs cmake")
+def test_fmu_compiled_from_its_sources_gives_identical_results(built, tmp_path):
+    """An importer on another platform: delete binaries/, build from sources/ with fmpy's helper."""
+    from fmpy.build import build_platform_binary
+    spec, native, _ = built["rail_car_rigid"]
+    d = tmp_path / "unzipped"
+    with zipfile.ZipFile(native) as z:
+        z.extractall(d)
+    shutil.rmtree(d / "binaries")
+    build_platform_binary(d.resolve())
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for p in sorted(d.rglob("*")):
+            if p.is_file():
+                z.write(p, p.relative_to(d))
+    names = output_names(native)
+    a = run_fmu(rebuilt, H, T_END, names, inputs=scripted(spec))
+    b = run_fmu(native, H, T_END, names, inputs=scripted(spec))
+    for n in names:
+        assert np.array_equal(a[n], b[n]), n
