@@ -1,7 +1,7 @@
 """Modal reduction: mass-normalised eigenmodes, static correction modes, damping.
 
 The generalized eigenproblem ``K phi = w^2 M phi`` is solved densely for small
-models and with sparse shift-invert Lanczos (``scipy.sparse.linalg.eigsh``, shift 0)
+models and by spectrum slicing (Sturm counts, shift-invert Lanczos per slice; :mod:`bridge_fmu.eigen`)
 for large ones. Massless DOFs (lumped mass) are handled by both: the dense solver
 then works on the inverse problem ``M phi = (1/w^2) K phi``, ARPACK's shift-invert
 mode accepts a semidefinite M.
@@ -22,6 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from bridge_fmu.bridge_kernels import PathShapes
+from bridge_fmu.eigen import SlicingError, lowest_eigenpairs
 from bridge_fmu.fe import FEModel, ModelError
 
 #: Models up to this many free DOFs use the dense eigensolver under solver "auto".
@@ -186,32 +187,15 @@ def solve_eigenmodes(K: sp.spmatrix, M: sp.spmatrix, modes: int | None, max_freq
                 w2, V = w2[sel], V[:, sel]
         w2, V = w2[:want], V[:, :want]
     else:
-        # Symmetric diagonal scaling D K D puts translations and rotations on one footing;
-        # without it the factorisation of a fine beam mesh loses several digits.
-        dk = K.diagonal()
-        if np.any(dk <= 0):
+        # Spectrum slicing with Sturm counts (bridge_fmu/eigen.py): reliable on the
+        # clustered spectra of long viaducts, and no mode below the last one is missed.
+        if np.any(K.diagonal() <= 0):
             raise ModelError("K has a zero or negative diagonal entry: K is not positive definite")
-        D = sp.diags(1.0 / np.sqrt(dk))
-        Ks = sp.csc_matrix(D @ K @ D)
-        Ms = sp.csr_matrix(D @ M @ D)
         try:
-            lu = spla.splu(Ks)
-        except RuntimeError as exc:
-            raise ModelError(f"K is singular ({exc}): the model has unsupported rigid-body motion") from None
-        op = spla.LinearOperator(K.shape, matvec=lu.solve, dtype=float)
-        k = min(want, n - 1) if limit is None else min(max(want if modes else 20, 20), n - 1)
-        while True:
-            w2, V = spla.eigsh(sp.csr_matrix(Ks), k=k, M=Ms, sigma=0.0, OPinv=op, which="LM")
-            V = D @ V
-            order = np.argsort(w2)
-            w2, V = w2[order], V[:, order]
-            if limit is None or w2[-1] > limit or k >= n - 1 or (modes is not None and k >= want):
-                break
-            k = min(2 * k, n - 1)
-        if limit is not None:
-            sel = w2 <= limit
-            w2, V = w2[sel], V[:, sel]
-        w2, V = w2[:want], V[:, :want]
+            w2, V, _ = lowest_eigenpairs(K, M, want, limit)
+        except SlicingError as exc:
+            raise ModelError(f"{exc}: the model has unsupported rigid-body motion or K is not positive definite") \
+                from None
     if w2.size == 0:
         raise ModelError(f"no eigenmode below max_frequency = {max_frequency} Hz")
     _check_spectrum(w2, scale, check_rigid)

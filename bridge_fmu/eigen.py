@@ -1,0 +1,191 @@
+"""The lowest eigenpairs of a large sparse ``K phi = lambda M phi``: spectrum slicing with Sturm counts.
+
+Long viaducts of equal spans have clustered spectra: 1250 spans put the first 1250
+modes within a few percent of one frequency. Shift-invert Lanczos at ``sigma = 0``
+then converges slowly and erratically (minutes for 200 modes of 10^5 DOF), because
+the transformed eigenvalues ``1 / lambda`` of a cluster are nearly equal. This module
+does what industrial block-Lanczos solvers do instead:
+
+1. **Sturm counts.** ``K - sigma M = L D L^T`` (SuperLU in symmetric mode, diagonal
+   pivots, symmetric ordering) has as many negative pivots as there are eigenvalues
+   below ``sigma`` (Sylvester's law of inertia). One factorisation tells exactly how
+   many modes lie below a shift: no mode is ever missed, and the result is checked.
+2. **Slices.** The interval from just below the lowest eigenvalue to the wanted upper
+   bound is cut, by bisection on the counts, into slices of about ``SLICE_MODES``
+   eigenvalues each.
+3. **Shift-invert per slice.** ARPACK (``scipy.sparse.linalg.eigsh``) at the middle
+   of each slice, with a fixed start vector (the same result on every run), asked for
+   the slice's count plus a margin; the pairs inside the slice are kept, and a slice
+   that returns fewer than its count is retried with a larger margin.
+
+Symmetric diagonal scaling ``D K D`` (``D = diag(K)^-1/2``) puts translations and
+rotations on one footing before any factorisation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+#: Target eigenvalues per slice: small Krylov spaces orthogonalise cheaply.
+SLICE_MODES = 40
+#: Relative width below which a bisection stops.
+BISECTION_RTOL = 1e-3
+MAX_BISECTIONS = 60
+
+
+class SlicingError(RuntimeError):
+    """The factorisation or the eigensolver failed (message says which shift)."""
+
+
+class _Pencil:
+    """The scaled pencil (Ks, Ms) with factorisations and Sturm counts."""
+
+    def __init__(self, K: sp.spmatrix, M: sp.spmatrix):
+        dk = K.diagonal()
+        self.D = sp.diags(1.0 / np.sqrt(dk))
+        self.K = sp.csc_matrix(self.D @ K @ self.D)
+        self.M = sp.csc_matrix(self.D @ M @ self.D)
+        self.n = K.shape[0]
+        self.factorisations = 0
+
+    def factor(self, sigma: float):
+        self.factorisations += 1
+        try:
+            return spla.splu(sp.csc_matrix(self.K - sigma * self.M), permc_spec="MMD_AT_PLUS_A",
+                             diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        except RuntimeError as exc:          # an exactly singular shift (sigma is an eigenvalue)
+            raise SlicingError(f"K - sigma M is singular at sigma = {sigma:.6g}: {exc}") from None
+
+    def count(self, sigma: float) -> int:
+        """Number of eigenvalues below ``sigma`` (negative pivots of K - sigma M)."""
+        u = self.factor(sigma).U.diagonal()
+        return int(np.count_nonzero(u < 0))
+
+
+def _bracket_upper(p: _Pencil, want: int, start: float) -> tuple[float, int]:
+    """A shift with at least ``want`` eigenvalues below it, found by doubling from ``start``."""
+    hi = max(start, np.finfo(float).tiny)
+    c = p.count(hi)
+    while c < want:
+        hi *= 2.0
+        c = p.count(hi)
+    return hi, c
+
+
+def _shift_with_count(p: _Pencil, lo: float, c_lo: int, hi: float, c_hi: int, target: int,
+                      window: int = 0) -> tuple[float, int]:
+    """Bisection in [lo, hi] for a shift whose count is within ``window`` of ``target``.
+
+    ``c_lo < target <= c_hi`` on entry; the result has a count above ``c_lo``.
+    """
+    for _ in range(MAX_BISECTIONS):
+        if c_hi - target <= window or hi - lo <= BISECTION_RTOL * hi:
+            break
+        mid = 0.5 * (lo + hi)
+        c = p.count(mid)
+        if c > c_lo and abs(c - target) <= window:
+            return mid, c
+        if c < target:
+            lo, c_lo = mid, c
+        else:
+            hi, c_hi = mid, c
+    return hi, c_hi
+
+
+def _lowest_estimate(p: _Pencil) -> float:
+    """A Rayleigh quotient after a few inverse iterations: near (above) the lowest eigenvalue."""
+    lu = p.factor(0.0)
+    x = np.ones(p.n)
+    for _ in range(4):
+        x = lu.solve(p.M @ x)
+        x /= np.linalg.norm(x)
+    return float((x @ (p.K @ x)) / (x @ (p.M @ x)))
+
+
+def _solve_slice(p: _Pencil, lo: float, hi: float, n_inside: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n_inside`` eigenpairs in [lo, hi) by shift-invert at the slice's middle."""
+    sigma = 0.5 * (lo + hi)
+    lu = p.factor(sigma)
+    op = spla.LinearOperator((p.n, p.n), matvec=lu.solve, dtype=float)
+    v0 = np.ones(p.n)
+    margin = max(4, n_inside // 2)
+    while True:
+        k = min(n_inside + margin, p.n - 2)
+        try:
+            w, V = spla.eigsh(p.K, k=k, M=p.M, sigma=sigma, OPinv=op, which="LM", v0=v0,
+                              ncv=min(p.n - 1, max(2 * k + 1, 20)))
+        except spla.ArpackError as exc:
+            raise SlicingError(f"ARPACK failed in the slice {lo:.6g} .. {hi:.6g}: {exc}") from None
+        inside = (w >= lo) & (w < hi)
+        if np.count_nonzero(inside) >= n_inside or k >= p.n - 2:
+            order = np.argsort(w[inside])
+            return w[inside][order][:n_inside], V[:, inside][:, order][:, :n_inside]
+        margin *= 2
+
+
+def lowest_eigenpairs(K: sp.spmatrix, M: sp.spmatrix, modes: int | None,
+                      limit: float | None) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The lowest eigenpairs: ``modes`` of them, or all below ``limit`` (both: the fewer).
+
+    Parameters
+    ----------
+    K, M : sparse, shape (n, n)
+        Stiffness (positive definite) and mass (positive semidefinite).
+    modes : int, optional
+        How many.
+    limit : float, optional
+        Upper bound of the eigenvalues, (rad/s)^2.
+
+    Returns
+    -------
+    w2 : ndarray, shape (k,)
+        Eigenvalues, ascending.
+    V : ndarray, shape (n, k)
+        Eigenvectors (not yet mass-normalised).
+    info : dict
+        ``slices``, ``factorisations``, ``sturm_check`` (the count below the last kept
+        eigenvalue's upper neighbourhood: equals k when no mode was missed).
+    """
+    p = _Pencil(K, M)
+    n = p.n
+    want = n - 2 if modes is None else min(modes, n - 2)
+    if p.count(0.0) > 0:
+        raise SlicingError("K has negative eigenvalues: it is not positive definite")
+    if limit is not None:
+        c_limit = p.count(limit)
+        want = min(want, c_limit)
+        if want == 0:
+            return np.zeros(0), np.zeros((n, 0)), {"slices": 0, "factorisations": p.factorisations}
+        hi, c_hi = limit, c_limit
+    else:
+        hi, c_hi = _bracket_upper(p, want, 2.0 * _lowest_estimate(p))
+    # the lower end: a shift below the lowest eigenvalue, close to it (count 0)
+    lo, first = 0.0, hi
+    for _ in range(MAX_BISECTIONS):      # the largest shift with count 0, to 2 % of the wanted band
+        if first - lo <= 0.02 * (hi - lo):
+            break
+        mid = 0.5 * (lo + first)
+        if p.count(mid) == 0:
+            lo = mid
+        else:
+            first = mid
+    # slice boundaries at about SLICE_MODES eigenvalues each, up to the count `want`
+    bounds = [(lo, 0)]
+    while bounds[-1][1] < want:
+        target = min(bounds[-1][1] + SLICE_MODES, want)
+        window = 0 if target == want and c_hi - want > SLICE_MODES // 4 else SLICE_MODES // 4
+        b, c = _shift_with_count(p, bounds[-1][0], bounds[-1][1], hi, c_hi, target, window)
+        bounds.append((b, c))
+    w_parts, v_parts = [], []
+    for (a, ca), (b, cb) in zip(bounds[:-1], bounds[1:]):
+        w, V = _solve_slice(p, a, b, cb - ca)
+        w_parts.append(w)
+        v_parts.append(V)
+    w2 = np.concatenate(w_parts)[:want]
+    V = (p.D @ np.concatenate(v_parts, axis=1))[:, :want]
+    info = {"slices": len(bounds) - 1, "factorisations": p.factorisations,
+            "slice_counts": [cb - ca for (_, ca), (_, cb) in zip(bounds[:-1], bounds[1:])],
+            "sturm_check": bounds[-1][1]}
+    return w2, V, info
