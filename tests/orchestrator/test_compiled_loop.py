@@ -1,0 +1,217 @@
+"""The compiled co-simulation loop against the reference loop, and its own guarantees.
+
+Every scheme and extrapolation order runs through both executors of the same plan
+(orchestrator/cosim/native: C; orchestrator/cosim/reference_loop.py: Python) and must
+give the same bits: series, iteration counts and residuals, errors. The loop's two
+call-saving shortcuts (a recorded output taken from the settled interface value; a
+Gauss-Seidel source read right after its step reused by the settle sweep) are checked
+by switching them off. A C FMU that is neither pythonfmu nor ours (input derivatives,
+Integer and Boolean outputs, FMU state) checks the loop on any FMI 2.0 FMU against the
+exact solution x = t^2 / 2.
+"""
+
+import dataclasses
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import orchestrator.cosim.master as master_module
+from orchestrator.cosim import native
+from orchestrator.cosim.fmi import FmiCallError
+from orchestrator.cosim.instances import InstancePool
+from orchestrator.cosim.master import IterationOptions
+from orchestrator.cosim.runner import Orchestrator, RunOptions
+from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System
+from vbi_common.errors import SimulationError
+
+ROOT = Path(__file__).resolve().parents[2]
+SRC = ROOT / "tests" / "fmu_sources" / "c_integrator"
+HEADERS = ROOT / "tests" / "interop" / "c_host" / "fmi2"
+SCHEMES = ("jacobi", "gauss-seidel", "iterative")
+
+pytestmark = pytest.mark.skipif(native.unavailable_reason() is not None,
+                                reason=f"the compiled loop is not available: {native.unavailable_reason()}")
+
+
+@pytest.fixture(scope="module")
+def two_mass(mass_fmu, spring_mass_fmu):
+    return System(
+        instances=(FmuInstance("m1", mass_fmu, {"m": 1.0, "k": 100.0, "x0": 0.01}),
+                   FmuInstance("m2", spring_mass_fmu, {"m": 2.0, "k": 50.0, "kc": 200.0})),
+        connections=(Connection("m1.x", "m2.x"), Connection("m2.F", "m1.F")),
+        gradients=(Gradient("m1.F", "m1.dF"), Gradient("m2.x", "m2.dx")),
+        record=(Recorded("m1.x", "x1"), Recorded("m2.x2", "x2"), Recorded("m2.F", "F"), Recorded("m1.v", "v1")),
+    )
+
+
+@pytest.fixture(scope="module")
+def c_integrator(tmp_path_factory):
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc is not installed (Debian package gcc): cannot compile the C test FMU")
+    d = tmp_path_factory.mktemp("cint")
+    so = d / "CIntegrator.so"
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC", "-O2", f"-I{HEADERS}",
+                    "-o", str(so), str(SRC / "integrator.c")], check=True)
+    fmu = d / "CIntegrator.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.write(SRC / "modelDescription.xml", "modelDescription.xml")
+        z.write(so, "binaries/linux64/CIntegrator.so")
+    return fmu
+
+
+def run(system, loop, monkeypatch, **options):
+    monkeypatch.setenv(native.ENV, loop)
+    opts = RunOptions(**{"step": 1e-3, "stop_time": 0.2, **options})
+    try:
+        return Orchestrator(system, opts).run()
+    except SimulationError as exc:
+        return exc
+
+
+def assert_same(a, b):
+    if isinstance(a, Exception) or isinstance(b, Exception):
+        assert type(a) is type(b) and str(a) == str(b)
+        a, b = a.result, b.result
+    assert a.columns == b.columns and a.steps == b.steps
+    assert a.time.tobytes() == b.time.tobytes()
+    for c in a.columns:
+        assert a[c].tobytes() == b[c].tobytes(), c
+    for x, y in ((a.iterations, b.iterations), (a.residuals, b.residuals)):
+        assert (x is None and y is None) or x.tobytes() == y.tobytes()
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("order", [0, 1, 2])
+def test_compiled_loop_gives_the_reference_bits(two_mass, monkeypatch, scheme, order):
+    compiled = run(two_mass, "compiled", monkeypatch, scheme=scheme, extrapolation=order, output_interval=2e-3)
+    reference = run(two_mass, "reference", monkeypatch, scheme=scheme, extrapolation=order, output_interval=2e-3)
+    assert compiled.completed and compiled.steps == 200 and compiled.time.size == 101
+    assert_same(compiled, reference)
+    if scheme == "iterative":
+        assert compiled.iterations.min() >= 2 and compiled.residuals.max() <= 1e-10
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_an_algebraic_loop_is_swept_as_the_reference_does(gain_fmu, monkeypatch, scheme):
+    # a.y = k a.u -> b.u, b.y = k b.u -> a.u: both feed through, one algebraic loop,
+    # swept to its fixed point (or LOOP_PASSES times) at every communication point
+    system = System(instances=(FmuInstance("a", gain_fmu, {"k": 0.5, "u": 1.0}), FmuInstance("b", gain_fmu,
+                                                                                          {"k": -0.9})),
+                    connections=(Connection("a.y", "b.u"), Connection("b.y", "a.u")))
+    compiled = run(system, "compiled", monkeypatch, scheme=scheme, stop_time=0.02)
+    if scheme != "iterative":   # (which fails here: a residual relative to values near 0 does not drop)
+        assert compiled.completed and np.all(np.abs(compiled["a.y"]) < 1e-15)  # 0.45 per pass
+    assert_same(compiled, run(system, "reference", monkeypatch, scheme=scheme, stop_time=0.02))
+
+
+@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
+def test_shortcuts_change_no_bit(two_mass, monkeypatch, scheme):
+    """Recorded outputs from the settled values, Gauss-Seidel reads reused: switched off, the same bits."""
+    fast = run(two_mass, "compiled", monkeypatch, scheme=scheme)
+    plan = master_module.build_plan
+
+    def no_shortcuts(*args, **kwargs):
+        p = plan(*args, **kwargs)
+        assert (p.column_from_conn >= 0).any()    # the shortcut is in use for this system
+        levels = tuple(dataclasses.replace(lv, reuse=(False,) * len(lv.reuse)) for lv in p.levels)
+        slow = dataclasses.replace(p, column_from_conn=np.full_like(p.column_from_conn, -1), levels=levels)
+        # every column is read again: one record group per FMU
+        return dataclasses.replace(slow, record_groups=_all_columns(args[0]), record_types=np.zeros(2, np.int32))
+
+    monkeypatch.setattr(master_module, "build_plan", no_shortcuts)
+    assert_same(fast, run(two_mass, "compiled", monkeypatch, scheme=scheme))
+
+
+def _all_columns(assembly):
+    from orchestrator.cosim.plan import group_by_fmu
+
+    rec = assembly.record
+    return tuple(group_by_fmu(range(len(rec)), lambda c: rec[c][1].instance, lambda c: rec[c][1].vr))
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_any_fmu_input_derivatives_integer_and_boolean_outputs(gain_fmu, c_integrator, monkeypatch, scheme):
+    # the clock t, extrapolated linearly with its slope through fmi2SetRealInputDerivatives
+    # (the FMU declares canInterpolateInputs), integrated exactly: x = x0 + t^2 / 2
+    system = System(instances=(FmuInstance("clock", gain_fmu), FmuInstance("int", c_integrator, {"x0": -0.01})),
+                    connections=(Connection("clock.t", "int.u", extrapolation=1),),
+                    record=(Recorded("int.x", "x"), Recorded("int.steps", "steps"),
+                            Recorded("int.positive", "positive"), Recorded("clock.t", "t")))
+    result = run(system, "compiled", monkeypatch, scheme=scheme, stop_time=0.3, step=0.01)
+    t = result.time
+    assert np.allclose(result["t"], t, rtol=0, atol=1e-15)
+    exact = -0.01 + 0.5 * t ** 2
+    if scheme == "jacobi":  # the first step extrapolates one history value (a hold of t = 0): x(h) = x0
+        exact -= np.where(t > 0, 0.5 * 0.01 ** 2, 0.0)
+    assert np.max(np.abs(result["x"] - exact)) < 1e-15
+    assert np.array_equal(result["steps"], np.round(t / 0.01))
+    assert np.array_equal(result["positive"], (result["x"] > 0).astype(float))
+    assert result["positive"][0] == 0.0 and result["positive"][-1] == 1.0
+    assert_same(result, run(system, "reference", monkeypatch, scheme=scheme, stop_time=0.3, step=0.01))
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_errors_are_the_same_typed_errors(fail_fmu, gain_fmu, monkeypatch, scheme):
+    system = System(instances=(FmuInstance("clock", fail_fmu, {"fail_at": 0.05, "mode": 0.0}),
+                               FmuInstance("gain", gain_fmu, {"k": 2.0})),
+                    connections=(Connection("clock.y", "gain.u"),))
+    compiled = run(system, "compiled", monkeypatch, scheme=scheme, step=0.01)
+    assert isinstance(compiled, FmiCallError)
+    assert (compiled.fmu, compiled.function, compiled.status) == ("clock", "fmi2DoStep", "fmi2Discard")
+    assert compiled.time == pytest.approx(0.05) and compiled.result.steps == 5
+    assert_same(compiled, run(system, "reference", monkeypatch, scheme=scheme, step=0.01))
+    nan = System(instances=(FmuInstance("clock", fail_fmu, {"fail_at": 0.05, "mode": 1.0}),), record=())
+    compiled = run(nan, "compiled", monkeypatch, scheme=scheme, step=0.01)
+    assert "non-finite value nan of a recorded variable" in str(compiled)
+    assert (compiled.fmu, compiled.variable, compiled.time) == ("clock", "y", pytest.approx(0.06))
+    assert_same(compiled, run(nan, "reference", monkeypatch, scheme=scheme, step=0.01))
+
+
+def test_iteration_limit_is_the_same_error(two_mass, monkeypatch):
+    opts = dict(scheme="iterative", iteration=IterationOptions(tolerance=1e-14, max_iterations=2))
+    compiled = run(two_mass, "compiled", monkeypatch, **opts)
+    assert "did not converge in 2 iterations (residual" in str(compiled) and compiled.time == pytest.approx(1e-3)
+    assert_same(compiled, run(two_mass, "reference", monkeypatch, **opts))
+
+
+def test_a_bad_plan_is_refused_with_its_reason(two_mass, monkeypatch):
+    plan = master_module.build_plan
+
+    def broken(*args, **kwargs):
+        p = plan(*args, **kwargs)
+        g = p.sources[0]
+        return dataclasses.replace(p, sources=(dataclasses.replace(g, index=g.index + 99), *p.sources[1:]))
+
+    monkeypatch.setattr(master_module, "build_plan", broken)
+    with pytest.raises(ValueError, match=r"the compiled loop refused its plan: sources\[0\]: index 99 out of range"):
+        run(two_mass, "compiled", monkeypatch)
+
+
+def test_instances_are_reset_and_reused_across_runs(two_mass, monkeypatch):
+    monkeypatch.setenv(native.ENV, "compiled")
+    pool = InstancePool(keep=True)
+    opts = RunOptions(step=1e-3, stop_time=0.1, scheme="gauss-seidel", extrapolation=1)
+    try:
+        first = Orchestrator(two_mass, opts).run(pool)
+        second = Orchestrator(two_mass, opts).run(pool)
+        assert (pool.created, pool.reused, len(pool)) == (2, 2, 2)
+    finally:
+        pool.close()
+    assert_same(first, second)
+    assert_same(first, Orchestrator(two_mass, opts).run())
+
+
+def test_without_the_library_the_reference_runs_and_says_so_once(two_mass, monkeypatch, capsys):
+    monkeypatch.setenv(native.ENV, "compiled")
+    monkeypatch.setitem(native._STATE, "reason", "NativeBuildError: no C compiler found")
+    monkeypatch.setitem(native._STATE, "told", False)
+    results = [Orchestrator(two_mass, RunOptions(step=1e-3, stop_time=0.05)).run() for _ in range(2)]
+    err = capsys.readouterr().err
+    assert err.count("the compiled co-simulation loop is not available (NativeBuildError: no C compiler found); "
+                     "running the Python reference loop") == 1
+    monkeypatch.setitem(native._STATE, "reason", None)
+    assert_same(results[0], Orchestrator(two_mass, RunOptions(step=1e-3, stop_time=0.05)).run())
