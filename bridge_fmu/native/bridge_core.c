@@ -118,8 +118,8 @@ void vbi_modal_coefficients(size_t n, const double *omega, const double *zeta, d
     }
 }
 
-void vbi_modal_step(size_t n, const double *coef, const double *q, const double *qd, const double *p0,
-                    const double *p1, double *q1, double *qd1)
+void vbi_modal_step(size_t n, const double *restrict coef, const double *restrict q, const double *restrict qd,
+                    const double *restrict p0, const double *restrict p1, double *restrict q1, double *restrict qd1)
 {
     const double *a11 = coef, *a12 = coef + n, *a21 = coef + 2 * n, *a22 = coef + 3 * n;
     const double *c0q = coef + 4 * n, *c0v = coef + 5 * n, *c1q = coef + 6 * n, *c1v = coef + 7 * n;
@@ -130,8 +130,9 @@ void vbi_modal_step(size_t n, const double *coef, const double *q, const double 
     }
 }
 
-void vbi_modal_acceleration(size_t n, const double *two_zeta_omega, const double *omega2, const double *q,
-                            const double *qd, const double *p, double *qdd)
+void vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega, const double *restrict omega2,
+                            const double *restrict q, const double *restrict qd, const double *restrict p,
+                            double *restrict qdd)
 {
     for (size_t j = 0; j < n; j++) qdd[j] = p[j] - two_zeta_omega[j] * qd[j] - omega2[j] * q[j];
 }
@@ -161,7 +162,8 @@ int vbi_path_locate(const VbiPathShapes *path, double s, size_t hint, size_t *se
     return 1;
 }
 
-void vbi_shape_rows(size_t n, const double *seg_coef, double x, double *phi, double *dphi, double *ddphi)
+void vbi_shape_rows(size_t n, const double *restrict seg_coef, double x, double *restrict phi, double *restrict dphi,
+                    double *restrict ddphi)
 {
     const double *c0 = seg_coef, *c1 = seg_coef + n, *c2 = seg_coef + 2 * n, *c3 = seg_coef + 3 * n;
     for (size_t j = 0; j < n; j++) {
@@ -171,7 +173,13 @@ void vbi_shape_rows(size_t n, const double *seg_coef, double x, double *phi, dou
     }
 }
 
-void vbi_axpy(size_t n, double a, const double *x, double *y)
+void vbi_shape_values(size_t n, const double *restrict seg_coef, double x, double *restrict phi)
+{
+    const double *c0 = seg_coef, *c1 = seg_coef + n, *c2 = seg_coef + 2 * n, *c3 = seg_coef + 3 * n;
+    for (size_t j = 0; j < n; j++) phi[j] = ((c3[j] * x + c2[j]) * x + c1[j]) * x + c0[j];
+}
+
+void vbi_axpy(size_t n, double a, const double *restrict x, double *restrict y)
 {
     for (size_t j = 0; j < n; j++) y[j] += a * x[j];
 }

@@ -35,13 +35,15 @@
 VBI_HIDDEN void vbi_modal_coefficients(size_t n, const double *omega, const double *zeta, double h, double *coef);
 
 /* One exact step: (q1, qd1) from (q, qd) and the loads p0, p1 (per unit modal mass). */
-VBI_HIDDEN void vbi_modal_step(size_t n, const double *coef, const double *q, const double *qd, const double *p0,
-                               const double *p1, double *q1, double *qd1);
+VBI_HIDDEN void vbi_modal_step(size_t n, const double *restrict coef, const double *restrict q,
+                               const double *restrict qd, const double *restrict p0, const double *restrict p1,
+                               double *restrict q1, double *restrict qd1);
 
 /* Modal accelerations qdd = p - (2 zeta w) qd - w^2 q; two_zeta_omega[j] = (2 zeta_j) w_j,
  * omega2[j] = w_j w_j. */
-VBI_HIDDEN void vbi_modal_acceleration(size_t n, const double *two_zeta_omega, const double *omega2, const double *q,
-                                       const double *qd, const double *p, double *qdd);
+VBI_HIDDEN void vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega,
+                                       const double *restrict omega2, const double *restrict q,
+                                       const double *restrict qd, const double *restrict p, double *restrict qdd);
 
 /* One path: n_segments cubics between n_segments + 1 increasing breaks (breaks[0] = 0);
  * coef[seg][k][mode], shape (n_segments, 4, n_modes), C order. */
@@ -59,11 +61,14 @@ VBI_HIDDEN int vbi_path_locate(const VbiPathShapes *path, double s, size_t hint,
 
 /* Mode shapes, slopes (1/m) and curvatures (1/m^2) of all n modes at local coordinate
  * x of one segment; seg_coef = path->coef + seg * 4 * n. */
-VBI_HIDDEN void vbi_shape_rows(size_t n, const double *seg_coef, double x, double *phi, double *dphi,
-                               double *ddphi);
+VBI_HIDDEN void vbi_shape_rows(size_t n, const double *restrict seg_coef, double x, double *restrict phi,
+                               double *restrict dphi, double *restrict ddphi);
+
+/* Mode shapes only (the phi of vbi_shape_rows, bit for bit). */
+VBI_HIDDEN void vbi_shape_values(size_t n, const double *restrict seg_coef, double x, double *restrict phi);
 
 /* y += a x. */
-VBI_HIDDEN void vbi_axpy(size_t n, double a, const double *x, double *y);
+VBI_HIDDEN void vbi_axpy(size_t n, double a, const double *restrict x, double *restrict y);
 
 /* sum_j a_j b_j, summed in a fixed order (two interleaved partial sums). */
 VBI_HIDDEN double vbi_dot(size_t n, const double *a, const double *b);

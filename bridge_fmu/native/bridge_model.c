@@ -63,29 +63,37 @@ typedef struct {
 
 /* ---- shapes at the contacts ---------------------------------------------------- */
 
-/* Shape rows of contact k at s (cached per contact), NULL when s is off its path. */
-static const double *rows_at(Bridge *b, size_t k, double s)
+/* Shape rows of contact k at s (cached per contact), NULL when s is off its path.
+ * full = 0: only phi is needed (the row of p0); full = 1: phi, dphi, ddphi. Both
+ * compute phi with the same expression, so a cached phi equals a recomputed one. */
+static const double *rows_at(Bridge *b, size_t k, double s, int full)
 {
-    if (b->row_valid[k] && b->row_s[k] == s) return b->row_on[k] ? b->rows + 3 * b->nm * k : NULL;
+    const unsigned char need = full ? 2 : 1;
+    if (b->row_valid[k] >= need && b->row_s[k] == s) return b->row_on[k] ? b->rows + 3 * b->nm * k : NULL;
     const VbiPathShapes *path = &b->data.paths[b->data.contact_path[k]];
     size_t seg;
     double x;
-    b->row_valid[k] = 1;
+    b->row_valid[k] = need;
     b->row_s[k] = s;
     b->row_on[k] = (unsigned char)vbi_path_locate(path, s, b->row_seg[k], &seg, &x);
-    if (!b->row_on[k]) return NULL;
+    if (!b->row_on[k]) {
+        b->row_valid[k] = 2; /* off the path: nothing more to compute */
+        return NULL;
+    }
     b->row_seg[k] = seg;
     double *r = b->rows + 3 * b->nm * k;
-    vbi_shape_rows(b->nm, path->coef + seg * 4 * b->nm, x, r, r + b->nm, r + 2 * b->nm);
+    const double *c = path->coef + seg * 4 * b->nm;
+    if (full) vbi_shape_rows(b->nm, c, x, r, r + b->nm, r + 2 * b->nm);
+    else vbi_shape_values(b->nm, c, x, r);
     return r;
 }
 
 /* p = Phi(s)^T F over all contacts (off-path contacts add nothing). */
-static void generalized_force(Bridge *b, const double *s, const double *F, double *p)
+static void generalized_force(Bridge *b, const double *s, const double *F, double *p, int full)
 {
     memset(p, 0, b->nm * sizeof *p);
     for (size_t k = 0; k < b->nc; k++) {
-        const double *r = rows_at(b, k, s[k]);
+        const double *r = rows_at(b, k, s[k], full);
         if (r && F[k] != 0.0) vbi_axpy(b->nm, F[k], r, p);
     }
 }
@@ -125,12 +133,12 @@ static VbiStatus compute_outputs(Bridge *b)
             b->s0[k] = input(b, ROLE_S, k);
             b->f0[k] = input(b, ROLE_FZ, k);
         }
-        generalized_force(b, b->s0, b->f0, b->p0);
+        generalized_force(b, b->s0, b->f0, b->p0, 0);
         vbi_modal_acceleration(nm, b->two_zeta_omega, b->omega2, b->q, b->qd, b->p0, b->qdd);
     }
     double *val = b->values;
     for (size_t k = 0; k < b->nc; k++) {
-        const double *r = rows_at(b, k, b->s_eval[k]);
+        const double *r = rows_at(b, k, b->s_eval[k], 1);
         double uz = 0.0, duz = 0.0, dduz = 0.0;
         if (r) {
             double dots[6];
@@ -256,8 +264,8 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
         b->s0[k] = input(b, ROLE_S, k);
         b->f0[k] = input(b, ROLE_FZ, k);
     }
-    generalized_force(b, b->s0, b->f0, b->p0);
-    generalized_force(b, b->s1, b->f1, b->p1);
+    generalized_force(b, b->s0, b->f0, b->p0, 0);
+    generalized_force(b, b->s1, b->f1, b->p1, 1);
     if (!vbi_all_finite(nm, b->p0) || !vbi_all_finite(nm, b->p1)) return step_failed(b, t, h, "non-finite generalized forces");
     const double *c = coefficients(b, h);
     vbi_modal_step(nm, c, b->q, b->qd, b->p0, b->p1, b->q1, b->qd1);

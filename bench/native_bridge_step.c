@@ -1,0 +1,174 @@
+/*
+ * native_bridge_step: the bridge FMU's cost per exchange step, measured from C through
+ * its FMI functions (no Python call in the loop). Driven by bench/native_bridge_step.py.
+ *
+ *   native_bridge_step FMU_DIR N_CONTACTS N_STEPS REPEATS
+ *
+ * One exchange step, as bench/bridge_step.py does it from Python: set s, v, Fz, dFz of
+ * every contact in one fmi2SetReal (contacts spread over the first 23 m of the span,
+ * moving at 10 m/s, wrapping around), fmi2DoStep(t, 1 ms), read uz, duz, dduz of every
+ * contact and monitor.mid.uz in one fmi2GetReal. Prints the median over REPEATS runs of
+ * N_STEPS steps, in microseconds per step: "us_per_step <median> min <min>".
+ *
+ * Build: cc -std=c99 -O2 -I vbi_common/native/fmi2 -o native_bridge_step native_bridge_step.c -ldl -lm
+ */
+#define _XOPEN_SOURCE 700
+#include <dlfcn.h>
+#include <limits.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fmi2Functions.h"
+
+static char *read_file(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *text = malloc((size_t)n + 1);
+    if (text && fread(text, 1, (size_t)n, f) != (size_t)n) {
+        free(text);
+        text = NULL;
+    }
+    if (text) text[n] = '\0';
+    fclose(f);
+    return text;
+}
+
+static int attribute(const char *start, const char *end, const char *attr, char *out, size_t size)
+{
+    char key[64];
+    snprintf(key, sizeof key, " %s=\"", attr);
+    const char *p = strstr(start, key);
+    if (!p || p >= end) return 0;
+    const char *v = p + strlen(key), *q = strchr(v, '"');
+    if (!q || q >= end || (size_t)(q - v) >= size) return 0;
+    memcpy(out, v, (size_t)(q - v));
+    out[q - v] = '\0';
+    return 1;
+}
+
+static long value_reference(const char *xml, const char *name)
+{
+    char buf[512], vr[32];
+    for (const char *p = strstr(xml, "<ScalarVariable"); p; p = strstr(p + 1, "<ScalarVariable")) {
+        const char *end = strchr(p, '>');
+        if (!end) break;
+        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0
+            && attribute(p, end, "valueReference", vr, sizeof vr))
+            return strtol(vr, NULL, 10);
+    }
+    return -1;
+}
+
+static void log_message(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
+                        fmi2String message, ...)
+{
+    (void)env;
+    (void)category;
+    fprintf(stderr, "[%s] status %d: %s\n", instance ? instance : "?", (int)status, message);
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc != 5) {
+        fprintf(stderr, "usage: %s FMU_DIR N_CONTACTS N_STEPS REPEATS\n", argv[0]);
+        return 2;
+    }
+    char dir[PATH_MAX], path[PATH_MAX + 256], name[128], identifier[256], guid[256];
+    if (!realpath(argv[1], dir)) return 2;
+    const int nc = atoi(argv[2]);
+    const long n_steps = atol(argv[3]);
+    const int repeats = atoi(argv[4]);
+    if (nc < 1 || n_steps < 1 || repeats < 1) return 2;
+    snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
+    char *xml = read_file(path);
+    if (!xml) return 2;
+    const char *cs = strstr(xml, "<CoSimulation"), *md = strstr(xml, "<fmiModelDescription");
+    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier)
+        || !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid))
+        return 2;
+    const int n_in = 4 * nc, n_out = 3 * nc + 1;
+    fmi2ValueReference *vin = malloc(sizeof *vin * (size_t)n_in), *vout = malloc(sizeof *vout * (size_t)n_out);
+    double *in = calloc((size_t)n_in, sizeof *in), *out = calloc((size_t)n_out, sizeof *out);
+    double *s0 = calloc((size_t)nc, sizeof *s0), *times = calloc((size_t)repeats, sizeof *times);
+    static const char *const IN[4] = {"s", "v", "Fz", "dFz"}, *const OUT[3] = {"uz", "duz", "dduz"};
+    for (int k = 0; k < nc; k++) {
+        for (int q = 0; q < 4; q++) {
+            snprintf(name, sizeof name, "contact[%d].%s", k + 1, IN[q]);
+            vin[4 * k + q] = (fmi2ValueReference)value_reference(xml, name);
+        }
+        for (int q = 0; q < 3; q++) {
+            snprintf(name, sizeof name, "contact[%d].%s", k + 1, OUT[q]);
+            vout[3 * k + q] = (fmi2ValueReference)value_reference(xml, name);
+        }
+        s0[k] = 1.0 + 23.0 * k / nc;
+        in[4 * k + 1] = 10.0;
+        in[4 * k + 2] = -1.0e5;
+    }
+    vout[3 * nc] = (fmi2ValueReference)value_reference(xml, "monitor.mid.uz");
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, identifier);
+    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "cannot load %s: %s\n", path, dlerror());
+        return 1;
+    }
+    fmi2InstantiateTYPE *instantiate = (fmi2InstantiateTYPE *)dlsym(lib, "fmi2Instantiate");
+    fmi2SetupExperimentTYPE *setup = (fmi2SetupExperimentTYPE *)dlsym(lib, "fmi2SetupExperiment");
+    fmi2EnterInitializationModeTYPE *enter = (fmi2EnterInitializationModeTYPE *)dlsym(lib, "fmi2EnterInitializationMode");
+    fmi2ExitInitializationModeTYPE *exit_init = (fmi2ExitInitializationModeTYPE *)dlsym(lib, "fmi2ExitInitializationMode");
+    fmi2SetRealTYPE *set_real = (fmi2SetRealTYPE *)dlsym(lib, "fmi2SetReal");
+    fmi2GetRealTYPE *get_real = (fmi2GetRealTYPE *)dlsym(lib, "fmi2GetReal");
+    fmi2DoStepTYPE *do_step = (fmi2DoStepTYPE *)dlsym(lib, "fmi2DoStep");
+    fmi2FreeInstanceTYPE *free_instance = (fmi2FreeInstanceTYPE *)dlsym(lib, "fmi2FreeInstance");
+    snprintf(path, sizeof path, "file://%s/resources", dir);
+    fmi2CallbackFunctions cb = {log_message, calloc, free, NULL, NULL};
+    fmi2Component c = instantiate("bench", fmi2CoSimulation, guid, path, &cb, fmi2False, fmi2False);
+    if (!c || setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) || enter(c) || exit_init(c)) return 1;
+    const double h = 1e-3;
+    long step = 0;
+    for (int r = -1; r < repeats; r++) { /* r = -1: warm-up */
+        double t0 = now();
+        for (long n = 0; n < n_steps; n++, step++) {
+            const double t = step * h;
+            for (int k = 0; k < nc; k++) in[4 * k] = 1.0 + fmod(s0[k] - 1.0 + 10.0 * t, 23.0);
+            if (set_real(c, vin, (size_t)n_in, in) > fmi2Warning || do_step(c, t, h, fmi2True) > fmi2Warning
+                || get_real(c, vout, (size_t)n_out, out) > fmi2Warning) {
+                fprintf(stderr, "an FMI call failed at step %ld\n", step);
+                return 1;
+            }
+        }
+        if (r >= 0) times[r] = (now() - t0) / n_steps * 1e6;
+    }
+    qsort(times, (size_t)repeats, sizeof *times, cmp);
+    printf("us_per_step %.4f min %.4f\n", times[repeats / 2], times[0]);
+    free_instance(c);
+    dlclose(lib);
+    free(vin);
+    free(vout);
+    free(in);
+    free(out);
+    free(s0);
+    free(times);
+    free(xml);
+    return 0;
+}
