@@ -104,11 +104,18 @@ def vehicle_build_key(spec: VehicleSpec, backend: str = "native") -> str:
     (the package's Python and C sources, the wrapper and its build script)."""
     _check_backend(backend)
     blob = json.dumps(spec.build_data(), sort_keys=True)
+    return hashlib.sha256(blob.encode() + backend.encode() + build_digest(vehicle_code(backend)).encode()).hexdigest()
+
+
+def vehicle_code(backend: str = "native") -> List[Path]:
+    """The files and folders whose sources make the FMU of ``backend`` (hashed into the
+    cache key with the packaging code): this package and, native, the C wrapper."""
+    _check_backend(backend)
     code: List[Path] = [HERE]
     if backend == "native":
         from vehicle_fmu.native_fmu import native_files
         code += native_files()
-    return hashlib.sha256(blob.encode() + backend.encode() + build_digest(code).encode()).hexdigest()
+    return code
 
 
 def vehicle_parameters(spec: VehicleSpec) -> Dict[str, float]:

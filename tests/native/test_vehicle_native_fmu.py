@@ -119,6 +119,19 @@ def test_cache_key_depends_on_the_backend(built):
         vehicle_build_key(spec, "fortran")
 
 
+def test_cache_key_covers_every_code_file_in_the_native_fmu(built):
+    from vbi_common.packaging.cache_key import digest_files
+    from vehicle_fmu.build import vehicle_code
+    covered = {}
+    for f in digest_files(vehicle_code("native")):
+        covered.setdefault(f.name, set()).add(f.read_bytes())
+    with zipfile.ZipFile(built["train"][1]) as z:
+        code = [n for n in z.namelist() if n.endswith((".c", ".h", ".py"))]
+        assert len(code) > 10
+        for name in code:
+            assert z.read(name) in covered.get(Path(name).name, set()), f"{name} is not covered by the cache key"
+
+
 @pytest.mark.parametrize("case", ["quarter_car_iso", "rail_car_hertz", "tractor_semitrailer"])
 def test_state_save_and_restore_is_bit_identical(built, case):
     spec, native, _ = built[case]

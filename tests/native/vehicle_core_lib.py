@@ -18,8 +18,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 CORE = ROOT / "vehicle_fmu" / "native"
 SHIM = Path(__file__).resolve().parent / "vehicle_core_shim.c"
-CORE_SOURCES = ("vv_data.c", "vv_profile.c", "vv_dynamics.c", "vv_statics.c")
-CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fPIC", "-shared"]
+CORE_SOURCES = ("vv_data.c", "vv_harmonics.c", "vv_profile.c", "vv_dynamics.c", "vv_statics.c")
+CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fPIC", "-shared", "-DVV_EXPORT_CORE"]
 
 _LIB = None
 _D = ctypes.POINTER(ctypes.c_double)

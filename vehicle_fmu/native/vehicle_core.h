@@ -26,6 +26,15 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* The core's functions stay inside the FMU's shared library even when it is built
+ * without -fvisibility=hidden (from sources/), so that two vehicle FMUs loaded into
+ * one process never bind to each other; the test shim exports them (VV_EXPORT_CORE). */
+#if defined(__GNUC__) && !defined(_WIN32) && !defined(VV_EXPORT_CORE)
+#define VV_API __attribute__((visibility("hidden")))
+#else
+#define VV_API
+#endif
+
 #define VV_MAGIC "VBIVEH\r\n"           /* 8 bytes, no terminator in the file */
 #define VV_VERSION 1u
 #define VV_ENDIAN_TAG 0x01020304u
@@ -50,7 +59,7 @@ enum { VV_OK = 0, VV_ERROR = 1 };
 /* Knots per block of a harmonic profile table (irregularity.Harmonic.BLOCK). */
 #define VV_BLOCK 2048
 /* Knots per exactly evaluated anchor in a block; between anchors each harmonic is
- * advanced by a complex rotation (see vv_profile.c). */
+ * advanced by a complex rotation (see vv_harmonics.c). */
 #define VV_ANCHOR 64
 /* Largest accepted number of RK4 substeps in one exchange interval. */
 #define VV_MAX_SUBSTEPS 10000000L
@@ -137,48 +146,48 @@ typedef struct {
 
 /* Validate a data file held in memory; fill *out. On failure returns VV_ERROR with
  * a message naming the field, the value and what was expected. */
-int vv_measure(const unsigned char *buf, size_t len, vv_layout *out, char *err, size_t errlen);
+VV_API int vv_measure(const unsigned char *buf, size_t len, vv_layout *out, char *err, size_t errlen);
 
 /* Lay the vehicle out in `block` (layout->bytes, 8-byte aligned) and copy the data
  * from `buf` (which must have passed vv_measure). */
-int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *layout,
+VV_API int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *layout,
             const unsigned char *buf, size_t len, char *err, size_t errlen);
 
-/* --- profile (vv_profile.c) ----------------------------------------------------- */
+/* --- profile (vv_harmonics.c, vv_profile.c) ------------------------------------ */
 
 /* The irregularity generator (FORMAT.md, "Random profiles"): splitmix64. */
-uint64_t vv_splitmix64_mix(uint64_t z);
-uint64_t vv_stream_state(uint64_t seed, uint64_t stream);
-double vv_uniform(uint64_t state0, uint64_t draw);  /* draw-th uniform in [0,1), draw >= 1 */
+VV_API uint64_t vv_splitmix64_mix(uint64_t z);
+VV_API uint64_t vv_stream_state(uint64_t seed, uint64_t stream);
+VV_API double vv_uniform(uint64_t state0, uint64_t draw);  /* draw-th uniform in [0,1), draw >= 1 */
 
 /* Draw the random components' frequencies and phases for `seed` (>= 0). */
-int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen);
+VV_API int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen);
 
 /* Height r (m) and slope dr/ds at path coordinate s (m); curvature d2r/ds2. */
-void vv_profile_eval(vv_vehicle *veh, double s, double *r, double *slope);
-double vv_profile_curvature(vv_vehicle *veh, double s);
+VV_API void vv_profile_eval(vv_vehicle *veh, double s, double *r, double *slope);
+VV_API double vv_profile_curvature(vv_vehicle *veh, double s);
 
 /* The exact harmonic sum of component c (tests). */
-void vv_harmonic_exact(const vv_component *c, double s, double *r, double *slope);
+VV_API void vv_harmonic_exact(const vv_component *c, double s, double *r, double *slope);
 
 /* --- dynamics (vv_dynamics.c) --------------------------------------------------- */
 
-void vv_travelled(double t, const vv_motion *m, double *dist, double *v, double *a);
-void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v);
+VV_API void vv_travelled(double t, const vv_motion *m, double *dist, double *v, double *a);
+VV_API void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v);
 
 /* Number of RK4 substeps for [t, t + h]; 0 when h is too long (> VV_MAX_SUBSTEPS). */
-long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h);
+VV_API long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h);
 
 /* Static equilibrium on the track under the contacts at t = 0 (rigid, plus uz). */
-int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd,
+VV_API int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd,
                      char *err, size_t errlen);
 
 /* State at t + h from the state at t (in place). */
-int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
+VV_API int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
             const double *uz, const double *duz, const double *dduz, char *err, size_t errlen);
 
 /* Every output at time t with the inputs' surface at tau into the interval. */
-int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t,
+VV_API int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t,
                   double tau, const double *uz, const double *duz, const double *dduz, vv_outputs *out,
                   char *err, size_t errlen);
 

@@ -19,35 +19,11 @@
  * the current time. The vehicle takes uz, duz, dduz as the interval's polynomial and
  * does not interpolate inputs: canInterpolateInputs = false.
  */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "vbi_model.h"
-#include "vehicle_core.h"
-#include "vehicle_ports.h"
-
-typedef struct {
-    const VbiEnv *env;
-    vv_vehicle veh;
-    void *block;
-    VehiclePorts pt;
-    size_t n_ports;
-    /* state: values[n_ports] | x[n] | xd[n] | time | tau | start_time | in_init */
-    size_t state_len;
-    double *state, *values, *x, *xd, *scalars;
-    double *uz, *duz, *dduz, *xs, *vs; /* scratch */
-    vv_outputs out;
-    double *out_buf;
-    int dirty;
-    char err[VBI_MESSAGE_SIZE];
-} Vehicle;
-
-#define TIME(v) ((v)->scalars[0])
-#define TAU(v) ((v)->scalars[1])
-#define START_TIME(v) ((v)->scalars[2])
-#define IN_INIT(v) ((v)->scalars[3])
+#include "vehicle_model.h"
 
 static double value_of(const Vehicle *v, int role, size_t index)
 {
@@ -104,7 +80,7 @@ static VbiStatus configure(Vehicle *v)
     return VBI_OK;
 }
 
-static VbiStatus compute_outputs(Vehicle *v)
+VbiStatus vehicle_compute_outputs(Vehicle *v)
 {
     if (IN_INIT(v) != 0.0) {   /* parameters and uz may have changed: the start state follows them */
         VbiStatus st = configure(v);
@@ -145,116 +121,6 @@ static VbiStatus compute_outputs(Vehicle *v)
     }
     v->dirty = 0;
     return VBI_OK;
-}
-
-/* ---- values ------------------------------------------------------------------------ */
-
-/* The port behind (type, vr), or -1 after a message (a hole: another type sits there). */
-static long port(Vehicle *v, VbiType type, unsigned int vr)
-{
-    long i = v->pt.port_of_vr[type][vr];
-    if (i < 0)
-        vbi_log(v->env, VBI_ERROR, "value reference %u is not a %s variable of this FMU", vr,
-                type == VBI_REAL ? "Real" : type == VBI_INTEGER ? "Integer" : "Boolean");
-    return i;
-}
-
-static VbiStatus fetch(Vehicle *v, VbiType type, const unsigned int vr[], size_t n)
-{
-    for (size_t i = 0; i < n; i++) {
-        long p = port(v, type, vr[i]);
-        if (p < 0)
-            return VBI_ERROR;
-        if (v->dirty && v->pt.ports[p].causality == VBI_OUTPUT) {
-            VbiStatus st = compute_outputs(v);
-            if (st != VBI_OK)
-                return st;
-        }
-    }
-    return VBI_OK;
-}
-
-static VbiStatus vehicle_get_real(void *model, const unsigned int vr[], size_t n, double value[])
-{
-    Vehicle *v = model;
-    VbiStatus st = fetch(v, VBI_REAL, vr, n);
-    if (st != VBI_OK)
-        return st;
-    for (size_t i = 0; i < n; i++)
-        value[i] = v->values[v->pt.port_of_vr[VBI_REAL][vr[i]]];
-    return VBI_OK;
-}
-
-static VbiStatus vehicle_get_integer(void *model, const unsigned int vr[], size_t n, int value[])
-{
-    Vehicle *v = model;
-    VbiStatus st = fetch(v, VBI_INTEGER, vr, n);
-    if (st != VBI_OK)
-        return st;
-    for (size_t i = 0; i < n; i++)
-        value[i] = (int)v->values[v->pt.port_of_vr[VBI_INTEGER][vr[i]]];
-    return VBI_OK;
-}
-
-static VbiStatus vehicle_get_boolean(void *model, const unsigned int vr[], size_t n, int value[])
-{
-    Vehicle *v = model;
-    VbiStatus st = fetch(v, VBI_BOOLEAN, vr, n);
-    if (st != VBI_OK)
-        return st;
-    for (size_t i = 0; i < n; i++)
-        value[i] = v->values[v->pt.port_of_vr[VBI_BOOLEAN][vr[i]]] != 0.0;
-    return VBI_OK;
-}
-
-static VbiStatus vehicle_set_real(void *model, const unsigned int vr[], size_t n, const double value[])
-{
-    Vehicle *v = model;
-    for (size_t i = 0; i < n; i++)
-        if (port(v, VBI_REAL, vr[i]) < 0)
-            return VBI_ERROR;
-    for (size_t i = 0; i < n; i++)
-        v->values[v->pt.port_of_vr[VBI_REAL][vr[i]]] = value[i];
-    TAU(v) = 0.0;
-    v->dirty = 1;
-    return VBI_OK;
-}
-
-static VbiStatus vehicle_set_integer(void *model, const unsigned int vr[], size_t n, const int value[])
-{
-    Vehicle *v = model;
-    for (size_t i = 0; i < n; i++) {
-        long p = port(v, VBI_INTEGER, vr[i]);
-        if (p < 0)
-            return VBI_ERROR;
-        if (v->pt.ports[p].role == ROLE_SEED && value[i] < 0) {
-            vbi_log(v->env, VBI_ERROR, "irregularity.seed = %d: expected an integer >= 0; nothing was set", value[i]);
-            return VBI_ERROR;
-        }
-    }
-    for (size_t i = 0; i < n; i++)
-        v->values[v->pt.port_of_vr[VBI_INTEGER][vr[i]]] = (double)value[i];
-    v->dirty = 1;
-    return VBI_OK;
-}
-
-static const VbiVariable *vehicle_variables(const void *model, VbiType type, size_t *count)
-{
-    const Vehicle *v = model;
-    if (type > VBI_BOOLEAN) {
-        *count = 0;
-        return NULL;
-    }
-    *count = v->pt.count[type];
-    return v->pt.count[type] ? v->pt.vars[type] : NULL;
-}
-
-static const char *vehicle_variable_name(const void *model, VbiType type, unsigned int vr)
-{
-    const Vehicle *v = model;
-    if (type > VBI_BOOLEAN || vr >= v->pt.count[type] || v->pt.port_of_vr[type][vr] < 0)
-        return "(no variable of this type at this value reference)";
-    return v->pt.ports[v->pt.port_of_vr[type][vr]].name;
 }
 
 /* ---- life cycle and stepping ---------------------------------------------------------- */
@@ -364,40 +230,6 @@ static void vehicle_destroy(void *model, const VbiEnv *env)
     vbi_free(env, v);
 }
 
-static unsigned char *read_file(const VbiEnv *env, const char *dir, const char *name, size_t *size)
-{
-    const size_t n = strlen(dir) + strlen(name) + 2;
-    char *path = vbi_calloc(env, n, 1);
-    if (!path)
-        return NULL;
-    snprintf(path, n, "%s/%s", dir, name);
-    unsigned char *bytes = NULL;
-    FILE *f = fopen(path, "rb");
-    long len = -1;
-    if (!f) {
-        vbi_log(env, VBI_ERROR, "cannot open the vehicle data %s: %s", path, strerror(errno));
-        goto done;
-    }
-    if (fseek(f, 0, SEEK_END) == 0)
-        len = ftell(f);
-    if (len < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        vbi_log(env, VBI_ERROR, "cannot read the vehicle data %s", path);
-        goto done;
-    }
-    bytes = vbi_calloc(env, len > 0 ? (size_t)len : 1, 1);
-    if (bytes && len > 0 && fread(bytes, 1, (size_t)len, f) != (size_t)len) {
-        vbi_log(env, VBI_ERROR, "cannot read the %ld bytes of the vehicle data %s", len, path);
-        vbi_free(env, bytes);
-        bytes = NULL;
-    }
-    *size = (size_t)len;
-done:
-    if (f)
-        fclose(f);
-    vbi_free(env, path);
-    return bytes;
-}
-
 static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const char *guid)
 {
     Vehicle *v = vbi_calloc(env, 1, sizeof *v);
@@ -405,8 +237,8 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
         return NULL;
     v->env = env;
     size_t size = 0, psize = 0;
-    unsigned char *data = read_file(env, resource_dir, VV_DATA_FILE, &size);
-    unsigned char *pdata = data ? read_file(env, resource_dir, VV_PORTS_FILE, &psize) : NULL;
+    unsigned char *data = vehicle_read_file(env, resource_dir, VV_DATA_FILE, &size);
+    unsigned char *pdata = data ? vehicle_read_file(env, resource_dir, VV_PORTS_FILE, &psize) : NULL;
     vv_layout lay;
     if (!data || !pdata)
         goto fail;

@@ -1,6 +1,7 @@
 /*
  * vehicle_ports.c - read and check resources/vehicle_ports.bin (FORMAT.md).
  */
+#include <errno.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -166,4 +167,38 @@ void vehicle_ports_free(VehiclePorts *pt, const VbiEnv *env)
         vbi_free(env, pt->port_of_vr[t]);
     }
     memset(pt, 0, sizeof *pt);
+}
+
+unsigned char *vehicle_read_file(const VbiEnv *env, const char *dir, const char *name, size_t *size)
+{
+    const size_t n = strlen(dir) + strlen(name) + 2;
+    char *path = vbi_calloc(env, n, 1);
+    if (!path)
+        return NULL;
+    snprintf(path, n, "%s/%s", dir, name);
+    unsigned char *bytes = NULL;
+    FILE *f = fopen(path, "rb");
+    long len = -1;
+    if (!f) {
+        vbi_log(env, VBI_ERROR, "cannot open the vehicle data %s: %s", path, strerror(errno));
+        goto done;
+    }
+    if (fseek(f, 0, SEEK_END) == 0)
+        len = ftell(f);
+    if (len < 0 || fseek(f, 0, SEEK_SET) != 0) {
+        vbi_log(env, VBI_ERROR, "cannot read the vehicle data %s", path);
+        goto done;
+    }
+    bytes = vbi_calloc(env, len > 0 ? (size_t)len : 1, 1);
+    if (bytes && len > 0 && fread(bytes, 1, (size_t)len, f) != (size_t)len) {
+        vbi_log(env, VBI_ERROR, "cannot read the %ld bytes of the vehicle data %s", len, path);
+        vbi_free(env, bytes);
+        bytes = NULL;
+    }
+    *size = (size_t)len;
+done:
+    if (f)
+        fclose(f);
+    vbi_free(env, path);
+    return bytes;
 }

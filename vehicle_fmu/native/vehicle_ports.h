@@ -44,8 +44,11 @@ typedef struct {
 
 /* Read and check the table against the model's sizes (n DOFs, nc contacts, ns springs).
  * Returns 0, or -1 with a message in err. Allocates with vbi_calloc. */
-int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n, int nc,
+VBI_HIDDEN int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n, int nc,
                        int ns, char *err, size_t errlen);
-void vehicle_ports_free(VehiclePorts *pt, const VbiEnv *env);
+VBI_HIDDEN void vehicle_ports_free(VehiclePorts *pt, const VbiEnv *env);
+
+/* The bytes of dir/name (vbi_calloc), *size their number; NULL after vbi_log. */
+VBI_HIDDEN unsigned char *vehicle_read_file(const VbiEnv *env, const char *dir, const char *name, size_t *size);
 
 #endif

@@ -7,9 +7,23 @@
 #include "vehicle_core.h"
 
 /* Compressive contact force on the vehicle per contact (model.contact_forces). */
-void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double *rate, double *F);
+VV_API void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double *rate, double *F);
 
 /* Static equilibrium on a rigid track of heights r (model.static_equilibrium). */
-int vv_static_equilibrium(vv_vehicle *veh, const double *r, double *x, char *err, size_t errlen);
+VV_API int vv_static_equilibrium(vv_vehicle *veh, const double *r, double *x, char *err, size_t errlen);
+
+/* A knot table (profiles.Tabulated): knots s, heights z, slopes m, n knots. */
+typedef struct {
+    const double *s, *z, *m;
+    int n;
+} vv_table_ref;
+
+/* Height and slope, curvature of a table at x; guess: a likely interval or -1. */
+VV_API void vv_table_eval(const vv_table_ref *tb, double x, int guess, double *r, double *slope);
+VV_API double vv_table_curvature(const vv_table_ref *tb, double x, int guess);
+
+/* A random component through its table (vv_harmonics.c). */
+VV_API void vv_harmonic_eval(vv_component *c, double x, double *r, double *d);
+VV_API double vv_harmonic_curvature(vv_component *c, double x);
 
 #endif

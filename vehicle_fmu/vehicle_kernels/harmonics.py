@@ -1,7 +1,7 @@
 """Random harmonic profiles: the seeded generator and the tabulated evaluation.
 
 This is the reference of what the native vehicle runtime (``vehicle_fmu/native/
-vv_profile.c``) implements alike, so that one seed gives the same profile in both
+vv_harmonics.c``) implements alike, so that one seed gives the same profile in both
 backends (the seed is an FMU parameter: the harmonics are drawn at initialisation).
 
 Generator (splitmix64, Steele, Lea & Flood 2014; all arithmetic modulo 2^64)::
