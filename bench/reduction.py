@@ -1,0 +1,104 @@
+"""Modal reduction time against FE size: viaducts of 25 m spans, 10^3 .. 10^6 DOF.
+
+Continuous viaducts of equal 25 m spans (40 Hermite elements each, pinned at every
+support) have the clustered spectra that make shift-invert Lanczos at shift 0 slow:
+the first n_spans modes lie within a few percent of one frequency. Per size: the
+reduction time of bridge_fmu's solver (spectrum slicing with Sturm counts,
+``bridge_fmu/eigen.py``) for ``modes`` modes, its peak memory (resident set of the
+child process), the Sturm check (modes below the last kept one = kept), and, up to
+``baseline_max_dofs``, the previous method (one ``eigsh`` at shift 0 for all modes)
+side by side in the same run. Each case runs in its own child process.
+
+    python -m bench.reduction [--sizes 12 125 1250 12500] [--record]
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import resource
+import time
+
+from bench.common import machine, record, table
+
+SECTION = "Reduction time against FE size"
+ELEMENTS_PER_SPAN = 40
+
+
+def _case(n_spans: int, modes: int, method: str, queue) -> None:
+    import numpy as np
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    from bridge_fmu import eigen
+    from bridge_fmu.fe import SUPPORTS, assemble_beam
+
+    fe = assemble_beam([25.0] * n_spans, [4.8654e10] * n_spans, [18358.0] * n_spans, ELEMENTS_PER_SPAN,
+                       [SUPPORTS["pinned"]] * (n_spans + 1))
+    t0 = time.perf_counter()
+    if method == "slicing":
+        w2, _, info = eigen.lowest_eigenpairs(fe.K, fe.M, modes, None)
+        check = info["sturm_check"]
+    else:     # the previous method: eigsh at shift 0, diagonally scaled
+        D = sp.diags(1.0 / np.sqrt(fe.K.diagonal()))
+        Ks, Ms = sp.csc_matrix(D @ fe.K @ D), sp.csr_matrix(D @ fe.M @ D)
+        lu = spla.splu(Ks)
+        op = spla.LinearOperator(Ks.shape, matvec=lu.solve, dtype=float)
+        w2, _ = spla.eigsh(Ks, k=modes, M=Ms, sigma=0.0, OPinv=op, which="LM")
+        check = None
+    seconds = time.perf_counter() - t0
+    f = np.sqrt(np.sort(w2)) / (2 * np.pi)
+    queue.put({"dofs": fe.K.shape[0], "seconds": seconds, "f_lo": float(f[0]), "f_hi": float(f[-1]),
+               "sturm_check": check, "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024})
+
+
+def run_case(n_spans: int, modes: int, method: str, budget_s: float) -> dict | None:
+    ctx = mp.get_context("spawn")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_case, args=(n_spans, modes, method, queue))
+    proc.start()
+    try:
+        return queue.get(timeout=budget_s)
+    except Exception:       # over budget, or the child failed
+        return None
+    finally:
+        proc.terminate()
+        proc.join()
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[12, 125, 1250, 12500], help="spans per viaduct")
+    ap.add_argument("--modes", type=int, default=200)
+    ap.add_argument("--modes-largest", type=int, default=100, help="modes for the largest size")
+    ap.add_argument("--baseline-max-dofs", type=int, default=120_000)
+    ap.add_argument("--budget", type=float, default=900.0, help="s per case")
+    ap.add_argument("--record", action="store_true")
+    args = ap.parse_args(argv)
+    rows = []
+    for i, n in enumerate(args.sizes):
+        modes = args.modes_largest if i == len(args.sizes) - 1 and n >= 10_000 else args.modes
+        new = run_case(n, modes, "slicing", args.budget)
+        dofs = new["dofs"] if new else "?"
+        old = None
+        if new and new["dofs"] <= args.baseline_max_dofs:
+            old = run_case(n, modes, "shift0", args.budget)
+        rows.append([n, dofs, modes,
+                     f"{new['seconds']:.2f}" if new else f"> {args.budget:g} (or failed)",
+                     f"{new['rss_mb']:.0f}" if new else "-",
+                     f"{new['sturm_check']}" if new else "-",
+                     f"{new['f_lo']:.4f} .. {new['f_hi']:.4f}" if new else "-",
+                     (f"{old['seconds']:.2f}" if old else f"> {args.budget:g}") if new and new["dofs"] <=
+                     args.baseline_max_dofs else "not run"])
+        print(rows[-1], flush=True)
+    body = (f"{machine()}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. Viaducts of 25 m spans, "
+            f"{ELEMENTS_PER_SPAN} elements each; each case in its own process.\n\n" +
+            table(["spans", "DOFs", "modes", "slicing s", "peak RSS MB", "Sturm count", "kept f (Hz)",
+                   "eigsh shift 0 s"], rows))
+    print(body)
+    if args.record:
+        record(SECTION, body)
+
+
+if __name__ == "__main__":
+    main()

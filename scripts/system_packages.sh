@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The Debian packages the test suite needs, installed when missing (as root, with apt-get);
+# elsewhere it says what to install and the tests that need them skip with a reason.
+#   libtbb12            ecospy (an FMI importer we test against)
+#   gcc                 the native FMUs, the compiled co-simulation loop, the C hosts
+#   unzip               the C host test
+#   valgrind            memcheck of the native FMUs
+#   libgl1 libxrender1  vtk, imported by ansys-mapdl-reader (the ANSYS importer)
+set -euo pipefail
+PKGS="libtbb12 gcc unzip valgrind libgl1 libxrender1"
+if dpkg -s $PKGS >/dev/null 2>&1; then
+  exit 0
+fi
+if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+  apt-get update -qq && apt-get install -y -qq $PKGS
+else
+  echo "scripts/system_packages.sh: please install the Debian packages: $PKGS (tests needing them will skip)" >&2
+fi
