@@ -234,3 +234,18 @@ def test_fmu_compiled_from_its_sources_gives_identical_results(built, tmp_path):
     b = run_fmu(native, H, T_END, names, inputs=scripted(spec))
     for n in names:
         assert np.array_equal(a[n], b[n]), n
+
+
+@pytest.mark.parametrize("case", ["half_car", "rail_car_rigid", "hslm"])
+def test_same_variables_and_model_structure_as_the_pythonfmu_fmu(built, case):
+    from fmpy import read_model_description
+    _, native, python = built[case]
+    a, b = read_model_description(str(native)), read_model_description(str(python))
+    start = lambda v: None if v.start is None else float(v.start)   # "70" and "70.0" are one start value
+    row = lambda v: (v.name, v.valueReference, v.type, v.causality, v.variability, v.unit, start(v), v.description)
+    assert [row(v) for v in a.modelVariables] == [row(v) for v in b.modelVariables]
+    deps = lambda unknowns: [(u.variable.name, sorted(d.name for d in u.dependencies)) for u in unknowns]
+    assert deps(a.outputs) == deps(b.outputs)
+    assert deps(a.initialUnknowns) == deps(b.initialUnknowns)
+    assert a.coSimulation.canGetAndSetFMUstate and a.coSimulation.canSerializeFMUstate
+    assert not a.coSimulation.canInterpolateInputs and not a.coSimulation.needsExecutionTool
