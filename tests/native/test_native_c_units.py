@@ -1,0 +1,65 @@
+"""The C unit tests of tests/native/c (bridge core against closed forms and RK4; the FMI
+wrapper's state machine, refusals and FMU states with a toy model), compiled with
+-Wall -Wextra -Werror -pedantic; and the FMU libraries themselves compiled that way."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from vbi_common.native.build_native import WRAPPER_DIR, compile_library, read_manifest
+
+ROOT = Path(__file__).resolve().parents[2]
+C_DIR = Path(__file__).resolve().parent / "c"
+FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+
+
+@pytest.fixture(scope="module")
+def cc():
+    found = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if found is None:
+        pytest.skip("no C compiler (cc or gcc) on PATH; apt-get install gcc")
+    return found
+
+
+def build_and_run(cc, tmp_path, name, sources, includes, valgrind=False):
+    exe = tmp_path / name
+    cmd = [cc, *FLAGS, *[f"-I{i}" for i in includes], *map(str, sources), "-o", str(exe), "-lm"]
+    subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=120)
+    run = [str(exe)]
+    if valgrind and shutil.which("valgrind"):
+        run = ["valgrind", "-q", "--error-exitcode=9", "--leak-check=full", "--errors-for-leak-kinds=definite"] + run
+    proc = subprocess.run(run, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.strip().endswith("ok (0 failures)")
+
+
+def test_bridge_core(cc, tmp_path):
+    build_and_run(cc, tmp_path, "test_bridge_core", [C_DIR / "test_bridge_core.c", ROOT / "bridge_fmu/native/bridge_core.c"],
+                  [WRAPPER_DIR, ROOT / "bridge_fmu/native"])
+
+
+def test_wrapper_with_toy_model(cc, tmp_path):
+    sources = [C_DIR / "test_wrapper.c", C_DIR / "toy_model.c", *sorted(WRAPPER_DIR.glob("*.c"))]
+    build_and_run(cc, tmp_path, "test_wrapper", sources, [WRAPPER_DIR], valgrind=True)
+
+
+@pytest.mark.parametrize("folder", ["bridge_fmu/native"])
+def test_fmu_library_builds_warning_free_and_exports_only_fmi2(cc, tmp_path, folder):
+    """-Werror -pedantic; and without -fvisibility=hidden (as an importer's build from
+    sources/ may do) the library still exports nothing but the fmi2 functions."""
+    model = read_manifest(ROOT / folder)
+    lib = compile_library(model, tmp_path / "lib.so", extra_flags=["-Werror", "-pedantic"], compiler=cc)
+    plain = tmp_path / "plain.so"
+    subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-shared", "-I", str(WRAPPER_DIR), "-I", str(model.folder),
+                    *map(str, model.sources), "-o", str(plain), "-lm"], check=True, capture_output=True, text=True)
+    if shutil.which("nm") is None:
+        pytest.skip("nm not on PATH (binutils)")
+    for so in (lib, plain):
+        out = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True).stdout
+        names = {line.split()[-1] for line in out.splitlines() if line.strip()}
+        assert names and all(n.startswith("fmi2") for n in names), sorted(n for n in names if not n.startswith("fmi2"))
