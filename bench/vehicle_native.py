@@ -69,7 +69,7 @@ def from_c(exe: Path, fmu: Path, steps: int, repeats: int) -> float:
             str(len(ins)), *map(str, ins), str(len(outs)), *map(str, outs)]
     res = subprocess.run(args, capture_output=True, text=True, check=True)
     us = [float(line.split()[1]) for line in res.stdout.splitlines() if line.startswith("us_per_step")]
-    return statistics.median(us)
+    return statistics.median(us), min(us)
 
 
 def from_python(fmu: Path, steps: int, repeats: int) -> float:
@@ -110,14 +110,14 @@ def run(steps: int = 20000, repeats: int = 5, python_steps: int = 1000):
             spec = load_vehicle(table_)
             native = build_vehicle_fmu(spec, tmp / f"{len(figures)}_native.fmu")
             python = build_vehicle_fmu(spec, tmp / f"{len(figures)}_python.fmu", backend="python")
-            c_us = from_c(exe, native, steps, repeats)
+            c_us, c_best = from_c(exe, native, steps, repeats)
             py_native = from_python(native, python_steps, repeats)
             py_python = from_python(python, max(python_steps // 5, 100), max(repeats // 2, 1))
-            figures[name] = dict(c_native_us=c_us, python_native_us=py_native, python_pythonfmu_us=py_python,
-                                 target_us=target)
-            rows.append([name, f"{c_us:.2f}", f"{py_native:.1f}", f"{py_python:.0f}", f"<= {target:g}",
-                         "met" if c_us <= target else "MISSED"])
-    text = table(["vehicle, 1 ms exchange step", "native from C (us)", "native from Python/fmpy (us)",
+            figures[name] = dict(c_native_us=c_us, c_native_best_us=c_best, python_native_us=py_native,
+                                 python_pythonfmu_us=py_python, target_us=target)
+            rows.append([name, f"{c_us:.2f} ({c_best:.2f})", f"{py_native:.1f}", f"{py_python:.0f}",
+                         f"<= {target:g}", "met" if c_us <= target else "MISSED"])
+    text = table(["vehicle, 1 ms exchange step", "native from C, median (best) (us)", "native from Python/fmpy (us)",
                   "pythonfmu from Python/fmpy (us)", "target (C)", ""], rows)
     return figures, text
 
