@@ -107,13 +107,20 @@ def test_cache_key_covers_every_file_in_the_fmu(tmp_path, scenario, capsys, kind
     code, _, err = run(capsys, "build", kind, scenario, "-o", tmp_path / "o")
     assert code == 0, err
     fmu = next((tmp_path / "o").glob("*.fmu"))
+    if kind == "bridge":  # what bridge_build_key / vehicle_build_key hash for the default (native) backend
+        from bridge_fmu.native_fmu import native_key_files
+        code = [ROOT / "bridge_fmu", *native_key_files()]
+    else:
+        from vehicle_fmu.build import vehicle_code
+        code = vehicle_code("native")
     covered = {}
-    for f in digest_files([ROOT / f"{kind}_fmu"]):
+    for f in digest_files(code):
         covered.setdefault(f.name, set()).add(f.read_bytes())
     with zipfile.ZipFile(fmu) as z:
-        # pythonfmu's own runtime (resources/pythonfmu/) is covered by its version in the key
-        code_files = [n for n in z.namelist() if n.startswith("resources/") and n.endswith((".py", ".c", ".h"))
-                      and not n.startswith("resources/pythonfmu/")]
+        # pythonfmu's own runtime (resources/pythonfmu/) is covered by its version in the key;
+        # a native FMU carries its C sources under sources/
+        code_files = [n for n in z.namelist() if n.startswith(("resources/", "sources/"))
+                      and n.endswith((".py", ".c", ".h")) and not n.startswith("resources/pythonfmu/")]
         assert code_files, "the FMU carries no code files?"
         for name in code_files:
             blob = z.read(name)
