@@ -94,7 +94,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: %s FMU_DIR N_CONTACTS N_STEPS REPEATS\n", argv[0]);
         return 2;
     }
-    char dir[PATH_MAX], path[PATH_MAX + 256], name[128], identifier[256], guid[256];
+    char dir[PATH_MAX], path[PATH_MAX + 512], name[128], identifier[256], guid[256];
     if (!realpath(argv[1], dir)) return 2;
     const int nc = atoi(argv[2]);
     const long n_steps = atol(argv[3]);
