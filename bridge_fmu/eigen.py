@@ -19,7 +19,9 @@ does what industrial block-Lanczos solvers do instead:
    that returns fewer than its count is retried with a larger margin.
 
 Symmetric diagonal scaling ``D K D`` (``D = diag(K)^-1/2``) puts translations and
-rotations on one footing before any factorisation.
+rotations on one footing before any factorisation. BLAS runs single-threaded inside
+the solver (threadpoolctl): ARPACK's dense work is on small Krylov matrices, and
+OpenBLAS threads spinning on a busy machine made it up to ten times slower.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from threadpoolctl import threadpool_limits
 
 #: Target eigenvalues per slice: small Krylov spaces orthogonalise cheaply.
 SLICE_MODES = 40
@@ -127,6 +130,12 @@ def _solve_slice(p: _Pencil, lo: float, hi: float, n_inside: int) -> tuple[np.nd
 
 def lowest_eigenpairs(K: sp.spmatrix, M: sp.spmatrix, modes: int | None,
                       limit: float | None) -> tuple[np.ndarray, np.ndarray, dict]:
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _lowest_eigenpairs(K, M, modes, limit)
+
+
+def _lowest_eigenpairs(K: sp.spmatrix, M: sp.spmatrix, modes: int | None,
+                       limit: float | None) -> tuple[np.ndarray, np.ndarray, dict]:
     """The lowest eigenpairs: ``modes`` of them, or all below ``limit`` (both: the fewer).
 
     Parameters
