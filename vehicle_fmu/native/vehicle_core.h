@@ -92,6 +92,16 @@ typedef struct {
     const double *ts, *tz, *tm, *tcum;
 } vv_component;
 
+/* The nonzeros of a dense row-major matrix, row by row in column order (skipping exact
+ * zeros leaves every finite sum unchanged: the accelerations cost what the model's
+ * couplings cost, not n^2). */
+typedef struct {
+    int rows;
+    int *start;             /* rows + 1 */
+    int *col;               /* nonzeros */
+    double *val;
+} vv_sparse;
+
 /* Longitudinal motion (FMU parameters). */
 typedef struct {
     double speed;           /* m/s, >= 0 */
@@ -116,6 +126,7 @@ typedef struct {
     const double *c_stiff, *c_damp, *c_load, *c_offset, *c_mass; /* nc */
     double *k_lin, *c_lin, *c_hertz, *load; /* nc: per-law coefficients */
     int any_mass;           /* some contact carries a riding mass */
+    vv_sparse sW, sKC, sWt; /* W, M^-1 [K C], M^-1 W^T without their zeros */
     vv_component *comp;     /* ncomp */
     /* scratch */
     double *r, *rd, *r2, *rd2, *r3, *rd3;   /* nc: surface at stage times */

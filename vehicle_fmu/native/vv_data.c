@@ -114,6 +114,31 @@ static int check_range(reader *rd, const char *what, size_t count, double lo, in
     return VV_OK;
 }
 
+/* Room for the nonzeros of a rows x cols matrix (NULL while measuring). */
+static void take_sparse(reader *rd, vv_sparse *sp, size_t rows, size_t cols)
+{
+    sp->rows = (int)rows;
+    sp->start = (int *)take(rd, (rows + 1) * sizeof(int));
+    sp->col = (int *)take(rd, rows * cols * sizeof(int));
+    sp->val = take_doubles(rd, rows * cols);
+}
+
+static void fill_sparse(vv_sparse *sp, const double *a, size_t cols)
+{
+    int k = 0;
+    for (int i = 0; i < sp->rows; i++) {
+        sp->start[i] = k;
+        for (size_t j = 0; j < cols; j++) {
+            double v = a[(size_t)i * cols + j];
+            if (v != 0.0) {
+                sp->col[k] = (int)j;
+                sp->val[k++] = v;
+            }
+        }
+    }
+    sp->start[sp->rows] = k;
+}
+
 static int read_component(reader *rd, const vv_vehicle *veh, vv_component *c, int index, double span)
 {
     char what[64];
@@ -329,6 +354,9 @@ static int parse(reader *rd, vv_layout *lay, vv_vehicle *veh)
     for (size_t i = 0; i < sizeof n_bufs / sizeof n_bufs[0]; i++)
         *n_bufs[i] = take_doubles(rd, N);
     v->J = take_doubles(rd, N * N);
+    take_sparse(rd, &v->sW, NC, N);
+    take_sparse(rd, &v->sKC, N, 2 * N);
+    take_sparse(rd, &v->sWt, N, NC);
     v->piv = (int *)take(rd, N * sizeof(int));
     if (veh) {
         v->any_mass = 0;
@@ -341,6 +369,9 @@ static int parse(reader *rd, vv_layout *lay, vv_vehicle *veh)
         }
         v->seeded = 0;
         v->seed = -1;
+        fill_sparse(&v->sW, v->W, N);
+        fill_sparse(&v->sKC, v->minv_kc, 2 * N);
+        fill_sparse(&v->sWt, v->minv_wt, NC);
     }
     if (lay) {
         lay->n = n, lay->nc = nc, lay->ns = ns, lay->ncomp = ncomp;

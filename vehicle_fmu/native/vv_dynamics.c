@@ -80,12 +80,12 @@ static void accelerations(vv_vehicle *veh, const double *x, const double *xd, co
                           const double *rd, double *xdd)
 {
     const int n = veh->n, nc = veh->nc;
+    const vv_sparse *W = &veh->sW, *KC = &veh->sKC, *Wt = &veh->sWt;
     for (int c = 0; c < nc; c++) {
-        const double *w = veh->W + (size_t)c * n;
         double wx = 0.0, wv = 0.0;
-        for (int j = 0; j < n; j++) {
-            wx += w[j] * x[j];
-            wv += w[j] * xd[j];
+        for (int k = W->start[c]; k < W->start[c + 1]; k++) {
+            wx += W->val[k] * x[W->col[k]];
+            wv += W->val[k] * xd[W->col[k]];
         }
         veh->d[c] = r[c] - wx;
         veh->dd[c] = rd[c] - wv;
@@ -96,14 +96,11 @@ static void accelerations(vv_vehicle *veh, const double *x, const double *xd, co
         veh->z[n + j] = xd[j];
     }
     for (int i = 0; i < n; i++) {
-        const double *a = veh->minv_kc + (size_t)i * 2 * n;
-        double kc = 0.0;
-        for (int j = 0; j < 2 * n; j++)
-            kc += a[j] * veh->z[j];
-        const double *b = veh->minv_wt + (size_t)i * nc;
-        double wf = 0.0;
-        for (int c = 0; c < nc; c++)
-            wf += b[c] * veh->F[c];
+        double kc = 0.0, wf = 0.0;
+        for (int k = KC->start[i]; k < KC->start[i + 1]; k++)
+            kc += KC->val[k] * veh->z[KC->col[k]];
+        for (int k = Wt->start[i]; k < Wt->start[i + 1]; k++)
+            wf += Wt->val[k] * veh->F[Wt->col[k]];
         xdd[i] = veh->minv_g[i] - kc + wf;
     }
 }
