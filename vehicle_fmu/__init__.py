@@ -2,11 +2,14 @@
 
 * :mod:`vehicle_fmu.spec` validates a scenario's ``[vehicle]`` table
   (:func:`~vehicle_fmu.spec.parse_vehicle`);
-* :mod:`vehicle_fmu.build` builds the FMU (:func:`~vehicle_fmu.build.build_vehicle_fmu`);
+* :mod:`vehicle_fmu.build` builds the FMU (:func:`~vehicle_fmu.build.build_vehicle_fmu`,
+  native by default, ``backend="python"`` for pythonfmu);
 * :mod:`vehicle_fmu.vehicle_kernels` holds the pure-numpy models, irregularity,
   kinematics and integrator (copied into the FMU);
 * ``vehicle_slave.py`` is the pythonfmu adapter that runs inside the FMU;
-* ``vehicle_fmu/native/``: the C runtime of the native vehicle FMU.
+* ``vehicle_fmu/native/``: the C runtime of the native vehicle FMU (data layout in
+  ``native/FORMAT.md``), fed by :mod:`vehicle_fmu.native_data` and packaged by
+  :mod:`vehicle_fmu.native_fmu`.
 
 See ``vehicle_fmu/README.md`` for the keys of every vehicle type.
 
