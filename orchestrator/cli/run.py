@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import time
 from pathlib import Path
 
 from orchestrator.cli.common import EXIT_OK
@@ -32,7 +34,33 @@ def with_backend(scenario, backend: str | None):
     return dataclasses.replace(scenario, run=dataclasses.replace(scenario.run, backend=backend))
 
 
+def process_age() -> float | None:
+    """Seconds since this process started (Linux /proc), or None where that is not known."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as f:
+            start_ticks = float(f.read().rpartition(")")[2].split()[19])
+        with open("/proc/uptime", encoding="ascii") as f:
+            uptime = float(f.read().split()[0])
+        return max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+
+
+def time_split(startup: float | None, scenario_s: float, fmus_s: float, built: bool, result) -> str:
+    """Where the wall time of ``vbi run`` went, one line."""
+    t = result.timing
+    parts = [f"start-up {startup:.2f} s" if startup is not None else None,
+             f"scenario {scenario_s:.2f} s", f"FMUs {'built' if built else 'from cache'} {fmus_s:.2f} s",
+             f"instantiation {t.get('instantiate_s', 0.0):.2f} s", f"{result.steps} steps {t.get('loop_s', 0.0):.2f} s",
+             f"results {t.get('write_results_s', 0.0):.2f} s"]
+    if "write_plot_s" in t:
+        parts.append(f"plot {t['write_plot_s']:.2f} s")
+    return "time: " + ", ".join(p for p in parts if p)
+
+
 def cmd_run(args) -> int:
+    startup = process_age()
+    clock = time.perf_counter()
     from orchestrator.cosim.runner import Orchestrator
     from orchestrator.scenarios.systems import run_options, to_system
 
@@ -46,11 +74,16 @@ def cmd_run(args) -> int:
         import dataclasses
 
         opts = dataclasses.replace(opts, plot=False)
+    t_fmus = time.perf_counter()
+    wall_fmus = time.time()
     system = to_system(scenario, args.cache)
+    built = any(Path(i.path).stat().st_mtime >= wall_fmus - 1.0 for i in system.instances)
+    fmus_s = time.perf_counter() - t_fmus
     result = Orchestrator(system, opts, source=scenario.source).run()
     if not args.quiet:
         print(f"{scenario.name}: {result.steps} steps of {opts.step:g} s ({opts.scheme}) "
               f"in {result.wall_time_s:.2f} s")
+        print("  " + time_split(startup, t_fmus - clock, fmus_s, built, result))
         for name, m in result.summary()["monitors"].items():
             if m.get("uz_min") is not None:
                 print(f"  monitor {name}: uz min {m['uz_min'] * 1e3:.5g} mm at {m['uz_min_time']:.4g} s, "

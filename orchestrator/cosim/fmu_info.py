@@ -7,6 +7,7 @@ readable ``modelDescription.xml`` or an FMU without a binary for this platform i
 
 from __future__ import annotations
 
+import dataclasses
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -81,12 +82,30 @@ def read_fmu_info(path: str | Path, key: str = "") -> FmuInfo:
     ScenarioError
         The file is missing, is not a zip archive, or has no valid FMI 2.0
         co-simulation model description.
-    """
-    from fmpy import read_model_description
 
+    Notes
+    -----
+    A file is read once per process (again when its size or modification time changes).
+    """
     path = Path(path)
     if not path.is_file():
         raise ScenarioError([_problem(key, f"FMU file not found: {path}")])
+    st = path.stat()
+    cache_key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    hit = _READ.get(cache_key)
+    if hit is None:
+        hit = _read(path, key)
+        _READ[cache_key] = hit
+    return hit if hit.path == path else dataclasses.replace(hit, path=path)
+
+
+#: Model descriptions read by this process, by (resolved path, size, modification time).
+_READ: dict[tuple[str, int, int], FmuInfo] = {}
+
+
+def _read(path: Path, key: str) -> FmuInfo:
+    from fmpy import read_model_description
+
     if not zipfile.is_zipfile(path):
         raise ScenarioError([_problem(key, f"not an FMU (not a zip archive): {path}")])
     try:

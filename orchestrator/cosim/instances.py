@@ -32,10 +32,14 @@ class InstancePool:
     ----------
     keep : bool
         Keep the instances of successful runs for the next run (reset first).
+    max_idle : int
+        At most this many kept instances; the least recently used are freed beyond.
     """
 
-    def __init__(self, keep: bool = True):
+    def __init__(self, keep: bool = True, max_idle: int = 16):
         self.keep = keep
+        self.max_idle = max_idle
+        # insertion-ordered: the least recently released first, freed first past max_idle
         self._idle: dict[tuple[str, int, int, str], list[FmuAdapter]] = {}
         self._keys: dict[int, tuple[str, int, int, str]] = {}
         self.created = 0
@@ -72,9 +76,14 @@ class InstancePool:
         for adapter in adapters:
             key = self._keys.pop(id(adapter), None)
             if self.keep and reusable and key is not None:
-                self._idle.setdefault(key, []).append(adapter)
+                self._idle[key] = self._idle.pop(key, []) + [adapter]
             else:
                 adapter.free()
+        while len(self) > self.max_idle:
+            oldest = next(iter(self._idle))
+            self._idle[oldest].pop(0).free()
+            if not self._idle[oldest]:
+                del self._idle[oldest]
 
     def close(self) -> None:
         """Free every kept instance."""

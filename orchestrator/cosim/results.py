@@ -149,15 +149,15 @@ def write_results(result: Result, out_dir: str | Path, plot: bool = True) -> Pat
 
 def write_plot(result: Result, path: Path) -> None:
     """A PNG of the monitors (uz in mm, az in m/s^2), else of every series."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # the object API with the Agg canvas: no pyplot state, no GUI backend looked up
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     mons = result.monitors()
     if mons:
         quantities = [q for q in ("uz", "az", "My") if any(q in c for c in mons.values())]
-        fig, axes = plt.subplots(len(quantities), 1, sharex=True, figsize=(8, 2.6 * len(quantities)), squeeze=False)
+        fig = Figure(figsize=(8, 2.6 * len(quantities)))
+        axes = fig.subplots(len(quantities), 1, sharex=True, squeeze=False)
         labels = {"uz": ("deflection uz (mm)", 1e3), "az": ("acceleration az (m/s²)", 1.0),
                   "My": ("bending moment My (kN m)", 1e-3)}
         for ax, q in zip(axes[:, 0], quantities):
@@ -170,7 +170,8 @@ def write_plot(result: Result, path: Path) -> None:
             ax.legend(loc="best", fontsize="small")
         axes[-1, 0].set_xlabel("time (s)")
     else:
-        fig, ax = plt.subplots(figsize=(8, 4))
+        fig = Figure(figsize=(8, 4))
+        ax = fig.subplots()
         for col, values in list(result.series.items())[:12]:
             ax.plot(result.time, values, label=col)
         ax.set_xlabel("time (s)")
@@ -178,6 +179,6 @@ def write_plot(result: Result, path: Path) -> None:
         if result.series:
             ax.legend(loc="best", fontsize="small")
     fig.suptitle(result.name or "vbi-cosim results")
+    FigureCanvasAgg(fig)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)

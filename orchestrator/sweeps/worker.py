@@ -2,7 +2,9 @@
 
 The runs go to a ``concurrent.futures`` executor, either a local process pool or a
 Dask cluster's (``distributed.Client.get_executor``): one code path, no scheduler of
-our own. A worker returns its record to the main process, which writes it.
+our own. A worker returns its record to the main process, which writes it. Each worker
+process keeps its FMU instances across its runs (``fmi2Reset`` between them; each FMU
+file is unzipped and loaded once per process).
 """
 
 from __future__ import annotations
@@ -21,6 +23,18 @@ from vbi_common.errors import ScenarioError, SimulationError
 
 
 # -- one run (in a worker) ------------------------------------------------------------
+_POOL: list = []
+
+
+def _instances():
+    """This worker process's FMU instances, kept across its runs (reset between them)."""
+    if not _POOL:
+        from orchestrator.cosim.instances import InstancePool
+
+        _POOL.append(InstancePool(keep=True))
+    return _POOL[0]
+
+
 def execute_run(task: RunTask) -> dict[str, Any]:
     """Run one variant and return its record (and, when asked, its Result as ``_result``).
 
@@ -40,7 +54,7 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         scenario = parse_scenario(task.table, source=Path(task.source), base_dir=Path(task.base_dir))
         opts = run_options(scenario)
         system = to_system(scenario, Path(task.cache_dir))
-        result = Orchestrator(system, opts, source=task.source).run()
+        result = Orchestrator(system, opts, source=task.source).run(_instances())
     except ScenarioError as exc:
         record["error"] = f"bad scenario: {exc}"
         result = None

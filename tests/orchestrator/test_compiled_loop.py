@@ -215,3 +215,16 @@ def test_without_the_library_the_reference_runs_and_says_so_once(two_mass, monke
                      "running the Python reference loop") == 1
     monkeypatch.setitem(native._STATE, "reason", None)
     assert_same(results[0], Orchestrator(two_mass, RunOptions(step=1e-3, stop_time=0.05)).run())
+
+
+def test_the_c_sources_are_warning_free_c99():
+    from vbi_common.native import build_native as bn
+
+    compiler = bn.find_compiler()
+    if compiler is None:
+        pytest.skip("no C compiler")
+    model = bn.read_manifest(native.FOLDER)
+    proc = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fsyntax-only",
+                           "-I", str(bn.WRAPPER_DIR), *map(str, model.sources)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert [p.name for p in model.sources] == ["cosim_plan.c", "cosim_calls.c", "cosim_loop.c", "cosim_iterative.c"]
