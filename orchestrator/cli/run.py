@@ -77,7 +77,8 @@ def cmd_run(args) -> int:
     t_fmus = time.perf_counter()
     wall_fmus = time.time()
     system = to_system(scenario, args.cache)
-    built = any(Path(i.path).stat().st_mtime >= wall_fmus - 1.0 for i in system.instances)
+    built = any(Path(i.path).is_file() and Path(i.path).stat().st_mtime >= wall_fmus - 1.0
+                for i in system.instances)
     fmus_s = time.perf_counter() - t_fmus
     result = Orchestrator(system, opts, source=scenario.source).run()
     if not args.quiet:
