@@ -51,7 +51,7 @@ def cmd_build(args) -> int:
     else:
         bridge = _deliver("bridge", *_bridge_build(scenario.bridge, scenario.vehicle.contact_paths,
                                                    scenario.run.backend), args.out, args.cache)
-        vehicle = _deliver("vehicle", *_vehicle_build(scenario.vehicle), args.out, args.cache)
+        vehicle = _deliver("vehicle", *_vehicle_build(scenario.vehicle, scenario.run.backend), args.out, args.cache)
         where = ""
     print(f"bridge FMU:  {bridge}\nvehicle FMU: {vehicle}{where}")
     return EXIT_OK
@@ -64,10 +64,10 @@ def _bridge_build(spec, contact_paths, backend: str = "native") -> tuple[str, Ca
             lambda dest: build_bridge_fmu(spec, dest, contact_paths, backend))
 
 
-def _vehicle_build(spec) -> tuple[str, Callable[[Path], Path]]:
+def _vehicle_build(spec, backend: str = "native") -> tuple[str, Callable[[Path], Path]]:
     from vehicle_fmu.build import build_vehicle_fmu, vehicle_build_key
 
-    return vehicle_build_key(spec), lambda dest: build_vehicle_fmu(spec, dest)
+    return vehicle_build_key(spec, backend), lambda dest: build_vehicle_fmu(spec, dest, backend)
 
 
 def _deliver(stem: str, key: str, build: Callable[[Path], Path], out: Path, cache: Path | None) -> Path:
@@ -110,4 +110,4 @@ def _build_one(kind: str, path: Path, out: Path, cache: Path | None, backend: st
     spec = parse_vehicle(table["vehicle"], problems, "vehicle", path.parent, gravity=gravity)
     problems.raise_if_any()
     assert spec is not None
-    return _deliver("vehicle", *_vehicle_build(spec), out, cache)
+    return _deliver("vehicle", *_vehicle_build(spec, backend), out, cache)

@@ -65,8 +65,8 @@ def build_domain_fmus(scenario: DomainScenario, cache_dir: Path | None = None) -
     backend = scenario.run.backend
     bridge = cached_fmu(cache, "bridge", bridge_build_key(scenario.bridge, paths, backend),
                         lambda dest: build_bridge_fmu(scenario.bridge, dest, paths, backend))
-    vehicle = cached_fmu(cache, "vehicle", vehicle_build_key(scenario.vehicle),
-                      lambda dest: build_vehicle_fmu(scenario.vehicle, dest))
+    vehicle = cached_fmu(cache, "vehicle", vehicle_build_key(scenario.vehicle, backend),
+                         lambda dest: build_vehicle_fmu(scenario.vehicle, dest, backend))
     return bridge, vehicle
 
 

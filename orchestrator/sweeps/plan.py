@@ -110,7 +110,9 @@ def _build_keys(scenario) -> tuple[str, str]:
     from bridge_fmu.build import bridge_build_key
     from vehicle_fmu.build import vehicle_build_key
 
-    return bridge_build_key(scenario.bridge, scenario.vehicle.contact_paths), vehicle_build_key(scenario.vehicle)
+    backend = scenario.run.backend
+    return (bridge_build_key(scenario.bridge, scenario.vehicle.contact_paths, backend),
+            vehicle_build_key(scenario.vehicle, backend))
 
 
 def plan_sweep(source: SweepSource, cli_variations: Sequence[Variation], cache_dir: Path | None = None,

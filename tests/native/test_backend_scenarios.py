@@ -40,7 +40,8 @@ def test_both_backends_give_the_same_histories(path, tmp_path_factory):
     scenario = vbi.load_scenario(path)
     ref, ref_system = run(scenario, "python", cache)
     got, got_system = run(scenario, "native", cache)
-    assert [i.path for i in ref_system.instances] != [i.path for i in got_system.instances]   # other FMUs
+    for a, b in zip(ref_system.instances, got_system.instances):       # each FMU built with its backend
+        assert a.path != b.path, f"{a.name}: the same FMU for both backends"
     assert got.columns == ref.columns and np.array_equal(got.time, ref.time)
     worst = {}
     for name in ref.columns:
