@@ -67,12 +67,12 @@ def bridge_step_md(rows, steps, repeats) -> str:
 
 def master_md(rows, steps, repeats) -> str:
     header, body = master_overhead.format_rows(rows)
-    return (f"Two trivial pythonfmu FMUs (y = k u and a clock) coupled both ways (a.t -> b.u, b.y -> a.u); every "
-            f"output recorded every step. The bare loops do the same FMI traffic written by hand: the floor calls "
-            f"the FMI C functions fmpy loaded with arrays built once (what the orchestrator's FmuAdapter does since "
-            f"this issue), the other goes through fmpy's FMU2Slave methods. "
-            f"Per-step cost from the difference of a {steps}-step and a {max(1, steps // 4)}-step run (setup drops "
-            f"out), median of {repeats} interleaved runs.\n\n{table(header, body)}")
+    return (f"The compiled co-simulation loop (orchestrator/cosim/native) against its floor: a C loop making the same "
+            f"FMI calls on the same FMUs with no coupling logic (bench/floor_loop.py: the loop's calls of a traced run "
+            f"replayed with their arguments). Systems: two trivial pythonfmu FMUs (y = k u and a clock) coupled both "
+            f"ways, and the native FMUs of scenarios R2 (b1_r2_smooth) and HSLM-A1 (d_hslm_a1, 50 axles); every "
+            f"output recorded every step; {steps} steps (the native scenarios: at most theirs), instantiation and "
+            f"initialisation excluded; median of {repeats} interleaved runs.\n\n{table(header, body)}")
 
 
 def targets(mf, gr, bs, mo) -> list[tuple[str, str, str]]:
@@ -106,7 +106,9 @@ def targets(mf, gr, bs, mo) -> list[tuple[str, str, str]]:
         else:
             out.append((f"modal reduction of {big['dofs']} DOF under 60 s", f"{big['reduction_s']:.1f} s",
                         "met" if big["reduction_s"] < 60 else "**missed**"))
-    if mo:
+    if mo and len(mo[0]) == 5:      # issue 13: (case, floor, loop, ratio, calls) against a C floor
+        out += master_overhead.target_rows(mo)
+    elif mo:                         # results recorded before issue 13: (case, µs), the first the floor
         floor = mo[0][1]
         for name, us in mo[1:]:
             if name.startswith("bare"):
@@ -206,11 +208,13 @@ def main(argv=None) -> int:
         wall["3"] = time.perf_counter() - t
     if "4" in args.only:
         t = time.perf_counter()
-        steps = 1000 if args.quick else 8000
+        steps = 1000 if args.quick else 4000
         reps = repeats if args.quick else max(7, repeats)
         with tempfile.TemporaryDirectory(prefix="vbi_bench_") as tmp:
-            mo = master_overhead.measure(steps, reps, master_overhead.build_gains(Path(tmp)))
-        section("4. Master overhead per exchange step vs the bare fmpy + pythonfmu floor", master_md(mo, steps, reps))
+            mo = master_overhead.measure(steps, reps, master_overhead.build_gains(Path(tmp)), native=True,
+                                         cache=Path(tmp) / "fmus")
+        section("4. Master overhead per exchange step: the compiled loop vs a C floor of the same FMI calls",
+                master_md(mo, steps, reps))
         wall["4"] = time.perf_counter() - t
     if "5" in args.only:
         t = time.perf_counter()

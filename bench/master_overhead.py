@@ -1,33 +1,35 @@
-"""Master overhead per exchange step: the orchestrator against a bare fmpy loop.
+"""Master overhead per exchange step: the compiled loop against its floor.
 
-Two trivial pythonfmu FMUs (y = k u, plus a clock t) coupled as ``a.t -> b.u`` and
-``b.y -> a.u`` (b.y feeds through from b.u, so the master settles in two levels).
-The bare loop does, per step, exactly the FMI traffic a master needs: get a.t, set
-b.u, get b.y, set a.u, doStep both, read the four outputs for recording. The
-orchestrator runs the same FMUs with every output recorded every step.
+The floor is a C loop making the same FMI calls on the same FMUs with no coupling
+logic (bench/floor_loop.py: the compiled loop's calls of a traced run, replayed with
+their arguments by bench/floor/floor.c). The ratio loop / floor is what the master's
+logic (stencils, settle sweep, checks, history, recording, Aitken) costs on top of the
+FMI traffic a scheme needs.
 
-Per-step cost is taken from the difference of a long and a short run, so instantiation
-and initialisation drop out. Cases are interleaved; medians of ``--repeats`` runs.
+Systems: two trivial pythonfmu FMUs (y = k u, plus a clock t) coupled as ``a.t -> b.u``
+and ``b.y -> a.u`` (b.y feeds through from b.u, so the master settles in two levels);
+and, when the native FMUs build, scenario R2 (``b1_r2_smooth``: a sprung mass on a 25 m
+beam, 20 modes) and HSLM-A1 (``d_hslm_a1``: 50 axles, 300 connections). Every output
+recorded every step. Cases interleaved; medians of ``--repeats`` runs.
 
-    python -m bench.master_overhead [--steps N] [--repeats R] [--record]
+    python -m bench.master_overhead [--steps N] [--repeats R]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
-import shutil
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from orchestrator.cosim.runner import Orchestrator, RunOptions  # noqa: E402
+from orchestrator.cosim.runner import RunOptions  # noqa: E402
 from orchestrator.cosim.system import Connection, FmuInstance, System  # noqa: E402
 from vbi_common.fmu_ports import Port  # noqa: E402
 from vbi_common.packaging.pythonfmu_build import build_fmu  # noqa: E402
@@ -39,6 +41,9 @@ GAIN_PORTS = [
     Port("t", "output", "1", "clock"),
 ]
 SCHEMES = (("jacobi", 0), ("jacobi", 1), ("gauss-seidel", 1), ("iterative", 1))
+NATIVE_SCENARIOS = (("R2 native", "b1_r2_smooth"), ("HSLM-A1 native", "d_hslm_a1"))
+#: target ratio loop / floor per scheme (issue 13)
+TARGET = {"jacobi": 1.5, "gauss-seidel": 1.5, "iterative": 3.0}
 
 
 def build_gains(dest: Path) -> Path:
@@ -50,122 +55,84 @@ def system(fmu: Path) -> System:
                   connections=(Connection("a.t", "b.u"), Connection("b.y", "a.u")))
 
 
-def run_master(fmu: Path, steps: int, scheme: str, order: int, h: float = 1e-3) -> float:
-    t = time.perf_counter()
-    Orchestrator(system(fmu), RunOptions(step=h, stop_time=steps * h, scheme=scheme, extrapolation=order)).run()
-    return time.perf_counter() - t
+def native_systems(cache: Path) -> list[tuple[str, System, RunOptions]]:
+    """The native scenarios' systems, or none when the native FMUs cannot be built here."""
+    import orchestrator as vbi
+
+    out = []
+    for label, stem in NATIVE_SCENARIOS:
+        sc = vbi.load_scenario(ROOT / "scenarios" / f"{stem}.toml")
+        if getattr(sc.run, "backend", "native") != "native":
+            sc = dataclasses.replace(sc, run=dataclasses.replace(sc.run, backend="native"))
+        try:
+            out.append((label, vbi.to_system(sc, cache), vbi.run_options(sc)))
+        except Exception as exc:  # no compiler, build failure: measure what can be measured
+            print(f"master_overhead: {label} left out ({type(exc).__name__}: {exc})", file=sys.stderr)
+    return out
 
 
-def run_bare(fmu: Path, steps: int, h: float = 1e-3, raw: bool = False) -> float:
-    """The same FMUs and FMI traffic, hand-written against fmpy.
+def measure(steps: int, repeats: int, fmu: Path, native: bool = False, cache: Path | None = None) -> list[tuple]:
+    """Rows (case, floor µs, loop µs, loop / floor, FMI calls per step), medians over ``repeats``."""
+    from bench.floor_loop import per_step
 
-    ``raw``: call the C functions fmpy loaded directly, with the value-reference and
-    value arrays built once (the lowest cost a Python master can have per FMI call);
-    otherwise through fmpy's ``FMU2Slave.getReal``/``setReal``/``doStep``.
-    """
-    import ctypes
-
-    import numpy as np
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    t0 = time.perf_counter()
-    md = read_model_description(str(fmu))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    dirs, slaves = [], []
-    for name in ("a", "b"):
-        d = extract(str(fmu))
-        s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName=name)
-        s.instantiate()
-        s.setupExperiment(startTime=0.0, stopTime=steps * h)
-        s.enterInitializationMode()
-        s.exitInitializationMode()
-        dirs.append(d)
-        slaves.append(s)
-    a, b = slaves
-    out = np.empty((steps + 1, 4))
-    yt = [vr["y"], vr["t"]]
-    if raw:
-        u1, t1, y1 = ((ctypes.c_uint * 1)(vr[k]) for k in ("u", "t", "y"))
-        c_yt = (ctypes.c_uint * 2)(*yt)
-        v1, v2 = (ctypes.c_double * 1)(), (ctypes.c_double * 2)()
-        ca, cb = a.component, b.component
-        ga, sa, da = a.dll.fmi2GetReal, a.dll.fmi2SetReal, a.dll.fmi2DoStep
-        gb, sb, db = b.dll.fmi2GetReal, b.dll.fmi2SetReal, b.dll.fmi2DoStep
-        for n in range(steps):
-            t = n * h
-            dt = (n + 1) * h - t
-            if ga(ca, t1, 1, v1) > 1 or sb(cb, u1, 1, v1) > 1 or gb(cb, y1, 1, v1) > 1 or sa(ca, u1, 1, v1) > 1:
-                raise RuntimeError("FMI call failed")
-            if da(ca, t, dt, 1) > 1 or db(cb, t, dt, 1) > 1:
-                raise RuntimeError("fmi2DoStep failed")
-            ga(ca, c_yt, 2, v2)
-            out[n + 1, :2] = v2
-            gb(cb, c_yt, 2, v2)
-            out[n + 1, 2:] = v2
-    for n in range(0 if raw else steps):
-        t = n * h
-        b.setReal([vr["u"]], a.getReal([vr["t"]]))
-        a.setReal([vr["u"]], b.getReal([vr["y"]]))
-        a.doStep(t, (n + 1) * h - t)
-        b.doStep(t, (n + 1) * h - t)
-        out[n + 1, :2] = a.getReal(yt)
-        out[n + 1, 2:] = b.getReal(yt)
-    for s in slaves:
-        s.terminate()
-        s.fmi2FreeInstance(s.component)  # keep the library loaded, as the orchestrator does
-    for d in dirs:
-        shutil.rmtree(d, ignore_errors=True)
-    return time.perf_counter() - t0
-
-
-def measure(steps: int, repeats: int, fmu: Path) -> list[tuple]:
-    """Rows (case, µs per step) with medians over ``repeats`` interleaved runs."""
-    short = max(1, steps // 4)
-    cases = [("bare loop, raw FMI C calls (floor)", lambda n: run_bare(fmu, n, raw=True)),
-             ("bare loop through fmpy's FMU2Slave API", lambda n: run_bare(fmu, n))]
-    cases += [(f"orchestrator {s}, extrapolation {o}", lambda n, s=s, o=o: run_master(fmu, n, s, o))
-              for s, o in SCHEMES]
-    per_step: dict[str, list[float]] = {name: [] for name, _ in cases}
+    h = 1e-3
+    cases = []
+    for scheme, order in SCHEMES:
+        opts = RunOptions(step=h, stop_time=steps * h, scheme=scheme, extrapolation=order)
+        cases.append((f"gains (pythonfmu): {scheme}, extrapolation {order}", system(fmu), opts, steps))
+    if native:
+        for label, sys_, base in native_systems(cache or ROOT / "fmus"):
+            for scheme, order in SCHEMES:
+                opts = dataclasses.replace(base, scheme=scheme, extrapolation=order)
+                cases.append((f"{label}: {scheme}, extrapolation {order}", sys_, opts, min(steps, opts.n_steps)))
+    got: dict[str, list[tuple[float, float, int]]] = {name: [] for name, *_ in cases}
     for _ in range(repeats):
-        for name, fn in cases:
-            long_t, short_t = fn(steps), fn(short)
-            per_step[name].append((long_t - short_t) / (steps - short) * 1e6)
-    return [(name, statistics.median(v)) for name, v in per_step.items()]
+        for name, sys_, opts, n in cases:
+            got[name].append(per_step(sys_, opts, n) + (n,))
+    rows = []
+    for name, runs in got.items():
+        floor = statistics.median(r[0] for r in runs)
+        loop = statistics.median(r[1] for r in runs)
+        ratio = statistics.median(r[1] / r[0] for r in runs)
+        rows.append((name, floor, loop, ratio, runs[0][2] / runs[0][3]))
+    return rows
 
 
 def format_rows(rows: list[tuple]) -> tuple[list[str], list[list[str]]]:
-    floor = rows[0][1]
-    header = ["case", "µs per exchange step (median)", "over the floor, µs", "× floor"]
-    body = [[name, f"{us:.1f}", "-" if k == 0 else f"{us - floor:.1f}", f"{us / floor:.2f}"]
-            for k, (name, us) in enumerate(rows)]
+    header = ["case", "floor µs/step (same FMI calls, no logic)", "compiled loop µs/step", "over the floor, µs",
+              "× floor", "FMI calls/step"]
+    body = [[name, f"{floor:.2f}", f"{loop:.2f}", f"{loop - floor:.2f}", f"{ratio:.2f}", f"{calls:.1f}"]
+            for name, floor, loop, ratio, calls in rows]
     return header, body
+
+
+def target_rows(rows: list[tuple]) -> list[tuple[str, str, str]]:
+    """(target, measured, met?) per case: Jacobi and Gauss-Seidel within 1.5x, iterative within 3x."""
+    out = []
+    for name, floor, loop, ratio, _ in rows:
+        scheme = name.split(": ", 1)[1].split(",")[0]
+        want = TARGET[scheme]
+        out.append((f"master overhead <= {want:g}x the floor: {name}", f"{ratio:.2f}x ({loop:.2f} vs {floor:.2f} µs)",
+                    "met" if ratio <= want else "**missed**"))
+    return out
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--steps", type=int, default=4000, help="exchange steps of the long run")
+    p.add_argument("--steps", type=int, default=4000, help="exchange steps per run (native scenarios: at most theirs)")
     p.add_argument("--repeats", type=int, default=5, help="runs per case (median), at least 5 for the record")
-    p.add_argument("--record", action="store_true", help="write the table into BENCHMARKS.md")
+    p.add_argument("--no-native", action="store_true", help="only the pythonfmu pair")
     args = p.parse_args(argv)
-    with tempfile.TemporaryDirectory(prefix="vbi_bench_") as tmp:
-        fmu = build_gains(Path(tmp))
-        rows = measure(args.steps, args.repeats, fmu)
     from bench.common import machine, table
 
+    with tempfile.TemporaryDirectory(prefix="vbi_bench_") as tmp:
+        fmu = build_gains(Path(tmp))
+        rows = measure(args.steps, args.repeats, fmu, native=not args.no_native, cache=Path(tmp) / "fmus")
     header, body = format_rows(rows)
-    text = table(header, body)
-    print(text)
-    if args.record:
-        from bench.common import record
-
-        record("Master overhead per exchange step",
-               f"Machine: {machine()}\n\nTwo trivial pythonfmu FMUs (y = k u and a clock) coupled both ways; "
-               f"every output recorded every step. Per-step cost from the difference of a {args.steps}-step "
-               f"and a {max(1, args.steps // 4)}-step run (setup drops out), median of {args.repeats} "
-               f"interleaved runs; load average {os.getloadavg()[0]:.1f} when recorded (other jobs on the "
-               f"machine make these figures noisy). Command: `python -m bench.master_overhead --record`.\n\n{text}")
+    print(f"Machine: {machine()}; load average {os.getloadavg()[0]:.1f}\n")
+    print(table(header, body))
+    print()
+    print(table(["target (issue 13)", "measured", ""], target_rows(rows)))
     return 0
 
 

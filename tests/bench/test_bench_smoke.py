@@ -35,8 +35,11 @@ def test_growth_benchmark_runs():
 def test_master_overhead_benchmark_runs():
     with tempfile.TemporaryDirectory() as tmp:
         rows = master_overhead.measure(8, 1, master_overhead.build_gains(Path(tmp)))
-    assert rows[0][0].startswith("bare loop") and len(rows) == 2 + len(master_overhead.SCHEMES)
-    assert "bare loop" in bench_main.master_md(rows, 8, 1)
+    assert rows[0][0] == "gains (pythonfmu): jacobi, extrapolation 0" and len(rows) == len(master_overhead.SCHEMES)
+    assert all(floor > 0 and loop > 0 and calls >= 6 for _, floor, loop, _, calls in rows)
+    assert "floor" in bench_main.master_md(rows, 8, 1)
+    assert [t[0] for t in bench_main.targets([], [], [{}], rows)][-len(rows):] == [
+        t[0] for t in master_overhead.target_rows(rows)]
 
 
 def test_hslm_benchmark_runs():
