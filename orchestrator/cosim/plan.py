@@ -71,6 +71,7 @@ class Plan:
     value_weights: np.ndarray  # [HISTORY][ROWS][n_conn]
     slope_weights: np.ndarray
     end_weights: np.ndarray    # [HISTORY][HISTORY][n_conn]
+    held: np.ndarray           # int32 [n_conn]: 1 = sample "start", the input is y_n
     skip_unchanged: bool
     n_columns: int
     record_groups: tuple[Group, ...]
@@ -241,6 +242,7 @@ def build_plan(assembly: Assembly, scheme: int, interpolate: np.ndarray) -> Plan
         gradients=_per_fmu(n_fmus, gradients), derivatives=_per_fmu(n_fmus, derivatives),
         levels=tuple(levels), loop=loop, order=order, feeds_later=feeds_later,
         value_weights=wv, slope_weights=ws, end_weights=end_weights(conns),
+        held=np.array([c.sample == "start" for c in conns], dtype=np.int32),
         skip_unchanged=scheme != ITERATIVE, n_columns=len(assembly.record),
         record_groups=record_groups, record_types=record_types, column_from_conn=from_conn,
     )

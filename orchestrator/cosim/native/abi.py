@@ -17,7 +17,7 @@ import numpy as np
 from orchestrator.cosim.loop_error import LoopError
 from orchestrator.cosim.plan import HISTORY, ROWS, Group, Plan
 
-ABI = 1
+ABI = 2
 _P = ctypes.c_void_p
 _I32 = ctypes.c_int32
 _I64 = ctypes.c_int64
@@ -56,7 +56,7 @@ class VbiCosim(ctypes.Structure):
         ("level_tgt_count", _PI32), ("level_groups", ctypes.POINTER(VbiGroup)), ("level_reuse", _PI32),
         ("order", _PI32), ("feeds_later", _PI32),
         ("value_weights", _PD), ("slope_weights", _PD), ("end_weights", _PD),
-        ("skip_unchanged", _I32), ("max_iterations", _I32), ("tolerance", _D), ("relaxation", _D),
+        ("held", _PI32), ("skip_unchanged", _I32), ("max_iterations", _I32), ("tolerance", _D), ("relaxation", _D),
         ("t0", _D), ("h", _D),
         ("n_columns", _I32), ("every", _I32), ("row_capacity", _I64), ("n_record_groups", _I32),
         ("record_groups", ctypes.POINTER(VbiGroup)), ("record_types", _PI32), ("column_from_conn", _PI32),
@@ -142,6 +142,7 @@ class CompiledLoop:
         c.value_weights = self._double(plan.value_weights)
         c.slope_weights = self._double(plan.slope_weights)
         c.end_weights = self._double(plan.end_weights)
+        c.held = self._int32(plan.held)
         c.skip_unchanged, c.max_iterations = int(plan.skip_unchanged), max_iterations
         c.tolerance, c.relaxation, c.t0, c.h = tolerance, relaxation, t0, h
         c.n_columns, c.every, c.row_capacity = plan.n_columns, every, buffers.data.shape[0]

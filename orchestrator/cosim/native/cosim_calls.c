@@ -63,32 +63,42 @@ int32_t cosim_do_step(VbiCosim *p, int32_t fmu, double t, double h, fmi2Boolean 
     return cosim_fmi(p, f->do_step(f->component, t, h, no_rollback), VBI_F_DO_STEP, fmu, t);
 }
 
-void cosim_inputs_of(VbiCosim *p, int32_t fmu, double *values, double *slopes) {
+/* The connected inputs (values, slopes) of one FMU for the coming interval, from the
+ * stencils over the stack. With skip_unchanged (Jacobi, Gauss-Seidel) a group whose
+ * values all equal what settling left (y) needs no fmi2SetReal: an input held at its
+ * source's value at t_n (sample = start) always does, so only the others are compared,
+ * and the held ones are computed only when the group is set. */
+int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, double t) {
     const double *wv = weights_now(p, p->value_weights);
     const double *ws = weights_now(p, p->slope_weights);
+    double *values = scratch(p, SCR_VALUES), *slopes = scratch(p, SCR_SLOPES);
     const int32_t nc = p->n_conn;
     const VbiGroup *g = &p->targets[fmu];
-    for (int32_t k = 0; k < g->n; ++k)
-        values[g->index[k]] = weighted(wv, p->stack, nc, g->index[k]);
+    int32_t rc;
+    if (g->n > 0) {
+        int unchanged = p->skip_unchanged;
+        for (int32_t k = 0; k < g->n; ++k) {
+            const int32_t j = g->index[k];
+            if (!p->held[j]) {
+                values[j] = weighted(wv, p->stack, nc, j);
+                unchanged = unchanged && values[j] == p->y[j];
+            }
+        }
+        if (!unchanged) {
+            for (int32_t k = 0; k < g->n; ++k)
+                if (p->held[g->index[k]])
+                    values[g->index[k]] = weighted(wv, p->stack, nc, g->index[k]);
+            if ((rc = cosim_set(p, g, values, 1.0, t)) != VBI_OK)
+                return rc;
+        }
+    }
     g = &p->gradients[fmu];
     for (int32_t k = 0; k < g->n; ++k)
         slopes[g->index[k]] = weighted(ws, p->stack, nc, g->index[k]);
+    if ((rc = cosim_set(p, g, slopes, p->h, t)) != VBI_OK)
+        return rc;
     g = &p->derivatives[fmu];
     for (int32_t k = 0; k < g->n; ++k)
         slopes[g->index[k]] = weighted(ws, p->stack, nc, g->index[k]);
-}
-
-int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, const double *values, const double *slopes, double t) {
-    const VbiGroup *g = &p->targets[fmu];
-    int32_t rc;
-    int unchanged = p->skip_unchanged && g->n > 0;
-    /* settling left these inputs at y_n; in Jacobi and Gauss-Seidel nothing has touched
-     * them since, so an unchanged value needs no FMI call */
-    for (int32_t k = 0; unchanged && k < g->n; ++k)
-        unchanged = values[g->index[k]] == p->y[g->index[k]];
-    if (!unchanged && (rc = cosim_set(p, g, values, 1.0, t)) != VBI_OK)
-        return rc;
-    if ((rc = cosim_set(p, &p->gradients[fmu], slopes, p->h, t)) != VBI_OK)
-        return rc;
-    return cosim_set_derivatives(p, &p->derivatives[fmu], slopes, t);
+    return cosim_set_derivatives(p, g, slopes, t);
 }

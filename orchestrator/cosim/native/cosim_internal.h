@@ -43,9 +43,7 @@ int32_t cosim_set_derivatives(VbiCosim *p, const VbiGroup *g, const double *slop
 int32_t cosim_do_step(VbiCosim *p, int32_t fmu, double t, double h, fmi2Boolean no_rollback);
 
 /* the connected inputs (values, slopes) of one FMU for the coming interval */
-int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, const double *values, const double *slopes, double t);
-/* values and slopes of every connection an FMU takes, from the stack */
-void cosim_inputs_of(VbiCosim *p, int32_t fmu, double *values, double *slopes);
+int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, double t);
 
 int32_t cosim_advance_iterative(VbiCosim *p, double t, double h);
 

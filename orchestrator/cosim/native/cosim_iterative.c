@@ -37,14 +37,10 @@ static double dot(const double *a, const double *b, int32_t n) {
 
 /* One evaluation x -> G(x) from the states at t_n; g receives G(x). */
 static int32_t evaluate(VbiCosim *p, const double *x, double *g, double t, double h) {
-    const int32_t nc = p->n_conn;
-    double *values = scratch(p, SCR_VALUES), *slopes = scratch(p, SCR_SLOPES);
     int32_t rc;
-    memcpy(p->stack, x, sizeof(double) * (size_t)nc);
+    memcpy(p->stack, x, sizeof(double) * (size_t)p->n_conn);
     for (int32_t i = 0; i < p->n_fmus; ++i)
-        cosim_inputs_of(p, i, values, slopes);
-    for (int32_t i = 0; i < p->n_fmus; ++i)
-        if ((rc = cosim_set_inputs(p, i, values, slopes, t)) != VBI_OK)
+        if ((rc = cosim_set_inputs(p, i, t)) != VBI_OK)
             return rc;
     for (int32_t i = 0; i < p->n_fmus; ++i)
         if ((rc = cosim_do_step(p, i, t, h, fmi2False)) != VBI_OK)

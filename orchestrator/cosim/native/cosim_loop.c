@@ -165,12 +165,9 @@ static int32_t record_row(VbiCosim *p, double time) {
 
 /* -- the schemes' advances ---------------------------------------------------------- */
 static int32_t advance_jacobi(VbiCosim *p, double t, double h) {
-    double *values = scratch(p, SCR_VALUES), *slopes = scratch(p, SCR_SLOPES);
     int32_t rc;
     for (int32_t i = 0; i < p->n_fmus; ++i)
-        cosim_inputs_of(p, i, values, slopes);
-    for (int32_t i = 0; i < p->n_fmus; ++i)
-        if ((rc = cosim_set_inputs(p, i, values, slopes, t)) != VBI_OK)
+        if ((rc = cosim_set_inputs(p, i, t)) != VBI_OK)
             return rc;
     for (int32_t i = 0; i < p->n_fmus; ++i)
         if ((rc = cosim_do_step(p, i, t, h, fmi2True)) != VBI_OK)
@@ -181,15 +178,11 @@ static int32_t advance_jacobi(VbiCosim *p, double t, double h) {
 /* FMUs step one after another; later ones interpolate the new outputs (stack row 0) of
  * earlier ones, read right after their step. */
 static int32_t advance_gauss_seidel(VbiCosim *p, double t, double h) {
-    double *values = scratch(p, SCR_VALUES), *slopes = scratch(p, SCR_SLOPES);
     int32_t rc;
     for (int32_t k = 0; k < p->n_fmus; ++k) {
         const int32_t i = p->order[k];
-        if (p->targets[i].n > 0) {
-            cosim_inputs_of(p, i, values, slopes);
-            if ((rc = cosim_set_inputs(p, i, values, slopes, t)) != VBI_OK)
-                return rc;
-        }
+        if (p->targets[i].n > 0 && (rc = cosim_set_inputs(p, i, t)) != VBI_OK)
+            return rc;
         if ((rc = cosim_do_step(p, i, t, h, fmi2True)) != VBI_OK)
             return rc;
         if (p->feeds_later[i] && (rc = cosim_get(p, &p->sources[i], p->stack, t + h)) != VBI_OK)

@@ -137,8 +137,8 @@ int32_t vbi_cosim_validate(VbiCosim *p) {
     if ((p->n_conn > 0 && (p->y == NULL || p->stack == NULL || p->scale == NULL)) ||
         ((p->n_conn > 0 || p->max_group > 0) && p->scratch == NULL) || (p->max_group > 0 && p->iscratch == NULL))
         return bad(p, "buffers y, stack, scale, scratch or iscratch: NULL");
-    if (p->n_conn > 0 && (p->value_weights == NULL || p->slope_weights == NULL))
-        return bad(p, "stencil weights: NULL");
+    if (p->n_conn > 0 && (p->value_weights == NULL || p->slope_weights == NULL || p->held == NULL))
+        return bad(p, "stencil weights or held: NULL");
     if (check_per_fmu(p, p->sources, "sources") || check_per_fmu(p, p->targets, "targets") ||
         check_per_fmu(p, p->gradients, "gradients") || check_per_fmu(p, p->derivatives, "derivatives") ||
         check_fmus(p) || check_levels(p) || check_order(p) || check_record(p))

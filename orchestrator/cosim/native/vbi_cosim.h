@@ -35,7 +35,7 @@
 #endif
 
 /* Bump when VbiCosim, VbiFmu, VbiGroup or VbiError change: the Python mirror checks it. */
-#define VBI_COSIM_ABI 1
+#define VBI_COSIM_ABI 2
 /* History values kept per connection: y_n, y_{n-1}, y_{n-2} (extrapolation order <= 2). */
 #define VBI_HISTORY 3
 #define VBI_ROWS (VBI_HISTORY + 1)
@@ -150,6 +150,7 @@ typedef struct {
     /* Iterative: the first estimate of y_{n+1}, [VBI_HISTORY][VBI_HISTORY][n_conn] over
      * y_n, y_{n-1}, y_{n-2}. */
     const double *end_weights;
+    const int32_t *held;    /* [n_conn] 1: the input is its source's value at t_n (sample = start) */
     int32_t skip_unchanged; /* Jacobi, Gauss-Seidel: no fmi2SetReal for inputs that settling left equal */
     int32_t max_iterations;
     double tolerance;  /* iterative: largest residual relative to each variable's running max |y| */
