@@ -10,7 +10,9 @@ time column), and after it with ``--compare`` to check them bit for bit::
 
 ``--cache DIR`` keeps the FMUs so that both sides run the same FMUs (a change of the
 master alone); ``--rtol`` compares each series within a tolerance relative to its
-largest magnitude instead of bit for bit.
+largest magnitude instead of bit for bit; ``--backend`` and ``--scheme`` override every
+scenario's FMU backend and coupling scheme. A run that fails is recorded up to the
+failure, with its message, and compared the same way.
 
 Only the public API (``orchestrator.load_scenario``, ``to_system``, ``run_options``,
 ``Orchestrator``) is used, so the same script runs on both sides of a move. Slow
@@ -36,7 +38,7 @@ def scenario_files(slow: bool) -> list[Path]:
     return [p for p in sorted((ROOT / "scenarios").glob("*.toml")) if slow or p.stem not in SLOW]
 
 
-def history(path: Path, cache: Path, backend: str | None = None) -> dict[str, np.ndarray]:
+def history(path: Path, cache: Path, backend: str | None = None, scheme: str | None = None) -> dict[str, np.ndarray]:
     import dataclasses
 
     import orchestrator as vbi
@@ -44,8 +46,14 @@ def history(path: Path, cache: Path, backend: str | None = None) -> dict[str, np
     scenario = vbi.load_scenario(path)
     if backend is not None and hasattr(scenario.run, "backend"):
         scenario = dataclasses.replace(scenario, run=dataclasses.replace(scenario.run, backend=backend))
-    result = vbi.Orchestrator(vbi.to_system(scenario, cache), vbi.run_options(scenario)).run()
-    series = {"time": np.asarray(result.time)}
+    if scheme is not None:
+        scenario = dataclasses.replace(scenario, coupling=dataclasses.replace(scenario.coupling, scheme=scheme))
+    try:
+        result = vbi.Orchestrator(vbi.to_system(scenario, cache), vbi.run_options(scenario)).run()
+        error = ""
+    except vbi.SimulationError as exc:   # a failed run: its partial history and the message are compared
+        result, error = exc.result, str(exc)
+    series = {"time": np.asarray(result.time), "error": np.array(error)}
     for name in result.columns:
         series[name] = np.asarray(result[name])
     return series
@@ -70,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="FMU cache to use and keep (default: a private one per call, FMUs rebuilt)")
     ap.add_argument("--backend", choices=("native", "python"), default=None,
                     help="build the scenarios' FMUs with this backend (default: each scenario's own)")
+    ap.add_argument("--scheme", choices=("jacobi", "gauss-seidel", "iterative"), default=None,
+                    help="run every scenario with this coupling scheme (default: each scenario's own)")
     ap.add_argument("--rtol", type=float, default=0.0,
                     help="compare: relative tolerance (of each series' max |value|); 0 = bit for bit")
     args = ap.parse_args(argv)
@@ -80,11 +90,12 @@ def main(argv: list[str] | None = None) -> int:
         for path in scenario_files(args.slow):
             if args.only and path.stem not in args.only:
                 continue
-            got = history(path, cache, args.backend)
+            got = history(path, cache, args.backend, args.scheme)
             target = args.folder / f"{path.stem}.npz"
             if args.mode == "record":
                 np.savez(target, **got)
-                print(f"{path.stem}: {len(got) - 1} series x {got['time'].size} rows recorded")
+                failed = f" ({got['error']})" if got["error"].item() else ""
+                print(f"{path.stem}: {len(got) - 2} series x {got['time'].size} rows recorded{failed}")
                 continue
             with np.load(target) as ref:
                 ref_names, got_names = set(ref.files), set(got)
@@ -92,8 +103,9 @@ def main(argv: list[str] | None = None) -> int:
                 worst = 0.0
                 for name in sorted(ref_names & got_names):
                     a, b = ref[name], got[name]
-                    if a.shape != b.shape:
-                        bad.append(name)
+                    if a.shape != b.shape or a.dtype.kind == "U":
+                        if a.shape != b.shape or str(a) != str(b):
+                            bad.append(name)
                     elif args.rtol == 0.0:
                         if a.tobytes() != b.tobytes():
                             bad.append(name)
