@@ -50,6 +50,7 @@ class SweepPlan:
     cache_dir: Path
     structural: tuple[str, ...] = ()    # keys whose values change an FMU
     n_fmu_builds: int = 0
+    fmu_files: tuple[Path, ...] = ()    # the FMUs of every structural variant (after build_fmus)
 
     @property
     def n_runs(self) -> int:
@@ -164,14 +165,15 @@ def build_fmus(plan: SweepPlan) -> SweepPlan:
 
     structural = [v for v in plan.variations if v.key in plan.structural]
     seen: set[tuple[str, str]] = set()
+    files: list[Path] = []
     for combo in itertools.product(*(v.values for v in structural)):
         values = dict(zip((v.key for v in structural), combo))
         scenario = parse_variant(plan.source, values, "structural variant")
         keys = _build_keys(scenario)
         if keys not in seen:
             seen.add(keys)
-            build_domain_fmus(scenario, plan.cache_dir)
-    return dataclasses.replace(plan, n_fmu_builds=len(seen))
+            files += build_domain_fmus(scenario, plan.cache_dir)
+    return dataclasses.replace(plan, n_fmu_builds=len(seen), fmu_files=tuple(dict.fromkeys(files)))
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from orchestrator.sweeps.plan import SweepOptions, SweepPlan
+from orchestrator.sweeps.plan import SweepOptions, SweepPlan, build_fmus
 from orchestrator.sweeps.records import (MANIFEST, RUNS, SUMMARY, done_records, prepare_out_dir, store_record,
                                          write_atomic)
 from orchestrator.sweeps.table import curve_peaks, static_deflections_by_variant, table_rows, write_table
@@ -80,6 +80,11 @@ def run_sweep(plan: SweepPlan, opts: SweepOptions, executor: cf.Executor) -> Swe
     pending = iter(todo)
     active: set[cf.Future] = set()
     broken = False
+    # a remote Dask cluster's workers cannot see this machine's FMU cache: the FMUs go
+    # to every worker once (scattered), and each run is given them
+    ship = getattr(executor, "ship", None)
+    shipped = ship(plan.fmu_files or build_fmus(plan).fmu_files) if callable(ship) and todo else None
+    extra = (shipped,) if shipped is not None else ()
 
     def top_up() -> None:
         nonlocal broken
@@ -88,7 +93,7 @@ def run_sweep(plan: SweepPlan, opts: SweepOptions, executor: cf.Executor) -> Swe
             if item is None:
                 return
             try:
-                fut = executor.submit(execute_run, plan.task(item[0], item[1], opts.keep_runs))
+                fut = executor.submit(execute_run, plan.task(item[0], item[1], opts.keep_runs), *extra)
             except cf.BrokenExecutor as exc:     # e.g. a pool whose worker died: stop submitting
                 errors.append(f"run {item[0]} and later: not submitted ({type(exc).__name__}: {exc})")
                 broken = True

@@ -16,7 +16,7 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, Mapping, Sequence
 
 from orchestrator.sweeps.plan import RunTask
 from vbi_common.errors import ScenarioError, SimulationError
@@ -35,12 +35,38 @@ def _instances():
     return _POOL[0]
 
 
-def execute_run(task: RunTask) -> dict[str, Any]:
+def shipped_cache(fmus: Mapping[str, bytes]) -> Path:
+    """A cache folder on this machine holding the FMUs a client shipped (written once).
+
+    The names are the client's cache names (``bridge-DIGEST.fmu``: the digest of the
+    build key), so the worker's own cache lookup finds them and builds nothing.
+    """
+    import tempfile
+
+    folder = Path(tempfile.gettempdir()) / f"vbi_shipped_fmus_{os.getuid() if hasattr(os, 'getuid') else 0}"
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, data in fmus.items():
+        target = folder / Path(name).name
+        if name in _SHIPPED or (target.is_file() and target.stat().st_size == len(data)):
+            _SHIPPED.add(name)
+            continue
+        part = folder / f".{target.name}.{os.getpid()}"
+        part.write_bytes(data)
+        os.replace(part, target)
+        _SHIPPED.add(name)
+    return folder
+
+
+_SHIPPED: set[str] = set()
+
+
+def execute_run(task: RunTask, fmus: Mapping[str, bytes] | None = None) -> dict[str, Any]:
     """Run one variant and return its record (and, when asked, its Result as ``_result``).
 
-    A failed simulation is a record with ``completed`` false and the error; a scenario
-    problem of this particular combination too (it is deterministic: rerunning cannot
-    help).
+    ``fmus`` (file name -> content) are the FMUs a client shipped to a worker that
+    cannot see its cache; they replace ``task.cache_dir``. A failed simulation is a
+    record with ``completed`` false and the error; a scenario problem of this
+    particular combination too (it is deterministic: rerunning cannot help).
     """
     from orchestrator.cosim.runner import Orchestrator
     from orchestrator.scenarios.parse import parse_scenario
@@ -53,7 +79,8 @@ def execute_run(task: RunTask) -> dict[str, Any]:
     try:
         scenario = parse_scenario(task.table, source=Path(task.source), base_dir=Path(task.base_dir))
         opts = run_options(scenario)
-        system = to_system(scenario, Path(task.cache_dir))
+        cache = shipped_cache(fmus) if fmus else Path(task.cache_dir)
+        system = to_system(scenario, cache)
         result = Orchestrator(system, opts, source=task.source).run(_instances())
     except ScenarioError as exc:
         record["error"] = f"bad scenario: {exc}"
@@ -81,12 +108,22 @@ def execute_run(task: RunTask) -> dict[str, Any]:
 # -- executors ------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ExecutorSpec:
-    """Where the runs go: ``jobs`` local processes, or Dask (``scheduler`` / ``dask_local``)."""
+    """Where the runs go: ``jobs`` local processes, or Dask (``scheduler`` / ``dask_local``).
+
+    ``ship_fmus``: send the sweep's FMUs from this process to the Dask workers instead of
+    their reading this machine's cache; by default for ``scheduler`` (a cluster's
+    workers need not share a file system with the client), not for ``dask_local``.
+    """
 
     jobs: int | None = None
     scheduler: str | None = None
     dask_local: int | None = None
     timeout: float = 10.0     # s to wait for a Dask scheduler
+    ship_fmus: bool | None = None
+
+    @property
+    def ships(self) -> bool:
+        return bool(self.scheduler) if self.ship_fmus is None else self.ship_fmus
 
     @property
     def label(self) -> str:
@@ -159,8 +196,32 @@ def _dask_executor(spec: ExecutorSpec) -> Iterator[cf.Executor]:
                                            dashboard_address=None, silence_logs=logging.ERROR)
         client = distributed.Client(cluster)
     try:
-        yield client.get_executor(pure=False)
+        executor = client.get_executor(pure=False)
+        yield ShippingExecutor(executor, client) if spec.ships else executor
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+class ShippingExecutor(cf.Executor):
+    """A Dask executor whose runs get the sweep's FMUs from the client, not from a shared path.
+
+    :meth:`ship` scatters the FMU files' bytes to every worker once (``broadcast``);
+    ``run_sweep`` passes the resulting futures to each run, which Dask resolves on the
+    worker to the bytes, written there into :func:`shipped_cache`.
+    """
+
+    def __init__(self, inner: cf.Executor, client: Any):
+        self._inner = inner
+        self._client = client
+
+    def ship(self, paths: Sequence[Path]) -> dict[str, Any]:
+        data = {Path(p).name: Path(p).read_bytes() for p in paths}
+        return self._client.scatter(data, broadcast=True) if data else {}
+
+    def submit(self, fn, /, *args, **kwargs):  # type: ignore[override]
+        return self._inner.submit(fn, *args, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._inner.shutdown(wait=wait)   # distributed's ClientExecutor takes no cancel_futures
