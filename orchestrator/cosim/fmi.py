@@ -77,6 +77,37 @@ def unzipped(path: Path) -> Path:
     return folder
 
 
+_LOADED: dict[tuple[str, str, str], Any] = {}
+
+
+def _new_slave(info: FmuInfo, instance_name: str) -> Any:
+    """An fmpy FMU2Slave for a new instance, its library loaded once per process and FMU file.
+
+    fmpy binds the FMI functions of a library (``_loadFunctions``: ctypes signatures from
+    its annotations, some milliseconds) for every FMU2Slave; a new instance here is a
+    copy of the first one made for the file, sharing its bound functions (they hold no
+    instance state: the component is an argument) with its own instance name and
+    component.
+    """
+    import copy
+
+    folder = unzipped(info.path)
+    key = (str(folder), info.model_identifier, info.guid)
+    template = _LOADED.get(key)
+    if template is None:
+        from fmpy.fmi2 import FMU2Slave
+
+        template = FMU2Slave(guid=info.guid, unzipDirectory=str(folder), modelIdentifier=info.model_identifier,
+                             instanceName=instance_name)
+        _LOADED[key] = template
+    slave = copy.copy(template)
+    slave.instanceName = instance_name
+    slave.component = None
+    slave.callbacks = None
+    slave._functions = dict(template._functions)
+    return slave
+
+
 class FmuAdapter:
     """One co-simulation FMU instance; every FMI call of the master starts here.
 
@@ -100,10 +131,7 @@ class FmuAdapter:
         self._slave: Any = None
         self._instantiated = False
         try:
-            from fmpy.fmi2 import FMU2Slave
-
-            self._slave = FMU2Slave(guid=info.guid, unzipDirectory=str(unzipped(info.path)),
-                                    modelIdentifier=info.model_identifier, instanceName=instance_name)
+            self._slave = _new_slave(info, instance_name)
         except Exception as exc:  # fmpy raises bare Exception when the binary is missing
             raise FmiCallError(f"cannot load the FMU's shared library: {exc}", status="exception",
                                time=None, fmu=instance_name, function="load") from exc
