@@ -57,6 +57,9 @@ class IterationOptions:
     relaxation: float = 1.0
 
 
+_PLANS: dict[tuple[int, int], tuple[Assembly, Plan]] = {}
+
+
 class LoopBuffers:
     """The arrays the loop reads and writes, owned here (numpy), written in place by the loop.
 
@@ -111,9 +114,21 @@ class Master:
         self.iteration = iteration
         self.every = every
         self.conns = assembly.connections
-        self.plan = build_plan(assembly, self.scheme_id, self.interpolated())
+        self.plan = self._plan()
         self.buffers = LoopBuffers(self.plan, steps // every + 1, steps if self.iterative else 0)
         self._loop = self._executor()
+
+    def _plan(self) -> Plan:
+        """The plan of this assembly and scheme (built once per process: an Assembly is immutable)."""
+        key = (id(self.assembly), self.scheme_id)
+        hit = _PLANS.get(key)
+        if hit is not None and hit[0] is self.assembly:
+            return hit[1]
+        plan = build_plan(self.assembly, self.scheme_id, self.interpolated())
+        if len(_PLANS) >= 64:
+            _PLANS.clear()
+        _PLANS[key] = (self.assembly, plan)
+        return plan
 
     def interpolated(self) -> np.ndarray:  # pragma: no cover - abstract
         """Connections whose source is at t_{n+1} when their target's inputs are set."""

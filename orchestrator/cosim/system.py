@@ -162,6 +162,20 @@ class Assembly:
         return tuple(i.name for i in self.system.instances)
 
 
+#: Assemblies of this process by what they are made of (the system, its FMU files'
+#: sizes and modification times, the default order): the runs of a sweep assemble once.
+_ASSEMBLED: dict[tuple, Assembly] = {}
+_MAX_ASSEMBLED = 64
+
+
+def _assembly_key(system: System, default_order: int) -> tuple | None:
+    try:
+        files = tuple((str(i.path), i.path.stat().st_size, i.path.stat().st_mtime_ns) for i in system.instances)
+    except OSError:
+        return None   # a missing file: assemble reports it
+    return repr(system), files, default_order
+
+
 def assemble(system: System, default_order: int = 0, source: str | Path | None = None) -> Assembly:
     """Check ``system`` against its FMUs; raise one ScenarioError listing every problem.
 
@@ -172,7 +186,25 @@ def assemble(system: System, default_order: int = 0, source: str | Path | None =
         Extrapolation order of connections that do not set their own.
     source : str or Path, optional
         The file the system came from, for error messages.
+
+    Notes
+    -----
+    A system assembled before in this process, with the same FMU files unchanged, gives
+    the same Assembly again (only a system without problems is kept).
     """
+    key = _assembly_key(system, default_order)
+    hit = _ASSEMBLED.get(key) if key is not None else None
+    if hit is not None:
+        return hit
+    assembly = _assemble(system, default_order, source)
+    if key is not None:
+        if len(_ASSEMBLED) >= _MAX_ASSEMBLED:
+            _ASSEMBLED.clear()
+        _ASSEMBLED[key] = assembly
+    return assembly
+
+
+def _assemble(system: System, default_order: int, source: str | Path | None) -> Assembly:
     problems = ProblemCollector(source)
     infos: dict[str, FmuInfo] = {}
     index: dict[str, int] = {}

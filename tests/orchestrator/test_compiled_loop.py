@@ -123,6 +123,7 @@ def test_shortcuts_change_no_bit(two_mass, monkeypatch, scheme):
         return dataclasses.replace(slow, record_groups=_all_columns(args[0]), record_types=np.zeros(2, np.int32))
 
     monkeypatch.setattr(master_module, "build_plan", no_shortcuts)
+    monkeypatch.setattr(master_module, "_PLANS", {})
     assert_same(fast, run(two_mass, "compiled", monkeypatch, scheme=scheme))
 
 
@@ -187,6 +188,7 @@ def test_a_bad_plan_is_refused_with_its_reason(two_mass, monkeypatch):
         return dataclasses.replace(p, sources=(dataclasses.replace(g, index=g.index + 99), *p.sources[1:]))
 
     monkeypatch.setattr(master_module, "build_plan", broken)
+    monkeypatch.setattr(master_module, "_PLANS", {})
     with pytest.raises(ValueError, match=r"the compiled loop refused its plan: sources\[0\]: index 99 out of range"):
         run(two_mass, "compiled", monkeypatch)
 

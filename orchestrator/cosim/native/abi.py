@@ -92,32 +92,26 @@ def _ptr(a: np.ndarray, kind: Any) -> Any:
     return a.ctypes.data_as(kind) if a.size else ctypes.cast(None, kind)
 
 
-class CompiledLoop:
-    """Runs a Plan in the compiled library on the given buffers (see :class:`~orchestrator.cosim.master.Master`).
+class _Tables:
+    """The plan's read-only tables as ctypes arrays, in a template VbiCosim (made once per plan)."""
 
-    Parameters
-    ----------
-    lib : ctypes.CDLL
-        From :func:`orchestrator.cosim.native.library`.
-    plan : Plan
-    functions : sequence of dict
-        Per FMU: ``component`` and the addresses of :data:`FMI_FUNCTIONS` (0 if absent).
-    buffers : LoopBuffers
-        The arrays the loop reads and writes (kept alive by the caller).
-    """
+    _CACHE: dict[int, tuple[Plan, "_Tables"]] = {}
 
-    def __init__(self, lib: ctypes.CDLL, plan: Plan, functions: Sequence[dict[str, int]], buffers: Any,
-                 t0: float, h: float, every: int, tolerance: float, max_iterations: int, relaxation: float):
-        self._lib = lib
-        self._keep: list[Any] = []   # every ctypes array the struct points into
-        c = VbiCosim()
+    @classmethod
+    def of(cls, plan: Plan) -> "_Tables":
+        hit = cls._CACHE.get(id(plan))
+        if hit is not None and hit[0] is plan:
+            return hit[1]
+        tables = cls(plan)
+        if len(cls._CACHE) >= 64:
+            cls._CACHE.clear()
+        cls._CACHE[id(plan)] = (plan, tables)
+        return tables
+
+    def __init__(self, plan: Plan):
+        self._keep: list[Any] = []   # every array the template points into
+        c = self.c = VbiCosim()
         c.abi, c.scheme, c.n_fmus, c.n_conn = ABI, plan.scheme, plan.n_fmus, plan.n_conn
-        fmus = (VbiFmu * plan.n_fmus)()
-        for k, f in enumerate(functions):
-            fmus[k].component = f["component"]
-            for name in FMI_FUNCTIONS:
-                setattr(fmus[k], name, f.get(name) or None)
-        c.fmus = self._hold(fmus)
         c.sources, c.targets = self._groups(plan.sources), self._groups(plan.targets)
         c.gradients, c.derivatives = self._groups(plan.gradients), self._groups(plan.derivatives)
         level_groups: list[Group] = []
@@ -133,7 +127,6 @@ class CompiledLoop:
             level_groups += lv.targets
             reuse += [0] * len(lv.targets)
         c.n_levels, c.n_level_groups, c.loop = len(plan.levels), len(level_groups), int(plan.loop)
-        c.loop_passes, c.loop_tolerance = buffers.loop_passes, buffers.loop_tolerance
         arrays = [self._int32(s) for s in starts]
         c.level_src_start, c.level_src_count, c.level_tgt_start, c.level_tgt_count = arrays
         c.level_groups = self._groups(level_groups)
@@ -143,30 +136,13 @@ class CompiledLoop:
         c.slope_weights = self._double(plan.slope_weights)
         c.end_weights = self._double(plan.end_weights)
         c.held = self._int32(plan.held)
-        c.skip_unchanged, c.max_iterations = int(plan.skip_unchanged), max_iterations
-        c.tolerance, c.relaxation, c.t0, c.h = tolerance, relaxation, t0, h
-        c.n_columns, c.every, c.row_capacity = plan.n_columns, every, buffers.data.shape[0]
+        c.skip_unchanged = int(plan.skip_unchanged)
+        c.n_columns = plan.n_columns
         c.n_record_groups = len(plan.record_groups)
         c.record_groups = self._groups(plan.record_groups)
         c.record_types = self._int32(plan.record_types)
         c.column_from_conn = self._int32(plan.column_from_conn)
-        b = buffers
-        c.y, c.stack, c.scale = _ptr(b.y, _PD), _ptr(b.stack, _PD), _ptr(b.scale, _PD)
-        c.scratch = _ptr(b.scratch, _PD)
-        states = (_P * plan.n_fmus)()
-        c.states = self._hold(states)
-        c.iscratch, c.max_group = _ptr(b.iscratch, _PI32), plan.max_group
-        c.data = _ptr(b.data, _PD)
-        c.iterations, c.residuals = _ptr(b.iterations, _PI32), _ptr(b.residuals, _PD)
-        c.stats_capacity = b.iterations.size
-        self._c = c
-        self._ref = ctypes.byref(c)
-        if lib.vbi_cosim_validate(self._ref) != 0:
-            raise ValueError(f"the compiled loop refused its plan: {c.error.message.decode(errors='replace')}")
-
-    def _hold(self, obj: Any) -> Any:
-        self._keep.append(obj)
-        return obj
+        c.max_group = plan.max_group
 
     def _int32(self, values: Any) -> Any:
         a = np.ascontiguousarray(values, dtype=np.int32)
@@ -186,7 +162,53 @@ class CompiledLoop:
             self._keep += [vrs, idx]
             arr[k].fmu, arr[k].n = g.fmu, g.n
             arr[k].vrs, arr[k].index = _ptr(vrs, _PU32), _ptr(idx, _PI32)
-        return self._hold(arr)
+        self._keep.append(arr)
+        return arr
+
+
+class CompiledLoop:
+    """Runs a Plan in the compiled library on the given buffers (see :class:`~orchestrator.cosim.master.Master`).
+
+    Parameters
+    ----------
+    lib : ctypes.CDLL
+        From :func:`orchestrator.cosim.native.library`.
+    plan : Plan
+    functions : sequence of dict
+        Per FMU: ``component`` and the addresses of :data:`FMI_FUNCTIONS` (0 if absent).
+    buffers : LoopBuffers
+        The arrays the loop reads and writes (kept alive by the caller).
+    """
+
+    def __init__(self, lib: ctypes.CDLL, plan: Plan, functions: Sequence[dict[str, int]], buffers: Any,
+                 t0: float, h: float, every: int, tolerance: float, max_iterations: int, relaxation: float):
+        self._lib = lib
+        self._tables = _Tables.of(plan)
+        c = VbiCosim()
+        ctypes.memmove(ctypes.byref(c), ctypes.byref(self._tables.c), ctypes.sizeof(VbiCosim))
+        fmus = (VbiFmu * plan.n_fmus)()
+        for k, f in enumerate(functions):
+            fmus[k].component = f["component"]
+            for name in FMI_FUNCTIONS:
+                setattr(fmus[k], name, f.get(name) or None)
+        self._fmus = fmus
+        c.fmus = fmus
+        c.loop_passes, c.loop_tolerance = buffers.loop_passes, buffers.loop_tolerance
+        c.max_iterations, c.tolerance, c.relaxation, c.t0, c.h = max_iterations, tolerance, relaxation, t0, h
+        c.every, c.row_capacity = every, buffers.data.shape[0]
+        b = buffers
+        c.y, c.stack, c.scale = _ptr(b.y, _PD), _ptr(b.stack, _PD), _ptr(b.scale, _PD)
+        c.scratch = _ptr(b.scratch, _PD)
+        self._states = (_P * plan.n_fmus)()
+        c.states = self._states
+        c.iscratch = _ptr(b.iscratch, _PI32)
+        c.data = _ptr(b.data, _PD)
+        c.iterations, c.residuals = _ptr(b.iterations, _PI32), _ptr(b.residuals, _PD)
+        c.stats_capacity = b.iterations.size
+        self._c = c
+        self._ref = ctypes.byref(c)
+        if lib.vbi_cosim_validate(self._ref) != 0:
+            raise ValueError(f"the compiled loop refused its plan: {c.error.message.decode(errors='replace')}")
 
     # -- progress -----------------------------------------------------------------
     @property
