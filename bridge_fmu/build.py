@@ -35,6 +35,12 @@ def fe_model(spec: BridgeSpec) -> FEModel:
                                  spec.supports, spec.point_masses, spec.lumped_mass, spec.path_offsets)
         except ModelError as exc:
             raise _fail(spec, "bridge.supports", exc) from None
+    if spec.type == "opensees":
+        from bridge_fmu.opensees.assembly import load_opensees
+        try:
+            return load_opensees(spec.model)
+        except ScenarioError as exc:
+            raise exc.with_source(spec.source) if spec.source else exc from None
     from bridge_fmu.importer import load_matrices
     from bridge_fmu.importers.load import load_imported
     try:
@@ -47,6 +53,8 @@ def _model_key(spec: BridgeSpec) -> str:
     """The scenario key that names the model's matrices (for errors)."""
     if spec.imported is not None:
         return spec.imported.main_key
+    if spec.type == "opensees":
+        return "bridge.model"
     return "bridge.stiffness_matrix" if spec.type == "matrices" else "bridge"
 
 
@@ -141,6 +149,8 @@ def _check_contact_paths(spec: BridgeSpec, contact_paths: Sequence[int]) -> tupl
     cp = tuple(int(p) for p in contact_paths)
     if not cp:
         raise ScenarioError(Problem("bridge.contact_paths", "the bridge needs at least one contact"), spec.source)
+    if spec.n_paths is None:            # an OpenSees model: its builder checks against the file's paths
+        return cp
     bad = [p for p in cp if not 1 <= p <= spec.n_paths]
     if bad:
         raise ScenarioError(Problem("vehicle", f"contacts on path(s) {bad}, but the bridge has "
@@ -177,6 +187,9 @@ def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] 
         contact_paths = spec.contact_paths or (1,)
     cp = _check_contact_paths(spec, contact_paths)
     ports = bridge_ports(cp, [m.name for m in spec.monitors], spec.type == "beam")
+    if spec.route == "opensees":
+        from bridge_fmu.opensees.build import build_opensees_fmu
+        return build_opensees_fmu(spec, ports, Path(dest), cp)
     if spec.route == "full":
         from bridge_fmu.full.build import build_full_fmu
         return build_full_fmu(spec, fe_model(spec), ports, Path(dest), cp, _model_key(spec))
@@ -208,7 +221,7 @@ def bridge_build_key(spec: BridgeSpec, contact_paths: Sequence[int] | None = Non
     builder = [HERE, *native_key_files()] if backend == "native" else [HERE]
     parts = [repr(spec), repr(tuple(contact_paths or spec.contact_paths or (1,))), f"backend={backend}",
              build_digest(builder)]
-    for f in (spec.mass_matrix, spec.stiffness_matrix, spec.dofs, spec.nodes) + \
+    for f in (spec.mass_matrix, spec.stiffness_matrix, spec.dofs, spec.nodes, spec.model) + \
             (spec.imported.files() if spec.imported is not None else ()):
         if f is not None:
             parts.append(hashlib.sha256(Path(f).read_bytes()).hexdigest())

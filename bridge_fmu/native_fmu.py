@@ -85,9 +85,9 @@ def resolve_backend(backend: str = "native", route: str = "modal") -> str:
         raise ScenarioError(Problem("run.backend", f"expected one of {list(BACKENDS)}, got {backend!r}"))
     if backend == "python":
         return "python"
-    if route == "full":
-        _say_once("full", "vbi: the full-order bridge route (route = \"full\") has no native runtime; "
-                          "its FMU is built with the Python backend (pythonfmu)")
+    if route in ("full", "opensees"):
+        _say_once(route, f"vbi: the {'full-order' if route == 'full' else 'OpenSees'} bridge route (route = "
+                         f"\"{route}\") has no native runtime; its FMU is built with the Python backend (pythonfmu)")
         return "python"
     reason = _native_unavailable()
     if reason is not None:

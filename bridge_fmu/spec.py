@@ -17,9 +17,10 @@ from bridge_fmu.fe import SUPPORTS, Support
 from bridge_fmu.full.spec import FullSpec, parse_full
 from bridge_fmu.importers.keys import IMPORT_KEYS, IMPORT_TYPES, ImportSpec, parse_import
 from bridge_fmu.modal import Damping
+from bridge_fmu.opensees.spec import OPENSEES_KEYS, OpenSeesSpec, parse_model_file, parse_opensees
 from vbi_common.errors import ProblemCollector, ScenarioError
 
-BRIDGE_TYPES = ("beam", "matrices") + IMPORT_TYPES
+BRIDGE_TYPES = ("beam", "matrices") + IMPORT_TYPES + ("opensees",)
 #: Finer beam meshes lose the lowest frequencies to round-off (see bridge_fmu/fe.py).
 MAX_ELEMENTS_PER_SPAN = 2000
 COMMON_KEYS = {"type", "modes", "max_frequency", "damping_ratio", "rayleigh", "static_modes", "solver",
@@ -72,13 +73,16 @@ class BridgeSpec:
     vertical_dof: str = "UZ"
     path_nodes: tuple = ()
     imported: ImportSpec | None = None     # types ansys, nastran (bridge_fmu.importers)
-    route: str = "modal"                   # or "full" (bridge_fmu.full)
+    route: str = "modal"                   # or "full" (bridge_fmu.full), "opensees" (bridge_fmu.opensees)
     full: FullSpec | None = None
+    model: Path | None = None              # type opensees: the OpenSeesPy model file
+    opensees: OpenSeesSpec | None = None   # route opensees: the transient analysis
     source: str | None = field(default=None, compare=False)
 
     @property
-    def n_paths(self) -> int:
-        return len(self.path_offsets) if self.type == "beam" else len(self.path_nodes)
+    def n_paths(self) -> int | None:
+        """Number of paths; None for an OpenSees model (its file names them, checked at build)."""
+        return None if self.type == "opensees" else len(self.path_offsets) if self.type == "beam" else len(self.path_nodes)
 
     @property
     def length(self) -> float | None:
@@ -167,7 +171,8 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
     if btype not in BRIDGE_TYPES:
         problems.add(f"{key}.type", f"unknown bridge type {btype!r}; expected one of {list(BRIDGE_TYPES)}")
         return None
-    allowed = BEAM_KEYS if btype == "beam" else MATRIX_KEYS if btype == "matrices" else COMMON_KEYS | IMPORT_KEYS[btype]
+    allowed = BEAM_KEYS if btype == "beam" else MATRIX_KEYS if btype == "matrices" else \
+        COMMON_KEYS | OPENSEES_KEYS if btype == "opensees" else COMMON_KEYS | IMPORT_KEYS[btype]
     for k in sorted(set(table) - allowed):
         problems.add(f"{key}.{k}", f"unknown key for a bridge of type {btype!r}; allowed: {sorted(allowed)}")
     kw: dict[str, Any] = {"type": btype}
@@ -240,6 +245,7 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
             problems.add(f"{key}.path", "an imported model needs at least one [[bridge.path]] with nodes = [...]")
         kw["path_nodes"] = tuple(nodes)
     n_paths = len(kw.get("path_offsets", ())) if btype == "beam" else len(kw["path_nodes"])
+    n_paths = 10**6 if btype == "opensees" else n_paths   # named by the model file, checked when it is run
 
     if btype == "beam":
         spans = table.get("spans")
@@ -294,6 +300,8 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
         kw["point_masses"] = tuple(out)
     elif btype in IMPORT_TYPES:
         kw["imported"] = parse_import(table, problems, key, Path(base_dir), kw["path_nodes"])
+    elif btype == "opensees":
+        kw["model"] = parse_model_file(table.get("model"), problems, key, Path(base_dir), paths)
     else:
         base_dir = Path(base_dir)
         for name in ("mass_matrix", "stiffness_matrix", "dofs", "nodes"):
@@ -310,6 +318,7 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
         kw["vertical_dof"] = vd
 
     kw["route"], kw["full"] = parse_full(table.get("full"), table.get("route", "modal"), problems, key)
+    kw["opensees"] = parse_opensees(table.get("opensees"), kw["route"], btype, problems, key)
 
     # static correction modes: a count (equally spaced per path) or positions on path 1.. (m)
     sm = table.get("static_modes", [])

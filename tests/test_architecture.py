@@ -27,7 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("vbi_common", "bridge_fmu", "vehicle_fmu", "orchestrator")
 #: Bare names the FMU slaves import inside an FMU, and what they are copies of.
 IN_FMU = {"fmu_ports": "vbi_common.fmu_ports", "bridge_kernels": "bridge_fmu.bridge_kernels",
-          "full_kernels": "bridge_fmu.full_kernels", "vehicle_kernels": "vehicle_fmu.vehicle_kernels"}
+          "full_kernels": "bridge_fmu.full_kernels", "opensees_kernels": "bridge_fmu.opensees_kernels",
+          "vehicle_kernels": "vehicle_fmu.vehicle_kernels"}
 MAX_LINES = 420
 
 #: Layer -> the layers it may import (besides itself). A layer is a top-level package or
@@ -213,7 +214,8 @@ def test_the_architecture_doc_names_files_that_exist():
 
 #: What runs inside a pythonfmu FMU, and so may import only its own kind.
 IN_FMU_MODULES = ("vbi_common.fmu_ports", "bridge_fmu.bridge_kernels", "bridge_fmu.full_kernels",
-                  "vehicle_fmu.vehicle_kernels", "bridge_fmu.vbi_bridge_slave", "bridge_fmu.full.vbi_full_bridge_slave",
+                  "bridge_fmu.opensees_kernels", "vehicle_fmu.vehicle_kernels", "bridge_fmu.vbi_bridge_slave",
+                  "bridge_fmu.full.vbi_full_bridge_slave", "bridge_fmu.opensees.vbi_opensees_bridge_slave",
                   "vehicle_fmu.vehicle_slave")
 
 

@@ -127,7 +127,8 @@ def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
     vehicle = (parse_vehicle(table["vehicle"], problems, "vehicle", base_dir, gravity=run.gravity)
                if "vehicle" in table else None)
     if bridge is not None and vehicle is not None:
-        check_contact_paths(vehicle, bridge.n_paths, problems)
+        if bridge.n_paths is not None:          # an OpenSees model's paths are checked at build
+            check_contact_paths(vehicle, bridge.n_paths, problems)
         if run.stop_time is None and exit_time(bridge, vehicle) is None:
             problems.add("run.stop_time", "required here: the vehicle never leaves the bridge "
                                           "(or the bridge has no length), so no default stop time exists")

@@ -35,6 +35,7 @@ def build_fmu(
     data_files: Mapping[str, bytes] | None = None,
     description: str = "",
     default_experiment: DefaultExperiment | None = None,
+    capabilities: Mapping[str, bool] | None = None,
 ) -> Path:
     """Build an FMI 2.0 co-simulation FMU.
 
@@ -54,6 +55,9 @@ def build_fmu(
         Extra files for ``resources/`` (model data), by file name.
     description, default_experiment
         Written into the model description.
+    capabilities : mapping of str to bool, optional
+        CoSimulation capability flags that differ from the default (state get/set and
+        serialisation on), e.g. ``{"canGetAndSetFMUstate": False}``.
 
     Returns
     -------
@@ -97,10 +101,8 @@ def build_fmu(
         saved_path = list(sys.path)
         saved_modules = set(sys.modules)
         try:
-            raw = FmuBuilder.build_FMU(
-                script, dest=raw_dir, project_files=project_files,
-                canGetAndSetFMUstate=True, canSerializeFMUstate=True,
-            )
+            flags = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, **(capabilities or {})}
+            raw = FmuBuilder.build_FMU(script, dest=raw_dir, project_files=project_files, **flags)
         finally:
             sys.path[:] = saved_path
             for name in set(sys.modules) - saved_modules:
