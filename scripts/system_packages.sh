@@ -6,8 +6,9 @@
 #   unzip               the C host test
 #   valgrind            memcheck of the native FMUs
 #   libgl1 libxrender1  vtk, imported by ansys-mapdl-reader (the ANSYS importer)
+#   libblas3 liblapack3 openseespy (type = "opensees" bridges, the OpenSees benchmark)
 set -euo pipefail
-PKGS="libtbb12 gcc unzip valgrind libgl1 libxrender1"
+PKGS="libtbb12 gcc unzip valgrind libgl1 libxrender1 libblas3 liblapack3"
 if dpkg -s $PKGS >/dev/null 2>&1; then
   exit 0
 fi
