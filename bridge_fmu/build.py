@@ -12,6 +12,7 @@ import numpy as np
 from bridge_fmu.bridge_kernels import evaluate_shapes
 from bridge_fmu.fe import FEModel, ModelError, assemble_beam
 from bridge_fmu.modal import ModalModel, ReductionOptions, reduce_model
+from bridge_fmu.reactions import reaction_model
 from bridge_fmu.spec import BridgeSpec
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.fmu_ports import Port
@@ -32,7 +33,8 @@ def fe_model(spec: BridgeSpec) -> FEModel:
     if spec.type == "beam":
         try:
             return assemble_beam(spec.spans, spec.EI, spec.mass_per_length, spec.elements_per_span,
-                                 spec.supports, spec.point_masses, spec.lumped_mass, spec.path_offsets)
+                                 spec.supports, spec.point_masses, spec.lumped_mass, spec.path_offsets,
+                                 **_spatial(spec))
         except ModelError as exc:
             raise _fail(spec, "bridge.supports", exc) from None
     if spec.type == "opensees":
@@ -47,6 +49,16 @@ def fe_model(spec: BridgeSpec) -> FEModel:
         return load_imported(spec.imported) if spec.imported is not None else load_matrices(spec)
     except ScenarioError as exc:
         raise exc.with_source(spec.source) if spec.source else exc from None
+
+
+def _spatial(spec: BridgeSpec) -> dict:
+    """assemble_beam's keywords for the spatial options (none for a planar beam)."""
+    kw: dict = {}
+    if spec.GJ:
+        kw.update(GJ=spec.GJ, polar_mass_moment=spec.polar_mass_moment)
+    if spec.axial:
+        kw.update(EA=spec.EA, fixed_bearing=spec.fixed_bearing)
+    return kw
 
 
 def _model_key(spec: BridgeSpec) -> str:
@@ -88,8 +100,13 @@ def modal_model(spec: BridgeSpec) -> ModalModel:
         raise _fail(spec, key, exc) from None
 
 
-def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_moment: bool) -> list[Port]:
-    """The bridge FMU's variables, in value-reference order (see ../shared/INTERFACE.md)."""
+def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_moment: bool, has_twist: bool = False,
+                 horizontal: bool = False, reactions: Sequence[str] = ()) -> list[Port]:
+    """The bridge FMU's variables, in value-reference order (see ../shared/INTERFACE.md).
+
+    ``has_twist``: monitors output ``twist``; ``horizontal``: inputs ``contact[k].Fx``,
+    ``dFx``; ``reactions``: output names ``support[i].Rz`` / ``.Rx`` (after the monitors).
+    """
     ports: list[Port] = []
     n = len(contact_paths)
     for k in range(1, n + 1):
@@ -100,6 +117,13 @@ def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_mome
             Port(f"contact[{k}].Fz", "input", "N", f"vertical force of contact {k} on the bridge (weight: < 0)", start=0.0),
             Port(f"contact[{k}].dFz", "input", "N/s", f"slope of contact[{k}].Fz over the coming interval (0: hold)", start=0.0),
         ]
+        if horizontal:
+            ports += [
+                Port(f"contact[{k}].Fx", "input", "N", f"longitudinal force of contact {k} on the bridge (+x: along "
+                     f"the path)", start=0.0),
+                Port(f"contact[{k}].dFx", "input", "N/s", f"slope of contact[{k}].Fx over the coming interval",
+                     start=0.0),
+            ]
     # Before the first step the modal accelerations follow the loads: p(s, Fz) of every contact.
     loads = tuple(f"contact[{k}].{q}" for k in range(1, n + 1) for q in ("s", "Fz"))
     for k in range(1, n + 1):
@@ -116,7 +140,28 @@ def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_mome
                        initial_depends_on=loads)]
         if has_moment:
             ports.append(Port(f"monitor.{name}.My", "output", "N.m", f"bending moment at monitor {name} (sagging > 0)"))
+        if has_twist:
+            ports.append(Port(f"monitor.{name}.twist", "output", "rad", f"twist about +x at monitor {name}"))
+    for name in reactions:
+        what = "vertical (upward)" if name.endswith("Rz") else "longitudinal (+x)"
+        ports.append(Port(name, "output", "N", f"{what} reaction of {name.split('.')[0]} on the bridge",
+                          initial_depends_on=loads))
     return ports
+
+
+def port_options(spec: BridgeSpec) -> dict:
+    """bridge_ports' keywords for the spatial options of a spec (none for a planar bridge)."""
+    names = reaction_names(fe_model(spec)) if spec.reactions else ()
+    return {"has_twist": spec.has_torsion, "horizontal": spec.horizontal_forces, "reactions": names}
+
+
+def reaction_names(fe: FEModel) -> tuple:
+    """``support[i].Rz`` of every support with a vertical restraint, ``support[i].Rx`` of the fixed bearing
+    (the order of :func:`bridge_fmu.reactions.reaction_model`)."""
+    r = fe.restraints
+    if r is None:
+        return ()
+    return tuple(f"support[{i}].Rz" for i, _, _ in r.vertical) + tuple(f"support[{i}].Rx" for i, _ in r.longitudinal)
 
 
 def model_data(spec: BridgeSpec, model: ModalModel, contact_paths: Sequence[int]) -> bytes:
@@ -140,9 +185,31 @@ def model_data(spec: BridgeSpec, model: ModalModel, contact_paths: Sequence[int]
             moment[i] = model.fe.flexural_rigidity_at(m.s) * dd[0]
     arrays.update(monitor_names=np.array([m.name for m in spec.monitors], dtype=str),
                   monitor_phi=phi, monitor_moment=moment, has_moment=np.array(has_moment))
+    arrays.update(_spatial_data(spec, model))
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     return buf.getvalue()
+
+
+def _spatial_data(spec: BridgeSpec, model: ModalModel) -> dict:
+    """The arrays of the spatial options, only where a spec has them (a planar bridge's
+    data is unchanged): monitor twist rows, longitudinal-force shapes, reactions."""
+    arrays: dict[str, np.ndarray] = {}
+    if model.fe.twist_path is not None:
+        twist = model.fe.twist_path.shapes(model.vectors)
+        arrays["monitor_twist"] = np.array([evaluate_shapes(twist, np.array([m.s]))[0][0] for m in spec.monitors]) \
+            .reshape(len(spec.monitors), model.n_modes)
+    if spec.horizontal_forces:
+        for p, path in enumerate(model.fe.paths):
+            arrays[f"path{p}_fx_coef"] = path.longitudinal_shapes(model.vectors, spec.contact_height).coef
+    if spec.reactions:
+        r = reaction_model(model.fe, model.vectors, model.omega, model.damping_ratio, spec.contact_height)
+        arrays.update(reaction_names=np.array(r.names, dtype=str), reaction_rows=r.rows)
+        for p in range(len(model.paths)):
+            arrays[f"path{p}_rz_coef"] = r.fz[p].coef
+            if spec.horizontal_forces:
+                arrays[f"path{p}_rx_coef"] = r.fx[p].coef
+    return arrays
 
 
 def _check_contact_paths(spec: BridgeSpec, contact_paths: Sequence[int]) -> tuple[int, ...]:
@@ -186,7 +253,7 @@ def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] 
     if contact_paths is None:
         contact_paths = spec.contact_paths or (1,)
     cp = _check_contact_paths(spec, contact_paths)
-    ports = bridge_ports(cp, [m.name for m in spec.monitors], spec.type == "beam")
+    ports = bridge_ports(cp, [m.name for m in spec.monitors], spec.type == "beam", **port_options(spec))
     if spec.route == "opensees":
         from bridge_fmu.opensees.build import build_opensees_fmu
         return build_opensees_fmu(spec, ports, Path(dest), cp)

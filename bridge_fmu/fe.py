@@ -10,6 +10,16 @@ Beam sign convention: x along the deck from the entry, deflection w positive up
 (z), rotation theta = dw/dx. The bending moment reported by monitors is
 ``My = EI d2w/dx2``: positive when sagging.
 
+Spatial options of the beam (none of them changes a planar beam's matrices):
+
+* St. Venant torsion (``GJ`` N m^2, ``polar_mass_moment`` kg m^2/m): a twist DOF
+  ``twist`` (rotation about +x, right-handed) per node, linear elements; the twist is
+  fixed at every support that carries vertical load (fork supports). A path at
+  lateral offset y sees ``uz = w + twist * y`` (a point at +y, the left, rises for a
+  positive twist), so a vertical force there loads bending and torsion (torque Fz y).
+* Axial DOFs (``EA`` N): an axial displacement ``u`` per node, linear elements, fixed
+  longitudinally at one bearing (``fixed_bearing``); the other bearings slide.
+
 Conditioning: the stiffness of a Hermite element grows as EI / l^3, so very short
 elements lose digits in double precision: with the diagonal scaling of the sparse
 solver, 5000 elements per span still give the first frequency to 2e-5, 50 000 give
@@ -87,6 +97,8 @@ class FEModel:
     flexural_rigidity: tuple | None = None
     description: str = ""
     supports_checked: bool = False   # True when the assembler proved rigid-body motion restrained
+    twist_path: HermitePath | None = None   # beams with torsion: its shapes are the twist (rad) along x
+    restraints: "BeamRestraints | None" = field(default=None, compare=False, repr=False)
 
     @property
     def n_dofs(self) -> int:
@@ -100,6 +112,50 @@ class FEModel:
             if a <= s <= b:
                 return ei
         return None
+
+
+@dataclass(frozen=True)
+class BeamRestraints:
+    """What a beam's supports hold, over all DOFs before the restrained ones were removed
+    (for support reactions, :mod:`bridge_fmu.reactions`).
+
+    Attributes
+    ----------
+    K, M : scipy.sparse.csr_matrix, shape (n_all, n_all)
+        Stiffness (supports' springs included) and mass over every DOF.
+    free : ndarray of int
+        The free DOFs (the FE model's DOFs, in order).
+    paths : tuple of HermitePath
+        The model's paths over all DOFs (no index -1).
+    vertical : tuple of (support number, full DOF index, stiffness)
+        The vertical DOF of every support with a vertical restraint (``inf``: rigid).
+    longitudinal : tuple of (support number, full DOF index)
+        The axial DOF of the bearing fixed longitudinally (empty without axial DOFs).
+    """
+
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    free: np.ndarray
+    paths: tuple
+    vertical: tuple
+    longitudinal: tuple = ()
+
+
+def torsion_element_matrices(GJ: float, Im: float, le: float, lumped: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """St. Venant torsion (or, with EA and mu, axial) element with linear shape functions.
+
+    Parameters
+    ----------
+    GJ : float
+        Torsional rigidity, N m^2 (axial: EA, N).
+    Im : float
+        Polar mass moment per length, kg m^2/m (axial: mass per length, kg/m).
+    le : float
+        Element length, m.
+    """
+    k = GJ / le * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    m = Im * le / 2 * np.eye(2) if lumped else Im * le / 6 * np.array([[2.0, 1.0], [1.0, 2.0]])
+    return k, m
 
 
 def beam_element_matrices(EI: float, mu: float, le: float, lumped: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -140,6 +196,10 @@ def assemble_beam(
     point_masses: Sequence[tuple[float, float]] = (),
     lumped_mass: bool = False,
     path_offsets: Sequence[float] = (0.0,),
+    GJ: Sequence[float] | None = None,
+    polar_mass_moment: Sequence[float] | None = None,
+    EA: Sequence[float] | None = None,
+    fixed_bearing: int = 1,
 ) -> FEModel:
     """Assemble a single or continuous multi-span beam.
 
@@ -158,6 +218,13 @@ def assemble_beam(
     lumped_mass : bool
     path_offsets : sequence of float
         Lateral offset of each path, m.
+    GJ, polar_mass_moment : sequence of float, optional
+        Per span, N m^2 and kg m^2/m: St. Venant torsion (both or neither); the twist
+        is fixed at every support with a vertical restraint (fork supports).
+    EA : sequence of float, optional
+        Per span, N: axial DOFs, fixed longitudinally at support ``fixed_bearing``.
+    fixed_bearing : int
+        1-based support that holds the beam longitudinally (with ``EA``).
 
     Raises
     ------
@@ -170,7 +237,13 @@ def assemble_beam(
                                   for i in range(n_spans)])
     span_of_element = np.repeat(np.arange(n_spans), elements_per_span)
     n_nodes = ne + 1
-    n_all = 2 * n_nodes
+    torsion = GJ is not None
+    axial = EA is not None
+    if torsion and polar_mass_moment is None:
+        raise ModelError("torsion needs both GJ and polar_mass_moment")
+    names = ["w", "theta"] + (["twist"] if torsion else []) + (["u"] if axial else [])
+    nd = len(names)                       # DOFs per node; 2 for a planar beam (w, theta)
+    n_all = nd * n_nodes
 
     # restraint of rigid motions w = a + b x: each support contributes rows of [1, x] or [0, 1]
     rows = []
@@ -183,17 +256,38 @@ def assemble_beam(
     if not rows or np.linalg.matrix_rank(np.array(rows)) < 2:
         raise ModelError("the supports leave the beam free to move as a rigid body "
                          "(it needs two vertical restraints, or one fixed end)")
+    if axial and not 1 <= fixed_bearing <= n_spans + 1:
+        raise ModelError(f"fixed_bearing = {fixed_bearing}: expected a support number from 1 to {n_spans + 1}")
 
     Ke = np.zeros((ne, 4, 4))
     Me = np.zeros((ne, 4, 4))
     for e in range(ne):
         sp_i = span_of_element[e]
         Ke[e], Me[e] = beam_element_matrices(EI[sp_i], mass_per_length[sp_i], x[e + 1] - x[e], lumped_mass)
-    dofs = np.stack([2 * np.arange(ne), 2 * np.arange(ne) + 1, 2 * np.arange(ne) + 2, 2 * np.arange(ne) + 3], axis=1)
+    first = nd * np.arange(ne)
+    dofs = np.stack([first, first + 1, first + nd, first + nd + 1], axis=1)
     I = np.repeat(dofs, 4, axis=1).ravel()
     J = np.tile(dofs, (1, 4)).ravel()
-    K = sp.coo_matrix((Ke.ravel(), (I, J)), shape=(n_all, n_all)).tocsr()
-    M = sp.coo_matrix((Me.ravel(), (I, J)), shape=(n_all, n_all)).tocsr()
+    k_parts, m_parts, ij_parts = [Ke.ravel()], [Me.ravel()], [(I, J)]
+    for local, stiff, inertia in ((2, GJ, polar_mass_moment), (nd - 1, EA, mass_per_length)):
+        if stiff is None:
+            continue
+        K2 = np.zeros((ne, 2, 2))
+        M2 = np.zeros((ne, 2, 2))
+        for e in range(ne):
+            sp_i = span_of_element[e]
+            K2[e], M2[e] = torsion_element_matrices(stiff[sp_i], inertia[sp_i], x[e + 1] - x[e], lumped_mass)
+        d2 = np.stack([first + local, first + nd + local], axis=1)
+        k_parts.append(K2.ravel())
+        m_parts.append(M2.ravel())
+        ij_parts.append((np.repeat(d2, 2, axis=1).ravel(), np.tile(d2, (1, 2)).ravel()))
+    if len(k_parts) == 1:
+        K = sp.coo_matrix((Ke.ravel(), (I, J)), shape=(n_all, n_all)).tocsr()
+        M = sp.coo_matrix((Me.ravel(), (I, J)), shape=(n_all, n_all)).tocsr()
+    else:
+        IJ = (np.concatenate([a for a, _ in ij_parts]), np.concatenate([b for _, b in ij_parts]))
+        K = sp.coo_matrix((np.concatenate(k_parts), IJ), shape=(n_all, n_all)).tocsr()
+        M = sp.coo_matrix((np.concatenate(m_parts), IJ), shape=(n_all, n_all)).tocsr()
 
     if point_masses:
         pm_s = np.array([p[0] for p in point_masses], dtype=float)
@@ -207,29 +301,57 @@ def assemble_beam(
 
     springs = np.zeros(n_all)
     fixed = np.zeros(n_all, dtype=bool)
-    for node, sup in zip(support_nodes, supports):
-        for dof, k in ((2 * node, sup.vertical), (2 * node + 1, sup.rotational)):
+    vertical_restraints = []
+    for i, (node, sup) in enumerate(zip(support_nodes, supports)):
+        for dof, k in ((nd * node, sup.vertical), (nd * node + 1, sup.rotational)):
             if np.isinf(k):
                 fixed[dof] = True
             else:
                 springs[dof] += k
+        if sup.vertical > 0:
+            vertical_restraints.append((i + 1, int(nd * node), float(sup.vertical)))
+            if torsion:
+                fixed[nd * node + 2] = True       # fork support: the twist is held
+    longitudinal = ()
+    if axial:
+        dof = int(nd * support_nodes[fixed_bearing - 1] + nd - 1)
+        fixed[dof] = True
+        longitudinal = ((fixed_bearing, dof),)
     K = K + sp.diags(springs)
 
     free = np.nonzero(~fixed)[0]
     index = -np.ones(n_all, dtype=int)
     index[free] = np.arange(free.size)
+    K_all, M_all = K, M
     K = K[free][:, free].tocsr()
     M = M[free][:, free].tocsr()
-    labels = tuple((int(d // 2) + 1, "w" if d % 2 == 0 else "theta") for d in free)
-    vertical = np.array([1.0 if d % 2 == 0 else 0.0 for d in free])
-    w_dof = index[0::2]
-    r_dof = index[1::2]
-    paths = tuple(HermitePath(x, w_dof, r_dof, float(off)) for off in path_offsets)
+    labels = tuple((int(d // nd) + 1, names[d % nd]) for d in free)
+    vertical = np.array([1.0 if d % nd == 0 else 0.0 for d in free])
+
+    def dof_of(local: int, numbering: np.ndarray):
+        return numbering[local::nd] if local < nd else None
+
+    def path(off: float, numbering: np.ndarray) -> HermitePath:
+        return HermitePath(x, dof_of(0, numbering), dof_of(1, numbering), float(off),
+                           t_dof=dof_of(2, numbering) if torsion else None,
+                           a_dof=dof_of(nd - 1, numbering) if axial else None)
+
+    paths = tuple(path(off, index) for off in path_offsets)
     starts = np.concatenate([[0.0], np.cumsum(spans)])
     rigidity = tuple((float(starts[i]), float(starts[i + 1]), float(EI[i])) for i in range(n_spans))
     desc = f"Euler-Bernoulli beam, {summarise_spans(spans)}, {ne} elements, " \
            f"{'lumped' if lumped_mass else 'consistent'} mass"
-    return FEModel(M, K, labels, paths, vertical, rigidity, desc, supports_checked=True)
+    restraints = BeamRestraints(sp.csr_matrix(K_all), sp.csr_matrix(M_all), free,
+                                tuple(path(off, np.arange(n_all)) for off in path_offsets),
+                                tuple(vertical_restraints), longitudinal)
+    if not torsion and not axial:
+        return FEModel(M, K, labels, paths, vertical, rigidity, desc, supports_checked=True, restraints=restraints)
+    none = -np.ones(n_nodes, dtype=int)
+    twist = HermitePath(x, none, none, 1.0, t_dof=index[2::nd]) if torsion else None
+    desc += "".join([", St. Venant torsion (fork supports)" if torsion else "",
+                     f", axial DOFs (fixed at support {fixed_bearing})" if axial else ""])
+    return FEModel(M, K, labels, paths, vertical, rigidity, desc, supports_checked=True, twist_path=twist,
+                   restraints=restraints)
 
 
 def summarise_spans(spans) -> str:

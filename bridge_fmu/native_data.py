@@ -3,26 +3,35 @@
 The C runtime (``bridge_fmu/native/bridge_data.c``) reads this file at
 ``fmi2Instantiate`` and checks every field. The numbers are those of the pythonfmu
 FMU's ``bridge_model.npz`` (:func:`bridge_fmu.build.model_data`), so both backends run
-on one set of data. Layout, little-endian, every field 8-byte aligned (version 1):
+on one set of data. Layout, little-endian, every field 8-byte aligned (version 2;
+the runtime still reads version 1 files, which end their header at offset 144 and
+have none of the v2 sections):
 
 ======  ==============================  ==================================================
 offset  type                            field
 ======  ==============================  ==================================================
 0       char[8]                         magic ``VBIBRDG\\0``
-8       u32                             layout version (1)
+8       u32                             layout version (2)
 12      u32                             byte-order mark 0x01020304
 16      u64                             file size, bytes (including the checksum)
 24      u64 x 4                         n_modes, n_paths, n_contacts, n_monitors
-56      u64                             flags (bit 0: monitors carry bending-moment rows)
+56      u64                             flags: bit 0 monitors carry bending-moment rows,
+                                        bit 1 twist rows, bit 2 longitudinal forces (Fx)
 64      u64                             n_variables
 72      u64                             names_size (bytes, a multiple of 8)
 80      char[64]                        GUID (also modelDescription.xml's ``guid``)
-144     f64[n_modes] x 2                circular frequencies (rad/s), damping ratios
+144     u64                             n_reactions (v2)
+152     f64[n_modes] x 2                circular frequencies (rad/s), damping ratios
 ..      u64[n_paths]                    segments per path
 ..      per path: f64[n_seg + 1]        breaks (m, from 0, increasing)
 ..      per path: f64[n_seg, 4, n_m]    cubic coefficients ``coef[seg][k][mode]``
 ..      u64[n_contacts]                 path of each contact (0-based)
 ..      f64[n_monitors, n_modes] x 2    monitor shape rows (m), bending-moment rows (N m)
+..      f64[n_monitors, n_modes]        v2, flag bit 1: monitor twist rows (rad)
+..      per path: f64[n_seg, 4, n_m]    v2, flag bit 2: longitudinal-force shapes (m)
+..      f64[3, n_reactions, n_modes]    v2: reaction rows on q, q', q'' (N)
+..      per path: f64[n_seg, 4, n_r]    v2: reaction (N) of a unit Fz at s
+..      per path: f64[n_seg, 4, n_r]    v2, flag bit 2: reaction (N) of a unit Fx at s
 ..      (u32, u32, f64)[n_variables]    per value reference: role, index, start value
 ..      char[names_size]                variable names, NUL-terminated, zero padded
 end-8   u64                             checksum of every word before it (:func:`checksum`)
@@ -30,8 +39,10 @@ end-8   u64                             checksum of every word before it (:func:
 
 Roles: contact inputs ``s`` 0, ``v`` 1, ``Fz`` 2, ``dFz`` 3, contact outputs ``uz`` 4,
 ``duz`` 5, ``dduz`` 6 (index: the contact, 0-based); monitor outputs ``uz`` 7, ``az`` 8,
-``My`` 9 (index: the monitor). The value reference of a variable is its position in
-the port table (:func:`bridge_fmu.build.bridge_ports`), as in the pythonfmu FMU.
+``My`` 9 (index: the monitor); v2: contact inputs ``Fx`` 10, ``dFx`` 11, monitor output
+``twist`` 12, reaction outputs ``support[i].Rz`` / ``.Rx`` 13 (index: the reaction). The
+value reference of a variable is its position in the port table
+(:func:`bridge_fmu.build.bridge_ports`), as in the pythonfmu FMU.
 """
 
 from __future__ import annotations
@@ -49,12 +60,15 @@ from vbi_common.fmu_ports import Port
 
 FILE_NAME = "bridge_model.bin"
 MAGIC = b"VBIBRDG\0"
-VERSION = 1
+VERSION = 2
 BYTE_ORDER = 0x01020304
-HEADER = struct.Struct("<8sIIQQQQQQQQ64s")
+HEADER_V1 = struct.Struct("<8sIIQQQQQQQQ64s")
+HEADER = struct.Struct("<8sIIQQQQQQQQ64sQ")
 GUID_SIZE = 64
-CONTACT_ROLES = {"s": 0, "v": 1, "Fz": 2, "dFz": 3, "uz": 4, "duz": 5, "dduz": 6}
-MONITOR_ROLES = {"uz": 7, "az": 8, "My": 9}
+CONTACT_ROLES = {"s": 0, "v": 1, "Fz": 2, "dFz": 3, "uz": 4, "duz": 5, "dduz": 6, "Fx": 10, "dFx": 11}
+MONITOR_ROLES = {"uz": 7, "az": 8, "My": 9, "twist": 12}
+REACTION_ROLE = 13
+FLAG_MOMENT, FLAG_TWIST, FLAG_HORIZONTAL = 1, 2, 4
 _CONTACT = re.compile(r"contact\[(\d+)\]\.(\w+)$")
 _MONITOR = re.compile(r"monitor\.(.+)\.(\w+)$")
 
@@ -70,11 +84,16 @@ def checksum(data: bytes) -> int:
         return int(np.sum((w ^ np.uint64(0x9E3779B97F4A7C15)) * odd, dtype=np.uint64))
 
 
-def port_roles(ports: Sequence[Port], monitor_names: Sequence[str]) -> list[tuple[int, int]]:
+def port_roles(ports: Sequence[Port], monitor_names: Sequence[str],
+               reaction_names: Sequence[str] = ()) -> list[tuple[int, int]]:
     """(role, 0-based index) of every port, in value-reference order."""
     monitors = {name: i for i, name in enumerate(monitor_names)}
+    reactions = {name: i for i, name in enumerate(reaction_names)}
     out = []
     for p in ports:
+        if p.name in reactions:
+            out.append((REACTION_ROLE, reactions[p.name]))
+            continue
         m = _CONTACT.match(p.name)
         if m and m.group(2) in CONTACT_ROLES:
             out.append((CONTACT_ROLES[m.group(2)], int(m.group(1)) - 1))
@@ -121,7 +140,13 @@ def write_bridge_model(arrays: Mapping[str, np.ndarray], ports: Sequence[Port]) 
     phi = np.asarray(arrays["monitor_phi"], dtype=float).reshape(len(names), n_modes)
     moment = np.asarray(arrays["monitor_moment"], dtype=float).reshape(len(names), n_modes)
     has_moment = bool(arrays["has_moment"])
-    roles = port_roles(ports, names)
+    reaction_names = [str(n) for n in arrays.get("reaction_names", ())]
+    roles = port_roles(ports, names, reaction_names)
+    n_r = len(reaction_names)
+    twist = arrays.get("monitor_twist")
+    horizontal = "path0_fx_coef" in arrays
+    flags = (FLAG_MOMENT if has_moment else 0) | (FLAG_TWIST if twist is not None else 0) | \
+        (FLAG_HORIZONTAL if horizontal else 0)
 
     body = io.BytesIO()
     body.write(_f64(omega))
@@ -138,6 +163,16 @@ def write_bridge_model(arrays: Mapping[str, np.ndarray], ports: Sequence[Port]) 
     body.write(_u64(contact_path))
     body.write(_f64(phi))
     body.write(_f64(moment if has_moment else np.zeros_like(moment)))
+    if twist is not None:
+        body.write(_f64(np.asarray(twist, dtype=float).reshape(len(names), n_modes)))
+    if horizontal:
+        for p, b in enumerate(breaks):
+            body.write(_f64(np.asarray(arrays[f"path{p}_fx_coef"], dtype=float).reshape(b.size - 1, 4, n_modes)))
+    if n_r:
+        body.write(_f64(np.asarray(arrays["reaction_rows"], dtype=float).reshape(3, n_r, n_modes)))
+        for which in ("rz", "rx") if horizontal else ("rz",):
+            for p, b in enumerate(breaks):
+                body.write(_f64(np.asarray(arrays[f"path{p}_{which}_coef"], dtype=float).reshape(b.size - 1, 4, n_r)))
     for (role, index), port in zip(roles, ports):
         body.write(struct.pack("<IId", role, index, float(port.start or 0.0)))
     text = b"".join(p.name.encode("utf-8") + b"\0" for p in ports)
@@ -149,7 +184,7 @@ def write_bridge_model(arrays: Mapping[str, np.ndarray], ports: Sequence[Port]) 
 
     def header(guid: bytes) -> bytes:
         return HEADER.pack(MAGIC, VERSION, BYTE_ORDER, size, n_modes, n_paths, contact_path.size, len(names),
-                           int(has_moment), len(ports), len(text), guid)
+                           flags, len(ports), len(text), guid, n_r)
 
     digest = hashlib.sha256(header(b"") + payload).digest()
     guid = "{" + str(uuid.UUID(bytes=digest[:16], version=4)) + "}"
@@ -163,19 +198,21 @@ def read_bridge_model(blob: bytes) -> dict:
 
     Raises ValueError on a bad magic, version, size or checksum.
     """
-    if len(blob) < HEADER.size + 8:
+    if len(blob) < HEADER_V1.size + 8:
         raise ValueError(f"{len(blob)} bytes is too short for a bridge model file")
     (magic, version, order, size, n_modes, n_paths, n_contacts, n_monitors, flags, n_vars, names_size,
-     guid) = HEADER.unpack_from(blob)
+     guid) = HEADER_V1.unpack_from(blob)
     if magic != MAGIC:
         raise ValueError("not a vbi-cosim bridge model (bad magic bytes)")
-    if version != VERSION or order != BYTE_ORDER:
-        raise ValueError(f"layout version {version}, byte order 0x{order:08x}; expected {VERSION}, 0x{BYTE_ORDER:08x}")
+    if version not in (1, VERSION) or order != BYTE_ORDER:
+        raise ValueError(f"layout version {version}, byte order 0x{order:08x}; expected 1 or {VERSION}, "
+                         f"0x{BYTE_ORDER:08x}")
+    n_r = struct.unpack_from("<Q", blob, HEADER_V1.size)[0] if version >= 2 else 0
     if size != len(blob):
         raise ValueError(f"the header says {size} bytes, the file has {len(blob)}")
     if struct.unpack_from("<Q", blob, size - 8)[0] != checksum(blob[:-8]):
         raise ValueError("checksum mismatch")
-    pos = HEADER.size
+    pos = HEADER.size if version >= 2 else HEADER_V1.size
 
     def take(dtype, count):
         nonlocal pos
@@ -183,7 +220,7 @@ def read_bridge_model(blob: bytes) -> dict:
         pos += a.nbytes
         return a
 
-    out = {"guid": guid.rstrip(b"\0").decode("ascii"), "has_moment": bool(flags & 1),
+    out = {"guid": guid.rstrip(b"\0").decode("ascii"), "version": version, "has_moment": bool(flags & 1),
            "omega": take("<f8", n_modes), "damping_ratio": take("<f8", n_modes)}
     segs = take("<u8", n_paths)
     out["paths"] = []
@@ -194,6 +231,15 @@ def read_bridge_model(blob: bytes) -> dict:
     out["contact_path"] = take("<u8", n_contacts)
     out["monitor_phi"] = take("<f8", n_monitors * n_modes).reshape(n_monitors, n_modes)
     out["monitor_moment"] = take("<f8", n_monitors * n_modes).reshape(n_monitors, n_modes)
+    if flags & FLAG_TWIST:
+        out["monitor_twist"] = take("<f8", n_monitors * n_modes).reshape(n_monitors, n_modes)
+    if flags & FLAG_HORIZONTAL:
+        out["fx_coef"] = [take("<f8", int(ns) * 4 * n_modes).reshape(int(ns), 4, n_modes) for ns in segs]
+    if n_r:
+        out["reaction_rows"] = take("<f8", 3 * n_r * n_modes).reshape(3, n_r, n_modes)
+        out["rz_coef"] = [take("<f8", int(ns) * 4 * n_r).reshape(int(ns), 4, n_r) for ns in segs]
+        if flags & FLAG_HORIZONTAL:
+            out["rx_coef"] = [take("<f8", int(ns) * 4 * n_r).reshape(int(ns), 4, n_r) for ns in segs]
     table = np.frombuffer(blob, dtype=np.dtype([("role", "<u4"), ("index", "<u4"), ("start", "<f8")]),
                           count=n_vars, offset=pos)
     pos += table.nbytes

@@ -4,7 +4,8 @@ A path maps the model's free DOFs to the vertical deflection along a polyline on
 deck. Two kinds, both piecewise cubic in the path coordinate s:
 
 * :class:`HermitePath` for beam elements: the element's own cubic Hermite shape
-  functions of (w, theta) at its two nodes;
+  functions of (w, theta) at its two nodes, plus ``offset`` times the linear twist
+  of beams with torsion;
 * :class:`SplinePath` for imported models without rotations: the C2 cubic spline
   (not-a-knot ends) through the nodal vertical displacements.
 
@@ -66,37 +67,72 @@ class HermitePath:
     w_dof, r_dof : ndarray of int, shape (n_nodes,)
         Free DOF index of each node's deflection and rotation; -1 where constrained.
     offset : float
-        Lateral offset y of the path, m (a planar beam deflects alike under all paths).
+        Lateral offset y of the path, m. A planar beam (no ``t_dof``) deflects alike
+        under all paths; with torsion the path sees ``w + twist * offset``.
+    t_dof : ndarray of int, shape (n_nodes,), optional
+        Free DOF index of each node's twist (rad about +x), linear between nodes.
+    a_dof : ndarray of int, shape (n_nodes,), optional
+        Free DOF index of each node's axial displacement (m), linear between nodes.
     """
 
     x: np.ndarray
     w_dof: np.ndarray
     r_dof: np.ndarray
     offset: float = 0.0
+    t_dof: np.ndarray | None = None
+    a_dof: np.ndarray | None = None
 
     @property
     def length(self) -> float:
         return float(self.x[-1])
 
-    def shapes(self, modes: np.ndarray) -> PathShapes:
+    def _bending(self, modes: np.ndarray) -> tuple[np.ndarray, ...]:
         le = np.diff(self.x)[:, None]
         w = _gather(modes, self.w_dof)
         r = _gather(modes, self.r_dof)
         wi, wj, ri, rj = w[:-1], w[1:], r[:-1], r[1:]
         c2 = (-3 * wi - 2 * le * ri + 3 * wj - le * rj) / le**2
         c3 = (2 * wi + le * ri - 2 * wj + le * rj) / le**3
+        return le, wi, ri, c2, c3
+
+    def shapes(self, modes: np.ndarray) -> PathShapes:
+        le, wi, ri, c2, c3 = self._bending(modes)
+        if self.t_dof is not None and self.offset != 0.0:
+            t = _gather(modes, self.t_dof) * self.offset
+            wi = wi + t[:-1]
+            ri = ri + (t[1:] - t[:-1]) / le
         return PathShapes(self.x.copy(), np.stack([wi, ri, c2, c3], axis=1))
+
+    def longitudinal_shapes(self, modes: np.ndarray, height: float) -> PathShapes:
+        """Shapes of the longitudinal displacement of the deck surface at ``height`` (m)
+        above the beam axis: ``u - height * dw/dx`` (plane sections; zero u without axial
+        DOFs). A longitudinal force Fx at the surface loads the modes by these shapes."""
+        le, _, ri, c2, c3 = self._bending(modes)
+        coef = -height * np.stack([ri, 2.0 * c2, 3.0 * c3, np.zeros_like(c3)], axis=1)
+        if self.a_dof is not None:
+            u = _gather(modes, self.a_dof)
+            coef[:, 0] += u[:-1]
+            coef[:, 1] += (u[1:] - u[:-1]) / le
+        return PathShapes(self.x.copy(), coef)
+
+    def _element(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        e = np.clip(np.searchsorted(self.x, s, side="right") - 1, 0, self.x.size - 2)
+        return e, self.x[e + 1] - self.x[e]
 
     def load_vectors(self, s: np.ndarray, n_dofs: int) -> np.ndarray:
         """Consistent nodal loads of unit vertical forces at ``s``, shape (n_dofs, n_points)."""
         s = np.asarray(s, dtype=float)
-        e = np.clip(np.searchsorted(self.x, s, side="right") - 1, 0, self.x.size - 2)
-        le = self.x[e + 1] - self.x[e]
+        e, le = self._element(s)
         N = hermite_row(s - self.x[e], le)
         F = np.zeros((n_dofs, s.size))
-        for col, dofs in enumerate((self.w_dof[e], self.r_dof[e], self.w_dof[e + 1], self.r_dof[e + 1])):
+        cols = [(self.w_dof[e], N[:, 0]), (self.r_dof[e], N[:, 1]), (self.w_dof[e + 1], N[:, 2]),
+                (self.r_dof[e + 1], N[:, 3])]
+        if self.t_dof is not None and self.offset != 0.0:
+            xi = (s - self.x[e]) / le
+            cols += [(self.t_dof[e], self.offset * (1.0 - xi)), (self.t_dof[e + 1], self.offset * xi)]
+        for dofs, weight in cols:
             ok = dofs >= 0
-            np.add.at(F, (dofs[ok], np.nonzero(ok)[0]), N[ok, col])
+            np.add.at(F, (dofs[ok], np.nonzero(ok)[0]), weight[ok])
         return F
 
 

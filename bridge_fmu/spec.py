@@ -18,6 +18,7 @@ from bridge_fmu.full.spec import FullSpec, parse_full
 from bridge_fmu.importers.keys import IMPORT_KEYS, IMPORT_TYPES, ImportSpec, parse_import
 from bridge_fmu.modal import Damping
 from bridge_fmu.opensees.spec import OPENSEES_KEYS, OpenSeesSpec, parse_model_file, parse_opensees
+from bridge_fmu.spec_spatial import SPATIAL_KEYS, parse_path_names, parse_spatial
 from vbi_common.errors import ProblemCollector, ScenarioError
 
 BRIDGE_TYPES = ("beam", "matrices") + IMPORT_TYPES + ("opensees",)
@@ -26,7 +27,7 @@ MAX_ELEMENTS_PER_SPAN = 2000
 COMMON_KEYS = {"type", "modes", "max_frequency", "damping_ratio", "rayleigh", "static_modes", "solver",
                "monitor", "path", "contact_paths", "route", "full"}
 BEAM_KEYS = COMMON_KEYS | {"spans", "EI", "mass_per_length", "elements_per_span", "supports", "mass_model",
-                           "point_mass"}
+                           "point_mass"} | SPATIAL_KEYS
 MATRIX_KEYS = COMMON_KEYS | {"mass_matrix", "stiffness_matrix", "dofs", "nodes", "vertical_dof"}
 
 
@@ -65,6 +66,16 @@ class BridgeSpec:
     lumped_mass: bool = False
     point_masses: tuple = ()
     path_offsets: tuple = (0.0,)
+    path_names: tuple = ()                 # one per path; empty: path1, path2, ...
+    # spatial beam options (bridge_fmu/spec_spatial.py); none: the planar beam
+    GJ: tuple = ()
+    polar_mass_moment: tuple = ()
+    axial: bool = False
+    EA: tuple = ()
+    fixed_bearing: int = 1
+    horizontal_forces: bool = False
+    contact_height: float = 0.0
+    reactions: bool = False
     # matrices
     mass_matrix: Path | None = None
     stiffness_matrix: Path | None = None
@@ -83,6 +94,15 @@ class BridgeSpec:
     def n_paths(self) -> int | None:
         """Number of paths; None for an OpenSees model (its file names them, checked at build)."""
         return None if self.type == "opensees" else len(self.path_offsets) if self.type == "beam" else len(self.path_nodes)
+
+    @property
+    def has_torsion(self) -> bool:
+        return bool(self.GJ)
+
+    @property
+    def names_of_paths(self) -> tuple:
+        """The name of each path, path 1 first (``path1``, ... unless named)."""
+        return self.path_names or tuple(f"path{i + 1}" for i in range(self.n_paths or 0))
 
     @property
     def length(self) -> float | None:
@@ -223,8 +243,8 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
         offsets = []
         for i, p in enumerate(paths):
             pk = f"{key}.path[{i + 1}]"
-            for k in sorted(set(p) - {"offset"}):
-                problems.add(f"{pk}.{k}", "unknown key; a beam path takes only offset (m)")
+            for k in sorted(set(p) - {"offset", "name"}):
+                problems.add(f"{pk}.{k}", "unknown key; a beam path takes offset (m) and name")
             off = p.get("offset", 0.0)
             if not _is_number(off):
                 problems.add(f"{pk}.offset", f"expected a number (m), got {off!r}")
@@ -234,8 +254,8 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
         nodes = []
         for i, p in enumerate(paths):
             pk = f"{key}.path[{i + 1}]"
-            for k in sorted(set(p) - {"nodes"}):
-                problems.add(f"{pk}.{k}", "unknown key; a path of an imported model takes nodes (node ids)")
+            for k in sorted(set(p) - {"nodes", "name"}):
+                problems.add(f"{pk}.{k}", "unknown key; a path of an imported model takes nodes (node ids) and name")
             ids = p.get("nodes")
             if not isinstance(ids, list) or len(ids) < 2 or not all(isinstance(n, int) and not isinstance(n, bool) for n in ids):
                 problems.add(f"{pk}.nodes", f"expected a list of at least two node ids (integers), got {ids!r}")
@@ -246,6 +266,8 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
         kw["path_nodes"] = tuple(nodes)
     n_paths = len(kw.get("path_offsets", ())) if btype == "beam" else len(kw["path_nodes"])
     n_paths = 10**6 if btype == "opensees" else n_paths   # named by the model file, checked when it is run
+    if any("name" in p for p in paths):
+        kw["path_names"] = parse_path_names(paths, problems, key)
 
     if btype == "beam":
         spans = table.get("spans")
@@ -319,6 +341,8 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
 
     kw["route"], kw["full"] = parse_full(table.get("full"), table.get("route", "modal"), problems, key)
     kw["opensees"] = parse_opensees(table.get("opensees"), kw["route"], btype, problems, key)
+    if btype == "beam":
+        kw.update(parse_spatial(table, problems, key, len(kw["spans"]), _per_span, kw["route"]))
 
     # static correction modes: a count (equally spaced per path) or positions on path 1.. (m)
     sm = table.get("static_modes", [])

@@ -8,6 +8,12 @@ Per exchange interval [t, t + h] (../shared/INTERFACE.md): the generalized force
 taken linear in time from ``p0 = Phi(s)^T Fz`` to ``p1 = Phi(s + v h)^T (Fz + dFz h)``
 and every mode is advanced exactly. Outputs are evaluated at the contacts' current
 ``s`` with total time derivatives along the moving point.
+
+Spatial options (issue 16), present only in the model data of bridges that have them:
+longitudinal forces ``contact[k].Fx`` (linear over the interval with ``dFx``) load the
+modes through the longitudinal shapes ``path{p}_fx_coef``; monitors output the twist
+(``monitor_twist``); support reactions are rows on q, q', q'' plus influence lines of
+the forces the modal accelerations were computed with (``reaction_*``, ``path{p}_r?_coef``).
 """
 
 import os
@@ -33,7 +39,7 @@ class VbiBridge(ArraySlave, Fmi2Slave):
     author = "vbi-cosim"
     description = "Modally reduced bridge loaded by moving contact points (vbi-cosim)"
 
-    _state_attrs = ("q", "qd", "qdd", "started", "s_eval")
+    _state_attrs = ("q", "qd", "qdd", "started", "s_eval", "f_eval", "fx_eval")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -63,6 +69,20 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         self.i_m_az = np.array([idx[f"monitor.{n}.az"] for n in names], dtype=int)
         self.has_moment = bool(d["has_moment"])
         self.i_m_My = np.array([idx[f"monitor.{n}.My"] for n in names], dtype=int) if self.has_moment else None
+        n_paths = len(self.paths)
+        self.horizontal = "path0_fx_coef" in d
+        if self.horizontal:
+            self.i_Fx, self.i_dFx = cols("contact[{}].Fx", n_c), cols("contact[{}].dFx", n_c)
+            self.fx_coef = [d[f"path{p}_fx_coef"] for p in range(n_paths)]
+        self.mon_twist = d.get("monitor_twist")
+        if self.mon_twist is not None:
+            self.i_m_tw = np.array([idx[f"monitor.{n}.twist"] for n in names], dtype=int)
+        self.reactions = "reaction_rows" in d
+        if self.reactions:
+            self.r_rows = d["reaction_rows"]
+            self.i_R = np.array([idx[str(n)] for n in d["reaction_names"]], dtype=int)
+            self.rz_coef = [d[f"path{p}_rz_coef"] for p in range(n_paths)]
+            self.rx_coef = [d[f"path{p}_rx_coef"] for p in range(n_paths)] if self.horizontal else None
         n_m = self.omega.size
         self.q = np.zeros(n_m)
         self.qd = np.zeros(n_m)
@@ -72,6 +92,9 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         # s + v h the step predicted, until the master sets s again (a master that reads
         # outputs straight after the step then sees them at the new time).
         self.s_eval = self.values[self.i_s].copy()
+        # The forces the modal accelerations follow (after a step: Fz + dFz h), for reactions.
+        self.f_eval = np.zeros(n_c)
+        self.fx_eval = np.zeros(n_c)
         # value reference -> contact whose s it is (-1: not an s input)
         self._s_contact = np.full(self.values.size, -1, dtype=int)
         self._s_contact[self.i_s] = np.arange(n_c)
@@ -98,17 +121,34 @@ class VbiBridge(ArraySlave, Fmi2Slave):
             sel = np.flatnonzero(on)
             seg, x, on = seg[sel], x[sel], on[sel]
         block, P = shapes.coef[seg], powers(x, on)
-        self._last_points[path] = (s.copy(), sel, block, P)
+        self._last_points[path] = (s.copy(), sel, block, P, seg)
         return sel, block, P
 
-    def _generalized_force(self, s, F):
+    def _table(self, path, tables):
+        """Rows of another per-path table at the points of the last ``_points(path, ...)``."""
+        return tables[path][self._last_points[path][4]]
+
+    def _generalized_force(self, s, F, Fx=None):
         p = np.zeros(self.omega.size)
         for path, k in self.groups:
             sel, block, P = self._points(path, s[k])
             Fk = F[k] if sel is None else F[k][sel]
             if Fk.size:
                 p += generalized_force(block, P, Fk)
+                if Fx is not None:
+                    p += generalized_force(self._table(path, self.fx_coef), P, Fx[k] if sel is None else Fx[k][sel])
         return p
+
+    def _reactions(self, s, F, Fx):
+        R = self.r_rows[0] @ self.q + self.r_rows[1] @ self.qd + self.r_rows[2] @ self.qdd
+        for path, k in self.groups:
+            sel, _, P = self._points(path, s[k])
+            Fk = F[k] if sel is None else F[k][sel]
+            if Fk.size:
+                R = R + generalized_force(self._table(path, self.rz_coef), P, Fk)
+                if self.rx_coef is not None:
+                    R = R + generalized_force(self._table(path, self.rx_coef), P, Fx[k] if sel is None else Fx[k][sel])
+        return R
 
     def _coefficients(self, h):
         c = self._coeffs.get(h)
@@ -125,7 +165,11 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         vals = self.values
         if not self.started:
             # before the first step the acceleration follows the inputs set at the start time
-            self.qdd = self._modal_acceleration(self._generalized_force(vals[self.i_s], vals[self.i_F]))
+            Fx = vals[self.i_Fx] if self.horizontal else None
+            self.qdd = self._modal_acceleration(self._generalized_force(vals[self.i_s], vals[self.i_F], Fx))
+            self.f_eval = vals[self.i_F].copy()
+            if self.horizontal:
+                self.fx_eval = Fx.copy()
         s, v = self.s_eval, vals[self.i_v]
         Q = self._Q
         Q[:, 0] = self.q
@@ -149,6 +193,10 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         vals[self.i_m_az] = self.mon_phi @ self.qdd
         if self.has_moment:
             vals[self.i_m_My] = self.mon_moment @ self.q
+        if self.mon_twist is not None:
+            vals[self.i_m_tw] = self.mon_twist @ self.q
+        if self.reactions:
+            vals[self.i_R] = self._reactions(s, self.f_eval, self.fx_eval)
 
     def set_real(self, vrs, values):
         super().set_real(vrs, values)
@@ -162,10 +210,18 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         vals = self.values
         s, v = vals[self.i_s], vals[self.i_v]
         F, dF = vals[self.i_F], vals[self.i_dF]
-        p0 = self._generalized_force(s, F)
-        p1 = self._generalized_force(s + v * step_size, F + dF * step_size)
+        Fx0 = Fx1 = None
+        if self.horizontal:
+            Fx0 = vals[self.i_Fx]
+            Fx1 = Fx0 + vals[self.i_dFx] * step_size
+        p0 = self._generalized_force(s, F, Fx0)
+        F1 = F + dF * step_size
+        p1 = self._generalized_force(s + v * step_size, F1, Fx1)
         self.q, self.qd = modal_step(self.q, self.qd, p0, p1, self._coefficients(step_size))
         self.qdd = self._modal_acceleration(p1)
+        self.f_eval = F1
+        if self.horizontal:
+            self.fx_eval = Fx1
         self.s_eval = s + v * step_size
         self.started = True
         self._dirty = True

@@ -27,6 +27,8 @@ BATCH = 256
 def path_operator(path) -> PathOperator:
     """The :class:`PathOperator` of a HermitePath or SplinePath (DOF indices as in the model)."""
     dof_fields = ("w_dof", "r_dof") if isinstance(path, HermitePath) else ("w_dof",)
+    if getattr(path, "t_dof", None) is not None:
+        dof_fields += ("t_dof",)                  # beams with torsion: offset paths see the twist
     touched = np.unique(np.concatenate([getattr(path, f) for f in dof_fields]))
     touched = touched[touched >= 0]
     local = {f: np.searchsorted(touched, getattr(path, f)) for f in dof_fields}

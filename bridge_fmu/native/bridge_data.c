@@ -46,17 +46,40 @@ static uint32_t u32_at(const unsigned char *bytes, size_t offset)
         return -1;                                                                                       \
     } while (0)
 
+BridgeOwner bridge_role_owner(unsigned int role)
+{
+    if (role == ROLE_REACTION) return OWNER_REACTION;
+    if ((role >= ROLE_MONITOR_UZ && role <= ROLE_MONITOR_MY) || role == ROLE_MONITOR_TWIST) return OWNER_MONITOR;
+    return OWNER_CONTACT;
+}
+
+int bridge_role_is_input(unsigned int role)
+{
+    return role <= ROLE_DFZ || role == ROLE_FX || role == ROLE_DFX;
+}
+
+static uint64_t seg_count(const BridgeCounts *c, const unsigned char *bytes, size_t p)
+{
+    return u64_at(bytes, c->header_size + 16 * c->n_modes + 8 * p);
+}
+
 /* Byte size of the arrays after the header, given the counts and segment counts
- * (n_segments NULL: only the part before the breaks). */
+ * (with_paths 0: only the part before the breaks). */
 static uint64_t body_size(const BridgeCounts *c, const unsigned char *bytes, int with_paths)
 {
     uint64_t size = 2 * 8 * (uint64_t)c->n_modes + 8 * (uint64_t)c->n_paths;
     if (!with_paths) return size;
+    uint64_t all_seg = 0;
     for (size_t p = 0; p < c->n_paths; p++) {
-        uint64_t ns = u64_at(bytes, VBI_BRIDGE_HEADER_SIZE + 16 * c->n_modes + 8 * p);
+        uint64_t ns = seg_count(c, bytes, p);
+        all_seg += ns;
         size += 8 * (ns + 1) + 8 * ns * 4 * (uint64_t)c->n_modes;
     }
-    size += 8 * (uint64_t)c->n_contacts + 2 * 8 * (uint64_t)c->n_monitors * c->n_modes;
+    const uint64_t nm = c->n_modes, nr = c->n_reactions;
+    size += 8 * (uint64_t)c->n_contacts + 2 * 8 * (uint64_t)c->n_monitors * nm;
+    if (c->has_twist) size += 8 * (uint64_t)c->n_monitors * nm;
+    if (c->horizontal) size += 8 * all_seg * 4 * nm;
+    if (nr) size += 3 * 8 * nr * nm + 8 * all_seg * 4 * nr * (c->horizontal ? 2u : 1u);
     size += 16 * (uint64_t)c->n_variables + c->names_size + 8;
     return size;
 }
@@ -64,15 +87,17 @@ static uint64_t body_size(const BridgeCounts *c, const unsigned char *bytes, int
 int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *counts, char *err, size_t err_size)
 {
     if (!bytes || !counts) FAIL("no data");
-    if (size < VBI_BRIDGE_HEADER_SIZE) FAIL("the file has %zu bytes, fewer than the %u of its header", size,
-                                            VBI_BRIDGE_HEADER_SIZE);
+    if (size < VBI_BRIDGE_HEADER_SIZE_V1) FAIL("the file has %zu bytes, fewer than the %u of its header", size,
+                                               VBI_BRIDGE_HEADER_SIZE_V1);
     if (memcmp(bytes, VBI_BRIDGE_MAGIC, 8) != 0) FAIL("not a vbi-cosim bridge model (bad magic bytes)");
     uint32_t version = u32_at(bytes, 8), order = u32_at(bytes, 12);
     if (order != VBI_BRIDGE_BYTE_ORDER)
         FAIL("byte-order mark 0x%08x: the file is little-endian and this machine is not", (unsigned)order);
-    if (version != VBI_BRIDGE_VERSION)
-        FAIL("layout version %u; this runtime reads version %u (rebuild the FMU)", (unsigned)version,
+    if (version != 1u && version != VBI_BRIDGE_VERSION)
+        FAIL("layout version %u; this runtime reads versions 1 and %u (rebuild the FMU)", (unsigned)version,
              VBI_BRIDGE_VERSION);
+    const size_t header = version == 1u ? VBI_BRIDGE_HEADER_SIZE_V1 : VBI_BRIDGE_HEADER_SIZE;
+    if (size < header) FAIL("the file has %zu bytes, fewer than the %zu of its header", size, header);
     uint64_t file_size = u64_at(bytes, 16);
     if (size % 8) FAIL("the file has %zu bytes, not a whole number of 8-byte words", size);
     if (file_size != size)
@@ -81,6 +106,7 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
     const uint64_t n_modes = u64_at(bytes, 24), n_paths = u64_at(bytes, 32), n_contacts = u64_at(bytes, 40);
     const uint64_t n_monitors = u64_at(bytes, 48), flags = u64_at(bytes, 56), n_variables = u64_at(bytes, 64);
     const uint64_t names_size = u64_at(bytes, 72);
+    const uint64_t n_reactions = version == 1u ? 0u : u64_at(bytes, 144);
     if (n_modes < 1 || n_modes > MAX_MODES) FAIL("n_modes = %llu (expected 1 .. %u)", (unsigned long long)n_modes,
                                                  MAX_MODES);
     if (n_paths < 1 || n_paths > MAX_CONTACTS) FAIL("n_paths = %llu (expected >= 1)", (unsigned long long)n_paths);
@@ -88,7 +114,12 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
         FAIL("n_contacts = %llu (expected 1 .. %u)", (unsigned long long)n_contacts, MAX_CONTACTS);
     if (n_monitors > MAX_MONITORS) FAIL("n_monitors = %llu (expected <= %u)", (unsigned long long)n_monitors,
                                         MAX_MONITORS);
-    if (flags > 1) FAIL("unknown flags 0x%llx", (unsigned long long)flags);
+    if (n_reactions > MAX_MONITORS) FAIL("n_reactions = %llu (expected <= %u)", (unsigned long long)n_reactions,
+                                         MAX_MONITORS);
+    const uint64_t known = version == 1u ? VBI_BRIDGE_FLAG_MOMENT
+                                         : VBI_BRIDGE_FLAG_MOMENT | VBI_BRIDGE_FLAG_TWIST | VBI_BRIDGE_FLAG_HORIZONTAL;
+    if (flags & ~known) FAIL("unknown flags 0x%llx for layout version %u", (unsigned long long)flags,
+                             (unsigned)version);
     if (n_variables > MAX_VARIABLES) FAIL("n_variables = %llu", (unsigned long long)n_variables);
     if (names_size > MAX_NAMES || names_size % 8) FAIL("names_size = %llu (expected a multiple of 8)",
                                                       (unsigned long long)names_size);
@@ -100,16 +131,20 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
     counts->n_monitors = (size_t)n_monitors;
     counts->n_variables = (size_t)n_variables;
     counts->names_size = (size_t)names_size;
-    counts->has_moment = (int)(flags & 1u);
+    counts->n_reactions = (size_t)n_reactions;
+    counts->has_moment = (int)(flags & VBI_BRIDGE_FLAG_MOMENT);
+    counts->has_twist = (flags & VBI_BRIDGE_FLAG_TWIST) != 0;
+    counts->horizontal = (flags & VBI_BRIDGE_FLAG_HORIZONTAL) != 0;
+    counts->header_size = header;
     memcpy(counts->guid, guid, VBI_BRIDGE_GUID_SIZE);
-    if (VBI_BRIDGE_HEADER_SIZE + body_size(counts, bytes, 0) > size)
+    if (header + body_size(counts, bytes, 0) > size)
         FAIL("the file ends inside the mode table (%zu bytes)", size);
     for (size_t p = 0; p < counts->n_paths; p++) {
-        uint64_t ns = u64_at(bytes, VBI_BRIDGE_HEADER_SIZE + 16 * counts->n_modes + 8 * p);
+        uint64_t ns = seg_count(counts, bytes, p);
         if (ns < 1 || ns > MAX_SEGMENTS)
             FAIL("path %zu has %llu segments (expected 1 .. %u)", p + 1, (unsigned long long)ns, MAX_SEGMENTS);
     }
-    uint64_t expected = VBI_BRIDGE_HEADER_SIZE + body_size(counts, bytes, 1);
+    uint64_t expected = header + body_size(counts, bytes, 1);
     if (expected != size)
         FAIL("the counts in the header need %llu bytes, the file has %zu", (unsigned long long)expected, size);
     uint64_t stored = u64_at(bytes, size - 8), actual = bridge_checksum(bytes, size - 8);
@@ -127,11 +162,37 @@ static int finite_array(const double *x, size_t n, size_t *bad)
     return 1;
 }
 
+/* Slot of (role, index) among all ports, for the exactly-once check; -1 if the model has no such port. */
+static long role_slot(const BridgeCounts *c, unsigned int role, unsigned int index)
+{
+    static const int contact_ord[ROLE_COUNT] = {0, 1, 2, 3, 4, 5, 6, -1, -1, -1, 7, 8, -1, -1};
+    const size_t per_contact = c->horizontal ? 9 : 7;
+    const size_t per_monitor = 2 + (c->has_moment ? 1 : 0) + (c->has_twist ? 1 : 0);
+    if (role >= ROLE_COUNT) return -1;
+    switch (bridge_role_owner(role)) {
+    case OWNER_CONTACT:
+        if (index >= c->n_contacts || (!c->horizontal && (role == ROLE_FX || role == ROLE_DFX))) return -1;
+        return (long)(per_contact * index + (size_t)contact_ord[role]);
+    case OWNER_MONITOR: {
+        size_t ord = role == ROLE_MONITOR_UZ ? 0 : role == ROLE_MONITOR_AZ ? 1 : 2;
+        if (index >= c->n_monitors || (role == ROLE_MONITOR_MY && !c->has_moment) ||
+            (role == ROLE_MONITOR_TWIST && !c->has_twist))
+            return -1;
+        if (role == ROLE_MONITOR_TWIST) ord = c->has_moment ? 3 : 2;
+        return (long)(per_contact * c->n_contacts + per_monitor * index + ord);
+    }
+    case OWNER_REACTION:
+        if (index >= c->n_reactions) return -1;
+        return (long)(per_contact * c->n_contacts + per_monitor * c->n_monitors + index);
+    }
+    return -1;
+}
+
 int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, char *err, size_t err_size)
 {
     const BridgeCounts *c = &d->counts;
-    const size_t nm = c->n_modes;
-    size_t off = VBI_BRIDGE_HEADER_SIZE, bad = 0;
+    const size_t nm = c->n_modes, nr = c->n_reactions;
+    size_t off = c->header_size, bad = 0;
     (void)size;
     d->omega = (const double *)(bytes + off);
     off += 8 * nm;
@@ -175,27 +236,58 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
     if (!finite_array(d->monitor_phi, c->n_monitors * nm, &bad)) FAIL("monitor shape value %zu is not finite", bad);
     if (!finite_array(d->monitor_moment, c->n_monitors * nm, &bad))
         FAIL("monitor moment value %zu is not finite", bad);
+    d->monitor_twist = NULL;
+    if (c->has_twist) {
+        d->monitor_twist = (const double *)(bytes + off);
+        off += 8 * c->n_monitors * nm;
+        if (!finite_array(d->monitor_twist, c->n_monitors * nm, &bad))
+            FAIL("monitor twist value %zu is not finite", bad);
+    }
+    for (size_t p = 0; p < c->n_paths; p++) {
+        d->fx_coef[p] = NULL;
+        if (!c->horizontal) continue;
+        const size_t n = d->paths[p].n_segments * 4 * nm;
+        d->fx_coef[p] = (const double *)(bytes + off);
+        off += 8 * n;
+        if (!finite_array(d->fx_coef[p], n, &bad)) FAIL("path %zu: longitudinal shape coefficient %zu is not finite",
+                                                        p + 1, bad);
+    }
+    d->reaction_rows = NULL;
+    for (size_t p = 0; p < c->n_paths; p++) d->rz_coef[p] = d->rx_coef[p] = NULL;
+    if (nr) {
+        d->reaction_rows = (const double *)(bytes + off);
+        off += 8 * 3 * nr * nm;
+        if (!finite_array(d->reaction_rows, 3 * nr * nm, &bad)) FAIL("reaction row value %zu is not finite", bad);
+        for (int which = 0; which < (c->horizontal ? 2 : 1); which++)
+            for (size_t p = 0; p < c->n_paths; p++) {
+                const size_t n = d->paths[p].n_segments * 4 * nr;
+                const double *t = (const double *)(bytes + off);
+                off += 8 * n;
+                if (!finite_array(t, n, &bad))
+                    FAIL("path %zu: reaction influence coefficient %zu (%s) is not finite", p + 1, bad,
+                         which ? "Fx" : "Fz");
+                if (which) d->rx_coef[p] = t;
+                else d->rz_coef[p] = t;
+            }
+    }
 
     /* every (role, index) exactly once */
-    const size_t per_contact = 7, per_monitor = c->has_moment ? 3 : 2;
-    const size_t expected = per_contact * c->n_contacts + per_monitor * c->n_monitors;
+    const size_t per_contact = c->horizontal ? 9 : 7;
+    const size_t per_monitor = 2 + (c->has_moment ? 1 : 0) + (c->has_twist ? 1 : 0);
+    const size_t expected = per_contact * c->n_contacts + per_monitor * c->n_monitors + nr;
     if (c->n_variables != expected)
-        FAIL("%zu variables; %zu contact(s) and %zu monitor(s) need %zu", c->n_variables, c->n_contacts,
-             c->n_monitors, expected);
+        FAIL("%zu variables; %zu contact(s), %zu monitor(s) and %zu reaction(s) need %zu", c->n_variables,
+             c->n_contacts, c->n_monitors, nr, expected);
     memset(d->seen, 0, c->n_variables);
     for (size_t i = 0; i < c->n_variables; i++) {
         BridgeVariable *v = &d->variables[i];
         v->role = u32_at(bytes, off + 16 * i);
         v->index = u32_at(bytes, off + 16 * i + 4);
         memcpy(&v->start, bytes + off + 16 * i + 8, sizeof v->start);
-        if (v->role >= ROLE_COUNT || (v->role == ROLE_MONITOR_MY && !c->has_moment))
-            FAIL("variable %zu has role %u", i, v->role);
-        const size_t limit = v->role >= ROLE_MONITOR_UZ ? c->n_monitors : c->n_contacts;
-        if (v->index >= limit) FAIL("variable %zu: index %u out of range (%zu)", i, v->index, limit);
+        const long slot = role_slot(c, v->role, v->index);
+        if (slot < 0) FAIL("variable %zu has role %u and index %u, which this model does not have", i, v->role,
+                           v->index);
         if (!isfinite(v->start)) FAIL("variable %zu: start value %g is not finite", i, v->start);
-        const size_t slot = v->role < ROLE_MONITOR_UZ
-                                ? per_contact * v->index + v->role
-                                : per_contact * c->n_contacts + per_monitor * v->index + (v->role - ROLE_MONITOR_UZ);
         if (d->seen[slot]) FAIL("variable %zu repeats a port (role %u, index %u)", i, v->role, v->index);
         d->seen[slot] = 1;
     }

@@ -2,22 +2,25 @@
  * bridge_data.h - the bridge model file resources/bridge_model.bin (written by
  * bridge_fmu/native_data.py; the layout is documented there and in docs/fmu_guide.md).
  *
- * Little-endian, every field 8-byte aligned, version 1:
+ * Little-endian, every field 8-byte aligned, version 2 (version 1 files are read too:
+ * their header ends at 144, n_reactions = 0, and they have none of the v2 sections):
  *
  *   offset  type        field
  *   0       char[8]     magic "VBIBRDG\0"
- *   8       u32         version (1)
+ *   8       u32         version (1 or 2)
  *   12      u32         byte-order mark 0x01020304
  *   16      u64         file size in bytes (including the checksum)
  *   24      u64         n_modes            (>= 1)
  *   32      u64         n_paths            (>= 1)
  *   40      u64         n_contacts         (>= 1)
  *   48      u64         n_monitors         (>= 0)
- *   56      u64         flags              (bit 0: monitors have bending-moment rows)
+ *   56      u64         flags              (bit 0: monitors have bending-moment rows;
+ *                                           v2: bit 1 twist rows, bit 2 longitudinal forces)
  *   64      u64         n_variables
  *   72      u64         names_size         (bytes, a multiple of 8)
  *   80      char[64]    GUID, NUL-terminated, zero padded
- *   144     f64[n_modes]                    omega, rad/s (>= 0)
+ *   144     u64         n_reactions        (v2 only)
+ *   152     f64[n_modes]                    omega, rad/s (>= 0)             (v1: at 144)
  *           f64[n_modes]                    damping ratio (>= 0)
  *           u64[n_paths]                    n_segments of each path (>= 1)
  *           per path p: f64[n_segments_p + 1] breaks (m; breaks[0] = 0, increasing)
@@ -25,14 +28,20 @@
  *           u64[n_contacts]                 path of each contact (0-based)
  *           f64[n_monitors * n_modes]       monitor shape rows (m per unit modal coordinate)
  *           f64[n_monitors * n_modes]       monitor bending-moment rows (N m), zero without flag bit 0
+ *           f64[n_monitors * n_modes]       flag bit 1: monitor twist rows (rad)
+ *           per path p: f64[n_seg_p * 4 * n_modes]  flag bit 2: longitudinal-force shapes (m)
+ *           f64[3 * n_reactions * n_modes]  reaction rows on q, q', q'' (N)
+ *           per path p: f64[n_seg_p * 4 * n_reactions]  reaction of a unit Fz at s (N)
+ *           per path p: f64[n_seg_p * 4 * n_reactions]  flag bit 2: reaction of a unit Fx at s (N)
  *           per variable (value reference order): u32 role, u32 index, f64 start
  *           char[names_size]                variable names, NUL-terminated, in order, zero padded
  *           u64                             checksum of all words before it:
  *                                           sum_i (w_i ^ 0x9E3779B97F4A7C15) (2 i + 1) mod 2^64
  *                                           over the 8-byte little-endian words w_i
  *
- * Roles (BridgeRole) and their 0-based index: contact inputs s, v, Fz, dFz; contact
- * outputs uz, duz, dduz (index = contact); monitor outputs uz, az, My (index = monitor).
+ * Roles (BridgeRole) and their 0-based index: contact inputs s, v, Fz, dFz (and Fx, dFx);
+ * contact outputs uz, duz, dduz (index = contact); monitor outputs uz, az, My, twist
+ * (index = monitor); reaction outputs (index = reaction).
  */
 #ifndef VBI_BRIDGE_DATA_H
 #define VBI_BRIDGE_DATA_H
@@ -43,9 +52,13 @@
 #include "bridge_core.h"
 
 #define VBI_BRIDGE_MAGIC "VBIBRDG"
-#define VBI_BRIDGE_VERSION 1u
+#define VBI_BRIDGE_VERSION 2u
+#define VBI_BRIDGE_HEADER_SIZE_V1 144u
 #define VBI_BRIDGE_BYTE_ORDER 0x01020304u
-#define VBI_BRIDGE_HEADER_SIZE 144u
+#define VBI_BRIDGE_HEADER_SIZE 152u
+#define VBI_BRIDGE_FLAG_MOMENT 1u
+#define VBI_BRIDGE_FLAG_TWIST 2u
+#define VBI_BRIDGE_FLAG_HORIZONTAL 4u
 #define VBI_BRIDGE_GUID_SIZE 64u
 #define VBI_BRIDGE_FILE "bridge_model.bin"
 
@@ -60,8 +73,19 @@ typedef enum {
     ROLE_MONITOR_UZ = 7,
     ROLE_MONITOR_AZ = 8,
     ROLE_MONITOR_MY = 9,
-    ROLE_COUNT = 10
+    ROLE_FX = 10,
+    ROLE_DFX = 11,
+    ROLE_MONITOR_TWIST = 12,
+    ROLE_REACTION = 13,
+    ROLE_COUNT = 14
 } BridgeRole;
+
+/* What a role is attached to: a contact, a monitor or a reaction. */
+typedef enum { OWNER_CONTACT = 0, OWNER_MONITOR = 1, OWNER_REACTION = 2 } BridgeOwner;
+
+/* The owner of each role, and whether it is an input (bridge_data.c). */
+VBI_HIDDEN BridgeOwner bridge_role_owner(unsigned int role);
+VBI_HIDDEN int bridge_role_is_input(unsigned int role);
 
 typedef struct {
     unsigned int role;  /* BridgeRole */
@@ -71,8 +95,9 @@ typedef struct {
 
 /* Counts from the header (bridge_data_header). */
 typedef struct {
-    size_t n_modes, n_paths, n_contacts, n_monitors, n_variables, names_size;
-    int has_moment;
+    size_t n_modes, n_paths, n_contacts, n_monitors, n_variables, names_size, n_reactions;
+    int has_moment, has_twist, horizontal;
+    size_t header_size; /* 144 (v1) or 152 (v2) */
     char guid[VBI_BRIDGE_GUID_SIZE];
 } BridgeCounts;
 
@@ -83,6 +108,11 @@ typedef struct {
     VbiPathShapes *paths;    /* caller's array of n_paths */
     size_t *contact_path;    /* caller's array of n_contacts */
     const double *monitor_phi, *monitor_moment;
+    const double *monitor_twist;  /* n_monitors x n_modes, NULL without twist */
+    const double **fx_coef;       /* caller's array of n_paths; entries NULL without horizontal forces */
+    const double *reaction_rows;  /* 3 x n_reactions x n_modes, NULL without reactions */
+    const double **rz_coef;       /* caller's array of n_paths: n_seg x 4 x n_reactions (NULL: none) */
+    const double **rx_coef;       /* caller's array of n_paths (NULL: none or no horizontal forces) */
     BridgeVariable *variables; /* caller's array of n_variables */
     const char **names;        /* caller's array of n_variables */
     unsigned char *seen;       /* caller's scratch of n_variables bytes */

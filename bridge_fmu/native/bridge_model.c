@@ -15,7 +15,13 @@
  *   s + v h until the master sets s; a contact off its path is on rigid ground
  *   (it loads nothing and sees zero deflection);
  * - before the first step the modal accelerations follow the inputs:
- *   qdd = Phi(s)^T Fz - 2 zeta w qd - w^2 q.
+ *   qdd = Phi(s)^T Fz - 2 zeta w qd - w^2 q;
+ * - bridges with longitudinal forces (flag of the model file) take contact[k].Fx linear
+ *   over the interval with contact[k].dFx (or the derivative of Fx, as for Fz) and load
+ *   the modes through the longitudinal shapes Psi(s): p += Psi(s)^T Fx;
+ * - monitor twist = twist rows . q; a support reaction = rows . (q, qd, qdd) plus the
+ *   influence lines of the forces the accelerations follow (f_eval: the inputs before
+ *   the first step, Fz + dFz h after a step) at the contacts' s_eval.
  */
 #include <errno.h>
 #include <math.h>
@@ -33,7 +39,7 @@ typedef struct {
     const VbiEnv *env;
     unsigned char *file; /* the model file's bytes; the data points into them */
     BridgeData data;
-    size_t nm, nc, nmon, nv;
+    size_t nm, nc, nmon, nv, nr;
     VbiVariable *vars;
     double *two_zeta_omega, *omega2;
     unsigned int *vr_of[ROLE_COUNT]; /* value reference of each role, per contact or monitor */
@@ -45,12 +51,19 @@ typedef struct {
     double *q, *qd, *qdd;  /* nm */
     double *s_eval;        /* nc: where outputs are evaluated */
     double *dfz_slope;     /* nc: d(Fz)/dt set by fmi2SetRealInputDerivatives */
-    double *dfz_slope_set; /* nc: 1 when dfz_slope holds for the next step */
+    double *dfx_slope;     /* nc: d(Fx)/dt set by fmi2SetRealInputDerivatives */
+    double *f_eval;        /* nc: Fz the modal accelerations follow (for reactions) */
+    double *fx_eval;       /* nc: Fx likewise */
+    double *dfz_slope_set; /* nc: 1 when dfz_slope holds for the next step (flags from here on) */
+    double *dfx_slope_set; /* nc: 1 when dfx_slope holds for the next step */
     double *started;       /* 1: 1 after the first step */
 
     /* scratch */
     double *p0, *p1, *q1, *qd1, *qdd1; /* nm */
     double *s0, *f0, *s1, *f1;         /* nc */
+    double *x0, *x1;                   /* nc: Fx at the start and end of the step */
+    double *tmp;                       /* max(nm, nr): shape values of extra tables */
+    double *reac;                      /* max(nm, nr): reactions being summed */
     double *coef;                      /* COEFFICIENT_CACHE_SIZE x VBI_MODAL_NCOEF x nm */
     double cache_h[COEFFICIENT_CACHE_SIZE];
     int cache_n, cache_next, cache_last;
@@ -88,13 +101,27 @@ static const double *rows_at(Bridge *b, size_t k, double s, int full)
     return r;
 }
 
-/* p = Phi(s)^T F over all contacts (off-path contacts add nothing). */
-static void generalized_force(Bridge *b, const double *s, const double *F, double *p, int full)
+/* out += F * (values of the per-path table `tables` with n columns at contact k's s);
+ * nothing when s is off the path. */
+static void add_table(Bridge *b, size_t k, double s, const double *const *tables, size_t n, double F, double *out)
+{
+    const size_t path_index = b->data.contact_path[k];
+    const VbiPathShapes *path = &b->data.paths[path_index];
+    size_t seg;
+    double x;
+    if (F == 0.0 || !vbi_path_locate(path, s, b->row_seg[k], &seg, &x)) return;
+    vbi_shape_values(n, tables[path_index] + seg * 4 * n, x, b->tmp);
+    vbi_axpy(n, F, b->tmp, out);
+}
+
+/* p = Phi(s)^T F (+ Psi(s)^T Fx) over all contacts (off-path contacts add nothing). */
+static void generalized_force(Bridge *b, const double *s, const double *F, const double *Fx, double *p, int full)
 {
     memset(p, 0, b->nm * sizeof *p);
     for (size_t k = 0; k < b->nc; k++) {
         const double *r = rows_at(b, k, s[k], full);
         if (r && F[k] != 0.0) vbi_axpy(b->nm, F[k], r, p);
+        if (r && Fx) add_table(b, k, s[k], b->data.fx_coef, b->nm, Fx[k], p);
     }
 }
 
@@ -129,11 +156,14 @@ static VbiStatus compute_outputs(Bridge *b)
 {
     const size_t nm = b->nm;
     if (*b->started == 0.0) {
+        const int hz = b->data.counts.horizontal;
         for (size_t k = 0; k < b->nc; k++) {
             b->s0[k] = input(b, ROLE_S, k);
             b->f0[k] = input(b, ROLE_FZ, k);
+            b->f_eval[k] = b->f0[k];
+            b->x0[k] = b->fx_eval[k] = hz ? input(b, ROLE_FX, k) : 0.0;
         }
-        generalized_force(b, b->s0, b->f0, b->p0, 0);
+        generalized_force(b, b->s0, b->f0, hz ? b->x0 : NULL, b->p0, 0);
         vbi_modal_acceleration(nm, b->two_zeta_omega, b->omega2, b->q, b->qd, b->p0, b->qdd);
     }
     double *val = b->values;
@@ -155,6 +185,19 @@ static VbiStatus compute_outputs(Bridge *b)
         val[b->vr_of[ROLE_MONITOR_AZ][m]] = vbi_dot(nm, phi, b->qdd);
         if (b->data.counts.has_moment)
             val[b->vr_of[ROLE_MONITOR_MY][m]] = vbi_dot(nm, b->data.monitor_moment + nm * m, b->q);
+        if (b->data.monitor_twist)
+            val[b->vr_of[ROLE_MONITOR_TWIST][m]] = vbi_dot(nm, b->data.monitor_twist + nm * m, b->q);
+    }
+    if (b->nr) {
+        const double *rows = b->data.reaction_rows;
+        for (size_t i = 0; i < b->nr; i++) b->reac[i] = vbi_dot(nm, rows + nm * i, b->q) +
+                                                        vbi_dot(nm, rows + nm * (b->nr + i), b->qd) +
+                                                        vbi_dot(nm, rows + nm * (2 * b->nr + i), b->qdd);
+        for (size_t k = 0; k < b->nc; k++) {
+            add_table(b, k, b->s_eval[k], b->data.rz_coef, b->nr, b->f_eval[k], b->reac);
+            if (b->data.counts.horizontal) add_table(b, k, b->s_eval[k], b->data.rx_coef, b->nr, b->fx_eval[k], b->reac);
+        }
+        for (size_t i = 0; i < b->nr; i++) val[b->vr_of[ROLE_REACTION][i]] = b->reac[i];
     }
     for (size_t i = 0; i < b->nv; i++) {
         if (b->vars[i].causality == VBI_OUTPUT && !isfinite(val[i])) {
@@ -217,6 +260,9 @@ static VbiStatus bridge_set_input_derivative(void *model, unsigned int vr, int o
     if (v->role == ROLE_FZ && order == 1) {
         b->dfz_slope[v->index] = value;
         b->dfz_slope_set[v->index] = 1.0;
+    } else if (v->role == ROLE_FX && order == 1) {
+        b->dfx_slope[v->index] = value;
+        b->dfx_slope_set[v->index] = 1.0;
     } else {
         vbi_log(b->env, VBI_OK, "derivative of order %d of %s ignored (the bridge takes Fz linear over a step and "
                 "moves the contact with v)", order, b->data.names[vr]);
@@ -253,6 +299,16 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
         const double dF = b->dfz_slope_set[k] != 0.0 ? b->dfz_slope[k] : input(b, ROLE_DFZ, k);
         b->s1[k] = s + v * h;
         b->f1[k] = F + dF * h;
+        if (b->data.counts.horizontal) {
+            const double dFx = b->dfx_slope_set[k] != 0.0 ? b->dfx_slope[k] : input(b, ROLE_DFX, k);
+            b->x0[k] = input(b, ROLE_FX, k);
+            b->x1[k] = b->x0[k] + dFx * h;
+            if (!isfinite(b->x1[k])) {
+                vbi_log(b->env, VBI_ERROR, "contact %zu at t = %.17g over h = %g s: Fx + dFx h = %g N must be finite "
+                        "(Fx = %g, slope %g); the state is unchanged", k + 1, t, h, b->x1[k], b->x0[k], dFx);
+                return VBI_ERROR;
+            }
+        }
         if (!isfinite(b->s1[k]) || !isfinite(b->f1[k])) {
             vbi_log(b->env, VBI_ERROR, "contact %zu at t = %.17g over h = %g s: s + v h = %g m and Fz + dFz h = %g N "
                     "must be finite (s = %g, v = %g, Fz = %g, slope %g); the state is unchanged", k + 1, t, h,
@@ -264,8 +320,9 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
         b->s0[k] = input(b, ROLE_S, k);
         b->f0[k] = input(b, ROLE_FZ, k);
     }
-    generalized_force(b, b->s0, b->f0, b->p0, 0);
-    generalized_force(b, b->s1, b->f1, b->p1, 1);
+    const int hz = b->data.counts.horizontal;
+    generalized_force(b, b->s0, b->f0, hz ? b->x0 : NULL, b->p0, 0);
+    generalized_force(b, b->s1, b->f1, hz ? b->x1 : NULL, b->p1, 1);
     if (!vbi_all_finite(nm, b->p0) || !vbi_all_finite(nm, b->p1)) return step_failed(b, t, h, "non-finite generalized forces");
     const double *c = coefficients(b, h);
     vbi_modal_step(nm, c, b->q, b->qd, b->p0, b->p1, b->q1, b->qd1);
@@ -276,7 +333,9 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
     memcpy(b->qd, b->qd1, nm * sizeof *b->qd);
     memcpy(b->qdd, b->qdd1, nm * sizeof *b->qdd);
     memcpy(b->s_eval, b->s1, nc * sizeof *b->s_eval);
-    for (size_t k = 0; k < nc; k++) b->dfz_slope_set[k] = 0.0;
+    memcpy(b->f_eval, b->f1, nc * sizeof *b->f_eval);
+    if (hz) memcpy(b->fx_eval, b->x1, nc * sizeof *b->fx_eval);
+    for (size_t k = 0; k < nc; k++) b->dfz_slope_set[k] = b->dfx_slope_set[k] = 0.0;
     *b->started = 1.0;
     b->dirty = 1;
     return VBI_OK;
@@ -333,8 +392,8 @@ static void bridge_destroy(void *model, const VbiEnv *env)
     Bridge *b = model;
     if (!b) return;
     void *blocks[] = {b->file, b->data.paths, b->data.contact_path, b->data.variables, b->data.names,
-                      b->data.seen, b->vars, b->two_zeta_omega, b->vr_of[0], b->state, b->p0, b->s0,
-                      b->coef, b->rows, b->row_s, b->row_seg, b->row_valid};
+                      b->data.seen, (void *)b->data.fx_coef, b->vars, b->two_zeta_omega, b->vr_of[0], b->state,
+                      b->p0, b->s0, b->tmp, b->coef, b->rows, b->row_s, b->row_seg, b->row_valid};
     for (size_t i = 0; i < sizeof blocks / sizeof blocks[0]; i++) vbi_free(env, blocks[i]);
     vbi_free(env, b);
 }
@@ -397,7 +456,8 @@ static void *bridge_create(const VbiEnv *env, const char *resource_dir, const ch
         goto fail;
     }
     const size_t nm = d->counts.n_modes, nc = d->counts.n_contacts, nmon = d->counts.n_monitors;
-    const size_t nv = d->counts.n_variables;
+    const size_t nv = d->counts.n_variables, nr = d->counts.n_reactions, np = d->counts.n_paths;
+    b->nr = nr;
     b->nm = nm;
     b->nc = nc;
     b->nmon = nmon;
@@ -407,6 +467,9 @@ static void *bridge_create(const VbiEnv *env, const char *resource_dir, const ch
     NEW(d->variables, nv);
     NEW(d->names, nv);
     NEW(d->seen, nv);
+    NEW(d->fx_coef, 3 * np);
+    d->rz_coef = d->fx_coef + np;
+    d->rx_coef = d->rz_coef + np;
     if (bridge_data_read(b->file, size, d, err, sizeof err) != 0) {
         vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VBI_BRIDGE_FILE, err);
         goto fail;
@@ -418,16 +481,23 @@ static void *bridge_create(const VbiEnv *env, const char *resource_dir, const ch
         b->two_zeta_omega[j] = 2.0 * d->zeta[j] * d->omega[j];
         b->omega2[j] = d->omega[j] * d->omega[j];
     }
-    NEW(b->vr_of[0], 7 * nc + 3 * nmon);
-    for (int r = 1; r < ROLE_COUNT; r++) b->vr_of[r] = b->vr_of[r - 1] + (r <= ROLE_MONITOR_UZ ? nc : nmon);
+    /* one block of value references: per role, one per contact, monitor or reaction */
+    size_t per_role[ROLE_COUNT], total = 0;
+    for (int r = 0; r < ROLE_COUNT; r++) {
+        const BridgeOwner o = bridge_role_owner((unsigned)r);
+        per_role[r] = o == OWNER_CONTACT ? nc : o == OWNER_MONITOR ? nmon : nr;
+        total += per_role[r];
+    }
+    NEW(b->vr_of[0], total + 1);
+    for (int r = 1; r < ROLE_COUNT; r++) b->vr_of[r] = b->vr_of[r - 1] + per_role[r - 1];
     for (size_t i = 0; i < nv; i++) {
         const BridgeVariable *v = &d->variables[i];
-        b->vars[i].causality = v->role <= ROLE_DFZ ? VBI_INPUT : VBI_OUTPUT;
+        b->vars[i].causality = bridge_role_is_input(v->role) ? VBI_INPUT : VBI_OUTPUT;
         b->vars[i].variability = VBI_CONTINUOUS;
         b->vr_of[v->role][v->index] = (unsigned int)i;
     }
 
-    b->state_len = nv + 3 * nm + 3 * nc + 1;
+    b->state_len = nv + 3 * nm + 7 * nc + 1;
     NEW(b->state, b->state_len);
     b->values = b->state;
     b->q = b->values + nv;
@@ -435,18 +505,26 @@ static void *bridge_create(const VbiEnv *env, const char *resource_dir, const ch
     b->qdd = b->qd + nm;
     b->s_eval = b->qdd + nm;
     b->dfz_slope = b->s_eval + nc;
-    b->dfz_slope_set = b->dfz_slope + nc; /* flags from here to the end (bridge_set_state) */
-    b->started = b->dfz_slope_set + nc;
+    b->dfx_slope = b->dfz_slope + nc;
+    b->f_eval = b->dfx_slope + nc;
+    b->fx_eval = b->f_eval + nc;
+    b->dfz_slope_set = b->fx_eval + nc; /* flags from here to the end (bridge_set_state) */
+    b->dfx_slope_set = b->dfz_slope_set + nc;
+    b->started = b->dfx_slope_set + nc;
 
     NEW(b->p0, 5 * nm);
     b->p1 = b->p0 + nm;
     b->q1 = b->p1 + nm;
     b->qd1 = b->q1 + nm;
     b->qdd1 = b->qd1 + nm;
-    NEW(b->s0, 4 * nc);
+    NEW(b->s0, 6 * nc);
     b->f0 = b->s0 + nc;
     b->s1 = b->f0 + nc;
     b->f1 = b->s1 + nc;
+    b->x0 = b->f1 + nc;
+    b->x1 = b->x0 + nc;
+    NEW(b->tmp, 2 * (nm > nr ? nm : nr));
+    b->reac = b->tmp + (nm > nr ? nm : nr);
     NEW(b->coef, (size_t)COEFFICIENT_CACHE_SIZE * VBI_MODAL_NCOEF * nm);
     NEW(b->rows, 3 * nm * nc);
     NEW(b->row_s, nc);

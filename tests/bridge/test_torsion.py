@@ -1,0 +1,167 @@
+"""Beams with St. Venant torsion, axial DOFs and support reactions (issue 16), against
+closed forms: torsional frequencies of a simply supported beam with fork supports,
+the twist and deflection under an eccentric static load, and the reactions of a
+two-span beam."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+
+from bridge_fmu.build import fe_model, modal_model, model_data
+from bridge_fmu.fe import SUPPORTS, assemble_beam
+from bridge_fmu.modal import ReductionOptions, reduce_model
+from bridge_fmu.reactions import evaluate_reactions, reaction_model
+from vbi_common.errors import ScenarioError
+
+from .conftest import EI, MU, L, make_spec
+
+GJ = 2.0e10          # N m^2
+IM = 5.0e4           # kg m^2/m
+SS = [SUPPORTS["pinned"], SUPPORTS["roller"]]
+
+
+def torsion_frequencies(n_el: int, count: int) -> np.ndarray:
+    """The lowest ``count`` frequencies (Hz) of the modes whose kinetic energy is in the twist DOFs."""
+    fe = assemble_beam([L], [EI], [MU], n_el, SS, GJ=[GJ], polar_mass_moment=[IM])
+    m = reduce_model(fe, ReductionOptions(modes=4 * count + 8, solver="sparse"))
+    twist = np.array([lab[1] == "twist" for lab in fe.dof_labels])
+    V = m.vectors
+    share = np.einsum("ij,ij->j", V[twist], fe.M[twist][:, twist] @ V[twist])   # of the unit modal mass
+    assert np.all((share > 1 - 1e-9) | (share < 1e-9)), "bending and torsion must not couple"
+    return m.frequency_hz[share > 0.5][:count]
+
+
+def test_torsional_frequencies_of_a_fork_supported_beam():
+    exact = np.arange(1, 5) / (2 * L) * np.sqrt(GJ / IM)
+    f100 = torsion_frequencies(100, 4)
+    assert abs(f100[0] / exact[0] - 1) < 1e-4
+    f400 = torsion_frequencies(400, 4)
+    err400 = np.abs(f400 / exact - 1)
+    assert np.all(err400 < 1e-4), err400
+    # converged: the error falls as the square of the element length (linear elements, consistent mass)
+    f200 = torsion_frequencies(200, 4)
+    rate = np.log2(np.abs(f200 / exact - 1) / err400)
+    assert np.all(np.abs(rate - 2.0) < 0.05), rate
+
+
+def test_bending_frequencies_are_unchanged_by_torsion():
+    planar = reduce_model(assemble_beam([L], [EI], [MU], 40, SS), ReductionOptions(modes=3))
+    spatial = reduce_model(assemble_beam([L], [EI], [MU], 40, SS, GJ=[GJ], polar_mass_moment=[IM]),
+                           ReductionOptions(modes=12))
+    for f in planar.frequency_hz:
+        assert np.min(np.abs(spatial.frequency_hz - f)) < 1e-9 * f
+
+
+@pytest.mark.parametrize("a_frac, y", [(0.3, 1.5), (0.5, -0.8), (0.85, 2.0)])
+def test_eccentric_static_load_twist_and_deflection(a_frac, y):
+    n_el = 100
+    fe = assemble_beam([L], [EI], [MU], n_el, SS, path_offsets=(y,), GJ=[GJ], polar_mass_moment=[IM])
+    a = round(a_frac * n_el) * L / n_el                  # on a node
+    b = L - a
+    P = -1.0e5                                          # N, downward
+    u = spla.spsolve(fe.K.tocsc(), fe.paths[0].load_vectors(np.array([a]), fe.n_dofs)[:, 0] * P)
+    twist_exact = P * y * a * b / (GJ * L)              # torque T = P y at a, fork supports at both ends
+    w_exact = P * a**2 * b**2 / (3 * EI * L)
+    twist = (fe.twist_path.shapes(u[:, None]).coef[:, 0, 0].tolist() + [0.0])[round(a_frac * n_el)]
+    assert abs(twist / twist_exact - 1) < 1e-4
+    uz = fe.paths[0].shapes(u[:, None])
+    from bridge_fmu.bridge_kernels import shape_values
+    assert abs(shape_values(uz, np.array([a]))[0, 0] / (w_exact + twist_exact * y) - 1) < 1e-4
+    # a path on the axis sees the bending alone
+    axis = assemble_beam([L], [EI], [MU], n_el, SS, path_offsets=(0.0,), GJ=[GJ], polar_mass_moment=[IM]).paths[0]
+    assert abs(shape_values(axis.shapes(u[:, None]), np.array([a]))[0, 0] / w_exact - 1) < 1e-4
+
+
+def test_monitor_twist_rows_in_the_model_data():
+    spec = make_spec(GJ=GJ, polar_mass_moment=IM, path=[{"offset": 1.5}], elements_per_span=40, modes=12)
+    model = modal_model(spec)
+    import io
+    d = np.load(io.BytesIO(model_data(spec, model, (1,))))
+    assert d["monitor_twist"].shape == (1, model.n_modes)
+    # a planar beam's data has none of the spatial arrays
+    planar = make_spec()
+    d0 = np.load(io.BytesIO(model_data(planar, modal_model(planar), (1,))))
+    assert set(d0.files) == {"omega", "damping_ratio", "n_paths", "contact_path", "path0_breaks", "path0_coef",
+                             "monitor_names", "monitor_phi", "monitor_moment", "has_moment"}
+
+
+def test_two_span_reactions_static_closed_form():
+    """Point load P at the middle of span 1 of two equal spans: R_A = 13/32 P, R_B = 22/32 P,
+    R_C = -3/32 P (upward on the bridge for a downward P)."""
+    spec = make_spec(spans=[L, L], EI=EI, mass_per_length=MU, elements_per_span=20, modes=6, reactions=True,
+                     monitor=[])
+    model = modal_model(spec)
+    r = reaction_model(model.fe, model.vectors, model.omega, model.damping_ratio)
+    assert r.names == ("support[1].Rz", "support[2].Rz", "support[3].Rz")
+    P = 1.0e5
+    zero = np.zeros(model.n_modes)
+    R = evaluate_reactions(r, zero, zero, zero, [(0, np.array([L / 2]), np.array([-P]), np.array([0.0]))])
+    np.testing.assert_allclose(R, P * np.array([13, 22, -3]) / 32, rtol=1e-12, atol=1e-9 * P)
+
+
+def test_reaction_inertia_rows_sum_to_the_rigid_body_inertia():
+    """The Mueller-Breslau fields of all vertical supports of a continuous beam sum to a rigid
+    translation, so the q'' rows sum to the inertia of the modes in a rigid vertical translation,
+    V^T M 1 over every DOF (held ones included: consistent mass couples them to their neighbours)."""
+    spec = make_spec(spans=[20.0, 25.0], EI=[EI, 1.3 * EI], mass_per_length=MU, modes=8, reactions=True,
+                     damping_ratio=0.03, GJ=GJ, polar_mass_moment=IM, path=[{"offset": 1.0}])
+    model = modal_model(spec)
+    r = reaction_model(model.fe, model.vectors, model.omega, model.damping_ratio)
+    full = model.fe.restraints
+    rigid = np.array([1.0 if lab == "w" else 0.0 for lab in ("w", "theta", "twist") * (full.K.shape[0] // 3)])
+    gamma = model.vectors.T @ (full.M @ rigid)[full.free]
+    np.testing.assert_allclose(r.rows[2].sum(axis=0), gamma, rtol=1e-9, atol=1e-9 * np.abs(gamma).max())
+    # and a unit downward load anywhere is carried by the supports in total
+    for s in (3.0, 20.0, 41.0):
+        zero = np.zeros(model.n_modes)
+        R = evaluate_reactions(r, zero, zero, zero, [(0, np.array([s]), np.array([-1.0]), np.array([0.0]))])
+        assert abs(R.sum() - 1.0) < 1e-10
+
+
+def test_longitudinal_force_reaches_the_fixed_bearing_with_its_lever_arm():
+    """Fx at height e on a simply supported beam: Rx = -Fx at the fixed bearing,
+    Rz = -/+ e Fx / L at the two supports (moment equilibrium about y)."""
+    e = 1.2
+    spec = make_spec(axial=True, EA=2.5e11, fixed_bearing=2, reactions=True, horizontal_forces=True,
+                     contact_height=e, modes=10)
+    model = modal_model(spec)
+    r = reaction_model(model.fe, model.vectors, model.omega, model.damping_ratio, e)
+    assert r.names == ("support[1].Rz", "support[2].Rz", "support[2].Rx")
+    zero = np.zeros(model.n_modes)
+    Fx = 3.0e4
+    R = evaluate_reactions(r, zero, zero, zero, [(0, np.array([7.0]), np.array([0.0]), np.array([Fx]))])
+    np.testing.assert_allclose(R, [-e * Fx / L, e * Fx / L, -Fx], rtol=1e-9)
+
+
+@pytest.mark.parametrize("table, key, text", [
+    ({"GJ": GJ}, "bridge.polar_mass_moment", "needs both GJ"),
+    ({"EA": 1e11}, "bridge.EA", "axial = true only"),
+    ({"axial": True}, "bridge.EA", "needs the axial rigidity"),
+    ({"contact_height": 1.0}, "bridge.contact_height", "horizontal_forces = true only"),
+    ({"axial": True, "EA": 1e11, "fixed_bearing": 3}, "bridge.fixed_bearing", "from 1 to 2"),
+    ({"reactions": True, "route": "full"}, "bridge.reactions", "route = \"full\""),
+    ({"GJ": [GJ, GJ], "polar_mass_moment": IM}, "bridge.GJ", "one value per span"),
+    ({"path": [{"offset": 1.0, "name": "left"}, {"offset": -1.0, "name": "left"}]}, "bridge.path[2].name",
+     "used twice"),
+])
+def test_spatial_keys_are_validated(table, key, text):
+    with pytest.raises(ScenarioError) as err:
+        make_spec(**table)
+    assert key in str(err.value) and text in str(err.value)
+
+
+def test_full_route_takes_the_torsion_beam():
+    from bridge_fmu.full.operators import path_operator
+    from bridge_fmu.full_kernels import locate, point_values, powers
+
+    spec = make_spec(GJ=GJ, polar_mass_moment=IM, path=[{"offset": 1.5}], route="full")
+    fe = fe_model(spec)
+    op = path_operator(fe.paths[0])
+    u = np.random.default_rng(1).normal(size=fe.n_dofs)
+    s = np.array([3.3, 12.5, 21.0])
+    seg, x, on = locate(op.breaks, s)
+    from bridge_fmu.bridge_kernels import shape_values
+    np.testing.assert_allclose(point_values(op, seg, powers(x, on), u[:, None])[0][:, 0],
+                               shape_values(fe.paths[0].shapes(u[:, None]), s)[:, 0], rtol=1e-12)
