@@ -17,7 +17,7 @@ import numpy as np
 from orchestrator.cosim.loop_error import LoopError
 from orchestrator.cosim.plan import HISTORY, ROWS, Group, Plan
 
-ABI = 2
+ABI = 3
 _P = ctypes.c_void_p
 _I32 = ctypes.c_int32
 _I64 = ctypes.c_int64
@@ -132,8 +132,9 @@ class _Tables:
         c.level_groups = self._groups(level_groups)
         c.level_reuse = self._int32(reuse)
         c.order, c.feeds_later = self._int32(plan.order), self._int32(plan.feeds_later)
-        c.value_weights = self._double(plan.value_weights)
-        c.slope_weights = self._double(plan.slope_weights)
+        # the loop wants a connection's four weights together: [available][connection][row]
+        c.value_weights = self._double(plan.value_weights.transpose(0, 2, 1))
+        c.slope_weights = self._double(plan.slope_weights.transpose(0, 2, 1))
         c.end_weights = self._double(plan.end_weights)
         c.held = self._int32(plan.held)
         c.skip_unchanged = int(plan.skip_unchanged)

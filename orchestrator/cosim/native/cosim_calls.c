@@ -39,8 +39,13 @@ int32_t cosim_set(VbiCosim *p, const VbiGroup *g, const double *from, double div
         return VBI_OK;
     const VbiFmu *f = &p->fmus[g->fmu];
     double *buf = scratch(p, SCR_BUF);
-    for (int32_t k = 0; k < g->n; ++k)
-        buf[k] = from[g->index[k]] / divide;
+    if (divide == 1.0) { /* x / 1 is x: no division for plain values */
+        for (int32_t k = 0; k < g->n; ++k)
+            buf[k] = from[g->index[k]];
+    } else {
+        for (int32_t k = 0; k < g->n; ++k)
+            buf[k] = from[g->index[k]] / divide;
+    }
     return cosim_fmi(p, f->set_real(f->component, g->vrs, (size_t)g->n, buf), VBI_F_SET_REAL, g->fmu, time);
 }
 

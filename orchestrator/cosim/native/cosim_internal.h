@@ -18,15 +18,19 @@ static inline double *scratch(VbiCosim *p, int which) {
 }
 
 /* sum over the stack rows of weight * value, row 0 first: the same operations in the
- * same order as the reference's numpy (w * stack).sum(axis=0), so the same bits */
+ * same order as the reference's numpy (w * stack).sum(axis=0), so the same bits. The
+ * weights of a connection are contiguous, w[4 j + row] (see VbiCosim.value_weights). */
 static inline double weighted(const double *w, const double *stack, int32_t nc, int32_t j) {
-    double acc = w[j] * stack[j];
-    for (int r = 1; r < VBI_ROWS; ++r)
-        acc = acc + w[(size_t)r * (size_t)nc + (size_t)j] * stack[(size_t)r * (size_t)nc + (size_t)j];
-    return acc;
+    const double *wj = w + (size_t)VBI_ROWS * (size_t)j;
+    const double *sj = stack + (size_t)j;
+    const size_t r = (size_t)nc;
+    double acc = wj[0] * sj[0];
+    acc = acc + wj[1] * sj[r];
+    acc = acc + wj[2] * sj[2 * r];
+    return acc + wj[3] * sj[3 * r];
 }
 
-/* weights for the current history length, [VBI_ROWS][n_conn] */
+/* weights for the current history length, [n_conn][VBI_ROWS] */
 static inline const double *weights_now(const VbiCosim *p, const double *w) {
     int a = p->available < 1 ? 1 : p->available;
     return w + (size_t)(a - 1) * VBI_ROWS * (size_t)p->n_conn;

@@ -10,8 +10,8 @@
  *              and slope over the history) and steps the FMUs
  *   settle     every connected input := its source's output at t_{n+1}, level by level
  *              along the declared feedthrough (an algebraic loop: swept to a fixed point)
- *   check      every interface value finite
- *   history    y_{n+1} pushed; the running max |y| updated
+ *   check      every interface value finite; then the history: y_{n+1} pushed, the
+ *              running max |y| updated
  *   record     every `every` steps one row
  *
  * Issue 14 (interface energy, adaptive steps) plugs in here: the energy residual after
@@ -90,29 +90,28 @@ static int32_t settle(VbiCosim *p, int reuse, double time) {
     return VBI_OK;
 }
 
-static int32_t check_finite(VbiCosim *p, double time) {
-    for (int32_t j = 0; j < p->n_conn; ++j) {
-        if (!isfinite(p->y[j])) {
-            p->error.value = p->y[j];
-            return cosim_fail(p, VBI_NONFINITE_INTERFACE, -1, j, time);
-        }
-    }
-    return VBI_OK;
-}
-
-static void push_history(VbiCosim *p) {
+/* Every interface value finite, then the history pushed (y_{n+1} into rows 0 and 1, the
+ * older rows down one) and the running max |y| updated: one pass. A non-finite value
+ * stops the run (the history is then of no further use). */
+static int32_t check_and_push(VbiCosim *p, double time) {
     const size_t nc = (size_t)p->n_conn;
-    double *s = p->stack;
-    memmove(s + 2 * nc, s + nc, sizeof(double) * nc * (VBI_ROWS - 2));
-    memcpy(s + nc, p->y, sizeof(double) * nc);
-    memcpy(s, p->y, sizeof(double) * nc);
+    double *s0 = p->stack, *s1 = s0 + nc, *s2 = s1 + nc, *s3 = s2 + nc;
+    for (size_t j = 0; j < nc; ++j) {
+        const double v = p->y[j];
+        if (!isfinite(v)) {
+            p->error.value = v;
+            return cosim_fail(p, VBI_NONFINITE_INTERFACE, -1, (int32_t)j, time);
+        }
+        s3[j] = s2[j];
+        s2[j] = s1[j];
+        s1[j] = v;
+        s0[j] = v;
+        if (fabs(v) > p->scale[j])
+            p->scale[j] = fabs(v);
+    }
     if (p->available < VBI_HISTORY)
         p->available += 1;
-    for (size_t j = 0; j < nc; ++j) {
-        double a = fabs(p->y[j]);
-        if (a > p->scale[j] || isnan(a))
-            p->scale[j] = a;
-    }
+    return VBI_OK;
 }
 
 /* -- recording ----------------------------------------------------------------------- */
@@ -150,9 +149,10 @@ static int32_t record_row(VbiCosim *p, double time) {
         if (rc != VBI_OK)
             return rc;
     }
-    for (int32_t c = 0; c < p->n_columns; ++c)
+    for (int32_t c = 0; c < p->n_columns; ++c) {
         if (p->column_from_conn[c] >= 0)
             row[c] = p->y[p->column_from_conn[c]];
+    }
     for (int32_t c = 0; c < p->n_columns; ++c) {
         if (!isfinite(row[c])) {
             p->error.value = row[c];
@@ -210,9 +210,8 @@ static int32_t step(VbiCosim *p) {
         return rc;
     if ((rc = settle(p, p->scheme == VBI_GAUSS_SEIDEL, t_next)) != VBI_OK)
         return rc;
-    if ((rc = check_finite(p, t_next)) != VBI_OK)
+    if ((rc = check_and_push(p, t_next)) != VBI_OK)
         return rc;
-    push_history(p);
     p->n += 1;
     return VBI_OK;
 }
@@ -225,10 +224,9 @@ int32_t vbi_cosim_settle(VbiCosim *p, double time) {
 
 int32_t vbi_cosim_start(VbiCosim *p) {
     int32_t rc = usable(p);
-    if (rc != VBI_OK || (rc = settle(p, 0, p->t0)) != VBI_OK || (rc = check_finite(p, p->t0)) != VBI_OK)
+    if (rc != VBI_OK || (rc = settle(p, 0, p->t0)) != VBI_OK)
         return rc;
-    push_history(p);
-    return VBI_OK;
+    return check_and_push(p, p->t0);
 }
 
 int32_t vbi_cosim_record(VbiCosim *p, double time) {

@@ -15,10 +15,10 @@
  * details (time, FMU, FMI function, status, connection or column) in VbiCosim.error,
  * from which the Python side raises its typed errors.
  *
- * Arrays of weights are laid out [available - 1][row][connection] (C order), with
- * available = 1..VBI_HISTORY history values and rows of the stack: row 0 is the newest
- * value (y_{n+1} of a source already stepped, or an iterate), rows 1..3 are y_n,
- * y_{n-1}, y_{n-2}.
+ * Arrays of value and slope weights are laid out [available - 1][connection][row] (C
+ * order), with available = 1..VBI_HISTORY history values and rows of the stack
+ * ([row][connection]): row 0 is the newest value (y_{n+1} of a source already stepped,
+ * or an iterate), rows 1..3 are y_n, y_{n-1}, y_{n-2}.
  */
 #ifndef VBI_COSIM_H
 #define VBI_COSIM_H
@@ -35,7 +35,7 @@
 #endif
 
 /* Bump when VbiCosim, VbiFmu, VbiGroup or VbiError change: the Python mirror checks it. */
-#define VBI_COSIM_ABI 2
+#define VBI_COSIM_ABI 3
 /* History values kept per connection: y_n, y_{n-1}, y_{n-2} (extrapolation order <= 2). */
 #define VBI_HISTORY 3
 #define VBI_ROWS (VBI_HISTORY + 1)
@@ -143,8 +143,9 @@ typedef struct {
     const int32_t *order;       /* [n_fmus] */
     const int32_t *feeds_later; /* [n_fmus] */
 
-    /* Stencil weights, [VBI_HISTORY][VBI_ROWS][n_conn]: the input value over the
-     * interval (mean, or the value at t_n where a slope is passed) and h times its slope. */
+    /* Stencil weights, [VBI_HISTORY][n_conn][VBI_ROWS] (a connection's four weights
+     * together): the input value over the interval (mean, or the value at t_n where a
+     * slope is passed) and h times its slope. */
     const double *value_weights;
     const double *slope_weights;
     /* Iterative: the first estimate of y_{n+1}, [VBI_HISTORY][VBI_HISTORY][n_conn] over
