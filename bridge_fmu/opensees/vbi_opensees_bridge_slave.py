@@ -92,7 +92,7 @@ class VbiOpenSeesBridge(ArraySlave, Fmi2Slave):
         self.i_m_uz = np.array([idx[f"monitor.{m}.uz"] for m in names], dtype=int)
         self.i_m_az = np.array([idx[f"monitor.{m}.az"] for m in names], dtype=int)
         self.nodes_of_dofs = np.unique(self.node)
-        self.node_row = np.searchsorted(self.nodes_of_dofs, self.node)      # path DOF -> row in nodes_of_dofs
+        self._rows_of = {int(n): np.nonzero(self.node == n)[0] for n in self.nodes_of_dofs}
         self.U = np.zeros((self.node.size, 3))                             # path DOFs: u, v, a (from the reference)
         self.u_ref = np.zeros(self.node.size)
         self.s_eval = self.values[self.i_s].copy()
@@ -152,12 +152,12 @@ class VbiOpenSeesBridge(ArraySlave, Fmi2Slave):
         import openseespy.opensees as ops
 
         U = self.U.copy()
-        rows = np.nonzero(np.isin(self.node, nodes))[0]
-        for n in np.unique(self.node[rows]).tolist():
-            k = rows[self.node[rows] == n]
-            dofs = self.dof[k]
-            for col, get in enumerate((ops.nodeDisp, ops.nodeVel, ops.nodeAccel)):
-                U[k, col] = np.asarray(get(n), dtype=float)[dofs] * self.scale[k]
+        for n in nodes.tolist():
+            k = self._rows_of[n]
+            dofs, scale = self.dof[k], self.scale[k]
+            U[k, 0] = np.asarray(ops.nodeDisp(n))[dofs] * scale
+            U[k, 1] = np.asarray(ops.nodeVel(n))[dofs] * scale
+            U[k, 2] = np.asarray(ops.nodeAccel(n))[dofs] * scale
         return U
 
     def terminate(self):

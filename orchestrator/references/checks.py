@@ -28,8 +28,9 @@ import numpy as np
 from vbi_common.errors import ProblemCollector
 
 STATISTICS = ("min", "max", "absmax", "time_of_min", "time_of_max", "time_of_absmax")
-#: Independent solutions a history or a figure can be compared with (evaluated by the scenario suite).
-METHODS = ("monolithic", "modal_moving_force", "limit")
+#: Independent solutions a history or a figure can be compared with (evaluated by the scenario suite;
+#: ``opensees_alone``: the OpenSees model of an ``type = "opensees"`` bridge run alone under the moving forces).
+METHODS = ("monolithic", "modal_moving_force", "limit", "opensees_alone")
 KEYS = {"quantity", "statistic", "expected", "tolerance", "tolerance_kind", "method", "source", "limit", "note"}
 
 

@@ -59,6 +59,10 @@ def vbi_bridge_modes(spec) -> int:
 def test_scenario(path: Path, tmp_path: Path):
     scenario = vbi.load_scenario(path)
     assert scenario.reference, f"{path.name} has no [[reference]]"
+    if scenario.bridge.type == "opensees":
+        from tests.opensees.conftest import _missing
+        if _missing():
+            pytest.skip(_missing())
     result = vbi.run_scenario(scenario, out_dir=tmp_path, cache_dir=tmp_path.parent / "fmu_cache")
     assert (tmp_path / "results.csv").is_file() and (tmp_path / "summary.json").is_file()
     report = []
@@ -83,6 +87,12 @@ def test_scenario(path: Path, tmp_path: Path):
             if ref.limit is not None:
                 # the verdict on the code limit must agree with the independent solution's
                 assert (got <= ref.limit) == (exp <= ref.limit) or abs(exp - ref.limit) <= ref.tolerance * ref.limit
+        elif ref.method == "opensees_alone":
+            from tests.opensees.reference import scenario_alone
+            t_ref, ind = scenario_alone(scenario, ref.quantity)
+            got, exp = ref.value(result.time, series), statistic(ref.statistic, t_ref, ind)
+            report.append((ref.quantity, ref.statistic, got, exp))
+            assert ref.holds(got, exp), f"{ref.quantity} {ref.statistic} = {got!r}, OpenSees alone {exp!r}"
         else:
             pytest.fail(f"unknown reference method {ref.method}")
     print(f"\n{path.name}: " + "; ".join(f"{q} {s}: {g:.6g} (ref {e:.6g})" for q, s, g, e in report))

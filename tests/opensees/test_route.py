@@ -1,0 +1,132 @@
+"""The OpenSees route against the full-order route on a linear beam, the vehicle case, and its refusals."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import orchestrator as vbi
+from vbi_common.errors import ScenarioError
+
+MODELS = Path(__file__).resolve().parent / "models"
+SS_BEAM = MODELS / "ss_beam_25m.py"
+
+MOVING_FORCE = """
+[[bridge.monitor]]
+name = "mid"
+s = 12.5
+
+[[bridge.monitor]]
+name = "third"
+s = 8.0
+
+[vehicle]
+type = "moving_force"
+speed = 25.0
+start = -1.0
+loads = [-1.0e5, -0.5e5]
+offsets = [0.0, 3.0]
+
+[coupling]
+step = 1e-3
+scheme = "{scheme}"
+
+[run]
+stop_time = 1.2
+backend = "python"         # the vehicle's backend does not matter here
+
+[outputs]
+variables = ["monitor.mid.uz", "monitor.mid.az", "monitor.third.uz", "contact[1].uz", "contact[1].duz",
+             "contact[1].dduz", "contact[2].uz"]
+"""
+
+SPRUNG_MASS = """
+[[bridge.monitor]]
+name = "mid"
+s = 12.5
+
+[vehicle]
+type = "sprung_mass"
+speed = 25.0
+start = 0.0
+mass = 5750.0
+stiffness = 1.595e6
+
+[coupling]
+step = 1e-3
+
+[run]
+stop_time = 1.0
+backend = "python"
+"""
+
+
+def write(tmp_path: Path, name: str, bridge: str, rest: str) -> Path:
+    f = tmp_path / f"{name}.toml"
+    f.write_text(f"[bridge]\n{bridge}\n{rest}", encoding="utf-8")
+    return f
+
+
+def run(tmp_path: Path, name: str, bridge: str, rest: str):
+    return vbi.run_scenario(write(tmp_path, name, bridge, rest), out_dir=tmp_path / name,
+                            cache_dir=tmp_path / "fmus")
+
+
+def opensees_bridge(model: Path, route: str = "opensees") -> str:
+    return f'type = "opensees"\nmodel = "{model}"\nroute = "{route}"\nmodes = 20\n'
+
+
+def test_linear_model_matches_the_full_order_route(tmp_path):
+    """Acceptance: peak midspan deflection within 0.2 % of the full-order route on the same beam."""
+    rest = MOVING_FORCE.format(scheme="gauss-seidel")
+    os_ = run(tmp_path, "os", opensees_bridge(SS_BEAM), rest)
+    full = run(tmp_path, "full", opensees_bridge(SS_BEAM, "full"), rest)
+    assert abs(os_["monitor.mid.uz"].min() - full["monitor.mid.uz"].min()) <= 2e-3 * abs(full["monitor.mid.uz"].min())
+    for q in ("monitor.mid.uz", "monitor.mid.az", "monitor.third.uz", "contact[1].uz", "contact[1].duz",
+              "contact[1].dduz", "contact[2].uz"):
+        a, b = os_[q], full[q]
+        assert np.linalg.norm(a - b) <= 1e-6 * np.linalg.norm(b), q       # the same Newmark rule: the same history
+    # the total derivative along the moving point is the rate of the deflection under it
+    t, uz, duz = os_.time, os_["contact[1].uz"], os_["contact[1].duz"]
+    on = (t > 0.1) & (t < 0.9)
+    rate = np.gradient(uz, t)
+    assert np.abs(rate - duz)[on].max() <= 0.02 * np.abs(duz[on]).max()
+
+
+def test_path_direction_and_3d_rotation_signs(tmp_path):
+    """A path laid from x = 25 m to 0 (slope = -theta_z) and the 3D beam (slope = -theta_y) give the 2D result."""
+    rest = MOVING_FORCE.format(scheme="gauss-seidel")
+    base = run(tmp_path, "base", opensees_bridge(SS_BEAM), rest)
+    reversed_model = tmp_path / "reversed.py"
+    reversed_model.write_text(SS_BEAM.read_text(encoding="utf-8").replace(
+        "paths = [list(range(1, N_ELEMENTS + 2))]", "paths = [list(range(N_ELEMENTS + 1, 0, -1))]"), encoding="utf-8")
+    rev = run(tmp_path, "rev", opensees_bridge(reversed_model), rest)     # the mirror image of the base case
+    three_d = run(tmp_path, "3d", opensees_bridge(MODELS / "ss_beam_3d.py"), rest)
+    for other in (rev, three_d):
+        for q in ("monitor.mid.uz", "monitor.third.uz", "contact[1].uz"):
+            assert np.allclose(other[q], base[q], rtol=0, atol=1e-9 * np.abs(base[q]).max()), q
+
+
+def test_sprung_mass_runs_with_the_same_ports(tmp_path):
+    """The R2 sprung mass on the OpenSees model of the R2 beam (REFERENCES.md R2: -0.41855 mm)."""
+    res = run(tmp_path, "r2", opensees_bridge(SS_BEAM), SPRUNG_MASS)
+    assert res["monitor.mid.uz"].min() == pytest.approx(-0.41855e-3, rel=5e-3)
+    from orchestrator.cosim.fmu_info import read_fmu_info
+    fmus = sorted((tmp_path / "fmus").glob("bridge-*.fmu"))
+    info = read_fmu_info(fmus[0])
+    modal = vbi.load_scenario(write(tmp_path, "modal", opensees_bridge(SS_BEAM, "modal"), SPRUNG_MASS))
+    system = vbi.to_system(modal, cache_dir=tmp_path / "fmus_modal")
+    modal_info = read_fmu_info(next(i.path for i in system.instances if i.name == "bridge"))
+    assert [(v.name, v.causality, v.unit) for v in info.variables.values()] == \
+        [(v.name, v.causality, v.unit) for v in modal_info.variables.values()]
+    assert not info.can_get_and_set_state
+
+
+def test_iterative_coupling_is_refused_with_a_message(tmp_path):
+    f = write(tmp_path, "it", opensees_bridge(SS_BEAM), MOVING_FORCE.format(scheme="iterative"))
+    with pytest.raises(ScenarioError) as err:
+        vbi.run_scenario(f, out_dir=tmp_path / "it", cache_dir=tmp_path / "fmus")
+    assert ("coupling.scheme: iterative coupling rolls FMUs back, but FMU 'bridge' cannot get and set its state "
+            "(canGetAndSetFMUstate)") in str(err.value)
