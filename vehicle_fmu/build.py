@@ -63,8 +63,11 @@ def vehicle_ports(spec: VehicleSpec) -> List[Port]:
     initial = tuple(dict.fromkeys(tuple(contact_name(k, "uz") for k in supported) + all_feed))
     init_of = lambda own: tuple(dict.fromkeys(initial + own)) if supported else None
     for k in range(1, nc + 1):
+        y = float(m.contact_lateral[k - 1])
+        side = "" if y == 0.0 else f", {'left' if y > 0 else 'right'} wheel at y = {y:g} m"
         ports += [
-            Port(contact_name(k, "s"), "output", "m", f"path coordinate of contact {k} (path {spec.contact_paths[k - 1]})"),
+            Port(contact_name(k, "s"), "output", "m",
+                 f"path coordinate of contact {k} (path {spec.contact_paths[k - 1]}{side})"),
             Port(contact_name(k, "v"), "output", "m/s", "ds/dt"),
             Port(contact_name(k, "Fz"), "output", "N", "vertical force on the bridge (weight: Fz < 0)",
                  depends_on=feed[k], initial_depends_on=init_of(feed[k])),
@@ -74,6 +77,9 @@ def vehicle_ports(spec: VehicleSpec) -> List[Port]:
             Port(contact_name(k, "lifted"), "output", "1", "true while the contact is lifted off (force 0)",
                  type="Boolean", variability="discrete", depends_on=feed[k], initial_depends_on=init_of(feed[k])),
         ]
+        if spec.horizontal_forces:
+            ports.append(Port(contact_name(k, "Fx"), "output", "N",
+                              "longitudinal force on the bridge (braking in +x: Fx > 0)"))
     for name, unit in zip(m.dof_names, m.dof_units):
         d, r, a = dof_port_names(name)
         rate_unit, acc_unit = ("m/s", "m/s2") if unit == "m" else ("rad/s", "rad/s2")
@@ -126,11 +132,21 @@ def vehicle_parameters(spec: VehicleSpec) -> Dict[str, float]:
 
 def vehicle_data(spec: VehicleSpec) -> bytes:
     """The FMU's ``resources/vehicle.json``: assembled model, profile recipe, integrator limits."""
+    check_resolved(spec)
     data = {"model": json.loads(spec.model.to_json()), "irregularity": list(spec.irregularity),
             "patch_length": spec.patch_length, "max_substep": spec.max_substep,
             "profile_frequency": profile_max_frequency(spec.irregularity),
-            "contact_paths": list(spec.contact_paths)}
+            "contact_paths": list(spec.contact_paths), "irregularity_tracks": spec.irregularity_tracks,
+            "horizontal_forces": spec.horizontal_forces}
     return json.dumps(data).encode()
+
+
+def check_resolved(spec: VehicleSpec) -> None:
+    """Refuse a spec whose contacts still run on path names (the scenario resolves them)."""
+    names = [p for p in spec.contact_paths if isinstance(p, str)]
+    if names:
+        raise ValueError(f"vehicle contacts run on path names {sorted(set(names))!r}: resolve them against the "
+                         f"bridge's paths first (orchestrator.scenarios does)")
 
 
 def build_vehicle_fmu(spec: VehicleSpec, dest: Path, backend: str = "native") -> Path:
@@ -156,6 +172,7 @@ def build_vehicle_fmu(spec: VehicleSpec, dest: Path, backend: str = "native") ->
         Native backend: the library is missing and cannot be compiled here.
     """
     _check_backend(backend)
+    check_resolved(spec)
     description = f"vbi-cosim vehicle: {spec.type}, {spec.n_contacts} contact(s)"
     experiment = DefaultExperiment(0.0, 1.0, 1e-3)
     if backend == "native":

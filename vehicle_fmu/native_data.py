@@ -18,15 +18,15 @@ from typing import Any, Dict, List, Mapping, Sequence
 import numpy as np
 
 from vbi_common.fmu_ports import Port
-from vehicle_fmu.vehicle_kernels.irregularity import spectrum_cells
+from vehicle_fmu.vehicle_kernels.irregularity import n_random_components, profile_tracks, spectrum_cells
 from vehicle_fmu.vehicle_kernels.model import VehicleModel, fastest_rate, static_equilibrium
 from vehicle_fmu.vehicle_kernels.profiles import Tabulated
 from vehicle_fmu.vehicle_kernels.spectra import SPECTRA
 
 MAGIC = b"VBIVEH\r\n"
 PORTS_MAGIC = b"VBIPORT\n"
-VERSION = 1
-PORTS_VERSION = 1
+VERSION = 2
+PORTS_VERSION = 2
 ENDIAN_TAG = 0x01020304
 HEADER_BYTES = 96
 DATA_FILE = "vehicle.bin"
@@ -41,7 +41,9 @@ assert _HEADER.size == HEADER_BYTES
 #: the port-name suffix; parameters by their full name.
 PORT_ROLES = {"speed": 0, "start": 1, "acceleration": 2, "irregularity.seed": 3,
               "uz": 4, "duz": 5, "dduz": 6, "s": 7, "v": 8, "Fz": 9, "wheel_load": 10, "r": 11, "lifted": 12,
-              "dof": 13, "dof_rate": 14, "dof_acc": 15, "suspension": 16}
+              "dof": 13, "dof_rate": 14, "dof_acc": 15, "suspension": 16, "Fx": 17}
+#: Header flags (vehicle_core.h, VV_FLAG_*).
+FLAG_HORIZONTAL = 1
 TYPE_CODES = {"Real": 0, "Integer": 1, "Boolean": 2}
 CAUSALITY_CODES = {"parameter": 0, "calculatedParameter": 1, "input": 2, "output": 3, "local": 4}
 VARIABILITY_CODES = {"constant": 0, "fixed": 1, "tunable": 2, "discrete": 3, "continuous": 4}
@@ -51,17 +53,17 @@ def _f64(a) -> bytes:
     return np.ascontiguousarray(np.asarray(a, dtype=float), dtype="<f8").tobytes()
 
 
-def _component(c: Mapping[str, Any], stream: int) -> bytes:
+def _component(c: Mapping[str, Any], stream: int, track: int = 0) -> bytes:
     t = c["type"]
     if t in SPECTRA:
         edges, amplitudes = spectrum_cells(t, c.get("class"), c.get("min_frequency"), c.get("max_frequency"),
                                            int(c.get("harmonics", 1000)))
         m = len(amplitudes)
-        return (struct.pack("<iiii", COMPONENT_CODES["random"], m, stream, 0)
+        return (struct.pack("<iiii", COMPONENT_CODES["random"], m, stream, track)
                 + _f64(edges[:-1]) + _f64(np.diff(edges)) + _f64(amplitudes))
     if t == "table":
         tab = Tabulated(c["s"], c["z"])
-        return (struct.pack("<iiii", COMPONENT_CODES["table"], len(tab.s), 0, 0)
+        return (struct.pack("<iiii", COMPONENT_CODES["table"], len(tab.s), 0, track)
                 + _f64(tab.s) + _f64(tab.z) + _f64(tab.m) + _f64(tab._cum))
     params = {"step": ("position", "height"), "ramp": ("start", "end", "height"),
               "cosine_bump": ("start", "length", "height")}
@@ -72,12 +74,17 @@ def _component(c: Mapping[str, Any], stream: int) -> bytes:
                   c.get("end", np.inf)]
     else:
         raise ValueError(f"unknown irregularity type {t!r}")
-    return struct.pack("<iiii", COMPONENT_CODES[t], len(values), 0, 0) + _f64(values)
+    return struct.pack("<iiii", COMPONENT_CODES[t], len(values), 0, track) + _f64(values)
 
 
 def native_data(model: VehicleModel, irregularity: Sequence[Mapping[str, Any]], patch_length: float,
-                max_substep: float, profile_frequency: float) -> bytes:
-    """``vehicle.bin`` for an assembled model and a profile recipe (FORMAT.md)."""
+                max_substep: float, profile_frequency: float, contact_paths: Sequence[int] | None = None,
+                irregularity_tracks: str = "identical", horizontal_forces: bool = False) -> bytes:
+    """``vehicle.bin`` for an assembled model and a profile recipe (FORMAT.md).
+
+    The profile recipe is written once per track (:func:`~.irregularity.profile_tracks`),
+    each random component with the stream the Python runtime draws it from.
+    """
     n, nc, ns = model.n_dofs, model.n_contacts, len(model.suspension_names)
     x_flat = static_equilibrium(model)
     rate = fastest_rate(model, x_flat)
@@ -89,15 +96,22 @@ def native_data(model: VehicleModel, irregularity: Sequence[Mapping[str, Any]], 
             np.asarray(model.contact_law, dtype="<i4").tobytes(),
             _f64(model.contact_stiffness), _f64(model.contact_damping), _f64(model.contact_load),
             _f64(model.contact_offsets), _f64(model.contact_mass)]
+    contact_track, track_paths = profile_tracks(contact_paths if contact_paths is not None else [1] * nc,
+                                                irregularity_tracks)
+    body += [np.asarray(contact_track, dtype="<i4").tobytes(), _f64(model.longitudinal_load), _f64(ops["MinvP"]),
+             _f64(model.contact_longitudinal)]
     comps: List[bytes] = []
-    stream = 0
-    for c in irregularity:
-        comps.append(_component(c, stream))
-        stream += c["type"] in SPECTRA
+    n_random = n_random_components(irregularity)
+    for track, path in enumerate(track_paths):
+        stream = n_random * (path - 1)
+        for c in irregularity:
+            comps.append(_component(c, stream, track))
+            stream += c["type"] in SPECTRA
     payload = b"".join(body + comps)
     size = HEADER_BYTES + len(payload)
+    flags = FLAG_HORIZONTAL if horizontal_forces else 0
     header = _HEADER.pack(MAGIC, VERSION, ENDIAN_TAG, size, n, nc, ns, len(comps), model.gravity, rate,
-                          max_substep, profile_frequency, patch_length, model.weight, 0, 0)
+                          max_substep, profile_frequency, patch_length, model.weight, len(track_paths), flags)
     return header + payload
 
 
@@ -110,7 +124,7 @@ def read_header(blob: bytes) -> Dict[str, Any]:
         raise ValueError(f"vehicle data: magic {f[0]!r}, expected {MAGIC!r}")
     names = ("magic", "version", "endian_tag", "file_size", "n_dofs", "n_contacts", "n_suspension",
              "n_components", "gravity", "fastest_rate", "max_substep", "profile_frequency", "patch_length",
-             "weight", "reserved0", "reserved1")
+             "weight", "n_tracks", "flags")
     return dict(zip(names, f))
 
 
@@ -142,10 +156,10 @@ def _role_of(name: str) -> str:
         return name.rsplit(".", 1)[1]
     if name.endswith(".F"):
         return "suspension"
-    if name.endswith((".vz", ".pitch_rate")):
+    if name.endswith((".vz", ".pitch_rate", ".roll_rate")):
         return "dof_rate"
-    if name.endswith((".az", ".pitch_acc")):
+    if name.endswith((".az", ".pitch_acc", ".roll_acc")):
         return "dof_acc"
-    if name.endswith((".z", ".pitch")):
+    if name.endswith((".z", ".pitch", ".roll")):
         return "dof"
     raise ValueError(f"port {name!r}: not a vehicle FMU port")

@@ -53,7 +53,8 @@ def build_native_vehicle_fmu(spec: VehicleSpec, dest: Path, ports, description: 
         The library is missing and cannot be compiled here.
     """
     blob = native_data(spec.model, spec.irregularity, spec.patch_length, spec.max_substep,
-                       profile_max_frequency(spec.irregularity))
+                       profile_max_frequency(spec.irregularity), spec.contact_paths, spec.irregularity_tracks,
+                       spec.horizontal_forces)
     digest = hashlib.sha256(blob + port_table(ports, "")).digest()
     guid = "{" + str(uuid.UUID(bytes=digest[:16], version=4)) + "}"
     files = {DATA_FILE: blob, PORTS_FILE: port_table(ports, guid)}

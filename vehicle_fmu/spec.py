@@ -11,192 +11,20 @@ import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, Mapping, Tuple
+from typing import Any, Dict, Mapping, Tuple
 
 import numpy as np
 
 from vbi_common.errors import ProblemCollector
+from vehicle_fmu.contact_paths import check_contact_paths, parse_paths
 from vehicle_fmu.irregularity_spec import parse_irregularity, profile_max_frequency
-from vehicle_fmu.tables import MISSING, Table, read_csv_columns
-from vehicle_fmu.vehicle_kernels import library
+from vehicle_fmu.tables import Table
+from vehicle_fmu.vehicle_kernels.irregularity import TRACK_MODES
 from vehicle_fmu.vehicle_kernels.model import VehicleModel, contact_forces, static_equilibrium
+from vehicle_fmu.vehicle_types import VEHICLE_TYPES
 
 __all__ = ["VEHICLE_TYPES", "VehicleSpec", "parse_vehicle", "check_contact_paths", "load_vehicle",
            "profile_max_frequency"]
-
-
-# --- vehicle types ------------------------------------------------------------------------
-def _axle_keys(t: Table, n: int | None) -> Dict[str, Any]:
-    """Per-axle keys: a number for every axle or a list of ``n`` numbers (n None: unknown)."""
-    return dict(
-        wheel_mass=t.numbers("wheel_mass", "kg", n, positive=True),
-        suspension_stiffness=t.numbers("suspension_stiffness", "N/m", n, positive=True),
-        tyre_stiffness=t.numbers("tyre_stiffness", "N/m", n, positive=True),
-        suspension_damping=t.numbers("suspension_damping", "N s/m", n, default=0.0, nonnegative=True),
-        tyre_damping=t.numbers("tyre_damping", "N s/m", n, default=0.0, nonnegative=True))
-
-
-def _moving_force(t: Table, base_dir: Path, g: float):
-    """``loads`` are Fz values as INTERFACE.md defines them: force on the bridge, weight < 0."""
-    loads: Tuple[float, ...] | None
-    offsets: Tuple[float, ...] | None
-    if t.has("axle_file"):
-        if t.has("loads") or t.has("offsets"):
-            t.problems.add(t.key_of("axle_file"), "give either axle_file or loads and offsets, not both")
-        fname = t.string("axle_file")
-        t.used.update({"loads", "offsets"})
-        if fname is None:
-            return None
-        data = read_csv_columns(Path(base_dir) / fname, ["offset", "Fz"], t.problems, t.key_of("axle_file"))
-        if data is None:
-            return None
-        loads, offsets = tuple(data["Fz"].tolist()), tuple(data["offset"].tolist())
-        where = f"{fname!r} column 'Fz'"
-    else:
-        loads = t.numbers("loads", "N", scalar_ok=False)
-        offsets = t.numbers("offsets", "m", None if loads is None else len(loads), scalar_ok=False, nonnegative=True)
-        where = None
-    if loads is None or offsets is None:
-        return None
-    upward = [(i + 1, f) for i, f in enumerate(loads) if f > 0]
-    if upward:
-        i, f = upward[0]
-        key = t.key_of("axle_file") if where else f"{t.key_of('loads')}[{i}]"
-        t.problems.add(key, (f"{'row ' + str(i) + ' of ' + where + ': ' if where else ''}a load is Fz, the force on the "
-                             f"bridge (weight is negative, e.g. -170e3 N); got {f!r} > 0"))
-        return None
-    if len(loads) != len(offsets):
-        t.problems.add(t.key_of("offsets"), f"expected {len(loads)} offsets (one per load), got {len(offsets)}")
-        return None
-    if offsets[0] != 0.0 or any(b < a for a, b in zip(offsets, offsets[1:])):
-        t.problems.add(t.key_of("offsets"), f"must start at 0 (the leading contact) and not decrease, got {list(offsets)!r}")
-        return None
-    return {"loads": loads, "offsets": offsets}, lambda p: library.moving_forces(p["loads"], p["offsets"])
-
-
-def _hslm(t, base_dir, g):
-    name = t.choice("train", list(library.HSLM_TRAINS), what="HSLM train")
-    return None if name is None else ({"train": name}, lambda p: library.hslm(p["train"]))
-
-
-def _sprung_mass(t, base_dir, g):
-    p = dict(mass=t.number("mass", "kg", positive=True), stiffness=t.number("stiffness", "N/m", positive=True),
-             damping=t.number("damping", "N s/m", 0.0, nonnegative=True))
-    return p, lambda p: library.sprung_mass(gravity=g, **p)
-
-
-def _quarter_car(t, base_dir, g):
-    p = dict(body_mass=t.number("body_mass", "kg", positive=True), wheel_mass=t.number("wheel_mass", "kg", positive=True),
-             suspension_stiffness=t.number("suspension_stiffness", "N/m", positive=True),
-             tyre_stiffness=t.number("tyre_stiffness", "N/m", positive=True),
-             suspension_damping=t.number("suspension_damping", "N s/m", 0.0, nonnegative=True),
-             tyre_damping=t.number("tyre_damping", "N s/m", 0.0, nonnegative=True))
-    return p, lambda p: library.quarter_car(gravity=g, **p)
-
-
-def _half_car(t, base_dir, g):
-    p = dict(body_mass=t.number("body_mass", "kg", positive=True),
-             pitch_inertia=t.number("pitch_inertia", "kg m^2", positive=True),
-             wheelbase=t.number("wheelbase", "m", positive=True), cg_offset=t.number("cg_offset", "m", nonnegative=True))
-    p.update(_axle_keys(t, 2))
-    if p["wheelbase"] is not None and p["cg_offset"] is not None and p["cg_offset"] > p["wheelbase"]:
-        t.problems.add(t.key_of("cg_offset"), f"must lie between the axles (0 .. {p['wheelbase']!r} m behind the front axle), "
-                                          f"got {p['cg_offset']!r}")
-
-    def make(p):
-        q = dict(p)
-        wb = q.pop("wheelbase")
-        return library.rigid_truck(axle_offsets=[0.0, wb], gravity=g, kind="half_car", **q)
-    return p, make
-
-
-def _truck(t, base_dir, g):
-    off = t.numbers("axle_offsets", "m", scalar_ok=False, nonnegative=True, increasing=True)
-    n = len(off) if off else None
-    if off is not None and (off[0] != 0.0 or len(off) < 2):
-        t.problems.add(t.key_of("axle_offsets"), f"expected at least 2 offsets starting at 0 (the front axle), got {list(off)!r}")
-    p = dict(body_mass=t.number("body_mass", "kg", positive=True),
-             pitch_inertia=t.number("pitch_inertia", "kg m^2", positive=True),
-             axle_offsets=off, cg_offset=t.number("cg_offset", "m", nonnegative=True))
-    p.update(_axle_keys(t, n))
-    return p, lambda p: library.rigid_truck(gravity=g, **p)
-
-
-def _tractor_semitrailer(t, base_dir, g):
-    t_off = t.numbers("tractor_axle_offsets", "m", scalar_ok=False, nonnegative=True, increasing=True)
-    s_off = t.numbers("trailer_axle_offsets", "m", scalar_ok=False, positive=True, increasing=True)
-    if t_off is not None and t_off[0] != 0.0:
-        t.problems.add(t.key_of("tractor_axle_offsets"), f"must start at 0 (the front axle), got {list(t_off)!r}")
-    n = len(t_off) + len(s_off) if t_off and s_off else None
-    p = dict(tractor_mass=t.number("tractor_mass", "kg", positive=True),
-             tractor_pitch_inertia=t.number("tractor_pitch_inertia", "kg m^2", positive=True),
-             tractor_axle_offsets=t_off, tractor_cg_offset=t.number("tractor_cg_offset", "m", nonnegative=True),
-             kingpin_offset=t.number("kingpin_offset", "m", nonnegative=True),
-             trailer_mass=t.number("trailer_mass", "kg", positive=True),
-             trailer_pitch_inertia=t.number("trailer_pitch_inertia", "kg m^2", positive=True),
-             trailer_cg_offset=t.number("trailer_cg_offset", "m", positive=True), trailer_axle_offsets=s_off)
-    p.update(_axle_keys(t, n))
-    return p, lambda p: library.tractor_semitrailer(gravity=g, **p)
-
-
-_RAIL_UNITS = {"body_mass": "kg", "body_pitch_inertia": "kg m^2", "bogie_mass": "kg", "bogie_pitch_inertia": "kg m^2",
-               "wheelset_mass": "kg", "bogie_spacing": "m", "bogie_wheelbase": "m", "primary_stiffness": "N/m",
-               "primary_damping": "N s/m", "secondary_stiffness": "N/m", "secondary_damping": "N s/m",
-               "hertz_constant": "N/m^1.5"}
-
-
-def _rail_data(t: Table) -> Dict[str, Any]:
-    preset = t.choice("preset", list(library.RAIL_CAR_PRESETS), None, what="rail car preset")
-    base = library.RAIL_CAR_PRESETS[preset].__dict__ if preset else {}
-    p: Dict[str, Any] = {}
-    for name, unit in _RAIL_UNITS.items():
-        damping = name.endswith("damping")
-        p[name] = t.number(name, unit, base.get(name, 0.0 if damping else MISSING),
-                           positive=not damping, nonnegative=damping)
-    return p
-
-
-def _rail_contact(t: Table) -> str | None:
-    return t.choice("contact", ["hertz", "rigid"], "hertz", what="rail contact model")
-
-
-def _rail_car(t, base_dir, g):
-    p = _rail_data(t)
-    p["contact"] = _rail_contact(t)
-
-    def make(p):
-        q = dict(p)
-        contact = q.pop("contact")
-        return library.rail_car(library.RailCarData(**q), gravity=g, contact=contact)
-    return p, make
-
-
-def _train(t, base_dir, g):
-    p = _rail_data(t)
-    p["contact"] = _rail_contact(t)
-    p["cars"] = t.integer("cars", minimum=1)
-    n_gaps = None if p["cars"] is None else max(p["cars"] - 1, 1)
-    spacing = t.numbers("car_spacing", "m", n_gaps, positive=True)
-    p["car_spacing"] = spacing
-    car_length = (None if None in (p["bogie_spacing"], p["bogie_wheelbase"])
-                  else p["bogie_spacing"] + p["bogie_wheelbase"])
-    if spacing is not None and car_length is not None and min(spacing) <= car_length:
-        t.problems.add(t.key_of("car_spacing"), f"must exceed bogie_spacing + bogie_wheelbase = {car_length!r} m "
-                                                f"(leading wheelset to leading wheelset), got {list(spacing)!r}")
-
-    def make(p):
-        q = dict(p)
-        n, spacing, contact = q.pop("cars"), q.pop("car_spacing"), q.pop("contact")
-        return library.train(library.RailCarData(**q), n, spacing, gravity=g, contact=contact)
-    return p, make
-
-
-#: Vehicle types and their parsers (keys read by each parser are its allowed keys).
-VEHICLE_TYPES: Dict[str, Callable] = {
-    "moving_force": _moving_force, "hslm": _hslm, "sprung_mass": _sprung_mass, "quarter_car": _quarter_car,
-    "half_car": _half_car, "truck": _truck, "tractor_semitrailer": _tractor_semitrailer,
-    "rail_car": _rail_car, "train": _train,
-}
 
 
 @dataclass(frozen=True)
@@ -223,12 +51,19 @@ class VehicleSpec:
         Tyre-patch smoothing length, m (0: none).
     gravity : float
         m/s^2.
-    contact_paths : tuple of int
-        1-based path index of each contact, in contact order.
+    contact_paths : tuple of int or str
+        1-based path index of each contact, in contact order, or a path name that the
+        scenario resolves against the bridge's paths (orchestrator/scenarios) before
+        anything is built.
     max_substep : float
         Upper bound of the integrator substep, s.
     model : VehicleModel
         The assembled model (not compared).
+    horizontal_forces : bool
+        Whether the FMU outputs the longitudinal contact forces ``contact[k].Fx``.
+    irregularity_tracks : str
+        ``identical`` (one profile on every path) or ``independent`` (an independent
+        realisation of the random components per path).
     """
 
     type: str
@@ -240,9 +75,11 @@ class VehicleSpec:
     seed: int
     patch_length: float
     gravity: float
-    contact_paths: Tuple[int, ...]
+    contact_paths: Tuple[int | str, ...]
     max_substep: float
     model: VehicleModel = field(compare=False, repr=False)
+    horizontal_forces: bool = False
+    irregularity_tracks: str = "identical"
 
     @property
     def n_contacts(self) -> int:
@@ -254,9 +91,14 @@ class VehicleSpec:
 
     def build_data(self) -> Dict[str, Any]:
         """Everything fixed at build (no speed, start, acceleration or seed), JSON-able."""
-        return {"type": self.type, "parameters": [[k, list(v) if isinstance(v, tuple) else v] for k, v in self.parameters],
+        data = {"type": self.type, "parameters": [[k, list(v) if isinstance(v, tuple) else v] for k, v in self.parameters],
                 "irregularity": list(self.irregularity), "patch_length": self.patch_length, "gravity": self.gravity,
                 "contact_paths": list(self.contact_paths), "max_substep": self.max_substep}
+        if self.horizontal_forces:
+            data["horizontal_forces"] = True
+        if self.irregularity_tracks != "identical":
+            data["irregularity_tracks"] = self.irregularity_tracks
+        return data
 
     def build_key(self) -> str:
         """Content hash of :meth:`build_data`."""
@@ -266,7 +108,8 @@ class VehicleSpec:
         return hash((self.build_key(), self.speed, self.start, self.acceleration, self.seed))
 
 
-_COMMON = ("type", "speed", "start", "acceleration", "irregularity", "patch_length", "path", "paths", "max_substep")
+_COMMON = ("type", "speed", "start", "acceleration", "irregularity", "patch_length", "path", "paths", "max_substep",
+           "horizontal_forces", "irregularity_tracks")
 
 
 def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle", base_dir: Path = Path("."),
@@ -302,6 +145,8 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
     accel = t.number("acceleration", "m/s^2", 0.0)
     patch = t.number("patch_length", "m", 0.0, nonnegative=True)
     max_sub = t.number("max_substep", "s", 1e-3, positive=True)
+    horizontal = t.boolean("horizontal_forces", False)
+    tracks = t.choice("irregularity_tracks", list(TRACK_MODES), "identical", what="irregularity_tracks mode")
     if speed is not None and accel is not None and speed == 0.0 and accel < 0.0:
         problems.add(f"{key}.acceleration", f"a vehicle at rest cannot brake (speed 0, acceleration {accel!r})")
     comps: Tuple[Dict[str, Any], ...] = ()
@@ -330,44 +175,21 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
         except (ValueError, np.linalg.LinAlgError) as e:
             problems.add(key, f"the {kind} parameters give no static equilibrium: {e}")
             model = None
-    paths = _parse_paths(table, problems, key, model.n_contacts if model is not None else None)
+    paths = parse_paths(table, problems, key, model)
     if model is None or paths is None or len(problems.problems) != n_before:
         return None
     # no problems: every reader returned a value
     assert built is not None and kind is not None and speed is not None and start is not None
     assert accel is not None and patch is not None and max_sub is not None
+    assert horizontal is not None and tracks is not None
     params, _ = built
+    if horizontal and not np.any(model.contact_longitudinal):
+        problems.add(f"{key}.horizontal_forces", f"the {kind} has no mass to brake (gravity {gravity!r} m/s^2)")
+        return None
     return VehicleSpec(type=kind, speed=speed, start=start, acceleration=accel,
                        parameters=tuple(sorted(params.items())), irregularity=comps, seed=seed,
-                       patch_length=patch, gravity=gravity, contact_paths=paths, max_substep=max_sub, model=model)
-
-
-def _parse_paths(table: Mapping, problems: ProblemCollector, key: str, n_contacts: int | None):
-    if "path" in table and "paths" in table:
-        problems.add(f"{key}.paths", "give either path (all contacts) or paths (one per contact), not both")
-        return None
-    if "paths" in table:
-        v = table["paths"]
-        if not isinstance(v, list) or any(isinstance(p, bool) or not isinstance(p, int) or p < 1 for p in v):
-            problems.add(f"{key}.paths", f"expected a list of path indices >= 1, got {v!r}")
-            return None
-        if n_contacts is not None and len(v) != n_contacts:
-            problems.add(f"{key}.paths", f"expected {n_contacts} path indices (one per contact), got {len(v)}: {v!r}")
-            return None
-        return tuple(v)
-    p = table.get("path", 1)
-    if isinstance(p, bool) or not isinstance(p, int) or p < 1:
-        problems.add(f"{key}.path", f"expected a path index >= 1, got {p!r}")
-        return None
-    return None if n_contacts is None else tuple([p] * n_contacts)
-
-
-def check_contact_paths(spec: VehicleSpec, n_paths: int, problems: ProblemCollector, key: str = "vehicle") -> None:
-    """Add a problem for every contact on a path the bridge does not have (paths 1..n_paths)."""
-    for k, p in enumerate(spec.contact_paths, start=1):
-        if not 1 <= p <= n_paths:
-            problems.add(f"{key}.paths[{k}]" if len(set(spec.contact_paths)) > 1 else f"{key}.path",
-                         f"contact {k} runs on path {p}, but the bridge has {n_paths} path(s) (1..{n_paths})")
+                       patch_length=patch, gravity=gravity, contact_paths=paths, max_substep=max_sub, model=model,
+                       horizontal_forces=horizontal, irregularity_tracks=tracks)
 
 
 def load_vehicle(table: dict, base_dir: Path = Path("."), gravity: float = 9.81, source=None) -> VehicleSpec:

@@ -129,6 +129,20 @@ class Table:
             return None
         return v
 
+    def boolean(self, name: str, default: Any = MISSING) -> bool | None:
+        """``true`` or ``false``."""
+        self.used.add(name)
+        if name not in self.table:
+            if default is MISSING:
+                self.problems.add(self.key_of(name), "required key is missing (true or false)")
+                return None
+            return default
+        v = self.table[name]
+        if not isinstance(v, bool):
+            self.problems.add(self.key_of(name), f"expected true or false, got {v!r}")
+            return None
+        return v
+
     def string(self, name: str, default: Any = MISSING) -> str | None:
         """A non-empty string."""
         self.used.add(name)

@@ -1,6 +1,7 @@
 """The vehicle FMU: a thin pythonfmu adapter over ``vehicle_kernels.runtime``.
 
-Ports (INTERFACE.md): outputs ``contact[k].s/v/Fz``, inputs ``contact[k].uz/duz/dduz``;
+Ports (INTERFACE.md): outputs ``contact[k].s/v/Fz`` (and ``.Fx`` with horizontal forces),
+inputs ``contact[k].uz/duz/dduz``;
 extra outputs: wheel loads, irregularity under each contact, lift-off flags, DOF
 displacements (from the flat-road static equilibrium), velocities and
 accelerations, suspension forces. Parameters ``speed``, ``start``,
@@ -20,7 +21,7 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from fmu_ports import ArraySlave
-from vehicle_kernels.irregularity import build_profile
+from vehicle_kernels.irregularity import build_contact_profiles
 from vehicle_kernels.model import VehicleModel
 from vehicle_kernels.naming import CONTACT_INPUTS, contact_name, dof_port_names, suspension_port_names
 from vehicle_kernels.runtime import Motion, VehicleRuntime
@@ -46,6 +47,7 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         ks = range(1, nc + 1)
         self._in = {w: idx([contact_name(k, w) for k in ks]) for w in CONTACT_INPUTS}
         self._out = {w: idx([contact_name(k, w) for k in ks]) for w in ("s", "v", "Fz", "wheel_load", "r", "lifted")}
+        self._fx = idx([contact_name(k, "Fx") for k in ks]) if self.data.get("horizontal_forces") else None
         dof_ports = [dof_port_names(n) for n in self.model.dof_names]
         self._dof = idx([p[0] for p in dof_ports])
         self._dof_rate = idx([p[1] for p in dof_ports])
@@ -64,7 +66,8 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         """(Re)build the runtime from the parameters and start from static equilibrium."""
         seed = int(self._param("irregularity.seed"))
         if seed != self._seed_built:
-            self.profile = build_profile(self.data["irregularity"], seed, self.data["patch_length"])
+            self.profile = build_contact_profiles(self.data["irregularity"], seed, self.data["patch_length"],
+                                                  self.data["contact_paths"], self.data["irregularity_tracks"])
             self._seed_built = seed
         motion = Motion(self._param("speed"), self._param("start"), self._param("acceleration"))
         rt = getattr(self, "runtime", None)
@@ -108,6 +111,8 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         v[self._dof_rate] = o["dof_rate"]
         v[self._dof_acc] = o["dof_acc"]
         v[self._susp] = o["suspension"]
+        if self._fx is not None:
+            v[self._fx] = o["Fx"]
 
     def do_step(self, current_time, step_size):
         t = current_time - self._start_time

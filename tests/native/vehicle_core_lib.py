@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import json
 import shutil
 import subprocess
 import tempfile
@@ -18,7 +19,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 CORE = ROOT / "vehicle_fmu" / "native"
 SHIM = Path(__file__).resolve().parent / "vehicle_core_shim.c"
-CORE_SOURCES = ("vv_data.c", "vv_harmonics.c", "vv_profile.c", "vv_dynamics.c", "vv_statics.c")
+#: The numerics core: every vv_*.c source of the native model (not the FMI glue).
+CORE_SOURCES = tuple(f for f in json.loads((CORE / "native.json").read_text())["sources"] if f.startswith("vv_"))
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fPIC", "-shared", "-DVV_EXPORT_CORE"]
 
 _LIB = None
@@ -31,7 +33,8 @@ def compiler_available() -> bool:
 
 def _build() -> Path:
     sources = [CORE / f for f in CORE_SOURCES] + [SHIM]
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources + [CORE / "vehicle_core.h"])).hexdigest()[:16]
+    headers = [CORE / "vehicle_core.h", CORE / "vv_internal.h", CORE / "vv_reader.h"]
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources + headers)).hexdigest()[:16]
     out = Path(tempfile.gettempdir()) / f"vbi_vehicle_core_{digest}.so"
     if not out.exists():
         cc = shutil.which("gcc") or shutil.which("cc")

@@ -85,6 +85,7 @@ int shim_outputs(shim *s, const double *x, const double *xd, double t, double ta
     o.dof_rate = o.dof + n;
     o.dof_acc = o.dof_rate + n;
     o.suspension = o.dof_acc + n;
+    o.Fx = NULL;
     int st = vv_outputs_at(&s->veh, &s->motion, x, xd, t, tau, uz, duz, dduz, &o, s->err, sizeof s->err);
     out[4 * nc] = o.v;
     return st;

@@ -1,4 +1,5 @@
-"""Vehicles and scripted bridge inputs shared by the native-vehicle tests: every vehicle type."""
+"""Vehicles and scripted bridge inputs shared by the native-vehicle tests: every vehicle type,
+planar and with left and right wheels, braking with load transfer and horizontal forces."""
 
 from __future__ import annotations
 
@@ -39,6 +40,36 @@ CASES = {
                                          {"type": "cosine_bump", "start": 2.0, "length": 3.0, "height": 0.002}]),
     "train": dict(type="train", preset="ice3", cars=2, car_spacing=25.675, speed=50.0, start=30.0,
                   irregularity={"type": "fra", "class": 5, "seed": 4, "harmonics": 300}),
+    # issue 16: left and right wheels, roll, load transfer, Fx, one profile per path
+    "moving_force_braking": dict(type="moving_force", loads=[-100e3, -80e3], offsets=[0.0, 3.0], speed=3.0,
+                                 acceleration=-8.0, horizontal_forces=True),
+    "full_car": dict(type="full_car", speed=15.0, start=0.0, acceleration=-4.0, body_mass=1200.0,
+                     pitch_inertia=1800.0, roll_inertia=450.0, wheelbase=2.6, cg_offset=1.1, track_width=[1.5, 1.45],
+                     wheel_mass=[20.0, 17.5], suspension_stiffness=[1.1e4, 1.0e4, 1.1e4, 1.0e4],
+                     tyre_stiffness=1.0e5, suspension_damping=[750.0, 700.0], tyre_damping=25.0, cg_height=0.55,
+                     horizontal_forces=True, paths=[1, 2, 1, 2], irregularity_tracks="independent",
+                     irregularity=[{"type": "iso8608", "class": "B", "seed": 5}, BUMP]),
+    "truck_sides": dict(type="truck", body_mass=2.0e4, pitch_inertia=1.2e5, roll_inertia=2.5e4,
+                        axle_offsets=[0.0, 4.0, 5.3], cg_offset=2.5, track_width=2.0, speed=3.0, start=-1.0,
+                        acceleration=-8.0, cg_height=1.2, horizontal_forces=True, wheel_mass=400.0,
+                        suspension_stiffness=4e5, tyre_stiffness=[1.5e6, 1.6e6, 1.5e6, 1.6e6, 1.5e6, 1.6e6],
+                        suspension_damping=5e3, paths={"left": 2, "right": 1}, irregularity_tracks="independent",
+                        irregularity={"type": "iso8608", "class": "C", "seed": 2}),
+    "tractor_semitrailer_sides": dict(type="tractor_semitrailer", tractor_mass=7000.0, tractor_pitch_inertia=2.0e4,
+                                      tractor_roll_inertia=4.0e3, tractor_axle_offsets=[0.0, 3.6],
+                                      tractor_cg_offset=1.5, kingpin_offset=3.3, trailer_mass=28000.0,
+                                      trailer_pitch_inertia=3.5e5, trailer_roll_inertia=3.0e4, trailer_cg_offset=6.0,
+                                      trailer_axle_offsets=[6.5, 7.8, 9.1], track_width=2.04, wheel_mass=400.0,
+                                      suspension_stiffness=4e5, tyre_stiffness=1.5e6, suspension_damping=5e3,
+                                      tractor_cg_height=1.1, trailer_cg_height=1.9, kingpin_height=1.25, speed=20.0,
+                                      acceleration=-5.0, start=0.0, horizontal_forces=True,
+                                      irregularity={"type": "iso8608", "class": "A", "seed": 1}),
+    "rail_car_sides": dict(type="rail_car", preset="ice3", track_width=1.5, primary_spacing=2.0,
+                           secondary_spacing=2.46, body_roll_inertia=1.1e5, bogie_roll_inertia=2.0e3,
+                           wheelset_roll_inertia=1.0e3, body_cg_height=1.8, bogie_cg_height=0.6, pivot_height=0.8,
+                           speed=40.0, start=0.0, acceleration=-1.2, horizontal_forces=True,
+                           paths={"left": 1, "right": 2}, irregularity_tracks="independent",
+                           irregularity={"type": "fra", "class": 4, "seed": 3, "harmonics": 300}),
 }
 
 

@@ -9,8 +9,10 @@
  * vehicle_fmu/native/FORMAT.md, written by vehicle_fmu/native_data.py); this core
  * integrates
  *
- *     M x'' + C x' + K x = G + W^T F(delta, delta'),   delta = r - W x
+ *     M x'' + C x' + K x = G + P a(t) + W^T F(delta, delta'),   delta = r - W x
  *
+ * (a(t) the vehicle's longitudinal acceleration, P its load transfer; the surface r
+ * under each contact from the profile of the contact's track)
  * with classical RK4 substeps exactly as the Python runtime does (same substep
  * rule, same stage times, same operation order), so both backends agree to
  * rounding.
@@ -36,7 +38,7 @@
 #endif
 
 #define VV_MAGIC "VBIVEH\r\n"           /* 8 bytes, no terminator in the file */
-#define VV_VERSION 1u
+#define VV_VERSION 2u
 #define VV_ENDIAN_TAG 0x01020304u
 #define VV_HEADER_BYTES 96u
 
@@ -52,6 +54,9 @@ enum {
     VV_COMP_SINE = 5,
     VV_COMP_TABLE = 6
 };
+
+/* Header flags. */
+enum { VV_FLAG_HORIZONTAL = 1 };   /* the FMU has contact[k].Fx outputs */
 
 /* Return codes. */
 enum { VV_OK = 0, VV_ERROR = 1 };
@@ -78,6 +83,7 @@ typedef struct {
     int type;               /* VV_COMP_* */
     int count;              /* harmonic cells or table knots */
     int stream;             /* random stream number (random components in order) */
+    int track;              /* the profile (track) it belongs to */
     int smoothed;           /* nonzero: evaluated as its tyre-patch average */
     const double *p;        /* shape parameters (step 2, ramp 3, bump 3, sine 5) */
     /* random: recipe from the file and the seeded harmonics */
@@ -111,7 +117,7 @@ typedef struct {
 
 /* The vehicle: model data (pointers into the caller's block), profile, scratch. */
 typedef struct {
-    int n, nc, ns, ncomp;
+    int n, nc, ns, ncomp, ntrack, flags;
     double gravity, rate, max_substep, profile_frequency, patch_length;
     const double *x_flat;   /* n: static equilibrium on a flat rigid track */
     const double *K;        /* n x n suspension stiffness */
@@ -124,6 +130,13 @@ typedef struct {
     const double *susp_k, *susp_c;          /* ns */
     const int32_t *law;     /* nc */
     const double *c_stiff, *c_damp, *c_load, *c_offset, *c_mass; /* nc */
+    const int32_t *c_track; /* nc: the profile track of each contact */
+    const double *P;        /* n: load transfer per unit longitudinal acceleration */
+    const double *minv_p;   /* n: M^-1 P */
+    const double *c_long;   /* nc: braked / driven mass per contact, kg (Fx = -c_long a) */
+    int load_transfer;      /* some P != 0 */
+    int *track_start;       /* ntrack + 1: components of track t are [track_start[t], track_start[t+1]) */
+    double *g_eff;          /* n: G + P a0 for the static equilibrium */
     double *k_lin, *c_lin, *c_hertz, *load; /* nc: per-law coefficients */
     int any_mass;           /* some contact carries a riding mass */
     vv_sparse sW, sKC, sWt; /* W, M^-1 [K C], M^-1 W^T without their zeros */
@@ -148,6 +161,7 @@ typedef struct {
 /* Outputs at one time (arrays of nc, n or ns). */
 typedef struct {
     double *s, *F, *load, *r;       /* nc */
+    double *Fx;                     /* nc, or NULL: longitudinal force on the bridge */
     double v;
     double *dof, *dof_rate, *dof_acc; /* n */
     double *suspension;             /* ns */
@@ -174,9 +188,12 @@ VV_API double vv_uniform(uint64_t state0, uint64_t draw);  /* draw-th uniform in
 /* Draw the random components' frequencies and phases for `seed` (>= 0). */
 VV_API int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen);
 
-/* Height r (m) and slope dr/ds at path coordinate s (m); curvature d2r/ds2. */
+/* Height r (m) and slope dr/ds at path coordinate s (m); curvature d2r/ds2: on track 0,
+ * and on a given track (0 .. ntrack - 1). */
 VV_API void vv_profile_eval(vv_vehicle *veh, double s, double *r, double *slope);
 VV_API double vv_profile_curvature(vv_vehicle *veh, double s);
+VV_API void vv_track_eval(vv_vehicle *veh, int track, double s, double *r, double *slope);
+VV_API double vv_track_curvature(vv_vehicle *veh, int track, double s);
 
 /* The exact harmonic sum of component c (tests). */
 VV_API void vv_harmonic_exact(const vv_component *c, double s, double *r, double *slope);
@@ -185,6 +202,8 @@ VV_API void vv_harmonic_exact(const vv_component *c, double s, double *r, double
 
 VV_API void vv_travelled(double t, const vv_motion *m, double *dist, double *v, double *a);
 VV_API void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v);
+/* The acceleration at t: m->acceleration, 0 once a braking vehicle has stopped. */
+VV_API double vv_acceleration_at(double t, const vv_motion *m);
 
 /* Number of RK4 substeps for [t, t + h]; 0 when h is too long (> VV_MAX_SUBSTEPS). */
 VV_API long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h);

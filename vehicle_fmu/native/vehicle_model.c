@@ -105,6 +105,9 @@ VbiStatus vehicle_compute_outputs(Vehicle *v)
         val[p->port_of_role[ROLE_R][c]] = v->out.r[c];
         val[p->port_of_role[ROLE_LIFTED][c]] = load == 0.0 ? 1.0 : 0.0;
     }
+    if (v->out.Fx)
+        for (int c = 0; c < v->veh.nc; c++)
+            val[p->port_of_role[ROLE_FX][c]] = v->out.Fx[c];
     for (int k = 0; k < v->veh.n; k++) {
         val[p->port_of_role[ROLE_DOF][k]] = v->out.dof[k];
         val[p->port_of_role[ROLE_DOF_RATE][k]] = v->out.dof_rate[k];
@@ -253,7 +256,8 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
         vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VV_DATA_FILE, v->err);
         goto fail;
     }
-    if (vehicle_ports_read(&v->pt, env, pdata, psize, lay.n, lay.nc, lay.ns, v->err, sizeof v->err) != 0) {
+    const int nfx = (v->veh.flags & VV_FLAG_HORIZONTAL) ? lay.nc : 0;
+    if (vehicle_ports_read(&v->pt, env, pdata, psize, lay.n, lay.nc, lay.ns, nfx, v->err, sizeof v->err) != 0) {
         vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VV_PORTS_FILE, v->err);
         goto fail;
     }
@@ -270,7 +274,7 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
     v->n_ports = v->pt.n_ports;
     v->state_len = v->n_ports + 2 * n + 4;
     v->state = vbi_calloc(env, v->state_len, sizeof(double));
-    v->out_buf = vbi_calloc(env, 7 * nc + 5 * n + ns + 1, sizeof(double));
+    v->out_buf = vbi_calloc(env, 8 * nc + 5 * n + ns + 1, sizeof(double));
     if (!v->state || !v->out_buf)
         goto fail;
     v->values = v->state;
@@ -285,6 +289,7 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
     v->out.F = o, o += nc;
     v->out.load = o, o += nc;
     v->out.r = o, o += nc;
+    v->out.Fx = nfx ? o : NULL, o += nc;
     v->out.dof = o, o += n;
     v->out.dof_rate = o, o += n;
     v->out.dof_acc = o, o += n;

@@ -26,9 +26,14 @@ static double f64(const unsigned char *p)
     return d;
 }
 
-/* Type, causality and how many of each role a vehicle of n DOFs, nc contacts, ns springs has. */
-static void role_shape(int role, int n, int nc, int ns, int *type, int *causality, size_t *count)
+/* Type, causality and how many of each role a vehicle of n DOFs, nc contacts, ns springs
+ * and nfx longitudinal force outputs has. */
+static void role_shape(int role, int n, int nc, int ns, int nfx, int *type, int *causality, size_t *count)
 {
+    if (role == ROLE_FX) {
+        *type = VBI_REAL, *causality = VBI_OUTPUT, *count = (size_t)nfx;
+        return;
+    }
     if (role <= ROLE_SEED) {
         *type = role == ROLE_SEED ? VBI_INTEGER : VBI_REAL;
         *causality = VBI_PARAMETER;
@@ -51,7 +56,7 @@ static void role_shape(int role, int n, int nc, int ns, int *type, int *causalit
     } while (0)
 
 int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n, int nc,
-                       int ns, char *err, size_t errlen)
+                       int ns, int nfx, char *err, size_t errlen)
 {
     memset(pt, 0, sizeof *pt);
     if (!buf || len < 32)
@@ -72,7 +77,7 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
     pt->guid = vbi_calloc(env, glen + 1, 1);
     pt->ports = vbi_calloc(env, np, sizeof *pt->ports);
     pt->names = vbi_calloc(env, len, 1);
-    pt->role_buf = vbi_calloc(env, 4 + 9 * (size_t)nc + 3 * (size_t)n + (size_t)ns, sizeof(size_t));
+    pt->role_buf = vbi_calloc(env, 4 + 9 * (size_t)nc + (size_t)nfx + 3 * (size_t)n + (size_t)ns, sizeof(size_t));
     if (!pt->guid || !pt->ports || !pt->names || !pt->role_buf)
         FAIL("out of memory");
     memcpy(pt->guid, buf + pos, glen);
@@ -81,7 +86,7 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
     size_t *rb = pt->role_buf, seen_count[ROLE_COUNT] = {0}, expected[ROLE_COUNT];
     for (int r = 0; r < ROLE_COUNT; r++) {
         int ty, ca;
-        role_shape(r, n, nc, ns, &ty, &ca, &expected[r]);
+        role_shape(r, n, nc, ns, nfx, &ty, &ca, &expected[r]);
         pt->port_of_role[r] = rb;
         rb += expected[r];
         for (size_t k = 0; k < expected[r]; k++)
@@ -108,7 +113,7 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
             FAIL("port %zu (%s): role %u, expected 0 .. %d", i + 1, q->name, q->role, ROLE_COUNT - 1);
         int ty, ca;
         size_t cnt;
-        role_shape(q->role, n, nc, ns, &ty, &ca, &cnt);
+        role_shape(q->role, n, nc, ns, nfx, &ty, &ca, &cnt);
         if (q->type != ty || q->causality != ca)
             FAIL("port %zu (%s): type %u and causality %u, expected %d and %d for its role %u", i + 1, q->name,
                  q->type, q->causality, ty, ca, q->role);

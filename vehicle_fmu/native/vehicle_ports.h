@@ -12,7 +12,7 @@
 #define VV_DATA_FILE "vehicle.bin"
 #define VV_PORTS_FILE "vehicle_ports.bin"
 #define VV_PORTS_MAGIC "VBIPORT\n"
-#define VV_PORTS_VERSION 1u
+#define VV_PORTS_VERSION 2u
 
 /* What a port is (native_data.PORT_ROLES). */
 typedef enum {
@@ -20,7 +20,8 @@ typedef enum {
     ROLE_UZ = 4, ROLE_DUZ = 5, ROLE_DDUZ = 6,
     ROLE_S = 7, ROLE_V = 8, ROLE_FZ = 9, ROLE_WHEEL_LOAD = 10, ROLE_R = 11, ROLE_LIFTED = 12,
     ROLE_DOF = 13, ROLE_DOF_RATE = 14, ROLE_DOF_ACC = 15, ROLE_SUSPENSION = 16,
-    ROLE_COUNT = 17
+    ROLE_FX = 17,
+    ROLE_COUNT = 18
 } VehicleRole;
 
 typedef struct {
@@ -42,10 +43,11 @@ typedef struct {
     size_t *role_buf;
 } VehiclePorts;
 
-/* Read and check the table against the model's sizes (n DOFs, nc contacts, ns springs).
- * Returns 0, or -1 with a message in err. Allocates with vbi_calloc. */
+/* Read and check the table against the model's sizes (n DOFs, nc contacts, ns springs,
+ * nfx longitudinal force outputs: nc or 0). Returns 0, or -1 with a message in err.
+ * Allocates with vbi_calloc. */
 VBI_HIDDEN int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n, int nc,
-                       int ns, char *err, size_t errlen);
+                       int ns, int nfx, char *err, size_t errlen);
 VBI_HIDDEN void vehicle_ports_free(VehiclePorts *pt, const VbiEnv *env);
 
 /* The bytes of dir/name (vbi_calloc), *size their number; NULL after vbi_log. */

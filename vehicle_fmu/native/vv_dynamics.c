@@ -40,6 +40,13 @@ void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v)
     *v = m->speed + m->acceleration * t;
 }
 
+double vv_acceleration_at(double t, const vv_motion *m)
+{
+    if (m->acceleration < 0.0 && t >= -m->speed / m->acceleration)   /* kinematics.acceleration_many */
+        return 0.0;
+    return m->acceleration;
+}
+
 long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h)
 {
     double h_max = veh->max_substep, d, v0, v1, a;
@@ -75,9 +82,10 @@ void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double 
     }
 }
 
-/* model.accelerations: xdd and the contact forces F on the track (r, rd). */
+/* model.accelerations: xdd and the contact forces F on the track (r, rd) at the
+ * longitudinal acceleration acc. */
 static void accelerations(vv_vehicle *veh, const double *x, const double *xd, const double *r,
-                          const double *rd, double *xdd)
+                          const double *rd, double acc, double *xdd)
 {
     const int n = veh->n, nc = veh->nc;
     const vv_sparse *W = &veh->sW, *KC = &veh->sKC, *Wt = &veh->sWt;
@@ -103,6 +111,9 @@ static void accelerations(vv_vehicle *veh, const double *x, const double *xd, co
             wf += Wt->val[k] * veh->F[Wt->col[k]];
         xdd[i] = veh->minv_g[i] - kc + wf;
     }
+    if (veh->load_transfer)
+        for (int i = 0; i < n; i++)
+            xdd[i] = xdd[i] + veh->minv_p[i] * acc;
 }
 
 /* --- the surface under the contacts ------------------------------------------------------ */
@@ -133,7 +144,7 @@ static int surface(vv_vehicle *veh, const vv_motion *m, double t0, double tau, c
         return VV_ERROR;
     for (int c = 0; c < veh->nc; c++) {
         double ri, sl;
-        vv_profile_eval(veh, veh->s_buf[c], &ri, &sl);
+        vv_track_eval(veh, veh->c_track[c], veh->s_buf[c], &ri, &sl);
         r[c] = ri + uz[c] + duz[c] * tau + 0.5 * dduz[c] * tau * tau;
         rd[c] = sl * v + duz[c] + dduz[c] * tau;
     }
@@ -162,25 +173,28 @@ int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t
         return VV_ERROR;
     for (long i = 0; i < n_sub; i++) {
         long j = 2 * i;
+        double acc0 = vv_acceleration_at(t + (double)j * half, m);
+        double acc1 = vv_acceleration_at(t + (double)(j + 1) * half, m);
+        double acc2 = vv_acceleration_at(t + (double)(j + 2) * half, m);
         if (surface(veh, m, t, (double)(j + 1) * half, uz, duz, dduz, r1, rd1, err, errlen) != VV_OK ||
             surface(veh, m, t, (double)(j + 2) * half, uz, duz, dduz, rn, rdn, err, errlen) != VV_OK)
             return VV_ERROR;
-        accelerations(veh, x, xd, r0, rd0, veh->a1);
+        accelerations(veh, x, xd, r0, rd0, acc0, veh->a1);
         for (int k = 0; k < n; k++) {
             veh->x2[k] = x[k] + 0.5 * dt * xd[k];
             veh->v2[k] = xd[k] + 0.5 * dt * veh->a1[k];
         }
-        accelerations(veh, veh->x2, veh->v2, r1, rd1, veh->a2);
+        accelerations(veh, veh->x2, veh->v2, r1, rd1, acc1, veh->a2);
         for (int k = 0; k < n; k++) {
             veh->x3[k] = x[k] + 0.5 * dt * veh->v2[k];
             veh->v3[k] = xd[k] + 0.5 * dt * veh->a2[k];
         }
-        accelerations(veh, veh->x3, veh->v3, r1, rd1, veh->a3);
+        accelerations(veh, veh->x3, veh->v3, r1, rd1, acc1, veh->a3);
         for (int k = 0; k < n; k++) {
             veh->x4[k] = x[k] + dt * veh->v3[k];
             veh->v4[k] = xd[k] + dt * veh->a3[k];
         }
-        accelerations(veh, veh->x4, veh->v4, rn, rdn, veh->a4);
+        accelerations(veh, veh->x4, veh->v4, rn, rdn, acc2, veh->a4);
         for (int k = 0; k < n; k++) {
             double xo = x[k], vo = xd[k];
             x[k] = xo + dt / 6.0 * (vo + 2 * veh->v2[k] + 2 * veh->v3[k] + veh->v4[k]);
@@ -220,14 +234,14 @@ int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const do
     double *slope = veh->r2;
     for (int c = 0; c < nc; c++) {
         double ri, sl;
-        vv_profile_eval(veh, out->s[c], &ri, &sl);
+        vv_track_eval(veh, veh->c_track[c], out->s[c], &ri, &sl);
         out->r[c] = ri;
         slope[c] = sl;
         veh->r[c] = ri + uz[c] + duz[c] * tau + 0.5 * dduz[c] * tau * tau;
         veh->rd[c] = sl * v + duz[c] + dduz[c] * tau;
     }
     if (n) {
-        accelerations(veh, x, xd, veh->r, veh->rd, out->dof_acc);
+        accelerations(veh, x, xd, veh->r, veh->rd, acc, out->dof_acc);
     } else {
         for (int c = 0; c < nc; c++) {
             veh->d[c] = veh->r[c];
@@ -239,7 +253,7 @@ int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const do
         out->F[c] = veh->F[c];
     if (veh->any_mass) {
         for (int c = 0; c < nc; c++) {
-            double r_acc = vv_profile_curvature(veh, out->s[c]) * v * v + slope[c] * acc + dduz[c];
+            double r_acc = vv_track_curvature(veh, veh->c_track[c], out->s[c]) * v * v + slope[c] * acc + dduz[c];
             double l = out->F[c] + veh->c_mass[c] * (veh->gravity + r_acc);
             out->load[c] = l < 0.0 ? 0.0 : l;     /* numpy.maximum(0, .) */
         }
@@ -247,6 +261,9 @@ int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const do
         for (int c = 0; c < nc; c++)
             out->load[c] = out->F[c];
     }
+    if (out->Fx)
+        for (int c = 0; c < nc; c++)
+            out->Fx[c] = -veh->c_long[c] * acc;
     for (int k = 0; k < n; k++) {
         out->dof[k] = x[k] - veh->x_flat[k];
         out->dof_rate[k] = xd[k];

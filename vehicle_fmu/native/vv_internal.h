@@ -9,8 +9,10 @@
 /* Compressive contact force on the vehicle per contact (model.contact_forces). */
 VV_API void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double *rate, double *F);
 
-/* Static equilibrium on a rigid track of heights r (model.static_equilibrium). */
-VV_API int vv_static_equilibrium(vv_vehicle *veh, const double *r, double *x, char *err, size_t errlen);
+/* Static equilibrium on a rigid track of heights r under the load G (n; the gravity load,
+ * or G + P a0 for a vehicle braking from the start) (model.static_equilibrium). */
+VV_API int vv_static_equilibrium(vv_vehicle *veh, const double *r, const double *G, double *x, char *err,
+                                 size_t errlen);
 
 /* A knot table (profiles.Tabulated): knots s, heights z, slopes m, n knots. */
 typedef struct {

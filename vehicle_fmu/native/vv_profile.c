@@ -219,19 +219,25 @@ static double comp_curvature(vv_component *c, double L, double x)
     return (dp - dm) / L;
 }
 
-void vv_profile_eval(vv_vehicle *veh, double x, double *r, double *slope)
+/* The profile of one track: the sum of its components (profiles.Sum, in order). */
+void vv_track_eval(vv_vehicle *veh, int track, double x, double *r, double *slope)
 {
-    if (veh->ncomp == 0) {
+    int lo = 0, hi = 0;
+    if (track >= 0 && track < veh->ntrack) {
+        lo = veh->track_start[track];
+        hi = veh->track_start[track + 1];
+    }
+    if (hi == lo) {
         *r = 0.0;
         *slope = 0.0;
         return;
     }
-    if (veh->ncomp == 1) {
-        comp_eval(&veh->comp[0], veh->patch_length, x, r, slope);
+    if (hi - lo == 1) {
+        comp_eval(&veh->comp[lo], veh->patch_length, x, r, slope);
         return;
     }
     double rr = 0.0, dd = 0.0;
-    for (int c = 0; c < veh->ncomp; c++) {
+    for (int c = lo; c < hi; c++) {
         double pr, pd;
         comp_eval(&veh->comp[c], veh->patch_length, x, &pr, &pd);
         rr += pr;
@@ -241,14 +247,29 @@ void vv_profile_eval(vv_vehicle *veh, double x, double *r, double *slope)
     *slope = dd;
 }
 
-double vv_profile_curvature(vv_vehicle *veh, double x)
+double vv_track_curvature(vv_vehicle *veh, int track, double x)
 {
-    if (veh->ncomp == 0)
+    int lo = 0, hi = 0;
+    if (track >= 0 && track < veh->ntrack) {
+        lo = veh->track_start[track];
+        hi = veh->track_start[track + 1];
+    }
+    if (hi == lo)
         return 0.0;
-    if (veh->ncomp == 1)
-        return comp_curvature(&veh->comp[0], veh->patch_length, x);
+    if (hi - lo == 1)
+        return comp_curvature(&veh->comp[lo], veh->patch_length, x);
     double cc = 0.0;
-    for (int c = 0; c < veh->ncomp; c++)
+    for (int c = lo; c < hi; c++)
         cc += comp_curvature(&veh->comp[c], veh->patch_length, x);
     return cc;
+}
+
+void vv_profile_eval(vv_vehicle *veh, double x, double *r, double *slope)
+{
+    vv_track_eval(veh, 0, x, r, slope);
+}
+
+double vv_profile_curvature(vv_vehicle *veh, double x)
+{
+    return vv_track_curvature(veh, 0, x);
 }

@@ -81,7 +81,7 @@ static void tangent(const vv_vehicle *veh, const double *k, double *J)
 }
 
 /* R = G - K x + W^T F(r - W x, 0); d = r - W x */
-static void residual(vv_vehicle *veh, const double *r, const double *x, double *R, double *d)
+static void residual(vv_vehicle *veh, const double *r, const double *G, const double *x, double *R, double *d)
 {
     const int n = veh->n, nc = veh->nc;
     for (int c = 0; c < nc; c++) {
@@ -98,11 +98,11 @@ static void residual(vv_vehicle *veh, const double *r, const double *x, double *
             kx += veh->K[(size_t)i * n + j] * x[j];
         for (int c = 0; c < nc; c++)
             wf += veh->W[(size_t)c * n + i] * veh->F[c];
-        R[i] = veh->G[i] - kx + wf;
+        R[i] = G[i] - kx + wf;
     }
 }
 
-int vv_static_equilibrium(vv_vehicle *veh, const double *r, double *x, char *err, size_t errlen)
+int vv_static_equilibrium(vv_vehicle *veh, const double *r, const double *G, double *x, char *err, size_t errlen)
 {
     const int n = veh->n, nc = veh->nc;
     if (n == 0)
@@ -116,8 +116,8 @@ int vv_static_equilibrium(vv_vehicle *veh, const double *r, double *x, char *err
         n_support += veh->law[c] != VV_LAW_FORCE;
     n_support = n_support > 1 ? n_support : 1;
     for (int i = 0; i < n; i++) {
-        gsum += veh->G[i];
-        gmax = fabs(veh->G[i]) > gmax ? fabs(veh->G[i]) : gmax;
+        gsum += G[i];
+        gmax = fabs(G[i]) > gmax ? fabs(G[i]) : gmax;
     }
     double mean_load = (fabs(gsum) > 1.0 ? fabs(gsum) : 1.0) / n_support;
     double scale = gmax > 1.0 ? gmax : 1.0;
@@ -135,14 +135,14 @@ int vv_static_equilibrium(vv_vehicle *veh, const double *r, double *x, char *err
         double acc = 0.0;
         for (int c = 0; c < nc; c++)
             acc += veh->W[(size_t)c * n + i] * (k0[c] * r[c] + fixed[c]);
-        x[i] = veh->G[i] + acc;
+        x[i] = G[i] + acc;
     }
     if (lu_solve(J, n, x, veh->piv) != VV_OK) {
         if (err)
             snprintf(err, errlen, "no static equilibrium found: the linearised stiffness matrix is singular");
         return VV_ERROR;
     }
-    residual(veh, r, x, R, d);
+    residual(veh, r, G, x, R, d);
     for (int it = 0; it < 100; it++) {
         double rmax = max_abs(R, n);
         if (rmax <= 1e-14 * scale)
@@ -163,7 +163,7 @@ int vv_static_equilibrium(vv_vehicle *veh, const double *r, double *x, char *err
         for (int ls = 0; ls < 60; ls++) {
             for (int i = 0; i < n; i++)
                 xn[i] = x[i] + lam * step[i];
-            residual(veh, r, xn, Rn, dn);
+            residual(veh, r, G, xn, Rn, dn);
             if (max_abs(Rn, n) <= rmax * (1 - 1e-4 * lam) + 1e-15 * scale) {
                 accepted = 1;
                 break;
@@ -209,10 +209,16 @@ int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, doub
                          "within +-%g m (check start)", c + 1, s, VV_MAX_POSITION);
             return VV_ERROR;
         }
-        vv_profile_eval(veh, s, &ri, &sl);
+        vv_track_eval(veh, veh->c_track[c], s, &ri, &sl);
         r[c] = ri + uz[c];
     }
     for (int k = 0; k < veh->n; k++)
         xd[k] = 0.0;
-    return vv_static_equilibrium(veh, r, x, err, errlen);
+    const double *G = veh->G;
+    if (veh->load_transfer) {      /* braking from the start: its steady load transfer (model.static_equilibrium) */
+        for (int k = 0; k < veh->n; k++)
+            veh->g_eff[k] = veh->G[k] + veh->P[k] * a;
+        G = veh->g_eff;
+    }
+    return vv_static_equilibrium(veh, r, G, x, err, errlen);
 }

@@ -31,7 +31,7 @@ def stage_times(h: float, n_sub: int) -> np.ndarray:
 
 
 def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub: int,
-            r: np.ndarray, rd: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+            r: np.ndarray, rd: np.ndarray, acc: np.ndarray | None = None) -> Tuple[np.ndarray, np.ndarray]:
     """State after ``h`` seconds.
 
     Parameters
@@ -45,6 +45,9 @@ def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub:
     r, rd : ndarray, shape (2 n_sub + 1, n_contacts)
         Track height (m) and its rate (m/s) under every contact at
         :func:`stage_times` (``h / (2 n_sub)`` apart).
+    acc : ndarray, shape (2 n_sub + 1,), optional
+        The vehicle's longitudinal acceleration at the same times, m/s^2 (load
+        transfer; default 0).
 
     Returns
     -------
@@ -53,7 +56,10 @@ def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub:
     if model.n_dofs == 0 or h <= 0.0:
         return x.copy(), xd.copy()
     dt = h / n_sub
-    f = lambda j, x, xd: accelerations(model, x, xd, r[j], rd[j])[0]
+    if acc is None:
+        f = lambda j, x, xd: accelerations(model, x, xd, r[j], rd[j])[0]
+    else:
+        f = lambda j, x, xd: accelerations(model, x, xd, r[j], rd[j], float(acc[j]))[0]
     for i in range(n_sub):
         j = 2 * i
         a1 = f(j, x, xd)

@@ -40,7 +40,12 @@ from .profiles import CosineBump, Flat, Profile, Ramp, Sine, Step, Sum, Tabulate
 from .spectra import SPECTRA, fra_psd, german_psd, iso8608_psd
 
 __all__ = ["Harmonic", "frequency_cells", "spectrum_cells", "random_profile", "build_profile", "SPECTRA",
-           "fra_psd", "german_psd", "iso8608_psd", "BLOCK"]
+           "fra_psd", "german_psd", "iso8608_psd", "BLOCK", "TRACK_MODES", "profile_tracks", "TrackProfiles",
+           "build_contact_profiles"]
+
+#: ``irregularity_tracks``: one profile for every path (``identical``) or an independent
+#: realisation of the random components on each path (``independent``).
+TRACK_MODES = ("identical", "independent")
 
 
 class Harmonic(Profile):
@@ -165,20 +170,21 @@ def random_profile(spectrum: str, class_value, seed: int, component: int = 0,
     return Harmonic(amplitudes, n, phases)
 
 
-def build_profile(components: Sequence[Mapping], seed: int, patch_length: float = 0.0) -> Profile:
+def build_profile(components: Sequence[Mapping], seed: int, patch_length: float = 0.0,
+                  stream_offset: int = 0) -> Profile:
     """Profile from JSON-able component descriptions (as written into the FMU).
 
     Each component is a mapping with ``type`` in ``iso8608``, ``fra``, ``german``,
     ``step``, ``ramp``, ``cosine_bump``, ``sine``, ``table`` and its parameters (see
     :mod:`vehicle_fmu.spec`). Random components are numbered in order for their
-    random streams.
+    random streams, from ``stream_offset`` on.
     """
     parts: List[Profile] = []
     n_random = 0
     for c in components:
         t = c["type"]
         if t in SPECTRA:
-            parts.append(random_profile(t, c.get("class"), seed, n_random, c.get("min_frequency"),
+            parts.append(random_profile(t, c.get("class"), seed, stream_offset + n_random, c.get("min_frequency"),
                                         c.get("max_frequency"), int(c.get("harmonics", 1000))))
             n_random += 1
         elif t == "step":
@@ -198,3 +204,71 @@ def build_profile(components: Sequence[Mapping], seed: int, patch_length: float 
         return Flat()
     profile: Profile = parts[0] if len(parts) == 1 else Sum(parts)
     return profile.smoothed(patch_length)
+
+
+def profile_tracks(contact_paths: Sequence[int], mode: str = "identical") -> Tuple[List[int], List[int]]:
+    """Which profile each contact sees, and the path each profile belongs to.
+
+    ``identical``: one profile (track 0, path 1's) under every contact. ``independent``:
+    one per distinct path, in path order; the random components of path p draw the
+    streams ``c + n_random (p - 1)`` (c = the component's index among the random ones),
+    so path 1 has the ``identical`` profile and a path's profile does not depend on
+    the other paths the vehicle uses.
+
+    Returns
+    -------
+    contact_track : list of int, length n_contacts
+        0-based track of each contact.
+    track_paths : list of int
+        1-based path of each track.
+    """
+    if mode not in TRACK_MODES:
+        raise ValueError(f"irregularity_tracks {mode!r}: expected one of {list(TRACK_MODES)}")
+    if mode == "identical":
+        return [0] * len(contact_paths), [1]
+    paths = sorted(set(int(p) for p in contact_paths))
+    return [paths.index(int(p)) for p in contact_paths], paths
+
+
+def n_random_components(components: Sequence[Mapping]) -> int:
+    """Number of random (spectrum) components of a profile recipe."""
+    return sum(c["type"] in SPECTRA for c in components)
+
+
+class TrackProfiles(Profile):
+    """One profile per track; ``evaluate(s)`` takes s with the contacts along the last axis.
+
+    With a single track it is that profile (same numbers, same operations).
+    """
+
+    def __init__(self, profiles: Sequence[Profile], contact_track: Sequence[int]):
+        self.profiles = list(profiles)
+        self.track = np.asarray(contact_track, dtype=int)
+        self._cols = [np.nonzero(self.track == t)[0] for t in range(len(self.profiles))]
+
+    def evaluate(self, s):
+        if len(self.profiles) == 1:
+            return self.profiles[0].evaluate(s)
+        s = np.asarray(s, dtype=float)
+        r, d = np.empty(s.shape), np.empty(s.shape)
+        for prof, cols in zip(self.profiles, self._cols):
+            r[..., cols], d[..., cols] = prof.evaluate(s[..., cols])
+        return r, d
+
+    def curvature(self, s):
+        if len(self.profiles) == 1:
+            return self.profiles[0].curvature(s)
+        s = np.asarray(s, dtype=float)
+        out = np.empty(s.shape)
+        for prof, cols in zip(self.profiles, self._cols):
+            out[..., cols] = prof.curvature(s[..., cols])
+        return out
+
+
+def build_contact_profiles(components: Sequence[Mapping], seed: int, patch_length: float,
+                           contact_paths: Sequence[int], mode: str = "identical") -> TrackProfiles:
+    """The profile under every contact (:func:`profile_tracks`, :func:`build_profile`)."""
+    contact_track, track_paths = profile_tracks(contact_paths, mode)
+    n_random = n_random_components(components)
+    return TrackProfiles([build_profile(components, seed, patch_length, n_random * (p - 1)) for p in track_paths],
+                         contact_track)

@@ -44,6 +44,14 @@ def travelled_many(t: np.ndarray, speed: float, acceleration: float) -> Tuple[np
     return speed * t + 0.5 * acceleration * t * t, speed + acceleration * t
 
 
+def acceleration_many(t: np.ndarray, speed: float, acceleration: float) -> np.ndarray:
+    """Vectorised acceleration of :func:`travelled` at times t (s): ``acceleration``, 0 once stopped."""
+    t = np.asarray(t, dtype=float)
+    if acceleration < 0.0:
+        return np.where(t >= -speed / acceleration, 0.0, acceleration)
+    return np.full(t.shape, float(acceleration))
+
+
 def contact_positions(t: float, start: float, speed: float, acceleration: float,
                       offsets: np.ndarray) -> Tuple[np.ndarray, float, float]:
     """Path coordinate of every contact, m, shape (n_contacts,), and the common v, a.

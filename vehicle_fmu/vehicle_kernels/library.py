@@ -1,6 +1,7 @@
 """The vehicle model library: builders that fill a :class:`~.model.VehicleModel`.
 
-Conventions shared by every model (planar, vertical dynamics)::
+Conventions shared by every model (vertical dynamics; left and right wheels and roll
+where a model has them, see :mod:`.assembly`)::
 
       direction of travel  <---- x
       z up; longitudinal positions are "offsets", metres BEHIND the leading contact
@@ -23,14 +24,16 @@ import numpy as np
 from .assembly import PlanarAssembly
 from .model import CONTACT_LAWS, VehicleModel
 from .rail import HERTZ_CONSTANT_PER_WHEEL, RAIL_CAR_PRESETS, RailCarData, rail_car, train
+from .road import rigid_truck, tractor_semitrailer
 
 __all__ = ["HERTZ_CONSTANT_PER_WHEEL", "HSLM_TRAINS", "RAIL_CAR_PRESETS", "HslmTrain", "PlanarAssembly", "RailCarData",
            "hslm", "moving_forces", "quarter_car", "rail_car", "rigid_truck", "sprung_mass", "tractor_semitrailer",
            "train"]
 
 
-def moving_forces(Fz: Sequence[float] | np.ndarray, offsets: Sequence[float] | np.ndarray) -> VehicleModel:
-    """Constant moving forces, no dynamics.
+def moving_forces(Fz: Sequence[float] | np.ndarray, offsets: Sequence[float] | np.ndarray,
+                  gravity: float = 9.81) -> VehicleModel:
+    """Constant moving forces, no dynamics; each braked or driven as the mass ``-Fz / gravity``.
 
     ::
 
@@ -47,7 +50,8 @@ def moving_forces(Fz: Sequence[float] | np.ndarray, offsets: Sequence[float] | n
         suspension_names=(), contact_map=np.zeros((nc, 0)),
         contact_law=np.full(nc, CONTACT_LAWS["force"], dtype=int), contact_stiffness=np.zeros(nc),
         contact_damping=np.zeros(nc), contact_load=loads, contact_offsets=np.asarray(offsets, dtype=float),
-        weight=float(np.sum(loads)), contact_mass=np.zeros(nc), gravity=0.0)
+        weight=float(np.sum(loads)), contact_mass=np.zeros(nc), gravity=0.0,
+        contact_longitudinal=loads / gravity if gravity > 0 else np.zeros(nc))
 
 
 def sprung_mass(mass: float, stiffness: float, damping: float = 0.0, gravity: float = 9.81) -> VehicleModel:
@@ -93,93 +97,6 @@ def quarter_car(body_mass: float, wheel_mass: float, suspension_stiffness: float
     return a.finish("quarter_car")
 
 
-def _per_axle(value, n: int) -> np.ndarray:
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    return np.full(n, float(arr[0])) if arr.size == 1 else arr
-
-
-def rigid_truck(body_mass: float, pitch_inertia: float, axle_offsets: Sequence[float], cg_offset: float,
-                wheel_mass, suspension_stiffness, tyre_stiffness, suspension_damping=0.0, tyre_damping=0.0,
-                gravity: float = 9.81, kind: str = "truck") -> VehicleModel:
-    """One rigid body (bounce, pitch) on N axles; the half car is the case N = 2.
-
-    ::
-
-                      cg (offset d_g)
-          +-----------x--------------------+   body.z, body.pitch (nose down +)
-          +--------------------------------+
-            |  |           |  |      |  |      suspension[i]: k_s,i c_s,i
-           [w1]           [w2]      [w3]       wheel[i].z, wheel_mass_i
-            |  |           |  |      |  |      tyre i: k_t,i c_t,i (unilateral)
-        ====o==============o=========o====
-           d=0            d_2       d_3        offsets behind the front axle
-    """
-    offsets = np.asarray(axle_offsets, dtype=float)
-    n = len(offsets)
-    mw, ks, kt = _per_axle(wheel_mass, n), _per_axle(suspension_stiffness, n), _per_axle(tyre_stiffness, n)
-    cs, ct = _per_axle(suspension_damping, n), _per_axle(tyre_damping, n)
-    a = PlanarAssembly(gravity)
-    a.add_body("body", body_mass, pitch_inertia, cg_offset)
-    for i in range(n):
-        a.add_body(f"wheel[{i + 1}]", mw[i])
-    for i, d in enumerate(offsets):
-        a.add_spring(a.point("body", d), a.point(f"wheel[{i + 1}]"), ks[i], cs[i], f"suspension[{i + 1}]")
-        a.add_contact(a.point(f"wheel[{i + 1}]"), "linear", kt[i], ct[i], d)
-    return a.finish(kind)
-
-
-def tractor_semitrailer(tractor_mass: float, tractor_pitch_inertia: float, tractor_axle_offsets: Sequence[float],
-                        tractor_cg_offset: float, kingpin_offset: float, trailer_mass: float,
-                        trailer_pitch_inertia: float, trailer_cg_offset: float, trailer_axle_offsets: Sequence[float],
-                        wheel_mass, suspension_stiffness, tyre_stiffness, suspension_damping=0.0, tyre_damping=0.0,
-                        gravity: float = 9.81) -> VehicleModel:
-    """Tractor and semitrailer joined at the fifth wheel (a pin: same vertical motion).
-
-    ::
-
-                              kingpin (offset d_k on the tractor, 0 on the trailer)
-          +---------+        v
-          | tractor |=======o===============================+   trailer.pitch
-          +--x------+       +----------x--------------------+   (trailer.z follows)
-            |  |    |  |                  |  |    |  |    |  |
-           [w1]    [w2]                  [w3]    [w4]    [w5]
-        ====o=======o=====================o=======o=======o====
-        tractor axle offsets from the front axle; trailer offsets and trailer cg from
-        the kingpin; contact offsets are all from the front axle.
-
-    Generalized coordinates: ``tractor.z``, ``tractor.pitch``, ``trailer.pitch`` and
-    the wheels; the trailer's bounce follows from the pin,
-    ``trailer.z = tractor.z + (d_k - d_g1) tractor.pitch + d_g2 trailer.pitch``.
-    """
-    t_off = np.asarray(tractor_axle_offsets, dtype=float)
-    s_off = np.asarray(trailer_axle_offsets, dtype=float)
-    n = len(t_off) + len(s_off)
-    mw, ks, kt = _per_axle(wheel_mass, n), _per_axle(suspension_stiffness, n), _per_axle(tyre_stiffness, n)
-    cs, ct = _per_axle(suspension_damping, n), _per_axle(tyre_damping, n)
-    a = PlanarAssembly(gravity)
-    a.add_body("tractor", tractor_mass, tractor_pitch_inertia, tractor_cg_offset)
-    a.add_body("trailer", trailer_mass, trailer_pitch_inertia, trailer_cg_offset + kingpin_offset)
-    for i in range(n):
-        a.add_body(f"wheel[{i + 1}]", mw[i])
-    contact_offsets = np.concatenate([t_off, s_off + kingpin_offset])
-    for i, d in enumerate(contact_offsets):
-        body = "tractor" if i < len(t_off) else "trailer"
-        a.add_spring(a.point(body, d), a.point(f"wheel[{i + 1}]"), ks[i], cs[i], f"suspension[{i + 1}]")
-        a.add_contact(a.point(f"wheel[{i + 1}]"), "linear", kt[i], ct[i], d)
-    # physical: [z1, th1, z2, th2, w...]; generalized: [z1, th1, th2, w...]
-    n_phys = len(a.names)
-    T = np.zeros((n_phys, n_phys - 1))
-    T[0, 0] = T[1, 1] = 1.0
-    T[2, 0] = 1.0
-    T[2, 1] = kingpin_offset - tractor_cg_offset
-    T[2, 2] = trailer_cg_offset
-    T[3, 2] = 1.0
-    T[4:, 3:] = np.eye(n_phys - 4)
-    names = [a.names[0], a.names[1], a.names[3]] + a.names[4:]
-    units = [a.units[0], a.units[1], a.units[3]] + a.units[4:]
-    return a.finish("tractor_semitrailer", T, names, units)
-
-
 @dataclass(frozen=True)
 class HslmTrain:
     """An HSLM-A train of EN 1991-2 Annex E (REFERENCES.md R3).
@@ -220,8 +137,8 @@ HSLM_TRAINS: Dict[str, HslmTrain] = {
 }
 
 
-def hslm(name: str) -> VehicleModel:
+def hslm(name: str, gravity: float = 9.81) -> VehicleModel:
     """HSLM-A train as moving forces (``name`` = ``A1`` .. ``A10``)."""
     t = HSLM_TRAINS[name]
     off = t.axle_offsets()
-    return moving_forces(np.full(len(off), -t.axle_load), off)
+    return moving_forces(np.full(len(off), -t.axle_load), off, gravity)

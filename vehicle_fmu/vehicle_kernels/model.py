@@ -6,14 +6,16 @@ coordinates) standing on ``n_contacts`` unilateral contact elements. The model
 builders in :mod:`.library` only fill these arrays; the equations below are the
 same for all of them::
 
-    M x'' + C x' + K x = G + W^T F(delta, delta'),   delta = r - W x
+    M x'' + C x' + K x = G + P a(t) + W^T F(delta, delta'),   delta = r - W x
 
 ``x`` (m or rad) is measured from the unloaded configuration (springs unstretched,
 contact elements just touching a flat road at r = 0), ``G`` is the gravity load,
 ``W`` maps ``x`` to the vertical displacement of each contact point, ``r`` is the
 track surface height under each contact (irregularity + bridge deflection) and
 ``F >= 0`` is the compressive contact force on the vehicle (the bridge gets
-``Fz = -F``). Contact laws (methods as data, :data:`CONTACT_LAWS`):
+``Fz = -F``), ``a(t)`` the vehicle's longitudinal acceleration (0 once stopped) and
+``P`` the pitch moments its braking or traction forces cause (load transfer, from the
+centre-of-gravity heights; zero when they are 0, see :mod:`.longitudinal`). Contact laws (methods as data, :data:`CONTACT_LAWS`):
 
 * ``linear``: ``F = max(0, k delta + c delta')`` while ``delta > 0``, else 0
   (tyre, or the spring of a sprung mass);
@@ -79,6 +81,15 @@ class VehicleModel:
         load on the track and is no DOF.
     gravity : float
         m/s^2.
+    longitudinal_load : ndarray, shape (n,), optional
+        ``P``: generalized force per unit longitudinal acceleration (N s^2/m,
+        N m s^2/m): the load transfer of braking and traction (default zeros).
+    contact_longitudinal : ndarray, shape (n_contacts,), optional
+        Share of the vehicle's mass braked or driven at each contact, kg: the bridge
+        gets ``Fx_k = -contact_longitudinal_k a(t)`` (default zeros).
+    contact_lateral : ndarray, shape (n_contacts,), optional
+        Lateral position of each contact in the vehicle, m, + to the left (y);
+        informative (default zeros).
     """
 
     kind: str
@@ -99,7 +110,22 @@ class VehicleModel:
     weight: float
     contact_mass: np.ndarray
     gravity: float
+    longitudinal_load: np.ndarray | None = None
+    contact_longitudinal: np.ndarray | None = None
+    contact_lateral: np.ndarray | None = None
     _cache: Dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self):
+        for name, size in (("longitudinal_load", len(self.dof_names)),
+                           ("contact_longitudinal", len(self.contact_offsets)),
+                           ("contact_lateral", len(self.contact_offsets))):
+            v = getattr(self, name)
+            object.__setattr__(self, name, np.zeros(size) if v is None else np.asarray(v, dtype=float))
+
+    @property
+    def load_transfer(self) -> bool:
+        """Whether braking or traction changes the vertical dynamics (``P`` not zero)."""
+        return bool(np.any(self.longitudinal_load))
 
     @property
     def n_dofs(self) -> int:
@@ -131,6 +157,7 @@ class VehicleModel:
             self._cache.update(
                 MinvKC=np.hstack([Minv @ self.stiffness, Minv @ self.damping]),
                 MinvG=Minv @ self.gravity_load, MinvWt=Minv @ self.contact_map.T,
+                MinvP=Minv @ self.longitudinal_load,
                 linear=self.contact_law == CONTACT_LAWS["linear"],
                 hertz=self.contact_law == CONTACT_LAWS["hertz"],
                 force=self.contact_law == CONTACT_LAWS["force"])
@@ -208,7 +235,7 @@ def track_loads(model: VehicleModel, F: np.ndarray, r_acc: np.ndarray | float = 
 
 
 def accelerations(model: VehicleModel, x: np.ndarray, xd: np.ndarray, r: np.ndarray,
-                  rd: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+                  rd: np.ndarray, acc: float = 0.0) -> Tuple[np.ndarray, np.ndarray]:
     """Generalized accelerations and contact forces.
 
     Parameters
@@ -218,6 +245,8 @@ def accelerations(model: VehicleModel, x: np.ndarray, xd: np.ndarray, r: np.ndar
         velocities (m/s, rad/s).
     r, rd : ndarray, shape (n_contacts,)
         Track surface height under each contact (m) and its time derivative (m/s).
+    acc : float
+        Longitudinal acceleration of the vehicle, m/s^2 (acts through ``P`` only).
 
     Returns
     -------
@@ -230,11 +259,13 @@ def accelerations(model: VehicleModel, x: np.ndarray, xd: np.ndarray, r: np.ndar
     W = model.contact_map
     F = contact_forces(model, r - W @ x, rd - W @ xd)
     xdd = ops["MinvG"] - ops["MinvKC"] @ np.concatenate([x, xd]) + ops["MinvWt"] @ F
+    if model.load_transfer:
+        xdd = xdd + ops["MinvP"] * acc
     return xdd, F
 
 
 def static_equilibrium(model: VehicleModel, r: np.ndarray | None = None,
-                       max_iterations: int = 100) -> np.ndarray:
+                       max_iterations: int = 100, acc: float = 0.0) -> np.ndarray:
     """Static equilibrium displacement on a rigid track of heights ``r``.
 
     Solves ``K x - W^T F(r - W x) = G`` by Newton's method from a linearised
@@ -244,6 +275,9 @@ def static_equilibrium(model: VehicleModel, r: np.ndarray | None = None,
     ----------
     r : ndarray, shape (n_contacts,), optional
         Track height under each contact, m (default flat, 0).
+    acc : float
+        Steady longitudinal acceleration, m/s^2: its load transfer ``P acc`` is added
+        to the gravity load (a vehicle braking from the start).
 
     Returns
     -------
@@ -263,6 +297,8 @@ def static_equilibrium(model: VehicleModel, r: np.ndarray | None = None,
         return np.zeros(0)
     ops = model.operators()
     K, W, G = model.stiffness, model.contact_map, model.gravity_load
+    if model.load_transfer:
+        G = G + model.longitudinal_load * acc
     # Linearised contact stiffness for the first guess: Hertz at the mean load.
     k0 = np.where(ops["linear"], model.contact_stiffness, 0.0)
     n_support = max(1, int(np.count_nonzero(~ops["force"])))

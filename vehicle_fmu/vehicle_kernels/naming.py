@@ -9,7 +9,7 @@ def dof_port_names(dof_name: str) -> Tuple[str, str, str]:
     """Displacement, velocity and acceleration outputs of one generalized coordinate.
 
     ``body.z`` -> ``body.z``, ``body.vz``, ``body.az``;
-    ``body.pitch`` -> ``body.pitch``, ``body.pitch_rate``, ``body.pitch_acc``.
+    ``body.pitch`` -> ``body.pitch``, ``body.pitch_rate``, ``body.pitch_acc`` (``roll`` alike).
     """
     base, what = dof_name.rsplit(".", 1)
     if what == "z":

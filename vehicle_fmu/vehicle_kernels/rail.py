@@ -1,12 +1,13 @@
-"""Rail cars (10-DOF planar coach with Hertz or rigid wheel-rail contact) and trains of them.
+"""Rail cars (10-DOF planar coach with Hertz or rigid wheel-rail contact, or a coach with
+left and right wheels that rolls) and trains of them.
 
-Conventions: see :mod:`.library`.
+Conventions: see :mod:`.library` and :mod:`.assembly`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict
+from typing import Dict, Tuple
 
 import numpy as np
 
@@ -48,6 +49,32 @@ class RailCarData:
     hertz_constant: float
 
 
+@dataclass(frozen=True)
+class RailCarSides:
+    """Left and right wheels: the lateral geometry and the roll inertias.
+
+    With it the rail car has a left (y = +track_width/2) and a right wheel per
+    wheelset, each with its own Hertz contact (``hertz_constant`` is then per wheel),
+    primary springs per wheelset side at y = +-primary_spacing/2 and secondary springs
+    per bogie side at y = +-secondary_spacing/2 (``*_stiffness``, ``*_damping`` are then
+    per spring); body, bogies and wheelsets roll.
+
+    Attributes
+    ----------
+    track_width, primary_spacing, secondary_spacing : float
+        Lateral distances, m.
+    body_roll_inertia, bogie_roll_inertia, wheelset_roll_inertia : float
+        kg m^2.
+    """
+
+    track_width: float
+    primary_spacing: float
+    secondary_spacing: float
+    body_roll_inertia: float
+    bogie_roll_inertia: float
+    wheelset_roll_inertia: float
+
+
 #: Hertz constant of one wheel, N/m^1.5: delta = G F^(2/3) with
 #: G = 3.86 R^-0.115 1e-8 m/N^(2/3) (conical wheel profile, R = 0.46 m), C_H = G^-1.5.
 HERTZ_CONSTANT_PER_WHEEL = (3.86e-8 * 0.46 ** -0.115) ** -1.5
@@ -67,31 +94,52 @@ RAIL_CAR_PRESETS: Dict[str, RailCarData] = {
 
 
 def _add_rail_car(a: PlanarAssembly, data: RailCarData, prefix: str, lead: float, first_wheel: int,
-                  contact: str = "hertz") -> None:
+                  contact: str = "hertz", sides: RailCarSides | None = None,
+                  heights: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
     Lb, b = data.bogie_spacing, data.bogie_wheelbase
+    h_body, h_bogie, h_pivot = heights
     body_cg = lead + (Lb + b) / 2.0
-    a.add_body(f"{prefix}body", data.body_mass, data.body_pitch_inertia, body_cg)
+    roll = (lambda name: getattr(sides, name)) if sides is not None else (lambda name: None)
+    ys = (0.0,) if sides is None else (1.0, -1.0)        # left (+y) before right
+    a.add_body(f"{prefix}body", data.body_mass, data.body_pitch_inertia, body_cg, roll("body_roll_inertia"),
+               height=h_body)
     for j, bc in enumerate((lead + b / 2.0, lead + b / 2.0 + Lb)):
-        a.add_body(f"{prefix}bogie[{j + 1}]", data.bogie_mass, data.bogie_pitch_inertia, bc)
+        a.add_body(f"{prefix}bogie[{j + 1}]", data.bogie_mass, data.bogie_pitch_inertia, bc,
+                   roll("bogie_roll_inertia"), height=h_bogie, carrier=f"{prefix}body", link_height=h_pivot)
     wheel_offsets = [lead, lead + b, lead + Lb, lead + Lb + b]
     if contact == "hertz":
         for i in range(4):
-            a.add_body(f"wheelset[{first_wheel + i}]", data.wheelset_mass)
+            a.add_body(f"wheelset[{first_wheel + i}]", data.wheelset_mass, roll_inertia=roll("wheelset_roll_inertia"),
+                       carrier=f"{prefix}bogie[{i // 2 + 1}]")
+    y2 = 0.0 if sides is None else sides.secondary_spacing / 2.0
+    y1 = 0.0 if sides is None else sides.primary_spacing / 2.0
+    y0 = 0.0 if sides is None else sides.track_width / 2.0
+    n_sec = n_prim = 1
     for j, bc in enumerate((lead + b / 2.0, lead + b / 2.0 + Lb)):
-        a.add_spring(a.point(f"{prefix}body", bc), a.point(f"{prefix}bogie[{j + 1}]", bc),
-                     data.secondary_stiffness, data.secondary_damping, f"{prefix}secondary[{j + 1}]")
+        for side in ys:
+            name = f"{prefix}secondary[{j + 1}]" if sides is None else f"{prefix}secondary[{n_sec}]"
+            a.add_spring(a.point(f"{prefix}body", bc, side * y2), a.point(f"{prefix}bogie[{j + 1}]", bc, side * y2),
+                         data.secondary_stiffness, data.secondary_damping, name)
+            n_sec += 1
     for i, d in enumerate(wheel_offsets):
         bogie = f"{prefix}bogie[{i // 2 + 1}]"
+        ws = f"wheelset[{first_wheel + i}]"
         if contact == "hertz":
-            a.add_spring(a.point(bogie, d), a.point(f"wheelset[{first_wheel + i}]"),
-                         data.primary_stiffness, data.primary_damping, f"{prefix}primary[{i + 1}]")
-            a.add_contact(a.point(f"wheelset[{first_wheel + i}]"), "hertz", data.hertz_constant, 0.0, d)
+            for side in ys:
+                name = f"{prefix}primary[{i + 1}]" if sides is None else f"{prefix}primary[{n_prim}]"
+                a.add_spring(a.point(bogie, d, side * y1), a.point(ws, None, side * y1),
+                             data.primary_stiffness, data.primary_damping, name)
+                n_prim += 1
+            for side in ys:
+                a.add_contact(a.point(ws, None, side * y0), "hertz", data.hertz_constant, 0.0, d, carrier=ws,
+                              lateral=side * y0)
         else:  # the wheelset follows the rail: the primary suspension is the contact element
             a.add_contact(a.point(bogie, d), "linear", data.primary_stiffness, data.primary_damping, d,
-                          riding_mass=data.wheelset_mass)
+                          riding_mass=data.wheelset_mass, carrier=bogie)
 
 
-def rail_car(data: RailCarData, gravity: float = 9.81, contact: str = "hertz") -> VehicleModel:
+def rail_car(data: RailCarData, gravity: float = 9.81, contact: str = "hertz", sides: RailCarSides | None = None,
+             heights: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> VehicleModel:
     """Rail car, 10 DOF: body bounce and pitch, two bogies bounce and pitch, four wheelsets.
 
     ::
@@ -111,14 +159,24 @@ def rail_car(data: RailCarData, gravity: float = 9.81, contact: str = "hertz") -
     wheelset adds ``m_w (g + r'')`` to its load on the track (r'' includes the
     bridge's ``dduz``). Far softer coupling for a co-simulation master; the load
     is clipped at 0 (reported lifted) but the wheelset never leaves the rail.
+
+    ``sides`` (:class:`RailCarSides`): left and right wheels, 17 DOF (body, bogies:
+    bounce, pitch, roll; wheelsets: bounce, roll); contact 2i - 1 is the left and 2i
+    the right wheel of wheelset i, ``primary[.]`` and ``secondary[.]`` are numbered
+    side by side (left first). Hertz contact only. ``heights``: centre of gravity of
+    the body and of the bogies and the height of the body-bogie link (pivot) above
+    the rail, m, for the load transfer of braking (:mod:`.longitudinal`).
     """
+    if sides is not None and contact != "hertz":
+        raise ValueError("left and right wheels need Hertz contact (contact = 'rigid' is planar only)")
     a = PlanarAssembly(gravity)
-    _add_rail_car(a, data, "", 0.0, 1, contact)
+    _add_rail_car(a, data, "", 0.0, 1, contact, sides, heights)
     return a.finish("rail_car")
 
 
 def train(data: RailCarData, n_cars: int, car_spacing, gravity: float = 9.81,
-          contact: str = "hertz") -> VehicleModel:
+          contact: str = "hertz", sides: RailCarSides | None = None,
+          heights: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> VehicleModel:
     """A consist of ``n_cars`` identical rail cars, uncoupled vertically.
 
     ::
@@ -130,12 +188,15 @@ def train(data: RailCarData, n_cars: int, car_spacing, gravity: float = 9.81,
 
     ``car_spacing`` (m): one value for every pair of neighbours or a list of
     ``n_cars - 1``. DOFs ``car[j].body.z`` etc., wheelsets numbered through the
-    train; ``contact`` as for :func:`rail_car`.
+    train; ``contact``, ``sides`` and ``heights`` as for :func:`rail_car` (the cars pass
+    no longitudinal force to each other: each brakes with its own weight).
     """
+    if sides is not None and contact != "hertz":
+        raise ValueError("left and right wheels need Hertz contact (contact = 'rigid' is planar only)")
     gaps = np.broadcast_to(np.atleast_1d(np.asarray(car_spacing, dtype=float)), (max(n_cars - 1, 0),)) \
         if np.size(car_spacing) == 1 else np.asarray(car_spacing, dtype=float)
     leads = np.concatenate([[0.0], np.cumsum(gaps)])
     a = PlanarAssembly(gravity)
     for j in range(n_cars):
-        _add_rail_car(a, data, f"car[{j + 1}].", float(leads[j]), 4 * j + 1, contact)
+        _add_rail_car(a, data, f"car[{j + 1}].", float(leads[j]), 4 * j + 1, contact, sides, heights)
     return a.finish("train")

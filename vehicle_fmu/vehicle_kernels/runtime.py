@@ -14,7 +14,7 @@ from typing import Dict, Tuple
 import numpy as np
 
 from .integrate import advance, stage_times, substep_count
-from .kinematics import contact_positions, travelled_many
+from .kinematics import acceleration_many, contact_positions, travelled_many
 from .model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium, track_loads
 from .profiles import Profile
 
@@ -45,7 +45,8 @@ class VehicleRuntime:
     ----------
     model : VehicleModel
     profile : Profile
-        Track irregularity, same on every path.
+        Track irregularity (a :class:`~.irregularity.TrackProfiles` for one profile
+        per track), evaluated with the contacts along the last axis.
     motion : Motion
     max_substep : float
         Upper bound of the integrator substep, s.
@@ -74,9 +75,9 @@ class VehicleRuntime:
     def initial_state(self, uz=None) -> Tuple[np.ndarray, np.ndarray]:
         """Static equilibrium at t = 0 on the track under the contacts (rigid, plus uz)."""
         uz = np.zeros(self.nc) if uz is None else np.asarray(uz, dtype=float)
-        s, _, _ = self.kinematics(0.0)
+        s, _, a0 = self.kinematics(0.0)
         r = self.profile.evaluate(s)[0] + uz
-        return static_equilibrium(self.model, r), np.zeros(self.n)
+        return static_equilibrium(self.model, r, acc=a0), np.zeros(self.n)
 
     def substeps(self, h: float, t: float) -> int:
         """RK4 substeps for the interval [t, t + h]."""
@@ -99,7 +100,9 @@ class VehicleRuntime:
         tc = tau[:, None]
         r = r_irr + uz + duz * tc + 0.5 * dduz * tc * tc
         rd = slope * v[:, None] + duz + dduz * tc
-        return advance(self.model, x, xd, h, n_sub, r, rd)
+        acc = acceleration_many(t + tau, self.motion.speed, self.motion.acceleration) \
+            if self.model.load_transfer else None
+        return advance(self.model, x, xd, h, n_sub, r, rd, acc)
 
     def outputs(self, x, xd, t: float, tau: float, uz, duz, dduz) -> Dict[str, np.ndarray]:
         """Every output quantity at time ``t`` with the inputs' surface at ``tau``.
@@ -112,7 +115,8 @@ class VehicleRuntime:
             mass riding on the track), ``r``
             (irregularity height, m), ``dof`` (displacement from the flat-road
             equilibrium), ``dof_rate``, ``dof_acc``, ``suspension`` (force, N,
-            compression positive).
+            compression positive), ``Fx`` (longitudinal force on the bridge, N:
+            ``-contact_longitudinal * a``).
         """
         uz, duz, dduz = (np.asarray(a, dtype=float) for a in (uz, duz, dduz))
         s, v, acc = self.kinematics(t)
@@ -120,7 +124,7 @@ class VehicleRuntime:
         r = r_irr + uz + duz * tau + 0.5 * dduz * tau * tau
         rd = slope * v + duz + dduz * tau
         if self.n:
-            xdd, F = accelerations(self.model, x, xd, r, rd)
+            xdd, F = accelerations(self.model, x, xd, r, rd, acc)
         else:
             xdd = np.zeros(0)
             W = self.model.contact_map
@@ -134,4 +138,4 @@ class VehicleRuntime:
         susp = (m.suspension_stiffness * (m.suspension_map @ x) + m.suspension_damping * (m.suspension_map @ xd)
                 if len(m.suspension_names) else np.zeros(0))
         return dict(s=s, v=np.full(self.nc, v), F=F, load=load, r=r_irr, dof=x - self.x_flat, dof_rate=xd,
-                    dof_acc=xdd, suspension=susp)
+                    dof_acc=xdd, suspension=susp, Fx=-m.contact_longitudinal * acc)

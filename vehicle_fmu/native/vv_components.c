@@ -1,0 +1,121 @@
+/*
+ * vv_components.c - read and check one profile component of resources/vehicle.bin
+ * (FORMAT.md) and lay out its tables in the caller's block.
+ */
+#include "vv_reader.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int index, double span)
+{
+    char what[64];
+    if (rd->len - rd->pos < 16u) {
+        snprintf(what, sizeof what, "component %d", index + 1);
+        return vv_rd_fail(rd, "file ends inside the header of %s (%g bytes left, %s)", what,
+                    (double)(rd->len - rd->pos), "16 expected");
+    }
+    const unsigned char *p = rd->buf + rd->pos;
+    int32_t type = (int32_t)vv_get_u32(p), count = (int32_t)vv_get_u32(p + 4), stream = (int32_t)vv_get_u32(p + 8);
+    int32_t track = (int32_t)vv_get_u32(p + 12);
+    rd->pos += 16u;
+    snprintf(what, sizeof what, "component %d type", index + 1);
+    if (type < VV_COMP_RANDOM || type > VV_COMP_TABLE)
+        return vv_rd_fail(rd, "%s = %g: expected 1 (random), 2 (step), 3 (ramp), 4 (cosine bump), 5 (sine) or %s",
+                    what, type, "6 (table)");
+    static const int n_par[] = {0, 0, 2, 3, 3, 5, 0};
+    snprintf(what, sizeof what, "component %d count", index + 1);
+    if (n_par[type] && count != n_par[type])
+        return vv_rd_fail(rd, "%s = %g: expected %s", what, count, type == VV_COMP_STEP ? "2" : type == VV_COMP_SINE ? "5" : "3");
+    if (type == VV_COMP_RANDOM && (count < 1 || count > MAX_COUNT))
+        return vv_rd_fail(rd, "%s = %g: expected %s", what, count, "1 .. 16777216 harmonic cells");
+    if (type == VV_COMP_TABLE && (count < 2 || count > MAX_COUNT))
+        return vv_rd_fail(rd, "%s = %g: expected %s", what, count, "2 .. 16777216 table knots");
+    snprintf(what, sizeof what, "component %d stream", index + 1);
+    if (stream < 0)
+        return vv_rd_fail(rd, "%s = %g: expected %s", what, stream, "an index >= 0");
+    snprintf(what, sizeof what, "component %d track", index + 1);
+    if (track < 0 || track >= veh->ntrack)
+        return vv_rd_fail(rd, "%s = %g: expected %s", what, track, "a track 0 .. n_tracks - 1 (the header's)");
+    vv_component tmp;
+    memset(&tmp, 0, sizeof tmp);
+    vv_component *cp = c ? c : &tmp;
+    cp->type = type;
+    cp->count = count;
+    cp->stream = stream;
+    cp->track = track;
+    cp->smoothed = type != VV_COMP_RANDOM && veh->patch_length > 0.0;
+    size_t m = (size_t)count;
+    char name[64];
+    if (type == VV_COMP_RANDOM) {
+        snprintf(name, sizeof name, "component %d cell_lo", index + 1);
+        if (vv_read_doubles(rd, m, name, 1, &cp->cell_lo) || vv_check_range(rd, name, m, 0.0, 1))
+            return VV_ERROR;
+        size_t lo_at = rd->last;
+        snprintf(name, sizeof name, "component %d cell_width", index + 1);
+        if (vv_read_doubles(rd, m, name, 1, &cp->cell_width) || vv_check_range(rd, name, m, 0.0, 1))
+            return VV_ERROR;
+        /* the shortest block (largest possible frequency) sets the number of slots */
+        double fmax = 0.0;
+        for (size_t i = 0; i < m; i++) {
+            double hi = vv_get_f64(rd->buf + lo_at + 8u * i) + vv_val(rd, i);
+            fmax = fmax > hi ? fmax : hi;
+        }
+        snprintf(name, sizeof name, "component %d amplitude", index + 1);
+        if (vv_read_doubles(rd, m, name, 1, &cp->cell_amp) || vv_check_range(rd, name, m, 0.0, 0))
+            return VV_ERROR;
+        double slots = ceil(span / (VV_BLOCK / (32.0 * fmax))) + 3.0;
+        cp->n_slots = slots > MAX_SLOTS ? MAX_SLOTS : (int)slots;
+        cp->amp = vv_take_doubles(rd, m);
+        cp->freq = vv_take_doubles(rd, m);
+        cp->wave = vv_take_doubles(rd, m);
+        cp->phase = vv_take_doubles(rd, m);
+        cp->amp_wave = vv_take_doubles(rd, m);
+        cp->rot_c = vv_take_doubles(rd, m);
+        cp->rot_s = vv_take_doubles(rd, m);
+        cp->work = vv_take_doubles(rd, 2 * m);
+        cp->slots = (vv_block *)vv_take(rd, (size_t)cp->n_slots * sizeof(vv_block));
+        for (int k = 0; k < cp->n_slots; k++) {
+            double *s = vv_take_doubles(rd, 3u * (VV_BLOCK + 1));
+            if (cp->slots) {
+                cp->slots[k].valid = 0;
+                cp->slots[k].index = 0;
+                cp->slots[k].s = s;
+                cp->slots[k].z = s ? s + VV_BLOCK + 1 : NULL;
+                cp->slots[k].m = s ? s + 2 * (VV_BLOCK + 1) : NULL;
+            }
+        }
+        return VV_OK;
+    }
+    if (type == VV_COMP_TABLE) {
+        snprintf(name, sizeof name, "component %d table s", index + 1);
+        if (vv_read_doubles(rd, m, name, 1, &cp->ts))
+            return VV_ERROR;
+        for (size_t i = 1; i < m; i++)
+            if (!(vv_val(rd, i) > vv_val(rd, i - 1)))
+                return vv_rd_fail(rd, "%s: s = %g after a smaller or equal s: %s", name, vv_val(rd, i),
+                            "strictly increasing knots");
+        snprintf(name, sizeof name, "component %d table z", index + 1);
+        if (vv_read_doubles(rd, m, name, 1, &cp->tz))
+            return VV_ERROR;
+        snprintf(name, sizeof name, "component %d table slope", index + 1);
+        if (vv_read_doubles(rd, m, name, 1, &cp->tm))
+            return VV_ERROR;
+        snprintf(name, sizeof name, "component %d table integral", index + 1);
+        return vv_read_doubles(rd, m, name, 1, &cp->tcum);
+    }
+    snprintf(name, sizeof name, "component %d parameters", index + 1);
+    if (vv_read_doubles(rd, m, name, type != VV_COMP_SINE, &cp->p))
+        return VV_ERROR;
+    if (type == VV_COMP_RAMP && !(vv_val(rd, 1) > vv_val(rd, 0)))
+        return vv_rd_fail(rd, "%s: ramp end = %g m: %s", name, vv_val(rd, 1), "a value > start");
+    if (type == VV_COMP_COSINE_BUMP && !(vv_val(rd, 1) > 0.0))
+        return vv_rd_fail(rd, "%s: bump length = %g m: %s", name, vv_val(rd, 1), "a value > 0");
+    if (type == VV_COMP_SINE && !(isfinite(vv_val(rd, 0)) && vv_val(rd, 1) > 0.0 && isfinite(vv_val(rd, 1)) &&
+                                  isfinite(vv_val(rd, 2))))
+        return vv_rd_fail(rd, "%s: sine wavelength = %g m: %s", name, vv_val(rd, 1),
+                    "a finite amplitude and phase and a finite wavelength > 0");
+    return VV_OK;
+}
+

@@ -1,0 +1,96 @@
+/*
+ * vv_reader.c - reading resources/vehicle.bin: little-endian values, checked arrays,
+ * and the layout of the caller's block (vv_reader.h).
+ */
+#include "vv_reader.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+int vv_rd_fail(vv_reader *rd, const char *fmt, const char *what, double value, const char *expected)
+{
+    if (rd->err)
+        snprintf(rd->err, rd->errlen, fmt, what, value, expected);
+    return VV_ERROR;
+}
+
+uint32_t vv_get_u32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+uint64_t vv_get_u64(const unsigned char *p)
+{
+    return (uint64_t)vv_get_u32(p) | (uint64_t)vv_get_u32(p + 4) << 32;
+}
+
+double vv_get_f64(const unsigned char *p)
+{
+    uint64_t u = vv_get_u64(p);
+    double d;
+    memcpy(&d, &u, sizeof d);
+    return d;
+}
+
+/* Reserve `bytes` (8-byte aligned) of the block; NULL while measuring. */
+void *vv_take(vv_reader *rd, size_t bytes)
+{
+    size_t at = (rd->used + 7u) & ~(size_t)7u;
+    rd->used = at + bytes;
+    if (!rd->block || rd->used > rd->cap)
+        return NULL;
+    return rd->block + at;
+}
+
+double *vv_take_doubles(vv_reader *rd, size_t count)
+{
+    return (double *)vv_take(rd, count * sizeof(double));
+}
+
+/* Read `count` f64 at the cursor into the block (checked); *out NULL while measuring. */
+int vv_read_doubles(vv_reader *rd, size_t count, const char *what, int finite, const double **out)
+{
+    if (count > (rd->len - rd->pos) / 8u) {
+        if (rd->err)
+            snprintf(rd->err, rd->errlen, "file ends inside %s (%zu values expected at byte %zu, "
+                     "the file has %zu bytes)", what, count, rd->pos, rd->len);
+        return VV_ERROR;
+    }
+    double *dst = vv_take_doubles(rd, count);
+    rd->last = rd->pos;
+    for (size_t i = 0; i < count; i++) {
+        double v = vv_get_f64(rd->buf + rd->pos + 8u * i);
+        if ((finite && !isfinite(v)) || isnan(v)) {
+            if (rd->err)
+                snprintf(rd->err, rd->errlen, "%s[%zu] = %g: expected a finite number", what, i, v);
+            return VV_ERROR;
+        }
+        if (dst)
+            dst[i] = v;
+    }
+    rd->pos += 8u * count;
+    *out = dst;
+    return VV_OK;
+}
+
+/* value i of the array read last (from the file: valid while measuring too) */
+double vv_val(const vv_reader *rd, size_t i)
+{
+    return vv_get_f64(rd->buf + rd->last + 8u * i);
+}
+
+int vv_check_range(vv_reader *rd, const char *what, size_t count, double lo, int strict)
+{
+    for (size_t i = 0; i < count; i++) {
+        double v = vv_val(rd, i);
+        if (strict ? !(v > lo) : !(v >= lo)) {
+            if (rd->err)
+                snprintf(rd->err, rd->errlen, "%s[%zu] = %g: expected a value %s %g", what, i, v,
+                         strict ? ">" : ">=", lo);
+            return VV_ERROR;
+        }
+    }
+    return VV_OK;
+}
+

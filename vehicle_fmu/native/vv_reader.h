@@ -1,0 +1,45 @@
+/*
+ * vv_reader.h - the cursor over resources/vehicle.bin shared by vv_data.c and
+ * vv_components.c (internal to the vehicle core).
+ */
+#ifndef VBI_VV_READER_H
+#define VBI_VV_READER_H
+
+#include "vehicle_core.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define MAX_DOFS 4096
+#define MAX_CONTACTS 65536
+#define MAX_COMPONENTS 4096
+#define MAX_COUNT 16777216
+#define MAX_SLOTS 64
+
+typedef struct {
+    const unsigned char *buf;
+    size_t len, pos;
+    char *block;            /* NULL while measuring */
+    size_t used, cap;
+    size_t last;            /* file offset of the array read last */
+    char *err;
+    size_t errlen;
+} vv_reader;
+
+/* A message "fmt" % (what, value, expected) into rd->err; returns VV_ERROR. */
+VV_API int vv_rd_fail(vv_reader *rd, const char *fmt, const char *what, double value, const char *expected);
+VV_API uint32_t vv_get_u32(const unsigned char *p);
+VV_API uint64_t vv_get_u64(const unsigned char *p);
+VV_API double vv_get_f64(const unsigned char *p);
+/* Reserve `bytes` (8-byte aligned) of the block; NULL while measuring. */
+VV_API void *vv_take(vv_reader *rd, size_t bytes);
+VV_API double *vv_take_doubles(vv_reader *rd, size_t count);
+/* Read `count` f64 at the cursor into the block (checked); *out NULL while measuring. */
+VV_API int vv_read_doubles(vv_reader *rd, size_t count, const char *what, int finite, const double **out);
+/* value i of the array read last (from the file: valid while measuring too) */
+VV_API double vv_val(const vv_reader *rd, size_t i);
+VV_API int vv_check_range(vv_reader *rd, const char *what, size_t count, double lo, int strict);
+/* One profile component (FORMAT.md); c NULL while measuring. */
+VV_API int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int index, double span);
+
+#endif

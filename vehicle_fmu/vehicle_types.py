@@ -1,0 +1,270 @@
+"""The type-specific keys of a ``[vehicle]`` table: one parser per vehicle type.
+
+Each parser reads its keys from a :class:`~vehicle_fmu.tables.Table` (every key it
+reads is an allowed key, every problem goes to the table's collector) and returns the
+validated parameters and a function that builds the :class:`VehicleModel` from them,
+or None. ``vehicle_fmu/README.md`` documents every key.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable, Dict, Tuple
+
+from vehicle_fmu.tables import MISSING, Table, read_csv_columns
+from vehicle_fmu.vehicle_kernels import library
+from vehicle_fmu.vehicle_kernels.rail import RailCarSides
+
+_WHEEL_KEYS = (("wheel_mass", "kg", True, None), ("suspension_stiffness", "N/m", True, None),
+               ("tyre_stiffness", "N/m", True, None), ("suspension_damping", "N s/m", False, 0.0),
+               ("tyre_damping", "N s/m", False, 0.0))
+
+
+def _axle_keys(t: Table, n: int | None, sides: int = 1) -> Dict[str, Any]:
+    """Per-axle keys: a number for every axle (wheel), a list of ``n`` (per axle) or, with
+    left and right wheels (sides = 2), of ``2 n`` numbers (per wheel). n None: unknown."""
+    out: Dict[str, Any] = {}
+    for name, unit, positive, default in _WHEEL_KEYS:
+        kw = dict(positive=True) if positive else dict(default=default, nonnegative=True)
+        if sides == 1 or n is None or not isinstance(t.table.get(name), list):
+            out[name] = t.numbers(name, unit, n, **kw)
+            continue
+        v = t.numbers(name, unit, None, **kw)
+        if v is not None and len(v) not in (n, 2 * n):
+            t.problems.add(t.key_of(name), f"expected {n} values (one per axle) or {2 * n} (one per wheel: axle 1 "
+                                           f"left, axle 1 right, ...), got {len(v)}: {list(v)!r}")
+            v = None
+        out[name] = v
+    return out
+
+
+def _heights(t: Table, *names: str) -> Dict[str, Any]:
+    """Centre-of-gravity and link heights above the road (m, >= 0, default 0)."""
+    return {n: t.number(n, "m", 0.0, nonnegative=True) for n in names}
+
+
+def _sides(t: Table, n_axles: int | None, roll_keys: Tuple[str, ...]) -> Tuple[Dict[str, Any], int]:
+    """``track_width`` (a number or one per axle) and the roll inertias it needs."""
+    if not t.has("track_width"):
+        for k in roll_keys:
+            t.used.add(k)
+            if t.has(k):
+                t.problems.add(t.key_of(k), "a roll inertia needs track_width (left and right wheels)")
+        return {}, 1
+    tw = t.numbers("track_width", "m", n_axles, positive=True)
+    p: Dict[str, Any] = {"track_width": tw[0] if tw is not None and len(set(tw)) == 1 else tw}
+    for k in roll_keys:
+        p[k] = t.number(k, "kg m^2", positive=True)
+    return p, 2
+
+
+def _moving_force(t: Table, base_dir: Path, g: float):
+    """``loads`` are Fz values as INTERFACE.md defines them: force on the bridge, weight < 0."""
+    if t.has("axle_file"):
+        if t.has("loads") or t.has("offsets"):
+            t.problems.add(t.key_of("axle_file"), "give either axle_file or loads and offsets, not both")
+        fname = t.string("axle_file")
+        t.used.update({"loads", "offsets"})
+        if fname is None:
+            return None
+        data = read_csv_columns(Path(base_dir) / fname, ["offset", "Fz"], t.problems, t.key_of("axle_file"))
+        if data is None:
+            return None
+        loads, offsets = tuple(data["Fz"].tolist()), tuple(data["offset"].tolist())
+        where = f"{fname!r} column 'Fz'"
+    else:
+        loads = t.numbers("loads", "N", scalar_ok=False)
+        offsets = t.numbers("offsets", "m", None if loads is None else len(loads), scalar_ok=False, nonnegative=True)
+        where = None
+    if loads is None or offsets is None:
+        return None
+    upward = [(i + 1, f) for i, f in enumerate(loads) if f > 0]
+    if upward:
+        i, f = upward[0]
+        key = t.key_of("axle_file") if where else f"{t.key_of('loads')}[{i}]"
+        t.problems.add(key, (f"{'row ' + str(i) + ' of ' + where + ': ' if where else ''}a load is Fz, the force on the "
+                             f"bridge (weight is negative, e.g. -170e3 N); got {f!r} > 0"))
+        return None
+    if len(loads) != len(offsets):
+        t.problems.add(t.key_of("offsets"), f"expected {len(loads)} offsets (one per load), got {len(offsets)}")
+        return None
+    if offsets[0] != 0.0 or any(b < a for a, b in zip(offsets, offsets[1:])):
+        t.problems.add(t.key_of("offsets"), f"must start at 0 (the leading contact) and not decrease, got {list(offsets)!r}")
+        return None
+    return {"loads": loads, "offsets": offsets}, lambda p: library.moving_forces(p["loads"], p["offsets"], g)
+
+
+def _hslm(t, base_dir, g):
+    name = t.choice("train", list(library.HSLM_TRAINS), what="HSLM train")
+    return None if name is None else ({"train": name}, lambda p: library.hslm(p["train"], g))
+
+
+def _sprung_mass(t, base_dir, g):
+    p = dict(mass=t.number("mass", "kg", positive=True), stiffness=t.number("stiffness", "N/m", positive=True),
+             damping=t.number("damping", "N s/m", 0.0, nonnegative=True))
+    return p, lambda p: library.sprung_mass(gravity=g, **p)
+
+
+def _quarter_car(t, base_dir, g):
+    p = dict(body_mass=t.number("body_mass", "kg", positive=True), wheel_mass=t.number("wheel_mass", "kg", positive=True),
+             suspension_stiffness=t.number("suspension_stiffness", "N/m", positive=True),
+             tyre_stiffness=t.number("tyre_stiffness", "N/m", positive=True),
+             suspension_damping=t.number("suspension_damping", "N s/m", 0.0, nonnegative=True),
+             tyre_damping=t.number("tyre_damping", "N s/m", 0.0, nonnegative=True))
+    return p, lambda p: library.quarter_car(gravity=g, **p)
+
+
+def _two_axle(t, base_dir, g, kind: str):
+    if kind == "half_car":
+        sides_p, sides = {}, 1
+        if t.has("track_width"):
+            t.used.add("track_width")
+            t.problems.add(t.key_of("track_width"), 'a half car is planar; type = "full_car" has left and right wheels')
+    elif t.has("track_width"):
+        sides_p, sides = _sides(t, 2, ("roll_inertia",))
+    else:                                               # full car: both keys required
+        sides_p, sides = dict(track_width=t.number("track_width", "m", positive=True),
+                              roll_inertia=t.number("roll_inertia", "kg m^2", positive=True)), 2
+    p = dict(body_mass=t.number("body_mass", "kg", positive=True),
+             pitch_inertia=t.number("pitch_inertia", "kg m^2", positive=True),
+             wheelbase=t.number("wheelbase", "m", positive=True), cg_offset=t.number("cg_offset", "m", nonnegative=True))
+    p.update(_axle_keys(t, 2, sides), **_heights(t, "cg_height"), **sides_p)
+    if p["wheelbase"] is not None and p["cg_offset"] is not None and p["cg_offset"] > p["wheelbase"]:
+        t.problems.add(t.key_of("cg_offset"), f"must lie between the axles (0 .. {p['wheelbase']!r} m behind the front axle), "
+                                          f"got {p['cg_offset']!r}")
+
+    def make(p):
+        q = dict(p)
+        wb = q.pop("wheelbase")
+        return library.rigid_truck(axle_offsets=[0.0, wb], gravity=g, kind=kind, **q)
+    return p, make
+
+
+def _half_car(t, base_dir, g):
+    return _two_axle(t, base_dir, g, "half_car")
+
+
+def _full_car(t, base_dir, g):
+    return _two_axle(t, base_dir, g, "full_car")
+
+
+def _truck(t, base_dir, g):
+    off = t.numbers("axle_offsets", "m", scalar_ok=False, nonnegative=True, increasing=True)
+    n = len(off) if off else None
+    if off is not None and (off[0] != 0.0 or len(off) < 2):
+        t.problems.add(t.key_of("axle_offsets"), f"expected at least 2 offsets starting at 0 (the front axle), got {list(off)!r}")
+    sides_p, sides = _sides(t, n, ("roll_inertia",))
+    p = dict(body_mass=t.number("body_mass", "kg", positive=True),
+             pitch_inertia=t.number("pitch_inertia", "kg m^2", positive=True),
+             axle_offsets=off, cg_offset=t.number("cg_offset", "m", nonnegative=True))
+    p.update(_axle_keys(t, n, sides), **_heights(t, "cg_height"), **sides_p)
+    return p, lambda p: library.rigid_truck(gravity=g, **p)
+
+
+def _tractor_semitrailer(t, base_dir, g):
+    t_off = t.numbers("tractor_axle_offsets", "m", scalar_ok=False, nonnegative=True, increasing=True)
+    s_off = t.numbers("trailer_axle_offsets", "m", scalar_ok=False, positive=True, increasing=True)
+    if t_off is not None and t_off[0] != 0.0:
+        t.problems.add(t.key_of("tractor_axle_offsets"), f"must start at 0 (the front axle), got {list(t_off)!r}")
+    n = len(t_off) + len(s_off) if t_off and s_off else None
+    sides_p, sides = _sides(t, n, ("tractor_roll_inertia", "trailer_roll_inertia"))
+    p = dict(tractor_mass=t.number("tractor_mass", "kg", positive=True),
+             tractor_pitch_inertia=t.number("tractor_pitch_inertia", "kg m^2", positive=True),
+             tractor_axle_offsets=t_off, tractor_cg_offset=t.number("tractor_cg_offset", "m", nonnegative=True),
+             kingpin_offset=t.number("kingpin_offset", "m", nonnegative=True),
+             trailer_mass=t.number("trailer_mass", "kg", positive=True),
+             trailer_pitch_inertia=t.number("trailer_pitch_inertia", "kg m^2", positive=True),
+             trailer_cg_offset=t.number("trailer_cg_offset", "m", positive=True), trailer_axle_offsets=s_off)
+    p.update(_axle_keys(t, n, sides), **_heights(t, "tractor_cg_height", "trailer_cg_height", "kingpin_height"),
+             **sides_p)
+    return p, lambda p: library.tractor_semitrailer(gravity=g, **p)
+
+
+_RAIL_UNITS = {"body_mass": "kg", "body_pitch_inertia": "kg m^2", "bogie_mass": "kg", "bogie_pitch_inertia": "kg m^2",
+               "wheelset_mass": "kg", "bogie_spacing": "m", "bogie_wheelbase": "m", "primary_stiffness": "N/m",
+               "primary_damping": "N s/m", "secondary_stiffness": "N/m", "secondary_damping": "N s/m",
+               "hertz_constant": "N/m^1.5"}
+#: Preset values that are per wheelset or bogie (both sides) in the planar model and
+#: halve to the per-spring, per-wheel values of a rail car with left and right wheels.
+_PER_SIDE = ("primary_stiffness", "primary_damping", "secondary_stiffness", "secondary_damping", "hertz_constant")
+_RAIL_SIDE_KEYS = ("track_width", "primary_spacing", "secondary_spacing", "body_roll_inertia", "bogie_roll_inertia",
+                   "wheelset_roll_inertia")
+_RAIL_HEIGHTS = ("body_cg_height", "bogie_cg_height", "pivot_height")
+
+
+def _rail_data(t: Table) -> Dict[str, Any]:
+    preset = t.choice("preset", list(library.RAIL_CAR_PRESETS), None, what="rail car preset")
+    base = dict(library.RAIL_CAR_PRESETS[preset].__dict__) if preset else {}
+    if t.has("track_width"):
+        base = {k: v / 2.0 if k in _PER_SIDE else v for k, v in base.items()}
+    p: Dict[str, Any] = {}
+    for name, unit in _RAIL_UNITS.items():
+        damping = name.endswith("damping")
+        p[name] = t.number(name, unit, base.get(name, 0.0 if damping else MISSING),
+                           positive=not damping, nonnegative=damping)
+    return p
+
+
+def _rail_extras(t: Table, p: Dict[str, Any]) -> None:
+    """Heights, ``contact`` and the left/right keys of a rail car or train (into ``p``)."""
+    p["contact"] = t.choice("contact", ["hertz", "rigid"], "hertz", what="rail contact model")
+    p.update(_heights(t, *_RAIL_HEIGHTS))
+    if t.has("track_width"):
+        tw = t.number("track_width", "m", positive=True)
+        p["sides"] = dict(track_width=tw, primary_spacing=t.number("primary_spacing", "m", tw, positive=True),
+                          secondary_spacing=t.number("secondary_spacing", "m", tw, positive=True),
+                          **{k: t.number(k, "kg m^2", positive=True) for k in _RAIL_SIDE_KEYS[3:]})
+        if p["contact"] == "rigid":
+            t.problems.add(t.key_of("contact"), "left and right wheels (track_width) need contact = \"hertz\"; "
+                                                "rigid contact is planar only")
+    else:
+        for k in _RAIL_SIDE_KEYS[1:]:
+            t.used.add(k)
+            if t.has(k):
+                t.problems.add(t.key_of(k), "needs track_width (left and right wheels)")
+
+
+def _rail_make_args(q: Dict[str, Any]) -> Dict[str, Any]:
+    sides = q.pop("sides", None)
+    return dict(contact=q.pop("contact"), sides=None if sides is None else RailCarSides(**sides),
+                heights=tuple(q.pop(k) for k in _RAIL_HEIGHTS))
+
+
+def _rail_car(t, base_dir, g):
+    p = _rail_data(t)
+    _rail_extras(t, p)
+
+    def make(p):
+        q = dict(p)
+        extra = _rail_make_args(q)
+        return library.rail_car(library.RailCarData(**q), gravity=g, **extra)
+    return p, make
+
+
+def _train(t, base_dir, g):
+    p = _rail_data(t)
+    _rail_extras(t, p)
+    p["cars"] = t.integer("cars", minimum=1)
+    n_gaps = None if p["cars"] is None else max(p["cars"] - 1, 1)
+    spacing = t.numbers("car_spacing", "m", n_gaps, positive=True)
+    p["car_spacing"] = spacing
+    car_length = (None if None in (p["bogie_spacing"], p["bogie_wheelbase"])
+                  else p["bogie_spacing"] + p["bogie_wheelbase"])
+    if spacing is not None and car_length is not None and min(spacing) <= car_length:
+        t.problems.add(t.key_of("car_spacing"), f"must exceed bogie_spacing + bogie_wheelbase = {car_length!r} m "
+                                                f"(leading wheelset to leading wheelset), got {list(spacing)!r}")
+
+    def make(p):
+        q = dict(p)
+        n, spacing = q.pop("cars"), q.pop("car_spacing")
+        extra = _rail_make_args(q)
+        return library.train(library.RailCarData(**q), n, spacing, gravity=g, **extra)
+    return p, make
+
+
+#: Vehicle types and their parsers (keys read by each parser are its allowed keys).
+VEHICLE_TYPES: Dict[str, Callable] = {
+    "moving_force": _moving_force, "hslm": _hslm, "sprung_mass": _sprung_mass, "quarter_car": _quarter_car,
+    "half_car": _half_car, "full_car": _full_car, "truck": _truck, "tractor_semitrailer": _tractor_semitrailer,
+    "rail_car": _rail_car, "train": _train,
+}
