@@ -19,6 +19,7 @@ from bridge_fmu.importers.keys import IMPORT_KEYS, IMPORT_TYPES, ImportSpec, par
 from bridge_fmu.modal import Damping
 from bridge_fmu.opensees.spec import OPENSEES_KEYS, OpenSeesSpec, parse_model_file, parse_opensees
 from bridge_fmu.spec_spatial import SPATIAL_KEYS, parse_path_names, parse_spatial
+from bridge_fmu.spec_spatial import reaction_names as spatial_reaction_names
 from vbi_common.errors import ProblemCollector, ScenarioError
 
 BRIDGE_TYPES = ("beam", "matrices") + IMPORT_TYPES + ("opensees",)
@@ -98,6 +99,11 @@ class BridgeSpec:
     @property
     def has_torsion(self) -> bool:
         return bool(self.GJ)
+
+    @property
+    def reaction_names(self) -> tuple:
+        """``support[i].Rz`` / ``.Rx`` outputs of a beam with ``reactions = true`` (else empty)."""
+        return spatial_reaction_names(self)
 
     @property
     def names_of_paths(self) -> tuple:

@@ -95,3 +95,13 @@ def parse_path_names(paths: list, problems: ProblemCollector, key: str) -> tuple
             problems.add(f"{key}.path[{i + 1}].name", f"path name {name!r} is used twice")
         names.append(name)
     return tuple(names)
+
+
+def reaction_names(spec) -> tuple:
+    """The reaction outputs a beam spec with ``reactions = true`` gets: ``support[i].Rz`` of every
+    support with a vertical restraint, then ``support[i].Rx`` of the fixed bearing (axial beams);
+    the order of :func:`bridge_fmu.reactions.reaction_model`."""
+    if not spec.reactions:
+        return ()
+    names = tuple(f"support[{i}].Rz" for i, sup in enumerate(spec.supports, start=1) if sup.vertical > 0)
+    return names + ((f"support[{spec.fixed_bearing}].Rx",) if spec.axial else ())

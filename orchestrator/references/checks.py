@@ -29,8 +29,9 @@ from vbi_common.errors import ProblemCollector
 
 STATISTICS = ("min", "max", "absmax", "time_of_min", "time_of_max", "time_of_absmax")
 #: Independent solutions a history or a figure can be compared with (evaluated by the scenario suite;
-#: ``opensees_alone``: the OpenSees model of an ``type = "opensees"`` bridge run alone under the moving forces).
-METHODS = ("monolithic", "modal_moving_force", "limit", "opensees_alone")
+#: ``opensees_alone``: the OpenSees model of an ``type = "opensees"`` bridge run alone under the moving forces;
+#: ``modal_bending_torsion``: closed-form bending and torsion modes of a fork-supported beam, relative L2 of the history).
+METHODS = ("monolithic", "modal_moving_force", "limit", "opensees_alone", "modal_bending_torsion")
 KEYS = {"quantity", "statistic", "expected", "tolerance", "tolerance_kind", "method", "source", "limit", "note"}
 
 

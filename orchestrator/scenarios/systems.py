@@ -119,6 +119,9 @@ def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:
             rec.append(Recorded(f"bridge.monitor.{m.name}.{q}", f"monitor.{m.name}.{q}"))
         if scenario.bridge.type == "beam":
             rec.append(Recorded(f"bridge.monitor.{m.name}.My", f"monitor.{m.name}.My"))
+        if getattr(scenario.bridge, "has_torsion", False):
+            rec.append(Recorded(f"bridge.monitor.{m.name}.twist", f"monitor.{m.name}.twist"))
+    rec += [Recorded(f"bridge.{r}", r) for r in getattr(scenario.bridge, "reaction_names", ())]
     for k in range(1, n + 1):
         rec.append(Recorded(f"vehicle.contact[{k}].s", f"contact[{k}].s"))
         rec.append(Recorded(f"vehicle.contact[{k}].Fz", f"contact[{k}].Fz"))

@@ -165,3 +165,17 @@ def test_full_route_takes_the_torsion_beam():
     from bridge_fmu.bridge_kernels import shape_values
     np.testing.assert_allclose(point_values(op, seg, powers(x, on), u[:, None])[0][:, 0],
                                shape_values(fe.paths[0].shapes(u[:, None]), s)[:, 0], rtol=1e-12)
+
+
+@pytest.mark.parametrize("table", [
+    {"reactions": True},
+    {"reactions": True, "spans": [20.0, 25.0, 20.0], "EI": EI, "supports": ["pinned", {"vertical": 1e9}, "free",
+                                                                         "fixed"]},
+    {"reactions": True, "axial": True, "EA": 1e11, "fixed_bearing": 2, "GJ": GJ, "polar_mass_moment": IM},
+    {"GJ": GJ, "polar_mass_moment": IM},
+])
+def test_reaction_names_of_the_spec_are_those_of_the_model(table):
+    from bridge_fmu.build import reaction_names
+
+    spec = make_spec(**table)
+    assert spec.reaction_names == (reaction_names(fe_model(spec)) if spec.reactions else ())

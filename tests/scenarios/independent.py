@@ -65,3 +65,61 @@ def modal_moving_forces(L: float, EI: float, mu: float, zeta: float, n_modes: in
     qdd = np.array([load(t) for t in sol.t]).T - 2 * zeta * w[:, None] * qd - (w * w)[:, None] * q
     phi = np.sin(j * np.pi * x_out / L)
     return phi @ q, phi @ qdd
+
+
+def _forced_then_free(A: np.ndarray, w: np.ndarray, Om: np.ndarray, t_in: float, t_out: float,
+                      t: np.ndarray) -> np.ndarray:
+    """Undamped modal coordinates under p(t) = A sin(Om (t - t_in)) on [t_in, t_out], at rest
+    before, free vibration after (closed form); shape (n_modes, n_times)."""
+    A, w, Om = (np.asarray(a, dtype=float)[:, None] for a in (A, w, Om))
+    tau = np.clip(t[None, :] - t_in, 0.0, t_out - t_in)
+    c = A / (w * w - Om * Om)
+    q = c * (np.sin(Om * tau) - Om / w * np.sin(w * tau))
+    qd = c * Om * (np.cos(Om * tau) - np.cos(w * tau))
+    after = np.maximum(t[None, :] - t_out, 0.0)
+    return q * np.cos(w * after) + qd / w * np.sin(w * after)
+
+
+def modal_bending_torsion(L: float, EI: float, mu: float, GJ: float, Im: float, f_max: float, speed: float,
+                          starts: np.ndarray, offsets_y: np.ndarray, forces_up: np.ndarray, times: np.ndarray,
+                          x_out: float, y_out: float) -> tuple[np.ndarray, np.ndarray]:
+    """Deflection (m, up) at (x_out, y_out) and twist (rad) at x_out of a simply supported
+    beam with fork supports under constant vertical forces moving at ``speed`` along lines
+    at lateral offsets, by closed-form modal superposition (undamped, from rest).
+
+    Bending modes ``sin(j pi x / L)``, ``w_j = (j pi / L)^2 sqrt(EI / mu)``; St. Venant torsion
+    modes ``sin(i pi x / L)``, ``w_i = (i pi / L) sqrt(GJ / Im)``; every mode of either kind
+    up to ``f_max`` Hz. A force F at lateral offset e loads bending mode j with F sin(j pi x/L)
+    per modal mass mu L / 2 and torsion mode i with the torque F e per modal inertia Im L / 2;
+    a point at y sees ``w + twist * y`` (twist about +x, right-handed).
+
+    Parameters
+    ----------
+    starts : ndarray
+        Position of each force at t = 0 (m along the beam; < 0: not yet on it).
+    offsets_y : ndarray
+        Lateral offset of each force, m.
+    forces_up : ndarray
+        Force on the bridge, N, z up (weight < 0).
+    """
+    uz = np.zeros(times.size)
+    twist = np.zeros(times.size)
+    for kind in ("bending", "torsion"):
+        if kind == "bending":
+            j = np.arange(1, int(np.sqrt(2 * np.pi * f_max / (np.pi / L) ** 2 / np.sqrt(EI / mu))) + 2)
+            w = (j * np.pi / L) ** 2 * np.sqrt(EI / mu)
+        else:
+            j = np.arange(1, int(2 * np.pi * f_max / (np.pi / L) / np.sqrt(GJ / Im)) + 2)
+            w = j * np.pi / L * np.sqrt(GJ / Im)
+        keep = w <= 2 * np.pi * f_max
+        j, w = j[keep], w[keep]
+        Om = j * np.pi * speed / L
+        phi = np.sin(j * np.pi * x_out / L)
+        for x0, e, F in zip(starts, offsets_y, forces_up):
+            A = 2 * F / (mu * L) if kind == "bending" else 2 * F * e / (Im * L)
+            q = _forced_then_free(np.full(j.size, A), w, Om, -x0 / speed, (L - x0) / speed, times)
+            if kind == "bending":
+                uz += phi @ q
+            else:
+                twist += phi @ q
+    return uz + y_out * twist, twist

@@ -50,6 +50,22 @@ def independent_moving_force(scenario, times: np.ndarray, quantity: str) -> np.n
     return {"uz": uz, "az": az}[what]
 
 
+def independent_bending_torsion(scenario, times: np.ndarray, quantity: str) -> np.ndarray:
+    """The closed-form bending-torsion solution of a single fork-supported span under moving forces."""
+    b, v = scenario.bridge, scenario.vehicle
+    assert b.type == "beam" and len(b.spans) == 1 and b.GJ and b.max_frequency, \
+        "modal_bending_torsion needs one simply supported span with GJ and max_frequency"
+    _, name, what = quantity.split(".")
+    mon = next(m for m in b.monitors if m.name == name)
+    par = dict(v.parameters)
+    offsets, forces = np.array(par["offsets"], dtype=float), np.array(par["loads"], dtype=float)
+    lanes = np.array([b.path_offsets[p - 1] for p in v.contact_paths], dtype=float)
+    uz, twist = independent.modal_bending_torsion(
+        b.spans[0], b.EI[0], b.mass_per_length[0], b.GJ[0], b.polar_mass_moment[0], b.max_frequency, v.speed,
+        v.start - offsets, lanes, forces, times, mon.s, b.path_offsets[mon.path - 1])
+    return {"uz": uz, "twist": twist}[what]
+
+
 def vbi_bridge_modes(spec) -> int:
     from bridge_fmu.build import modal_model
     return modal_model(spec).n_modes
@@ -93,6 +109,10 @@ def test_scenario(path: Path, tmp_path: Path):
             got, exp = ref.value(result.time, series), statistic(ref.statistic, t_ref, ind)
             report.append((ref.quantity, ref.statistic, got, exp))
             assert ref.holds(got, exp), f"{ref.quantity} {ref.statistic} = {got!r}, OpenSees alone {exp!r}"
+        elif ref.method == "modal_bending_torsion":
+            err = relative_l2(series, independent_bending_torsion(scenario, result.time, ref.quantity))
+            report.append((ref.quantity, "L2 vs closed-form bending-torsion", err, ref.tolerance))
+            assert err <= ref.tolerance, f"relative L2 error {err:.3g} > {ref.tolerance} ({ref.source})"
         else:
             pytest.fail(f"unknown reference method {ref.method}")
     print(f"\n{path.name}: " + "; ".join(f"{q} {s}: {g:.6g} (ref {e:.6g})" for q, s, g, e in report))
