@@ -179,3 +179,41 @@ def test_reaction_names_of_the_spec_are_those_of_the_model(table):
 
     spec = make_spec(**table)
     assert spec.reaction_names == (reaction_names(fe_model(spec)) if spec.reactions else ())
+
+
+def test_dynamic_reaction_of_a_moving_force_against_the_analytic_modes(tmp_path):
+    """A force crossing a simply supported beam: the FMU's support[1].Rz against virtual work
+    with the analytic modes and their closed-form response, R_1 = sum_j q''_j mu L / (j pi)
+    - Fz (1 - x_F / L) (Mueller-Breslau field 1 - x / L, modes up to the same frequency)."""
+    from bridge_fmu.build import build_bridge_fmu
+    from tests.bridge.fmu_driver import Driver
+
+    f_max, P, v, h = 120.0, -1.0e5, 40.92, 1e-3
+    spec = make_spec(elements_per_span=100, modes=None, max_frequency=f_max, reactions=True)
+    drv = Driver(build_bridge_fmu(spec, tmp_path, (1,)))
+    n = int(L / v / h)
+    got = []
+    try:
+        for i in range(n):
+            t = i * h
+            drv.set_named({"contact[1].s": v * t, "contact[1].v": v, "contact[1].Fz": P})
+            got.append(drv.get("support[1].Rz", "support[2].Rz"))
+            drv.step(t, h)
+    finally:
+        drv.close()
+    got = np.array(got)
+    t = np.arange(n) * h
+    j = np.arange(1, 8)
+    w = (j * np.pi / L) ** 2 * np.sqrt(EI / MU)
+    j, w = j[w <= 2 * np.pi * f_max], w[w <= 2 * np.pi * f_max]
+    Om = j * np.pi * v / L
+    A = (2 * P / (MU * L))
+    q = A / (w**2 - Om**2)[:, None] * (np.sin(np.outer(Om, t)) - (Om / w)[:, None] * np.sin(np.outer(w, t)))
+    qdd = A * np.sin(np.outer(Om, t)) - (w**2)[:, None] * q
+    R1 = (MU * L / (j * np.pi)) @ qdd - P * (1 - v * t / L)
+    err = np.linalg.norm(got[:, 0] - R1) / np.linalg.norm(R1)
+    print(f'R1 relative L2 {err:.3g}, dynamic share', np.linalg.norm(got[:, 0] + P * (1 - v * t / L)) / np.linalg.norm(R1))
+    assert err < 1e-4, err
+    # the dynamic part is there: the reaction departs from the static lever rule
+    static = -P * (1 - v * t / L)
+    assert np.linalg.norm(got[:, 0] - static) / np.linalg.norm(static) > 10 * err
