@@ -145,7 +145,7 @@ def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_mome
     for name in reactions:
         what = "vertical (upward)" if name.endswith("Rz") else "longitudinal (+x)"
         ports.append(Port(name, "output", "N", f"{what} reaction of {name.split('.')[0]} on the bridge",
-                          initial_depends_on=loads))
+                          depends_on=tuple(f"contact[{k}].s" for k in range(1, n + 1)), initial_depends_on=loads))
     return ports
 
 
