@@ -18,8 +18,7 @@ from bridge_fmu.full.spec import FullSpec, parse_full
 from bridge_fmu.importers.keys import IMPORT_KEYS, IMPORT_TYPES, ImportSpec, parse_import
 from bridge_fmu.modal import Damping
 from bridge_fmu.opensees.spec import OPENSEES_KEYS, OpenSeesSpec, parse_model_file, parse_opensees
-from bridge_fmu.spec_spatial import SPATIAL_KEYS, parse_path_names, parse_spatial
-from bridge_fmu.spec_spatial import reaction_names as spatial_reaction_names
+from bridge_fmu.spec_spatial import SPATIAL_KEYS, SpatialProperties, parse_path_names, parse_spatial
 from vbi_common.errors import ProblemCollector, ScenarioError
 
 BRIDGE_TYPES = ("beam", "matrices") + IMPORT_TYPES + ("opensees",)
@@ -42,7 +41,7 @@ class Monitor:
 
 
 @dataclass(frozen=True)
-class BridgeSpec:
+class BridgeSpec(SpatialProperties):
     """A validated ``[bridge]`` table. Lengths in m, EI in N m^2, masses in kg(/m).
 
     ``path_offsets`` (beams) or ``path_nodes`` (matrices) define the paths, path 1
@@ -95,20 +94,6 @@ class BridgeSpec:
     def n_paths(self) -> int | None:
         """Number of paths; None for an OpenSees model (its file names them, checked at build)."""
         return None if self.type == "opensees" else len(self.path_offsets) if self.type == "beam" else len(self.path_nodes)
-
-    @property
-    def has_torsion(self) -> bool:
-        return bool(self.GJ)
-
-    @property
-    def reaction_names(self) -> tuple:
-        """``support[i].Rz`` / ``.Rx`` outputs of a beam with ``reactions = true`` (else empty)."""
-        return spatial_reaction_names(self)
-
-    @property
-    def names_of_paths(self) -> tuple:
-        """The name of each path, path 1 first (``path1``, ... unless named)."""
-        return self.path_names or tuple(f"path{i + 1}" for i in range(self.n_paths or 0))
 
     @property
     def length(self) -> float | None:

@@ -28,6 +28,24 @@ SPATIAL_KEYS = {"GJ", "polar_mass_moment", "axial", "EA", "fixed_bearing", "hori
                 "reactions"}
 
 
+class SpatialProperties:
+    """What BridgeSpec derives from its spatial fields (a base class of it)."""
+
+    @property
+    def has_torsion(self) -> bool:
+        return bool(self.GJ)
+
+    @property
+    def reaction_names(self) -> tuple:
+        """``support[i].Rz`` / ``.Rx`` outputs of a beam with ``reactions = true`` (else empty)."""
+        return reaction_names(self)
+
+    @property
+    def names_of_paths(self) -> tuple:
+        """The name of each path, path 1 first (``path1``, ... unless named)."""
+        return self.path_names or tuple(f"path{i + 1}" for i in range(self.n_paths or 0))
+
+
 def _bool(problems: ProblemCollector, key: str, v: Any) -> bool:
     if not isinstance(v, bool):
         problems.add(key, f"expected true or false, got {v!r}")

@@ -23,56 +23,11 @@
  *   influence lines of the forces the accelerations follow (f_eval: the inputs before
  *   the first step, Fz + dFz h after a step) at the contacts' s_eval.
  */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "bridge_core.h"
-#include "bridge_data.h"
-#include "vbi_model.h"
-
-/* How many step sizes keep their transition coefficients (first in, first out). */
-#define COEFFICIENT_CACHE_SIZE 16
-
-typedef struct {
-    const VbiEnv *env;
-    unsigned char *file; /* the model file's bytes; the data points into them */
-    BridgeData data;
-    size_t nm, nc, nmon, nv, nr;
-    VbiVariable *vars;
-    double *two_zeta_omega, *omega2;
-    unsigned int *vr_of[ROLE_COUNT]; /* value reference of each role, per contact or monitor */
-
-    /* the state: one block of doubles, copied whole by get_state / set_state */
-    double *state;
-    size_t state_len;
-    double *values;        /* nv: every variable's current value */
-    double *q, *qd, *qdd;  /* nm */
-    double *s_eval;        /* nc: where outputs are evaluated */
-    double *dfz_slope;     /* nc: d(Fz)/dt set by fmi2SetRealInputDerivatives */
-    double *dfx_slope;     /* nc: d(Fx)/dt set by fmi2SetRealInputDerivatives */
-    double *f_eval;        /* nc: Fz the modal accelerations follow (for reactions) */
-    double *fx_eval;       /* nc: Fx likewise */
-    double *dfz_slope_set; /* nc: 1 when dfz_slope holds for the next step (flags from here on) */
-    double *dfx_slope_set; /* nc: 1 when dfx_slope holds for the next step */
-    double *started;       /* 1: 1 after the first step */
-
-    /* scratch */
-    double *p0, *p1, *q1, *qd1, *qdd1; /* nm */
-    double *s0, *f0, *s1, *f1;         /* nc */
-    double *x0, *x1;                   /* nc: Fx at the start and end of the step */
-    double *tmp;                       /* max(nm, nr): shape values of extra tables */
-    double *reac;                      /* max(nm, nr): reactions being summed */
-    double *coef;                      /* COEFFICIENT_CACHE_SIZE x VBI_MODAL_NCOEF x nm */
-    double cache_h[COEFFICIENT_CACHE_SIZE];
-    int cache_n, cache_next, cache_last;
-    double *rows; /* nc x 3 x nm: phi, dphi, ddphi of contact k at row_s[k] */
-    double *row_s;
-    size_t *row_seg;
-    unsigned char *row_valid, *row_on;
-    int dirty; /* outputs out of date */
-} Bridge;
+#include "bridge_model.h"
 
 /* ---- shapes at the contacts ---------------------------------------------------- */
 
@@ -341,7 +296,7 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
     return VBI_OK;
 }
 
-static void bridge_reset(void *model)
+void bridge_reset(void *model)
 {
     Bridge *b = model;
     memset(b->state, 0, b->state_len * sizeof *b->state);
@@ -383,159 +338,6 @@ static VbiStatus bridge_set_state(void *model, const void *buffer)
     memcpy(b->state, buffer, b->state_len * sizeof *b->state);
     b->dirty = 1;
     return VBI_OK;
-}
-
-/* ---- life cycle ---------------------------------------------------------------- */
-
-static void bridge_destroy(void *model, const VbiEnv *env)
-{
-    Bridge *b = model;
-    if (!b) return;
-    void *blocks[] = {b->file, b->data.paths, b->data.contact_path, b->data.variables, b->data.names,
-                      b->data.seen, (void *)b->data.fx_coef, b->vars, b->two_zeta_omega, b->vr_of[0], b->state,
-                      b->p0, b->s0, b->tmp, b->coef, b->rows, b->row_s, b->row_seg, b->row_valid};
-    for (size_t i = 0; i < sizeof blocks / sizeof blocks[0]; i++) vbi_free(env, blocks[i]);
-    vbi_free(env, b);
-}
-
-static unsigned char *read_file(const VbiEnv *env, const char *dir, size_t *size)
-{
-    const size_t n = strlen(dir) + strlen(VBI_BRIDGE_FILE) + 2;
-    char *path = vbi_calloc(env, n, 1);
-    if (!path) return NULL;
-    snprintf(path, n, "%s/%s", dir, VBI_BRIDGE_FILE);
-    unsigned char *bytes = NULL;
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        vbi_log(env, VBI_ERROR, "cannot open the bridge model %s: %s", path, strerror(errno));
-        goto done;
-    }
-    long len = -1;
-    if (fseek(f, 0, SEEK_END) == 0) len = ftell(f);
-    if (len < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        vbi_log(env, VBI_ERROR, "cannot read the bridge model %s", path);
-        goto done;
-    }
-    bytes = vbi_calloc(env, len > 0 ? (size_t)len : 1, 1);
-    if (bytes && len > 0 && fread(bytes, 1, (size_t)len, f) != (size_t)len) {
-        vbi_log(env, VBI_ERROR, "cannot read the %ld bytes of the bridge model %s", len, path);
-        vbi_free(env, bytes);
-        bytes = NULL;
-    }
-    *size = (size_t)len;
-done:
-    if (f) fclose(f);
-    vbi_free(env, path);
-    return bytes;
-}
-
-#define NEW(ptr, count)                                                                                  \
-    do {                                                                                                 \
-        (ptr) = vbi_calloc(env, (count), sizeof *(ptr));                                                 \
-        if (!(ptr)) goto fail;                                                                           \
-    } while (0)
-
-static void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *guid)
-{
-    Bridge *b = vbi_calloc(env, 1, sizeof *b);
-    if (!b) return NULL;
-    b->env = env;
-    size_t size = 0;
-    char err[512];
-    b->file = read_file(env, resource_dir, &size);
-    if (!b->file) goto fail;
-    BridgeData *d = &b->data;
-    if (bridge_data_header(b->file, size, &d->counts, err, sizeof err) != 0) {
-        vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VBI_BRIDGE_FILE, err);
-        goto fail;
-    }
-    if (strcmp(d->counts.guid, guid) != 0) {
-        vbi_log(env, VBI_ERROR, "the GUID %s passed to fmi2Instantiate is not the model data's %s (%s/%s): "
-                "modelDescription.xml and the resources come from different builds", guid, d->counts.guid,
-                resource_dir, VBI_BRIDGE_FILE);
-        goto fail;
-    }
-    const size_t nm = d->counts.n_modes, nc = d->counts.n_contacts, nmon = d->counts.n_monitors;
-    const size_t nv = d->counts.n_variables, nr = d->counts.n_reactions, np = d->counts.n_paths;
-    b->nr = nr;
-    b->nm = nm;
-    b->nc = nc;
-    b->nmon = nmon;
-    b->nv = nv;
-    NEW(d->paths, d->counts.n_paths);
-    NEW(d->contact_path, nc);
-    NEW(d->variables, nv);
-    NEW(d->names, nv);
-    NEW(d->seen, nv);
-    NEW(d->fx_coef, 3 * np);
-    d->rz_coef = d->fx_coef + np;
-    d->rx_coef = d->rz_coef + np;
-    if (bridge_data_read(b->file, size, d, err, sizeof err) != 0) {
-        vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VBI_BRIDGE_FILE, err);
-        goto fail;
-    }
-    NEW(b->vars, nv);
-    NEW(b->two_zeta_omega, 2 * nm);
-    b->omega2 = b->two_zeta_omega + nm;
-    for (size_t j = 0; j < nm; j++) {
-        b->two_zeta_omega[j] = 2.0 * d->zeta[j] * d->omega[j];
-        b->omega2[j] = d->omega[j] * d->omega[j];
-    }
-    /* one block of value references: per role, one per contact, monitor or reaction */
-    size_t per_role[ROLE_COUNT], total = 0;
-    for (int r = 0; r < ROLE_COUNT; r++) {
-        const BridgeOwner o = bridge_role_owner((unsigned)r);
-        per_role[r] = o == OWNER_CONTACT ? nc : o == OWNER_MONITOR ? nmon : nr;
-        total += per_role[r];
-    }
-    NEW(b->vr_of[0], total + 1);
-    for (int r = 1; r < ROLE_COUNT; r++) b->vr_of[r] = b->vr_of[r - 1] + per_role[r - 1];
-    for (size_t i = 0; i < nv; i++) {
-        const BridgeVariable *v = &d->variables[i];
-        b->vars[i].causality = bridge_role_is_input(v->role) ? VBI_INPUT : VBI_OUTPUT;
-        b->vars[i].variability = VBI_CONTINUOUS;
-        b->vr_of[v->role][v->index] = (unsigned int)i;
-    }
-
-    b->state_len = nv + 3 * nm + 7 * nc + 1;
-    NEW(b->state, b->state_len);
-    b->values = b->state;
-    b->q = b->values + nv;
-    b->qd = b->q + nm;
-    b->qdd = b->qd + nm;
-    b->s_eval = b->qdd + nm;
-    b->dfz_slope = b->s_eval + nc;
-    b->dfx_slope = b->dfz_slope + nc;
-    b->f_eval = b->dfx_slope + nc;
-    b->fx_eval = b->f_eval + nc;
-    b->dfz_slope_set = b->fx_eval + nc; /* flags from here to the end (bridge_set_state) */
-    b->dfx_slope_set = b->dfz_slope_set + nc;
-    b->started = b->dfx_slope_set + nc;
-
-    NEW(b->p0, 5 * nm);
-    b->p1 = b->p0 + nm;
-    b->q1 = b->p1 + nm;
-    b->qd1 = b->q1 + nm;
-    b->qdd1 = b->qd1 + nm;
-    NEW(b->s0, 6 * nc);
-    b->f0 = b->s0 + nc;
-    b->s1 = b->f0 + nc;
-    b->f1 = b->s1 + nc;
-    b->x0 = b->f1 + nc;
-    b->x1 = b->x0 + nc;
-    NEW(b->tmp, 2 * (nm > nr ? nm : nr));
-    b->reac = b->tmp + (nm > nr ? nm : nr);
-    NEW(b->coef, (size_t)COEFFICIENT_CACHE_SIZE * VBI_MODAL_NCOEF * nm);
-    NEW(b->rows, 3 * nm * nc);
-    NEW(b->row_s, nc);
-    NEW(b->row_seg, nc);
-    NEW(b->row_valid, 2 * nc);
-    b->row_on = b->row_valid + nc;
-    bridge_reset(b);
-    return b;
-fail:
-    bridge_destroy(b, env);
-    return NULL;
 }
 
 const VbiModelType vbi_model = {

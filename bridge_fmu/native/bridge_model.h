@@ -1,0 +1,62 @@
+/*
+ * bridge_model.h - the bridge FMU model's instance (private to bridge_model.c, which
+ * steps it, and bridge_instance.c, which creates and destroys it).
+ */
+#ifndef VBI_BRIDGE_MODEL_H
+#define VBI_BRIDGE_MODEL_H
+
+#include <stddef.h>
+
+#include "bridge_core.h"
+#include "bridge_data.h"
+#include "vbi_model.h"
+
+/* How many step sizes keep their transition coefficients (first in, first out). */
+#define COEFFICIENT_CACHE_SIZE 16
+
+typedef struct {
+    const VbiEnv *env;
+    unsigned char *file; /* the model file's bytes; the data points into them */
+    BridgeData data;
+    size_t nm, nc, nmon, nv, nr;
+    VbiVariable *vars;
+    double *two_zeta_omega, *omega2;
+    unsigned int *vr_of[ROLE_COUNT]; /* value reference of each role, per contact or monitor */
+
+    /* the state: one block of doubles, copied whole by get_state / set_state */
+    double *state;
+    size_t state_len;
+    double *values;        /* nv: every variable's current value */
+    double *q, *qd, *qdd;  /* nm */
+    double *s_eval;        /* nc: where outputs are evaluated */
+    double *dfz_slope;     /* nc: d(Fz)/dt set by fmi2SetRealInputDerivatives */
+    double *dfx_slope;     /* nc: d(Fx)/dt set by fmi2SetRealInputDerivatives */
+    double *f_eval;        /* nc: Fz the modal accelerations follow (for reactions) */
+    double *fx_eval;       /* nc: Fx likewise */
+    double *dfz_slope_set; /* nc: 1 when dfz_slope holds for the next step (flags from here on) */
+    double *dfx_slope_set; /* nc: 1 when dfx_slope holds for the next step */
+    double *started;       /* 1: 1 after the first step */
+
+    /* scratch */
+    double *p0, *p1, *q1, *qd1, *qdd1; /* nm */
+    double *s0, *f0, *s1, *f1;         /* nc */
+    double *x0, *x1;                   /* nc: Fx at the start and end of the step */
+    double *tmp;                       /* max(nm, nr): shape values of extra tables */
+    double *reac;                      /* max(nm, nr): reactions being summed */
+    double *coef;                      /* COEFFICIENT_CACHE_SIZE x VBI_MODAL_NCOEF x nm */
+    double cache_h[COEFFICIENT_CACHE_SIZE];
+    int cache_n, cache_next, cache_last;
+    double *rows; /* nc x 3 x nm: phi, dphi, ddphi of contact k at row_s[k] */
+    double *row_s;
+    size_t *row_seg;
+    unsigned char *row_valid, *row_on;
+    int dirty; /* outputs out of date */
+} Bridge;
+
+/* bridge_instance.c: read the model file and allocate everything once; NULL on failure (logged). */
+VBI_HIDDEN void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *guid);
+VBI_HIDDEN void bridge_destroy(void *model, const VbiEnv *env);
+/* bridge_model.c: start values, zero state. */
+VBI_HIDDEN void bridge_reset(void *model);
+
+#endif /* VBI_BRIDGE_MODEL_H */
