@@ -116,8 +116,8 @@ def advance(t: float, h: float, opts: AnalysisOptions) -> str | None:
     for i in range(n_sub):
         t_i = t + i * dt
         if not _step(ops, t_i, dt, 0, opts.max_halvings):
-            return (f"OpenSees did not converge in the step from t = {t_i!r} s (dt = {dt:g} s, halved "
-                    f"{opts.max_halvings} times; algorithm {opts.algorithm}, test {opts.test} "
+            return (f"OpenSees did not converge in the step from t = {t_i!r} s (dt = {dt:g} s, retried in halves "
+                    f"down to {dt / 2 ** opts.max_halvings:g} s; algorithm {opts.algorithm}, test {opts.test} "
                     f"{opts.tolerance:g}, {opts.max_iterations} iterations)")
     ops.setTime(t + h)
     return None

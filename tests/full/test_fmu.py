@@ -114,7 +114,7 @@ def test_static_load_settles_on_exact_deflection_and_moment(tmp_path):
 
 
 def test_route_errors_name_the_key():
-    with pytest.raises(ScenarioError, match=r"bridge.route: expected one of \['modal', 'full'\], got 'direct'"):
+    with pytest.raises(ScenarioError, match=r"bridge.route: expected one of \['modal', 'full', 'opensees'\], got 'direct'"):
         make_spec(route="direct")
     with pytest.raises(ScenarioError, match=r"bridge.full: the \[bridge.full\] table applies to route = \"full\" only"):
         make_spec(full={"time_step": 1e-4})

@@ -41,6 +41,8 @@ def test_both_backends_give_the_same_histories(path, tmp_path_factory):
     ref, ref_system = run(scenario, "python", cache)
     got, got_system = run(scenario, "native", cache)
     for a, b in zip(ref_system.instances, got_system.instances):       # each FMU built with its backend
+        if a.name == "bridge" and scenario.bridge.route != "modal":     # full, opensees: no native runtime
+            continue
         assert a.path != b.path, f"{a.name}: the same FMU for both backends"
     assert got.columns == ref.columns and np.array_equal(got.time, ref.time)
     worst = {}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -130,3 +131,28 @@ def test_iterative_coupling_is_refused_with_a_message(tmp_path):
         vbi.run_scenario(f, out_dir=tmp_path / "it", cache_dir=tmp_path / "fmus")
     assert ("coupling.scheme: iterative coupling rolls FMUs back, but FMU 'bridge' cannot get and set its state "
             "(canGetAndSetFMUstate)") in str(err.value)
+
+
+def test_analysis_options_hht_and_sub_steps(tmp_path):
+    """HHT with alpha = 1 is Newmark; sub-steps of 0.25 ms converge to the same crossing (Newmark is 2nd order)."""
+    rest = MOVING_FORCE.format(scheme="gauss-seidel")
+    base = run(tmp_path, "nm", opensees_bridge(SS_BEAM), rest)
+    hht1 = run(tmp_path, "hht1", opensees_bridge(SS_BEAM) + '[bridge.opensees]\nintegrator = "hht"\nalpha = 1.0\n',
+               rest)
+    sub = run(tmp_path, "sub", opensees_bridge(SS_BEAM) + '[bridge.opensees]\ntime_step = 2.5e-4\n', rest)
+    mid = base["monitor.mid.uz"]
+    assert np.allclose(hht1["monitor.mid.uz"], mid, rtol=0, atol=1e-12 * np.abs(mid).max())
+    assert abs(sub["monitor.mid.uz"].min() - mid.min()) <= 2e-3 * abs(mid.min())
+    assert np.abs(sub["monitor.mid.uz"] - mid).max() > 0          # the sub-steps did change the integration
+
+
+def test_a_step_that_does_not_converge_stops_the_run_with_the_reason(tmp_path, capfd):
+    bridge = opensees_bridge(SS_BEAM) + ('[bridge.opensees]\ntest = "NormUnbalance"\ntolerance = 1e-300\n'
+                                         'max_iterations = 1\nmax_halvings = 1\n')
+    with pytest.raises(vbi.SimulationError) as err:
+        run(tmp_path, "nc", bridge, MOVING_FORCE.format(scheme="gauss-seidel"))
+    assert "fmi2DoStep" in str(err.value) and "bridge" in str(err.value)
+    out = capfd.readouterr()
+    assert re.search(r"vbi OpenSees bridge 'bridge': OpenSees did not converge in the step from t = 0\.0\d+ s "
+                     r"\(dt = 0\.001 s, retried in halves down to 0\.0005 s; algorithm Newton, test NormUnbalance "
+                     r"1e-300, 1 iterations\)", out.err), out.err[-2000:]
