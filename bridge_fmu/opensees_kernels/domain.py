@@ -40,15 +40,13 @@ def _registry() -> types.ModuleType:
 def domain_owner() -> str | None:
     """Who owns the domain now (a description), or None when it is free.
 
-    An owner that no longer exists (freed, even if only the garbage collector still
-    held it) does not count.
+    An owner that no longer exists does not count (:func:`claim_domain` also collects
+    an owner that only a reference cycle keeps).
     """
     reg = _registry()
     if reg.owner is None:
         return None
     ref, what = reg.owner
-    if ref() is None:
-        gc.collect()
     if ref() is None:
         reg.owner = None
         return None
