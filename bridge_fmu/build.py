@@ -152,7 +152,9 @@ def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_mome
 def port_options(spec: BridgeSpec) -> dict:
     """bridge_ports' keywords for the spatial options of a spec (none for a planar bridge)."""
     names = reaction_names(fe_model(spec)) if spec.reactions else ()
-    return {"has_twist": spec.has_torsion, "horizontal": spec.horizontal_forces, "reactions": names}
+    # the full-order route takes the torsion beam (offset paths see the twist) but has no twist monitors
+    return {"has_twist": spec.has_torsion and spec.route == "modal", "horizontal": spec.horizontal_forces,
+            "reactions": names}
 
 
 def reaction_names(fe: FEModel) -> tuple:

@@ -217,3 +217,11 @@ def test_dynamic_reaction_of_a_moving_force_against_the_analytic_modes(tmp_path)
     # the dynamic part is there: the reaction departs from the static lever rule
     static = -P * (1 - v * t / L)
     assert np.linalg.norm(got[:, 0] - static) / np.linalg.norm(static) > 10 * err
+
+
+def test_full_route_fmu_with_torsion_has_no_twist_monitor_it_cannot_fill(tmp_path):
+    from bridge_fmu.build import bridge_ports, port_options
+
+    spec = make_spec(GJ=GJ, polar_mass_moment=IM, path=[{"offset": 1.5}], route="full")
+    names = [p.name for p in bridge_ports((1,), ["mid"], True, **port_options(spec))]
+    assert "monitor.mid.twist" not in names and "monitor.mid.uz" in names
