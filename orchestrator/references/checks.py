@@ -7,7 +7,7 @@ tolerance, and the source. The scenario suite (``tests/scenarios``) evaluates th
 
     [[reference]]
     quantity = "monitor.mid.uz"      # a results column
-    statistic = "min"                # min, max, absmax, time_of_min, time_of_max, time_of_absmax
+    statistic = "min"                # min, max, absmax, time_of_min, time_of_max, time_of_absmax, integral
     expected = -0.41855e-3           # in the column's unit (s for time_of_*)
     tolerance = 0.005                # relative (tolerance_kind = "absolute" for absolute)
     source = "REFERENCES.md R2"
@@ -27,7 +27,8 @@ import numpy as np
 
 from vbi_common.errors import ProblemCollector
 
-STATISTICS = ("min", "max", "absmax", "time_of_min", "time_of_max", "time_of_absmax")
+#: ``integral``: the time integral (trapezoidal rule over the recorded points), e.g. an impulse in N s.
+STATISTICS = ("min", "max", "absmax", "time_of_min", "time_of_max", "time_of_absmax", "integral")
 #: Independent solutions a history or a figure can be compared with (evaluated by the scenario suite;
 #: ``opensees_alone``: the OpenSees model of an ``type = "opensees"`` bridge run alone under the moving forces;
 #: ``modal_bending_torsion``: closed-form bending and torsion modes of a fork-supported beam, relative L2 of the history).
@@ -79,8 +80,11 @@ class ReferenceCheck:
 
 
 def statistic(name: str, time: np.ndarray, series: np.ndarray) -> float:
-    """``min``, ``max``, ``absmax`` of a series, or the time at which it occurs."""
+    """``min``, ``max``, ``absmax`` of a series, the time at which it occurs, or its time ``integral``."""
     series = np.asarray(series, dtype=float)
+    if name == "integral":
+        t = np.asarray(time, dtype=float)
+        return float(np.sum(0.5 * (series[1:] + series[:-1]) * np.diff(t)))
     idx = {"min": np.argmin, "max": np.argmax}.get(name.removeprefix("time_of_"), lambda a: np.argmax(np.abs(a)))(series)
     if name.startswith("time_of_"):
         return float(time[idx])

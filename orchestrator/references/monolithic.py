@@ -22,8 +22,8 @@ it for vehicles that stay in contact.
 
 Recorded: every monitor's ``uz`` (and ``twist`` with torsion), the support reactions
 of a bridge built with ``reactions = true`` (:mod:`bridge_fmu.reactions`: rows on q,
-q', q'' and the influence lines of the contact forces) and ``contact[k].Fz`` /
-``contact[k].Fx``.
+q', q'' and the influence lines of the contact forces), ``contact[k].Fz`` /
+``contact[k].Fx`` and the vehicle's DOFs (``body.roll``, ...) from its flat-road equilibrium.
 """
 
 from __future__ import annotations
@@ -186,6 +186,12 @@ def _series(scenario, bridge, sol, nm, nc, paths, height, horizontal, forces, rh
         out[f"contact[{k + 1}].Fz"] = Fz[:, k]
         if scenario.vehicle.horizontal_forces:
             out[f"contact[{k + 1}].Fx"] = Fx[:, k]
+    vm = scenario.vehicle.model
+    if vm.n_dofs:                   # as the vehicle FMU reports them: from the flat-road equilibrium
+        from vehicle_fmu.vehicle_kernels.model import static_equilibrium
+        x_flat = static_equilibrium(vm)
+        for j, name in enumerate(vm.dof_names):
+            out[name] = sol.y[2 * nm + j] - x_flat[j]
     if getattr(bspec, "reactions", False):
         from bridge_fmu.reactions import reaction_model
         rm = reaction_model(bridge.fe, bridge.vectors, bridge.omega, bridge.damping_ratio, height)

@@ -127,9 +127,10 @@ def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
     vehicle = (parse_vehicle(table["vehicle"], problems, "vehicle", base_dir, gravity=run.gravity)
                if "vehicle" in table else None)
     if bridge is not None and vehicle is not None:
-        if bridge.n_paths is not None:          # an OpenSees model's paths are checked at build
+        vehicle = resolve_path_names(vehicle, bridge, problems)
+        if vehicle is not None and bridge.n_paths is not None:  # an OpenSees model's paths are checked at build
             check_contact_paths(vehicle, bridge.n_paths, problems)
-        if run.stop_time is None and exit_time(bridge, vehicle) is None:
+        if vehicle is not None and run.stop_time is None and exit_time(bridge, vehicle) is None:
             problems.add("run.stop_time", "required here: the vehicle never leaves the bridge "
                                           "(or the bridge has no length), so no default stop time exists")
     from orchestrator.references.checks import parse_reference
@@ -137,6 +138,22 @@ def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
     if problems:
         return None
     return DomainScenario(name, bridge, vehicle, coupling, run, outputs, source, reference)
+
+
+def resolve_path_names(vehicle, bridge, problems: ProblemCollector):
+    """The vehicle spec with every contact's path as a 1-based index: path names (``paths =
+    ["left", ...]``) resolved against the bridge's (``[[bridge.path]] name``, default
+    ``path1``, ``path2``, ...). None after a problem."""
+    import dataclasses
+
+    from vehicle_fmu.contact_paths import resolve_paths
+
+    if not any(isinstance(p, str) for p in vehicle.contact_paths):
+        return vehicle
+    names = tuple(getattr(bridge, "names_of_paths", ()) or
+                  tuple(f"path{i + 1}" for i in range(bridge.n_paths or 0)))
+    paths = resolve_paths(vehicle.contact_paths, names, problems)
+    return None if paths is None else dataclasses.replace(vehicle, contact_paths=paths)
 
 
 def exit_time(bridge, vehicle) -> float | None:

@@ -95,11 +95,25 @@ def to_system(scenario: Scenario, cache_dir: Path | None = None) -> System:
         for q, sample in BRIDGE_TO_VEHICLE:
             conns.append(Connection(f"bridge.contact[{k}].{q}", f"vehicle.contact[{k}].{q}", sample=sample))
     gradients = tuple(Gradient(f"bridge.contact[{k}].Fz", f"bridge.contact[{k}].dFz") for k in range(1, n + 1))
+    if _declares(vehicle_fmu, "output", "contact[1].Fx") and _declares(bridge_fmu, "input", "contact[1].Fx"):
+        # braking and traction (issue 16): the longitudinal force follows Fz's extrapolation and slope
+        conns += [Connection(f"vehicle.contact[{k}].Fx", f"bridge.contact[{k}].Fx", sample="interval")
+                  for k in range(1, n + 1)]
+        if _declares(bridge_fmu, "input", "contact[1].dFx"):
+            gradients += tuple(Gradient(f"bridge.contact[{k}].Fx", f"bridge.contact[{k}].dFx") for k in range(1, n + 1))
     instances = (FmuInstance("vehicle", vehicle_fmu, vehicle_parameters(scenario.vehicle)),
                  FmuInstance("bridge", bridge_fmu))
     record = _domain_record(scenario, n)
     order = scenario.coupling.order or ("vehicle", "bridge")
     return System(instances, tuple(conns), gradients, record, gauss_seidel_order=order, auto_gradients=False)
+
+
+def _declares(fmu: Path, causality: str, name: str) -> bool:
+    """Whether the FMU's model description has the variable ``name`` with ``causality``."""
+    from orchestrator.cosim.fmu_info import read_fmu_info
+
+    v = read_fmu_info(fmu).variables.get(name)
+    return v is not None and v.causality == causality
 
 
 def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:
@@ -108,7 +122,7 @@ def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:
         for v in scenario.outputs.variables:
             if v.startswith(("bridge.", "vehicle.")):
                 out.append(Recorded(v, v))
-            elif v.startswith("monitor.") or v.endswith((".uz", ".duz", ".dduz")) and v.startswith("contact["):
+            elif v.startswith(("monitor.", "support[")) or v.endswith((".uz", ".duz", ".dduz")) and v.startswith("contact["):
                 out.append(Recorded(f"bridge.{v}", v))
             else:
                 out.append(Recorded(f"vehicle.{v}", v))
@@ -125,5 +139,7 @@ def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:
     for k in range(1, n + 1):
         rec.append(Recorded(f"vehicle.contact[{k}].s", f"contact[{k}].s"))
         rec.append(Recorded(f"vehicle.contact[{k}].Fz", f"contact[{k}].Fz"))
+        if scenario.vehicle.horizontal_forces:
+            rec.append(Recorded(f"vehicle.contact[{k}].Fx", f"contact[{k}].Fx"))
         rec.append(Recorded(f"bridge.contact[{k}].uz", f"contact[{k}].uz"))
     return tuple(rec)
