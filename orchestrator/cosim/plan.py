@@ -109,16 +109,21 @@ def feedthrough_levels(conns: Sequence[ResolvedConnection]) -> tuple[list[list[i
     the source declares (``ModelStructure``; none declared means all): its level is one
     more than theirs.
     """
+    into: dict[int, dict[str, list[int]]] = {}   # instance -> input name -> connections into it
+    for k, c in enumerate(conns):
+        into.setdefault(c.target.instance, {}).setdefault(c.target.variable.name, []).append(k)
     depends: list[set[int]] = []
     for c in conns:
+        inputs = into.get(c.source.instance, {})
         deps = c.source.variable.depends_on
-        depends.append({k for k, other in enumerate(conns) if other.target.instance == c.source.instance
-                        and (deps is None or other.target.variable.name in deps)})
+        names = inputs if deps is None else [d for d in deps if d in inputs]
+        depends.append({k for name in names for k in inputs[name]})
     level: dict[int, int] = {}
     remaining = set(range(len(conns)))
     depth = 0
     while remaining:
-        ready = {j for j in remaining if depends[j] <= set(level)}
+        done = set(level)
+        ready = {j for j in remaining if depends[j] <= done}
         if not ready:
             break
         for j in ready:
