@@ -173,28 +173,27 @@ int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t
         return VV_ERROR;
     for (long i = 0; i < n_sub; i++) {
         long j = 2 * i;
-        double acc0 = vv_acceleration_at(t + (double)j * half, m);
-        double acc1 = vv_acceleration_at(t + (double)(j + 1) * half, m);
-        double acc2 = vv_acceleration_at(t + (double)(j + 2) * half, m);
+        /* the acceleration of the substep, at its middle (integrate.advance) */
+        double acc = vv_acceleration_at(t + (double)(j + 1) * half, m);
         if (surface(veh, m, t, (double)(j + 1) * half, uz, duz, dduz, r1, rd1, err, errlen) != VV_OK ||
             surface(veh, m, t, (double)(j + 2) * half, uz, duz, dduz, rn, rdn, err, errlen) != VV_OK)
             return VV_ERROR;
-        accelerations(veh, x, xd, r0, rd0, acc0, veh->a1);
+        accelerations(veh, x, xd, r0, rd0, acc, veh->a1);
         for (int k = 0; k < n; k++) {
             veh->x2[k] = x[k] + 0.5 * dt * xd[k];
             veh->v2[k] = xd[k] + 0.5 * dt * veh->a1[k];
         }
-        accelerations(veh, veh->x2, veh->v2, r1, rd1, acc1, veh->a2);
+        accelerations(veh, veh->x2, veh->v2, r1, rd1, acc, veh->a2);
         for (int k = 0; k < n; k++) {
             veh->x3[k] = x[k] + 0.5 * dt * veh->v2[k];
             veh->v3[k] = xd[k] + 0.5 * dt * veh->a2[k];
         }
-        accelerations(veh, veh->x3, veh->v3, r1, rd1, acc1, veh->a3);
+        accelerations(veh, veh->x3, veh->v3, r1, rd1, acc, veh->a3);
         for (int k = 0; k < n; k++) {
             veh->x4[k] = x[k] + dt * veh->v3[k];
             veh->v4[k] = xd[k] + dt * veh->a3[k];
         }
-        accelerations(veh, veh->x4, veh->v4, rn, rdn, acc2, veh->a4);
+        accelerations(veh, veh->x4, veh->v4, rn, rdn, acc, veh->a4);
         for (int k = 0; k < n; k++) {
             double xo = x[k], vo = xd[k];
             x[k] = xo + dt / 6.0 * (vo + 2 * veh->v2[k] + 2 * veh->v3[k] + veh->v4[k]);

@@ -45,9 +45,10 @@ def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub:
     r, rd : ndarray, shape (2 n_sub + 1, n_contacts)
         Track height (m) and its rate (m/s) under every contact at
         :func:`stage_times` (``h / (2 n_sub)`` apart).
-    acc : ndarray, shape (2 n_sub + 1,), optional
-        The vehicle's longitudinal acceleration at the same times, m/s^2 (load
-        transfer; default 0).
+    acc : ndarray, shape (n_sub,), optional
+        The vehicle's longitudinal acceleration in each substep, m/s^2, taken at its
+        middle (load transfer; default 0): piecewise constant, so a vehicle that stops
+        at the end of a substep brakes through all of it.
 
     Returns
     -------
@@ -56,19 +57,17 @@ def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub:
     if model.n_dofs == 0 or h <= 0.0:
         return x.copy(), xd.copy()
     dt = h / n_sub
-    if acc is None:
-        f = lambda j, x, xd: accelerations(model, x, xd, r[j], rd[j])[0]
-    else:
-        f = lambda j, x, xd: accelerations(model, x, xd, r[j], rd[j], float(acc[j]))[0]
+    f = lambda j, x, xd, a: accelerations(model, x, xd, r[j], rd[j], a)[0]
     for i in range(n_sub):
         j = 2 * i
-        a1 = f(j, x, xd)
+        a = 0.0 if acc is None else float(acc[i])
+        a1 = f(j, x, xd, a)
         x2, v2 = x + 0.5 * dt * xd, xd + 0.5 * dt * a1
-        a2 = f(j + 1, x2, v2)
+        a2 = f(j + 1, x2, v2, a)
         x3, v3 = x + 0.5 * dt * v2, xd + 0.5 * dt * a2
-        a3 = f(j + 1, x3, v3)
+        a3 = f(j + 1, x3, v3, a)
         x4, v4 = x + dt * v3, xd + dt * a3
-        a4 = f(j + 2, x4, v4)
+        a4 = f(j + 2, x4, v4, a)
         x = x + dt / 6.0 * (xd + 2 * v2 + 2 * v3 + v4)
         xd = xd + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
     return x, xd

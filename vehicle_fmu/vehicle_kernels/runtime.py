@@ -100,8 +100,8 @@ class VehicleRuntime:
         tc = tau[:, None]
         r = r_irr + uz + duz * tc + 0.5 * dduz * tc * tc
         rd = slope * v[:, None] + duz + dduz * tc
-        acc = acceleration_many(t + tau, self.motion.speed, self.motion.acceleration) \
-            if self.model.load_transfer else None
+        acc = acceleration_many(t + tau[1::2], self.motion.speed, self.motion.acceleration) \
+            if self.model.load_transfer else None      # per substep, at its middle
         return advance(self.model, x, xd, h, n_sub, r, rd, acc)
 
     def outputs(self, x, xd, t: float, tau: float, uz, duz, dduz) -> Dict[str, np.ndarray]:
