@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import io
 from pathlib import Path
 from typing import Sequence
@@ -16,7 +15,6 @@ from bridge_fmu.reactions import reaction_model
 from bridge_fmu.spec import BridgeSpec
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.fmu_ports import Port
-from vbi_common.packaging.cache_key import build_digest
 from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
 
 HERE = Path(__file__).resolve().parent
@@ -276,22 +274,3 @@ def build_bridge_fmu(spec: BridgeSpec, dest: Path, contact_paths: Sequence[int] 
         description=description,
         default_experiment=DefaultExperiment(0.0, 1.0, 1e-3),
     )
-
-
-def bridge_build_key(spec: BridgeSpec, contact_paths: Sequence[int] | None = None, backend: str = "native") -> str:
-    """A text that changes whenever the built FMU would change (for content-hash caching).
-
-    Covers the backend actually used and every file that goes into that FMU (for
-    ``native``: the C sources of bridge_fmu/native and of the wrapper, its build code).
-    """
-    from bridge_fmu.native_fmu import native_key_files, resolve_backend
-
-    backend = resolve_backend(backend, spec.route)
-    builder = [HERE, *native_key_files()] if backend == "native" else [HERE]
-    parts = [repr(spec), repr(tuple(contact_paths or spec.contact_paths or (1,))), f"backend={backend}",
-             build_digest(builder)]
-    for f in (spec.mass_matrix, spec.stiffness_matrix, spec.dofs, spec.nodes, spec.model) + \
-            (spec.imported.files() if spec.imported is not None else ()):
-        if f is not None:
-            parts.append(hashlib.sha256(Path(f).read_bytes()).hexdigest())
-    return "\n".join(parts)

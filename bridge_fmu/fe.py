@@ -37,37 +37,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from bridge_fmu.paths import HermitePath, SplinePath, hermite_row
+from bridge_fmu.properties import SUPPORTS, ModelError, Support  # noqa: F401 (re-exported)
 
 Path_ = Union[HermitePath, SplinePath]
-
-
-class ModelError(ValueError):
-    """A bridge model that cannot be reduced or run; the caller adds the file or key."""
-
-
-@dataclass(frozen=True)
-class Support:
-    """A support of a beam at a span end: spring stiffnesses, ``inf`` for rigid.
-
-    Attributes
-    ----------
-    vertical : float
-        N/m; ``inf`` restrains the deflection, 0 leaves it free.
-    rotational : float
-        N m/rad; ``inf`` restrains the rotation, 0 leaves it free.
-    """
-
-    vertical: float
-    rotational: float = 0.0
-
-
-#: Named support types.
-SUPPORTS = {
-    "pinned": Support(np.inf, 0.0),
-    "roller": Support(np.inf, 0.0),   # same as pinned in planar bending without axial DOFs
-    "fixed": Support(np.inf, np.inf),
-    "free": Support(0.0, 0.0),
-}
 
 
 @dataclass(frozen=True)

@@ -24,38 +24,12 @@ import scipy.sparse.linalg as spla
 from bridge_fmu.bridge_kernels import PathShapes
 from bridge_fmu.eigen import SlicingError, lowest_eigenpairs
 from bridge_fmu.fe import FEModel, ModelError
+from bridge_fmu.properties import Damping  # noqa: F401 (re-exported)
 
 #: Models up to this many free DOFs use the dense eigensolver under solver "auto".
 DENSE_MAX_DOFS = 1500
 #: Eigenvalues below this fraction of the largest diagonal ratio K_ii / M_ii count as zero.
 RIGID_BODY_TOLERANCE = 1e-12
-
-
-@dataclass(frozen=True)
-class Damping:
-    """Modal damping: ``uniform`` (one ratio), ``per_mode`` (a list) or ``rayleigh``.
-
-    For Rayleigh damping C = alpha M + beta K, ``zeta_j = alpha / (2 w_j) + beta w_j / 2``.
-    """
-
-    kind: str = "uniform"
-    ratio: float = 0.0
-    ratios: tuple = ()
-    alpha: float = 0.0
-    beta: float = 0.0
-
-    def ratios_for(self, omega: np.ndarray) -> np.ndarray:
-        if self.kind == "uniform":
-            return np.full(omega.shape, float(self.ratio))
-        if self.kind == "per_mode":
-            if len(self.ratios) != omega.size:
-                raise ModelError(f"{len(self.ratios)} damping ratios given for {omega.size} kept modes")
-            return np.asarray(self.ratios, dtype=float)
-        if self.kind == "rayleigh":
-            with np.errstate(divide="ignore"):
-                z = np.where(omega > 0, self.alpha / (2 * np.where(omega > 0, omega, 1.0)) + self.beta * omega / 2, 0.0)
-            return z
-        raise ModelError(f"unknown damping kind {self.kind!r}")
 
 
 @dataclass(frozen=True)

@@ -13,11 +13,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bridge_fmu.fe import SUPPORTS, Support
 from bridge_fmu.full.spec import FullSpec, parse_full
 from bridge_fmu.importers.keys import IMPORT_KEYS, IMPORT_TYPES, ImportSpec, parse_import
-from bridge_fmu.modal import Damping
 from bridge_fmu.opensees.spec import OPENSEES_KEYS, OpenSeesSpec, parse_model_file, parse_opensees
+from bridge_fmu.properties import SUPPORTS, Damping, Support
 from bridge_fmu.spec_spatial import SPATIAL_KEYS, SpatialProperties, parse_path_names, parse_spatial
 from vbi_common.errors import ProblemCollector, ScenarioError
 

@@ -18,12 +18,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.sparse as sp
 
 from vbi_common.errors import ProblemCollector
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 #: Relative mismatch of F and m L / s^2 above which a user-given system is rejected.
 CONSISTENCY_TOLERANCE = 1e-6
@@ -106,8 +108,8 @@ def parse_units(value: Any, problems: ProblemCollector, key: str) -> UnitSystem:
     return UnitSystem("custom", vals["length"], vals["mass"], vals["force"])
 
 
-def to_si(M: sp.spmatrix, K: sp.spmatrix, translational: np.ndarray,
-          units: UnitSystem) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+def to_si(M: "sp.spmatrix", K: "sp.spmatrix", translational: np.ndarray,
+          units: UnitSystem) -> "tuple[sp.csr_matrix, sp.csr_matrix]":
     """Convert mass and stiffness matrices to SI.
 
     Parameters
@@ -123,6 +125,7 @@ def to_si(M: sp.spmatrix, K: sp.spmatrix, translational: np.ndarray,
     M, K : scipy.sparse.csr_matrix
         In kg (kg m, kg m^2) and N/m (N, N m/rad).
     """
+    import scipy.sparse as sp   # here: validating units must not import scipy
     if units.is_si:
         return sp.csr_matrix(M), sp.csr_matrix(K)
     Dinv = sp.diags(np.where(translational, 1.0 / units.length, 1.0))

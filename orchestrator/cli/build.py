@@ -58,10 +58,10 @@ def cmd_build(args) -> int:
 
 
 def _bridge_build(spec, contact_paths, backend: str = "native") -> tuple[str, Callable[[Path], Path]]:
-    from bridge_fmu.build import bridge_build_key, build_bridge_fmu
+    from bridge_fmu.build_key import bridge_build_key
 
     return (bridge_build_key(spec, contact_paths, backend),
-            lambda dest: build_bridge_fmu(spec, dest, contact_paths, backend))
+            lambda dest: _build_bridge_fmu(spec, dest, contact_paths, backend))
 
 
 def _vehicle_build(spec, backend: str = "native") -> tuple[str, Callable[[Path], Path]]:
@@ -111,3 +111,10 @@ def _build_one(kind: str, path: Path, out: Path, cache: Path | None, backend: st
     problems.raise_if_any()
     assert spec is not None
     return _deliver("vehicle", *_vehicle_build(spec, backend), out, cache)
+
+
+def _build_bridge_fmu(*args):
+    # the FE assembly and the reduction (scipy) are imported only when the FMU is not cached
+    from bridge_fmu.build import build_bridge_fmu
+
+    return build_bridge_fmu(*args)

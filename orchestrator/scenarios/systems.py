@@ -57,14 +57,14 @@ def cached_fmu(cache_dir: Path, stem: str, key: str, build) -> Path:
 
 def build_domain_fmus(scenario: DomainScenario, cache_dir: Path | None = None) -> tuple[Path, Path]:
     """Build (or reuse from the cache) the bridge and vehicle FMUs; return their paths."""
-    from bridge_fmu.build import bridge_build_key, build_bridge_fmu
+    from bridge_fmu.build_key import bridge_build_key
     from vehicle_fmu.build import build_vehicle_fmu, vehicle_build_key
 
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     paths = scenario.vehicle.contact_paths
     backend = scenario.run.backend
     bridge = cached_fmu(cache, "bridge", bridge_build_key(scenario.bridge, paths, backend),
-                        lambda dest: build_bridge_fmu(scenario.bridge, dest, paths, backend))
+                        lambda dest: _build_bridge_fmu(scenario.bridge, dest, paths, backend))
     vehicle = cached_fmu(cache, "vehicle", vehicle_build_key(scenario.vehicle, backend),
                          lambda dest: build_vehicle_fmu(scenario.vehicle, dest, backend))
     return bridge, vehicle
@@ -143,3 +143,10 @@ def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:
             rec.append(Recorded(f"vehicle.contact[{k}].Fx", f"contact[{k}].Fx"))
         rec.append(Recorded(f"bridge.contact[{k}].uz", f"contact[{k}].uz"))
     return tuple(rec)
+
+
+def _build_bridge_fmu(*args):
+    # the FE assembly and the reduction (scipy) are imported only when the FMU is not cached
+    from bridge_fmu.build import build_bridge_fmu
+
+    return build_bridge_fmu(*args)

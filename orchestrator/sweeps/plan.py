@@ -108,7 +108,7 @@ def parse_variant(source: SweepSource, values: Mapping[str, Any], where: str):
 
 
 def _build_keys(scenario) -> tuple[str, str]:
-    from bridge_fmu.build import bridge_build_key
+    from bridge_fmu.build_key import bridge_build_key
     from vehicle_fmu.build import vehicle_build_key
 
     backend = scenario.run.backend

@@ -6,7 +6,7 @@ import pytest
 from bridge_native_lib import beam_spec
 
 import bridge_fmu.native_fmu as native_fmu
-from bridge_fmu.build import bridge_build_key
+from bridge_fmu.build_key import bridge_build_key
 from vbi_common.errors import ScenarioError
 
 

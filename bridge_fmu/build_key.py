@@ -1,0 +1,32 @@
+"""The bridge FMU's cache key: cheap to compute, so that a cached FMU is found without
+importing the FE assembly or the eigensolver (scipy)."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Sequence
+
+from bridge_fmu.spec import BridgeSpec
+from vbi_common.packaging.cache_key import build_digest
+
+HERE = Path(__file__).resolve().parent
+
+
+def bridge_build_key(spec: BridgeSpec, contact_paths: Sequence[int] | None = None, backend: str = "native") -> str:
+    """A text that changes whenever the built FMU would change (for content-hash caching).
+
+    Covers the backend actually used and every file that goes into that FMU (for
+    ``native``: the C sources of bridge_fmu/native and of the wrapper, its build code).
+    """
+    from bridge_fmu.native_fmu import native_key_files, resolve_backend
+
+    backend = resolve_backend(backend, spec.route)
+    builder = [HERE, *native_key_files()] if backend == "native" else [HERE]
+    parts = [repr(spec), repr(tuple(contact_paths or spec.contact_paths or (1,))), f"backend={backend}",
+             build_digest(builder)]
+    for f in (spec.mass_matrix, spec.stiffness_matrix, spec.dofs, spec.nodes, spec.model) + \
+            (spec.imported.files() if spec.imported is not None else ()):
+        if f is not None:
+            parts.append(hashlib.sha256(Path(f).read_bytes()).hexdigest())
+    return "\n".join(parts)
