@@ -122,7 +122,8 @@ def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:
         for v in scenario.outputs.variables:
             if v.startswith(("bridge.", "vehicle.")):
                 out.append(Recorded(v, v))
-            elif v.startswith(("monitor.", "support[")) or v.endswith((".uz", ".duz", ".dduz")) and v.startswith("contact["):
+            elif v.startswith(("monitor.", "support[")) or \
+                    v.endswith((".uz", ".duz", ".dduz")) and v.startswith("contact["):
                 out.append(Recorded(f"bridge.{v}", v))
             else:
                 out.append(Recorded(f"vehicle.{v}", v))

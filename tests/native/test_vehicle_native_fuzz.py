@@ -22,7 +22,7 @@ DRIVER = Path(__file__).resolve().parent / "vehicle_fuzz_driver.py"
 
 
 @pytest.mark.parametrize("case,seed", [("quarter_car_iso", 1), ("rail_car_rigid", 2), ("hslm", 3),
-                                       ("tractor_semitrailer", 4)])
+                                       ("tractor_semitrailer", 4), ("truck_sides", 5)])
 def test_random_calls_never_crash_nor_return_nan(tmp_path, case, seed):
     fmu = build_vehicle_fmu(load_vehicle(CASES[case]), tmp_path / f"{case}.fmu")
     proc = subprocess.run([sys.executable, str(DRIVER), str(fmu), str(seed), "10000"], capture_output=True,
