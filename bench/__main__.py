@@ -6,7 +6,12 @@ Sections, each with its cases interleaved (one run of every case per round, medi
 2. growth with FE size (10^3, 10^4, 10^5 DOF viaducts): reduction and run times;
 3. bridge FMU cost per exchange step against modes and contacts;
 4. master overhead per step against the bare fmpy + pythonfmu floor;
-5. HSLM-A1 at 300 km/h over a 20 m bridge, end to end.
+5. HSLM-A1 at 300 km/h over a 20 m bridge, end to end;
+6. the native bridge FMU per exchange step over modes x contacts, driven from C (our C host calling its FMI
+   functions) beside the same loop from Python and the pythonfmu FMU (issue 12);
+7. the native vehicle FMU per 1 ms exchange step from C, beside Python/fmpy and pythonfmu (issue 12);
+8. modal reduction time against FE size, 10^3 .. 10^6 DOF (issue 15);
+9. cost per exchange step of the bridge routes: modal (native, python), full order, OpenSees (issue 15).
 
 ``--record`` rewrites BENCHMARKS.md (machine, date, package versions, load average,
 every table, the targets met and missed) and ``bench/scaling.png``. ``--quick`` is a
@@ -25,7 +30,8 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-from bench import bridge_step, growth, hslm, master_overhead, moving_force, opensees_beam
+from bench import (bridge_step, growth, hslm, master_overhead, moving_force, native_bridge_step, opensees_beam,
+                   opensees_route, reduction, vehicle_native)
 from bench.common import BENCHMARKS_MD, ROOT, machine, table
 
 PLOT = ROOT / "bench" / "scaling.png"
@@ -165,7 +171,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="fast pass: fewer repeats, small sizes (not for the record)")
     ap.add_argument("--record", action="store_true", help="rewrite BENCHMARKS.md and bench/scaling.png")
     ap.add_argument("--repeats", type=int, default=None, help="timed runs per case (default 5, --quick 3)")
-    ap.add_argument("--only", default="12345", help="sections to run, e.g. 13 (default all)")
+    ap.add_argument("--only", default="123456789", help="sections to run, e.g. 13 (default all)")
     ap.add_argument("--render", action="store_true", help="only rewrite BENCHMARKS.md from bench/results.json")
     args = ap.parse_args(argv)
     if args.render:
@@ -181,6 +187,7 @@ def main(argv=None) -> int:
     bs: list = []
     mo: list = []
     hs: list = []
+    extra_rows: dict[str, list] = {}
     wall = {}
 
     def section(title, md):
@@ -221,6 +228,37 @@ def main(argv=None) -> int:
         hs = hslm.run(repeats=repeats, opensees=has_os)
         section("5. HSLM-A1 at 300 km/h over a 20 m bridge, end to end", hslm.markdown(hs, repeats))
         wall["5"] = time.perf_counter() - t
+    if "6" in args.only:
+        t = time.perf_counter()
+        cases = ((10, 1), (200, 50)) if args.quick else native_bridge_step.CASES
+        rows6 = native_bridge_step.run(2000 if args.quick else 20000, max(3, repeats), cases)
+        extra_rows["6"] = rows6
+        section("6. Native bridge FMU per exchange step, driven from C (issue 12)", native_bridge_md(rows6))
+        wall["6"] = time.perf_counter() - t
+    if "7" in args.only:
+        t = time.perf_counter()
+        figures7, md7 = vehicle_native.run(2000 if args.quick else 20000, max(3, repeats))
+        extra_rows["7"] = [[k, v] for k, v in figures7.items()]
+        section("7. Native vehicle FMU per 1 ms exchange step, driven from C (issue 12)",
+                "One step = set uz, duz, dduz of every contact, doStep, get every contact force, through the FMU's "
+                "FMI functions from a C loop (no Python call counted); the same loop from Python through fmpy beside "
+                "it, and the pythonfmu FMU.\n\n" + md7)
+        wall["7"] = time.perf_counter() - t
+    if "8" in args.only:
+        t = time.perf_counter()
+        rows8 = reduction.run(sizes=(12, 125) if args.quick else (12, 125, 1250, 12500))
+        extra_rows["8"] = rows8
+        section("8. Modal reduction time against FE size (issue 15)", reduction.markdown(rows8))
+        wall["8"] = time.perf_counter() - t
+    if "9" in args.only:
+        if has_os:
+            t = time.perf_counter()
+            section("9. Bridge routes: cost per exchange step (issue 15)",
+                    opensees_route.run(300 if args.quick else 1000, repeats))
+            extra_rows["9"] = []
+            wall["9"] = time.perf_counter() - t
+        else:
+            print("section 9 skipped: OpenSeesPy is not available", flush=True)
     run_meta = {"started": f"{started:%Y-%m-%d %H:%M} UTC", "repeats": repeats, "quick": args.quick,
                 "load_start": load0, "load_end": loadavg(), "machine": machine(), "packages": versions(),
                 "minutes": (datetime.datetime.now(datetime.timezone.utc) - started).total_seconds() / 60}
@@ -230,12 +268,27 @@ def main(argv=None) -> int:
         return 0
     # merge with the sections of the last recorded run that were not run now
     saved = json.loads(RESULTS.read_text()) if RESULTS.exists() else {"sections": {}}
-    for key, (title, md), rows in zip(sorted(wall), sections, [r for k, r in (("1", mf), ("2", gr), ("3", bs),
-                                                                              ("4", mo), ("5", hs)) if k in wall]):
+    all_rows = {"1": mf, "2": gr, "3": bs, "4": mo, "5": hs, **extra_rows}
+    for key, (title, md) in zip(sorted(wall), sections):
+        rows = all_rows.get(key, [])
         saved["sections"][key] = {"title": title, "md": md, "rows": rows, "run": run_meta}
     RESULTS.write_text(json.dumps(saved, indent=1, default=float))
     render()
     return 0
+
+
+def native_bridge_md(rows: list[dict]) -> str:
+    body = table(["modes", "contacts", "native, from C (µs)", "native, from Python (µs)", "pythonfmu, from Python (µs)",
+                  "target (µs)"],
+                 [[r["modes"], r["contacts"], f"{r['native_from_c_us']:.3f}", f"{r['native_from_python_us']:.2f}",
+                   f"{r['pythonfmu_from_python_us']:.1f}",
+                   "-" if r["target_us"] is None else
+                   f"{r['target_us']:g} ({'met' if r['native_from_c_us'] <= r['target_us'] else 'missed'})"]
+                  for r in rows])
+    return ("One exchange step = set s, v, Fz, dFz of every contact, doStep, get uz, duz, dduz of every contact and "
+            "the monitor; contacts spread over the span. 'From C': our C host drives the FMU through its FMI "
+            "functions (bench/native_bridge_step.c), no Python call counted; 'from Python': the same loop through "
+            "fmpy's ctypes functions.\n\n" + body)
 
 
 def render() -> None:

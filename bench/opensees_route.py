@@ -110,11 +110,8 @@ def time_alone(model: Path, steps: int, algorithm: str) -> float:
     return elapsed
 
 
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=1000, help="exchange steps per timed run (default 1000 = 1 s)")
-    ap.add_argument("--repeats", type=int, default=5)
-    args = ap.parse_args(argv)
+def run(steps: int = 1000, repeats: int = 5) -> str:
+    """Cost per exchange step of every route on 40- and 200-element models, interleaved; a Markdown table."""
     with tempfile.TemporaryDirectory(prefix="vbi_bench_os_") as tmp:
         tmp = Path(tmp)
         cases: dict[str, tuple] = {}
@@ -130,17 +127,23 @@ def main(argv=None) -> None:
             cases[f"{n:>3} el  OpenSees alone, Linear"] = ("alone", m, "Linear")
         cases[" 40 el  opensees, Newton, gap pier (nonlinear)"] = ("fmu", build(tmp, "gap", GAP, "opensees", "python"))
         times: dict[str, list] = {k: [] for k in cases}
-        for _ in range(args.repeats):
+        for _ in range(repeats):
             for name, case in cases.items():
                 if case[0] == "fmu":
-                    times[name].append(time_fmu(case[1], args.steps))
+                    times[name].append(time_fmu(case[1], steps))
                 else:
-                    times[name].append(time_alone(case[1], args.steps, case[2]))
-    print(f"# Bridge routes: cost per exchange step (h = 1 ms, 1 contact + 1 monitor, fmpy calls from Python)\n")
-    print(f"{machine()}; {args.steps} steps, median of {args.repeats}\n")
-    print("| model, route | us per step |\n|---|---|")
-    for name, ts in times.items():
-        print(f"| {name} | {statistics.median(ts) * 1e6:.0f} |")
+                    times[name].append(time_alone(case[1], steps, case[2]))
+    return (f"h = 1 ms, 1 contact + 1 monitor, fmpy calls from Python; {steps} steps, median of {repeats}.\n\n"
+            "| model, route | µs per step |\n|---|---|\n" +
+            "\n".join(f"| {name} | {statistics.median(ts) * 1e6:.0f} |" for name, ts in times.items()))
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=1000, help="exchange steps per timed run (default 1000 = 1 s)")
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args(argv)
+    print(f"# Bridge routes: cost per exchange step\n\n{machine()}\n\n" + run(args.steps, args.repeats))
 
 
 if __name__ == "__main__":

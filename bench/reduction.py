@@ -9,7 +9,7 @@ child process), the Sturm check (modes below the last kept one = kept), and, up 
 ``baseline_max_dofs``, the previous method (one ``eigsh`` at shift 0 for all modes)
 side by side in the same run. Each case runs in its own child process.
 
-    python -m bench.reduction [--sizes 12 125 1250 12500] [--record]
+    python -m bench.reduction [--sizes 12 125 1250 12500]      (for the record: python -m bench --only 8 --record)
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import multiprocessing as mp
 import resource
 import time
 
-from bench.common import machine, record, table
+from bench.common import machine, table
 
 SECTION = "Reduction time against FE size"
 ELEMENTS_PER_SPAN = 40
@@ -66,6 +66,35 @@ def run_case(n_spans: int, modes: int, method: str, budget_s: float) -> dict | N
         proc.join()
 
 
+def run(sizes=(12, 125, 1250, 12500), modes: int = 200, modes_largest: int = 100,
+        baseline_max_dofs: int = 120_000, budget_s: float = 900.0) -> list[list]:
+    """One row per size: spans, DOFs, modes, slicing s, peak RSS, Sturm count, kept band, shift-0 eigsh s."""
+    rows = []
+    for i, n in enumerate(sizes):
+        m = modes_largest if i == len(sizes) - 1 and n >= 10_000 else modes
+        new = run_case(n, m, "slicing", budget_s)
+        dofs = new["dofs"] if new else "?"
+        baseline = bool(new) and new["dofs"] <= baseline_max_dofs
+        old = run_case(n, m, "shift0", budget_s) if baseline else None
+        rows.append([n, dofs, m,
+                     f"{new['seconds']:.2f}" if new else f"> {budget_s:g} (or failed)",
+                     f"{new['rss_mb']:.0f}" if new else "-",
+                     f"{new['sturm_check']}" if new else "-",
+                     f"{new['f_lo']:.4f} .. {new['f_hi']:.4f}" if new else "-",
+                     (f"{old['seconds']:.2f}" if old else f"> {budget_s:g}") if baseline else "not run"])
+        print(rows[-1], flush=True)
+    return rows
+
+
+def markdown(rows: list[list]) -> str:
+    return (f"Viaducts of 25 m spans, {ELEMENTS_PER_SPAN} Hermite elements each, pinned at every support (the first "
+            "n_spans modes lie within a few percent of one frequency); each case in its own process, the previous "
+            "method (one `eigsh` at shift 0) beside it up to 10^5 DOF. Target (issue 15): 200 modes of the 10^5-DOF "
+            "viaduct in <= 20 s; 10^6 DOF to 100 modes within 24 GB.\n\n" +
+            table(["spans", "DOFs", "modes", "slicing (s)", "peak RSS (MB)", "Sturm count", "kept f (Hz)",
+                   "eigsh shift 0 (s)"], rows))
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[12, 125, 1250, 12500], help="spans per viaduct")
@@ -73,31 +102,9 @@ def main(argv=None) -> None:
     ap.add_argument("--modes-largest", type=int, default=100, help="modes for the largest size")
     ap.add_argument("--baseline-max-dofs", type=int, default=120_000)
     ap.add_argument("--budget", type=float, default=900.0, help="s per case")
-    ap.add_argument("--record", action="store_true")
     args = ap.parse_args(argv)
-    rows = []
-    for i, n in enumerate(args.sizes):
-        modes = args.modes_largest if i == len(args.sizes) - 1 and n >= 10_000 else args.modes
-        new = run_case(n, modes, "slicing", args.budget)
-        dofs = new["dofs"] if new else "?"
-        old = None
-        if new and new["dofs"] <= args.baseline_max_dofs:
-            old = run_case(n, modes, "shift0", args.budget)
-        rows.append([n, dofs, modes,
-                     f"{new['seconds']:.2f}" if new else f"> {args.budget:g} (or failed)",
-                     f"{new['rss_mb']:.0f}" if new else "-",
-                     f"{new['sturm_check']}" if new else "-",
-                     f"{new['f_lo']:.4f} .. {new['f_hi']:.4f}" if new else "-",
-                     (f"{old['seconds']:.2f}" if old else f"> {args.budget:g}") if new and new["dofs"] <=
-                     args.baseline_max_dofs else "not run"])
-        print(rows[-1], flush=True)
-    body = (f"{machine()}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. Viaducts of 25 m spans, "
-            f"{ELEMENTS_PER_SPAN} elements each; each case in its own process.\n\n" +
-            table(["spans", "DOFs", "modes", "slicing s", "peak RSS MB", "Sturm count", "kept f (Hz)",
-                   "eigsh shift 0 s"], rows))
-    print(body)
-    if args.record:
-        record(SECTION, body)
+    rows = run(args.sizes, args.modes, args.modes_largest, args.baseline_max_dofs, args.budget)
+    print(f"{machine()}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}\n\n" + markdown(rows))
 
 
 if __name__ == "__main__":

@@ -33,6 +33,9 @@ from threadpoolctl import threadpool_limits
 
 #: Target eigenvalues per slice: small Krylov spaces orthogonalise cheaply.
 SLICE_MODES = 40
+#: Below this n * k^2 one Krylov space for all k modes is cheaper than slices (its
+#: orthogonalisation costs ~ n (2k)^2 per restart; slices ~ n k (2 SLICE_MODES)).
+ONE_SHIFT_MAX_WORK = 2e9
 #: Relative width below which a bisection stops.
 BISECTION_RTOL = 1e-3
 MAX_BISECTIONS = 60
@@ -107,13 +110,23 @@ def _lowest_estimate(p: _Pencil) -> float:
     return float((x @ (p.K @ x)) / (x @ (p.M @ x)))
 
 
-def _solve_slice(p: _Pencil, lo: float, hi: float, n_inside: int) -> tuple[np.ndarray, np.ndarray]:
-    """The ``n_inside`` eigenpairs in [lo, hi) by shift-invert at the slice's middle."""
-    sigma = 0.5 * (lo + hi)
+def _just_above(w: float) -> float:
+    return w * (1.0 + 1e-9) + np.finfo(float).tiny
+
+
+def _solve_slice(p: _Pencil, lo: float, hi: float, n_inside: int,
+                 sigma: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n_inside`` eigenpairs in [lo, hi) by shift-invert at ``sigma`` (default: the slice's middle).
+
+    A shift below every eigenvalue (``sigma = lo``, count 0) needs no margin: the
+    ``n_inside`` eigenvalues nearest to it are the lowest ones.
+    """
+    from_below = sigma is not None and sigma <= lo
+    sigma = 0.5 * (lo + hi) if sigma is None else sigma
     lu = p.factor(sigma)
     op = spla.LinearOperator((p.n, p.n), matvec=lu.solve, dtype=float)
     v0 = np.ones(p.n)
-    margin = max(4, n_inside // 2)
+    margin = 0 if from_below else max(4, n_inside // 2)
     while True:
         k = min(n_inside + margin, p.n - 2)
         try:
@@ -180,6 +193,12 @@ def _lowest_eigenpairs(K: sp.spmatrix, M: sp.spmatrix, modes: int | None,
             lo = mid
         else:
             first = mid
+    if n * want**2 <= ONE_SHIFT_MAX_WORK:
+        # one shift just below the lowest eigenvalue: the `want` nearest to it are the lowest
+        w2, V = _solve_slice(p, lo, hi, want, sigma=lo)
+        if w2.size == want and p.count(_just_above(w2[-1])) == want:
+            return w2, p.D @ V, {"slices": 1, "factorisations": p.factorisations,
+                                 "slice_counts": [want], "sturm_check": want}
     # slice boundaries at about SLICE_MODES eigenvalues each, up to the count `want`
     bounds = [(lo, 0)]
     while bounds[-1][1] < want:

@@ -27,6 +27,7 @@ def test_sturm_counts_equal_the_dense_spectrum(viaduct):
 def test_lowest_modes_of_a_clustered_spectrum(viaduct, monkeypatch):
     fe, w = viaduct
     monkeypatch.setattr(eigen, "SLICE_MODES", 25)            # several slices inside the cluster
+    monkeypatch.setattr(eigen, "ONE_SHIFT_MAX_WORK", 0)      # (a model this small would take one shift)
     w2, V, info = eigen.lowest_eigenpairs(fe.K, fe.M, 100, None)
     assert info["slices"] >= 3 and info["sturm_check"] >= 100
     assert np.max(np.abs(w2 - w[:100]) / w[:100]) < 1e-9
@@ -51,3 +52,13 @@ def test_the_same_modes_on_every_run(viaduct):
     a = eigen.lowest_eigenpairs(fe.K, fe.M, 40, None)
     b = eigen.lowest_eigenpairs(fe.K, fe.M, 40, None)
     assert a[0].tobytes() == b[0].tobytes() and a[1].tobytes() == b[1].tobytes()
+
+
+def test_one_shift_below_the_spectrum_gives_the_same_modes(viaduct, monkeypatch):
+    fe, w = viaduct
+    w2, V, info = eigen.lowest_eigenpairs(fe.K, fe.M, 100, None)
+    assert info["slices"] == 1 and info["sturm_check"] == 100
+    assert np.max(np.abs(w2 - w[:100]) / w[:100]) < 1e-9
+    monkeypatch.setattr(eigen, "ONE_SHIFT_MAX_WORK", 0)
+    w2s, _, info = eigen.lowest_eigenpairs(fe.K, fe.M, 100, None)
+    assert info["slices"] > 1 and np.max(np.abs(w2 - w2s) / w2s) < 1e-10
