@@ -1,4 +1,4 @@
-"""vbi-cosim vehicles: planar vehicle models and the vehicle FMU.
+"""vbi-cosim vehicles: vehicle models (planar, or with left and right wheels) and the vehicle FMU.
 
 * :mod:`vehicle_fmu.spec` validates a scenario's ``[vehicle]`` table
   (:func:`~vehicle_fmu.spec.parse_vehicle`);

@@ -31,7 +31,7 @@ DATA_FILE = "vehicle.json"
 
 class VbiVehicle(ArraySlave, Fmi2Slave):
     author = "vbi-cosim"
-    description = "planar vehicle for vehicle-bridge interaction"
+    description = "vehicle for vehicle-bridge interaction"
 
     _state_attrs = ("x", "xd", "_time", "_tau", "_start_time")
 

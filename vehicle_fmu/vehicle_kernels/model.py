@@ -1,4 +1,4 @@
-"""The generic planar vehicle: matrices, contact laws, static equilibrium.
+"""The generic vehicle: matrices, contact laws, static equilibrium.
 
 Every vehicle model of this package is one :class:`VehicleModel`: a linear
 multibody system (mass, suspension stiffness and damping matrices in generalized
@@ -41,7 +41,7 @@ CONTACT_LAWS = {"linear": 0, "hertz": 1, "force": 2}
 
 @dataclass(frozen=True, eq=False)
 class VehicleModel:
-    """A planar vehicle model as arrays.
+    """A vehicle model as arrays (vertical dynamics: bounce, pitch, roll).
 
     Parameters
     ----------
