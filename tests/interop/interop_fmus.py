@@ -108,6 +108,15 @@ VEHICLE_CONFIGS: Dict[str, dict] = {
                                 trailer_cg_offset=6.0, trailer_axle_offsets=[6.5, 7.8, 9.1], wheel_mass=800.0,
                                 suspension_stiffness=8e5, tyre_stiffness=3e6, suspension_damping=1e4),
     "train": dict(type="train", preset="ice3", speed=80.0, cars=2, car_spacing=25.675),
+    # issue 16: left and right wheels, roll, braking with load transfer and Fx, one profile per path
+    "full_car": dict(type="full_car", speed=15.0, acceleration=-3.0, body_mass=1200.0, pitch_inertia=1800.0,
+                     roll_inertia=450.0, wheelbase=2.6, cg_offset=1.1, track_width=1.5, wheel_mass=20.0,
+                     suspension_stiffness=1.1e4, suspension_damping=700.0, tyre_stiffness=1e5, cg_height=0.55,
+                     horizontal_forces=True, paths=[1, 2, 1, 2], irregularity_tracks="independent",
+                     irregularity={"type": "iso8608", "class": "B", "seed": 1}),
+    "rail_car_sides": dict(type="rail_car", preset="ice3", speed=40.0, track_width=1.5, body_roll_inertia=1.1e5,
+                           bogie_roll_inertia=2e3, wheelset_roll_inertia=1e3, body_cg_height=1.8,
+                           acceleration=-1.0, horizontal_forces=True),
 }
 
 
