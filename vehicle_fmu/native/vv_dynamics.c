@@ -42,6 +42,8 @@ void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v)
 
 double vv_acceleration_at(double t, const vv_motion *m)
 {
+    if (!m)
+        return 0.0;
     if (m->acceleration < 0.0 && t >= -m->speed / m->acceleration)   /* kinematics.acceleration_many */
         return 0.0;
     return m->acceleration;

@@ -222,8 +222,10 @@ static double comp_curvature(vv_component *c, double L, double x)
 /* The profile of one track: the sum of its components (profiles.Sum, in order). */
 void vv_track_eval(vv_vehicle *veh, int track, double x, double *r, double *slope)
 {
+    if (!r || !slope)
+        return;
     int lo = 0, hi = 0;
-    if (track >= 0 && track < veh->ntrack) {
+    if (veh && track >= 0 && track < veh->ntrack) {
         lo = veh->track_start[track];
         hi = veh->track_start[track + 1];
     }
@@ -250,7 +252,7 @@ void vv_track_eval(vv_vehicle *veh, int track, double x, double *r, double *slop
 double vv_track_curvature(vv_vehicle *veh, int track, double x)
 {
     int lo = 0, hi = 0;
-    if (track >= 0 && track < veh->ntrack) {
+    if (veh && track >= 0 && track < veh->ntrack) {
         lo = veh->track_start[track];
         hi = veh->track_start[track + 1];
     }
