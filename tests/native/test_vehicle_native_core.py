@@ -17,7 +17,7 @@ from vehicle_fmu.irregularity_spec import profile_max_frequency
 from vehicle_fmu.native_data import HEADER_BYTES, native_data, read_header
 from vehicle_fmu.spec import load_vehicle
 from vehicle_fmu.vehicle_kernels import harmonics
-from vehicle_fmu.vehicle_kernels.irregularity import build_profile
+from vehicle_fmu.vehicle_kernels.irregularity import build_contact_profiles, build_profile
 from vehicle_fmu.vehicle_kernels.runtime import Motion, VehicleRuntime
 from vehicle_native_cases import CASES, bridge_inputs
 
@@ -26,7 +26,8 @@ pytestmark = pytest.mark.skipif(not compiler_available(), reason="no C compiler 
 
 def blob_of(spec):
     return native_data(spec.model, spec.irregularity, spec.patch_length, spec.max_substep,
-                       profile_max_frequency(spec.irregularity))
+                       profile_max_frequency(spec.irregularity), spec.contact_paths, spec.irregularity_tracks,
+                       spec.horizontal_forces)
 
 
 def test_splitmix64_matches_the_published_sequence():
@@ -121,7 +122,8 @@ def test_runtime_agrees_with_the_python_runtime(case):
     spec = load_vehicle(CASES[case])
     nv = NativeVehicle(blob_of(spec))
     nv.configure(spec.seed, spec.speed, spec.start, spec.acceleration)
-    prof = build_profile(list(spec.irregularity), spec.seed, spec.patch_length)
+    prof = build_contact_profiles(list(spec.irregularity), spec.seed, spec.patch_length, spec.contact_paths,
+                                  spec.irregularity_tracks)
     rt = VehicleRuntime(spec.model, prof, Motion(spec.speed, spec.start, spec.acceleration), spec.max_substep,
                         profile_max_frequency(spec.irregularity))
     nc = spec.n_contacts
