@@ -20,8 +20,8 @@ if TYPE_CHECKING:
     from orchestrator.cosim.system import Assembly
 
 # enum VbiOutcome of vbi_cosim.h
-OK, FMI_STATUS, NONFINITE_INTERFACE, NONFINITE_ITERATION, NONFINITE_RECORD, NOT_CONVERGED, RECORD_FULL, BAD_PLAN = \
-    range(8)
+(OK, FMI_STATUS, NONFINITE_INTERFACE, NONFINITE_ITERATION, NONFINITE_RECORD, NOT_CONVERGED, RECORD_FULL, BAD_PLAN,
+ ENERGY_RESIDUAL) = range(9)
 #: enum VbiFunction of vbi_cosim.h -> the FMI function's name.
 FUNCTIONS = ("", "fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2SetRealInputDerivatives",
              "fmi2DoStep", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate")
@@ -44,7 +44,8 @@ class LoopError:
 
 
 def raise_loop_error(err: LoopError, assembly: Assembly, adapters: Sequence[FmuAdapter], *,
-                     max_iterations: int = 0, tolerance: float = 0.0) -> NoReturn:
+                     max_iterations: int = 0, tolerance: float = 0.0, energy_names: Sequence[str] = (),
+                     energy_limit: float = 0.0, step: float = 0.0) -> NoReturn:
     """Raise the typed error for ``err``."""
     names = assembly.names
     if err.outcome == FMI_STATUS:
@@ -64,5 +65,10 @@ def raise_loop_error(err: LoopError, assembly: Assembly, adapters: Sequence[FmuA
     if err.outcome == NOT_CONVERGED:
         raise SimulationError(f"iterative coupling did not converge in {max_iterations} iterations "
                               f"(residual {err.residual:.3g} > tolerance {tolerance:g})", time=err.time)
+    if err.outcome == ENERGY_RESIDUAL:
+        from orchestrator.cosim.energy import energy_message
+
+        raise SimulationError(energy_message(energy_names[err.index], err.time, err.residual, energy_limit,
+                                             err.value, step), time=err.time)
     raise SimulationError(f"internal error of the co-simulation loop (outcome {err.outcome}): {err.message}",
                           time=err.time)

@@ -29,12 +29,17 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from orchestrator.cosim.energy import EnergyCheck
 from orchestrator.cosim.fmi import FmuAdapter
 from orchestrator.cosim.loop_error import LoopError, raise_loop_error
 from orchestrator.cosim.plan import HISTORY, LOOP_PASSES, LOOP_TOLERANCE, ROWS, Plan, build_plan
 from orchestrator.cosim.system import Assembly
 
-__all__ = ["HISTORY", "IterationOptions", "LoopBuffers", "Master"]
+#: Doubles per contact in LoopBuffers.energy (VBI_ENERGY of vbi_cosim.h): W_bridge, W_vehicle,
+#: integral |P_bridge|, P_bridge and P_vehicle at the last communication point, steps loaded.
+ENERGY_FIELDS = 6
+
+__all__ = ["ENERGY_FIELDS", "HISTORY", "IterationOptions", "LoopBuffers", "Master"]
 
 
 @dataclass(frozen=True)
@@ -67,11 +72,20 @@ class LoopBuffers:
     (ROWS, n_conn): row 0 the newest value (y_{n+1} of a source already stepped, or an
     iterate), rows 1..3 the history y_n, y_{n-1}, y_{n-2}; ``scale``: running max |y|;
     ``data`` (rows, columns): the recorded rows; ``iterations`` and ``residuals`` per
-    step of the iterative scheme.
+    step of the iterative scheme; ``inputs`` (2 n_conn): what each input holds over the
+    interval (value, h times slope); ``energy`` (contacts, 6): the sums of
+    :mod:`orchestrator.cosim.energy`; ``energy_rows`` (rows, contacts + 1): the residual
+    per contact and in total at each recorded row.
     """
 
-    def __init__(self, plan: Plan, rows: int, steps: int):
+    def __init__(self, plan: Plan, rows: int, steps: int, energy: EnergyCheck = EnergyCheck()):
         nc = plan.n_conn
+        ne = plan.energy_conn.shape[0]
+        self.inputs = np.zeros(2 * nc)
+        self.energy = np.zeros((ne, ENERGY_FIELDS))
+        self.energy_rows = np.zeros((rows, ne + 1 if ne else 0))
+        self.energy_limit = float(energy.limit)
+        self.energy_warmup = int(energy.warmup)
         self.y = np.zeros(nc)
         self.stack = np.zeros((ROWS, nc))
         self.scale = np.zeros(nc)
@@ -106,7 +120,8 @@ class Master:
     scheme_id: ClassVar[int] = -1
 
     def __init__(self, assembly: Assembly, adapters: list[FmuAdapter], t0: float, h: float,
-                 iteration: IterationOptions = IterationOptions(), every: int = 1, steps: int = 0):
+                 iteration: IterationOptions = IterationOptions(), every: int = 1, steps: int = 0,
+                 energy: EnergyCheck = EnergyCheck()):
         self.assembly = assembly
         self.adapters = adapters
         self.t0 = t0
@@ -115,7 +130,8 @@ class Master:
         self.every = every
         self.conns = assembly.connections
         self.plan = self._plan()
-        self.buffers = LoopBuffers(self.plan, steps // every + 1, steps if self.iterative else 0)
+        self.energy_check = energy
+        self.buffers = LoopBuffers(self.plan, steps // every + 1, steps if self.iterative else 0, energy)
         self._loop = self._executor()
 
     def _plan(self) -> Plan:
@@ -180,7 +196,8 @@ class Master:
         if err is not None:
             opts = self.iteration
             raise_loop_error(err, self.assembly, self.adapters, max_iterations=opts.max_iterations,
-                             tolerance=opts.tolerance)
+                             tolerance=opts.tolerance, energy_names=self.plan.energy_names,
+                             energy_limit=self.energy_check.limit, step=self.h)
 
     def settle(self) -> None:
         """Make every connected input equal to its source's current output."""

@@ -13,11 +13,12 @@ Groups are in order of first appearance, as every call sequence of the master.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
 
+from orchestrator.cosim.energy import energy_contacts
 from orchestrator.cosim.extrapolation import EXTRAPOLATION, INTERPOLATION, MAX_ORDER
 from orchestrator.cosim.system import Assembly, ResolvedConnection
 
@@ -77,6 +78,9 @@ class Plan:
     record_groups: tuple[Group, ...]
     record_types: np.ndarray      # int32, per record group
     column_from_conn: np.ndarray  # int32 [n_columns], -1: read by a record group
+    #: interface energy (orchestrator/cosim/energy.py): [n_contacts][3] fz, duz, dduz connections
+    energy_conn: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int32))
+    energy_names: tuple[str, ...] = ()
 
     @property
     def max_group(self) -> int:
@@ -240,6 +244,7 @@ def build_plan(assembly: Assembly, scheme: int, interpolate: np.ndarray) -> Plan
     wv, ws = stencil_weights(conns, interpolate)
     loop_conns = set(level_lists[-1]) if loop else set()
     record_groups, record_types, from_conn = _recording(assembly, loop_conns)
+    energy_conn, energy_names = energy_contacts(assembly)
     return Plan(
         scheme=scheme, n_fmus=n_fmus, n_conn=len(conns),
         sources=_per_fmu(n_fmus, group_by_fmu(everything, src, lambda j: conns[j].source.vr)),
@@ -250,4 +255,5 @@ def build_plan(assembly: Assembly, scheme: int, interpolate: np.ndarray) -> Plan
         held=np.array([c.sample == "start" for c in conns], dtype=np.int32),
         skip_unchanged=scheme != ITERATIVE, n_columns=len(assembly.record),
         record_groups=record_groups, record_types=record_types, column_from_conn=from_conn,
+        energy_conn=energy_conn, energy_names=energy_names,
     )

@@ -17,7 +17,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from orchestrator.cosim.loop_error import (FMI_STATUS, FUNCTIONS, NONFINITE_INTERFACE, NONFINITE_ITERATION,
+from orchestrator.cosim.loop_error import (ENERGY_RESIDUAL, FMI_STATUS, FUNCTIONS, NONFINITE_INTERFACE, NONFINITE_ITERATION,
                                            NONFINITE_RECORD, NOT_CONVERGED, RECORD_FULL, LoopError)
 from orchestrator.cosim.plan import GAUSS_SEIDEL, HISTORY, INTEGER, JACOBI, REAL, Group, Plan
 
@@ -74,10 +74,54 @@ class ReferenceLoop:
 
     def _set_inputs(self, fmu: int, values: np.ndarray, slopes: np.ndarray, t: float) -> None:
         g = self.plan.targets[fmu]
-        if not (self.plan.skip_unchanged and g.n and (values[g.index] == self.b.y[g.index]).all()):
+        unchanged = bool(self.plan.skip_unchanged and g.n and (values[g.index] == self.b.y[g.index]).all())
+        if not unchanged:
             self._set(g, values, t)
+        self.b.inputs[g.index] = self.b.y[g.index] if unchanged else values[g.index]
+        nc = self.plan.n_conn
+        for grp in (self.plan.gradients[fmu], self.plan.derivatives[fmu]):
+            self.b.inputs[nc + grp.index] = slopes[grp.index]
         self._set(self.plan.gradients[fmu], slopes / self.h, t)
         self._set(self.plan.derivatives[fmu], slopes / self.h, t, "SetRealInputDerivatives")
+
+    # -- interface energy (native/cosim_energy.c, the same operations in the same order) ----
+    @staticmethod
+    def _residual(wb: float, wv: float, a: float) -> float:
+        return abs(wb - wv) / a if a > 0.0 else 0.0
+
+    def _energy_start(self) -> None:
+        y, en = self.b.y, self.b.energy
+        for e, (fz, du, _) in enumerate(self.plan.energy_conn):
+            power = float(y[fz]) * float(y[du])
+            en[e] = (0.0, 0.0, 0.0, power, power, 0.0)
+
+    def _energy_update(self, h: float, time: float) -> None:
+        y, inp, en, nc = self.b.y, self.b.inputs, self.b.energy, self.plan.n_conn
+        for e, (fz, du, dd) in enumerate(self.plan.energy_conn):
+            force_bridge = float(inp[fz]) + float(inp[nc + fz])
+            velocity_vehicle = float(inp[du])
+            if dd >= 0:
+                velocity_vehicle = velocity_vehicle + h * float(inp[dd])
+            pb = force_bridge * float(y[du])
+            pv = float(y[fz]) * velocity_vehicle
+            wb, wv, a, pb0, pv0, loaded = (float(x) for x in en[e])
+            en[e] = (wb + 0.5 * h * (pb0 + pb), wv + 0.5 * h * (pv0 + pv), a + 0.5 * h * (abs(pb0) + abs(pb)),
+                     pb, pv, loaded + 1.0 if pb != 0.0 or loaded > 0.0 else loaded)
+            if self.b.energy_limit > 0.0 and en[e, 5] > self.b.energy_warmup:
+                r = self._residual(float(en[e, 0]), float(en[e, 1]), float(en[e, 2]))
+                if not r <= self.b.energy_limit:
+                    raise _Failed(LoopError(ENERGY_RESIDUAL, time, index=e, value=float(en[e, 0] - en[e, 1]),
+                                            residual=r))
+
+    def _energy_row(self, row: int) -> None:
+        en = self.b.energy
+        if not en.shape[0]:
+            return
+        wb = wv = a = 0.0
+        for e in range(en.shape[0]):
+            self.b.energy_rows[row, e] = self._residual(float(en[e, 0]), float(en[e, 1]), float(en[e, 2]))
+            wb, wv, a = wb + float(en[e, 0]), wv + float(en[e, 1]), a + float(en[e, 2])
+        self.b.energy_rows[row, en.shape[0]] = self._residual(wb, wv, a)
 
     # -- settling, checks, history, recording ------------------------------------------
     def _sweep(self, level: Any, reuse: bool, time: float) -> None:
@@ -135,6 +179,7 @@ class ReferenceLoop:
         bad = np.flatnonzero(~np.isfinite(row))
         if bad.size:
             raise _Failed(LoopError(NONFINITE_RECORD, time, index=int(bad[0]), value=float(row[bad[0]])))
+        self._energy_row(self.rows)
         self.rows += 1
 
     # -- the schemes ----------------------------------------------------------------------
@@ -216,6 +261,7 @@ class ReferenceLoop:
         self._check_finite(t_next)
         self._push_history()
         self.steps += 1
+        self._energy_update(t_next - t, t_next)
 
     # -- the interface of the compiled loop ------------------------------------------------
     @staticmethod
@@ -234,6 +280,7 @@ class ReferenceLoop:
             self._settle(False, self.t0)
             self._check_finite(self.t0)
             self._push_history()
+            self._energy_start()
         return self._guard(start)
 
     def record(self, time: float) -> LoopError | None:

@@ -21,6 +21,8 @@ from typing import Any, Mapping
 import numpy as np
 
 RESULTS_CSV = "results.csv"
+#: Column prefix of the interface energy residual (orchestrator/cosim/energy.py TOTAL_COLUMN).
+ENERGY_COLUMN = "coupling.energy_residual"
 SUMMARY_JSON = "summary.json"
 PLOT_PNG = "plot.png"
 
@@ -156,8 +158,21 @@ def write_plot(result: Result, path: Path) -> None:
     mons = result.monitors()
     if mons:
         quantities = [q for q in ("uz", "az", "My") if any(q in c for c in mons.values())]
-        fig = Figure(figsize=(8, 2.6 * len(quantities)))
-        axes = fig.subplots(len(quantities), 1, sharex=True, squeeze=False)
+        energy = [c for c in result.series if c.startswith(ENERGY_COLUMN)]
+        if len(energy) > 7:  # the total and the five contacts with the largest final residual
+            per = sorted(energy[:-1], key=lambda c: -float(result.series[c][-1]) if result.series[c].size else 0.0)
+            energy = [*per[:5], ENERGY_COLUMN]
+        fig = Figure(figsize=(8, 2.6 * (len(quantities) + bool(energy))))
+        axes = fig.subplots(len(quantities) + bool(energy), 1, sharex=True, squeeze=False)
+        if energy:
+            ax = axes[-1, 0]
+            for c in energy:
+                ax.semilogy(result.time, np.maximum(result.series[c], 1e-16),
+                            label="total" if c == ENERGY_COLUMN else c[len(ENERGY_COLUMN):],
+                            lw=1.5 if c == ENERGY_COLUMN else 0.8)
+            ax.set_ylabel("interface energy\nresidual (rel.)")
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="best", fontsize="small")
         labels = {"uz": ("deflection uz (mm)", 1e3), "az": ("acceleration az (m/s²)", 1.0),
                   "My": ("bending moment My (kN m)", 1e-3)}
         for ax, q in zip(axes[:, 0], quantities):

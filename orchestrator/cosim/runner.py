@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.cosim.energy import EnergyCheck, coupling_summary, energy_series
 from orchestrator.cosim.extrapolation import MAX_ORDER
 from orchestrator.cosim.fmi import FmuAdapter, set_start_values
 from orchestrator.cosim.instances import InstancePool
@@ -52,6 +53,9 @@ class RunOptions:
         s, a whole multiple of ``step``; default ``step``.
     iteration : IterationOptions
         Tolerance, iteration limit and initial relaxation of iterative coupling.
+    energy : EnergyCheck
+        Limit of the interface energy residual per contact (:mod:`orchestrator.cosim.energy`);
+        a run over it stops with a SimulationError (exit code 1), its results kept.
     output_dir : Path, optional
         Write results.csv, summary.json and plot.png here (also after a failure).
     plot : bool
@@ -69,6 +73,7 @@ class RunOptions:
     extrapolation: int = 1
     output_interval: float | None = None
     iteration: IterationOptions = field(default_factory=IterationOptions)
+    energy: EnergyCheck = field(default_factory=EnergyCheck)
     output_dir: Path | None = None
     plot: bool = True
     progress: bool = False
@@ -196,7 +201,7 @@ class Orchestrator:
             for inst, info in zip(self.assembly.system.instances, self.assembly.infos):
                 adapters.append(pool.acquire(info, inst.name, opts.start_time))
             master = SCHEMES[opts.scheme](self.assembly, adapters, opts.start_time, opts.step, opts.iteration,
-                                          every=every, steps=n_steps)
+                                          every=every, steps=n_steps, energy=opts.energy)
             self._initialize(adapters, master)
             master.record()
             timing["instantiate_s"] = wallclock.perf_counter() - t
@@ -213,14 +218,17 @@ class Orchestrator:
             pool.release(adapters, reusable=error is None)
         rows = master.rows if master is not None else 0
         data = master.data if master is not None else np.zeros((0, len(columns)))
+        series = {c: data[:, k].copy() for k, c in enumerate(columns)}
+        if master is not None:
+            series.update(energy_series(master.plan.energy_names, master.buffers.energy_rows[:rows]))
         result = Result(
-            time=times[:rows].copy(), series={c: data[:, k].copy() for k, c in enumerate(columns)},
+            time=times[:rows].copy(), series=series,
             steps=master.n if master is not None else 0,
             wall_time_s=wallclock.perf_counter() - wall0, scheme=opts.scheme, exchange_step=opts.step,
             iterations=master.iterations.copy() if master is not None and master.iterative else None,
             residuals=master.residuals.copy() if master is not None and master.iterative else None,
             completed=error is None, error=str(error) if error is not None else None, name=opts.name,
-            timing=timing,
+            timing=timing, extra=self._coupling(master),
         )
         if opts.output_dir is not None:
             path = write_results(result, opts.output_dir, plot=opts.plot)
@@ -230,6 +238,12 @@ class Orchestrator:
             error.result = result  # type: ignore[attr-defined]
             raise error
         return result
+
+    def _coupling(self, master: Master | None) -> dict:
+        if master is None:
+            return {}
+        return {"coupling": coupling_summary(master.plan.energy_names, master.buffers.energy, master.n,
+                                             self.options.step, self.options.energy.limit)}
 
     @staticmethod
     def _loop(master: Master, n_steps: int, every: int, progress: bool) -> None:

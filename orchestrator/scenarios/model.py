@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
+from orchestrator.cosim.energy import EnergyCheck
 from orchestrator.cosim.master import IterationOptions
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient
 
@@ -21,7 +22,7 @@ SAMPLES = ("interval", "start")
 TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs", "reference", "sweep"}
 TOP_KEYS_SYSTEM = {"name", "fmu", "connection", "gradient", "coupling", "run", "outputs", "reference"}
 COUPLING_KEYS = {"step", "scheme", "extrapolation", "order", "tolerance", "max_iterations", "relaxation",
-                 "auto_gradients"}
+                 "auto_gradients", "energy_limit", "energy_warmup"}
 RUN_KEYS_DOMAIN = {"start_time", "stop_time", "output_interval", "gravity", "backend"}
 RUN_KEYS_SYSTEM = {"start_time", "stop_time", "output_interval"}
 OUTPUT_KEYS = {"variables", "plot"}
@@ -37,6 +38,7 @@ class CouplingSpec:
     order: tuple[str, ...] = ()
     iteration: IterationOptions = field(default_factory=IterationOptions)
     auto_gradients: bool = True
+    energy: EnergyCheck = field(default_factory=EnergyCheck)
 
 
 @dataclass(frozen=True)

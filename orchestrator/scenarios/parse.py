@@ -22,6 +22,7 @@ import tomllib
 from pathlib import Path
 from typing import Any, Mapping
 
+from orchestrator.cosim.energy import ENERGY_LIMIT, ENERGY_WARMUP, EnergyCheck
 from orchestrator.cosim.master import IterationOptions
 from orchestrator.cosim.schemes import SCHEMES
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient
@@ -97,7 +98,9 @@ def _parse_common(table, problems, domain: bool) -> tuple[CouplingSpec, RunSpec,
     )
     if iteration.relaxation > 2:
         problems.add("coupling.relaxation", f"must be in (0, 2], got {iteration.relaxation!r}")
-    coupling = CouplingSpec(step, scheme, extrapolation, order, iteration, c.boolean("auto_gradients", True))
+    energy = EnergyCheck(limit=c.number("energy_limit", ENERGY_LIMIT, nonnegative=True),
+                         warmup=c.integer("energy_warmup", ENERGY_WARMUP, 0))
+    coupling = CouplingSpec(step, scheme, extrapolation, order, iteration, c.boolean("auto_gradients", True), energy)
     r = Table(table.get("run", {}), problems, "run", RUN_KEYS_DOMAIN if domain else RUN_KEYS_SYSTEM)
     run = RunSpec(
         start_time=r.number("start_time", 0.0, unit="s"),

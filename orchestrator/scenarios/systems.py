@@ -35,7 +35,7 @@ def run_options(scenario: Scenario, output_dir: Path | None = None, progress: bo
         stop = r.start_time + n * c.step
     return RunOptions(step=c.step, stop_time=stop, start_time=r.start_time, scheme=c.scheme,
                       extrapolation=c.extrapolation, output_interval=r.output_interval, iteration=c.iteration,
-                      output_dir=output_dir, plot=scenario.outputs.plot, progress=progress, name=scenario.name)
+                      energy=c.energy, output_dir=output_dir, plot=scenario.outputs.plot, progress=progress, name=scenario.name)
 
 
 def cached_fmu(cache_dir: Path, stem: str, key: str, build) -> Path:

@@ -17,7 +17,7 @@ import numpy as np
 from orchestrator.cosim.loop_error import LoopError
 from orchestrator.cosim.plan import HISTORY, ROWS, Group, Plan
 
-ABI = 3
+ABI = 4
 _P = ctypes.c_void_p
 _I32 = ctypes.c_int32
 _I64 = ctypes.c_int64
@@ -64,6 +64,8 @@ class VbiCosim(ctypes.Structure):
         ("iscratch", _PI32), ("max_group", _I32), ("data", _PD), ("iterations", _PI32), ("residuals", _PD),
         ("stats_capacity", _I64),
         ("n", _I64), ("rows", _I64), ("available", _I32), ("valid", _I32), ("error", VbiError),
+        ("n_energy", _I32), ("energy_warmup", _I32), ("energy_conn", _PI32), ("energy_limit", _D),
+        ("energy", _PD), ("inputs", _PD), ("energy_rows", _PD),
     ]
 
 
@@ -144,6 +146,8 @@ class _Tables:
         c.record_types = self._int32(plan.record_types)
         c.column_from_conn = self._int32(plan.column_from_conn)
         c.max_group = plan.max_group
+        c.n_energy = plan.energy_conn.shape[0]
+        c.energy_conn = self._int32(plan.energy_conn)
 
     def _int32(self, values: Any) -> Any:
         a = np.ascontiguousarray(values, dtype=np.int32)
@@ -206,6 +210,8 @@ class CompiledLoop:
         c.data = _ptr(b.data, _PD)
         c.iterations, c.residuals = _ptr(b.iterations, _PI32), _ptr(b.residuals, _PD)
         c.stats_capacity = b.iterations.size
+        c.energy_limit, c.energy_warmup = b.energy_limit, b.energy_warmup
+        c.energy, c.inputs, c.energy_rows = _ptr(b.energy, _PD), _ptr(b.inputs, _PD), _ptr(b.energy_rows, _PD)
         self._c = c
         self._ref = ctypes.byref(c)
         if lib.vbi_cosim_validate(self._ref) != 0:

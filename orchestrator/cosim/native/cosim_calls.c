@@ -96,14 +96,18 @@ int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, double t) {
             if ((rc = cosim_set(p, g, values, 1.0, t)) != VBI_OK)
                 return rc;
         }
+        for (int32_t k = 0; k < g->n; ++k) { /* what the FMU holds over the interval (energy) */
+            const int32_t j = g->index[k];
+            p->inputs[j] = unchanged ? p->y[j] : values[j];
+        }
     }
     g = &p->gradients[fmu];
     for (int32_t k = 0; k < g->n; ++k)
-        slopes[g->index[k]] = weighted(ws, p->stack, nc, g->index[k]);
+        p->inputs[nc + g->index[k]] = slopes[g->index[k]] = weighted(ws, p->stack, nc, g->index[k]);
     if ((rc = cosim_set(p, g, slopes, p->h, t)) != VBI_OK)
         return rc;
     g = &p->derivatives[fmu];
     for (int32_t k = 0; k < g->n; ++k)
-        slopes[g->index[k]] = weighted(ws, p->stack, nc, g->index[k]);
+        p->inputs[nc + g->index[k]] = slopes[g->index[k]] = weighted(ws, p->stack, nc, g->index[k]);
     return cosim_set_derivatives(p, g, slopes, t);
 }

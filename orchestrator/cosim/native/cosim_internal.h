@@ -51,4 +51,9 @@ int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, double t);
 
 int32_t cosim_advance_iterative(VbiCosim *p, double t, double h);
 
+/* interface energy (cosim_energy.c) */
+void cosim_energy_start(VbiCosim *p);
+int32_t cosim_energy_update(VbiCosim *p, double h, double time);
+void cosim_energy_row(VbiCosim *p, int64_t row);
+
 #endif

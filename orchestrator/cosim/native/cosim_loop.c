@@ -14,8 +14,10 @@
  *              running max |y| updated
  *   record     every `every` steps one row
  *
- * Issue 14 (interface energy, adaptive steps) plugs in here: the energy residual after
- * `settle` from the values in y, a step controller around `step` (rejection through the
+ *   energy     per contact the power each side saw, summed (cosim_energy.c); a residual
+ *              over the limit stops the run after the step (its results kept)
+ *
+ * Issue 14 still to plug in here: a step controller around `step` (rejection through the
  * state functions the iterative scheme already uses), and weights for non-uniform
  * history spacing in place of the fixed tables of weights_now().
  */
@@ -159,6 +161,7 @@ static int32_t record_row(VbiCosim *p, double time) {
             return cosim_fail(p, VBI_NONFINITE_RECORD, -1, c, time);
         }
     }
+    cosim_energy_row(p, p->rows);
     p->rows += 1;
     return VBI_OK;
 }
@@ -213,6 +216,8 @@ static int32_t step(VbiCosim *p) {
     if ((rc = check_and_push(p, t_next)) != VBI_OK)
         return rc;
     p->n += 1;
+    if ((rc = cosim_energy_update(p, t_next - t, t_next)) != VBI_OK)
+        return rc;
     return VBI_OK;
 }
 
@@ -226,7 +231,10 @@ int32_t vbi_cosim_start(VbiCosim *p) {
     int32_t rc = usable(p);
     if (rc != VBI_OK || (rc = settle(p, 0, p->t0)) != VBI_OK)
         return rc;
-    return check_and_push(p, p->t0);
+    if ((rc = check_and_push(p, p->t0)) != VBI_OK)
+        return rc;
+    cosim_energy_start(p);
+    return VBI_OK;
 }
 
 int32_t vbi_cosim_record(VbiCosim *p, double time) {

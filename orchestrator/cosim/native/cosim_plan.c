@@ -143,6 +143,18 @@ int32_t vbi_cosim_validate(VbiCosim *p) {
         check_per_fmu(p, p->gradients, "gradients") || check_per_fmu(p, p->derivatives, "derivatives") ||
         check_fmus(p) || check_levels(p) || check_order(p) || check_record(p))
         return VBI_BAD_PLAN;
+    if (p->n_conn > 0 && p->inputs == NULL)
+        return bad(p, "buffer inputs: NULL");
+    if (p->n_energy < 0 || (p->n_energy > 0 && (p->energy_conn == NULL || p->energy == NULL ||
+                                                 (p->row_capacity > 0 && p->energy_rows == NULL))))
+        return bad(p, "energy: %d contacts with a NULL table or buffer", p->n_energy);
+    for (int32_t e = 0; e < p->n_energy; ++e) {
+        const int32_t *c = p->energy_conn + 3 * e;
+        if (c[0] < 0 || c[0] >= p->n_conn || c[1] < 0 || c[1] >= p->n_conn || c[2] < -1 || c[2] >= p->n_conn)
+            return bad(p, "energy contact %d: connections %d, %d, %d out of range", e, c[0], c[1], c[2]);
+    }
+    if (!(p->energy_limit >= 0.0) || p->energy_warmup < 0)
+        return bad(p, "energy limit %g and warm-up %d must be >= 0", p->energy_limit, p->energy_warmup);
     if (p->scheme == VBI_ITERATIVE) {
         if ((p->n_conn > 0 && p->end_weights == NULL) || p->states == NULL)
             return bad(p, "iterative: end weights or states NULL");

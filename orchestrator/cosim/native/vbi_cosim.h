@@ -35,7 +35,7 @@
 #endif
 
 /* Bump when VbiCosim, VbiFmu, VbiGroup or VbiError change: the Python mirror checks it. */
-#define VBI_COSIM_ABI 3
+#define VBI_COSIM_ABI 4
 /* History values kept per connection: y_n, y_{n-1}, y_{n-2} (extrapolation order <= 2). */
 #define VBI_HISTORY 3
 #define VBI_ROWS (VBI_HISTORY + 1)
@@ -66,8 +66,12 @@ enum VbiOutcome {
     VBI_NONFINITE_RECORD,    /* a recorded value: index = column, value */
     VBI_NOT_CONVERGED,       /* iterative scheme: iterations, residual */
     VBI_RECORD_FULL,         /* more output rows than row_capacity */
-    VBI_BAD_PLAN             /* a table or pointer is invalid: message */
+    VBI_BAD_PLAN,            /* a table or pointer is invalid: message */
+    VBI_ENERGY_RESIDUAL      /* interface energy residual over the limit: index = contact, value, residual */
 };
+
+/* Interface energy (issue 14): per contact e, energy[VBI_ENERGY * e + ...]. */
+enum { VBI_E_BRIDGE = 0, VBI_E_VEHICLE, VBI_E_ABS, VBI_E_P_BRIDGE, VBI_E_P_VEHICLE, VBI_E_LOADED, VBI_ENERGY };
 
 /* Per-variable type of a record group. */
 enum VbiType { VBI_REAL = 0, VBI_INTEGER = 1, VBI_BOOLEAN = 2 };
@@ -191,6 +195,24 @@ typedef struct {
     int32_t available; /* history values, 0..VBI_HISTORY */
     int32_t valid;     /* set by vbi_cosim_validate */
     VbiError error;
+
+    /* -- interface energy (issue 14; n_energy = 0: none) ------------------------------------
+     * Contact e couples connections energy_conn[3 e ..]: fz (vehicle Fz -> bridge Fz),
+     * duz (bridge duz -> vehicle duz) and dduz (bridge dduz -> vehicle dduz, -1 if none).
+     * At every communication point t_{n+1} the power each side saw at the end of the
+     * interval: the bridge P_b = (its Fz input + h times its slope) * duz_{n+1} (settled);
+     * the vehicle P_v = Fz_{n+1} (settled) * (its duz input + h * its dduz input), the
+     * elastic contact velocity of its surface polynomial uz + duz tau + dduz tau^2/2.
+     * Trapezoid sums over the run: W_b, W_v, A = int |P_b|; residual |W_b - W_v| / A. With
+     * energy_limit > 0 a contact first loaded (P_b != 0) more than energy_warmup steps
+     * ago whose residual exceeds the limit stops the run (VBI_ENERGY_RESIDUAL). */
+    int32_t n_energy;
+    int32_t energy_warmup;
+    const int32_t *energy_conn; /* [n_energy][3] */
+    double energy_limit;
+    double *energy;       /* [n_energy][VBI_ENERGY], written */
+    double *inputs;       /* [2][n_conn]: each input's value over the current interval, h times its slope */
+    double *energy_rows;  /* [row_capacity][n_energy + 1]: residual per contact and in total, per row */
 } VbiCosim;
 
 /* sizeof(VbiCosim), for the Python mirror's check. */

@@ -1,0 +1,111 @@
+"""Interface energy of the bridge-vehicle contacts (issue 14): which connections, and the limit.
+
+Per contact the compiled loop (``native/cosim_energy.c``; its twin in
+:mod:`orchestrator.cosim.reference_loop`) sums the power ``Fz * w_dot`` each side saw
+over the run: the bridge with its own force input (value + h * slope over the interval)
+and its settled contact velocity ``contact[k].duz``; the vehicle with its settled
+force output and the elastic contact velocity of the surface polynomial it was given
+(``duz + h * dduz`` at the end of the interval: how both vehicle backends read
+``uz, duz, dduz``, vehicle_fmu/native/vehicle_model.c). The residual is
+``|W_bridge - W_vehicle| / integral |P_bridge|``: small (falling with h) where the
+coupling converges, of order one where the exchange itself creates energy. A contact
+is the connection into a bridge input ``contact[k].Fz`` together with the connection of
+that bridge's ``contact[k].duz`` back into the same FMU (and ``contact[k].dduz``, if
+connected); a system without such pairs has no energy check.
+
+May import: numpy and :mod:`orchestrator.cosim.system`.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from orchestrator.cosim.system import Assembly
+
+#: Default limit of the relative energy residual of any contact ([coupling] energy_limit); 0 turns it off.
+ENERGY_LIMIT = 0.1
+#: Steps a contact must have been loaded before its residual is checked ([coupling] energy_warmup).
+ENERGY_WARMUP = 100
+_FZ = re.compile(r"^contact\[(\d+)\]\.Fz$")
+
+
+@dataclass(frozen=True)
+class EnergyCheck:
+    """The settable limit of the interface energy residual (see the module docstring).
+
+    Parameters
+    ----------
+    limit : float
+        Largest accepted ``|W_bridge - W_vehicle| / integral |P_bridge|`` of any contact
+        (>= 0; 0: not checked, still computed and reported).
+    warmup : int
+        Exchange steps after a contact first carried a load before it is checked (its
+        first steps on the deck have no history to extrapolate from, and its sums are
+        still small).
+    """
+
+    limit: float = ENERGY_LIMIT
+    warmup: int = ENERGY_WARMUP
+
+
+def energy_contacts(assembly: Assembly) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The energy table ``[n][3]`` (fz, duz, dduz or -1 connection indices) and the contacts' names."""
+    conns = assembly.connections
+    by_source = {(c.source.instance, c.source.variable.name, c.target.instance): j for j, c in enumerate(conns)}
+    rows, names = [], []
+    for j, c in enumerate(conns):
+        m = _FZ.match(c.target.variable.name)
+        if m is None:
+            continue
+        bridge, vehicle, k = c.target.instance, c.source.instance, m.group(1)
+        duz = by_source.get((bridge, f"contact[{k}].duz", vehicle))
+        if duz is None:
+            continue
+        dduz = by_source.get((bridge, f"contact[{k}].dduz", vehicle), -1)
+        rows.append((j, duz, dduz))
+        names.append(f"{assembly.names[bridge]}.contact[{k}]")
+    return np.asarray(rows, dtype=np.int32).reshape(-1, 3), tuple(names)
+
+
+def energy_message(name: str, time: float, residual: float, limit: float, net: float, step: float) -> str:
+    """The failure message: when, which contact, and what to change."""
+    return (f"interface energy residual of {name} is {residual:.3g} (limit {limit:g}; the two sides' work differs "
+            f"by {net:.4g} J): the coupling is not resolving this contact at exchange step {step:g} s, and the "
+            "results are not to be trusted. Use a smaller [coupling] step (well below the contact's own period "
+            "2 pi sqrt(m / k)), or a softer contact stiffness; raise [coupling] energy_limit (0 turns the check off) "
+            "only if you know why the two sides' work differs")
+
+
+#: The results.csv column of the total residual; per contact ``coupling.energy_residual[NAME]``.
+TOTAL_COLUMN = "coupling.energy_residual"
+
+
+def energy_series(names: tuple[str, ...], rows: np.ndarray) -> dict[str, np.ndarray]:
+    """The recorded residuals (``LoopBuffers.energy_rows[:rows]``) as results.csv columns."""
+    if not names:
+        return {}
+    out = {f"{TOTAL_COLUMN}[{n}]": rows[:, e].copy() for e, n in enumerate(names)}
+    out[TOTAL_COLUMN] = rows[:, len(names)].copy()
+    return out
+
+
+def coupling_summary(names: tuple[str, ...], energy: np.ndarray, steps: int, h: float,
+                     limit: float) -> dict[str, object]:
+    """summary.json's ``"coupling"``: the energy residual in total and per contact, the steps."""
+    def rel(wb: float, wv: float, a: float) -> float | None:
+        return float(abs(wb - wv) / a) if a > 0.0 else None
+
+    per = {n: {"energy_residual_rel": rel(*map(float, energy[e, :3])), "work_bridge_J": float(energy[e, 0]),
+               "work_vehicle_J": float(energy[e, 1]), "work_abs_J": float(energy[e, 2])}
+           for e, n in enumerate(names)}
+    total = rel(float(energy[:, 0].sum()), float(energy[:, 1].sum()), float(energy[:, 2].sum())) if names else None
+    return {"energy_residual_rel": total, "energy_limit": limit, "contacts": per,
+            "error_estimate_max": None, "steps": steps, "rejected_steps": 0,
+            "min_step": h if steps else None, "max_step": h if steps else None}
+
+
+__all__ = ["ENERGY_LIMIT", "ENERGY_WARMUP", "EnergyCheck", "TOTAL_COLUMN", "coupling_summary", "energy_contacts",
+           "energy_message", "energy_series"]

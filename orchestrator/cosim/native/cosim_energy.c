@@ -1,0 +1,79 @@
+/*
+ * cosim_energy.c - the interface energy of every bridge-vehicle contact (issue 14).
+ *
+ * Per contact and communication point, the power Fz * w_dot as each side saw it at the
+ * end of the interval just done (see VbiCosim.n_energy in vbi_cosim.h): the bridge with
+ * its own force input (value + h * slope) and the settled deck velocity duz; the vehicle
+ * with its settled force output and the elastic contact velocity of the surface it was
+ * given (duz + h * dduz). Trapezoid sums over the run. A converged coupling makes both
+ * sides see the same force and velocity, so the residual |W_b - W_v| / int |P_b| shrinks
+ * with the step; an unstable or badly resolved coupling makes it large (the energy the
+ * exchange itself creates or destroys), which is what the limit catches.
+ *
+ * The reference loop (orchestrator/cosim/reference_loop.py, _energy_*) does the same
+ * operations in the same order.
+ */
+#include <math.h>
+
+#include "cosim_internal.h"
+
+static double residual_of(double wb, double wv, double a) { return a > 0.0 ? fabs(wb - wv) / a : 0.0; }
+
+void cosim_energy_start(VbiCosim *p) {
+    for (int32_t e = 0; e < p->n_energy; ++e) {
+        const int32_t *c = p->energy_conn + 3 * e;
+        double *en = p->energy + (size_t)VBI_ENERGY * (size_t)e;
+        const double power = p->y[c[0]] * p->y[c[1]];
+        en[VBI_E_BRIDGE] = 0.0;
+        en[VBI_E_VEHICLE] = 0.0;
+        en[VBI_E_ABS] = 0.0;
+        en[VBI_E_P_BRIDGE] = power;
+        en[VBI_E_P_VEHICLE] = power;
+        en[VBI_E_LOADED] = 0.0;
+    }
+}
+
+int32_t cosim_energy_update(VbiCosim *p, double h, double time) {
+    const int32_t nc = p->n_conn;
+    for (int32_t e = 0; e < p->n_energy; ++e) {
+        const int32_t *c = p->energy_conn + 3 * e;
+        double *en = p->energy + (size_t)VBI_ENERGY * (size_t)e;
+        const double force_bridge = p->inputs[c[0]] + p->inputs[nc + c[0]];
+        double velocity_vehicle = p->inputs[c[1]];
+        if (c[2] >= 0)
+            velocity_vehicle = velocity_vehicle + h * p->inputs[c[2]];
+        const double pb = force_bridge * p->y[c[1]];
+        const double pv = p->y[c[0]] * velocity_vehicle;
+        en[VBI_E_BRIDGE] = en[VBI_E_BRIDGE] + 0.5 * h * (en[VBI_E_P_BRIDGE] + pb);
+        en[VBI_E_VEHICLE] = en[VBI_E_VEHICLE] + 0.5 * h * (en[VBI_E_P_VEHICLE] + pv);
+        en[VBI_E_ABS] = en[VBI_E_ABS] + 0.5 * h * (fabs(en[VBI_E_P_BRIDGE]) + fabs(pb));
+        en[VBI_E_P_BRIDGE] = pb;
+        en[VBI_E_P_VEHICLE] = pv;
+        if (pb != 0.0 || en[VBI_E_LOADED] > 0.0) /* steps since the contact was first loaded */
+            en[VBI_E_LOADED] = en[VBI_E_LOADED] + 1.0;
+        if (p->energy_limit > 0.0 && en[VBI_E_LOADED] > (double)p->energy_warmup) {
+            const double r = residual_of(en[VBI_E_BRIDGE], en[VBI_E_VEHICLE], en[VBI_E_ABS]);
+            if (!(r <= p->energy_limit)) {
+                p->error.value = en[VBI_E_BRIDGE] - en[VBI_E_VEHICLE];
+                p->error.residual = r;
+                return cosim_fail(p, VBI_ENERGY_RESIDUAL, -1, e, time);
+            }
+        }
+    }
+    return VBI_OK;
+}
+
+void cosim_energy_row(VbiCosim *p, int64_t row) {
+    if (p->n_energy == 0)
+        return;
+    double *out = p->energy_rows + (size_t)row * (size_t)(p->n_energy + 1);
+    double wb = 0.0, wv = 0.0, a = 0.0;
+    for (int32_t e = 0; e < p->n_energy; ++e) {
+        const double *en = p->energy + (size_t)VBI_ENERGY * (size_t)e;
+        out[e] = residual_of(en[VBI_E_BRIDGE], en[VBI_E_VEHICLE], en[VBI_E_ABS]);
+        wb = wb + en[VBI_E_BRIDGE];
+        wv = wv + en[VBI_E_VEHICLE];
+        a = a + en[VBI_E_ABS];
+    }
+    out[p->n_energy] = residual_of(wb, wv, a);
+}

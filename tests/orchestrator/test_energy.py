@@ -1,0 +1,136 @@
+"""Interface energy of the contacts (issue 14, items 1, 4 and 6): the residual is small where
+the coupling converges, large where it is made to fail, and a run over the limit stops
+loudly (exit code 1, the time, the contact and what to change), keeping its results.
+The compiled loop and the reference loop compute it bit for bit alike."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import orchestrator as vbi
+from orchestrator.cli.main import main
+from orchestrator.cosim import native
+from orchestrator.references.monolithic import solve_monolithic
+from orchestrator.scenarios.parse import load_scenario
+from vbi_common.errors import SimulationError
+
+#: The issue's case: a 10 t sprung mass (damper 1e3 N s/m) at 30 m/s over a 20 m beam
+#: (EI 1e10 N m^2, 8000 kg/m, undamped), Jacobi; coarser mesh and fewer modes for speed.
+CASE = """name = "issue 14 contact {k}"
+[bridge]
+type = "beam"
+spans = [20.0]
+EI = 1e10
+mass_per_length = 8000.0
+elements_per_span = 10
+modes = 5
+damping_ratio = 0.0
+[[bridge.monitor]]
+name = "mid"
+s = 10.0
+[vehicle]
+type = "sprung_mass"
+speed = 30.0
+mass = 10000.0
+stiffness = {k}
+damping = 1e3
+[coupling]
+step = {h}
+scheme = "{scheme}"
+{extra}
+[run]
+output_interval = {h}
+"""
+
+
+def scenario(tmp_path: Path, k: str, h: str = "1e-3", scheme: str = "jacobi", extra: str = "") -> Path:
+    p = tmp_path / f"k{k}_{scheme}_{h}.toml"
+    p.write_text(CASE.format(k=k, h=h, scheme=scheme, extra=extra))
+    return p
+
+
+def run(path: Path):
+    try:
+        return vbi.run_scenario(load_scenario(path)), None
+    except SimulationError as exc:
+        return exc.result, exc
+
+
+def test_a_converged_coupling_has_a_small_residual_in_every_output(tmp_path):
+    result, err = run(scenario(tmp_path, "1e6"))
+    assert err is None
+    coupling = result.summary()["coupling"]
+    total = coupling["energy_residual_rel"]
+    assert 0.0 < total < 1e-3
+    assert coupling["contacts"]["bridge.contact[1]"]["energy_residual_rel"] == total
+    assert coupling["steps"] == result.steps and coupling["min_step"] == coupling["max_step"] == 1e-3
+    assert coupling["rejected_steps"] == 0
+    # the column over time ends at the summary's figure; the total column equals the one contact's
+    assert result["coupling.energy_residual"][-1] == total
+    assert result["coupling.energy_residual[bridge.contact[1]]"].tobytes() == result["coupling.energy_residual"].tobytes()
+    # both sides did (nearly) the same work on the deck, and it is no small number
+    c = coupling["contacts"]["bridge.contact[1]"]
+    assert c["work_abs_J"] > 10.0 and abs(c["work_bridge_J"] - c["work_vehicle_J"]) < 1e-3 * c["work_abs_J"]
+
+
+def test_the_residual_falls_with_the_step(tmp_path):
+    coarse, _ = run(scenario(tmp_path, "1e6", h="4e-3"))
+    fine, _ = run(scenario(tmp_path, "1e6", h="1e-3"))
+    assert fine.summary()["coupling"]["energy_residual_rel"] < 0.5 * coarse.summary()["coupling"]["energy_residual_rel"]
+
+
+def test_a_stiff_contact_at_1e9_passes_and_matches_the_monolithic_solution(tmp_path):
+    path = scenario(tmp_path, "1e9")
+    result, err = run(path)
+    assert err is None and result.summary()["coupling"]["energy_residual_rel"] < 1e-3
+    mono = solve_monolithic(load_scenario(path), result.time)
+    assert abs(result["monitor.mid.uz"].min() / mono.monitors["monitor.mid.uz"].min() - 1) < 1e-2
+
+
+@pytest.mark.parametrize("k, h", [("1e13", "1e-3"), ("1e11", "1e-3"), ("1e13", "5e-3")])
+def test_the_near_rigid_case_fails_loudly_naming_time_contact_and_remedy(tmp_path, k, h):
+    result, err = run(scenario(tmp_path, k, h=h))
+    assert err is not None, "the wrong answer of issue 14 came back as an answer"
+    msg = str(err)
+    assert "interface energy residual of bridge.contact[1]" in msg and "smaller [coupling] step" in msg
+    assert "energy_limit" in msg and f"t = {err.time:g} s" in msg
+    assert result is not None and not result.completed and result.time.size > 10  # results so far kept
+    assert result["coupling.energy_residual"][-1] > 0.5
+    # the check is what stopped it: without the limit the run ends "fine", with a large residual
+    result, err = run(scenario(tmp_path, k, h=h, extra="energy_limit = 0"))
+    assert err is None and result.summary()["coupling"]["energy_residual_rel"] > 0.5
+
+
+def test_the_cli_exits_1_and_keeps_the_files(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(scenario(tmp_path, "1e13")), "-o", str(out)]) == 1
+    assert "interface energy residual" in capsys.readouterr().err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["completed"] is False and summary["coupling"]["energy_residual_rel"] > 0.5
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert "coupling.energy_residual" in header and (out / "plot.png").stat().st_size > 0
+
+
+def test_the_limit_is_settable_and_checked(tmp_path):
+    result, err = run(scenario(tmp_path, "1e6", extra="energy_limit = 1e-9\nenergy_warmup = 5"))
+    assert err is not None and "limit 1e-09" in str(err)
+    with pytest.raises(Exception, match="coupling.energy_limit"):
+        load_scenario(scenario(tmp_path, "1e6", extra="energy_limit = -1"))
+
+
+@pytest.mark.skipif(native.unavailable_reason() is not None, reason="the compiled loop is not available")
+@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel", "iterative"])
+def test_compiled_and_reference_loops_give_the_same_energy_bits(tmp_path, monkeypatch, scheme):
+    path = scenario(tmp_path, "1e7", h="2e-3", scheme=scheme)
+    monkeypatch.setenv(native.ENV, "compiled")
+    a, _ = run(path)
+    monkeypatch.setenv(native.ENV, "reference")
+    b, _ = run(path)
+    for c in ("coupling.energy_residual", "coupling.energy_residual[bridge.contact[1]]", "monitor.mid.uz"):
+        assert a[c].tobytes() == b[c].tobytes(), c
+    assert a.summary()["coupling"] == b.summary()["coupling"]
+    assert np.all(np.isfinite(a["coupling.energy_residual"]))
