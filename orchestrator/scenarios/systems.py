@@ -33,6 +33,10 @@ def run_options(scenario: Scenario, output_dir: Path | None = None, progress: bo
         assert t_exit is not None
         n = math.ceil(t_exit / c.step - 1e-9)
         stop = r.start_time + n * c.step
+    if isinstance(scenario, DomainScenario):
+        from orchestrator.scenarios.advice import say, scenario_warnings
+
+        say(scenario_warnings(scenario, stop))
     return RunOptions(step=c.step, stop_time=stop, start_time=r.start_time, scheme=c.scheme,
                       extrapolation=c.extrapolation, output_interval=r.output_interval, iteration=c.iteration,
                       energy=c.energy, output_dir=output_dir, plot=scenario.outputs.plot, progress=progress, name=scenario.name)

@@ -1,0 +1,63 @@
+"""Warnings about a domain scenario that runs but may not compute what its author meant (issue 14).
+
+* ``bridge.modes`` asks for more eigenmodes than the beam model has degrees of freedom:
+  the reduction keeps all it has, fewer than asked for.
+* The vehicle's first contact does not reach the bridge (s = 0 on its path) within
+  ``stop_time``: the deck stays unloaded.
+
+:func:`scenario_warnings` returns them; :func:`say` prints each once per process on
+stderr (``vbi: warning: ...``), as the other notices of a run.
+
+May import: the standard library and :mod:`bridge_fmu` (the beam's FE model).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+_SAID: set[str] = set()
+
+
+def entry_time(vehicle, start_time: float = 0.0) -> float | None:
+    """Time in s at which the first contact reaches s = 0, or None if never (start_time when already on)."""
+    distance = -(vehicle.start - min(vehicle.contact_offsets, default=0.0))
+    if distance <= 0:
+        return start_time
+    v, a = vehicle.speed, vehicle.acceleration
+    if abs(a) < 1e-15:
+        return start_time + distance / v if v > 0 else None
+    disc = v * v + 2 * a * distance
+    if disc < 0:
+        return None  # stops before the bridge
+    return start_time + (-v + math.sqrt(disc)) / a
+
+
+def scenario_warnings(scenario, stop_time: float) -> list[str]:
+    """The warnings of a DomainScenario run to ``stop_time`` (s)."""
+    out: list[str] = []
+    bridge, vehicle = scenario.bridge, scenario.vehicle
+    if bridge.type == "beam" and bridge.modes is not None:
+        from bridge_fmu.build import fe_model
+
+        n = fe_model(bridge).K.shape[0]
+        if bridge.modes > n:
+            out.append(f"bridge.modes = {bridge.modes}, but the beam model has {n} degrees of freedom: only {n} "
+                       "eigenmodes exist and are kept; raise bridge.elements_per_span for more")
+    t_in = entry_time(vehicle, scenario.run.start_time)
+    if t_in is None or t_in >= stop_time:
+        when = "never" if t_in is None else f"at t = {t_in:.6g} s"
+        out.append(f"the vehicle's first contact reaches the bridge {when}, after run.stop_time = {stop_time:g} s: "
+                   "the deck stays unloaded (check vehicle.start, speed, acceleration and run.stop_time)")
+    return out
+
+
+def say(messages: list[str]) -> None:
+    """Print each warning once per process on stderr."""
+    for m in messages:
+        if m not in _SAID:
+            _SAID.add(m)
+            print(f"vbi: warning: {m}", file=sys.stderr)
+
+
+__all__ = ["entry_time", "say", "scenario_warnings"]
