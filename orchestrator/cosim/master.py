@@ -84,6 +84,7 @@ class LoopBuffers:
         self.inputs = np.zeros(2 * nc)
         self.energy = np.zeros((ne, ENERGY_FIELDS))
         self.energy_rows = np.zeros((rows, ne + 1 if ne else 0))
+        self.last_step, self.t_last = 0, 0.0  # a shorter last interval (Master.__init__'s t_last)
         self.energy_limit = float(energy.limit)
         self.energy_warmup = int(energy.warmup)
         self.y = np.zeros(nc)
@@ -108,6 +109,9 @@ class Master:
         Instantiated, in the order of ``assembly.infos``.
     t0, h : float
         Start time and exchange step, s.
+    t_last : float, optional
+        The end of the last of ``steps`` intervals when it is shorter than h (stop_time
+        not a whole number of steps), s.
     iteration : IterationOptions
     every : int
         Record a row every ``every`` steps (and at t0, :meth:`record`).
@@ -121,7 +125,7 @@ class Master:
 
     def __init__(self, assembly: Assembly, adapters: list[FmuAdapter], t0: float, h: float,
                  iteration: IterationOptions = IterationOptions(), every: int = 1, steps: int = 0,
-                 energy: EnergyCheck = EnergyCheck()):
+                 energy: EnergyCheck = EnergyCheck(), t_last: float | None = None):
         self.assembly = assembly
         self.adapters = adapters
         self.t0 = t0
@@ -131,7 +135,10 @@ class Master:
         self.conns = assembly.connections
         self.plan = self._plan()
         self.energy_check = energy
-        self.buffers = LoopBuffers(self.plan, steps // every + 1, steps if self.iterative else 0, energy)
+        short = t_last is not None
+        self.buffers = LoopBuffers(self.plan, steps // every + 1 + int(short), steps if self.iterative else 0, energy)
+        if short:
+            self.buffers.last_step, self.buffers.t_last = steps, float(t_last)
         self._loop = self._executor()
 
     def _plan(self) -> Plan:
@@ -188,7 +195,9 @@ class Master:
 
     @property
     def time(self) -> float:
-        """The current communication point t0 + n h, s."""
+        """The current communication point t0 + n h (the stop time after a shorter last interval), s."""
+        if self.buffers.last_step > 0 and self.n == self.buffers.last_step:
+            return self.buffers.t_last
         return self.t0 + self.n * self.h
 
     # -- the loop -------------------------------------------------------------------------

@@ -254,7 +254,8 @@ class ReferenceLoop:
 
     def _step(self) -> None:
         t = self.t0 + self.steps * self.h
-        t_next = self.t0 + (self.steps + 1) * self.h
+        last = self.b.last_step > 0 and self.steps + 1 >= self.b.last_step
+        t_next = self.b.t_last if last else self.t0 + (self.steps + 1) * self.h
         advance = {JACOBI: self._jacobi, GAUSS_SEIDEL: self._gauss_seidel}.get(self.plan.scheme, self._iterative)
         advance(t, t_next - t)
         self._settle(self.plan.scheme == GAUSS_SEIDEL, t_next)
@@ -290,6 +291,8 @@ class ReferenceLoop:
         def run() -> None:
             for _ in range(steps):
                 self._step()
-                if self.steps % self.every == 0:
+                if self.b.last_step > 0 and self.steps == self.b.last_step:
+                    self._record(self.b.t_last)
+                elif self.steps % self.every == 0:
                     self._record(self.t0 + self.steps * self.h)
         return self._guard(run)

@@ -42,7 +42,8 @@ class RunOptions:
     step : float
         Exchange step h, s (> 0).
     stop_time : float
-        s; ``stop_time - start_time`` must be a whole number of steps.
+        s; when ``stop_time - start_time`` is not a whole number of steps the last
+        interval is shorter and ends exactly at ``stop_time`` (and is recorded).
     start_time : float
         s.
     scheme : str
@@ -107,8 +108,6 @@ class RunOptions:
         span = self.stop_time - self.start_time
         if span <= 0:
             p.add(f"{r}stop_time", f"must be after start_time ({self.start_time!r} s), got {self.stop_time!r}")
-        elif not _whole(span, h):
-            p.add(f"{r}stop_time", f"the run ({span!r} s) must be a whole number of exchange steps ({h!r} s)")
         if self.output_interval is not None:
             oi = self.output_interval
             if not _is_number(oi) or not oi > 0:
@@ -119,7 +118,15 @@ class RunOptions:
 
     @property
     def n_steps(self) -> int:
-        return int(round((self.stop_time - self.start_time) / self.step))
+        """Exchange intervals, the last one shorter when the span is no whole number of steps."""
+        span = self.stop_time - self.start_time
+        return int(round(span / self.step)) if _whole(span, self.step) else math.ceil(span / self.step)
+
+    @property
+    def t_last(self) -> float | None:
+        """The stop time when the last interval is shorter than the step, else None."""
+        span = self.stop_time - self.start_time
+        return None if _whole(span, self.step) else self.stop_time
 
     @property
     def output_every(self) -> int:
@@ -191,6 +198,8 @@ class Orchestrator:
         n_out = n_steps // every + 1
         columns = [r.column for r, _ in self.assembly.record]
         times = opts.start_time + every * opts.step * np.arange(n_out)
+        if opts.t_last is not None:  # the shorter last interval's end is recorded too
+            times = np.append(times[:(n_steps - 1) // every + 1], opts.t_last)
         master: Master | None = None
         adapters: list[FmuAdapter] = []
         error: SimulationError | None = None
@@ -201,7 +210,7 @@ class Orchestrator:
             for inst, info in zip(self.assembly.system.instances, self.assembly.infos):
                 adapters.append(pool.acquire(info, inst.name, opts.start_time))
             master = SCHEMES[opts.scheme](self.assembly, adapters, opts.start_time, opts.step, opts.iteration,
-                                          every=every, steps=n_steps, energy=opts.energy)
+                                          every=every, steps=n_steps, energy=opts.energy, t_last=opts.t_last)
             self._initialize(adapters, master)
             master.record()
             timing["instantiate_s"] = wallclock.perf_counter() - t

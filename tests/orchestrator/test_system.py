@@ -70,8 +70,10 @@ def test_bad_run_options_are_scenario_errors(gain_fmu):
     for step in (0.0, -1e-3):
         with pytest.raises(ScenarioError, match="coupling.step: exchange step must be a positive number"):
             Orchestrator(system, RunOptions(step=step, stop_time=1.0))
-    with pytest.raises(ScenarioError, match="must be a whole number of exchange steps"):
-        Orchestrator(system, RunOptions(step=0.3, stop_time=1.0))
+    # issue 14: no longer refused; the last interval is shorter and ends at stop_time
+    opts = RunOptions(step=0.3, stop_time=1.0)
+    assert not opts.problems() and opts.n_steps == 4 and opts.t_last == 1.0
+    assert RunOptions(step=0.25, stop_time=1.0).t_last is None
     with pytest.raises(ScenarioError, match="unknown scheme 'magic'"):
         Orchestrator(system, RunOptions(step=0.1, stop_time=1.0, scheme="magic"))
 

@@ -17,7 +17,7 @@ import numpy as np
 from orchestrator.cosim.loop_error import LoopError
 from orchestrator.cosim.plan import HISTORY, ROWS, Group, Plan
 
-ABI = 4
+ABI = 5
 _P = ctypes.c_void_p
 _I32 = ctypes.c_int32
 _I64 = ctypes.c_int64
@@ -65,7 +65,7 @@ class VbiCosim(ctypes.Structure):
         ("stats_capacity", _I64),
         ("n", _I64), ("rows", _I64), ("available", _I32), ("valid", _I32), ("error", VbiError),
         ("n_energy", _I32), ("energy_warmup", _I32), ("energy_conn", _PI32), ("energy_limit", _D),
-        ("energy", _PD), ("inputs", _PD), ("energy_rows", _PD),
+        ("energy", _PD), ("inputs", _PD), ("energy_rows", _PD), ("last_step", _I64), ("t_last", _D),
     ]
 
 
@@ -211,6 +211,7 @@ class CompiledLoop:
         c.iterations, c.residuals = _ptr(b.iterations, _PI32), _ptr(b.residuals, _PD)
         c.stats_capacity = b.iterations.size
         c.energy_limit, c.energy_warmup = b.energy_limit, b.energy_warmup
+        c.last_step, c.t_last = b.last_step, b.t_last
         c.energy, c.inputs, c.energy_rows = _ptr(b.energy, _PD), _ptr(b.inputs, _PD), _ptr(b.energy_rows, _PD)
         self._c = c
         self._ref = ctypes.byref(c)

@@ -4,7 +4,8 @@
  *
  * A step from t_n = t0 + n h to t_{n+1} = t0 + (n + 1) h (times never accumulated; the
  * FMUs step by the difference of the two, which is exact in floating point, so their
- * clocks land on t_{n+1}):
+ * clocks land on t_{n+1}); with last_step set, the last one ends at t_last (stop_time
+ * not a multiple of h) and is recorded:
  *
  *   advance    the scheme sets each FMU's inputs for the interval (the stencil's value
  *              and slope over the history) and steps the FMUs
@@ -196,7 +197,8 @@ static int32_t advance_gauss_seidel(VbiCosim *p, double t, double h) {
 
 static int32_t step(VbiCosim *p) {
     const double t = p->t0 + (double)p->n * p->h;
-    const double t_next = p->t0 + (double)(p->n + 1) * p->h;
+    const double t_next = (p->last_step > 0 && p->n + 1 >= p->last_step) ? p->t_last
+                                                                          : p->t0 + (double)(p->n + 1) * p->h;
     int32_t rc;
     switch (p->scheme) {
     case VBI_JACOBI:
@@ -245,8 +247,10 @@ int32_t vbi_cosim_record(VbiCosim *p, double time) {
 int32_t vbi_cosim_run(VbiCosim *p, int64_t steps) {
     int32_t rc = usable(p);
     for (int64_t k = 0; rc == VBI_OK && k < steps; ++k) {
-        if ((rc = step(p)) == VBI_OK && p->n % p->every == 0)
+        if ((rc = step(p)) == VBI_OK && p->n % p->every == 0 && !(p->last_step > 0 && p->n == p->last_step))
             rc = record_row(p, p->t0 + (double)p->n * p->h);
+        else if (rc == VBI_OK && p->last_step > 0 && p->n == p->last_step)
+            rc = record_row(p, p->t_last);
     }
     return rc;
 }

@@ -153,6 +153,10 @@ int32_t vbi_cosim_validate(VbiCosim *p) {
         if (c[0] < 0 || c[0] >= p->n_conn || c[1] < 0 || c[1] >= p->n_conn || c[2] < -1 || c[2] >= p->n_conn)
             return bad(p, "energy contact %d: connections %d, %d, %d out of range", e, c[0], c[1], c[2]);
     }
+    if (p->last_step < 0 || (p->last_step > 0 && !(p->t_last > p->t0 + (double)(p->last_step - 1) * p->h &&
+                                                   p->t_last < p->t0 + (double)p->last_step * p->h)))
+        return bad(p, "last interval: step %lld ending at %g is not inside (t0 + (n - 1) h, t0 + n h)",
+                   (long long)p->last_step, p->t_last);
     if (!(p->energy_limit >= 0.0) || p->energy_warmup < 0)
         return bad(p, "energy limit %g and warm-up %d must be >= 0", p->energy_limit, p->energy_warmup);
     if (p->scheme == VBI_ITERATIVE) {

@@ -35,7 +35,7 @@
 #endif
 
 /* Bump when VbiCosim, VbiFmu, VbiGroup or VbiError change: the Python mirror checks it. */
-#define VBI_COSIM_ABI 4
+#define VBI_COSIM_ABI 5
 /* History values kept per connection: y_n, y_{n-1}, y_{n-2} (extrapolation order <= 2). */
 #define VBI_HISTORY 3
 #define VBI_ROWS (VBI_HISTORY + 1)
@@ -213,6 +213,13 @@ typedef struct {
     double *energy;       /* [n_energy][VBI_ENERGY], written */
     double *inputs;       /* [2][n_conn]: each input's value over the current interval, h times its slope */
     double *energy_rows;  /* [row_capacity][n_energy + 1]: residual per contact and in total, per row */
+
+    /* -- a last interval shorter than h (issue 14, item 5) --------------------------------
+     * last_step > 0: the run has last_step intervals, the last one ends at t_last (< t0 +
+     * last_step h) instead of t0 + last_step h, and its end is recorded whatever `every`.
+     * 0: every interval is h long (t_last unused). */
+    int64_t last_step;
+    double t_last;
 } VbiCosim;
 
 /* sizeof(VbiCosim), for the Python mirror's check. */
