@@ -45,10 +45,17 @@ class EnergyCheck:
         Exchange steps after a contact first carried a load before it is checked (its
         first steps on the deck have no history to extrapolate from, and its sums are
         still small).
+    error_limit : float
+        Largest accepted local error estimate of an interval (``[coupling] error_limit``;
+        0, the default: reported, not checked). The estimate: every connection's settled
+        value against its extrapolation from the three before, relative to its largest
+        magnitude so far; it is large where a contact lifts off or a force jumps, which
+        is why it is not checked by default.
     """
 
     limit: float = ENERGY_LIMIT
     warmup: int = ENERGY_WARMUP
+    error_limit: float = 0.0
 
 
 def energy_contacts(assembly: Assembly) -> tuple[np.ndarray, tuple[str, ...]]:
@@ -83,17 +90,23 @@ def energy_message(name: str, time: float, residual: float, limit: float, net: f
 TOTAL_COLUMN = "coupling.energy_residual"
 
 
-def energy_series(names: tuple[str, ...], rows: np.ndarray) -> dict[str, np.ndarray]:
-    """The recorded residuals (``LoopBuffers.energy_rows[:rows]``) as results.csv columns."""
+#: The results.csv column of the largest local error estimate since the previous row.
+ERROR_COLUMN = "coupling.error_estimate"
+
+
+def energy_series(names: tuple[str, ...], rows: np.ndarray, errors: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The recorded residuals (``LoopBuffers.energy_rows[:rows]``) and error estimates as results.csv columns."""
     if not names:
         return {}
-    out = {f"{TOTAL_COLUMN}[{n}]": rows[:, e].copy() for e, n in enumerate(names)}
+    out = {} if errors is None else {ERROR_COLUMN: errors.copy()}
+    out.update({f"{TOTAL_COLUMN}[{n}]": rows[:, e].copy() for e, n in enumerate(names)})
     out[TOTAL_COLUMN] = rows[:, len(names)].copy()
     return out
 
 
 def coupling_summary(names: tuple[str, ...], energy: np.ndarray, steps: int, h: float,
-                     limit: float) -> dict[str, object]:
+                     limit: float, error: tuple[float, float, int] = (0.0, 0.0, -1),
+                     connections: tuple[str, ...] = ()) -> dict[str, object]:
     """summary.json's ``"coupling"``: the energy residual in total and per contact, the steps."""
     def rel(wb: float, wv: float, a: float) -> float | None:
         return float(abs(wb - wv) / a) if a > 0.0 else None
@@ -103,7 +116,10 @@ def coupling_summary(names: tuple[str, ...], energy: np.ndarray, steps: int, h: 
            for e, n in enumerate(names)}
     total = rel(float(energy[:, 0].sum()), float(energy[:, 1].sum()), float(energy[:, 2].sum())) if names else None
     return {"energy_residual_rel": total, "energy_limit": limit, "contacts": per,
-            "error_estimate_max": None, "steps": steps, "rejected_steps": 0,
+            "error_estimate_max": error[0] if error[2] >= 0 else (0.0 if steps >= 3 else None),
+            "error_estimate_max_time": error[1] if error[2] >= 0 else None,
+            "error_estimate_max_connection": connections[error[2]] if 0 <= error[2] < len(connections) else None,
+            "steps": steps, "rejected_steps": 0,
             "min_step": h if steps else None, "max_step": h if steps else None}
 
 

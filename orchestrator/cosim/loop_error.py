@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 
 # enum VbiOutcome of vbi_cosim.h
 (OK, FMI_STATUS, NONFINITE_INTERFACE, NONFINITE_ITERATION, NONFINITE_RECORD, NOT_CONVERGED, RECORD_FULL, BAD_PLAN,
- ENERGY_RESIDUAL) = range(9)
+ ENERGY_RESIDUAL, ERROR_ESTIMATE) = range(10)
 #: enum VbiFunction of vbi_cosim.h -> the FMI function's name.
 FUNCTIONS = ("", "fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2SetRealInputDerivatives",
              "fmi2DoStep", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate")
@@ -45,7 +45,7 @@ class LoopError:
 
 def raise_loop_error(err: LoopError, assembly: Assembly, adapters: Sequence[FmuAdapter], *,
                      max_iterations: int = 0, tolerance: float = 0.0, energy_names: Sequence[str] = (),
-                     energy_limit: float = 0.0, step: float = 0.0) -> NoReturn:
+                     energy_limit: float = 0.0, step: float = 0.0, error_limit: float = 0.0) -> NoReturn:
     """Raise the typed error for ``err``."""
     names = assembly.names
     if err.outcome == FMI_STATUS:
@@ -70,5 +70,12 @@ def raise_loop_error(err: LoopError, assembly: Assembly, adapters: Sequence[FmuA
 
         raise SimulationError(energy_message(energy_names[err.index], err.time, err.residual, energy_limit,
                                              err.value, step), time=err.time)
+    if err.outcome == ERROR_ESTIMATE:
+        c = assembly.connections[err.index]
+        raise SimulationError(f"local error estimate {err.residual:.3g} of connection {c.name} (limit {error_limit:g}: "
+                              "its settled value against its extrapolation from the last three, relative to its "
+                              f"largest magnitude) at exchange step {step:g} s: use a smaller [coupling] step, or raise "
+                              "[coupling] error_limit (0 turns the check off)", time=err.time,
+                              fmu=names[c.source.instance], variable=c.source.variable.name)
     raise SimulationError(f"internal error of the co-simulation loop (outcome {err.outcome}): {err.message}",
                           time=err.time)

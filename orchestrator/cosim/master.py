@@ -85,6 +85,8 @@ class LoopBuffers:
         self.energy = np.zeros((ne, ENERGY_FIELDS))
         self.energy_rows = np.zeros((rows, ne + 1 if ne else 0))
         self.last_step, self.t_last = 0, 0.0  # a shorter last interval (Master.__init__'s t_last)
+        self.error_rows = np.zeros(rows)
+        self.error_limit = float(energy.error_limit)
         self.energy_limit = float(energy.limit)
         self.energy_warmup = int(energy.warmup)
         self.y = np.zeros(nc)
@@ -190,6 +192,11 @@ class Master:
         return self.buffers.iterations[:self.n]
 
     @property
+    def error_estimate(self) -> tuple[float, float, int]:
+        """The largest local error estimate of the run so far, its time (s) and connection (-1: none)."""
+        return self._loop.error_estimate
+
+    @property
     def residuals(self) -> np.ndarray:
         return self.buffers.residuals[:self.n]
 
@@ -206,7 +213,8 @@ class Master:
             opts = self.iteration
             raise_loop_error(err, self.assembly, self.adapters, max_iterations=opts.max_iterations,
                              tolerance=opts.tolerance, energy_names=self.plan.energy_names,
-                             energy_limit=self.energy_check.limit, step=self.h)
+                             energy_limit=self.energy_check.limit, step=self.h,
+                             error_limit=self.energy_check.error_limit)
 
     def settle(self) -> None:
         """Make every connected input equal to its source's current output."""

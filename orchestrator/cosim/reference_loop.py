@@ -17,7 +17,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from orchestrator.cosim.loop_error import (ENERGY_RESIDUAL, FMI_STATUS, FUNCTIONS, NONFINITE_INTERFACE, NONFINITE_ITERATION,
+from orchestrator.cosim.loop_error import (ENERGY_RESIDUAL, ERROR_ESTIMATE, FMI_STATUS, FUNCTIONS, NONFINITE_INTERFACE, NONFINITE_ITERATION,
                                            NONFINITE_RECORD, NOT_CONVERGED, RECORD_FULL, LoopError)
 from orchestrator.cosim.plan import GAUSS_SEIDEL, HISTORY, INTEGER, JACOBI, REAL, Group, Plan
 
@@ -42,6 +42,8 @@ class ReferenceLoop:
         self.steps = 0
         self.rows = 0
         self.available = 0
+        self._error = (0.0, 0.0, -1)  # largest estimate, its time, its connection
+        self._error_since_row = 0.0
 
     # -- FMI calls by pointer, statuses checked --------------------------------------
     def _fmi(self, fmu: int, function: str, time: float, *args: Any) -> None:
@@ -113,7 +115,40 @@ class ReferenceLoop:
                     raise _Failed(LoopError(ENERGY_RESIDUAL, time, index=e, value=float(en[e, 0] - en[e, 1]),
                                             residual=r))
 
+    @property
+    def error_estimate(self) -> tuple[float, float, int]:
+        return self._error
+
+    def _error_estimate(self, short_step: bool, time: float) -> None:
+        if self.available < HISTORY or short_step:
+            return
+        we, hist, y, scale = self.plan.end_weights[HISTORY - 1], self.b.stack, self.b.y, self.b.scale
+        worst, where = 0.0, -1
+        for j in range(self.plan.n_conn):
+            if self.plan.held[j]:
+                continue
+            acc = float(we[0, j]) * float(hist[1, j])
+            for row in range(1, HISTORY):
+                acc = acc + float(we[row, j]) * float(hist[row + 1, j])
+            mag = abs(float(y[j]))
+            sj = float(scale[j])
+            floor = sj if sj > mag else mag
+            floor = floor if floor > 1e-300 else 1e-300
+            e = abs(float(y[j]) - acc) / floor
+            if e > worst:
+                worst, where = e, j
+        self._error_since_row = max(self._error_since_row, worst)
+        if where >= 0 and worst > self._error[0]:
+            self._error = (worst, time, where)
+
+    def _error_check(self, time: float) -> None:
+        worst, when, where = self._error
+        if self.b.error_limit > 0.0 and worst > self.b.error_limit and when == time:
+            raise _Failed(LoopError(ERROR_ESTIMATE, time, index=where, residual=worst))
+
     def _energy_row(self, row: int) -> None:
+        self.b.error_rows[row] = self._error_since_row
+        self._error_since_row = 0.0
         en = self.b.energy
         if not en.shape[0]:
             return
@@ -259,10 +294,12 @@ class ReferenceLoop:
         advance = {JACOBI: self._jacobi, GAUSS_SEIDEL: self._gauss_seidel}.get(self.plan.scheme, self._iterative)
         advance(t, t_next - t)
         self._settle(self.plan.scheme == GAUSS_SEIDEL, t_next)
+        self._error_estimate(last, t_next)
         self._check_finite(t_next)
         self._push_history()
         self.steps += 1
         self._energy_update(t_next - t, t_next)
+        self._error_check(t_next)
 
     # -- the interface of the compiled loop ------------------------------------------------
     @staticmethod

@@ -229,7 +229,8 @@ class Orchestrator:
         data = master.data if master is not None else np.zeros((0, len(columns)))
         series = {c: data[:, k].copy() for k, c in enumerate(columns)}
         if master is not None:
-            series.update(energy_series(master.plan.energy_names, master.buffers.energy_rows[:rows]))
+            series.update(energy_series(master.plan.energy_names, master.buffers.energy_rows[:rows],
+                                        master.buffers.error_rows[:rows]))
         result = Result(
             time=times[:rows].copy(), series=series,
             steps=master.n if master is not None else 0,
@@ -252,7 +253,8 @@ class Orchestrator:
         if master is None:
             return {}
         return {"coupling": coupling_summary(master.plan.energy_names, master.buffers.energy, master.n,
-                                             self.options.step, self.options.energy.limit)}
+                                             self.options.step, self.options.energy.limit, master.error_estimate,
+                                             tuple(c.name for c in self.assembly.connections))}
 
     @staticmethod
     def _loop(master: Master, n_steps: int, every: int, progress: bool) -> None:

@@ -22,7 +22,7 @@ SAMPLES = ("interval", "start")
 TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs", "reference", "sweep"}
 TOP_KEYS_SYSTEM = {"name", "fmu", "connection", "gradient", "coupling", "run", "outputs", "reference"}
 COUPLING_KEYS = {"step", "scheme", "extrapolation", "order", "tolerance", "max_iterations", "relaxation",
-                 "auto_gradients", "energy_limit", "energy_warmup"}
+                 "auto_gradients", "energy_limit", "energy_warmup", "error_limit"}
 RUN_KEYS_DOMAIN = {"start_time", "stop_time", "output_interval", "gravity", "backend"}
 RUN_KEYS_SYSTEM = {"start_time", "stop_time", "output_interval"}
 OUTPUT_KEYS = {"variables", "plot"}

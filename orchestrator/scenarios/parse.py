@@ -99,7 +99,8 @@ def _parse_common(table, problems, domain: bool) -> tuple[CouplingSpec, RunSpec,
     if iteration.relaxation > 2:
         problems.add("coupling.relaxation", f"must be in (0, 2], got {iteration.relaxation!r}")
     energy = EnergyCheck(limit=c.number("energy_limit", ENERGY_LIMIT, nonnegative=True),
-                         warmup=c.integer("energy_warmup", ENERGY_WARMUP, 0))
+                         warmup=c.integer("energy_warmup", ENERGY_WARMUP, 0),
+                         error_limit=c.number("error_limit", 0.0, nonnegative=True))
     coupling = CouplingSpec(step, scheme, extrapolation, order, iteration, c.boolean("auto_gradients", True), energy)
     r = Table(table.get("run", {}), problems, "run", RUN_KEYS_DOMAIN if domain else RUN_KEYS_SYSTEM)
     run = RunSpec(

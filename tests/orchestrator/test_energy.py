@@ -134,3 +134,31 @@ def test_compiled_and_reference_loops_give_the_same_energy_bits(tmp_path, monkey
         assert a[c].tobytes() == b[c].tobytes(), c
     assert a.summary()["coupling"] == b.summary()["coupling"]
     assert np.all(np.isfinite(a["coupling.energy_residual"]))
+
+
+def test_the_error_estimate_is_small_where_converged_and_order_one_at_lift_off(tmp_path):
+    soft, _ = run(scenario(tmp_path, "1e6"))
+    c = soft.summary()["coupling"]
+    assert 0.0 < c["error_estimate_max"] < 1e-4
+    assert c["error_estimate_max_connection"] == "vehicle.contact[1].Fz -> bridge.contact[1].Fz"
+    assert soft["coupling.error_estimate"].max() == c["error_estimate_max"]
+    rigid, _ = run(scenario(tmp_path, "1e13", extra="energy_limit = 0"))
+    assert rigid.summary()["coupling"]["error_estimate_max"] > 1.0  # the wheel lifts off: Fz jumps to 0
+
+
+def test_the_error_limit_is_settable_and_names_the_connection(tmp_path):
+    result, err = run(scenario(tmp_path, "1e13", extra="energy_limit = 0\nerror_limit = 0.5"))
+    assert err is not None and "local error estimate" in str(err) and "vehicle.contact[1].Fz" in str(err)
+    assert err.time < 0.02 and not result.completed
+
+
+@pytest.mark.skipif(native.unavailable_reason() is not None, reason="the compiled loop is not available")
+def test_compiled_and_reference_error_estimates_are_the_same_bits(tmp_path, monkeypatch):
+    path = scenario(tmp_path, "1e7", h="2e-3", extra="energy_limit = 0\nerror_limit = 1e-9")
+    monkeypatch.setenv(native.ENV, "compiled")
+    a, ea = run(path)
+    monkeypatch.setenv(native.ENV, "reference")
+    b, eb = run(path)
+    assert str(ea) == str(eb) and "local error estimate" in str(ea)
+    assert a["coupling.error_estimate"].tobytes() == b["coupling.error_estimate"].tobytes()
+    assert a.summary()["coupling"] == b.summary()["coupling"]

@@ -17,7 +17,7 @@ import numpy as np
 from orchestrator.cosim.loop_error import LoopError
 from orchestrator.cosim.plan import HISTORY, ROWS, Group, Plan
 
-ABI = 5
+ABI = 6
 _P = ctypes.c_void_p
 _I32 = ctypes.c_int32
 _I64 = ctypes.c_int64
@@ -66,6 +66,8 @@ class VbiCosim(ctypes.Structure):
         ("n", _I64), ("rows", _I64), ("available", _I32), ("valid", _I32), ("error", VbiError),
         ("n_energy", _I32), ("energy_warmup", _I32), ("energy_conn", _PI32), ("energy_limit", _D),
         ("energy", _PD), ("inputs", _PD), ("energy_rows", _PD), ("last_step", _I64), ("t_last", _D),
+        ("error_limit", _D), ("error_estimate_max", _D), ("error_max_time", _D), ("error_max_index", _I32),
+        ("error_since_row", _D), ("error_rows", _PD),
     ]
 
 
@@ -212,6 +214,7 @@ class CompiledLoop:
         c.stats_capacity = b.iterations.size
         c.energy_limit, c.energy_warmup = b.energy_limit, b.energy_warmup
         c.last_step, c.t_last = b.last_step, b.t_last
+        c.error_limit, c.error_max_index, c.error_rows = b.error_limit, -1, _ptr(b.error_rows, _PD)
         c.energy, c.inputs, c.energy_rows = _ptr(b.energy, _PD), _ptr(b.inputs, _PD), _ptr(b.energy_rows, _PD)
         self._c = c
         self._ref = ctypes.byref(c)
@@ -230,6 +233,12 @@ class CompiledLoop:
     @property
     def available(self) -> int:
         return int(self._c.available)
+
+    @property
+    def error_estimate(self) -> tuple[float, float, int]:
+        """The largest local error estimate so far, its time and connection (-1: none yet)."""
+        c = self._c
+        return float(c.error_estimate_max), float(c.error_max_time), int(c.error_max_index)
 
     def _outcome(self, rc: int) -> LoopError | None:
         if rc == 0:

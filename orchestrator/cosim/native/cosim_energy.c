@@ -63,7 +63,52 @@ int32_t cosim_energy_update(VbiCosim *p, double h, double time) {
     return VBI_OK;
 }
 
+/* Before the history push: y holds y_{n+1}, stack rows 1..3 y_n, y_{n-1}, y_{n-2}. */
+void cosim_error_estimate(VbiCosim *p, int short_step, double time) {
+    const int32_t nc = p->n_conn;
+    if (p->available < VBI_HISTORY || short_step || p->end_weights == NULL || p->error_rows == NULL)
+        return;
+    const double *we = p->end_weights + (size_t)(VBI_HISTORY - 1) * VBI_HISTORY * (size_t)nc;
+    const double *history = p->stack + nc;
+    double worst = 0.0;
+    int32_t where = -1;
+    for (int32_t j = 0; j < nc; ++j) {
+        if (p->held[j]) /* held at y_n: the target predicts it itself, the master does not */
+            continue;
+        double acc = we[j] * history[j];
+        for (int row = 1; row < VBI_HISTORY; ++row)
+            acc = acc + we[(size_t)row * (size_t)nc + (size_t)j] * history[(size_t)row * (size_t)nc + (size_t)j];
+        double mag = fabs(p->y[j]);
+        double floor_ = p->scale[j] > mag ? p->scale[j] : mag;
+        floor_ = floor_ > 1e-300 ? floor_ : 1e-300;
+        const double e = fabs(p->y[j] - acc) / floor_;
+        if (e > worst) {
+            worst = e;
+            where = j;
+        }
+    }
+    if (worst > p->error_since_row)
+        p->error_since_row = worst;
+    if (where >= 0 && worst > p->error_estimate_max) {
+        p->error_estimate_max = worst;
+        p->error_max_time = time;
+        p->error_max_index = where;
+    }
+}
+
+int32_t cosim_error_check(VbiCosim *p, double time) {
+    if (p->error_limit > 0.0 && p->error_estimate_max > p->error_limit && p->error_max_time == time) {
+        p->error.residual = p->error_estimate_max;
+        return cosim_fail(p, VBI_ERROR_ESTIMATE, -1, p->error_max_index, time);
+    }
+    return VBI_OK;
+}
+
 void cosim_energy_row(VbiCosim *p, int64_t row) {
+    if (p->error_rows != NULL) {
+        p->error_rows[row] = p->error_since_row;
+        p->error_since_row = 0.0;
+    }
     if (p->n_energy == 0)
         return;
     double *out = p->energy_rows + (size_t)row * (size_t)(p->n_energy + 1);

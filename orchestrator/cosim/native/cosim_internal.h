@@ -55,5 +55,7 @@ int32_t cosim_advance_iterative(VbiCosim *p, double t, double h);
 void cosim_energy_start(VbiCosim *p);
 int32_t cosim_energy_update(VbiCosim *p, double h, double time);
 void cosim_energy_row(VbiCosim *p, int64_t row);
+void cosim_error_estimate(VbiCosim *p, int short_step, double time);
+int32_t cosim_error_check(VbiCosim *p, double time);
 
 #endif

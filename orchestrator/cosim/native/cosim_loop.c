@@ -215,10 +215,13 @@ static int32_t step(VbiCosim *p) {
         return rc;
     if ((rc = settle(p, p->scheme == VBI_GAUSS_SEIDEL, t_next)) != VBI_OK)
         return rc;
+    cosim_error_estimate(p, p->last_step > 0 && p->n + 1 >= p->last_step, t_next);
     if ((rc = check_and_push(p, t_next)) != VBI_OK)
         return rc;
     p->n += 1;
     if ((rc = cosim_energy_update(p, t_next - t, t_next)) != VBI_OK)
+        return rc;
+    if ((rc = cosim_error_check(p, t_next)) != VBI_OK)
         return rc;
     return VBI_OK;
 }

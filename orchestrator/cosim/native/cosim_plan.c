@@ -157,6 +157,8 @@ int32_t vbi_cosim_validate(VbiCosim *p) {
                                                    p->t_last < p->t0 + (double)p->last_step * p->h)))
         return bad(p, "last interval: step %lld ending at %g is not inside (t0 + (n - 1) h, t0 + n h)",
                    (long long)p->last_step, p->t_last);
+    if (!(p->error_limit >= 0.0) || (p->row_capacity > 0 && p->error_rows == NULL))
+        return bad(p, "error estimate: limit %g must be >= 0, error_rows set", p->error_limit);
     if (!(p->energy_limit >= 0.0) || p->energy_warmup < 0)
         return bad(p, "energy limit %g and warm-up %d must be >= 0", p->energy_limit, p->energy_warmup);
     if (p->scheme == VBI_ITERATIVE) {

@@ -35,7 +35,7 @@
 #endif
 
 /* Bump when VbiCosim, VbiFmu, VbiGroup or VbiError change: the Python mirror checks it. */
-#define VBI_COSIM_ABI 5
+#define VBI_COSIM_ABI 6
 /* History values kept per connection: y_n, y_{n-1}, y_{n-2} (extrapolation order <= 2). */
 #define VBI_HISTORY 3
 #define VBI_ROWS (VBI_HISTORY + 1)
@@ -67,7 +67,8 @@ enum VbiOutcome {
     VBI_NOT_CONVERGED,       /* iterative scheme: iterations, residual */
     VBI_RECORD_FULL,         /* more output rows than row_capacity */
     VBI_BAD_PLAN,            /* a table or pointer is invalid: message */
-    VBI_ENERGY_RESIDUAL      /* interface energy residual over the limit: index = contact, value, residual */
+    VBI_ENERGY_RESIDUAL,     /* interface energy residual over the limit: index = contact, value, residual */
+    VBI_ERROR_ESTIMATE       /* local error estimate over the limit: index = connection, residual */
 };
 
 /* Interface energy (issue 14): per contact e, energy[VBI_ENERGY * e + ...]. */
@@ -220,6 +221,20 @@ typedef struct {
      * 0: every interval is h long (t_last unused). */
     int64_t last_step;
     double t_last;
+
+    /* -- local error estimate (issue 14, item 2's estimate) ---------------------------------
+     * Per interval, once the history is full (and not over a shorter last interval):
+     * max over the connections not held (held[j] = 0: the master extrapolates them) of
+     * |y_{n+1,j} - P_j(t_{n+1})| / max(scale_j, |y_{n+1,j}|), P the connection's
+     * extrapolation from y_n, y_{n-1}, y_{n-2} (end_weights): how well the exchanged
+     * signals are predicted at this step. error_limit > 0 stops a run over it
+     * (VBI_ERROR_ESTIMATE); error_rows[row] is the largest estimate since the last row. */
+    double error_limit;
+    double error_estimate_max; /* written: over the run */
+    double error_max_time;     /* written: when */
+    int32_t error_max_index;   /* written: the connection, -1 before any estimate */
+    double error_since_row;    /* written */
+    double *error_rows;        /* [row_capacity] */
 } VbiCosim;
 
 /* sizeof(VbiCosim), for the Python mirror's check. */
