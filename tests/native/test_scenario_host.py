@@ -1,0 +1,135 @@
+"""A whole scenario's native FMUs (bridge and vehicle) coupled by a C host under valgrind.
+
+`tests/native/cosim_host.c` couples the two FMUs of scenario e (three ICE 3 coaches
+with Hertz wheel-rail contact and rail irregularity over a three-span bridge: 12
+contacts) with a plain Jacobi zero-order-hold loop, with no environment variables and
+no Python in the process. The same loop through fmpy gives the same bits; under
+valgrind memcheck the run has 0 errors and no definitely lost blocks.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+import orchestrator as vbi
+
+ROOT = Path(__file__).resolve().parents[2]
+HOST = Path(__file__).resolve().parent / "cosim_host.c"
+SCENARIO = ROOT / "scenarios" / "e_ice3_train_three_span.toml"
+H = 5e-4
+N = 400
+
+pytestmark = pytest.mark.integration
+
+
+@pytest.fixture(scope="module")
+def case(tmp_path_factory):
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler (cc or gcc) on PATH; apt-get install gcc")
+    tmp = tmp_path_factory.mktemp("cosim_host")
+    exe = tmp / "cosim_host"
+    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(ROOT / "vbi_common/native/fmi2"),
+                    "-o", str(exe), str(HOST), "-ldl"], check=True, capture_output=True, text=True, timeout=120)
+    scenario = vbi.load_scenario(SCENARIO)
+    system = vbi.to_system(scenario, tmp / "fmus")
+    inst = {i.name: i for i in system.instances}
+    fmus = {}
+    for name in ("vehicle", "bridge"):
+        md = read_model_description(str(inst[name].path))
+        d = tmp / name
+        with zipfile.ZipFile(inst[name].path) as z:
+            z.extractall(d)
+        assert (d / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so").is_file()
+        fmus[name] = (d, md, {v.name: v for v in md.modelVariables}, dict(inst[name].parameters))
+    n = scenario.vehicle.n_contacts
+    links = [(("vehicle", f"contact[{k}].{q}"), ("bridge", f"contact[{k}].{q}"))
+             for k in range(1, n + 1) for q in ("s", "v", "Fz")]
+    links += [(("bridge", f"contact[{k}].{q}"), ("vehicle", f"contact[{k}].{q}"))
+              for k in range(1, n + 1) for q in ("uz", "duz", "dduz")]
+    record = [("bridge", "monitor.mid.uz"), ("vehicle", "contact[1].Fz"), ("bridge", "contact[1].uz")]
+    record = [r for r in record if r[1] in fmus[r[0]][2]]
+    assert len(record) == 3
+    return exe, fmus, links, record
+
+
+def _args(fmus, links, record):
+    side = {"vehicle": "a", "bridge": "b"}
+    vr = lambda f, name: fmus[f][2][name].valueReference   # noqa: E731
+    conn = ",".join(f"{side[a]}:{vr(a, x)}>{side[b]}:{vr(b, y)}" for (a, x), (b, y) in links)
+    rec = ",".join(f"{side[f]}:{vr(f, x)}" for f, x in record)
+    params = ",".join(f"a:{vr('vehicle', k)}={float(v)!r}" for k, v in fmus["vehicle"][3].items()
+                      if fmus["vehicle"][2][k].type == "Real")
+    out = []
+    for f in ("vehicle", "bridge"):
+        d, md, _, _ = fmus[f]
+        out += [str(d), md.coSimulation.modelIdentifier, md.guid]
+    return out + [repr(H), str(N), conn, rec] + ([params] if params else [])
+
+
+def _fmpy_loop(fmus, links, record) -> np.ndarray:
+    slaves = {}
+    for f in ("vehicle", "bridge"):
+        d, md, vars_, params = fmus[f]
+        s = FMU2Slave(guid=md.guid, unzipDirectory=str(d), modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName=f)
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        reals = [(vars_[k].valueReference, float(v)) for k, v in params.items() if vars_[k].type == "Real"]
+        if reals:
+            s.setReal([r for r, _ in reals], [v for _, v in reals])
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        slaves[f] = (s, vars_)
+    rows = []
+    for n in range(N + 1):
+        t = n * H
+        values = [slaves[a][0].getReal([slaves[a][1][x].valueReference])[0] for (a, x), _ in links]
+        for ((_, _), (b, y)), v in zip(links, values):
+            slaves[b][0].setReal([slaves[b][1][y].valueReference], [v])
+        rows.append([t] + [slaves[f][0].getReal([slaves[f][1][x].valueReference])[0] for f, x in record])
+        if n < N:
+            for f in ("vehicle", "bridge"):
+                slaves[f][0].doStep(currentCommunicationPoint=t, communicationStepSize=H)
+    for s, _ in slaves.values():
+        s.terminate()
+        s.freeInstance()
+    return np.array(rows)
+
+
+def _host_rows(stdout: str) -> np.ndarray:
+    return np.array([[float(x) for x in line.split(",")] for line in stdout.strip().splitlines()])
+
+
+def test_the_c_host_gives_fmpy_s_bits(case):
+    exe, fmus, links, record = case
+    done = subprocess.run([str(exe), *_args(fmus, links, record)], capture_output=True, text=True, timeout=300, env={})
+    assert done.returncode == 0, done.stderr
+    got = _host_rows(done.stdout)
+    ref = _fmpy_loop(fmus, links, record)
+    assert got.shape == ref.shape == (N + 1, 1 + len(record))
+    assert np.all(np.isfinite(got)) and np.abs(got[:, 1]).max() > 0      # the train loads the bridge
+    assert got.tobytes() == ref.tobytes()
+
+
+def test_the_whole_scenario_under_valgrind(case):
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        pytest.skip("valgrind is not installed (Debian package valgrind)")
+    exe, fmus, links, record = case
+    cmd = [valgrind, "--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=definite", "-q",
+           str(exe), *_args(fmus, links, record)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env={})
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "definitely lost" not in done.stderr and "ERROR SUMMARY" not in done.stderr or \
+        "ERROR SUMMARY: 0 errors" in done.stderr
+    assert _host_rows(done.stdout).shape == (N + 1, 1 + len(record))
