@@ -50,7 +50,10 @@ def case(tmp_path_factory):
         with zipfile.ZipFile(inst[name].path) as z:
             z.extractall(d)
         assert (d / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so").is_file()
-        fmus[name] = (d, md, {v.name: v for v in md.modelVariables}, dict(inst[name].parameters))
+        params = dict(inst[name].parameters)
+        if name == "vehicle":
+            params["start"] = 30.0        # the leading wheelset 30 m on the bridge: the whole run loads it
+        fmus[name] = (d, md, {v.name: v for v in md.modelVariables}, params)
     n = scenario.vehicle.n_contacts
     links = [(("vehicle", f"contact[{k}].{q}"), ("bridge", f"contact[{k}].{q}"))
              for k in range(1, n + 1) for q in ("s", "v", "Fz")]
