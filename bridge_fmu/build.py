@@ -112,6 +112,8 @@ def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_mome
         ports += [
             Port(f"contact[{k}].s", "input", "m", f"path coordinate of contact {k} on path {path}", start=-1.0e3),
             Port(f"contact[{k}].v", "input", "m/s", f"speed ds/dt of contact {k}", start=0.0),
+            Port(f"contact[{k}].a", "input", "m/s2", f"path acceleration d2s/dt2 of contact {k} (0: constant speed)",
+                 start=0.0),
             Port(f"contact[{k}].Fz", "input", "N", f"vertical force of contact {k} on the bridge (weight: < 0)", start=0.0),
             Port(f"contact[{k}].dFz", "input", "N/s", f"slope of contact[{k}].Fz over the coming interval (0: hold)", start=0.0),
         ]
@@ -125,12 +127,12 @@ def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_mome
     # Before the first step the modal accelerations follow the loads: p(s, Fz) of every contact.
     loads = tuple(f"contact[{k}].{q}" for k in range(1, n + 1) for q in ("s", "Fz"))
     for k in range(1, n + 1):
-        s, v = f"contact[{k}].s", f"contact[{k}].v"
+        s, v, a = f"contact[{k}].s", f"contact[{k}].v", f"contact[{k}].a"
         ports += [
             Port(f"contact[{k}].uz", "output", "m", f"bridge deflection under contact {k} (sagging < 0)", depends_on=(s,)),
             Port(f"contact[{k}].duz", "output", "m/s", f"total time derivative of contact[{k}].uz", depends_on=(s, v)),
             Port(f"contact[{k}].dduz", "output", "m/s2", f"total second time derivative of contact[{k}].uz",
-                 depends_on=(s, v), initial_depends_on=tuple(dict.fromkeys(loads + (s, v)))),
+                 depends_on=(s, v, a), initial_depends_on=tuple(dict.fromkeys(loads + (s, v, a)))),
         ]
     for name in monitors:
         ports += [Port(f"monitor.{name}.uz", "output", "m", f"deflection at monitor {name}"),

@@ -40,7 +40,9 @@ end-8   u64                             checksum of every word before it (:func:
 Roles: contact inputs ``s`` 0, ``v`` 1, ``Fz`` 2, ``dFz`` 3, contact outputs ``uz`` 4,
 ``duz`` 5, ``dduz`` 6 (index: the contact, 0-based); monitor outputs ``uz`` 7, ``az`` 8,
 ``My`` 9 (index: the monitor); v2: contact inputs ``Fx`` 10, ``dFx`` 11, monitor output
-``twist`` 12, reaction outputs ``support[i].Rz`` / ``.Rx`` 13 (index: the reaction). The
+``twist`` 12, reaction outputs ``support[i].Rz`` / ``.Rx`` 13 (index: the reaction); contact
+input ``a`` 14 (d²s/dt², issue 14; every contact has it, so a contact has 8 variables, 10
+with ``Fx``/``dFx``). The
 value reference of a variable is its position in the port table
 (:func:`bridge_fmu.build.bridge_ports`), as in the pythonfmu FMU.
 """
@@ -65,7 +67,7 @@ BYTE_ORDER = 0x01020304
 HEADER_V1 = struct.Struct("<8sIIQQQQQQQQ64s")
 HEADER = struct.Struct("<8sIIQQQQQQQQ64sQ")
 GUID_SIZE = 64
-CONTACT_ROLES = {"s": 0, "v": 1, "Fz": 2, "dFz": 3, "uz": 4, "duz": 5, "dduz": 6, "Fx": 10, "dFx": 11}
+CONTACT_ROLES = {"s": 0, "v": 1, "Fz": 2, "dFz": 3, "uz": 4, "duz": 5, "dduz": 6, "Fx": 10, "dFx": 11, "a": 14}
 MONITOR_ROLES = {"uz": 7, "az": 8, "My": 9, "twist": 12}
 REACTION_ROLE = 13
 FLAG_MOMENT, FLAG_TWIST, FLAG_HORIZONTAL = 1, 2, 4

@@ -57,6 +57,7 @@ class VbiBridge(ArraySlave, Fmi2Slave):
             return np.array([idx[fmt.format(k + 1)] for k in range(n)], dtype=int)
 
         self.i_s, self.i_v = cols("contact[{}].s", n_c), cols("contact[{}].v", n_c)
+        self.i_a = cols("contact[{}].a", n_c)
         self.i_F, self.i_dF = cols("contact[{}].Fz", n_c), cols("contact[{}].dFz", n_c)
         self.i_uz, self.i_duz = cols("contact[{}].uz", n_c), cols("contact[{}].duz", n_c)
         self.i_dduz = cols("contact[{}].dduz", n_c)
@@ -188,7 +189,11 @@ class VbiBridge(ArraySlave, Fmi2Slave):
             vk = v[k]
             vals[self.i_uz[k]] = u[:, 0]
             vals[self.i_duz[k]] = u[:, 1] + vk * du[:, 0]
-            vals[self.i_dduz[k]] = u[:, 2] + 2.0 * vk * du[:, 1] + vk * vk * ddu[:, 0]
+            dduz = u[:, 2] + 2.0 * vk * du[:, 1] + vk * vk * ddu[:, 0]
+            ak = vals[self.i_a[k]]
+            if np.any(ak != 0.0):  # the path acceleration's term s'' Phi' q (issue 14)
+                dduz = np.where(ak != 0.0, dduz + ak * du[:, 0], dduz)
+            vals[self.i_dduz[k]] = dduz
         vals[self.i_m_uz] = self.mon_phi @ self.q
         vals[self.i_m_az] = self.mon_phi @ self.qdd
         if self.has_moment:
@@ -216,13 +221,17 @@ class VbiBridge(ArraySlave, Fmi2Slave):
             Fx1 = Fx0 + vals[self.i_dFx] * step_size
         p0 = self._generalized_force(s, F, Fx0)
         F1 = F + dF * step_size
-        p1 = self._generalized_force(s + v * step_size, F1, Fx1)
+        a = vals[self.i_a]
+        s1 = s + v * step_size
+        if np.any(a != 0.0):  # the predicted position s + v h + a h^2 / 2 (issue 14)
+            s1 = np.where(a != 0.0, s1 + 0.5 * a * step_size * step_size, s1)
+        p1 = self._generalized_force(s1, F1, Fx1)
         self.q, self.qd = modal_step(self.q, self.qd, p0, p1, self._coefficients(step_size))
         self.qdd = self._modal_acceleration(p1)
         self.f_eval = F1
         if self.horizontal:
             self.fx_eval = Fx1
-        self.s_eval = s + v * step_size
+        self.s_eval = s1
         self.started = True
         self._dirty = True
         return True

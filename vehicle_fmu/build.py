@@ -69,6 +69,7 @@ def vehicle_ports(spec: VehicleSpec) -> List[Port]:
             Port(contact_name(k, "s"), "output", "m",
                  f"path coordinate of contact {k} (path {spec.contact_paths[k - 1]}{side})"),
             Port(contact_name(k, "v"), "output", "m/s", "ds/dt"),
+            Port(contact_name(k, "a"), "output", "m/s2", "d2s/dt2 (0 at constant speed and at rest; issue 14)"),
             Port(contact_name(k, "Fz"), "output", "N", "vertical force on the bridge (weight: Fz < 0)",
                  depends_on=feed[k], initial_depends_on=init_of(feed[k])),
             Port(contact_name(k, "wheel_load"), "output", "N", "contact force, compression positive (= -Fz)",

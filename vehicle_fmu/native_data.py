@@ -41,7 +41,7 @@ assert _HEADER.size == HEADER_BYTES
 #: the port-name suffix; parameters by their full name.
 PORT_ROLES = {"speed": 0, "start": 1, "acceleration": 2, "irregularity.seed": 3,
               "uz": 4, "duz": 5, "dduz": 6, "s": 7, "v": 8, "Fz": 9, "wheel_load": 10, "r": 11, "lifted": 12,
-              "dof": 13, "dof_rate": 14, "dof_acc": 15, "suspension": 16, "Fx": 17}
+              "dof": 13, "dof_rate": 14, "dof_acc": 15, "suspension": 16, "Fx": 17, "a": 18}
 #: Header flags (vehicle_core.h, VV_FLAG_*).
 FLAG_HORIZONTAL = 1
 TYPE_CODES = {"Real": 0, "Integer": 1, "Boolean": 2}

@@ -46,7 +46,7 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         idx = lambda names: np.array([pi[n] for n in names], dtype=int)
         ks = range(1, nc + 1)
         self._in = {w: idx([contact_name(k, w) for k in ks]) for w in CONTACT_INPUTS}
-        self._out = {w: idx([contact_name(k, w) for k in ks]) for w in ("s", "v", "Fz", "wheel_load", "r", "lifted")}
+        self._out = {w: idx([contact_name(k, w) for k in ks]) for w in ("s", "v", "a", "Fz", "wheel_load", "r", "lifted")}
         self._fx = idx([contact_name(k, "Fx") for k in ks]) if self.data.get("horizontal_forces") else None
         dof_ports = [dof_port_names(n) for n in self.model.dof_names]
         self._dof = idx([p[0] for p in dof_ports])
@@ -103,6 +103,7 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
                                  v[self._in["uz"]], v[self._in["duz"]], v[self._in["dduz"]])
         v[self._out["s"]] = o["s"]
         v[self._out["v"]] = o["v"]
+        v[self._out["a"]] = o["a"]
         v[self._out["Fz"]] = -o["load"]
         v[self._out["wheel_load"]] = o["load"]
         v[self._out["r"]] = o["r"]

@@ -55,7 +55,7 @@ BridgeOwner bridge_role_owner(unsigned int role)
 
 int bridge_role_is_input(unsigned int role)
 {
-    return role <= ROLE_DFZ || role == ROLE_FX || role == ROLE_DFX;
+    return role <= ROLE_DFZ || role == ROLE_FX || role == ROLE_DFX || role == ROLE_A;
 }
 
 static uint64_t seg_count(const BridgeCounts *c, const unsigned char *bytes, size_t p)
@@ -165,13 +165,14 @@ static int finite_array(const double *x, size_t n, size_t *bad)
 /* Slot of (role, index) among all ports, for the exactly-once check; -1 if the model has no such port. */
 static long role_slot(const BridgeCounts *c, unsigned int role, unsigned int index)
 {
-    static const int contact_ord[ROLE_COUNT] = {0, 1, 2, 3, 4, 5, 6, -1, -1, -1, 7, 8, -1, -1};
-    const size_t per_contact = c->horizontal ? 9 : 7;
+    static const int contact_ord[ROLE_COUNT] = {0, 1, 2, 3, 4, 5, 6, -1, -1, -1, 7, 8, -1, -1, -1};
+    const size_t per_contact = c->horizontal ? 10 : 8;
     const size_t per_monitor = 2 + (c->has_moment ? 1 : 0) + (c->has_twist ? 1 : 0);
     if (role >= ROLE_COUNT) return -1;
     switch (bridge_role_owner(role)) {
     case OWNER_CONTACT:
         if (index >= c->n_contacts || (!c->horizontal && (role == ROLE_FX || role == ROLE_DFX))) return -1;
+        if (role == ROLE_A) return (long)(per_contact * index + per_contact - 1);
         return (long)(per_contact * index + (size_t)contact_ord[role]);
     case OWNER_MONITOR: {
         size_t ord = role == ROLE_MONITOR_UZ ? 0 : role == ROLE_MONITOR_AZ ? 1 : 2;
@@ -272,7 +273,7 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
     }
 
     /* every (role, index) exactly once */
-    const size_t per_contact = c->horizontal ? 9 : 7;
+    const size_t per_contact = c->horizontal ? 10 : 8;
     const size_t per_monitor = 2 + (c->has_moment ? 1 : 0) + (c->has_twist ? 1 : 0);
     const size_t expected = per_contact * c->n_contacts + per_monitor * c->n_monitors + nr;
     if (c->n_variables != expected)

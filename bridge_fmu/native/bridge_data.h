@@ -77,7 +77,8 @@ typedef enum {
     ROLE_DFX = 11,
     ROLE_MONITOR_TWIST = 12,
     ROLE_REACTION = 13,
-    ROLE_COUNT = 14
+    ROLE_A = 14, /* contact[k].a: d2s/dt2 of the contact, input (issue 14) */
+    ROLE_COUNT = 15
 } BridgeRole;
 
 /* What a role is attached to: a contact, a monitor or a reaction. */

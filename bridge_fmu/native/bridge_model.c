@@ -129,6 +129,9 @@ static VbiStatus compute_outputs(Bridge *b)
             double dots[6];
             vbi_contact_dots(nm, r, r + nm, r + 2 * nm, b->q, b->qd, b->qdd, dots);
             vbi_contact_outputs(dots, input(b, ROLE_V, k), &uz, &duz, &dduz);
+            const double a = input(b, ROLE_A, k);
+            if (a != 0.0) /* the path acceleration's term s'' Phi' q (issue 14); none at constant speed */
+                dduz = dduz + a * dots[3];
         }
         val[b->vr_of[ROLE_UZ][k]] = uz;
         val[b->vr_of[ROLE_DUZ][k]] = duz;
@@ -252,7 +255,10 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
         const double s = input(b, ROLE_S, k), v = input(b, ROLE_V, k), F = input(b, ROLE_FZ, k);
         /* integrator inputs of the interval (vbi_bridge_slave.py do_step) */
         const double dF = b->dfz_slope_set[k] != 0.0 ? b->dfz_slope[k] : input(b, ROLE_DFZ, k);
+        const double a = input(b, ROLE_A, k);
         b->s1[k] = s + v * h;
+        if (a != 0.0) /* the predicted position s + v h + a h^2 / 2 (issue 14) */
+            b->s1[k] = b->s1[k] + 0.5 * a * h * h;
         b->f1[k] = F + dF * h;
         if (b->data.counts.horizontal) {
             const double dFx = b->dfx_slope_set[k] != 0.0 ? b->dfx_slope[k] : input(b, ROLE_DFX, k);

@@ -99,6 +99,10 @@ def to_system(scenario: Scenario, cache_dir: Path | None = None) -> System:
         for q, sample in BRIDGE_TO_VEHICLE:
             conns.append(Connection(f"bridge.contact[{k}].{q}", f"vehicle.contact[{k}].{q}", sample=sample))
     gradients = tuple(Gradient(f"bridge.contact[{k}].Fz", f"bridge.contact[{k}].dFz") for k in range(1, n + 1))
+    if _declares(vehicle_fmu, "output", "contact[1].a") and _declares(bridge_fmu, "input", "contact[1].a"):
+        # the path acceleration s'' (issue 14): the bridge predicts s + v h + a h^2/2 and adds s'' Phi' q to dduz
+        conns += [Connection(f"vehicle.contact[{k}].a", f"bridge.contact[{k}].a", sample="start")
+                  for k in range(1, n + 1)]
     if _declares(vehicle_fmu, "output", "contact[1].Fx") and _declares(bridge_fmu, "input", "contact[1].Fx"):
         # braking and traction (issue 16): the longitudinal force follows Fz's extrapolation and slope
         conns += [Connection(f"vehicle.contact[{k}].Fx", f"bridge.contact[{k}].Fx", sample="interval")

@@ -163,6 +163,7 @@ typedef struct {
     double *s, *F, *load, *r;       /* nc */
     double *Fx;                     /* nc, or NULL: longitudinal force on the bridge */
     double v;
+    double a;                       /* d2s/dt2, m/s^2 (contact[k].a) */
     double *dof, *dof_rate, *dof_acc; /* n */
     double *suspension;             /* ns */
 } vv_outputs;

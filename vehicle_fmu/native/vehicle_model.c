@@ -100,6 +100,7 @@ VbiStatus vehicle_compute_outputs(Vehicle *v)
         double load = v->out.load[c];
         val[p->port_of_role[ROLE_S][c]] = v->out.s[c];
         val[p->port_of_role[ROLE_V][c]] = v->out.v;
+        val[p->port_of_role[ROLE_A][c]] = v->out.a;
         val[p->port_of_role[ROLE_FZ][c]] = -load;
         val[p->port_of_role[ROLE_WHEEL_LOAD][c]] = load;
         val[p->port_of_role[ROLE_R][c]] = v->out.r[c];

@@ -34,6 +34,10 @@ static void role_shape(int role, int n, int nc, int ns, int nfx, int *type, int 
         *type = VBI_REAL, *causality = VBI_OUTPUT, *count = (size_t)nfx;
         return;
     }
+    if (role == ROLE_A) {
+        *type = VBI_REAL, *causality = VBI_OUTPUT, *count = (size_t)nc;
+        return;
+    }
     if (role <= ROLE_SEED) {
         *type = role == ROLE_SEED ? VBI_INTEGER : VBI_REAL;
         *causality = VBI_PARAMETER;
@@ -77,7 +81,7 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
     pt->guid = vbi_calloc(env, glen + 1, 1);
     pt->ports = vbi_calloc(env, np, sizeof *pt->ports);
     pt->names = vbi_calloc(env, len, 1);
-    pt->role_buf = vbi_calloc(env, 4 + 9 * (size_t)nc + (size_t)nfx + 3 * (size_t)n + (size_t)ns, sizeof(size_t));
+    pt->role_buf = vbi_calloc(env, 4 + 10 * (size_t)nc + (size_t)nfx + 3 * (size_t)n + (size_t)ns, sizeof(size_t));
     if (!pt->guid || !pt->ports || !pt->names || !pt->role_buf)
         FAIL("out of memory");
     memcpy(pt->guid, buf + pos, glen);

@@ -21,7 +21,8 @@ typedef enum {
     ROLE_S = 7, ROLE_V = 8, ROLE_FZ = 9, ROLE_WHEEL_LOAD = 10, ROLE_R = 11, ROLE_LIFTED = 12,
     ROLE_DOF = 13, ROLE_DOF_RATE = 14, ROLE_DOF_ACC = 15, ROLE_SUSPENSION = 16,
     ROLE_FX = 17,
-    ROLE_COUNT = 18
+    ROLE_A = 18, /* contact[k].a: d2s/dt2 (issue 14) */
+    ROLE_COUNT = 19
 } VehicleRole;
 
 typedef struct {

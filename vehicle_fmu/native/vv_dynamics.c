@@ -232,6 +232,7 @@ int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const do
     if (check_positions(out->s, nc, t, err, errlen) != VV_OK)
         return VV_ERROR;
     out->v = v;
+    out->a = acc;
     double *slope = veh->r2;
     for (int c = 0; c < nc; c++) {
         double ri, sl;

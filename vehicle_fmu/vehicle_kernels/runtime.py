@@ -137,5 +137,5 @@ class VehicleRuntime:
             load = F
         susp = (m.suspension_stiffness * (m.suspension_map @ x) + m.suspension_damping * (m.suspension_map @ xd)
                 if len(m.suspension_names) else np.zeros(0))
-        return dict(s=s, v=np.full(self.nc, v), F=F, load=load, r=r_irr, dof=x - self.x_flat, dof_rate=xd,
+        return dict(s=s, v=np.full(self.nc, v), a=np.full(self.nc, acc), F=F, load=load, r=r_irr, dof=x - self.x_flat, dof_rate=xd,
                     dof_acc=xdd, suspension=susp, Fx=-m.contact_longitudinal * acc)
