@@ -1,4 +1,4 @@
-"""All of issue 6's benchmarks in one invocation: ``python -m bench [--quick] [--record]``.
+"""All benchmarks in one invocation: ``python -m bench [--quick] [--record]``.
 
 Sections, each with its cases interleaved (one run of every case per round, medians):
 
@@ -81,11 +81,11 @@ def master_md(rows, steps, repeats) -> str:
             f"initialisation excluded; median of {repeats} interleaved runs.\n\n{table(header, body)}")
 
 
-def targets(mf, gr, bs, mo) -> list[tuple[str, str, str]]:
-    """(target, measured, met?) rows."""
+def targets(mf, gr, bs, mo, nb=(), veh=(), red=()) -> list[tuple[str, str, str]]:
+    """(target, measured, met?) rows: issue 13's speed-ups, 12's per-step costs, 15's reduction."""
     out = []
     by = {(r["elements"], r["tool"]): r for r in mf}
-    for n_el, want in ((100, 10.0), (400, 30.0)):
+    for n_el, want in ((100, 30.0), (400, 100.0)):
         v, o = by.get((n_el, moving_force.VBI)), by.get((n_el, moving_force.OPENSEES))
         if v is None or o is None:
             out.append((f"vbi >= {want:.0f}x faster than OpenSeesPy at {n_el} elements", "not measured", "-"))
@@ -121,11 +121,23 @@ def targets(mf, gr, bs, mo) -> list[tuple[str, str, str]]:
                 continue
             out.append((f"master overhead <= 1.5x the floor: {name}", f"{us / floor:.2f}x ({us:.1f} vs {floor:.1f} µs)",
                         "met" if us / floor <= 1.5 else "**missed**"))
-    grid = {(r["modes"], r["contacts"]): r["us_per_step"] for r in bs[1:]}
-    if (200, 50) in grid:
-        us = grid[(200, 50)]
-        out.append(("bridge step cost <= 50 µs at (200 modes, 50 contacts)", f"{us:.1f} µs",
-                    "met" if us <= 50 else "**missed**"))
+    for r in nb:                     # issue 12: the native bridge step from C
+        if r.get("target_us") is not None:
+            out.append((f"native bridge step <= {r['target_us']:g} µs at ({r['modes']} modes, {r['contacts']} "
+                        "contacts), from C", f"{r['native_from_c_us']:.2f} µs",
+                        "met" if r["native_from_c_us"] <= r["target_us"] else "**missed**"))
+    for name, f in veh:              # issue 12: the native vehicle per 1 ms step from C
+        out.append((f"native vehicle step <= {f['target_us']:g} µs: {name}", f"{f['c_native_us']:.2f} µs",
+                    "met" if f["c_native_us"] <= f["target_us"] else "**missed**"))
+    for row in red:                  # issue 15: reduction time
+        dofs, modes, secs = row[1], row[2], row[3]
+        if isinstance(dofs, int) and 9e4 <= dofs < 2e5 and modes == 200:
+            ok = not secs.startswith(">") and float(secs) <= 20.0
+            out.append((f"{modes} modes of the {dofs}-DOF viaduct in <= 20 s", f"{secs} s", "met" if ok else "**missed**"))
+        if isinstance(dofs, int) and dofs >= 9e5:
+            ok = not secs.startswith(">")
+            out.append((f"{dofs}-DOF viaduct to {modes} modes within 24 GB", f"{secs} s, peak RSS {row[4]} MB",
+                        "met" if ok else "**missed**"))
     return out
 
 
@@ -263,8 +275,8 @@ def main(argv=None) -> int:
                 "load_start": load0, "load_end": loadavg(), "machine": machine(), "packages": versions(),
                 "minutes": (datetime.datetime.now(datetime.timezone.utc) - started).total_seconds() / 60}
     if not args.record:
-        tg = targets(mf, gr, bs, mo)
-        print("\n## Targets\n\n" + table(["target (issue 6)", "measured", ""], tg))
+        tg = targets(mf, gr, bs, mo, extra_rows.get("6", ()), extra_rows.get("7", ()), extra_rows.get("8", ()))
+        print("\n## Targets\n\n" + table(["target", "measured", ""], tg))
         return 0
     # merge with the sections of the last recorded run that were not run now
     saved = json.loads(RESULTS.read_text()) if RESULTS.exists() else {"sections": {}}
@@ -294,10 +306,10 @@ def native_bridge_md(rows: list[dict]) -> str:
 def render() -> None:
     """BENCHMARKS.md and the plot from bench/results.json (and bench/notes.md)."""
     saved = json.loads(RESULTS.read_text())["sections"]
-    rows = {k: saved[k]["rows"] if k in saved else [] for k in "12345"}
+    rows = {k: saved[k]["rows"] if k in saved else [] for k in "123456789"}
     mo = [tuple(r) for r in rows["4"]]
-    tg = targets(rows["1"], rows["2"], rows["3"], mo)
-    tg_md = table(["target (issue 6)", "measured", ""], tg)
+    tg = targets(rows["1"], rows["2"], rows["3"], mo, rows["6"], rows["7"], rows["8"])
+    tg_md = table(["target", "measured", ""], tg)
     print("\n## Targets\n\n" + tg_md)
     if rows["3"] or rows["2"]:
         plot(rows["2"], rows["3"], PLOT)
@@ -309,7 +321,7 @@ def render() -> None:
     head = [
         "# Benchmarks",
         "",
-        "Figures measured by `bench/` (issue 6); never asserted in tests. Reproduce with `python -m bench --record` "
+        "Figures measured by `bench/`; never asserted in tests. Reproduce with `python -m bench --record` "
         "(all sections interleaved case by case in one invocation; `--only 13` reruns some sections and keeps the "
         "others from `bench/results.json`; `--render` rewrites this file from it; `--quick` is a fast pass, not for "
         "the record). OpenSeesPy, optional for the test suite: `sudo apt-get install libblas3 liblapack3` then "

@@ -91,7 +91,7 @@ def markdown(rows: list[list]) -> str:
             "n_spans modes lie within a few percent of one frequency); each case in its own process, the previous "
             "method (one `eigsh` at shift 0) beside it up to 10^5 DOF. Target (issue 15): 200 modes of the 10^5-DOF "
             "viaduct in <= 20 s; 10^6 DOF to 100 modes within 24 GB.\n\n" +
-            table(["spans", "DOFs", "modes", "slicing (s)", "peak RSS (MB)", "Sturm count", "kept f (Hz)",
+            table(["spans", "DOFs", "modes", "slicing (s)", "peak RSS (MB)", "modes below the last slice (Sturm)", "kept f (Hz)",
                    "eigsh shift 0 (s)"], rows))
 
 
