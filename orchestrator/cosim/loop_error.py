@@ -74,8 +74,8 @@ def raise_loop_error(err: LoopError, assembly: Assembly, adapters: Sequence[FmuA
         c = assembly.connections[err.index]
         raise SimulationError(f"local error estimate {err.residual:.3g} of connection {c.name} (limit {error_limit:g}: "
                               "its settled value against its extrapolation from the last three, relative to its "
-                              f"largest magnitude) at exchange step {step:g} s: use a smaller [coupling] step, or raise "
-                              "[coupling] error_limit (0 turns the check off)", time=err.time,
+                              f"largest magnitude) at exchange step {step:g} s: use a smaller [coupling] step, or "
+                              "raise [coupling] error_limit (0 turns the check off)", time=err.time,
                               fmu=names[c.source.instance], variable=c.source.variable.name)
     raise SimulationError(f"internal error of the co-simulation loop (outcome {err.outcome}): {err.message}",
                           time=err.time)

@@ -17,7 +17,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from orchestrator.cosim.loop_error import (ENERGY_RESIDUAL, ERROR_ESTIMATE, FMI_STATUS, FUNCTIONS, NONFINITE_INTERFACE, NONFINITE_ITERATION,
+from orchestrator.cosim.loop_error import (ENERGY_RESIDUAL, ERROR_ESTIMATE, FMI_STATUS, FUNCTIONS,
+                                           NONFINITE_INTERFACE, NONFINITE_ITERATION,
                                            NONFINITE_RECORD, NOT_CONVERGED, RECORD_FULL, LoopError)
 from orchestrator.cosim.plan import GAUSS_SEIDEL, HISTORY, INTEGER, JACOBI, REAL, Group, Plan
 

@@ -39,7 +39,8 @@ def run_options(scenario: Scenario, output_dir: Path | None = None, progress: bo
         say(scenario_warnings(scenario, stop))
     return RunOptions(step=c.step, stop_time=stop, start_time=r.start_time, scheme=c.scheme,
                       extrapolation=c.extrapolation, output_interval=r.output_interval, iteration=c.iteration,
-                      energy=c.energy, output_dir=output_dir, plot=scenario.outputs.plot, progress=progress, name=scenario.name)
+                      energy=c.energy, output_dir=output_dir, plot=scenario.outputs.plot, progress=progress,
+                      name=scenario.name)
 
 
 def cached_fmu(cache_dir: Path, stem: str, key: str, build) -> Path:

@@ -71,7 +71,8 @@ def test_a_converged_coupling_has_a_small_residual_in_every_output(tmp_path):
     assert coupling["rejected_steps"] == 0
     # the column over time ends at the summary's figure; the total column equals the one contact's
     assert result["coupling.energy_residual"][-1] == total
-    assert result["coupling.energy_residual[bridge.contact[1]]"].tobytes() == result["coupling.energy_residual"].tobytes()
+    one = result["coupling.energy_residual[bridge.contact[1]]"]
+    assert one.tobytes() == result["coupling.energy_residual"].tobytes()
     # both sides did (nearly) the same work on the deck, and it is no small number
     c = coupling["contacts"]["bridge.contact[1]"]
     assert c["work_abs_J"] > 10.0 and abs(c["work_bridge_J"] - c["work_vehicle_J"]) < 1e-3 * c["work_abs_J"]
