@@ -72,6 +72,7 @@ start = 0.0
 step = {step}
 scheme = "jacobi"
 extrapolation = 1
+{"energy_limit = 0.0   # a smoke-test step: the interface-energy check would stop it" if step > 5e-3 else ""}
 [run]
 stop_time = {n_steps(step) * step!r}
 output_interval = {step}

@@ -34,7 +34,7 @@ def host(tmp_path_factory):
     if cc is None:
         pytest.skip("no C compiler (cc or gcc) on PATH; apt-get install gcc")
     exe = tmp_path_factory.mktemp("c_host") / "vbi_host"
-    cmd = [cc, "-std=c99", "-O2", "-Wall", "-I", str(HOST_SOURCE / "fmi2"), "-o", str(exe),
+    cmd = [cc, "-std=c99", "-O2", "-Wall", "-I", str(HOST_SOURCE.parents[2] / "vbi_common" / "native" / "fmi2"), "-o", str(exe),
            str(HOST_SOURCE / "vbi_host.c"), "-ldl"]
     subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=120)
     return exe
@@ -143,6 +143,7 @@ def test_the_documented_command_works(libpython, bridge_fmu, tmp_path):
     if shutil.which("cc") is None or shutil.which("unzip") is None:
         pytest.skip("the documented commands need cc and unzip on PATH")
     (tmp_path / "tests").symlink_to(Path(__file__).resolve().parents[1])
+    (tmp_path / "vbi_common").symlink_to(Path(__file__).resolve().parents[2] / "vbi_common")   # the FMI headers
     (tmp_path / "fmus").mkdir()
     shutil.copy(bridge_fmu, tmp_path / "fmus" / "VbiBridge.fmu")
     env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}

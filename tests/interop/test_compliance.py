@@ -88,7 +88,7 @@ def test_units_descriptions_and_default_experiment(fmu_path):
 
 @pytest.mark.parametrize("config", list(BRIDGE_CONFIGS))
 def test_bridge_ports_and_output_dependencies(bridge_fmus, config):
-    """INTERFACE.md: uz depends on s; duz and dduz on s and v; monitors on no input."""
+    """INTERFACE.md: uz depends on s; duz on s and v; dduz on s, v and a; monitors on no input."""
     root = model_description(bridge_fmus[config])
     n_contacts = len(BRIDGE_CONFIGS[config][1])
     svs = {sv.get("name"): sv for sv in variables(root)}
@@ -105,7 +105,9 @@ def test_bridge_ports_and_output_dependencies(bridge_fmus, config):
         s, v = f"contact[{k}].s", f"contact[{k}].v"
         assert deps[f"contact[{k}].uz"] == {s}
         assert deps[f"contact[{k}].duz"] == {s, v}
-        assert deps[f"contact[{k}].dduz"] == {s, v}
+        a = f"contact[{k}].a"                  # the path acceleration (issue 14): in the s'' Phi' q term
+        assert svs[a].get("causality") == "input" and svs[a].find("Real").get("unit") == "m/s2"
+        assert deps[f"contact[{k}].dduz"] == {s, v, a}
     monitors = [n for n in outputs if n.startswith("monitor.")]
     assert all(deps[n] == set() for n in monitors)
     assert bool(monitors) == (config != "no_monitor")

@@ -115,7 +115,7 @@ def test_package_layout_and_fmpy_reads_it(r2):
     components = {e.name: e for e in ssd.system.elements}
     assert set(components) == {"bridge", "vehicle"}
     pairs = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
-    assert pairs == {("vehicle", f"contact[1].{p}", "bridge", f"contact[1].{p}") for p in ("s", "v", "Fz")} | \
+    assert pairs == {("vehicle", f"contact[1].{p}", "bridge", f"contact[1].{p}") for p in ("s", "v", "a", "Fz")} | \
                     {("bridge", f"contact[1].{p}", "vehicle", f"contact[1].{p}") for p in ("uz", "duz", "dduz")}
     kinds = {c.name: c.kind for c in components["bridge"].connectors}
     assert kinds["contact[1].dFz"] == "input" and kinds["monitor.mid.uz"] == "output"

@@ -19,7 +19,7 @@ from orchestrator.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "tests" / "fmu_sources" / "c_fail"
-HEADERS = ROOT / "tests" / "interop" / "c_host" / "fmi2"
+HEADERS = ROOT / "vbi_common" / "native" / "fmi2"      # the FMI 2.0 headers, vendored once
 
 
 @pytest.fixture(scope="module")

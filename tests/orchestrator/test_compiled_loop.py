@@ -30,7 +30,7 @@ from vbi_common.errors import SimulationError
 
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "tests" / "fmu_sources" / "c_integrator"
-HEADERS = ROOT / "tests" / "interop" / "c_host" / "fmi2"
+HEADERS = ROOT / "vbi_common" / "native" / "fmi2"      # the FMI 2.0 headers, vendored once
 SCHEMES = ("jacobi", "gauss-seidel", "iterative")
 
 pytestmark = pytest.mark.skipif(native.unavailable_reason() is not None,
