@@ -37,8 +37,8 @@ def scenario_warnings(scenario, stop_time: float) -> list[str]:
     """The warnings of a DomainScenario run to ``stop_time`` (s)."""
     out: list[str] = []
     bridge, vehicle = scenario.bridge, scenario.vehicle
-    if bridge.type == "beam" and bridge.modes is not None:
-        from bridge_fmu.build import fe_model
+    if bridge.type == "beam" and bridge.modes is not None and bridge.modes > _fewest_beam_dofs(bridge):
+        from bridge_fmu.build import fe_model     # assembled only when the bound cannot settle it
 
         n = fe_model(bridge).K.shape[0]
         if bridge.modes > n:
@@ -50,6 +50,13 @@ def scenario_warnings(scenario, stop_time: float) -> list[str]:
         out.append(f"the vehicle's first contact reaches the bridge {when}, after run.stop_time = {stop_time:g} s: "
                    "the deck stays unloaded (check vehicle.start, speed, acceleration and run.stop_time)")
     return out
+
+
+def _fewest_beam_dofs(bridge) -> int:
+    """A lower bound of a beam's free DOFs without assembling it: deflection and rotation at every
+    node, less both at every support (torsion and axial DOFs only add to it)."""
+    nodes = len(bridge.spans) * int(bridge.elements_per_span) + 1
+    return 2 * nodes - 2 * (len(bridge.spans) + 1)
 
 
 def say(messages: list[str]) -> None:
