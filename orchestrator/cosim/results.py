@@ -172,7 +172,7 @@ def write_plot(result: Result, path: Path) -> None:
                             lw=1.5 if c == ENERGY_COLUMN else 0.8)
             ax.set_ylabel("interface energy\nresidual (rel.)")
             ax.grid(True, alpha=0.3)
-            ax.legend(loc="best", fontsize="small")
+            ax.legend(loc="upper right", fontsize="small")  # "best" searches every point: slow
         labels = {"uz": ("deflection uz (mm)", 1e3), "az": ("acceleration az (m/s²)", 1.0),
                   "My": ("bending moment My (kN m)", 1e-3)}
         for ax, q in zip(axes[:, 0], quantities):
@@ -182,7 +182,7 @@ def write_plot(result: Result, path: Path) -> None:
                     ax.plot(result.time, result.series[cols[q]] * scale, label=name)
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
-            ax.legend(loc="best", fontsize="small")
+            ax.legend(loc="upper right", fontsize="small")  # "best" searches every point: slow
         axes[-1, 0].set_xlabel("time (s)")
     else:
         fig = Figure(figsize=(8, 4))
@@ -192,7 +192,7 @@ def write_plot(result: Result, path: Path) -> None:
         ax.set_xlabel("time (s)")
         ax.grid(True, alpha=0.3)
         if result.series:
-            ax.legend(loc="best", fontsize="small")
+            ax.legend(loc="upper right", fontsize="small")  # "best" searches every point: slow
     fig.suptitle(result.name or "vbi-cosim results")
     FigureCanvasAgg(fig)
     fig.tight_layout()
