@@ -29,11 +29,15 @@ def fail(key: str, message: str) -> ScenarioError:
     return ScenarioError(Problem(key, message))
 
 
-def symmetric_matrix(A: sp.spmatrix, path: Path, key: str, what: str) -> sp.csr_matrix:
+def symmetric_matrix(A: sp.spmatrix, path: Path, key: str, what: str,
+                     one_triangle_hint: str | None = None) -> sp.csr_matrix:
     """A finite, square, symmetric matrix from one stored triangle or both.
 
     A matrix with entries in one strict triangle only is mirrored (FE programs store
     the upper triangle); one with both is checked for symmetry and symmetrised.
+    With ``one_triangle_hint`` a single triangle is not mirrored but rejected as not
+    symmetric, the hint appended to the message (for file formats that say in their
+    header whether one triangle is stored).
 
     Parameters
     ----------
@@ -44,6 +48,8 @@ def symmetric_matrix(A: sp.spmatrix, path: Path, key: str, what: str) -> sp.csr_
         The scenario key naming the file.
     what : str
         Which matrix, e.g. ``"stiffness matrix KGG"``.
+    one_triangle_hint : str, optional
+        Do not mirror a single triangle; append this to the not-symmetric message.
     """
     A = sp.csr_matrix(A, dtype=float)
     A.eliminate_zeros()
@@ -55,13 +61,14 @@ def symmetric_matrix(A: sp.spmatrix, path: Path, key: str, what: str) -> sp.csr_
     if amax == 0.0:
         raise fail(key, f"{path}: the {what} is all zeros")
     lower, upper = sp.tril(A, -1), sp.triu(A, 1)
-    if lower.nnz == 0 or upper.nnz == 0:
+    if one_triangle_hint is None and (lower.nnz == 0 or upper.nnz == 0):
         return sp.csr_matrix(A + (upper + lower).T)
     asym = abs(A - A.T)
     if asym.nnz and asym.max() > SYMMETRY_TOLERANCE * amax:
         r, c = (asym > SYMMETRY_TOLERANCE * amax).nonzero()
         raise fail(key, f"{path}: the {what} is not symmetric (entry ({r[0] + 1}, {c[0] + 1}) = "
-                        f"{A[r[0], c[0]]:.6g} but ({c[0] + 1}, {r[0] + 1}) = {A[c[0], r[0]]:.6g})")
+                        f"{A[r[0], c[0]]:.6g} but ({c[0] + 1}, {r[0] + 1}) = {A[c[0], r[0]]:.6g})"
+                        + (f"; {one_triangle_hint}" if one_triangle_hint else ""))
     return sp.csr_matrix((A + A.T) * 0.5)
 
 
@@ -186,21 +193,25 @@ def imported_model(M: sp.csr_matrix, K: sp.csr_matrix, dofs: DofTable, paths: tu
     return FEModel(sp.csr_matrix(M), sp.csr_matrix(K), dofs.labels, paths, vertical, None, description)
 
 
-def read_node_csv(path: Path, key: str) -> dict:
-    """Node coordinates from a CSV file with a header ``node,x,y,z`` (model units)."""
+def read_csv(path: Path, key: str, columns: tuple) -> list:
+    """The rows of a CSV file with a header naming at least ``columns`` (keys and values stripped)."""
     import csv
     try:
         with open(path, newline="", encoding="utf-8") as f:
             reader = csv.DictReader(f)
             header = [h.strip() for h in (reader.fieldnames or [])]
-            missing = [c for c in ("node", "x", "y", "z") if c not in header]
+            missing = [c for c in columns if c not in header]
             if missing:
-                raise fail(key, f"{path}: missing column(s) {missing}; expected a header node,x,y,z")
-            rows = [{k.strip(): (v or "").strip() for k, v in r.items() if k is not None} for r in reader]
+                raise fail(key, f"{path}: missing column(s) {missing}; expected a header {','.join(columns)}")
+            return [{k.strip(): (v or "").strip() for k, v in r.items() if k is not None} for r in reader]
     except OSError as exc:
         raise fail(key, f"cannot read {path}: {exc}") from None
+
+
+def read_node_csv(path: Path, key: str) -> dict:
+    """Node coordinates from a CSV file with a header ``node,x,y,z`` (model units)."""
     coords = {}
-    for i, r in enumerate(rows):
+    for i, r in enumerate(read_csv(path, key, ("node", "x", "y", "z"))):
         try:
             nid = int(r["node"])
             coords[nid] = np.array([float(r["x"]), float(r["y"]), float(r["z"])])
