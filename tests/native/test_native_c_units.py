@@ -48,6 +48,12 @@ def test_wrapper_with_toy_model(cc, tmp_path):
     build_and_run(cc, tmp_path, "test_wrapper", sources, [WRAPPER_DIR], valgrind=True)
 
 
+def test_wrapper_refuses_each_entry_point_in_a_wrong_state(cc, tmp_path):
+    """Table-driven: every fmi2* function a reachable state forbids, called in such a state."""
+    sources = [C_DIR / "test_wrapper_states.c", C_DIR / "toy_model.c", *sorted(WRAPPER_DIR.glob("*.c"))]
+    build_and_run(cc, tmp_path, "test_wrapper_states", sources, [WRAPPER_DIR], valgrind=True)
+
+
 @pytest.mark.parametrize("folder", ["bridge_fmu/native"])
 def test_fmu_library_builds_warning_free_and_exports_only_fmi2(cc, tmp_path, folder):
     """-Werror -pedantic; and without -fvisibility=hidden (as an importer's build from
