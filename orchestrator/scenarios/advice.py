@@ -8,12 +8,11 @@
 :func:`scenario_warnings` returns them; :func:`say` prints each once per process on
 stderr (``vbi: warning: ...``), as the other notices of a run.
 
-May import: the standard library and :mod:`bridge_fmu` (the beam's FE model).
+May import: the standard library, :mod:`bridge_fmu` (the beam's FE model) and :mod:`vehicle_fmu` (its kinematics).
 """
 
 from __future__ import annotations
 
-import math
 import sys
 
 _SAID: set[str] = set()
@@ -24,13 +23,10 @@ def entry_time(vehicle, start_time: float = 0.0) -> float | None:
     distance = -(vehicle.start - min(vehicle.contact_offsets, default=0.0))
     if distance <= 0:
         return start_time
-    v, a = vehicle.speed, vehicle.acceleration
-    if abs(a) < 1e-15:
-        return start_time + distance / v if v > 0 else None
-    disc = v * v + 2 * a * distance
-    if disc < 0:
-        return None  # stops before the bridge
-    return start_time + (-v + math.sqrt(disc)) / a
+    from vehicle_fmu.vehicle_kernels.kinematics import time_to_travel
+
+    t = time_to_travel(distance, vehicle.speed, vehicle.acceleration)
+    return None if t is None else start_time + t
 
 
 def scenario_warnings(scenario, stop_time: float) -> list[str]:

@@ -16,7 +16,6 @@ runs. Never ``eval``, never pickle: the file is data.
 
 from __future__ import annotations
 
-import math
 import os
 import tomllib
 from pathlib import Path
@@ -166,15 +165,11 @@ def exit_time(bridge, vehicle) -> float | None:
     if length is None:
         return None
     distance = length - (vehicle.start - max(vehicle.contact_offsets, default=0.0))
-    v, a = vehicle.speed, vehicle.acceleration
     if distance <= 0:
         return None
-    if abs(a) < 1e-15:
-        return distance / v if v > 0 else None
-    disc = v * v + 2 * a * distance
-    if disc < 0:
-        return None  # brakes to rest on the bridge
-    return (-v + math.sqrt(disc)) / a
+    from vehicle_fmu.vehicle_kernels.kinematics import time_to_travel
+
+    return time_to_travel(distance, vehicle.speed, vehicle.acceleration)
 
 
 def _parse_system(table, problems, source, base_dir) -> SystemScenario | None:

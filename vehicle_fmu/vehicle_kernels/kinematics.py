@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Tuple
 
 import numpy as np
@@ -34,6 +35,17 @@ def travelled(t: float, speed: float, acceleration: float) -> Tuple[float, float
         if t >= t_stop:
             return speed * t_stop + 0.5 * acceleration * t_stop ** 2, 0.0, 0.0
     return speed * t + 0.5 * acceleration * t * t, speed + acceleration * t, acceleration
+
+
+def time_to_travel(distance: float, speed: float, acceleration: float) -> float | None:
+    """Time in s at which the motion of :func:`travelled` has covered ``distance`` m (> 0),
+    or None if it never does (standing, or braking to rest before)."""
+    if abs(acceleration) < 1e-15:
+        return distance / speed if speed > 0 else None
+    disc = speed * speed + 2 * acceleration * distance
+    if disc < 0:
+        return None  # brakes to rest before
+    return (-speed + math.sqrt(disc)) / acceleration
 
 
 def travelled_many(t: np.ndarray, speed: float, acceleration: float) -> Tuple[np.ndarray, np.ndarray]:
