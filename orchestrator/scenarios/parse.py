@@ -133,7 +133,8 @@ def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
         vehicle = resolve_path_names(vehicle, bridge, problems)
         if vehicle is not None and bridge.n_paths is not None:  # an OpenSees model's paths are checked at build
             check_contact_paths(vehicle, bridge.n_paths, problems)
-        if vehicle is not None and run.stop_time is None and exit_time(bridge, vehicle) is None:
+        given = isinstance(table.get("run"), Mapping) and "stop_time" in table["run"]  # a bad one is reported
+        if vehicle is not None and run.stop_time is None and not given and exit_time(bridge, vehicle) is None:
             problems.add("run.stop_time", "required here: the vehicle never leaves the bridge "
                                           "(or the bridge has no length), so no default stop time exists")
     from orchestrator.references.checks import parse_reference
