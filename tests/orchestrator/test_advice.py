@@ -57,3 +57,15 @@ def test_a_vehicle_that_never_reaches_the_bridge_is_warned(tmp_path):
     sc = load(tmp_path, start=-500.0, acc=-1.0, stop="stop_time = 0.5")  # stops after 450 m: never
     assert entry_time(sc.vehicle) is None and "never" in scenario_warnings(sc, 0.5)[0]
     assert scenario_warnings(load(tmp_path, start=-10.0, stop="stop_time = 0.5"), 0.5) == []
+
+
+def test_a_bad_stop_time_is_reported_once_not_also_as_missing(tmp_path):
+    import pytest
+
+    from vbi_common.errors import ScenarioError
+
+    with pytest.raises(ScenarioError) as e:  # brakes to rest on the deck: no default stop time exists
+        load(tmp_path, acc=-100.0, stop="stop_time = -1")
+    assert "must be > 0 s, got -1" in str(e.value) and "required here" not in str(e.value)
+    with pytest.raises(ScenarioError, match="required here"):
+        load(tmp_path, acc=-100.0)
