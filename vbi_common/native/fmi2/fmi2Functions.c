@@ -168,7 +168,7 @@ static void restart(VbiInstance *inst)
 {
     vbi_model.reset(inst->model);
     inst->state = VBI_S_INSTANTIATED;
-    inst->start_time = inst->time = inst->last_successful_time = 0.0;
+    inst->start_time = inst->last_successful_time = 0.0;
     inst->stop_time = 0.0;
     inst->stop_time_defined = 0;
     inst->last_step_status = fmi2OK;
@@ -259,7 +259,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                 startTime);
         return fmi2Error;
     }
-    inst->start_time = inst->time = inst->last_successful_time = startTime;
+    inst->start_time = inst->last_successful_time = startTime;
     inst->stop_time_defined = stopTimeDefined ? 1 : 0;
     inst->stop_time = stopTimeDefined ? stopTime : 0.0;
     return fmi2OK;
@@ -561,7 +561,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     fmi2Status st = vbi_from_model(inst, vbi_model.do_step(inst->model, t, h));
     inst->last_step_status = st;
     if (st <= fmi2Warning) {
-        inst->time = inst->last_successful_time = t + h;
+        inst->last_successful_time = t + h;
     } else if (st == fmi2Discard) {
         inst->state = VBI_S_STEP_FAILED;
         inst->last_successful_time = t;

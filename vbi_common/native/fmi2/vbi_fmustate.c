@@ -49,7 +49,6 @@ static void capture(const VbiInstance *inst, VbiSnapshot *s)
     s->model_size = inst->model_state_size;
     s->start_time = inst->start_time;
     s->stop_time = inst->stop_time;
-    s->time = inst->time;
     s->last_successful_time = inst->last_successful_time;
     s->stop_time_defined = inst->stop_time_defined;
     s->last_step_status = (int32_t)inst->last_step_status;
@@ -88,7 +87,6 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
     inst->state = s->state;
     inst->start_time = s->start_time;
     inst->stop_time = s->stop_time;
-    inst->time = s->time;
     inst->last_successful_time = s->last_successful_time;
     inst->stop_time_defined = s->stop_time_defined;
     inst->last_step_status = (fmi2Status)s->last_step_status;

@@ -59,7 +59,7 @@ typedef struct {
     size_t model_state_size; /* vbi_model.state_size(model) */
     size_t count[VBI_N_TYPES];
     const VbiVariable *variables[VBI_N_TYPES];
-    double start_time, stop_time, time, last_successful_time;
+    double start_time, stop_time, last_successful_time; /* the current time is last_successful_time */
     int stop_time_defined;
     fmi2Status last_step_status;
 } VbiInstance;
@@ -74,14 +74,14 @@ typedef struct {
     uint32_t state;     /* machine state at the time of saving */
     uint64_t guid_hash; /* of the model data the state belongs to */
     uint64_t model_size;
-    double start_time, stop_time, time, last_successful_time;
+    double start_time, stop_time, last_successful_time;
     int32_t stop_time_defined;
     int32_t last_step_status;
     /* followed by model_size bytes of model state (8-byte aligned) */
 } VbiSnapshot;
 
 #define VBI_STATE_MAGIC UINT64_C(0x5642495354415445) /* "VBISTATE" */
-#define VBI_STATE_VERSION 1u
+#define VBI_STATE_VERSION 2u /* 2: without the duplicate of last_successful_time */
 
 /* The FMI functions that take an instance (index of the FUNCTIONS table in
  * fmi2Functions.c: name and allowed states). */
