@@ -56,8 +56,7 @@ def parse_paths(table: Mapping, problems: ProblemCollector, key: str, model) -> 
 
 
 def _by_side(v: Mapping, problems: ProblemCollector, key: str, model) -> Tuple[Any, ...] | None:
-    bad = sorted(set(v) - {"left", "right"})
-    if bad or set(v) != {"left", "right"}:
+    if set(v) != {"left", "right"}:
         problems.add(f"{key}.paths", f"a table of paths needs exactly the keys left and right, got {sorted(v)!r}")
         return None
     for side in ("left", "right"):
