@@ -326,9 +326,10 @@ static int check_access(VbiInstance *inst, VbiType type, const fmi2ValueReferenc
         }
         if (!set) continue;
         const VbiVariable *v = &inst->variables[type][vr[i]];
-        const char *name = vbi_model.variable_name(inst->model, type, vr[i]);
+        /* the variable's name is looked up for a refusal's message only, not per accepted set */
         if (v->variability == VBI_CONSTANT) {
-            vbi_log(&inst->env, VBI_ERROR, "%s is a constant and cannot be set", name);
+            vbi_log(&inst->env, VBI_ERROR, "%s is a constant and cannot be set",
+                    vbi_model.variable_name(inst->model, type, vr[i]));
             return 0;
         }
         if (v->causality == VBI_INPUT) continue;
@@ -336,12 +337,14 @@ static int check_access(VbiInstance *inst, VbiType type, const fmi2ValueReferenc
             if (v->variability == VBI_TUNABLE || (inst->state & (VBI_S_INSTANTIATED | VBI_S_INITIALIZATION)))
                 continue;
             vbi_log(&inst->env, VBI_ERROR, "%s is a fixed parameter: set it before fmi2ExitInitializationMode "
-                    "(the state is %s)", name, vbi_state_name(inst->state));
+                    "(the state is %s)",
+                    vbi_model.variable_name(inst->model, type, vr[i]), vbi_state_name(inst->state));
             return 0;
         }
         static const char *const CAUSALITY[] = {"parameter", "calculated parameter", "input", "output", "local",
                                                 "independent variable"};
-        vbi_log(&inst->env, VBI_ERROR, "%s is %s %s; only inputs and parameters can be set", name,
+        vbi_log(&inst->env, VBI_ERROR, "%s is %s %s; only inputs and parameters can be set",
+                vbi_model.variable_name(inst->model, type, vr[i]),
                 v->causality == VBI_INPUT || v->causality == VBI_OUTPUT || v->causality == VBI_INDEPENDENT ? "an" : "a",
                 v->causality <= VBI_INDEPENDENT ? CAUSALITY[v->causality] : "unknown");
         return 0;
