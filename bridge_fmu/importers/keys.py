@@ -83,11 +83,6 @@ class ImportSpec:
     path_nodes: tuple = ()
 
     @property
-    def main_file(self) -> Path | None:
-        """The file that holds the matrices."""
-        return self.file if self.kind == "ansys" else self.op4
-
-    @property
     def main_key(self) -> str:
         return "bridge.file" if self.kind == "ansys" else "bridge.op4"
 
