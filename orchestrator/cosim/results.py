@@ -20,9 +20,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from orchestrator.cosim.energy import TOTAL_COLUMN as ENERGY_COLUMN  # the energy residual's column prefix
+
 RESULTS_CSV = "results.csv"
-#: Column prefix of the interface energy residual (orchestrator/cosim/energy.py TOTAL_COLUMN).
-ENERGY_COLUMN = "coupling.energy_residual"
 SUMMARY_JSON = "summary.json"
 PLOT_PNG = "plot.png"
 
