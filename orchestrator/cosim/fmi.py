@@ -203,21 +203,12 @@ class FmuAdapter:
         # instance; unloading the library under them is not safe. Other instances and
         # runs of this process load the same unzipped copy again.
 
-    # -- values (start values, and the reference loop of the tests) ----------------
-    def get_real(self, vrs: Sequence[int]) -> list[float]:
-        return self._call("fmi2GetReal", "getReal", vrs)
-
+    # -- start values (every value of a run is read and written by the loop, by pointer) --
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         self._call("fmi2SetReal", "setReal", vrs, values)
 
-    def get_integer(self, vrs: Sequence[int]) -> list[int]:
-        return self._call("fmi2GetInteger", "getInteger", vrs)
-
     def set_integer(self, vrs: Sequence[int], values: Sequence[int]) -> None:
         self._call("fmi2SetInteger", "setInteger", vrs, values)
-
-    def get_boolean(self, vrs: Sequence[int]) -> list[bool]:
-        return self._call("fmi2GetBoolean", "getBoolean", vrs)
 
     def set_boolean(self, vrs: Sequence[int], values: Sequence[bool]) -> None:
         self._call("fmi2SetBoolean", "setBoolean", vrs, values)
