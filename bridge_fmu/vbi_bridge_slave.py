@@ -24,18 +24,18 @@ from pythonfmu import Fmi2Slave
 try:
     from bridge_kernels import (PathShapes, generalized_force, locate, modal_coefficients, modal_step,
                                 path_response, powers)
-    from fmu_ports import ArraySlave
+    from fmu_ports import ContactSlave
 except ImportError:  # imported from the source tree (tests of the slave class)
     from bridge_fmu.bridge_kernels import (PathShapes, generalized_force, locate, modal_coefficients, modal_step,
                                            path_response, powers)
-    from vbi_common.fmu_ports import ArraySlave
+    from vbi_common.fmu_ports import ContactSlave
 
 MODEL_FILE = "bridge_model.npz"
 #: How many step sizes keep their transition coefficients.
 COEFFICIENT_CACHE_SIZE = 32
 
 
-class VbiBridge(ArraySlave, Fmi2Slave):
+class VbiBridge(ContactSlave, Fmi2Slave):
     author = "vbi-cosim"
     description = "Modally reduced bridge loaded by moving contact points (vbi-cosim)"
 
@@ -53,14 +53,9 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         n_c = contact_path.size
         idx = self.port_index
 
-        def cols(fmt, n):
-            return np.array([idx[fmt.format(k + 1)] for k in range(n)], dtype=int)
-
-        self.i_s, self.i_v = cols("contact[{}].s", n_c), cols("contact[{}].v", n_c)
+        self._init_contacts(n_c)
+        cols = self._columns
         self.i_a = cols("contact[{}].a", n_c)
-        self.i_F, self.i_dF = cols("contact[{}].Fz", n_c), cols("contact[{}].dFz", n_c)
-        self.i_uz, self.i_duz = cols("contact[{}].uz", n_c), cols("contact[{}].duz", n_c)
-        self.i_dduz = cols("contact[{}].dduz", n_c)
         self.groups = [(p, np.nonzero(contact_path == p)[0]) for p in range(len(self.paths))
                        if np.any(contact_path == p)]
         names = [str(n) for n in d["monitor_names"]]
@@ -89,16 +84,9 @@ class VbiBridge(ArraySlave, Fmi2Slave):
         self.qd = np.zeros(n_m)
         self.qdd = np.zeros(n_m)
         self.started = False
-        # Where the outputs are evaluated: the s inputs, and after a step the positions
-        # s + v h the step predicted, until the master sets s again (a master that reads
-        # outputs straight after the step then sees them at the new time).
-        self.s_eval = self.values[self.i_s].copy()
         # The forces the modal accelerations follow (after a step: Fz + dFz h), for reactions.
         self.f_eval = np.zeros(n_c)
         self.fx_eval = np.zeros(n_c)
-        # value reference -> contact whose s it is (-1: not an s input)
-        self._s_contact = np.full(self.values.size, -1, dtype=int)
-        self._s_contact[self.i_s] = np.arange(n_c)
         self._Q = np.zeros((n_m, 3))
         self._coeffs = {}
         self._last_points = {}
@@ -202,14 +190,6 @@ class VbiBridge(ArraySlave, Fmi2Slave):
             vals[self.i_m_tw] = self.mon_twist @ self.q
         if self.reactions:
             vals[self.i_R] = self._reactions(s, self.f_eval, self.fx_eval)
-
-    def set_real(self, vrs, values):
-        super().set_real(vrs, values)
-        vrs = np.asarray(vrs, dtype=int)
-        k = self._s_contact[vrs]
-        hit = k >= 0
-        if hit.any():
-            self.s_eval[k[hit]] = self.values[vrs[hit]]
 
     def do_step(self, current_time, step_size):
         vals = self.values

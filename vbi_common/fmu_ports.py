@@ -166,3 +166,37 @@ class ArraySlave:
             v = state[name]
             setattr(self, name, np.array(v, dtype=float) if isinstance(cur, np.ndarray) else v)
         self._dirty = True
+
+
+class ContactSlave(ArraySlave):
+    """:class:`ArraySlave` of a bridge loaded by moving contacts (the three bridge slaves).
+
+    :meth:`_init_contacts` finds the value positions of the ``contact[k].*`` ports
+    (``i_s``, ``i_v``, ``i_F``, ``i_dF``, ``i_uz``, ``i_duz``, ``i_dduz``) and starts
+    ``s_eval``, where the outputs are evaluated: the s inputs, and after a step the
+    positions s + v h the step predicted, until the master sets s again (a master that
+    reads outputs straight after the step then sees them at the new time).
+    """
+
+    def _columns(self, fmt: str, count: int) -> np.ndarray:
+        """Value positions of the ports ``fmt.format(k + 1)``, k = 0 .. count - 1."""
+        return np.array([self.port_index[fmt.format(k + 1)] for k in range(count)], dtype=int)
+
+    def _init_contacts(self, n_contacts: int) -> None:
+        cols = self._columns
+        self.i_s, self.i_v = cols("contact[{}].s", n_contacts), cols("contact[{}].v", n_contacts)
+        self.i_F, self.i_dF = cols("contact[{}].Fz", n_contacts), cols("contact[{}].dFz", n_contacts)
+        self.i_uz, self.i_duz = cols("contact[{}].uz", n_contacts), cols("contact[{}].duz", n_contacts)
+        self.i_dduz = cols("contact[{}].dduz", n_contacts)
+        self.s_eval = self.values[self.i_s].copy()
+        # value position -> contact whose s it is (-1: not an s input)
+        self._s_contact = np.full(self.values.size, -1, dtype=int)
+        self._s_contact[self.i_s] = np.arange(n_contacts)
+
+    def set_real(self, vrs: List[int], values: List[float]) -> None:
+        super().set_real(vrs, values)
+        vrs = np.asarray(vrs, dtype=int)
+        k = self._s_contact[vrs]
+        hit = k >= 0
+        if hit.any():
+            self.s_eval[k[hit]] = self.values[vrs[hit]]

@@ -22,18 +22,18 @@ from pythonfmu import Fmi2Slave
 try:
     from full_kernels import (NewmarkMethod, PathOperator, StepMatrices, initial_acceleration, load_vector, locate,
                               newmark_step, point_values, powers)
-    from fmu_ports import ArraySlave
+    from fmu_ports import ContactSlave
 except ImportError:  # imported from the source tree (tests of the slave class)
     from bridge_fmu.full_kernels import (NewmarkMethod, PathOperator, StepMatrices, initial_acceleration, load_vector,
                                          locate, newmark_step, point_values, powers)
-    from vbi_common.fmu_ports import ArraySlave
+    from vbi_common.fmu_ports import ContactSlave
 
 MODEL_FILE = "bridge_full_model.npz"
 #: How many sub-step sizes keep their factorisation.
 FACTORISATION_CACHE_SIZE = 4
 
 
-class VbiFullBridge(ArraySlave, Fmi2Slave):
+class VbiFullBridge(ContactSlave, Fmi2Slave):
     author = "vbi-cosim"
     description = "Full-order linear FE bridge loaded by moving contact points (vbi-cosim)"
 
@@ -60,13 +60,7 @@ class VbiFullBridge(ArraySlave, Fmi2Slave):
         n_c = contact_path.size
         idx = self.port_index
 
-        def cols(fmt, count):
-            return np.array([idx[fmt.format(k + 1)] for k in range(count)], dtype=int)
-
-        self.i_s, self.i_v = cols("contact[{}].s", n_c), cols("contact[{}].v", n_c)
-        self.i_F, self.i_dF = cols("contact[{}].Fz", n_c), cols("contact[{}].dFz", n_c)
-        self.i_uz, self.i_duz = cols("contact[{}].uz", n_c), cols("contact[{}].duz", n_c)
-        self.i_dduz = cols("contact[{}].dduz", n_c)
+        self._init_contacts(n_c)
         self.groups = [(p, np.nonzero(contact_path == p)[0]) for p in range(len(self.ops)) if np.any(contact_path == p)]
         names = [str(x) for x in d["monitor_names"]]
         self.has_moment = bool(d["has_moment"])
@@ -81,9 +75,6 @@ class VbiFullBridge(ArraySlave, Fmi2Slave):
         self.i_m_My = np.array([idx[f"monitor.{m}.My"] for m in names], dtype=int) if self.has_moment else None
         self.U = np.zeros((3, n))                   # rows: u, v, a
         self.started = False
-        self.s_eval = self.values[self.i_s].copy()
-        self._s_contact = np.full(self.values.size, -1, dtype=int)
-        self._s_contact[self.i_s] = np.arange(n_c)
         self._factorisations = {}
 
     def _load(self, s, F):
@@ -122,14 +113,6 @@ class VbiFullBridge(ArraySlave, Fmi2Slave):
             vals[self.i_m_az[k]] = u[:, 2]
             if self.has_moment:
                 vals[self.i_m_My[k]] = EI * ddu[:, 0]
-
-    def set_real(self, vrs, values):
-        super().set_real(vrs, values)
-        vrs = np.asarray(vrs, dtype=int)
-        k = self._s_contact[vrs]
-        hit = k >= 0
-        if hit.any():
-            self.s_eval[k[hit]] = self.values[vrs[hit]]
 
     def do_step(self, current_time, step_size):
         vals = self.values

@@ -33,12 +33,12 @@ try:
     from opensees_kernels import (AnalysisOptions, DomainBusy, IntervalLoads, advance, claim_domain, release_domain,
                                   run_model_file, setup_transient)
     from full_kernels import PathOperator, load_vector, locate, point_values, powers
-    from fmu_ports import ArraySlave
+    from fmu_ports import ContactSlave
 except ImportError:  # imported from the source tree (tests), not from inside an FMU
     from bridge_fmu.opensees_kernels import (AnalysisOptions, DomainBusy, IntervalLoads, advance, claim_domain,
                                              release_domain, run_model_file, setup_transient)
     from bridge_fmu.full_kernels import PathOperator, load_vector, locate, point_values, powers
-    from vbi_common.fmu_ports import ArraySlave
+    from vbi_common.fmu_ports import ContactSlave
 
 MODEL_FILE = "vbi_opensees_model.py"
 DATA_FILE = "bridge_opensees_model.npz"
@@ -47,7 +47,7 @@ OPTIONS_FILE = "bridge_opensees_options.json"
 COORD_TOLERANCE = 1e-9
 
 
-class VbiOpenSeesBridge(ArraySlave, Fmi2Slave):
+class VbiOpenSeesBridge(ContactSlave, Fmi2Slave):
     author = "vbi-cosim"
     description = "Bridge model integrated by OpenSees, loaded by moving contact points (vbi-cosim)"
 
@@ -73,13 +73,7 @@ class VbiOpenSeesBridge(ArraySlave, Fmi2Slave):
         n_c = contact_path.size
         idx = self.port_index
 
-        def cols(fmt, count):
-            return np.array([idx[fmt.format(k + 1)] for k in range(count)], dtype=int)
-
-        self.i_s, self.i_v = cols("contact[{}].s", n_c), cols("contact[{}].v", n_c)
-        self.i_F, self.i_dF = cols("contact[{}].Fz", n_c), cols("contact[{}].dFz", n_c)
-        self.i_uz, self.i_duz = cols("contact[{}].uz", n_c), cols("contact[{}].duz", n_c)
-        self.i_dduz = cols("contact[{}].dduz", n_c)
+        self._init_contacts(n_c)
         self.groups = [(p, np.nonzero(contact_path == p)[0]) for p in range(len(self.ops_paths))
                        if np.any(contact_path == p)]
         names = [str(x) for x in d["monitor_names"]]
@@ -95,9 +89,6 @@ class VbiOpenSeesBridge(ArraySlave, Fmi2Slave):
         self._rows_of = {int(n): np.nonzero(self.node == n)[0] for n in self.nodes_of_dofs}
         self.U = np.zeros((self.node.size, 3))                             # path DOFs: u, v, a (from the reference)
         self.u_ref = np.zeros(self.node.size)
-        self.s_eval = self.values[self.i_s].copy()
-        self._s_contact = np.full(self.values.size, -1, dtype=int)
-        self._s_contact[self.i_s] = np.arange(n_c)
         self.start_time = 0.0
         self.opened = False
         self.refusal = None
@@ -219,14 +210,6 @@ class VbiOpenSeesBridge(ArraySlave, Fmi2Slave):
             else:
                 vals[self.i_m_uz[k]] = u[:, 0]
                 vals[self.i_m_az[k]] = u[:, 2]
-
-    def set_real(self, vrs, values):
-        super().set_real(vrs, values)
-        vrs = np.asarray(vrs, dtype=int)
-        k = self._s_contact[vrs]
-        hit = k >= 0
-        if hit.any():
-            self.s_eval[k[hit]] = self.values[vrs[hit]]
 
     def do_step(self, current_time, step_size):
         if not self.opened and not self.refusal:
