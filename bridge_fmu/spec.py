@@ -329,8 +329,11 @@ def parse_bridge(table: Any, problems: ProblemCollector, key: str = "bridge",
             problems.add(f"{key}.vertical_dof", f"expected a DOF name such as 'UZ', got {vd!r}")
         kw["vertical_dof"] = vd
 
-    kw["route"], kw["full"] = parse_full(table.get("full"), table.get("route", "modal"), problems, key)
-    kw["opensees"] = parse_opensees(table.get("opensees"), kw["route"], btype, problems, key)
+    route = table.get("route", "modal")
+    kw["route"], kw["full"] = parse_full(table.get("full"), route, problems, key)
+    # a bad route is reported once: [bridge.opensees] is not judged against parse_full's "modal" stand-in
+    kw["opensees"] = parse_opensees(table.get("opensees") if kw["route"] == route else None, kw["route"], btype,
+                                    problems, key)
     if btype == "beam":
         kw.update(parse_spatial(table, problems, key, len(kw["spans"]), _per_span, kw["route"]))
 

@@ -180,3 +180,12 @@ def test_monitor_off_the_bridge():
 def test_too_fine_a_mesh_is_refused():
     with pytest.raises(ScenarioError, match=r"bridge.elements_per_span: 50000 is more than 2000"):
         make_spec(elements_per_span=50000)
+
+
+def test_a_bad_route_is_reported_once(tmp_path):
+    (tmp_path / "model.py").write_text("", encoding="utf-8")
+    with pytest.raises(ScenarioError) as e:
+        parse({"type": "opensees", "model": "model.py", "route": "fast", "opensees": {"integrator": "newmark"}},
+              tmp_path)
+    assert "bridge.route: expected one of ['modal', 'full', 'opensees'], got 'fast'" in _message(e)
+    assert "bridge.opensees" not in _message(e), _message(e)
