@@ -60,18 +60,27 @@ def cached_fmu(cache_dir: Path, stem: str, key: str, build) -> Path:
     return target
 
 
+def domain_build_keys(scenario: DomainScenario) -> tuple[str, str]:
+    """The cache keys of the bridge and vehicle FMUs of a domain scenario (equal keys: the same FMUs)."""
+    from bridge_fmu.build_key import bridge_build_key
+    from vehicle_fmu.build import vehicle_build_key
+
+    backend = scenario.run.backend
+    return (bridge_build_key(scenario.bridge, scenario.vehicle.contact_paths, backend),
+            vehicle_build_key(scenario.vehicle, backend))
+
+
 def build_domain_fmus(scenario: DomainScenario, cache_dir: Path | None = None) -> tuple[Path, Path]:
     """Build (or reuse from the cache) the bridge and vehicle FMUs; return their paths."""
-    from bridge_fmu.build_key import bridge_build_key
-    from vehicle_fmu.build import build_vehicle_fmu, vehicle_build_key
+    from vehicle_fmu.build import build_vehicle_fmu
 
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     paths = scenario.vehicle.contact_paths
     backend = scenario.run.backend
-    bridge = cached_fmu(cache, "bridge", bridge_build_key(scenario.bridge, paths, backend),
+    bridge_key, vehicle_key = domain_build_keys(scenario)
+    bridge = cached_fmu(cache, "bridge", bridge_key,
                         lambda dest: _build_bridge_fmu(scenario.bridge, dest, paths, backend))
-    vehicle = cached_fmu(cache, "vehicle", vehicle_build_key(scenario.vehicle, backend),
-                         lambda dest: build_vehicle_fmu(scenario.vehicle, dest, backend))
+    vehicle = cached_fmu(cache, "vehicle", vehicle_key, lambda dest: build_vehicle_fmu(scenario.vehicle, dest, backend))
     return bridge, vehicle
 
 

@@ -107,15 +107,6 @@ def parse_variant(source: SweepSource, values: Mapping[str, Any], where: str):
     return scenario
 
 
-def _build_keys(scenario) -> tuple[str, str]:
-    from bridge_fmu.build_key import bridge_build_key
-    from vehicle_fmu.build import vehicle_build_key
-
-    backend = scenario.run.backend
-    return (bridge_build_key(scenario.bridge, scenario.vehicle.contact_paths, backend),
-            vehicle_build_key(scenario.vehicle, backend))
-
-
 def plan_sweep(source: SweepSource, cli_variations: Sequence[Variation], cache_dir: Path | None = None,
                build: bool = True) -> SweepPlan:
     """Validate a sweep and (``build``) build its FMUs into the cache; write nothing else.
@@ -130,21 +121,21 @@ def plan_sweep(source: SweepSource, cli_variations: Sequence[Variation], cache_d
     ScenarioError
         No variation, a bad key or value, a system file.
     """
-    from orchestrator.scenarios.systems import default_cache_dir
+    from orchestrator.scenarios.systems import default_cache_dir, domain_build_keys
 
     variations = merge(source.settings.variations, cli_variations)
     if not variations:
         raise ScenarioError(f"{source.path}: nothing to vary; give --vary KEY=VALUES "
                             f"(e.g. --vary vehicle.speed=40:120:1) or a [sweep.vary] table")
     base = parse_variant(source, {}, "the scenario")
-    base_keys = _build_keys(base)
+    base_keys = domain_build_keys(base)
     structural = []
     problems: list[Problem] = []
     for v in variations:
         keys, bad = set(), []
         for x in v.values:
             try:
-                keys.add(_build_keys(parse_variant(source, {v.key: x}, "varied")))
+                keys.add(domain_build_keys(parse_variant(source, {v.key: x}, "varied")))
             except ScenarioError as exc:
                 bad.append(exc)
         if bad:
@@ -161,7 +152,7 @@ def plan_sweep(source: SweepSource, cli_variations: Sequence[Variation], cache_d
 
 def build_fmus(plan: SweepPlan) -> SweepPlan:
     """Build (or find in the cache) one FMU pair per structural variant; the plan with their count."""
-    from orchestrator.scenarios.systems import build_domain_fmus
+    from orchestrator.scenarios.systems import build_domain_fmus, domain_build_keys
 
     structural = [v for v in plan.variations if v.key in plan.structural]
     seen: set[tuple[str, str]] = set()
@@ -169,7 +160,7 @@ def build_fmus(plan: SweepPlan) -> SweepPlan:
     for combo in itertools.product(*(v.values for v in structural)):
         values = dict(zip((v.key for v in structural), combo))
         scenario = parse_variant(plan.source, values, "structural variant")
-        keys = _build_keys(scenario)
+        keys = domain_build_keys(scenario)
         if keys not in seen:
             seen.add(keys)
             files += build_domain_fmus(scenario, plan.cache_dir)
