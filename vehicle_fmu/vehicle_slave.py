@@ -13,7 +13,6 @@ new inputs they describe the surface at the current time.
 """
 
 import json
-import math
 import os
 
 import numpy as np
