@@ -106,8 +106,7 @@ def solve_monolithic(scenario, times: np.ndarray, rtol: float = 1e-10, atol_scal
     fx_shapes = [p.longitudinal_shapes(bridge.vectors, height) for p in bridge.fe.paths] if horizontal else None
 
     def kin(t):
-        s, v, a = contact_positions(t - t0, vspec.start, vspec.speed, vspec.acceleration, vm.contact_offsets)
-        return s, v, a
+        return contact_positions(t - t0, vspec.start, vspec.speed, vspec.acceleration, vm.contact_offsets)
 
     def shapes(s):
         phi = np.zeros((nc, nm))
