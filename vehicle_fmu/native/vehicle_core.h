@@ -196,9 +196,6 @@ VV_API double vv_profile_curvature(vv_vehicle *veh, double s);
 VV_API void vv_track_eval(vv_vehicle *veh, int track, double s, double *r, double *slope);
 VV_API double vv_track_curvature(vv_vehicle *veh, int track, double s);
 
-/* The exact harmonic sum of component c (tests). */
-VV_API void vv_harmonic_exact(const vv_component *c, double s, double *r, double *slope);
-
 /* --- dynamics (vv_dynamics.c) --------------------------------------------------- */
 
 VV_API void vv_travelled(double t, const vv_motion *m, double *dist, double *v, double *a);

@@ -158,18 +158,6 @@ static int indexable(double x)
     return fabs(x) <= VV_MAX_POSITION;
 }
 
-void vv_harmonic_exact(const vv_component *c, double x, double *r, double *slope)
-{
-    double rr = 0.0, dd = 0.0;
-    for (int i = 0; i < c->count; i++) {
-        double ph = x * c->wave[i] + c->phase[i];
-        rr += c->amp[i] * cos(ph);
-        dd += (c->amp[i] * c->wave[i]) * sin(ph);
-    }
-    *r = rr;
-    *slope = -dd;
-}
-
 /* Height and slope of random component c at x (its table), NaN where x cannot be indexed. */
 void vv_harmonic_eval(vv_component *c, double x, double *r, double *d)
 {
