@@ -49,11 +49,13 @@ def test_the_run_ends_exactly_at_stop_time(tmp_path, monkeypatch, scheme):
     assert r.steps == 368 and r.time[-1] == 0.3675 and r.summary()["end_time"] == 0.3675
     assert r.time[-2] == pytest.approx(0.366) and r.time.size == 184 + 1
     assert r["contact[1].s"][-1] == pytest.approx(30.0 * 0.3675, rel=1e-14)  # the vehicle's clock landed there
-    ref = run(tmp_path, "0.3675", scheme, "reference", monkeypatch)
-    for c in r.columns:
-        assert r[c].tobytes() == ref[c].tobytes(), c
     # up to the last whole step, the same history as a run that stops at 0.366 s
     whole = run(tmp_path, "0.366", scheme, "compiled", monkeypatch)
     assert whole.time.size == r.time.size - 1
     for c in whole.columns:
         assert whole[c].tobytes() == r[c][:-1].tobytes(), c
+    if native.unavailable_reason() is not None:  # "compiled" ran the reference: comparing it would prove nothing
+        pytest.skip(f"the compiled loop is not available: {native.unavailable_reason()}")
+    ref = run(tmp_path, "0.3675", scheme, "reference", monkeypatch)
+    for c in r.columns:
+        assert r[c].tobytes() == ref[c].tobytes(), c
