@@ -40,7 +40,7 @@ from orchestrator.cosim.runner import Orchestrator, RunOptions
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System
 from orchestrator.scenarios.parse import load_scenario
 from orchestrator.scenarios.systems import run_options, to_system
-from vbi_common.errors import ScenarioError, SimulationError
+from vbi_common.errors import ScenarioError
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
