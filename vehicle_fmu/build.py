@@ -121,6 +121,10 @@ def implicit_ports(nc: int) -> List[Port]:
     ports += [Port(contact_name(k, "duz_used"), "output", "m/s",
                    "surface velocity (elastic) the contact law used at the end of the interval",
                    depends_on=(contact_name(k, "duz"),)) for k in range(1, nc + 1)]
+    ports += [Port(contact_name(k, "work_error"), "output", "J",
+                   "work of the contact force's variation within the last interval on the deck surface (bridge "
+                   "sign): what the bridge, given the interval mean, did not receive", depends_on=())
+              for k in range(1, nc + 1)]
     return ports
 
 

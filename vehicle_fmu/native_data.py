@@ -42,7 +42,8 @@ assert _HEADER.size == HEADER_BYTES
 PORT_ROLES = {"speed": 0, "start": 1, "acceleration": 2, "irregularity.seed": 3,
               "uz": 4, "duz": 5, "dduz": 6, "s": 7, "v": 8, "Fz": 9, "wheel_load": 10, "r": 11, "lifted": 12,
               "dof": 13, "dof_rate": 14, "dof_acc": 15, "suspension": 16, "Fx": 17, "a": 18,
-              "uz_end": 19, "duz_end": 20, "C": 21, "C0": 22, "Cv": 23, "Cv0": 24, "duz_used": 25}
+              "uz_end": 19, "duz_end": 20, "C": 21, "C0": 22, "Cv": 23, "Cv0": 24, "duz_used": 25,
+              "work_error": 26}
 #: Header flags (vehicle_core.h, VV_FLAG_*).
 FLAG_HORIZONTAL = 1
 FLAG_IMPLICIT = 2

@@ -59,7 +59,8 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
             self._in_mat = {w: np.array([[pi[contact_name(k, f"{w}[{l}]")] for l in ks] for k in ks], dtype=int)
                             for w in ("C", "C0", "Cv", "Cv0")}
             self._out_used = idx([contact_name(k, "duz_used") for k in ks])
-            self._state_attrs = self._state_attrs + ("F_held", "dF_guess", "end_surface", "_after_step")
+            self._out_work = idx([contact_name(k, "work_error") for k in ks])
+            self._state_attrs = self._state_attrs + ("F_held", "dF_guess", "end_surface", "_after_step", "work_error")
         self._start_time = 0.0
         self._seed_built = None
         self._in_init = False
@@ -91,6 +92,7 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
             self.F_held = np.array(o["load"], dtype=float)
             self.dF_guess = np.zeros(self.model.n_contacts)
             self.end_surface = np.zeros((3, self.model.n_contacts))
+            self.work_error = np.zeros(self.model.n_contacts)
             self._after_step = 0.0
         self._dirty = True
 
@@ -127,6 +129,7 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         v[self._out["Fz"]] = -self.F_held if self.implicit else -o["load"]
         if self.implicit:
             v[self._out_used] = self.end_surface[1] if self._after_step else v[self._in["duz"]]
+            v[self._out_work] = self.work_error
         v[self._out["wheel_load"]] = o["load"]
         v[self._out["r"]] = o["r"]
         v[self._out["lifted"]] = o["load"] == 0.0
@@ -163,8 +166,8 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         m = {w: v[i] for w, i in self._in_mat.items()}
         resp = BridgeResponse(v[self._in["uz"]], v[self._in["duz"]], v[self._in_end["uz_end"]],
                               v[self._in_end["duz_end"]], m["C"] + m["C0"], m["Cv"] + m["Cv0"])
-        x, xd, dF, iterations = self.runtime.step_implicit(self.x, self.xd, self._time, step_size, resp,
-                                                           self.F_held, self.dF_guess)
+        x, xd, dF, iterations, work_error = self.runtime.step_implicit(self.x, self.xd, self._time, step_size,
+                                                                       resp, self.F_held, self.dF_guess)
         if iterations < 0 or not (np.all(np.isfinite(x)) and np.all(np.isfinite(xd)) and np.all(np.isfinite(dF))):
             self.log(f"implicit contacts: no contact force found for the step from t = {current_time!r} s "
                      f"(h = {step_size!r} s) after the Newton iterations: expected a shorter step",
@@ -173,6 +176,7 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         self.x, self.xd = x, xd
         self.F_held = self.F_held + dF
         self.dF_guess = dF
+        self.work_error = np.asarray(work_error, dtype=float)
         self.end_surface = np.array(surface_end(resp, step_size, -dF))
         self._after_step = 1.0
         self._time = current_time - self._start_time + step_size

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from orchestrator.cli.common import EXIT_OK
-from vbi_common.errors import ScenarioError
+from vbi_common.errors import ScenarioError, SimulationError
 
 
 def _load(args_file: Path | None, default: bool = False):
@@ -95,6 +95,10 @@ def cmd_run(args) -> int:
             print(f"{scenario.name}: {result.steps} steps of {opts.step:g} s ({opts.scheme}) "
                   f"in {result.wall_time_s:.2f} s")
         print("  " + time_split(startup, t_fmus - clock, fmus_s, built, result))
+        if opts.contact_coupling is not None:
+            from orchestrator.scenarios.contact_choice import summary_line
+
+            print("  " + summary_line(opts.contact_coupling))
         for name, m in result.summary()["monitors"].items():
             if m.get("uz_min") is not None:
                 print(f"  monitor {name}: uz min {m['uz_min'] * 1e3:.5g} mm at {m['uz_min_time']:.4g} s, "
@@ -129,7 +133,11 @@ def _run_ssp(args) -> int:
     system, opts = read_ssp(args.file)
     out = args.out if args.out is not None else Path("results") / args.file.stem
     opts = dataclasses.replace(opts, output_dir=out, plot=not args.no_plot, progress=not args.quiet)
-    result = Orchestrator(system, opts, source=args.file).run()
+    try:
+        result = Orchestrator(system, opts, source=args.file).run()
+    except SimulationError as exc:   # its FMUs are unpacked into a temporary folder: name the package
+        exc.args = (f"{args.file}: {exc}",)
+        raise
     if not args.quiet:
         print(f"{args.file}: {result.steps} steps of {opts.step:g} s ({opts.scheme}) in {result.wall_time_s:.2f} s")
         print(f"results in {out}")

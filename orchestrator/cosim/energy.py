@@ -28,8 +28,9 @@ from orchestrator.cosim.system import Assembly
 
 #: Default limit of the relative energy residual of any contact ([coupling] energy_limit); 0 turns it off.
 ENERGY_LIMIT = 0.1
-#: Steps a contact must have been loaded before its residual is checked ([coupling] energy_warmup).
-ENERGY_WARMUP = 100
+#: Time (s) a contact must have been loaded before its residual is checked during the run
+#: ([coupling] energy_warmup_time); the end of a run checks every loaded contact whatever its time.
+ENERGY_WARMUP_TIME = 0.1
 _FZ = re.compile(r"^contact\[(\d+)\]\.Fz$")
 
 
@@ -42,10 +43,12 @@ class EnergyCheck:
     limit : float
         Largest accepted ``|W_bridge - W_vehicle| / integral |P_bridge|`` of any contact
         (>= 0; 0: not checked, still computed and reported).
-    warmup : int
-        Exchange steps after a contact first carried a load before it is checked (its
-        first steps on the deck have no history to extrapolate from, and its sums are
-        still small).
+    warmup_time : float
+        Time in s a contact must have carried a load (the sum of the exchange intervals
+        since it was first loaded) before it is checked during the run: its first steps on
+        the deck have no history to extrapolate from and its sums are still small. A time,
+        not a count of steps, so that a coarse step cannot outrun it; the end of every run
+        checks every loaded contact again (:func:`final_failure`).
     error_limit : float
         Largest accepted local error estimate of an interval (``[coupling] error_limit``;
         0, the default: reported, not checked). The estimate: every connection's settled
@@ -55,7 +58,7 @@ class EnergyCheck:
     """
 
     limit: float = ENERGY_LIMIT
-    warmup: int = ENERGY_WARMUP
+    warmup_time: float = ENERGY_WARMUP_TIME
     error_limit: float = 0.0
 
 
@@ -78,16 +81,22 @@ def energy_contacts(assembly: Assembly) -> tuple[np.ndarray, tuple[str, ...]]:
     return np.asarray(rows, dtype=np.int32).reshape(-1, 3), tuple(names)
 
 
-def vehicle_velocity_ports(assembly: Assembly, energy_conn: np.ndarray) -> list[tuple[int, int, int]]:
+def vehicle_velocity_ports(assembly: Assembly, energy_conn: np.ndarray) -> list[tuple[int, int, int, int]]:
     """Per contact whose vehicle declares ``contact[k].duz_used`` (the surface velocity its contact law
-    used, issue 14's implicit contacts): (contact, vehicle instance, value reference)."""
+    used, the implicit contacts): (contact, vehicle instance, its value reference, and that of
+    ``contact[k].work_error`` or -1). ``work_error`` is the work the contact force's variation within
+    the interval did on the deck surface (bridge sign, J), which the held interval mean leaves out:
+    added to the vehicle's work, it is what makes the residual of an implicit contact measurable."""
     out = []
     for e, (fz, _, _) in enumerate(energy_conn):
         src = assembly.connections[int(fz)].source
         m = re.match(r"^(.*)\.Fz$", src.variable.name)
-        var = assembly.infos[src.instance].variables.get(f"{m.group(1)}.duz_used") if m else None
+        variables = assembly.infos[src.instance].variables
+        var = variables.get(f"{m.group(1)}.duz_used") if m else None
         if var is not None and var.causality == "output" and var.type == "Real":
-            out.append((e, src.instance, var.value_reference))
+            work = variables.get(f"{m.group(1)}.work_error")
+            ok = work is not None and work.causality == "output" and work.type == "Real"
+            out.append((e, src.instance, var.value_reference, work.value_reference if ok else -1))
     return out
 
 
@@ -98,6 +107,19 @@ def energy_message(name: str, time: float, residual: float, limit: float, net: f
             "results are not to be trusted. Use a smaller [coupling] step (well below the contact's own period "
             "2 pi sqrt(m / k)), or a softer contact stiffness; raise [coupling] energy_limit (0 turns the check off) "
             "only if you know why the two sides' work differs")
+
+
+def final_failure(names: tuple[str, ...], energy: np.ndarray, limit: float) -> tuple[int, float, float] | None:
+    """The end-of-run check: the first contact whose final residual exceeds ``limit``, as
+    (contact index, residual, work difference J); None when every loaded contact is within it
+    (or the check is off, ``limit`` 0). ``energy`` is the loop's sums (contacts, 6)."""
+    if not limit > 0.0:
+        return None
+    for e in range(len(names)):
+        wb, wv, a = (float(x) for x in energy[e, :3])
+        if a > 0.0 and not abs(wb - wv) / a <= limit:
+            return e, abs(wb - wv) / a, wb - wv
+    return None
 
 
 #: The results.csv column of the total residual; per contact ``coupling.energy_residual[NAME]``.
@@ -137,5 +159,5 @@ def coupling_summary(names: tuple[str, ...], energy: np.ndarray, steps: int, h: 
             "min_step": h if steps else None, "max_step": h if steps else None}
 
 
-__all__ = ["ENERGY_LIMIT", "ENERGY_WARMUP", "EnergyCheck", "TOTAL_COLUMN", "coupling_summary", "energy_contacts",
+__all__ = ["ENERGY_LIMIT", "ENERGY_WARMUP_TIME", "final_failure", "EnergyCheck", "TOTAL_COLUMN", "coupling_summary", "energy_contacts",
            "energy_message", "energy_series", "vehicle_velocity_ports"]

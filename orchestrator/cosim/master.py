@@ -93,13 +93,14 @@ class LoopBuffers:
         self.step_weights = np.zeros(3 * ROWS * nc if adaptive is not None else 0)
         self.inputs = np.zeros(2 * nc)
         self.energy = np.zeros((ne, ENERGY_FIELDS))
-        self.energy_used = np.zeros(ne)  # the vehicles' contact[k].duz_used after the step, where declared
+        # the vehicles' contact[k].duz_used [0, ne) and work_error [ne, 2 ne) after the step, where declared
+        self.energy_used = np.zeros(2 * ne)
         self.energy_rows = np.zeros((rows, ne + 1 if ne else 0))
         self.last_step, self.t_last = 0, 0.0  # a shorter last interval (Master.__init__'s t_last)
         self.error_rows = np.zeros(rows)
         self.error_limit = float(energy.error_limit)
         self.energy_limit = float(energy.limit)
-        self.energy_warmup = int(energy.warmup)
+        self.energy_warmup = float(energy.warmup_time)
         self.y = np.zeros(nc)
         self.stack = np.zeros((ROWS, nc))
         self.scale = np.zeros(nc)

@@ -89,7 +89,8 @@ class Plan:
     carries: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
     taylor: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int32))
     scale_group: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
-    #: the vehicles' contact[k].duz_used per FMU (index = contact) and which contacts have one
+    #: the vehicles' contact[k].duz_used (index = contact e) and contact[k].work_error (index n_energy + e)
+    #: per FMU; per contact bit 0: duz_used read, bit 1: work_error read
     energy_reads: tuple[Group, ...] = ()
     energy_read: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
 
@@ -259,11 +260,14 @@ def build_plan(assembly: Assembly, scheme: int, interpolate: np.ndarray) -> Plan
     energy_conn, energy_names = energy_contacts(assembly)
     orders, carries, taylor, scale_group = adaptive_tables(conns)
     used = vehicle_velocity_ports(assembly, energy_conn)
-    energy_read = np.zeros(energy_conn.shape[0], dtype=np.int32)
-    energy_read[[e for e, _, _ in used]] = 1
+    ne = energy_conn.shape[0]
+    energy_read = np.zeros(ne, dtype=np.int32)
     by_fmu: dict[int, list[tuple[int, int]]] = {}
-    for e, fmu, vr in used:
+    for e, fmu, vr, vr_work in used:
+        energy_read[e] = 1 | (2 if vr_work >= 0 else 0)
         by_fmu.setdefault(fmu, []).append((vr, e))
+        if vr_work >= 0:
+            by_fmu[fmu].append((vr_work, ne + e))
     energy_reads = _per_fmu(n_fmus, [_group(f, [v for v, _ in ve], [e for _, e in ve]) for f, ve in by_fmu.items()])
     return Plan(
         scheme=scheme, n_fmus=n_fmus, n_conn=len(conns),

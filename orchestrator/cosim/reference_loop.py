@@ -116,13 +116,16 @@ class ReferenceLoop:
             velocity_vehicle = float(inp[du])
             if dd >= 0:
                 velocity_vehicle = velocity_vehicle + h * float(inp[dd])
-            if read.any() and read[e]:
+            if read.any() and read[e] & 1:
                 velocity_vehicle = float(self.b.energy_used[e])
             pb = force_bridge * float(y[du])
             pv = float(y[fz]) * velocity_vehicle
             wb, wv, a, pb0, pv0, loaded = (float(x) for x in en[e])
-            en[e] = (wb + 0.5 * h * (pb0 + pb), wv + 0.5 * h * (pv0 + pv), a + 0.5 * h * (abs(pb0) + abs(pb)),
-                     pb, pv, loaded + 1.0 if pb != 0.0 or loaded > 0.0 else loaded)
+            wv = wv + 0.5 * h * (pv0 + pv)
+            if read.any() and read[e] & 2:   # what the held mean left out
+                wv = wv + float(self.b.energy_used[len(read) + e])
+            en[e] = (wb + 0.5 * h * (pb0 + pb), wv, a + 0.5 * h * (abs(pb0) + abs(pb)),
+                     pb, pv, loaded + h if pb != 0.0 or loaded > 0.0 else loaded)
             if self.b.energy_limit > 0.0 and en[e, 5] > self.b.energy_warmup:
                 r = self._residual(float(en[e, 0]), float(en[e, 1]), float(en[e, 2]))
                 if not r <= self.b.energy_limit:

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.cosim.energy import EnergyCheck, coupling_summary, energy_series
+from orchestrator.cosim.energy import EnergyCheck, coupling_summary, energy_message, energy_series, final_failure
 from orchestrator.cosim.extrapolation import MAX_ORDER
 from orchestrator.cosim.fmi import FmuAdapter, set_start_values
 from orchestrator.cosim.instances import InstancePool
@@ -33,6 +33,8 @@ from vbi_common.errors import ProblemCollector, SimulationError
 TIME_TOL = 1e-9
 #: Steps the compiled loop runs between returns to Python (progress bar, Ctrl-C).
 CHUNK_STEPS = 2048
+#: More exchange steps (or output rows) than this in one run is a typo in a time or a step, not a run.
+MAX_STEPS = 10 ** 9
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,10 @@ class RunOptions:
         its ``max_step`` is then the largest step (``step`` is not used), and
         ``output_interval`` (default: ``max_step``) any positive interval: the steps are
         cut to end on every output time.
+    contact_coupling : dict, optional
+        How the contacts are coupled and why (a domain scenario's ``[coupling] contacts``
+        choice, orchestrator.scenarios.contact_choice): written into summary.json's
+        ``coupling.contact_coupling``.
     """
 
     step: float
@@ -88,6 +94,7 @@ class RunOptions:
     progress: bool = False
     name: str = ""
     adaptive: Any = None
+    contact_coupling: dict | None = None
 
     def problems(self, prefix: str = "") -> ProblemCollector:
         """Every problem with these options, keyed as in a scenario file."""
@@ -117,6 +124,15 @@ class RunOptions:
         span = self.stop_time - self.start_time
         if span <= 0:
             p.add(f"{r}stop_time", f"must be after start_time ({self.start_time!r} s), got {self.stop_time!r}")
+        elif not span / h <= MAX_STEPS:
+            p.add(f"{r}stop_time", f"{self.stop_time!r} s from start_time {self.start_time!r} s is "
+                                   f"{span / h:.3g} exchange steps of {h!r} s; expected at most {MAX_STEPS:.0e} "
+                                   "(check stop_time and the step)")
+        elif self.output_interval is not None and _is_number(self.output_interval) and self.output_interval > 0 \
+                and not span / self.output_interval <= MAX_STEPS:
+            p.add(f"{r}output_interval", f"{self.output_interval!r} s gives {span / self.output_interval:.3g} output "
+                                         f"rows from {self.start_time!r} to {self.stop_time!r} s; expected at most "
+                                         f"{MAX_STEPS:.0e}")
         if self.adaptive is not None:
             a = self.adaptive
             if self.scheme == "iterative":
@@ -157,6 +173,8 @@ def _is_number(x: object) -> bool:
 
 def _whole(span: float, h: float) -> bool:
     k = span / h
+    if not math.isfinite(k):
+        return False
     return abs(k - round(k)) <= TIME_TOL * max(1.0, abs(k)) and round(k) >= 1
 
 
@@ -249,6 +267,7 @@ class Orchestrator:
             timing["loop_s"] = wallclock.perf_counter() - t
             for a in adapters:
                 a.terminate()
+            self._final_energy_check(master)
         except SimulationError as exc:
             error = exc
         except KeyboardInterrupt:
@@ -279,12 +298,23 @@ class Orchestrator:
             raise error
         return result
 
+    def _final_energy_check(self, master: Master) -> None:
+        """The end of the run checks every loaded contact's residual, whatever its warm-up."""
+        failed = final_failure(master.plan.energy_names, master.buffers.energy, self.options.energy.limit)
+        if failed is not None:
+            e, residual, net = failed
+            name = master.plan.energy_names[e]
+            raise SimulationError("at the end of the run: " + energy_message(
+                name, master.time, residual, self.options.energy.limit, net, self.options.step), time=master.time)
+
     def _coupling(self, master: Master | None) -> dict:
         if master is None:
             return {}
         out = coupling_summary(master.plan.energy_names, master.buffers.energy, master.n, self.options.step,
                                self.options.energy.limit, master.error_estimate,
                                tuple(c.name for c in self.assembly.connections))
+        if self.options.contact_coupling is not None:
+            out["contact_coupling"] = self.options.contact_coupling
         stats = master.adaptive
         if stats is not None:
             a, run = self.options.adaptive, master.buffers.adaptive

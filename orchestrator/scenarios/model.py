@@ -22,11 +22,13 @@ SAMPLES = ("interval", "start")
 TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs", "reference", "sweep"}
 TOP_KEYS_SYSTEM = {"name", "fmu", "connection", "gradient", "coupling", "run", "outputs", "reference"}
 COUPLING_KEYS = {"step", "scheme", "extrapolation", "order", "tolerance", "max_iterations", "relaxation",
-                 "auto_gradients", "energy_limit", "energy_warmup", "error_limit",
+                 "auto_gradients", "energy_limit", "energy_warmup", "energy_warmup_time", "error_limit",
                  "step_tolerance", "min_step", "max_step", "contacts"}
-#: ``[coupling] contacts``: ``explicit`` (the force is exchanged as any other signal) or ``implicit`` (the
-#: vehicle solves its contacts with the compliance the bridge publishes for the next interval; docs/coupling.md).
-CONTACT_COUPLINGS = ("explicit", "implicit")
+#: ``[coupling] contacts``: ``auto`` (the default: implicit where a contact is stiff for the step,
+#: orchestrator.scenarios.contact_choice), ``explicit`` (the force is exchanged as any other signal) or
+#: ``implicit`` (the vehicle solves its contacts with the compliance the bridge publishes for the next
+#: interval; docs/coupling.md).
+CONTACT_COUPLINGS = ("auto", "explicit", "implicit")
 RUN_KEYS_DOMAIN = {"start_time", "stop_time", "output_interval", "gravity", "backend"}
 RUN_KEYS_SYSTEM = {"start_time", "stop_time", "output_interval"}
 OUTPUT_KEYS = {"variables", "plot"}
@@ -62,7 +64,7 @@ class CouplingSpec:
     auto_gradients: bool = True
     energy: EnergyCheck = field(default_factory=EnergyCheck)
     adaptive: AdaptiveStep | None = None
-    contacts: str = "explicit"
+    contacts: str = "auto"
 
 
 @dataclass(frozen=True)

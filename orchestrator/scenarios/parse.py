@@ -21,7 +21,7 @@ import tomllib
 from pathlib import Path
 from typing import Any, Mapping
 
-from orchestrator.cosim.energy import ENERGY_LIMIT, ENERGY_WARMUP, EnergyCheck
+from orchestrator.cosim.energy import ENERGY_LIMIT, ENERGY_WARMUP_TIME, EnergyCheck
 from orchestrator.cosim.master import IterationOptions
 from orchestrator.cosim.schemes import SCHEMES
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient
@@ -103,11 +103,16 @@ def _parse_common(table, problems, domain: bool) -> tuple[CouplingSpec, RunSpec,
     )
     if iteration.relaxation > 2:
         problems.add("coupling.relaxation", f"must be in (0, 2], got {iteration.relaxation!r}")
+    if "energy_warmup" in c.table:
+        problems.add("coupling.energy_warmup", f"{c.table['energy_warmup']!r}: the warm-up in exchange steps is "
+                                               "gone (a coarse step outran it); expected energy_warmup_time, the "
+                                               "time in s a contact is loaded before its residual is checked "
+                                               f"(default {ENERGY_WARMUP_TIME:g} s; docs/coupling.md)")
     energy = EnergyCheck(limit=c.number("energy_limit", ENERGY_LIMIT, nonnegative=True),
-                         warmup=c.integer("energy_warmup", ENERGY_WARMUP, 0),
+                         warmup_time=c.number("energy_warmup_time", ENERGY_WARMUP_TIME, nonnegative=True, unit="s"),
                          error_limit=c.number("error_limit", 0.0, nonnegative=True))
     coupling = CouplingSpec(step, scheme, extrapolation, order, iteration, c.boolean("auto_gradients", True), energy,
-                            adaptive, c.string("contacts", "explicit", CONTACT_COUPLINGS))
+                            adaptive, c.string("contacts", "auto", CONTACT_COUPLINGS))
     r = Table(table.get("run", {}), problems, "run", RUN_KEYS_DOMAIN if domain else RUN_KEYS_SYSTEM)
     run = RunSpec(
         start_time=r.number("start_time", 0.0, unit="s"),

@@ -12,7 +12,7 @@ import math
 import os
 from pathlib import Path
 
-from orchestrator.cosim.runner import RunOptions
+from orchestrator.cosim.runner import MAX_STEPS, RunOptions
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System
 from orchestrator.scenarios.model import DomainScenario, Scenario, SystemScenario
 from orchestrator.scenarios.parse import exit_time
@@ -32,16 +32,25 @@ def run_options(scenario: Scenario, output_dir: Path | None = None, progress: bo
         assert isinstance(scenario, DomainScenario)
         t_exit = exit_time(scenario.bridge, scenario.vehicle)
         assert t_exit is not None
-        n = math.ceil(t_exit / c.step - 1e-9)
+        n = t_exit / c.step - 1e-9
+        if not n <= MAX_STEPS:     # a huge bridge or a crawling vehicle: no default stop time
+            raise ScenarioError(Problem("run.stop_time", f"not given, so the run would end when the vehicle leaves "
+                                                         f"the bridge, at {t_exit:.6g} s: {n:.3g} steps of "
+                                                         f"{c.step:g} s, more than {MAX_STEPS:.0e}; give a stop_time "
+                                                         "(or check the bridge's length and the speed)"),
+                                scenario.source)
+        n = math.ceil(n)
         stop = r.start_time + n * c.step
+    choice = None
     if isinstance(scenario, DomainScenario):
         from orchestrator.scenarios.advice import say, scenario_warnings
 
         say(scenario_warnings(scenario, stop))
+        choice = contact_choice(scenario).summary()
     return RunOptions(step=c.step, stop_time=stop, start_time=r.start_time, scheme=c.scheme,
                       extrapolation=c.extrapolation, output_interval=r.output_interval, iteration=c.iteration,
                       energy=c.energy, output_dir=output_dir, plot=scenario.outputs.plot, progress=progress,
-                      name=scenario.name, adaptive=c.adaptive)
+                      name=scenario.name, adaptive=c.adaptive, contact_coupling=choice)
 
 
 def cached_fmu(cache_dir: Path, stem: str, key: str, build) -> Path:
@@ -73,18 +82,30 @@ def domain_build_keys(scenario: DomainScenario) -> tuple[str, str]:
 
 
 def implicit_contacts(scenario: DomainScenario) -> bool:
-    """Whether the scenario couples its contacts implicitly (``[coupling] contacts = "implicit"``),
-    after the checks of :func:`check_implicit` (a ScenarioError naming the key otherwise)."""
-    if scenario.coupling.contacts != "implicit":
-        return False
-    check_implicit(scenario)
-    return True
+    """Whether the scenario couples its contacts implicitly: ``[coupling] contacts = "implicit"``, or
+    ``"auto"`` (the default) with a contact stiff for the step (:mod:`orchestrator.scenarios.contact_choice`).
+    A ScenarioError naming the keys where implicit contacts are asked for, or needed, and cannot apply."""
+    return contact_choice(scenario).mode == "implicit"
+
+
+def contact_choice(scenario: DomainScenario):
+    """The contact coupling of a domain scenario with its reason and figures (a ContactChoice)."""
+    from orchestrator.scenarios.contact_choice import choose
+
+    return choose(scenario, implicit_problems)
 
 
 def check_implicit(scenario: DomainScenario) -> None:
     """Refuse what ``contacts = "implicit"`` does not support (docs/coupling.md), all problems at once."""
+    problems = implicit_problems(scenario)
+    if problems:
+        raise ScenarioError(problems, scenario.source)
+
+
+def implicit_problems(scenario: DomainScenario) -> list:
+    """What stops the implicit contact coupling for this scenario (Problems naming the keys; empty: it applies)."""
     c, problems = scenario.coupling, []
-    wanted = 'contacts = "implicit" (the vehicle steps first and solves its contacts with the bridge\'s response)'
+    wanted = 'implicit contacts (the vehicle steps first and solves its contacts with the bridge\'s response)'
     if c.scheme != "gauss-seidel":
         problems.append(Problem("coupling.scheme", f"{c.scheme!r} with {wanted}: expected \"gauss-seidel\""))
     if c.order and tuple(c.order)[:1] != ("vehicle",):
@@ -100,8 +121,7 @@ def check_implicit(scenario: DomainScenario) -> None:
     if scenario.vehicle.model.contact_mass.any():
         problems.append(Problem("vehicle.contact", f"\"rigid\" with {wanted}: expected \"hertz\" (a contact "
                                                    f"element at every wheel)"))
-    if problems:
-        raise ScenarioError(problems, scenario.source)
+    return problems
 
 
 def build_domain_fmus(scenario: DomainScenario, cache_dir: Path | None = None) -> tuple[Path, Path]:
@@ -164,7 +184,7 @@ def to_system(scenario: Scenario, cache_dir: Path | None = None) -> System:
         bridge_parameters["compliance_step"] = scenario.coupling.step
     instances = (FmuInstance("vehicle", vehicle_fmu, vehicle_parameters(scenario.vehicle)),
                  FmuInstance("bridge", bridge_fmu, bridge_parameters))
-    record = _domain_record(scenario, n)
+    record = _domain_record(scenario, n, implicit)
     order = scenario.coupling.order or ("vehicle", "bridge")
     return System(instances, tuple(conns), gradients, record, gauss_seidel_order=order, auto_gradients=False)
 
@@ -194,7 +214,7 @@ def _declares(fmu: Path, causality: str, name: str) -> bool:
     return v is not None and v.causality == causality
 
 
-def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:
+def _domain_record(scenario: DomainScenario, n: int, implicit: bool) -> tuple[Recorded, ...]:
     if scenario.outputs.variables:
         out = []
         for v in scenario.outputs.variables:
@@ -218,7 +238,7 @@ def _domain_record(scenario: DomainScenario, n: int) -> tuple[Recorded, ...]:
     for k in range(1, n + 1):
         rec.append(Recorded(f"vehicle.contact[{k}].s", f"contact[{k}].s"))
         rec.append(Recorded(f"vehicle.contact[{k}].Fz", f"contact[{k}].Fz"))
-        if scenario.coupling.contacts == "implicit":   # Fz is the interval mean then; the contact force itself
+        if implicit:   # Fz is the interval mean then; the contact force itself
             rec.append(Recorded(f"vehicle.contact[{k}].wheel_load", f"contact[{k}].wheel_load"))
         if scenario.vehicle.horizontal_forces:
             rec.append(Recorded(f"vehicle.contact[{k}].Fx", f"contact[{k}].Fx"))

@@ -20,9 +20,9 @@ def parsed(coupling: dict):
     return parse_scenario(table).coupling
 
 
-def test_a_fixed_step_has_no_controller_and_explicit_contacts_by_default():
+def test_a_fixed_step_has_no_controller_and_auto_contacts_by_default():
     c = parsed({"step": 2e-3})
-    assert c.step == 2e-3 and c.adaptive is None and c.contacts == "explicit"
+    assert c.step == 2e-3 and c.adaptive is None and c.contacts == "auto"
 
 
 def test_auto_takes_defaults_and_its_largest_interval_is_max_step():

@@ -95,7 +95,7 @@ def test_the_cli_exits_1_and_keeps_the_files(tmp_path, capsys):
 
 
 def test_the_limit_is_settable_and_checked(tmp_path):
-    result, err = run(scenario(tmp_path, "1e6", extra="energy_limit = 1e-9\nenergy_warmup = 5"))
+    result, err = run(scenario(tmp_path, "1e6", extra="energy_limit = 1e-9\nenergy_warmup_time = 5e-3"))
     assert err is not None and "limit 1e-09" in str(err)
     with pytest.raises(Exception, match="coupling.energy_limit"):
         load_scenario(scenario(tmp_path, "1e6", extra="energy_limit = -1"))

@@ -96,7 +96,7 @@ def kernel_cosim(sc, h: float, t_end: float):
         t = n * h
         s, v, _ = rt.kinematics(t)
         resp = BridgeResponse(uz, duz, *br.published(s, v, -F, h))
-        x, xd, dF, iterations = rt.step_implicit(x, xd, t, h, resp, F, guess)
+        x, xd, dF, iterations, _ = rt.step_implicit(x, xd, t, h, resp, F, guess)
         assert iterations >= 0, f"no convergence at t = {t}"
         F, guess = F + dF, dF
         br.step(s, v, -F, h)
@@ -196,7 +196,7 @@ def test_scenario_e_hertz_at_5_ms_matches_the_monolithic_peaks_within_1_percent(
         t = n * h
         s, v, _ = rt.kinematics(t)
         resp = BridgeResponse(uz, duz, *br.published(s, v, -F, h))
-        x, xd, dF, iterations = rt.step_implicit(x, xd, t, h, resp, F, guess)
+        x, xd, dF, iterations, _ = rt.step_implicit(x, xd, t, h, resp, F, guess)
         assert iterations >= 0
         F, guess = F + dF, dF
         br.step(s, v, -F, h)

@@ -229,11 +229,14 @@ VV_API size_t vv_implicit_doubles(int n, int nc);
 
 /* Implicit contacts: the state at t + h (in place) and the compressive increment dF of the force
  * held over the interval (the bridge gets -(F0 + dF)), the mean of the contact forces; guess: the
- * first guess of dF. *iterations: Newton iterations; VV_ERROR (with a message) when there is no
- * convergence or the state is not finite. */
+ * first guess of dF. *iterations: Newton iterations; work_error (nc): the work the contact force's
+ * variation within the interval does on the deck surface, bridge sign, J (what holding the mean
+ * leaves out; docs/coupling.md). VV_ERROR (with a message) when there is no convergence or the
+ * state is not finite. */
 VV_API int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
                             const vv_response *b, const double *F0, const double *guess, double *dF,
-                            double *work, int *iwork, int *iterations, char *err, size_t errlen);
+                            double *work, int *iwork, int *iterations, double *work_error, char *err,
+                            size_t errlen);
 
 /* The deck surface at t + h for the increment dFz (bridge sign): value, rate, acceleration (nc each). */
 VV_API void vv_surface_end(const vv_response *b, int nc, double h, const double *dFz, double *u, double *ud,

@@ -86,6 +86,7 @@ static VbiStatus configure(Vehicle *v)
             v->F_held[c] = v->out.load[c];
             v->dF_guess[c] = 0.0;
             v->end_u[c] = v->end_ud[c] = v->end_udd[c] = 0.0;
+            v->work_error[c] = 0.0;
         }
         *v->after = 0.0;
     }
@@ -117,8 +118,10 @@ VbiStatus vehicle_compute_outputs(Vehicle *v)
         val[p->port_of_role[ROLE_V][c]] = v->out.v;
         val[p->port_of_role[ROLE_A][c]] = v->out.a;
         val[p->port_of_role[ROLE_FZ][c]] = v->implicit ? -v->F_held[c] : -load;
-        if (v->implicit)
+        if (v->implicit) {
             val[p->port_of_role[ROLE_DUZ_USED][c]] = after ? v->end_ud[c] : v->duz[c];
+            val[p->port_of_role[ROLE_WORK_ERROR][c]] = v->work_error[c];
+        }
         val[p->port_of_role[ROLE_WHEEL_LOAD][c]] = load;
         val[p->port_of_role[ROLE_R][c]] = v->out.r[c];
         val[p->port_of_role[ROLE_LIFTED][c]] = load == 0.0 ? 1.0 : 0.0;
@@ -182,7 +185,7 @@ static VbiStatus step_implicit(Vehicle *v, double tt, double h)
     memcpy(v->vs, v->xd, (size_t)n * sizeof(double));
     int iterations = 0;
     if (vv_step_implicit(&v->veh, &m, v->xs, v->vs, TIME(v), h, &b, v->F_held, v->dF_guess, v->dF, v->imp_work,
-                         v->imp_iwork, &iterations, v->err, sizeof v->err) != VV_OK) {
+                         v->imp_iwork, &iterations, v->work_error, v->err, sizeof v->err) != VV_OK) {
         vbi_log(v->env, VBI_ERROR, "%s", v->err);
         return VBI_ERROR;
     }
@@ -335,7 +338,7 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
     data = pdata = NULL;
     const size_t n = (size_t)lay.n, nc = (size_t)lay.nc, ns = (size_t)lay.ns;
     v->n_ports = v->pt.n_ports;
-    v->state_len = v->n_ports + 2 * n + 4 + (v->implicit ? 5 * nc + 1 : 0);
+    v->state_len = v->n_ports + 2 * n + 4 + (v->implicit ? 6 * nc + 1 : 0);
     v->state = vbi_calloc(env, v->state_len, sizeof(double));
     v->out_buf = vbi_calloc(env, 8 * nc + 5 * n + ns + 1, sizeof(double));
     if (!v->state || !v->out_buf)
@@ -358,7 +361,8 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
         v->end_u = st, st += nc;
         v->end_ud = st, st += nc;
         v->end_udd = st, st += nc;
-        v->after = st;
+        v->after = st, st += 1;
+        v->work_error = st;
     }
     v->values = v->state;
     v->x = v->values + v->n_ports;

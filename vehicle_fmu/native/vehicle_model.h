@@ -16,12 +16,13 @@ typedef struct {
     VehiclePorts pt;
     size_t n_ports;
     /* state: values[n_ports] | x[n] | xd[n] | time | tau | start_time | in_init
-     *        [implicit contacts: F_held[nc] | dF_guess[nc] | end_u, end_ud, end_udd[nc] | after_step] */
+     *        [implicit contacts: F_held[nc] | dF_guess[nc] | end_u, end_ud, end_udd[nc] | after_step |
+     *         work_error[nc]] */
     size_t state_len;
     double *state, *values, *x, *xd, *scalars;
     double *uz, *duz, *dduz, *xs, *vs; /* scratch */
     int implicit;                       /* implicit contacts (issue 14, data-file flag bit 1) */
-    double *F_held, *dF_guess, *end_u, *end_ud, *end_udd, *after;   /* in the state */
+    double *F_held, *dF_guess, *end_u, *end_ud, *end_udd, *after, *work_error;   /* in the state */
     double *imp_buf, *uz_end, *duz_end, *Csum, *Cvsum, *dF, *imp_work; /* scratch */
     int *imp_iwork;
     vv_outputs out;

@@ -30,9 +30,9 @@ static double f64(const unsigned char *p)
  * and nfx longitudinal force outputs has. */
 static void role_shape(int role, int n, int nc, int ns, int nfx, int nim, int *type, int *causality, size_t *count)
 {
-    if (role >= ROLE_UZ_END && role <= ROLE_DUZ_USED) {
+    if (role >= ROLE_UZ_END && role <= ROLE_WORK_ERROR) {
         int matrix = role >= ROLE_C && role <= ROLE_CV0;
-        *type = VBI_REAL, *causality = role == ROLE_DUZ_USED ? VBI_OUTPUT : VBI_INPUT;
+        *type = VBI_REAL, *causality = role >= ROLE_DUZ_USED ? VBI_OUTPUT : VBI_INPUT;
         *count = matrix ? (size_t)nim * (size_t)nim : (size_t)nim;
         return;
     }
@@ -88,7 +88,7 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
     pt->ports = vbi_calloc(env, np, sizeof *pt->ports);
     pt->names = vbi_calloc(env, len, 1);
     pt->role_buf = vbi_calloc(env, 4 + 10 * (size_t)nc + (size_t)nfx + 3 * (size_t)n + (size_t)ns
-                              + 3 * (size_t)nim + 4 * (size_t)nim * (size_t)nim, sizeof(size_t));
+                              + 4 * (size_t)nim + 4 * (size_t)nim * (size_t)nim, sizeof(size_t));
     if (!pt->guid || !pt->ports || !pt->names || !pt->role_buf)
         FAIL("out of memory");
     memcpy(pt->guid, buf + pos, glen);

@@ -24,7 +24,8 @@ typedef enum {
     ROLE_A = 18, /* contact[k].a: d2s/dt2 (issue 14) */
     /* implicit contacts (issue 14; once per contact, the matrices once per pair, when the data file's flag says so) */
     ROLE_UZ_END = 19, ROLE_DUZ_END = 20, ROLE_C = 21, ROLE_C0 = 22, ROLE_CV = 23, ROLE_CV0 = 24, ROLE_DUZ_USED = 25,
-    ROLE_COUNT = 26
+    ROLE_WORK_ERROR = 26, /* implicit contacts: the work holding the interval mean leaves out (docs/coupling.md) */
+    ROLE_COUNT = 27
 } VehicleRole;
 
 typedef struct {

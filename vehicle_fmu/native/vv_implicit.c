@@ -30,6 +30,7 @@ enum { PROFILE_POINTS = 1025 };
 typedef struct {
     double *x0, *xd0, *xt, *xdt, *xb, *xdb;     /* n: start state, trial and best result */
     double *R, *Rt, *step, *dFt, *a, *c, *imp;   /* nc */
+    double *wk, *wkb;                            /* nc: the contact forces' work on the surface, trial and best */
     double *f1, *f2, *f3, *f4;                   /* nc: stage forces */
     double *J, *Jlu;                             /* nc x nc */
     double *prof;                                /* PROFILE_POINTS x nc x (height, slope) */
@@ -38,14 +39,14 @@ typedef struct {
 
 size_t vv_implicit_doubles(int n, int nc)
 {
-    return 6 * (size_t)n + 11 * (size_t)nc + 2 * (size_t)nc * (size_t)nc + 2 * (size_t)PROFILE_POINTS * (size_t)nc;
+    return 6 * (size_t)n + 13 * (size_t)nc + 2 * (size_t)nc * (size_t)nc + 2 * (size_t)PROFILE_POINTS * (size_t)nc;
 }
 
 static work_t layout(double *w, int n, int nc)
 {
     work_t k;
     double **vn[] = {&k.x0, &k.xd0, &k.xt, &k.xdt, &k.xb, &k.xdb};
-    double **vc[] = {&k.R, &k.Rt, &k.step, &k.dFt, &k.a, &k.c, &k.imp, &k.f1, &k.f2, &k.f3, &k.f4};
+    double **vc[] = {&k.R, &k.Rt, &k.step, &k.dFt, &k.a, &k.c, &k.imp, &k.f1, &k.f2, &k.f3, &k.f4, &k.wk, &k.wkb};
     for (size_t i = 0; i < sizeof vn / sizeof vn[0]; i++, w += n)
         *vn[i] = w;
     for (size_t i = 0; i < sizeof vc / sizeof vc[0]; i++, w += nc)
@@ -146,8 +147,17 @@ static int surface(vv_vehicle *veh, const vv_motion *m, double t0, long point, d
     return VV_OK;
 }
 
+/* Elastic surface velocity of contact k at theta (the deck() rate), for the work sums. */
+static double deck_rate(const vv_response *b, int k, double h, double th, double a, double c)
+{
+    double u, ud;
+    deck(b, k, h, th, a, c, &u, &ud, NULL);
+    return ud;
+}
+
 /* RK4 over the interval from (x0, xd0) for the increment dF; result into (xt, xdt), R = the
- * impulse residual J - (F0 + dF) h. */
+ * impulse residual J - (F0 + dF) h, wk = the contact forces' work on the elastic surface
+ * (compressive force times the surface's elastic rate, RK4-weighted like the impulse). */
 static int run(vv_vehicle *veh, const vv_motion *m, double t, double h, long n_sub, const vv_response *b,
                const double *F0, const double *dF, work_t *w, char *err, size_t errlen)
 {
@@ -158,7 +168,7 @@ static int run(vv_vehicle *veh, const vv_motion *m, double t, double h, long n_s
     memcpy(w->xt, w->x0, (size_t)n * sizeof(double));
     memcpy(w->xdt, w->xd0, (size_t)n * sizeof(double));
     for (int k = 0; k < nc; k++)
-        w->imp[k] = 0.0;
+        w->imp[k] = w->wk[k] = 0.0;
     double *x = w->xt, *xd = w->xdt;
     const double half = h / (double)(2 * n_sub), dt = h / (double)n_sub;
     double *r0 = veh->r, *rd0 = veh->rd, *r1 = veh->r2, *rd1 = veh->rd2, *rn = veh->r3, *rdn = veh->rd3;
@@ -171,6 +181,13 @@ static int run(vv_vehicle *veh, const vv_motion *m, double t, double h, long n_s
             surface(veh, m, t, j + 2, (double)(j + 2) * half, h, b, w, rn, rdn, err, errlen) != VV_OK)
             return VV_ERROR;
         vv_rk4_substep(veh, x, xd, r0, rd0, r1, rd1, rn, rdn, acc, dt, w->f1, w->f2, w->f3, w->imp);
+        const double th0 = (double)j * half / h, th1 = (double)(j + 1) * half / h, th2 = (double)(j + 2) * half / h;
+        for (int k = 0; k < nc; k++) {
+            const double u1 = deck_rate(b, k, h, th1, w->a[k], w->c[k]);
+            w->wk[k] = w->wk[k] + dt / 6.0 * (w->f1[k] * deck_rate(b, k, h, th0, w->a[k], w->c[k]) +
+                                               2.0 * (w->f2[k] + w->f3[k]) * u1 +
+                                               veh->F[k] * deck_rate(b, k, h, th2, w->a[k], w->c[k]));
+        }
         double *tr = r0, *trd = rd0;
         r0 = rn;
         rd0 = rdn;
@@ -194,18 +211,35 @@ static double max_abs(const double *v, int n)
     return m;
 }
 
+/* The work the contact force's variation within the interval does on the deck surface, bridge
+ * sign (Fz = -F): int (Fz - Fz_held) du/dt dtau = (F0 + dF) (u(h) - u(0)) - wk, u the elastic
+ * surface for the held force's increment dFz = -dF (u(0) = uz, u(h) = uz_end + C dFz). The bridge,
+ * given the held mean, receives the first term; the vehicle's contacts did the second. */
+static void work_error_of(const vv_response *b, int nc, const double *F0, const double *dF, const double *wk,
+                          double *out)
+{
+    for (int k = 0; k < nc; k++) {
+        double end = b->uz_end[k];
+        for (int l = 0; l < nc; l++)
+            end = end - b->C[(size_t)k * nc + l] * dF[l];
+        out[k] = (F0[k] + dF[k]) * (end - b->uz[k]) - wk[k];
+    }
+}
+
 int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
                      const vv_response *b, const double *F0, const double *guess, double *dF,
-                     double *work, int *iwork, int *iterations, char *err, size_t errlen)
+                     double *work, int *iwork, int *iterations, double *work_error, char *err, size_t errlen)
 {
     if (!veh || !m || !x || !xd || !b || !b->uz || !b->duz || !b->uz_end || !b->duz_end || !b->C || !b->Cv ||
-        !F0 || !guess || !dF || !work || !iwork || !iterations)
+        !F0 || !guess || !dF || !work || !iwork || !iterations || !work_error)
         return VV_ERROR;
     const int n = veh->n, nc = veh->nc;
     *iterations = 0;
     if (n == 0 || h <= 0.0) {        /* prescribed forces: the held force is the load */
-        for (int k = 0; k < nc; k++)
+        for (int k = 0; k < nc; k++) {
             dF[k] = veh->load[k] - F0[k];
+            work_error[k] = 0.0;
+        }
         return VV_OK;
     }
     long n_sub = vv_substeps(veh, m, t, h);
@@ -238,6 +272,7 @@ int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd,
     memcpy(w.R, w.Rt, (size_t)nc * sizeof(double));
     memcpy(w.xb, w.xt, (size_t)n * sizeof(double));
     memcpy(w.xdb, w.xdt, (size_t)n * sizeof(double));
+    memcpy(w.wkb, w.wk, (size_t)nc * sizeof(double));
     int have_jac = 0;
     for (int it = 0; it <= MAX_ITERATIONS; it++) {
         if (max_abs(w.R, nc) <= tol) {
@@ -245,6 +280,7 @@ int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd,
             memcpy(xd, w.xdb, (size_t)n * sizeof(double));
             if (vv_state_finite(x, xd, n, t, h, err, errlen) != VV_OK)
                 return VV_ERROR;
+            work_error_of(b, nc, F0, dF, w.wkb, work_error);
             *iterations = it;
             return VV_OK;
         }
@@ -282,6 +318,7 @@ int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd,
         memcpy(w.R, w.Rt, (size_t)nc * sizeof(double));
         memcpy(w.xb, w.xt, (size_t)n * sizeof(double));
         memcpy(w.xdb, w.xdt, (size_t)n * sizeof(double));
+        memcpy(w.wkb, w.wk, (size_t)nc * sizeof(double));
     }
     if (err)
         snprintf(err, errlen, "implicit contacts: no contact force found for the step from t = %.17g s (h = %g s) "

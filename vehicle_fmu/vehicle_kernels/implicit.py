@@ -106,24 +106,36 @@ def solve_interval(model, x, xd, h: float, n_sub: int, r_irr: np.ndarray, rd_irr
         Compressive increment: the bridge gets ``Fz = -(F0 + dF)`` held over the interval.
     iterations : int
         Newton iterations (0: the guess met the tolerance); -1 when it did not converge.
+    work_error : ndarray, shape (nc,)
+        The work the contact force's variation within the interval does on the deck surface,
+        bridge sign, J: ``int (Fz - Fz_held) du/dt dtau = (F0 + dF) (u(h) - u(0)) - int F du/dt dtau``
+        (u the elastic surface): what the bridge, given the held mean, does not receive
+        (docs/coupling.md, "A check that can fail under implicit contacts").
     """
     nc = F0.size
 
     def run(dF):
         u, ud, _ = deck_surface(b, h, tau, -dF)
-        x1, xd1, J = advance(model, x, xd, h, n_sub, r_irr + u, rd_irr + ud, acc, impulse=True)
+        x1, xd1, J, W = advance(model, x, xd, h, n_sub, r_irr + u, rd_irr + ud, acc, impulse=True, work_rate=ud)
+        work.append(W)
         return J - (F0 + dF) * h, x1, xd1
+
+    def work_error(dF, W):
+        return (F0 + dF) * (b.uz_end - b.C @ dF - b.uz) - W
+
+    work: list[np.ndarray] = []
 
     scale = max(1.0, float(np.abs(F0).max()), model.weight / max(nc, 1)) * h
     tol = TOLERANCE * scale
     dF = np.asarray(guess, dtype=float).copy()
     R, x1, xd1 = run(dF)
+    W1 = work[-1]
     # a contact the bridge does not respond to (off the deck, C = Cv = 0) has the column -h e_l
     live = np.flatnonzero((np.abs(b.C).sum(axis=0) + np.abs(b.Cv).sum(axis=0)) > 0.0)
     jac = None
     for it in range(MAX_ITERATIONS + 1):
         if np.abs(R).max() <= tol:
-            return x1, xd1, dF, it
+            return x1, xd1, dF, it, work_error(dF, W1)
         if it == MAX_ITERATIONS:
             break
         if jac is None:
@@ -135,7 +147,8 @@ def solve_interval(model, x, xd, h: float, n_sub: int, r_irr: np.ndarray, rd_irr
                 jac[:, l] = (run(dF + e)[0] - R) / eps
         step = np.linalg.solve(jac, R)
         R_new, x_new, xd_new = run(dF - step)
+        W_new = work[-1]
         if np.abs(R_new).max() > 0.5 * np.abs(R).max():
             jac = None          # slow or no progress (a contact opened or closed): a fresh Jacobian next time
-        dF, R, x1, xd1 = dF - step, R_new, x_new, xd_new
-    return x1, xd1, dF, -1
+        dF, R, x1, xd1, W1 = dF - step, R_new, x_new, xd_new, W_new
+    return x1, xd1, dF, -1, work_error(dF, W1)

@@ -30,7 +30,8 @@ def stage_times(h: float, n_sub: int) -> np.ndarray:
 
 
 def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub: int,
-            r: np.ndarray, rd: np.ndarray, acc: np.ndarray | None = None, impulse: bool = False):
+            r: np.ndarray, rd: np.ndarray, acc: np.ndarray | None = None, impulse: bool = False,
+            work_rate: np.ndarray | None = None):
     """State after ``h`` seconds.
 
     Parameters
@@ -52,18 +53,27 @@ def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub:
         Also return the contact forces' impulse over the interval, N s, shape
         (n_contacts,): the RK4 weights applied to the stage forces, as to the
         accelerations (the implicit contacts of :mod:`.implicit` need it).
+    work_rate : ndarray, shape (2 n_sub + 1, n_contacts), optional
+        With ``impulse``: a surface rate (m/s) at the stage times; also return the contact
+        forces' work on it, J, shape (n_contacts,), RK4-weighted like the impulse.
 
     Returns
     -------
     x, xd : ndarray, shape (n,)
     J : ndarray, shape (n_contacts,)
         Only with ``impulse``.
+    W : ndarray, shape (n_contacts,)
+        Only with ``impulse`` and ``work_rate``.
     """
     if model.n_dofs == 0 or h <= 0.0:
-        return (x.copy(), xd.copy()) if not impulse else (x.copy(), xd.copy(), np.zeros(model.n_contacts))
+        zero = np.zeros(model.n_contacts)
+        if not impulse:
+            return x.copy(), xd.copy()
+        return (x.copy(), xd.copy(), zero) if work_rate is None else (x.copy(), xd.copy(), zero, zero.copy())
     dt = h / n_sub
     f = lambda j, x, xd, a: accelerations(model, x, xd, r[j], rd[j], a)
     J = np.zeros(model.n_contacts) if impulse else None
+    W = np.zeros(model.n_contacts) if impulse and work_rate is not None else None
     for i in range(n_sub):
         j = 2 * i
         a = 0.0 if acc is None else float(acc[i])
@@ -78,4 +88,8 @@ def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub:
         xd = xd + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
         if impulse:
             J = J + dt / 6.0 * (F1 + 2 * F2 + 2 * F3 + F4)
-    return (x, xd, J) if impulse else (x, xd)
+        if W is not None:
+            W = W + dt / 6.0 * (F1 * work_rate[j] + 2 * (F2 + F3) * work_rate[j + 1] + F4 * work_rate[j + 2])
+    if not impulse:
+        return x, xd
+    return (x, xd, J) if W is None else (x, xd, J, W)

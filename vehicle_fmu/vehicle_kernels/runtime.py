@@ -114,10 +114,10 @@ class VehicleRuntime:
 
     def step_implicit(self, x, xd, t: float, h: float, response: BridgeResponse, F0, guess):
         """Implicit contacts (:mod:`.implicit`): state at ``t + h``, the ramp's compressive
-        increment and the Newton iterations (-1: not converged)."""
+        increment, the Newton iterations (-1: not converged) and the work error (J per contact)."""
         F0 = np.asarray(F0, dtype=float)
         if self.n == 0:                 # prescribed forces: the ramp ends at the load
-            return x.copy(), xd.copy(), self.model.operators()["load"] - F0, 0
+            return x.copy(), xd.copy(), self.model.operators()["load"] - F0, 0, np.zeros(self.nc)
         n_sub, tau, r_irr, rd_irr, acc = self._interval(t, h)
         return solve_interval(self.model, x, xd, h, n_sub, r_irr, rd_irr, tau, response, F0,
                               np.asarray(guess, dtype=float), acc)

@@ -65,7 +65,7 @@ class VbiCosim(ctypes.Structure):
         ("iscratch", _PI32), ("max_group", _I32), ("data", _PD), ("iterations", _PI32), ("residuals", _PD),
         ("stats_capacity", _I64),
         ("n", _I64), ("rows", _I64), ("available", _I32), ("valid", _I32), ("error", VbiError),
-        ("n_energy", _I32), ("energy_warmup", _I32), ("energy_conn", _PI32), ("energy_limit", _D),
+        ("n_energy", _I32), ("energy_warmup", _D), ("energy_conn", _PI32), ("energy_limit", _D),
         ("energy", _PD), ("inputs", _PD), ("energy_rows", _PD), ("last_step", _I64), ("t_last", _D),
         ("error_limit", _D), ("error_estimate_max", _D), ("error_max_time", _D), ("error_max_index", _I32),
         ("error_since_row", _D), ("error_rows", _PD),

@@ -48,18 +48,20 @@ int32_t cosim_energy_update(VbiCosim *p, double h, double time) {
         double velocity_vehicle = p->inputs[c[1]];
         if (c[2] >= 0)
             velocity_vehicle = velocity_vehicle + h * p->inputs[c[2]];
-        if (p->energy_reads != NULL && p->energy_read[e])
+        if (p->energy_reads != NULL && (p->energy_read[e] & 1))
             velocity_vehicle = p->energy_used[e];
         const double pb = force_bridge * p->y[c[1]];
         const double pv = p->y[c[0]] * velocity_vehicle;
         en[VBI_E_BRIDGE] = en[VBI_E_BRIDGE] + 0.5 * h * (en[VBI_E_P_BRIDGE] + pb);
         en[VBI_E_VEHICLE] = en[VBI_E_VEHICLE] + 0.5 * h * (en[VBI_E_P_VEHICLE] + pv);
+        if (p->energy_reads != NULL && (p->energy_read[e] & 2)) /* what the held mean left out */
+            en[VBI_E_VEHICLE] = en[VBI_E_VEHICLE] + p->energy_used[p->n_energy + e];
         en[VBI_E_ABS] = en[VBI_E_ABS] + 0.5 * h * (fabs(en[VBI_E_P_BRIDGE]) + fabs(pb));
         en[VBI_E_P_BRIDGE] = pb;
         en[VBI_E_P_VEHICLE] = pv;
-        if (pb != 0.0 || en[VBI_E_LOADED] > 0.0) /* steps since the contact was first loaded */
-            en[VBI_E_LOADED] = en[VBI_E_LOADED] + 1.0;
-        if (p->energy_limit > 0.0 && en[VBI_E_LOADED] > (double)p->energy_warmup) {
+        if (pb != 0.0 || en[VBI_E_LOADED] > 0.0) /* time since the contact was first loaded */
+            en[VBI_E_LOADED] = en[VBI_E_LOADED] + h;
+        if (p->energy_limit > 0.0 && en[VBI_E_LOADED] > p->energy_warmup) {
             const double r = residual_of(en[VBI_E_BRIDGE], en[VBI_E_VEHICLE], en[VBI_E_ABS]);
             if (!(r <= p->energy_limit)) {
                 p->error.value = en[VBI_E_BRIDGE] - en[VBI_E_VEHICLE];

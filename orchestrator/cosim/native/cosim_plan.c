@@ -157,7 +157,7 @@ int32_t vbi_cosim_validate(VbiCosim *p) {
         if (p->n_energy > 0 && (p->energy_read == NULL || p->energy_used == NULL))
             return bad(p, "energy_reads set without energy_read or energy_used");
         for (int32_t i = 0; i < p->n_fmus; ++i)
-            if (check_group(p, &p->energy_reads[i], i, p->n_energy, "energy_reads", i) != VBI_OK)
+            if (check_group(p, &p->energy_reads[i], i, 2 * p->n_energy, "energy_reads", i) != VBI_OK)
                 return VBI_BAD_PLAN;
     }
     if (p->last_step < 0 || (p->last_step > 0 && !(p->t_last > p->t0 + (double)(p->last_step - 1) * p->h &&
@@ -166,8 +166,8 @@ int32_t vbi_cosim_validate(VbiCosim *p) {
                    (long long)p->last_step, p->t_last);
     if (!(p->error_limit >= 0.0) || (p->row_capacity > 0 && p->error_rows == NULL))
         return bad(p, "error estimate: limit %g must be >= 0, error_rows set", p->error_limit);
-    if (!(p->energy_limit >= 0.0) || p->energy_warmup < 0)
-        return bad(p, "energy limit %g and warm-up %d must be >= 0", p->energy_limit, p->energy_warmup);
+    if (!(p->energy_limit >= 0.0) || !(p->energy_warmup >= 0.0))
+        return bad(p, "energy limit %g and warm-up %g s must be >= 0", p->energy_limit, p->energy_warmup);
     if (p->scheme == VBI_ITERATIVE) {
         if ((p->n_conn > 0 && p->end_weights == NULL) || p->states == NULL)
             return bad(p, "iterative: end weights or states NULL");

@@ -205,10 +205,12 @@ typedef struct {
      * the vehicle P_v = Fz_{n+1} (settled) * (its duz input + h * its dduz input), the
      * elastic contact velocity of its surface polynomial uz + duz tau + dduz tau^2/2.
      * Trapezoid sums over the run: W_b, W_v, A = int |P_b|; residual |W_b - W_v| / A. With
-     * energy_limit > 0 a contact first loaded (P_b != 0) more than energy_warmup steps
-     * ago whose residual exceeds the limit stops the run (VBI_ENERGY_RESIDUAL). */
+     * energy_limit > 0 a contact that has carried a load (P_b != 0) for more than
+     * energy_warmup seconds (the sum of the intervals since its first load: a time, so a
+     * coarse step cannot outrun it) whose residual exceeds the limit stops the run
+     * (VBI_ENERGY_RESIDUAL); the end of the run is checked again by the caller. */
     int32_t n_energy;
-    int32_t energy_warmup;
+    double energy_warmup;
     const int32_t *energy_conn; /* [n_energy][3] */
     double energy_limit;
     double *energy;       /* [n_energy][VBI_ENERGY], written */
@@ -282,11 +284,14 @@ typedef struct {
     /* -- the vehicle's own contact velocity (issue 14; energy_reads NULL: none) -------------
      * A vehicle that declares contact[k].duz_used (the elastic surface velocity its contact
      * law used at the end of the interval) has it read after every interval (energy_reads,
-     * per FMU, index = contact e) into energy_used[e]; where energy_read[e] is set, the
-     * vehicle-side power is Fz_{n+1} * energy_used[e] instead of Fz_{n+1} * (duz + h dduz). */
+     * per FMU, index = contact e) into energy_used[e]; where bit 0 of energy_read[e] is set,
+     * the vehicle-side power is Fz_{n+1} * energy_used[e] instead of Fz_{n+1} * (duz + h dduz).
+     * A vehicle that also declares contact[k].work_error (the work the contact force's
+     * variation within the interval did on the deck surface, which the held interval mean
+     * leaves out) has it read into energy_used[n_energy + e] (bit 1) and added to W_v. */
     const VbiGroup *energy_reads; /* [n_fmus] */
-    const int32_t *energy_read;   /* [n_energy] */
-    double *energy_used;          /* [n_energy], written */
+    const int32_t *energy_read;   /* [n_energy]: bit 0 duz_used, bit 1 work_error */
+    double *energy_used;          /* [2 n_energy], written */
 } VbiCosim;
 
 /* sizeof(VbiCosim), for the Python mirror's check. */
