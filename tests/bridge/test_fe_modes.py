@@ -7,6 +7,7 @@ from bridge_fmu.bridge_kernels import shape_values
 from bridge_fmu.fe import SUPPORTS, Support, assemble_beam
 from bridge_fmu.modal import Damping, ReductionOptions, reduce_model, solve_eigenmodes, static_correction_modes
 from bridge_fmu.report import format_modes_table
+from tests.eigen_accuracy import assert_same_frequencies
 
 from .conftest import EI, MU, L
 
@@ -90,7 +91,10 @@ def test_selection_by_frequency_and_count():
     both = reduce_model(fe, ReductionOptions(modes=2, max_frequency=40.0))
     assert both.n_modes == 2
     sparse = reduce_model(fe, ReductionOptions(modes=None, max_frequency=40.0, solver="sparse"))
-    assert np.allclose(sparse.frequency_hz, by_f.frequency_hz, rtol=1e-9)
+    # the sparse solver against the dense one: equal to round-off of the largest eigenvalue,
+    # eps w2_max / w2_i relative (tests/eigen_accuracy.py), 7e-9 for the first mode of this
+    # beam: it differed by 8e-10, near the rtol = 1e-9 this compared at before
+    assert_same_frequencies(sparse.frequency_hz, by_f.frequency_hz, fe.K, fe.M)
 
 
 def test_mass_normalised_and_damping_kinds():

@@ -21,6 +21,7 @@ from bridge_fmu.modal import ReductionOptions, reduce_model
 from bridge_fmu.reactions import evaluate_reactions, reaction_model
 from bridge_fmu.spec import parse_bridge
 from bridge_fmu.spec_grillage import GrillageSpec
+from tests.eigen_accuracy import assert_same_frequencies
 from vbi_common.errors import ProblemCollector, ScenarioError
 
 L = 20.0
@@ -113,9 +114,11 @@ def test_frequencies_match_opensees(opensees):
     err = np.abs(f / f_ops - 1)
     assert np.all(err < 1e-4), err
     assert err.max() < 1e-8          # the same elements: equal to round-off
-    # the sparse solver (spectrum slicing) finds the same
+    # the sparse solver (spectrum slicing) finds the same, to the eigensolvers' round-off of the
+    # largest eigenvalue, eps w2_max / w2_i relative (tests/eigen_accuracy.py; up to 4e-10 for
+    # this grillage's first mode, against the rtol = 1e-9 this compared at before)
     fs = reduce_model(fe, ReductionOptions(modes=16, solver="sparse")).frequency_hz
-    np.testing.assert_allclose(fs, f, rtol=1e-9)
+    assert_same_frequencies(fs, f, fe.K, fe.M)
 
 
 @pytest.mark.parametrize("fork", [True, False])

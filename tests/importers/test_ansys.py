@@ -7,7 +7,8 @@ import pytest
 
 from bridge_fmu.importers.keys import ImportSpec
 from bridge_fmu.importers.units import UNIT_SYSTEMS
-from bridge_fmu.modal import solve_eigenmodes
+from bridge_fmu.modal import DENSE_MAX_DOFS, solve_eigenmodes
+from tests.eigen_accuracy import assert_same_frequencies
 from vbi_common.errors import ScenarioError
 
 #: REFERENCES.md R6: the package's own known_result, Hz.
@@ -44,10 +45,16 @@ def test_r6_frequencies_and_path(examples):
 
 def test_units_scale_frequencies_consistently(examples, tmp_path):
     """The same numbers read as mm-t-s: K/M unchanged for translations, so the same frequencies."""
-    f_si = _frequencies(_load(file=Path(examples.fullfile)))
-    fe = _load(file=Path(examples.fullfile), units=UNIT_SYSTEMS["mm-t-s"])
-    assert np.allclose(_frequencies(fe), f_si, rtol=1e-9)
     fe_si = _load(file=Path(examples.fullfile))
+    f_si = _frequencies(fe_si)
+    fe = _load(file=Path(examples.fullfile), units=UNIT_SYSTEMS["mm-t-s"])
+    # Two dense solves (900 DOFs <= DENSE_MAX_DOFS: LAPACK, no convergence tolerance) of K and M
+    # scaled by 1e3 each: equal up to round-off of the largest eigenvalue, eps w2_max / w2_i
+    # relative (tests/eigen_accuracy.py), which is 1.4e-8 for the lowest mode of this model
+    # (w2_max / w2_1 = 6.5e7), not bit for bit: they differed by 3.8e-9 in f (1283.20037254
+    # against 1283.20036763 Hz), beyond the rtol = 1e-9 this compared at before.
+    assert fe.n_dofs <= DENSE_MAX_DOFS
+    assert_same_frequencies(_frequencies(fe), f_si, fe_si.K, fe_si.M)
     assert fe.M.diagonal().max() == pytest.approx(1e3 * fe_si.M.diagonal().max())
 
 

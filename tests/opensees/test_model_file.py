@@ -13,6 +13,7 @@ import pytest
 
 from bridge_fmu.build import modal_model
 from bridge_fmu.spec import load_bridge_spec
+from tests.eigen_accuracy import assert_same_frequencies
 from vbi_common.errors import ScenarioError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -73,7 +74,10 @@ def test_units_of_the_model_file_are_converted(tmp_path):
     model.write_text(text, encoding="utf-8")
     si = modal_model(load_bridge_spec(scenario(tmp_path, SS_BEAM, "modes = 3\n", "a.toml")))
     kn = modal_model(load_bridge_spec(scenario(tmp_path, model, "modes = 3\n", "b.toml")))
-    assert np.allclose(kn.frequency_hz, si.frequency_hz, rtol=1e-12)
+    # two eigen-solves of matrices equal only to round-off after the unit conversion: equal to
+    # the eigensolver's round-off, eps w2_max / w2_i relative (tests/eigen_accuracy.py; 2.3e-10
+    # here), not to the rtol = 1e-12 this compared at before (np.allclose's atol = 1e-8 Hz hid it)
+    assert_same_frequencies(kn.frequency_hz, si.frequency_hz, si.fe.K, si.fe.M)
     assert abs(kn.fe.K - si.fe.K).max() <= 1e-9 * abs(si.fe.K).max()
 
 

@@ -8,14 +8,16 @@
  * refused with a message naming the function, the state and the allowed states.
  *
  * Refused calls (wrong state, NULL or out-of-range arguments, a non-finite Real,
- * an output that is set, a step that is not > 0) return fmi2Error and change
- * nothing: the instance keeps its state and values. A model callback that fails
- * (VBI_ERROR) puts the instance into the error state (FMI 2.0: then only getters,
- * fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance are allowed); a step the model
- * discards (VBI_DISCARD) puts it into stepFailed with the state unchanged.
+ * an output that is set, a step that is not > 0 or does not start at the instance's
+ * time) return fmi2Error and change nothing: the instance keeps its state and values.
+ * A model callback that fails (VBI_ERROR) puts the instance into the error state
+ * (FMI 2.0: then only getters, fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance are
+ * allowed); a step the model discards (VBI_DISCARD) puts it into stepFailed with the
+ * state unchanged.
  *
  * The model is the table `vbi_model` (vbi_model.h) compiled into the same library.
  */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -535,6 +537,27 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 
 /* ---- stepping and status ------------------------------------------------------ */
 
+/* The instance's time is the setup experiment's startTime, then the end t + h of each
+ * step that succeeded (with the master's own t and h), and what fmi2SetFMUstate /
+ * fmi2Reset restore; fmi2DoStep must start there (FMI 2.0: currentCommunicationPoint
+ * is where the previous step ended, or the time of the FMU state set since).
+ *
+ * Round-off criterion: |t - time| <= TIME_ROUND_OFF * DBL_EPSILON * max(|t|, |time|).
+ * The instance re-synchronises on the master's t at every step (time := t + h), so no
+ * error accumulates over the steps: the two can differ only by how the master forms
+ * its next point - t0 + (n + 1) H, integer nanoseconds times 1e-9, t + (t_next - t)
+ * - against the one rounding of t + h, a few units in the last place. 64 DBL_EPSILON
+ * (about 32 to 64 ulps, 1.4e-14 relative) leaves a wide margin for that and is still
+ * orders of magnitude below any real step (a step of 1e-9 s at t = 1e3 s is 1e-12
+ * relative), so a step from a wrong time is never taken for round-off. At time 0 the
+ * tolerance is 0: every master passes the start time itself. */
+#define TIME_ROUND_OFF 64.0
+
+static int at_time(double t, double time)
+{
+    return fabs(t - time) <= TIME_ROUND_OFF * DBL_EPSILON * fmax(fabs(t), fabs(time));
+}
+
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
@@ -544,6 +567,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     double t = currentCommunicationPoint, h = communicationStepSize;
     if (!isfinite(t)) {
         vbi_log(&inst->env, VBI_ERROR, "currentCommunicationPoint = %g is not a finite number", t);
+        return fmi2Error;
+    }
+    if (!at_time(t, inst->last_successful_time)) {
+        vbi_log(&inst->env, VBI_ERROR, "currentCommunicationPoint = %.17g, but the FMU is at t = %.17g (the start "
+                "time, the end of the last step or the time of the FMU state set): a step must start there",
+                t, inst->last_successful_time);
         return fmi2Error;
     }
     if (!(isfinite(h) && h > 0.0)) {
