@@ -21,6 +21,10 @@ from vbi_common.errors import SimulationError
 
 #: The issue's case (tests/orchestrator/issue14.py: undamped beam, damper 1e3 N s/m), Jacobi.
 def case(k: str, h: str, scheme: str, extra: str) -> str:
+    """The TOML text; explicit contacts unless ``extra`` says otherwise (this module checks the
+    energy of the explicit exchange, which the default contacts = "auto" would not run here)."""
+    if "contacts" not in extra:
+        extra = f'{extra}\ncontacts = "explicit"'
     return issue14_case(f"issue 14 contact {k}", k, damping="1e3", damping_ratio=0.0,
                         coupling=f'step = {h}\nscheme = "{scheme}"\n{extra}', run=f"output_interval = {h}")
 

@@ -1,5 +1,6 @@
-"""Issue 14: a vehicle that declares ``contact[k].duz_used`` (implicit contacts) has its
-vehicle-side power taken with that velocity, in the compiled loop and its Python twin alike."""
+"""A vehicle that declares ``contact[k].duz_used`` and ``contact[k].work_error`` (implicit contacts) has
+its vehicle-side power taken with that velocity and the work the held mean leaves out added to its
+work, in the compiled loop and its Python twin alike."""
 
 from __future__ import annotations
 
@@ -22,7 +23,9 @@ def test_the_vehicle_power_uses_duz_used_and_both_loops_agree(tmp_path, monkeypa
     system = vbi.to_system(sc, tmp_path / "fmus")
     assembly = vbi.assemble(system)
     plan = build_plan(assembly, GAUSS_SEIDEL, np.zeros(len(assembly.connections), dtype=bool))
-    assert plan.energy_read.tolist() == [1] and plan.energy_reads[0].n == 1   # the vehicle (instance 0)
+    # bit 0 duz_used, bit 1 work_error, both of the vehicle (instance 0)
+    assert plan.energy_read.tolist() == [3] and plan.energy_reads[0].n == 2
+    assert plan.energy_reads[0].index.tolist() == [0, 1]
     results = {}
     for loop in ("compiled", "reference"):
         monkeypatch.setenv(native.ENV, loop)
@@ -30,9 +33,11 @@ def test_the_vehicle_power_uses_duz_used_and_both_loops_agree(tmp_path, monkeypa
     a, b = results["compiled"], results["reference"]
     col = "coupling.energy_residual"
     # the bridge holds the vehicle's force over the interval and duz_used is the bridge's own duz at t_{n+1}:
-    # both sides' power is the same product, so the residual is zero (with duz + h dduz of the vehicle's
-    # inputs it was 1.6e-4 here)
-    assert a[col][-1] == 0.0 and a.summary()["coupling"]["energy_residual_rel"] == 0.0
+    # both sides' trapezoid power is the same product; what remains is the work_error the vehicle
+    # integrated (the force's variation within each interval), small but not zero
+    c = a.summary()["coupling"]["contacts"]["bridge.contact[1]"]
+    assert 0.0 < a[col][-1] < 1e-4 and a.summary()["coupling"]["energy_residual_rel"] == pytest.approx(a[col][-1])
+    assert c["work_bridge_J"] != c["work_vehicle_J"]
     if native.unavailable_reason() is not None:
         pytest.skip(f"the compiled loop is not available: {native.unavailable_reason()}")
     for c in a.columns:

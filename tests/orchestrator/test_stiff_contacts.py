@@ -155,7 +155,7 @@ def test_the_explicit_route_still_fails_loudly(tmp_path):
 def test_implicit_contacts_refuse_what_they_do_not_support(tmp_path, extra, key, words):
     from orchestrator.scenarios.systems import check_implicit
 
-    text = energy_case(k="1e13", h="1e-3", scheme="gauss-seidel", extra="").replace(
+    text = energy_case(k="1e13", h="1e-3", scheme="gauss-seidel", extra="").replace('contacts = "explicit"', "").replace(
         'scheme = "gauss-seidel"', extra if "scheme" in extra else 'scheme = "gauss-seidel"\n' + extra)
     p = tmp_path / "bad.toml"
     p.write_text(text)
