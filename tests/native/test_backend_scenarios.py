@@ -29,6 +29,11 @@ def params():
 
 def run(scenario, backend: str, cache: Path):
     s = dataclasses.replace(scenario, run=dataclasses.replace(scenario.run, backend=backend))
+    if s.coupling.contacts == "auto":
+        # the backends are compared on the explicit exchange (the implicit contacts' two backends:
+        # tests/native/test_vehicle_implicit_native.py; the pythonfmu vehicle's Newton iteration takes
+        # minutes over a whole crossing of scenario e)
+        s = dataclasses.replace(s, coupling=dataclasses.replace(s.coupling, contacts="explicit"))
     system = vbi.to_system(s, cache)
     return vbi.Orchestrator(system, vbi.run_options(s)).run(), system
 
