@@ -8,7 +8,6 @@ Market matrices, DOF and node tables) are checked when the model is loaded
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +19,7 @@ from bridge_fmu.properties import SUPPORTS, Damping, Support
 from bridge_fmu.spec_basis import BASIS_KEYS, ComponentOptions, parse_basis
 from bridge_fmu.spec_grillage import GrillageSpec, parse_grillage
 from bridge_fmu.spec_spatial import SPATIAL_KEYS, SpatialProperties, parse_path_names, parse_spatial
-from vbi_common.errors import ProblemCollector, ScenarioError
+from vbi_common.errors import ProblemCollector, ScenarioError, finite_number
 
 BRIDGE_TYPES = ("beam", "matrices") + IMPORT_TYPES + ("opensees", "grillage")
 #: Finer beam meshes lose the lowest frequencies to round-off (see bridge_fmu/fe.py).
@@ -105,7 +104,7 @@ class BridgeSpec(SpatialProperties):
 
 
 def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return finite_number(v)
 
 
 def _positive(problems: ProblemCollector, key: str, v: Any, allow_zero: bool = False) -> float | None:

@@ -29,11 +29,10 @@ keys and has the beam parser (passed in, so that this module does not import
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from vbi_common.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector, finite_number
 
 #: Keys of the beam table that a grillage takes too (validated by the beam parser).
 SHARED_KEYS = {"type", "modes", "max_frequency", "damping_ratio", "rayleigh", "static_modes", "solver", "monitor",
@@ -72,7 +71,7 @@ class GrillageSpec:
 
 
 def _number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return finite_number(v)
 
 
 def _value(problems: ProblemCollector, key: str, v: Any, zero_ok: bool, unit: str) -> float | None:

@@ -7,9 +7,11 @@ a run: it names the simulation time, the FMU instance and the variable.
 
 from __future__ import annotations
 
+import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 
 @dataclass(frozen=True)
@@ -28,7 +30,19 @@ class Problem:
     message: str
 
     def __str__(self) -> str:
-        return f"{self.key}: {self.message}" if self.key else self.message
+        message = _elide(self.message)
+        return f"{self.key}: {message}" if self.key else message
+
+
+#: A problem's message longer than this (a very long list echoed as the value) is shown cut in the middle.
+MAX_MESSAGE = 1000
+
+
+def _elide(message: str) -> str:
+    if len(message) <= MAX_MESSAGE:
+        return message
+    head, tail = message[:600], message[-300:]
+    return f"{head} ... [{len(message) - 900} characters] ... {tail}"
 
 
 class ScenarioError(ValueError):
@@ -122,3 +136,12 @@ class SimulationError(RuntimeError):
         if self.variable:
             where.append(f"variable '{self.variable}'")
         return (", ".join(where) + ": " if where else "") + self.message
+
+
+def finite_number(v: Any) -> bool:
+    """Whether ``v`` is a finite number a double can hold: not a bool, not nan or inf, and not an
+    integer beyond 1.8e308 (TOML integers arrive as Python ints of any size; ``float()`` of
+    those raises)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    return abs(v) <= sys.float_info.max if isinstance(v, int) else math.isfinite(v)

@@ -17,6 +17,7 @@ from typing import Any, Dict, List, Mapping, Sequence
 
 import numpy as np
 
+from vbi_common.errors import Problem, ScenarioError
 from vbi_common.fmu_ports import Port
 from vehicle_fmu.vehicle_kernels.irregularity import n_random_components, profile_tracks, spectrum_cells
 from vehicle_fmu.vehicle_kernels.model import VehicleModel, fastest_rate, static_equilibrium
@@ -91,7 +92,15 @@ def native_data(model: VehicleModel, irregularity: Sequence[Mapping[str, Any]], 
     """
     n, nc, ns = model.n_dofs, model.n_contacts, len(model.suspension_names)
     x_flat = static_equilibrium(model)
-    rate = fastest_rate(model, x_flat)
+    try:
+        with np.errstate(all="ignore"):
+            rate = fastest_rate(model, x_flat)
+    except np.linalg.LinAlgError:
+        rate = float("nan")
+    if not np.isfinite(rate):   # it sets the substep of the FMU's explicit integrator
+        raise ScenarioError(Problem("vehicle", f"the vehicle's fastest mode (with its contacts) is not finite in "
+                                               f"double precision ({rate!r} rad/s): expected contact stiffnesses "
+                                               "and masses a double can hold and invert"))
     ops = model.operators()
     body = [_f64(x_flat), _f64(model.stiffness), _f64(model.gravity_load),
             _f64(ops["MinvKC"].reshape(n, 2 * n)), _f64(ops["MinvG"]), _f64(ops["MinvWt"].reshape(n, nc)),

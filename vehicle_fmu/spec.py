@@ -165,13 +165,22 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
     if built is not None and len(problems.problems) == n_before:
         params, make = built
         try:
-            model = make(params)
-            if model.n_dofs:
-                x = static_equilibrium(model)
-                F = contact_forces(model, -model.contact_map @ x, np.zeros(model.n_contacts))
-                if np.any(F <= 0.0):
-                    raise ValueError(f"at rest on a flat road contact(s) {[int(k) + 1 for k in np.nonzero(F <= 0)[0]]} "
-                                     f"carry no load (contact forces {F.tolist()} N)")
+            with np.errstate(all="ignore"):     # a non-finite result is reported below, not warned about
+                model = make(params)
+                if model.n_dofs:
+                    _check_finite(model, kind)
+                    x = static_equilibrium(model)
+                    F = contact_forces(model, -model.contact_map @ x, np.zeros(model.n_contacts))
+                    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(F))):
+                        raise _NotFinite(f"the {kind} parameters give a static equilibrium that is not finite in "
+                                         f"double precision: {_RANGES}")
+                    if np.any(F <= 0.0):
+                        raise ValueError(f"at rest on a flat road contact(s) "
+                                         f"{[int(k) + 1 for k in np.nonzero(F <= 0)[0]]} "
+                                         f"carry no load (contact forces {F.tolist()} N)")
+        except _NotFinite as e:
+            problems.add(key, str(e))
+            model = None
         except (ValueError, np.linalg.LinAlgError) as e:
             problems.add(key, f"the {kind} parameters give no static equilibrium: {e}")
             model = None
@@ -190,6 +199,26 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
                        parameters=tuple(sorted(params.items())), irregularity=comps, seed=seed,
                        patch_length=patch, gravity=gravity, contact_paths=paths, max_substep=max_sub, model=model,
                        horizontal_forces=horizontal, irregularity_tracks=tracks)
+
+
+class _NotFinite(ValueError):
+    """The assembled model overflows (or underflows to a singular mass) in double precision."""
+
+
+_RANGES = ("expected masses, inertias, stiffnesses and dampings a double can hold and invert "
+           "(no mass near 1e-308 kg, no stiffness near 1e308 N/m)")
+
+
+def _check_finite(model: VehicleModel, kind: str) -> None:
+    """Refuse a model whose matrices or their products with M^-1 are not finite (raises _NotFinite)."""
+    ops = model.operators()
+    arrays = {"mass matrix": model.mass, "stiffness matrix": model.stiffness, "damping matrix": model.damping,
+              "M^-1 K, M^-1 C": ops["MinvKC"], "M^-1 g": ops["MinvG"], "M^-1 W^T": ops["MinvWt"],
+              "M^-1 P": ops["MinvP"]}
+    bad = [name for name, a in arrays.items() if not np.all(np.isfinite(a))]
+    if bad:
+        raise _NotFinite(f"the {kind} parameters give a model that is not finite in double precision "
+                         f"({', '.join(bad)}): {_RANGES}")
 
 
 def load_vehicle(table: dict, base_dir: Path = Path("."), gravity: float = 9.81, source=None) -> VehicleSpec:

@@ -10,7 +10,7 @@ from typing import Any, Dict, List, Mapping, Sequence, Tuple
 
 import numpy as np
 
-from vbi_common.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector, finite_number
 
 MISSING = object()
 
@@ -51,7 +51,7 @@ class Table:
         return self._check_number(self.key_of(name), self.table[name], unit, minimum, positive, nonnegative)
 
     def _check_number(self, key, v, unit, minimum=None, positive=False, nonnegative=False):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        if not finite_number(v):
             self.problems.add(key, f"expected a finite number in {unit}, got {v!r}")
             return None
         v = float(v)
@@ -98,8 +98,9 @@ class Table:
             return None
         return tuple(out)
 
-    def integer(self, name: str, default: Any = MISSING, minimum: int | None = None) -> int | None:
-        """An integer (not a bool), at least ``minimum``."""
+    def integer(self, name: str, default: Any = MISSING, minimum: int | None = None,
+                maximum: int | None = None) -> int | None:
+        """An integer (not a bool), at least ``minimum`` and at most ``maximum``."""
         self.used.add(name)
         if name not in self.table:
             if default is MISSING:
@@ -112,6 +113,9 @@ class Table:
             return None
         if minimum is not None and v < minimum:
             self.problems.add(self.key_of(name), f"must be >= {minimum}, got {v!r}")
+            return None
+        if maximum is not None and v > maximum:
+            self.problems.add(self.key_of(name), f"must be <= {maximum}, got {v!r}")
             return None
         return v
 

@@ -20,6 +20,12 @@ _WHEEL_KEYS = (("wheel_mass", "kg", True, None), ("suspension_stiffness", "N/m",
                ("tyre_damping", "N s/m", False, 0.0))
 
 
+#: More cars than this in one train is a typo: every car is a multibody model with its bogies and
+#: wheelsets, and the assembled train's dense matrices grow with the cube of the cars (100 cars take
+#: some seconds to assemble and check, 300 some minutes).
+MAX_CARS = 100
+
+
 def _axle_keys(t: Table, n: int | None, sides: int = 1) -> Dict[str, Any]:
     """Per-axle keys: a number for every axle (wheel), a list of ``n`` (per axle) or, with
     left and right wheels (sides = 2), of ``2 n`` numbers (per wheel). n None: unknown."""
@@ -244,7 +250,7 @@ def _rail_car(t, base_dir, g):
 def _train(t, base_dir, g):
     p = _rail_data(t)
     _rail_extras(t, p)
-    p["cars"] = t.integer("cars", minimum=1)
+    p["cars"] = t.integer("cars", minimum=1, maximum=MAX_CARS)
     n_gaps = None if p["cars"] is None else max(p["cars"] - 1, 1)
     spacing = t.numbers("car_spacing", "m", n_gaps, positive=True)
     p["car_spacing"] = spacing

@@ -16,13 +16,12 @@ the mass blocks. Node coordinates scale by ``L``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from vbi_common.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector, finite_number
 
 if TYPE_CHECKING:
     import scipy.sparse as sp
@@ -93,7 +92,7 @@ def parse_units(value: Any, problems: ProblemCollector, key: str) -> UnitSystem:
     vals = {}
     for k in ("length", "mass", "force"):
         v = value.get(k)
-        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+        if not finite_number(v) or v <= 0:
             problems.add(f"{key}.{k}", f"expected the size of the model's {k} unit in SI (> 0), got {v!r}")
             bad = True
         else:

@@ -23,12 +23,11 @@ when it is run (:mod:`bridge_fmu.opensees.layout`), still before anything runs.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from vbi_common.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector, finite_number
 
 #: Keys of ``type = "opensees"`` beyond the common ones.
 OPENSEES_KEYS = {"model", "opensees"}
@@ -72,7 +71,7 @@ class OpenSeesSpec:
 
 
 def _number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return finite_number(v)
 
 
 def parse_model_file(value: Any, problems: ProblemCollector, key: str, base_dir: Path,

@@ -19,6 +19,7 @@ are printed as one message, never as a traceback.
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 from pathlib import Path
@@ -44,7 +45,10 @@ class _UsageError(Exception):
     pass
 
 
+@functools.lru_cache(maxsize=1)
 def _parser() -> argparse.ArgumentParser:
+    """The parser, built once per process (``main`` is called many times in-process by tests and tools;
+    parsing leaves no state in it)."""
     p = _Parser(prog="vbi", description="vbi-cosim: FMI 2.0 co-simulation of vehicle-bridge interaction.",
                 epilog="Exit codes: 0 ok, 1 simulation failed, 2 bad scenario or arguments. "
                        "See docs/scenarios.md for the file format.")

@@ -21,6 +21,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
+from orchestrator.cosim.archive import safe_extract
 from orchestrator.cosim.fmu_info import FmuInfo
 from vbi_common.errors import SimulationError
 
@@ -66,13 +67,11 @@ def unzipped(path: Path) -> Path:
     hit = _UNZIPPED.get(key)
     if hit is not None:
         return hit
-    from fmpy import extract
-
     if not _UNZIP_ROOT:
         _UNZIP_ROOT.append(Path(tempfile.mkdtemp(prefix="vbi_fmus_")))
         atexit.register(shutil.rmtree, str(_UNZIP_ROOT[0]), True)
     folder = _UNZIP_ROOT[0] / f"{len(_UNZIPPED)}_{path.stem}"
-    extract(str(path), unzipdir=str(folder))
+    safe_extract(path, folder, what="FMU")       # fmpy's extract lets '../x' through (zipfile renames it)
     _UNZIPPED[key] = folder
     return folder
 
@@ -133,7 +132,7 @@ class FmuAdapter:
         try:
             self._slave = _new_slave(info, instance_name)
         except Exception as exc:  # fmpy raises bare Exception when the binary is missing
-            raise FmiCallError(f"cannot load the FMU's shared library: {exc}", status="exception",
+            raise FmiCallError(f"cannot load the shared library of {info.path}: {exc}", status="exception",
                                time=None, fmu=instance_name, function="load") from exc
 
     # -- the chokepoint --------------------------------------------------------
@@ -170,8 +169,8 @@ class FmuAdapter:
         except FmiCallError:
             raise
         except Exception as exc:  # fmpy: "Failed to instantiate model"
-            raise FmiCallError(f"fmi2Instantiate failed: {exc}", status="exception", time=self.time,
-                               fmu=self.name, function="fmi2Instantiate") from exc
+            raise FmiCallError(f"fmi2Instantiate of {self.info.path} failed: {exc}", status="exception",
+                               time=self.time, fmu=self.name, function="fmi2Instantiate") from exc
         self._instantiated = True
 
     def reset(self) -> None:

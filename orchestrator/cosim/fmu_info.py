@@ -1,7 +1,8 @@
 """What an FMU's model description declares, read before anything runs.
 
-:func:`read_fmu_info` turns a missing file, a file that is not a zip, a zip without a
-readable ``modelDescription.xml`` or an FMU without a binary for this platform into a
+:func:`read_fmu_info` turns a missing file, a file that is not a zip, a damaged zip, a zip
+with an entry that would leave its folder, a zip without a readable ``modelDescription.xml``
+or an FMU without an intact binary for this platform into a
 :class:`~vbi_common.errors.ScenarioError`, because that happens before anything runs.
 """
 
@@ -13,7 +14,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+from orchestrator.cosim.archive import check_archive, check_shared_library
 from vbi_common.errors import Problem, ScenarioError
+
+
+#: FMI 2.0 causalities and variabilities (a model description with another is refused).
+CAUSALITIES = ("parameter", "calculatedParameter", "input", "output", "local", "independent")
+VARIABILITIES = ("constant", "fixed", "tunable", "discrete", "continuous")
 
 
 @dataclass(frozen=True)
@@ -108,10 +115,14 @@ def _read(path: Path, key: str) -> FmuInfo:
 
     if not zipfile.is_zipfile(path):
         raise ScenarioError([_problem(key, f"not an FMU (not a zip archive): {path}")])
+    names = check_archive(path, key, "FMU")      # damaged entries, entries that would leave the folder
+    _check_model_description(path, names, key)
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises bare Exception, KeyError, XML errors ...
-        raise ScenarioError([_problem(key, f"cannot read the model description of {path}: {exc}")]) from exc
+        what = str(exc) if type(exc) is Exception or str(exc).count(" ") > 1 else f"{type(exc).__name__}: {exc}"
+        raise ScenarioError([_problem(key, f"cannot read the model description of {path}: {what} (expected a "
+                                           "valid FMI 2.0 modelDescription.xml)")]) from exc
     if md.fmiVersion != "2.0":
         raise ScenarioError([_problem(key, f"{path} is an FMI {md.fmiVersion} FMU; only FMI 2.0 is supported")])
     cs = md.coSimulation
@@ -122,6 +133,14 @@ def _read(path: Path, key: str) -> FmuInfo:
     for unknown in md.outputs:
         deps[unknown.variable.name] = (None if unknown.dependencies is None
                                        else tuple(v.name for v in unknown.dependencies))
+    wrong = [f"{v.name!r} has {what} {value!r}" for v in md.modelVariables
+             for what, value, allowed in (("causality", v.causality, CAUSALITIES),
+                                          ("variability", v.variability, VARIABILITIES)) if value not in allowed]
+    if wrong:
+        raise ScenarioError([_problem(key, f"{path}: the model description is not valid FMI 2.0: "
+                                           f"{'; '.join(wrong[:3])}{' ...' if len(wrong) > 3 else ''} (expected a "
+                                           f"causality in {list(CAUSALITIES)} and a variability in "
+                                           f"{list(VARIABILITIES)})")])
     variables = {}
     for v in md.modelVariables:
         variables[v.name] = VariableInfo(
@@ -143,6 +162,40 @@ def _read(path: Path, key: str) -> FmuInfo:
     )
 
 
+def _check_model_description(path: Path, names: list[str], key: str) -> None:
+    """The checks fmpy's reader makes with a bare KeyError or AttributeError, made with a message."""
+    from xml.etree import ElementTree as ET
+
+    md = "modelDescription.xml"
+    if names.count(md) != 1:
+        raise ScenarioError([_problem(key, f"cannot read the model description of {path}: the archive has "
+                                           f"{names.count(md) or 'no'} {md} at its root; expected exactly one")])
+    with zipfile.ZipFile(path) as z:
+        raw = z.read(md)
+    try:
+        root = ET.fromstring(raw)
+    except ET.ParseError as exc:
+        raise ScenarioError([_problem(key, f"cannot read the model description of {path}: {md} is not valid "
+                                           f"XML: {exc}")]) from None
+    if root.tag != "fmiModelDescription":
+        raise ScenarioError([_problem(key, f"cannot read the model description of {path}: the root element of "
+                                           f"{md} is {root.tag!r}; expected fmiModelDescription")])
+    version = root.get("fmiVersion")
+    if version != "2.0":
+        raise ScenarioError([_problem(key, f"{path} is an FMI {version} FMU; only FMI 2.0 is supported" if version
+                                      else f"cannot read the model description of {path}: {md} has no "
+                                           "fmiVersion; expected fmiVersion=\"2.0\"")])
+    if not (root.get("guid") or "").strip():
+        raise ScenarioError([_problem(key, f"cannot read the model description of {path}: {md} has no guid; "
+                                           "expected the GUID the FMU's binary was built with")])
+    if root.find("CoSimulation") is None:
+        raise ScenarioError([_problem(key, f"{path} does not support co-simulation (no CoSimulation element "
+                                           f"in its {md})")])
+    if root.find("ModelVariables") is None:
+        raise ScenarioError([_problem(key, f"cannot read the model description of {path}: {md} has no "
+                                           "ModelVariables element")])
+
+
 def _check_binary(path: Path, model_identifier: str, key: str) -> None:
     """The FMU must carry a shared library for this platform (checked before running)."""
     from fmpy import platform, sharedLibraryExtension
@@ -150,6 +203,8 @@ def _check_binary(path: Path, model_identifier: str, key: str) -> None:
     wanted = f"binaries/{platform}/{model_identifier}{sharedLibraryExtension}"
     with zipfile.ZipFile(path) as z:
         names = z.namelist()
+        if wanted in names:
+            check_shared_library(z.read(wanted), wanted, path, key)   # dlopen of a cut-off library dies of SIGBUS
     if wanted not in names:
         have = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
         raise ScenarioError([_problem(key, f"{path} has no binary for this platform ({wanted} is missing; "

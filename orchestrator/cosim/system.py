@@ -12,6 +12,7 @@ name has no dot, so the first dot separates the two.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -319,6 +320,17 @@ def _check_parameters(inst: FmuInstance, info: FmuInfo, key: str, problems: Prob
             ok = False
         if not ok:
             problems.add(pkey, f"expected a {v.type} value, got {value!r}")
+        elif v.type == "Real" and not math.isfinite(_as_float(value)):
+            problems.add(pkey, f"expected a finite Real value, got {value!r}")
+        elif v.type in ("Integer", "Enumeration") and not -2 ** 31 <= value < 2 ** 31:
+            problems.add(pkey, f"expected a 32-bit {v.type} value (-2147483648 .. 2147483647), got {value!r}")
+
+
+def _as_float(value: int | float) -> float:
+    try:
+        return float(value)
+    except OverflowError:    # an integer beyond the range of a double
+        return math.inf
 
 
 def _gradients(system, infos, writers, problems, endpoint) -> dict[str, Endpoint]:

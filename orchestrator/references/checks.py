@@ -20,6 +20,7 @@ tolerance, and the source. The scenario suite (``tests/scenarios``) evaluates th
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -91,6 +92,16 @@ def statistic(name: str, time: np.ndarray, series: np.ndarray) -> float:
     return float(abs(series[idx]) if name == "absmax" else series[idx])
 
 
+def _finite(x: Any) -> bool:
+    """A finite number (not a bool; an integer beyond the range of a double is not)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return False
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
+
+
 def parse_reference(value: Any, problems: ProblemCollector, key: str = "reference") -> tuple:
     """Validate ``[[reference]]`` entries; every problem goes to ``problems``."""
     entries = value if isinstance(value, list) else [value]
@@ -117,11 +128,11 @@ def parse_reference(value: Any, problems: ProblemCollector, key: str = "referenc
         if method is None and (stat is None or expected is None):
             problems.add(k, "needs statistic and expected, or a method")
             bad = True
-        if expected is not None and not (isinstance(expected, (int, float)) and not isinstance(expected, bool)):
+        if expected is not None and not _finite(expected):
             problems.add(f"{k}.expected", f"expected a number, got {expected!r}")
             bad = True
         tol = e.get("tolerance")
-        if not isinstance(tol, (int, float)) or isinstance(tol, bool) or not tol > 0:
+        if not _finite(tol) or not tol > 0:
             problems.add(f"{k}.tolerance", f"expected a positive number, got {tol!r}")
             bad = True
         kind = e.get("tolerance_kind", "relative")
@@ -133,8 +144,11 @@ def parse_reference(value: Any, problems: ProblemCollector, key: str = "referenc
             problems.add(f"{k}.source", "missing: where the reference comes from")
             bad = True
         lim = e.get("limit")
-        if method == "limit" and not isinstance(lim, (int, float)):
+        if method == "limit" and not _finite(lim):
             problems.add(f"{k}.limit", f"method 'limit' needs a numeric limit, got {lim!r}")
+            bad = True
+        elif lim is not None and not _finite(lim):
+            problems.add(f"{k}.limit", f"expected a finite number (a code limit in the quantity's unit), got {lim!r}")
             bad = True
         if not bad:
             out.append(ReferenceCheck(q, float(tol), src, stat, None if expected is None else float(expected),

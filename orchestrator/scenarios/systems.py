@@ -44,7 +44,9 @@ def run_options(scenario: Scenario, output_dir: Path | None = None, progress: bo
     choice = None
     if isinstance(scenario, DomainScenario):
         from orchestrator.scenarios.advice import say, scenario_warnings
+        from orchestrator.scenarios.run_cost import check_vehicle_substeps
 
+        check_vehicle_substeps(scenario, c.step, stop)     # millions of substeps per step: a run that never ends
         say(scenario_warnings(scenario, stop))
         choice = contact_choice(scenario).summary()
     return RunOptions(step=c.step, stop_time=stop, start_time=r.start_time, scheme=c.scheme,

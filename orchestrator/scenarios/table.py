@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, Mapping
 
-from vbi_common.errors import ProblemCollector
+from vbi_common.errors import ProblemCollector, finite_number
 
 
 class Table:
@@ -39,7 +38,7 @@ class Table:
                 self.problems.add(self._k(name), f"required key missing ({unit or 'a number'})")
             return default
         v = self.table[name]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        if not finite_number(v):
             self.problems.add(self._k(name), f"expected a number{f' in {unit}' if unit else ''}, got {v!r}")
             return default
         if positive and not v > 0:

@@ -28,19 +28,23 @@ and the ``.ssp`` branch of ``run`` call it.
 
 from __future__ import annotations
 
-import hashlib
+import atexit
+import math
+import re
+import shutil
 import tempfile
 import zipfile
 from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
+from orchestrator.cosim.archive import check_archive, safe_extract
 from orchestrator.cosim.fmu_info import read_fmu_info
 from orchestrator.cosim.runner import Orchestrator, RunOptions
-from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System
+from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System, assemble
 from orchestrator.scenarios.parse import load_scenario
 from orchestrator.scenarios.systems import run_options, to_system
-from vbi_common.errors import Problem, ScenarioError
+from vbi_common.errors import Problem, ProblemCollector, ScenarioError
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -161,6 +165,10 @@ def export_ssp(scenario_path: str | Path, out: str | Path, cache_dir: str | Path
                                     "(e.g. the max_step) to export"), scenario.source)
     system = to_system(scenario, Path(cache_dir) if cache_dir is not None else None)
     opts = run_options(scenario)
+    problems = opts.problems()
+    problems.source = scenario.source
+    problems.raise_if_any()
+    assemble(system, opts.extrapolation, scenario.source)    # parameters, connections: what a run would refuse
     sources = {inst.name: f"resources/{inst.name}.fmu" for inst in system.instances}
     root = system_structure(system, opts, sources, scenario.name)
     xml = parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
@@ -177,85 +185,221 @@ def export_ssp(scenario_path: str | Path, out: str | Path, cache_dir: str | Path
 
 # -- reading a package back -----------------------------------------------------------
 
-def _number(text: str | None, key: str, default=None, kind=float):
-    if text is None:
-        if default is None:
-            raise ScenarioError(f"{key}: missing")
-        return default
-    try:
-        return kind(text)
-    except ValueError:
-        raise ScenarioError(f"{key}: expected a number, got {text!r}") from None
+class _Reader:
+    """Typed reading of the SystemStructure.ssd of one package; every problem names the element and
+    attribute (``DefaultExperiment.stopTime``, ``Component 'bridge'.source``) and the package."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.problems = ProblemCollector(path)
+
+    def number(self, text: str | None, key: str, default=None, kind=float, positive: bool = False,
+               lo: float | None = None, hi: float | None = None):
+        if text is None:
+            if default is None:
+                self.problems.add(key, "missing: expected a number")
+            return default
+        try:
+            value = kind(text.strip())
+        except ValueError:
+            self.problems.add(key, f"expected {'an integer' if kind is int else 'a number'}, got {text!r}")
+            return default
+        if kind is float and not math.isfinite(value):
+            self.problems.add(key, f"expected a finite number, got {text!r}")
+            return default
+        if positive and not value > 0:
+            self.problems.add(key, f"expected a number > 0, got {text!r}")
+            return default
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            self.problems.add(key, f"expected {'an integer' if kind is int else 'a number'} in {lo}..{hi}, "
+                                   f"got {text!r}")
+            return default
+        return value
+
+    def attribute(self, el: ET.Element, name: str, key: str) -> str | None:
+        value = el.get(name)
+        if value is None or not value.strip():
+            self.problems.add(f"{key}.{name}", "missing: a required attribute")
+            return None
+        return value
+
+    def parameter_value(self, p: ET.Element, key: str):
+        for vtype in ("Real", "Integer", "Boolean", "String"):
+            el = p.find(f"ssv:{vtype}", NS)
+            if el is None:
+                continue
+            text = el.get("value")
+            if text is None:
+                self.problems.add(key, f"ssv:{vtype} has no value attribute")
+                return None
+            if vtype == "Real":
+                return self.number(text, key, math.nan)
+            if vtype == "Integer":
+                return self.number(text, key, 0, int)
+            if vtype == "Boolean":
+                if text not in ("true", "false", "1", "0"):
+                    self.problems.add(key, f"expected true, false, 1 or 0, got {text!r}")
+                return text in ("true", "1")
+            return text
+        self.problems.add(key, "has no Real, Integer, Boolean or String value")
+        return None
 
 
-def _parameter_value(p: ET.Element, key: str):
-    for vtype, cast in (("Real", float), ("Integer", int), ("Boolean", lambda s: s in ("true", "1")),
-                        ("String", str)):
-        el = p.find(f"ssv:{vtype}", NS)
-        if el is not None:
-            return cast(el.get("value"))
-    raise ScenarioError(f"{key}: parameter {p.get('name')!r} has no Real, Integer, Boolean or String value")
+def _source_in_package(reader: _Reader, source: str, names: set[str], key: str) -> str | None:
+    """The package entry a Component's ``source`` names; a problem for anything outside the package."""
+    if re.match(r"^[A-Za-z][A-Za-z0-9+.-]*:", source):
+        reader.problems.add(key, f"{source!r} is a URI; expected a path inside the package, e.g. "
+                                 "resources/bridge.fmu")
+        return None
+    parts = source.split("/")
+    if source.startswith("/") or "\\" in source or ".." in parts:
+        reader.problems.add(key, f"{source!r} leaves the package; expected a path inside it, e.g. "
+                                 "resources/bridge.fmu")
+        return None
+    entry = "/".join(x for x in parts if x not in ("", "."))
+    if entry not in names:
+        have = sorted(n for n in names if n.endswith(".fmu"))
+        reader.problems.add(key, f"{source!r} is not a file in the package; expected one of {have}")
+        return None
+    return entry
 
 
 def read_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> tuple[System, RunOptions]:
-    """The System and RunOptions of an SSP package (FMUs unpacked into ``unpack_dir``)."""
+    """The System and RunOptions of an SSP package (unpacked into ``unpack_dir``, default a fresh
+    temporary folder removed when the process ends).
+
+    Raises
+    ------
+    ScenarioError
+        Not a readable, safe zip archive; no valid ``SystemStructure.ssd``; an element or attribute
+        that is missing or wrong (every problem named with its element, attribute and the package);
+        a Component whose source is not a file in the package.
+    """
     path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"file not found: {path}")
     if not zipfile.is_zipfile(path):
         raise ScenarioError(f"not an SSP package (not a zip archive): {path}")
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-    unpack = Path(unpack_dir) if unpack_dir is not None else Path(tempfile.gettempdir()) / f"vbi_ssp_{digest}"
+    names = set(check_archive(path, what="SSP package"))
+    if SSD_FILE not in names:
+        raise ScenarioError(f"{path}: no {SSD_FILE} at the root of the package")
     with zipfile.ZipFile(path) as z:
-        if SSD_FILE not in z.namelist():
-            raise ScenarioError(f"{path}: no {SSD_FILE} at the root of the package")
-        root = ET.fromstring(z.read(SSD_FILE))
-        z.extractall(unpack)
+        ssd = z.read(SSD_FILE)
+    try:
+        root = ET.fromstring(ssd)
+    except ET.ParseError as exc:
+        raise ScenarioError(f"{path}: {SSD_FILE} is not valid XML: {exc}") from None
+    if root.tag != _q("ssd", "SystemStructureDescription"):
+        raise ScenarioError(f"{path}: {SSD_FILE} has the root element {root.tag!r}; expected "
+                            f"ssd:SystemStructureDescription (SSP 1.0)")
     system_el = root.find("ssd:System", NS)
-    instances = []
-    for comp in system_el.findall("ssd:Elements/ssd:Component", NS):
-        name = comp.get("name")
+    if system_el is None:
+        raise ScenarioError(f"{path}: {SSD_FILE} has no ssd:System element")
+    reader = _Reader(path)
+    rp = reader.problems
+    if unpack_dir is not None:
+        unpack = Path(unpack_dir)
+    else:
+        unpack = Path(tempfile.mkdtemp(prefix="vbi_ssp_"))
+        atexit.register(shutil.rmtree, str(unpack), True)
+    instances, seen = [], set()
+    for k, comp in enumerate(system_el.findall("ssd:Elements/ssd:Component", NS)):
+        key = f"Component[{k + 1}]"
+        name = reader.attribute(comp, "name", key)
+        if name is not None:
+            key = f"Component {name!r}"
+            if name in seen:
+                rp.add(f"{key}.name", "used twice; expected one name per component")
+            seen.add(name)
+        source = reader.attribute(comp, "source", key)
+        entry = _source_in_package(reader, source, names, f"{key}.source") if source is not None else None
         params = {}
         for p in comp.findall("ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/"
                               "ssv:ParameterSet/ssv:Parameters/ssv:Parameter", NS):
-            params[p.get("name")] = _parameter_value(p, f"{path}: component {name!r}")
-        instances.append(FmuInstance(name, unpack / comp.get("source"), params, key=f"component {name!r}"))
+            pname = reader.attribute(p, "name", f"{key}.Parameter")
+            if pname is not None:
+                params[pname] = reader.parameter_value(p, f"{key}.Parameter {pname!r}")
+        if name is not None and entry is not None:
+            instances.append(FmuInstance(name, unpack / entry, params, key=f"component {name!r}"))
+    if not instances and not rp:
+        rp.add("System.Elements", "no ssd:Component: expected one per FMU")
 
     de = root.find("ssd:DefaultExperiment", NS)
-    start = _number(de.get("startTime") if de is not None else None, "DefaultExperiment.startTime", 0.0)
-    stop = _number(de.get("stopTime") if de is not None else None, "DefaultExperiment.stopTime")
+    if de is None:
+        rp.add("DefaultExperiment", "missing: expected startTime and stopTime")
+    start = reader.number(de.get("startTime") if de is not None else "0", "DefaultExperiment.startTime", 0.0)
+    stop = reader.number(de.get("stopTime") if de is not None else "1", "DefaultExperiment.stopTime")
     fixed = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
-    step = _number(fixed.get("baseStepSize") if fixed is not None else None, "baseStepSize", DEFAULT_STEP)
+    step = reader.number(fixed.get("baseStepSize") if fixed is not None else None,
+                         "DefaultExperiment osp:FixedStepAlgorithm.baseStepSize", DEFAULT_STEP, positive=True)
+    ssd_connections = []
+    for j, el in enumerate(system_el.findall("ssd:Connections/ssd:Connection", NS)):
+        key = f"Connection[{j + 1}]"
+        ends = [reader.attribute(el, a, key) for a in ("startElement", "startConnector", "endElement", "endConnector")]
+        if None not in ends:
+            ssd_connections.append((f"{ends[0]}.{ends[1]}", f"{ends[2]}.{ends[3]}"))
 
     vbi = None
     for ann in root.findall("ssd:Annotations/ssc:Annotation", NS):
         if ann.get("type") == "org.vbi-cosim.coupling":
             vbi = ann
-    if vbi is None:
-        connections = tuple(Connection(f"{c.get('startElement')}.{c.get('startConnector')}",
-                                       f"{c.get('endElement')}.{c.get('endConnector')}")
-                            for c in system_el.findall("ssd:Connections/ssd:Connection", NS))
+    c = vbi.find("vbi:Coupling", NS) if vbi is not None else None     # one element: SSP allows one per Annotation
+    if vbi is not None and c is None:
+        rp.add("Annotation org.vbi-cosim.coupling", "has no vbi:Coupling element")
+    if c is None:
+        rp.raise_if_any()
+        safe_extract(path, unpack, what="SSP package")
+        connections = tuple(Connection(a, b) for a, b in ssd_connections)
         system = System(tuple(instances), connections)
         return system, RunOptions(step=step, stop_time=stop, start_time=start, name=root.get("name", ""))
 
     from orchestrator.cosim.master import IterationOptions
+    from orchestrator.cosim.system import SAMPLES
 
-    c = vbi.find("vbi:Coupling", NS)     # one element: SSP allows one per Annotation
-    connections = tuple(Connection(el.get("start"), el.get("end"), sample=el.get("sample", "interval"),
-                                   extrapolation=_number(el.get("extrapolation"), "extrapolation", -1, int)
-                                   if el.get("extrapolation") is not None else None)
-                        for el in c.findall("vbi:Connection", NS))
-    gradients = tuple(Gradient(el.get("value"), el.get("slope")) for el in c.findall("vbi:Gradient", NS))
-    record = tuple(Recorded(el.get("variable"), el.get("column")) for el in c.findall("vbi:Record", NS))
+    connections = []
+    for j, el in enumerate(c.findall("vbi:Connection", NS)):
+        key = f"vbi:Connection[{j + 1}]"
+        a, b = reader.attribute(el, "start", key), reader.attribute(el, "end", key)
+        sample = el.get("sample", "interval")
+        if sample not in SAMPLES:
+            rp.add(f"{key}.sample", f"expected one of {list(SAMPLES)}, got {sample!r}")
+        order = reader.number(el.get("extrapolation"), f"{key}.extrapolation", -1, int, lo=0, hi=2) \
+            if el.get("extrapolation") is not None else -1
+        if a is not None and b is not None:
+            connections.append(Connection(a, b, None if order < 0 else order, sample=sample, key=key))
+    if {(x.source, x.target) for x in connections} != set(ssd_connections):
+        only_ssd = sorted(set(ssd_connections) - {(x.source, x.target) for x in connections})
+        only_vbi = sorted({(x.source, x.target) for x in connections} - set(ssd_connections))
+        rp.add("Connections", f"the package's ssd:Connections and its org.vbi-cosim.coupling annotation disagree "
+                              f"(only in ssd:Connections: {only_ssd[:3]}, only in the annotation: {only_vbi[:3]}); "
+                              "expected the same connections (export the package again)")
+    gradients = []
+    for j, el in enumerate(c.findall("vbi:Gradient", NS)):
+        key = f"vbi:Gradient[{j + 1}]"
+        v, sl = reader.attribute(el, "value", key), reader.attribute(el, "slope", key)
+        if v is not None and sl is not None:
+            gradients.append(Gradient(v, sl, key=key))
+    record = []
+    for j, el in enumerate(c.findall("vbi:Record", NS)):
+        key = f"vbi:Record[{j + 1}]"
+        v, col = reader.attribute(el, "variable", key), reader.attribute(el, "column", key)
+        if v is not None and col is not None:
+            record.append(Recorded(v, col))
     order = tuple(c.get("order", "").split())
-    system = System(tuple(instances), connections, gradients, record, order, c.get("autoGradients") == "true")
-    iteration = IterationOptions(_number(c.get("tolerance"), "tolerance", 1e-10),
-                                 _number(c.get("maxIterations"), "maxIterations", 50, int),
-                                 _number(c.get("relaxation"), "relaxation", 1.0))
+    iteration = IterationOptions(reader.number(c.get("tolerance"), "vbi:Coupling.tolerance", 1e-10, positive=True),
+                                 reader.number(c.get("maxIterations"), "vbi:Coupling.maxIterations", 50, int, lo=1),
+                                 reader.number(c.get("relaxation"), "vbi:Coupling.relaxation", 1.0, positive=True))
     oi = c.get("outputInterval")
-    opts = RunOptions(step=_number(c.get("step"), "step"), stop_time=stop, start_time=start,
-                      scheme=c.get("scheme", "jacobi"), extrapolation=_number(c.get("extrapolation"), "extrapolation",
-                                                                              1, int),
-                      output_interval=float(oi) if oi is not None else None, iteration=iteration,
-                      name=root.get("name", ""))
+    opts = RunOptions(step=reader.number(c.get("step"), "vbi:Coupling.step", positive=True),
+                      stop_time=stop, start_time=start, scheme=c.get("scheme", "jacobi"),
+                      extrapolation=reader.number(c.get("extrapolation"), "vbi:Coupling.extrapolation", 1, int,
+                                                  lo=0, hi=2),
+                      output_interval=reader.number(oi, "vbi:Coupling.outputInterval", positive=True)
+                      if oi is not None else None, iteration=iteration, name=root.get("name", ""))
+    rp.raise_if_any()
+    safe_extract(path, unpack, what="SSP package")
+    system = System(tuple(instances), tuple(connections), tuple(gradients), tuple(record), order,
+                    c.get("autoGradients") == "true")
     return system, opts
 
 

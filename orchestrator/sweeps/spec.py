@@ -35,7 +35,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Mapping, MutableMapping, Sequence
 
-from vbi_common.errors import ProblemCollector, ScenarioError
+from vbi_common.errors import ProblemCollector, ScenarioError, finite_number
 
 #: Keys of the ``[sweep]`` table.
 SWEEP_KEYS = {"vary", "acceleration_limit"}
@@ -149,13 +149,18 @@ def _expand(key: str, item: str, where: str) -> list[Any]:
         factor = _unit(key, unit, item, where)
         integer = not _is_speed(key) and all(_is_int_text(x) for x in (a, b, step))
         lo, hi, h = float(a), float(b), float(step)
+        for text, x in ((a, lo), (b, hi), (step, h)):
+            if not math.isfinite(x * factor):
+                raise ScenarioError(f"{where}={item}: {text} is beyond the range of a double (about 1.8e308); "
+                                    "expected a finite number")
         if not h > 0:
             raise ScenarioError(f"{where}={item}: the step must be > 0, got {step}")
         if hi < lo:
             raise ScenarioError(f"{where}={item}: empty range (stop {b} < start {a})")
-        n = int(math.floor((hi - lo) / h + 1e-9)) + 1
-        if n > MAX_RUNS:
-            raise ScenarioError(f"{where}={item}: {n} values; is the step right?")
+        count = (hi - lo) / h + 1e-9
+        if not count < MAX_RUNS:
+            raise ScenarioError(f"{where}={item}: {count:.3g} values, more than {MAX_RUNS}; is the step right?")
+        n = int(math.floor(count)) + 1
         if integer:
             return [int(a) + k * int(step) for k in range(n)]
         return [_clean((lo + k * h) * factor) for k in range(n)]
@@ -164,7 +169,11 @@ def _expand(key: str, item: str, where: str) -> list[Any]:
         factor = _unit(key, m.group(2), item, where)
         if not _is_speed(key) and _is_int_text(m.group(1)):
             return [int(m.group(1))]
-        return [_clean(float(m.group(1)) * factor)]
+        x = float(m.group(1)) * factor
+        if not math.isfinite(x):
+            raise ScenarioError(f"{where}={item}: {m.group(1)} is beyond the range of a double (about 1.8e308); "
+                                "expected a finite number")
+        return [_clean(x)]
     m = _NAMES.match(item)
     if m:
         prefix, first, prefix2, last = m.group(1), int(m.group(2)), m.group(3), int(m.group(4))
@@ -173,6 +182,8 @@ def _expand(key: str, item: str, where: str) -> list[Any]:
             raise ScenarioError(f"{where}={item}: a name range keeps its prefix ({prefix!r} .. {prefix2!r})")
         if last < first:
             raise ScenarioError(f"{where}={item}: empty range ({last} < {first})")
+        if last - first >= MAX_RUNS:
+            raise ScenarioError(f"{where}={item}: {last - first + 1} names, more than {MAX_RUNS}; is the range right?")
         return [f"{prefix}{i}" for i in range(first, last + 1)]
     return [_strip_hslm(key, item)]
 
@@ -217,7 +228,7 @@ def parse_sweep_table(table: Any, source: Any = None) -> SweepSettings:
     for k in sorted(set(table) - SWEEP_KEYS):
         problems.add(f"sweep.{k}", f"unknown key; allowed here: {sorted(SWEEP_KEYS)}")
     limit = table.get("acceleration_limit", DEFAULT_ACCELERATION_LIMIT)
-    if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit > 0:
+    if not finite_number(limit) or not limit > 0:
         problems.add("sweep.acceleration_limit", f"expected a positive number in m/s^2, got {limit!r}")
         limit = DEFAULT_ACCELERATION_LIMIT
     vary = table.get("vary", {})

@@ -1,0 +1,157 @@
+"""Zip archives we unpack (FMUs, SSP packages): checked before a byte is written, and their libraries
+checked before they are loaded.
+
+:func:`check_archive` refuses an archive that cannot be read back (a truncated file, a
+damaged entry) and one with an entry whose path would leave the folder it is extracted
+into: an absolute path, a drive letter, a ``..`` segment, a backslash (a separator on
+Windows), a symbolic link. :func:`safe_extract` extracts a checked archive into a folder
+and verifies every target lies inside it. :func:`check_shared_library` refuses an ELF
+library whose header or segments reach past the end of its file (``dlopen`` of such a
+file dies of SIGBUS instead of failing). Every refusal is a
+:class:`~vbi_common.errors.ScenarioError` naming the archive, the entry and what was expected.
+"""
+
+from __future__ import annotations
+
+import re
+import stat
+import struct
+import zipfile
+from pathlib import Path
+
+from vbi_common.errors import Problem, ScenarioError
+
+_DRIVE = re.compile(r"^[A-Za-z]:")
+
+
+def unsafe_entry(info: zipfile.ZipInfo) -> str | None:
+    """Why extracting this entry could write outside the target folder, or None."""
+    name = info.filename
+    if "\\" in name:
+        return "has a backslash in its path (a separator on Windows)"
+    if name.startswith("/"):
+        return "is an absolute path"
+    if _DRIVE.match(name):
+        return "names a drive"
+    if ".." in name.split("/"):
+        return "climbs out of the folder with '..'"
+    if stat.S_ISLNK(info.external_attr >> 16):
+        return "is a symbolic link"
+    return None
+
+
+def check_archive(path: str | Path, key: str = "", what: str = "FMU", crc: bool = True) -> list[str]:
+    """The entry names of the zip archive ``path``, after checking it is safe to extract.
+
+    Parameters
+    ----------
+    path : str or Path
+        The archive.
+    key : str
+        Key path to name in the error (e.g. ``fmu[1].path``).
+    what : str
+        What the archive is, for the message (``FMU``, ``SSP package``).
+    crc : bool
+        Also read every entry back (a damaged entry is found now, not halfway through extraction).
+
+    Raises
+    ------
+    ScenarioError
+        Not a readable zip archive, a damaged entry, or an entry that would leave the folder.
+    """
+    path = Path(path)
+    try:
+        with zipfile.ZipFile(path) as z:
+            infos = z.infolist()
+            seen: set[str] = set()
+            for info in infos:
+                if info.filename in seen:
+                    raise ScenarioError([Problem(key, f"{path}: the {what} has two entries {info.filename!r}; "
+                                                      "expected each path once")])
+                seen.add(info.filename)
+                reason = unsafe_entry(info)
+                if reason is not None:
+                    raise ScenarioError([Problem(key, f"{path}: the {what} has an entry {info.filename!r} that "
+                                                      f"{reason}; expected paths inside the archive (it would be "
+                                                      "written outside the folder it is unpacked into)")])
+            if crc:
+                bad = z.testzip()
+                if bad is not None:
+                    raise ScenarioError([Problem(key, f"{path}: the {what}'s entry {bad!r} is damaged (its CRC does "
+                                                      "not match); expected an intact zip archive")])
+    except ScenarioError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - BadZipFile, OSError, EOFError, zlib.error, ... of a damaged file
+        raise ScenarioError([Problem(key, f"{path}: cannot read the {what} as a zip archive: "
+                                          f"{type(exc).__name__}: {exc}")]) from None
+    return [i.filename for i in infos]
+
+
+def safe_extract(path: str | Path, folder: str | Path, key: str = "", what: str = "FMU") -> Path:
+    """Extract the archive ``path`` into ``folder`` after :func:`check_archive`; returns the folder."""
+    path, folder = Path(path), Path(folder)
+    check_archive(path, key, what)
+    folder.mkdir(parents=True, exist_ok=True)
+    root = folder.resolve()
+    try:
+        with zipfile.ZipFile(path) as z:
+            for info in z.infolist():
+                target = (root / info.filename).resolve()
+                if target != root and root not in target.parents:
+                    raise ScenarioError([Problem(key, f"{path}: the {what}'s entry {info.filename!r} would be "
+                                                      f"written to {target}, outside {root}")])
+                z.extract(info, root)
+    except ScenarioError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - the archive changed under us, a full disk, ...
+        raise ScenarioError([Problem(key, f"{path}: cannot unpack the {what} into {folder}: "
+                                          f"{type(exc).__name__}: {exc}")]) from None
+    return folder
+
+
+def check_shared_library(data: bytes, name: str, archive: str | Path, key: str = "") -> None:
+    """Refuse an ELF shared library (``data``, the entry ``name`` of ``archive``) that is cut short.
+
+    Only ELF files are looked into (other formats pass); the header, the program and section
+    header tables and every loaded segment must lie inside the file.
+    """
+    if data[:4] != b"\x7fELF":
+        if name.endswith(".so"):
+            raise ScenarioError([Problem(key, f"{archive}: {name} is not a shared library (no ELF header); "
+                                              "expected the FMU's compiled model for this platform")])
+        return
+    size = len(data)
+
+    def refuse(what: str) -> None:
+        raise ScenarioError([Problem(key, f"{archive}: the shared library {name} is truncated or damaged ({what}, "
+                                          f"the file has {size} bytes); expected an intact library (rebuild or "
+                                          "download the FMU again)")])
+
+    if size < 52 or data[4] not in (1, 2) or data[5] not in (1, 2):
+        refuse("no valid ELF header")
+    wide, order = data[4] == 2, "<" if data[5] == 1 else ">"
+    try:
+        if wide:
+            phoff, shoff = struct.unpack_from(order + "QQ", data, 32)
+            phentsize, phnum, shentsize, shnum = struct.unpack_from(order + "HHHH", data, 54)
+        else:
+            phoff, shoff = struct.unpack_from(order + "II", data, 28)
+            phentsize, phnum, shentsize, shnum = struct.unpack_from(order + "HHHH", data, 42)
+    except struct.error:
+        refuse("no valid ELF header")
+    if phoff + phnum * phentsize > size:
+        refuse(f"its program headers end at byte {phoff + phnum * phentsize}")
+    if shnum and shoff + shnum * shentsize > size:
+        refuse(f"its section headers end at byte {shoff + shnum * shentsize}")
+    for k in range(phnum):
+        at = phoff + k * phentsize
+        try:
+            if wide:
+                (p_type,) = struct.unpack_from(order + "I", data, at)
+                p_offset, _, _, p_filesz = struct.unpack_from(order + "QQQQ", data, at + 8)
+            else:
+                p_type, p_offset, _, _, p_filesz = struct.unpack_from(order + "IIIII", data, at)
+        except struct.error:
+            refuse(f"program header {k} is cut off")
+        if p_type == 1 and p_offset + p_filesz > size:     # PT_LOAD
+            refuse(f"its loaded segment {k} ends at byte {p_offset + p_filesz}")
