@@ -107,7 +107,9 @@ def check_implicit(scenario: DomainScenario) -> None:
 def implicit_problems(scenario: DomainScenario) -> list:
     """What stops the implicit contact coupling for this scenario (Problems naming the keys; empty: it applies)."""
     c, problems = scenario.coupling, []
-    wanted = 'implicit contacts (the vehicle steps first and solves its contacts with the bridge\'s response)'
+    wanted = ('contacts = "implicit" (the vehicle steps first and solves its contacts with the bridge\'s response)'
+              if c.contacts == "implicit" else 'the implicit contacts that contacts = "auto" needs for a stiff contact '
+              '(the vehicle steps first and solves its contacts with the bridge\'s response)')
     if c.scheme != "gauss-seidel":
         problems.append(Problem("coupling.scheme", f"{c.scheme!r} with {wanted}: expected \"gauss-seidel\""))
     if c.order and tuple(c.order)[:1] != ("vehicle",):
