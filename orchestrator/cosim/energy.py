@@ -30,7 +30,7 @@ from orchestrator.cosim.system import Assembly
 ENERGY_LIMIT = 0.1
 #: Time (s) a contact must have been loaded before its residual is checked during the run
 #: ([coupling] energy_warmup_time); the end of a run checks every loaded contact whatever its time.
-ENERGY_WARMUP_TIME = 0.5
+ENERGY_WARMUP_TIME = 0.1
 _FZ = re.compile(r"^contact\[(\d+)\]\.Fz$")
 
 

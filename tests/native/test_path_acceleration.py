@@ -88,6 +88,9 @@ mass = 10000.0
 stiffness = 1e6
 [coupling]
 step = 1e-2
+# set down on the deck at t = 0 with a 10 ms step: the first-load transient keeps the energy
+# residual above 0.1 until 0.3 s (0.029 at the end of the run; docs/coupling.md, "Never silent")
+energy_warmup_time = 0.5
 [run]
 stop_time = 1.0
 backend = "{backend}"
