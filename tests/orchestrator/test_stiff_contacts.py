@@ -168,7 +168,8 @@ def test_implicit_contacts_refuse_what_they_do_not_support(tmp_path, extra, key,
 
 
 def test_scenario_e_hertz_at_5_ms_matches_the_monolithic_peaks_within_1_percent(tmp_path):
-    """ICE 3 train (12 Hertz wheelsets) over three spans at 5 ms exchange steps (about 50 s with the monolithic).
+    """ICE 3 train (12 Hertz wheelsets) over three spans at 5 ms exchange steps, the vehicle kernel coupled to
+    the exact modal step here, against the stored monolithic peaks.
     Measured: mid -1.03015 vs -1.03108 mm, span1 -0.81687 vs -0.81847 mm, largest wheel load 299.925 vs
     299.915 kN, smallest 53.502 vs 53.499 kN (the contact force at the communication points)."""
     from bridge_fmu.bridge_kernels import shape_values
@@ -204,24 +205,17 @@ def test_scenario_e_hertz_at_5_ms_matches_the_monolithic_peaks_within_1_percent(
         loads.append(rt.outputs(x, xd, t + h, 0.0, *surface_end(resp, h, -dF))["load"])
         for name, phi in mons.items():
             hist[name].append(phi @ br.q)
-    mono = solve_monolithic(sc, np.arange(n_steps + 1) * h)
+    # the monolithic peaks at the 5 ms points, stored by scripts/stiff_set_reference.py (solve_monolithic,
+    # DOP853 rtol 1e-10; a 4-minute solve); the product route through the master with the default keys
+    # is tests/orchestrator/test_contact_choice.py::test_scenario_e_at_5_ms_default_keys
+    import json
+
+    mono = json.loads((Path(__file__).parent / "data" / "stiff_monolithic.json").read_text())["scenario_e_5ms"]
     for name in mons:
-        ours, ref = np.min(hist[name]), mono.monitors[f"monitor.{name}.uz"].min()
+        ours, ref = np.min(hist[name]), mono[f"monitor.{name}.uz"]
         assert abs(ours / ref - 1) < 1e-2, (name, ours, ref)
-    loads, ref = np.array(loads), -mono.contact_force
-    assert abs(loads.max() / ref.max() - 1) < 1e-2 and abs(loads.min() / ref.min() - 1) < 1e-2
-    # the product route: the scenario with step = 5 ms and contacts = "implicit" through the master (native FMUs)
-    text = sc.source.read_text().replace("step = 1e-3", "step = 5e-3").replace(
-        "extrapolation = 1", 'extrapolation = 1\ncontacts = "implicit"').replace("output_interval = 1e-3", "output_interval = 5e-3")
-    path = tmp_path / "e_implicit.toml"
-    path.write_text(text)
-    result = vbi.run_scenario(load_scenario(path))
-    assert result.completed and result.time.size >= n_steps + 1     # its stop time is a whole number of 5 ms steps
-    for name in mons:
-        ours, ref_peak = result[f"monitor.{name}.uz"].min(), mono.monitors[f"monitor.{name}.uz"].min()
-        assert abs(ours / ref_peak - 1) < 1e-2, (name, ours, ref_peak)
-    wheel = np.array([result[f"contact[{k}].wheel_load"] for k in range(1, vs.model.n_contacts + 1)])
-    assert abs(wheel.max() / ref.max() - 1) < 1e-2 and abs(wheel.min() / ref.min() - 1) < 1e-2
+    loads = np.array(loads)
+    assert abs(loads.max() / mono["wheel_load_max"] - 1) < 1e-2 and abs(loads.min() / mono["wheel_load_min"] - 1) < 1e-2
 
 
 def test_implicit_contacts_refuse_auto_steps_other_routes_and_rigid_rail_contact(tmp_path):
