@@ -27,7 +27,8 @@
 static char *read_file(const char *path)
 {
     FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
+    if (!f)
+        return NULL;
     fseek(f, 0, SEEK_END);
     long n = ftell(f);
     fseek(f, 0, SEEK_SET);
@@ -36,7 +37,8 @@ static char *read_file(const char *path)
         free(text);
         text = NULL;
     }
-    if (text) text[n] = '\0';
+    if (text)
+        text[n] = '\0';
     fclose(f);
     return text;
 }
@@ -46,9 +48,11 @@ static int attribute(const char *start, const char *end, const char *attr, char 
     char key[64];
     snprintf(key, sizeof key, " %s=\"", attr);
     const char *p = strstr(start, key);
-    if (!p || p >= end) return 0;
+    if (!p || p >= end)
+        return 0;
     const char *v = p + strlen(key), *q = strchr(v, '"');
-    if (!q || q >= end || (size_t)(q - v) >= size) return 0;
+    if (!q || q >= end || (size_t)(q - v) >= size)
+        return 0;
     memcpy(out, v, (size_t)(q - v));
     out[q - v] = '\0';
     return 1;
@@ -59,9 +63,10 @@ static long value_reference(const char *xml, const char *name)
     char buf[512], vr[32];
     for (const char *p = strstr(xml, "<ScalarVariable"); p; p = strstr(p + 1, "<ScalarVariable")) {
         const char *end = strchr(p, '>');
-        if (!end) break;
-        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0
-            && attribute(p, end, "valueReference", vr, sizeof vr))
+        if (!end)
+            break;
+        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0 &&
+            attribute(p, end, "valueReference", vr, sizeof vr))
             return strtol(vr, NULL, 10);
     }
     return -1;
@@ -95,17 +100,20 @@ int main(int argc, char **argv)
         return 2;
     }
     char dir[PATH_MAX], path[PATH_MAX + 512], name[128], identifier[256], guid[256];
-    if (!realpath(argv[1], dir)) return 2;
+    if (!realpath(argv[1], dir))
+        return 2;
     const int nc = atoi(argv[2]);
     const long n_steps = atol(argv[3]);
     const int repeats = atoi(argv[4]);
-    if (nc < 1 || n_steps < 1 || repeats < 1) return 2;
+    if (nc < 1 || n_steps < 1 || repeats < 1)
+        return 2;
     snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
     char *xml = read_file(path);
-    if (!xml) return 2;
+    if (!xml)
+        return 2;
     const char *cs = strstr(xml, "<CoSimulation"), *md = strstr(xml, "<fmiModelDescription");
-    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier)
-        || !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid))
+    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier) ||
+        !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid))
         return 2;
     const int n_in = 4 * nc, n_out = 3 * nc + 1;
     fmi2ValueReference *vin = malloc(sizeof *vin * (size_t)n_in), *vout = malloc(sizeof *vout * (size_t)n_out);
@@ -134,8 +142,10 @@ int main(int argc, char **argv)
     }
     fmi2InstantiateTYPE *instantiate = (fmi2InstantiateTYPE *)dlsym(lib, "fmi2Instantiate");
     fmi2SetupExperimentTYPE *setup = (fmi2SetupExperimentTYPE *)dlsym(lib, "fmi2SetupExperiment");
-    fmi2EnterInitializationModeTYPE *enter = (fmi2EnterInitializationModeTYPE *)dlsym(lib, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE *exit_init = (fmi2ExitInitializationModeTYPE *)dlsym(lib, "fmi2ExitInitializationMode");
+    fmi2EnterInitializationModeTYPE *enter =
+        (fmi2EnterInitializationModeTYPE *)dlsym(lib, "fmi2EnterInitializationMode");
+    fmi2ExitInitializationModeTYPE *exit_init =
+        (fmi2ExitInitializationModeTYPE *)dlsym(lib, "fmi2ExitInitializationMode");
     fmi2SetRealTYPE *set_real = (fmi2SetRealTYPE *)dlsym(lib, "fmi2SetReal");
     fmi2GetRealTYPE *get_real = (fmi2GetRealTYPE *)dlsym(lib, "fmi2GetReal");
     fmi2DoStepTYPE *do_step = (fmi2DoStepTYPE *)dlsym(lib, "fmi2DoStep");
@@ -143,21 +153,24 @@ int main(int argc, char **argv)
     snprintf(path, sizeof path, "file://%s/resources", dir);
     fmi2CallbackFunctions cb = {log_message, calloc, free, NULL, NULL};
     fmi2Component c = instantiate("bench", fmi2CoSimulation, guid, path, &cb, fmi2False, fmi2False);
-    if (!c || setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) || enter(c) || exit_init(c)) return 1;
+    if (!c || setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) || enter(c) || exit_init(c))
+        return 1;
     const double h = 1e-3;
     long step = 0;
     for (int r = -1; r < repeats; r++) { /* r = -1: warm-up */
         double t0 = now();
         for (long n = 0; n < n_steps; n++, step++) {
             const double t = step * h;
-            for (int k = 0; k < nc; k++) in[4 * k] = 1.0 + fmod(s0[k] - 1.0 + 10.0 * t, 23.0);
-            if (set_real(c, vin, (size_t)n_in, in) > fmi2Warning || do_step(c, t, h, fmi2True) > fmi2Warning
-                || get_real(c, vout, (size_t)n_out, out) > fmi2Warning) {
+            for (int k = 0; k < nc; k++)
+                in[4 * k] = 1.0 + fmod(s0[k] - 1.0 + 10.0 * t, 23.0);
+            if (set_real(c, vin, (size_t)n_in, in) > fmi2Warning || do_step(c, t, h, fmi2True) > fmi2Warning ||
+                get_real(c, vout, (size_t)n_out, out) > fmi2Warning) {
                 fprintf(stderr, "an FMI call failed at step %ld\n", step);
                 return 1;
             }
         }
-        if (r >= 0) times[r] = (now() - t0) / n_steps * 1e6;
+        if (r >= 0)
+            times[r] = (now() - t0) / n_steps * 1e6;
     }
     qsort(times, (size_t)repeats, sizeof *times, cmp);
     printf("us_per_step %.4f min %.4f\n", times[repeats / 2], times[0]);

@@ -47,12 +47,12 @@ static void *sym(void *lib, const char *name)
     return p;
 }
 
-#define CHECK(call)                                                                                      \
-    do {                                                                                                 \
-        if ((call) > fmi2Warning) {                                                                      \
-            fprintf(stderr, "%s failed\n", #call);                                                       \
-            return 1;                                                                                    \
-        }                                                                                                \
+#define CHECK(call)                                \
+    do {                                           \
+        if ((call) > fmi2Warning) {                \
+            fprintf(stderr, "%s failed\n", #call); \
+            return 1;                              \
+        }                                          \
     } while (0)
 
 int main(int argc, char **argv)
@@ -83,7 +83,8 @@ int main(int argc, char **argv)
     fmi2InstantiateTYPE *instantiate = (fmi2InstantiateTYPE *)sym(lib, "fmi2Instantiate");
     fmi2SetupExperimentTYPE *setup = (fmi2SetupExperimentTYPE *)sym(lib, "fmi2SetupExperiment");
     fmi2EnterInitializationModeTYPE *enter = (fmi2EnterInitializationModeTYPE *)sym(lib, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE *exit_init = (fmi2ExitInitializationModeTYPE *)sym(lib, "fmi2ExitInitializationMode");
+    fmi2ExitInitializationModeTYPE *exit_init =
+        (fmi2ExitInitializationModeTYPE *)sym(lib, "fmi2ExitInitializationMode");
     fmi2SetRealTYPE *set_real = (fmi2SetRealTYPE *)sym(lib, "fmi2SetReal");
     fmi2GetRealTYPE *get_real = (fmi2GetRealTYPE *)sym(lib, "fmi2GetReal");
     fmi2DoStepTYPE *do_step = (fmi2DoStepTYPE *)sym(lib, "fmi2DoStep");
@@ -101,7 +102,7 @@ int main(int argc, char **argv)
         clock_gettime(CLOCK_MONOTONIC, &t0);
         for (long n = 0; n < n_steps; n++) {
             double t = (double)n * h, e = exp(-0.4 * t);
-            for (int i = 0; i + 2 < n_in; i += 3) {  /* uz, duz, dduz of one contact */
+            for (int i = 0; i + 2 < n_in; i += 3) { /* uz, duz, dduz of one contact */
                 double w = 2 * 3.141592653589793 * (2.0 + 0.05 * i), s = sin(w * t), co = cos(w * t);
                 in[i] = -1.5e-3 * e * s;
                 in[i + 1] = -1.5e-3 * e * (w * co - 0.4 * s);
@@ -112,7 +113,8 @@ int main(int argc, char **argv)
             CHECK(do_step(c, t, h, fmi2True));
         }
         clock_gettime(CLOCK_MONOTONIC, &t1);
-        double us = ((double)(t1.tv_sec - t0.tv_sec) * 1e6 + (double)(t1.tv_nsec - t0.tv_nsec) * 1e-3) / (double)n_steps;
+        double us =
+            ((double)(t1.tv_sec - t0.tv_sec) * 1e6 + (double)(t1.tv_nsec - t0.tv_nsec) * 1e-3) / (double)n_steps;
         printf("us_per_step %.4f\n", us);
         free_instance(c);
     }

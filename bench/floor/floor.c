@@ -43,7 +43,8 @@ typedef struct {
     int32_t fmu;
 } VbiSpy;
 
-EXPORT VbiTrace *vbi_trace_new(int64_t max_calls, int64_t max_vrs, int64_t max_values, int32_t max_slots) {
+EXPORT VbiTrace *vbi_trace_new(int64_t max_calls, int64_t max_vrs, int64_t max_values, int32_t max_slots)
+{
     VbiTrace *t = calloc(1, sizeof(VbiTrace));
     if (t == NULL)
         return NULL;
@@ -59,20 +60,26 @@ EXPORT VbiTrace *vbi_trace_new(int64_t max_calls, int64_t max_vrs, int64_t max_v
     return t;
 }
 
-EXPORT void vbi_trace_free(VbiTrace *t) {
+EXPORT void vbi_trace_free(VbiTrace *t)
+{
     if (t == NULL)
         return;
     free(t->calls), free(t->vrs), free(t->values), free(t->slots), free(t);
 }
 
-EXPORT void vbi_trace_record(VbiTrace *t, int32_t on) {
+EXPORT void vbi_trace_record(VbiTrace *t, int32_t on)
+{
     if (t != NULL)
         t->recording = on;
 }
 
-EXPORT int64_t vbi_trace_calls(const VbiTrace *t) { return t == NULL ? -1 : (t->overflow ? -2 : t->n_calls); }
+EXPORT int64_t vbi_trace_calls(const VbiTrace *t)
+{
+    return t == NULL ? -1 : (t->overflow ? -2 : t->n_calls);
+}
 
-static VbiCall *log_call(VbiSpy *s, int32_t function, const fmi2ValueReference *vr, size_t n, const double *v) {
+static VbiCall *log_call(VbiSpy *s, int32_t function, const fmi2ValueReference *vr, size_t n, const double *v)
+{
     VbiTrace *t = s->trace;
     if (!t->recording)
         return NULL;
@@ -94,7 +101,8 @@ static VbiCall *log_call(VbiSpy *s, int32_t function, const fmi2ValueReference *
     return c;
 }
 
-static int32_t slot_of(VbiTrace *t, fmi2FMUstate state) {
+static int32_t slot_of(VbiTrace *t, fmi2FMUstate state)
+{
     for (int32_t k = 0; k < t->n_slots; ++k)
         if (t->slots[k] == state)
             return k;
@@ -103,34 +111,41 @@ static int32_t slot_of(VbiTrace *t, fmi2FMUstate state) {
 
 #define SPY ((VbiSpy *)c)
 
-static fmi2Status spy_get_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
+static fmi2Status spy_get_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
+{
     log_call(SPY, VBI_F_GET_REAL, vr, n, NULL);
     return SPY->fns.get_real(SPY->real, vr, n, v);
 }
-static fmi2Status spy_set_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
+static fmi2Status spy_set_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[])
+{
     log_call(SPY, VBI_F_SET_REAL, vr, n, v);
     return SPY->fns.set_real(SPY->real, vr, n, v);
 }
-static fmi2Status spy_get_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
+static fmi2Status spy_get_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
+{
     log_call(SPY, VBI_F_GET_INTEGER, vr, n, NULL);
     return SPY->fns.get_integer(SPY->real, vr, n, v);
 }
-static fmi2Status spy_get_boolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
+static fmi2Status spy_get_boolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
+{
     log_call(SPY, VBI_F_GET_BOOLEAN, vr, n, NULL);
     return SPY->fns.get_boolean(SPY->real, vr, n, v);
 }
 static fmi2Status spy_set_derivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                      const fmi2Integer order[], const fmi2Real v[]) {
+                                      const fmi2Integer order[], const fmi2Real v[])
+{
     log_call(SPY, VBI_F_SET_REAL_INPUT_DERIVATIVES, vr, n, v);
     return SPY->fns.set_real_input_derivatives(SPY->real, vr, n, order, v);
 }
-static fmi2Status spy_do_step(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean flag) {
+static fmi2Status spy_do_step(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean flag)
+{
     VbiCall *call = log_call(SPY, VBI_F_DO_STEP, NULL, 0, NULL);
     if (call != NULL)
         call->t = t, call->h = h, call->flag = flag;
     return SPY->fns.do_step(SPY->real, t, h, flag);
 }
-static fmi2Status spy_get_state(fmi2Component c, fmi2FMUstate *state) {
+static fmi2Status spy_get_state(fmi2Component c, fmi2FMUstate *state)
+{
     VbiCall *call = log_call(SPY, VBI_F_GET_FMU_STATE, NULL, 0, NULL);
     fmi2Status st = SPY->fns.get_fmu_state(SPY->real, state);
     VbiTrace *t = SPY->trace;
@@ -145,13 +160,15 @@ static fmi2Status spy_get_state(fmi2Component c, fmi2FMUstate *state) {
     }
     return st;
 }
-static fmi2Status spy_set_state(fmi2Component c, fmi2FMUstate state) {
+static fmi2Status spy_set_state(fmi2Component c, fmi2FMUstate state)
+{
     VbiCall *call = log_call(SPY, VBI_F_SET_FMU_STATE, NULL, 0, NULL);
     if (call != NULL)
         call->slot = slot_of(SPY->trace, state);
     return SPY->fns.set_fmu_state(SPY->real, state);
 }
-static fmi2Status spy_free_state(fmi2Component c, fmi2FMUstate *state) {
+static fmi2Status spy_free_state(fmi2Component c, fmi2FMUstate *state)
+{
     VbiCall *call = log_call(SPY, VBI_F_FREE_FMU_STATE, NULL, 0, NULL);
     if (call != NULL) {
         call->slot = slot_of(SPY->trace, *state);
@@ -162,7 +179,8 @@ static fmi2Status spy_free_state(fmi2Component c, fmi2FMUstate *state) {
 }
 
 /* spies[k] forwards to fmus[k] and logs into trace; spy_fmus[k] is what the loop calls */
-EXPORT int32_t vbi_spy_init(VbiSpy *spies, VbiFmu *spy_fmus, const VbiFmu *fmus, int32_t n, VbiTrace *trace) {
+EXPORT int32_t vbi_spy_init(VbiSpy *spies, VbiFmu *spy_fmus, const VbiFmu *fmus, int32_t n, VbiTrace *trace)
+{
     if (spies == NULL || spy_fmus == NULL || fmus == NULL || trace == NULL)
         return -1;
     for (int32_t k = 0; k < n; ++k) {
@@ -180,11 +198,15 @@ EXPORT int32_t vbi_spy_init(VbiSpy *spies, VbiFmu *spy_fmus, const VbiFmu *fmus,
     return 0;
 }
 
-EXPORT size_t vbi_spy_size(void) { return sizeof(VbiSpy); }
+EXPORT size_t vbi_spy_size(void)
+{
+    return sizeof(VbiSpy);
+}
 
 /* The logged calls again, on `fmus`; returns 0, or 1 + the index of the call that failed. */
 EXPORT int64_t vbi_floor_replay(const VbiTrace *t, const VbiFmu *fmus, double *buf, fmi2Integer *ibuf,
-                                fmi2FMUstate *slots) {
+                                fmi2FMUstate *slots)
+{
     for (int64_t k = 0; k < t->n_calls; ++k) {
         const VbiCall *c = &t->calls[k];
         const VbiFmu *f = &fmus[c->fmu];
@@ -192,20 +214,38 @@ EXPORT int64_t vbi_floor_replay(const VbiTrace *t, const VbiFmu *fmus, double *b
         const double *v = t->values + c->values;
         fmi2Status st;
         switch (c->function) {
-        case VBI_F_GET_REAL: st = f->get_real(f->component, vr, (size_t)c->n, buf); break;
-        case VBI_F_SET_REAL: st = f->set_real(f->component, vr, (size_t)c->n, v); break;
-        case VBI_F_GET_INTEGER: st = f->get_integer(f->component, vr, (size_t)c->n, ibuf); break;
-        case VBI_F_GET_BOOLEAN: st = f->get_boolean(f->component, vr, (size_t)c->n, ibuf); break;
+        case VBI_F_GET_REAL:
+            st = f->get_real(f->component, vr, (size_t)c->n, buf);
+            break;
+        case VBI_F_SET_REAL:
+            st = f->set_real(f->component, vr, (size_t)c->n, v);
+            break;
+        case VBI_F_GET_INTEGER:
+            st = f->get_integer(f->component, vr, (size_t)c->n, ibuf);
+            break;
+        case VBI_F_GET_BOOLEAN:
+            st = f->get_boolean(f->component, vr, (size_t)c->n, ibuf);
+            break;
         case VBI_F_SET_REAL_INPUT_DERIVATIVES:
             for (int32_t i = 0; i < c->n; ++i)
                 ibuf[i] = 1;
             st = f->set_real_input_derivatives(f->component, vr, (size_t)c->n, ibuf, v);
             break;
-        case VBI_F_DO_STEP: st = f->do_step(f->component, c->t, c->h, c->flag); break;
-        case VBI_F_GET_FMU_STATE: slots[c->slot] = NULL; st = f->get_fmu_state(f->component, &slots[c->slot]); break;
-        case VBI_F_SET_FMU_STATE: st = f->set_fmu_state(f->component, slots[c->slot]); break;
-        case VBI_F_FREE_FMU_STATE: st = f->free_fmu_state(f->component, &slots[c->slot]); break;
-        default: return 1 + k;
+        case VBI_F_DO_STEP:
+            st = f->do_step(f->component, c->t, c->h, c->flag);
+            break;
+        case VBI_F_GET_FMU_STATE:
+            slots[c->slot] = NULL;
+            st = f->get_fmu_state(f->component, &slots[c->slot]);
+            break;
+        case VBI_F_SET_FMU_STATE:
+            st = f->set_fmu_state(f->component, slots[c->slot]);
+            break;
+        case VBI_F_FREE_FMU_STATE:
+            st = f->free_fmu_state(f->component, &slots[c->slot]);
+            break;
+        default:
+            return 1 + k;
         }
         if (st != fmi2OK && st != fmi2Warning)
             return 1 + k;

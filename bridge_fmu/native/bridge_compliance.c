@@ -34,8 +34,10 @@ static void end_values(Bridge *b, const double *coef, double H)
     /* p1 = Phi(s')^T f_eval (+ Psi(s')^T fx_eval) in the order of bridge_generalized_force */
     memset(b->p1, 0, nm * sizeof *b->p1);
     for (size_t k = 0; k < nc; k++) {
-        if (!b->con[k]) continue;
-        if (b->f_eval[k] != 0.0) vbi_axpy(nm, b->f_eval[k], b->crow + nm * k, b->p1);
+        if (!b->con[k])
+            continue;
+        if (b->f_eval[k] != 0.0)
+            vbi_axpy(nm, b->f_eval[k], b->crow + nm * k, b->p1);
         if (hz) {
             const double s1 = bridge_predicted(b->s_eval[k], bridge_input(b, ROLE_V, k), bridge_input(b, ROLE_A, k), H);
             bridge_add_table(b, k, s1, b->data.fx_coef, nm, b->fx_eval[k], b->p1);
@@ -90,10 +92,13 @@ void bridge_compliance(Bridge *b)
     double *val = b->values;
     const double H = val[b->vr_of[ROLE_COMPLIANCE_STEP][0]];
     if (H == 0.0) {
-        for (size_t i = 0; i < nc * nc; i++) val[vr[i]] = 0.0;
+        for (size_t i = 0; i < nc * nc; i++)
+            val[vr[i]] = 0.0;
         if (end) {
-            for (size_t i = 0; i < nc * nc; i++) val[vrv[i]] = val[vr0[i]] = val[vrv0[i]] = 0.0;
-            for (size_t k = 0; k < nc; k++) val[b->vr_of[ROLE_UZ_END][k]] = val[b->vr_of[ROLE_DUZ_END][k]] = 0.0;
+            for (size_t i = 0; i < nc * nc; i++)
+                val[vrv[i]] = val[vr0[i]] = val[vrv0[i]] = 0.0;
+            for (size_t k = 0; k < nc; k++)
+                val[b->vr_of[ROLE_UZ_END][k]] = val[b->vr_of[ROLE_DUZ_END][k]] = 0.0;
         }
         return;
     }
@@ -105,25 +110,31 @@ void bridge_compliance(Bridge *b)
         size_t seg;
         double x;
         b->con[k] = (unsigned char)vbi_path_locate(path, s1, b->row_seg[k], &seg, &x);
-        if (!b->con[k]) continue;
+        if (!b->con[k])
+            continue;
         const double *c = path->coef + seg * 4 * nm;
-        if (end) vbi_shape_rows(nm, c, x, b->crow + nm * k, b->cdrow + nm * k, b->cwv + nm);
-        else vbi_shape_values(nm, c, x, b->crow + nm * k);
+        if (end)
+            vbi_shape_rows(nm, c, x, b->crow + nm * k, b->cdrow + nm * k, b->cwv + nm);
+        else
+            vbi_shape_values(nm, c, x, b->crow + nm * k);
     }
     for (size_t k = 0; k < nc; k++) {
         const double *rk = b->crow + nm * k;
         if (b->con[k])
-            for (size_t j = 0; j < nm; j++) b->cw[j] = rk[j] * c1q[j];
+            for (size_t j = 0; j < nm; j++)
+                b->cw[j] = rk[j] * c1q[j];
         for (size_t l = k; l < nc; l++) {
             const double c = b->con[k] && b->con[l] ? vbi_dot(nm, b->cw, b->crow + nm * l) : 0.0;
             val[vr[nc * k + l]] = c;
             val[vr[nc * l + k]] = c;
         }
-        if (!end) continue;
+        if (!end)
+            continue;
         if (b->con[k]) {
             const double *dk = b->cdrow + nm * k;
             const double v1 = bridge_input(b, ROLE_V, k) + bridge_input(b, ROLE_A, k) * H;
-            for (size_t j = 0; j < nm; j++) b->cwv[j] = rk[j] * c1v[j] + v1 * (dk[j] * c1q[j]);
+            for (size_t j = 0; j < nm; j++)
+                b->cwv[j] = rk[j] * c1v[j] + v1 * (dk[j] * c1q[j]);
         }
         for (size_t l = 0; l < nc; l++)
             val[vrv[nc * k + l]] = b->con[k] && b->con[l] ? vbi_dot(nm, b->cwv, b->crow + nm * l) : 0.0;

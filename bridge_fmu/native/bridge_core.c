@@ -49,7 +49,10 @@ static void series(double theta, double zeta, double h, double out[VBI_MODAL_NCO
     out[7] = E[1][3] * h;
 }
 
-static double sinc(double x) { return x == 0.0 ? 1.0 : sin(x) / x; }
+static double sinc(double x)
+{
+    return x == 0.0 ? 1.0 : sin(x) / x;
+}
 
 static double sinhc(double x)
 {
@@ -114,7 +117,8 @@ void vbi_modal_coefficients(size_t n, const double *omega, const double *zeta, d
             series(theta, zeta[j], h, c);
         else
             closed_form(omega[j], zeta[j], h, c);
-        for (int k = 0; k < VBI_MODAL_NCOEF; k++) coef[(size_t)k * n + j] = c[k];
+        for (int k = 0; k < VBI_MODAL_NCOEF; k++)
+            coef[(size_t)k * n + j] = c[k];
     }
 }
 
@@ -134,7 +138,8 @@ void vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega, con
                             const double *restrict q, const double *restrict qd, const double *restrict p,
                             double *restrict qdd)
 {
-    for (size_t j = 0; j < n; j++) qdd[j] = p[j] - two_zeta_omega[j] * qd[j] - omega2[j] * q[j];
+    for (size_t j = 0; j < n; j++)
+        qdd[j] = p[j] - two_zeta_omega[j] * qd[j] - omega2[j] * q[j];
 }
 
 /* ---- shapes along a path ------------------------------------------------------- */
@@ -143,7 +148,8 @@ int vbi_path_locate(const VbiPathShapes *path, double s, size_t hint, size_t *se
 {
     const size_t ns = path->n_segments;
     const double *b = path->breaks;
-    if (!(s >= b[0] && s <= b[ns])) return 0;
+    if (!(s >= b[0] && s <= b[ns]))
+        return 0;
     size_t i;
     if (hint < ns && (hint == 0 || b[hint] <= s) && (hint == ns - 1 || s < b[hint + 1])) {
         i = hint;
@@ -152,8 +158,10 @@ int vbi_path_locate(const VbiPathShapes *path, double s, size_t hint, size_t *se
         size_t lo = 0, hi = ns - 1;
         while (lo < hi) {
             const size_t mid = lo + (hi - lo + 1) / 2;
-            if (b[mid] <= s) lo = mid;
-            else hi = mid - 1;
+            if (b[mid] <= s)
+                lo = mid;
+            else
+                hi = mid - 1;
         }
         i = lo;
     }
@@ -176,12 +184,14 @@ void vbi_shape_rows(size_t n, const double *restrict seg_coef, double x, double 
 void vbi_shape_values(size_t n, const double *restrict seg_coef, double x, double *restrict phi)
 {
     const double *c0 = seg_coef, *c1 = seg_coef + n, *c2 = seg_coef + 2 * n, *c3 = seg_coef + 3 * n;
-    for (size_t j = 0; j < n; j++) phi[j] = ((c3[j] * x + c2[j]) * x + c1[j]) * x + c0[j];
+    for (size_t j = 0; j < n; j++)
+        phi[j] = ((c3[j] * x + c2[j]) * x + c1[j]) * x + c0[j];
 }
 
 void vbi_axpy(size_t n, double a, const double *restrict x, double *restrict y)
 {
-    for (size_t j = 0; j < n; j++) y[j] += a * x[j];
+    for (size_t j = 0; j < n; j++)
+        y[j] += a * x[j];
 }
 
 double vbi_dot(size_t n, const double *a, const double *b)
@@ -192,7 +202,8 @@ double vbi_dot(size_t n, const double *a, const double *b)
         s0 += a[j] * b[j];
         s1 += a[j + 1] * b[j + 1];
     }
-    if (j < n) s0 += a[j] * b[j];
+    if (j < n)
+        s0 += a[j] * b[j];
     return s0 + s1;
 }
 
@@ -224,7 +235,8 @@ void vbi_contact_dots(size_t n, const double *phi, const double *dphi, const dou
         a[4] += dphi[j] * qd[j];
         a[5] += ddphi[j] * q[j];
     }
-    for (int k = 0; k < 6; k++) out[k] = a[k] + b[k];
+    for (int k = 0; k < 6; k++)
+        out[k] = a[k] + b[k];
 }
 
 void vbi_contact_outputs(const double dots[6], double v, double *uz, double *duz, double *dduz)
@@ -237,6 +249,7 @@ void vbi_contact_outputs(const double dots[6], double v, double *uz, double *duz
 int vbi_all_finite(size_t n, const double *x)
 {
     for (size_t j = 0; j < n; j++)
-        if (!isfinite(x[j])) return 0;
+        if (!isfinite(x[j]))
+            return 0;
     return 1;
 }

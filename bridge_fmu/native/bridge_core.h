@@ -41,9 +41,9 @@ VBI_HIDDEN void vbi_modal_step(size_t n, const double *restrict coef, const doub
 
 /* Modal accelerations qdd = p - (2 zeta w) qd - w^2 q; two_zeta_omega[j] = (2 zeta_j) w_j,
  * omega2[j] = w_j w_j. */
-VBI_HIDDEN void vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega,
-                                       const double *restrict omega2, const double *restrict q,
-                                       const double *restrict qd, const double *restrict p, double *restrict qdd);
+VBI_HIDDEN void vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega, const double *restrict omega2,
+                                       const double *restrict q, const double *restrict qd, const double *restrict p,
+                                       double *restrict qdd);
 
 /* One path: n_segments cubics between n_segments + 1 increasing breaks (breaks[0] = 0);
  * coef[seg][k][mode], shape (n_segments, 4, n_modes), C order. */
@@ -75,8 +75,8 @@ VBI_HIDDEN double vbi_dot(size_t n, const double *a, const double *b);
 
 /* Response at one contact from its shape rows: out[0..5] = phi.q, phi.qd, phi.qdd,
  * dphi.q, dphi.qd, ddphi.q. */
-VBI_HIDDEN void vbi_contact_dots(size_t n, const double *phi, const double *dphi, const double *ddphi,
-                                 const double *q, const double *qd, const double *qdd, double out[6]);
+VBI_HIDDEN void vbi_contact_dots(size_t n, const double *phi, const double *dphi, const double *ddphi, const double *q,
+                                 const double *qd, const double *qdd, double out[6]);
 
 /* Deflection and its total time derivatives along a point moving at speed v (INTERFACE.md):
  * uz = phi q, duz = phi qd + v phi' q, dduz = phi qdd + 2 v phi' qd + v^2 phi'' q. */

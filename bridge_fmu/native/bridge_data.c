@@ -41,18 +41,22 @@ static uint32_t u32_at(const unsigned char *bytes, size_t offset)
     return v;
 }
 
-#define FAIL(...)                                                                                        \
-    do {                                                                                                 \
-        snprintf(err, err_size, __VA_ARGS__);                                                            \
-        return -1;                                                                                       \
+#define FAIL(...)                             \
+    do {                                      \
+        snprintf(err, err_size, __VA_ARGS__); \
+        return -1;                            \
     } while (0)
 
 BridgeOwner bridge_role_owner(unsigned int role)
 {
-    if (role == ROLE_REACTION) return OWNER_REACTION;
-    if (role == ROLE_COMPLIANCE_STEP) return OWNER_MODEL;
-    if (role == ROLE_COMPLIANCE || role == ROLE_CV || role == ROLE_C0 || role == ROLE_CV0) return OWNER_PAIR;
-    if ((role >= ROLE_MONITOR_UZ && role <= ROLE_MONITOR_MY) || role == ROLE_MONITOR_TWIST) return OWNER_MONITOR;
+    if (role == ROLE_REACTION)
+        return OWNER_REACTION;
+    if (role == ROLE_COMPLIANCE_STEP)
+        return OWNER_MODEL;
+    if (role == ROLE_COMPLIANCE || role == ROLE_CV || role == ROLE_C0 || role == ROLE_CV0)
+        return OWNER_PAIR;
+    if ((role >= ROLE_MONITOR_UZ && role <= ROLE_MONITOR_MY) || role == ROLE_MONITOR_TWIST)
+        return OWNER_MONITOR;
     return OWNER_CONTACT;
 }
 
@@ -71,7 +75,8 @@ static uint64_t seg_count(const BridgeCounts *c, const unsigned char *bytes, siz
 static uint64_t body_size(const BridgeCounts *c, const unsigned char *bytes, int with_paths)
 {
     uint64_t size = 2 * 8 * (uint64_t)c->n_modes + 8 * (uint64_t)c->n_paths;
-    if (!with_paths) return size;
+    if (!with_paths)
+        return size;
     uint64_t all_seg = 0;
     for (size_t p = 0; p < c->n_paths; p++) {
         uint64_t ns = seg_count(c, bytes, p);
@@ -80,19 +85,24 @@ static uint64_t body_size(const BridgeCounts *c, const unsigned char *bytes, int
     }
     const uint64_t nm = c->n_modes, nr = c->n_reactions;
     size += 8 * (uint64_t)c->n_contacts + 2 * 8 * (uint64_t)c->n_monitors * nm;
-    if (c->has_twist) size += 8 * (uint64_t)c->n_monitors * nm;
-    if (c->horizontal) size += 8 * all_seg * 4 * nm;
-    if (nr) size += 3 * 8 * nr * nm + 8 * all_seg * 4 * nr * (c->horizontal ? 2u : 1u);
+    if (c->has_twist)
+        size += 8 * (uint64_t)c->n_monitors * nm;
+    if (c->horizontal)
+        size += 8 * all_seg * 4 * nm;
+    if (nr)
+        size += 3 * 8 * nr * nm + 8 * all_seg * 4 * nr * (c->horizontal ? 2u : 1u);
     size += 16 * (uint64_t)c->n_variables + c->names_size + 8;
     return size;
 }
 
 int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *counts, char *err, size_t err_size)
 {
-    if (!bytes || !counts) FAIL("no data");
-    if (size < VBI_BRIDGE_HEADER_SIZE_V1) FAIL("the file has %zu bytes, fewer than the %u of its header", size,
-                                               VBI_BRIDGE_HEADER_SIZE_V1);
-    if (memcmp(bytes, VBI_BRIDGE_MAGIC, 8) != 0) FAIL("not a vbi-cosim bridge model (bad magic bytes)");
+    if (!bytes || !counts)
+        FAIL("no data");
+    if (size < VBI_BRIDGE_HEADER_SIZE_V1)
+        FAIL("the file has %zu bytes, fewer than the %u of its header", size, VBI_BRIDGE_HEADER_SIZE_V1);
+    if (memcmp(bytes, VBI_BRIDGE_MAGIC, 8) != 0)
+        FAIL("not a vbi-cosim bridge model (bad magic bytes)");
     uint32_t version = u32_at(bytes, 8), order = u32_at(bytes, 12);
     if (order != VBI_BRIDGE_BYTE_ORDER)
         FAIL("byte-order mark 0x%08x: the file is little-endian and this machine is not", (unsigned)order);
@@ -100,34 +110,36 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
         FAIL("layout version %u; this runtime reads versions 1 and %u (rebuild the FMU)", (unsigned)version,
              VBI_BRIDGE_VERSION);
     const size_t header = version == 1u ? VBI_BRIDGE_HEADER_SIZE_V1 : VBI_BRIDGE_HEADER_SIZE;
-    if (size < header) FAIL("the file has %zu bytes, fewer than the %zu of its header", size, header);
+    if (size < header)
+        FAIL("the file has %zu bytes, fewer than the %zu of its header", size, header);
     uint64_t file_size = u64_at(bytes, 16);
-    if (size % 8) FAIL("the file has %zu bytes, not a whole number of 8-byte words", size);
+    if (size % 8)
+        FAIL("the file has %zu bytes, not a whole number of 8-byte words", size);
     if (file_size != size)
-        FAIL("the header says %llu bytes, the file has %zu (truncated or padded)", (unsigned long long)file_size,
-             size);
+        FAIL("the header says %llu bytes, the file has %zu (truncated or padded)", (unsigned long long)file_size, size);
     const uint64_t n_modes = u64_at(bytes, 24), n_paths = u64_at(bytes, 32), n_contacts = u64_at(bytes, 40);
     const uint64_t n_monitors = u64_at(bytes, 48), flags = u64_at(bytes, 56), n_variables = u64_at(bytes, 64);
     const uint64_t names_size = u64_at(bytes, 72);
     const uint64_t n_reactions = version == 1u ? 0u : u64_at(bytes, 144);
-    if (n_modes < 1 || n_modes > MAX_MODES) FAIL("n_modes = %llu (expected 1 .. %u)", (unsigned long long)n_modes,
-                                                 MAX_MODES);
-    if (n_paths < 1 || n_paths > MAX_CONTACTS) FAIL("n_paths = %llu (expected >= 1)", (unsigned long long)n_paths);
+    if (n_modes < 1 || n_modes > MAX_MODES)
+        FAIL("n_modes = %llu (expected 1 .. %u)", (unsigned long long)n_modes, MAX_MODES);
+    if (n_paths < 1 || n_paths > MAX_CONTACTS)
+        FAIL("n_paths = %llu (expected >= 1)", (unsigned long long)n_paths);
     if (n_contacts < 1 || n_contacts > MAX_CONTACTS)
         FAIL("n_contacts = %llu (expected 1 .. %u)", (unsigned long long)n_contacts, MAX_CONTACTS);
     if ((flags & VBI_BRIDGE_FLAG_COMPLIANCE) && n_contacts > MAX_COMPLIANCE_CONTACTS)
         FAIL("n_contacts = %llu with compliance ports (expected <= %u: n_contacts^2 variables)",
              (unsigned long long)n_contacts, MAX_COMPLIANCE_CONTACTS);
-    if (n_monitors > MAX_MONITORS) FAIL("n_monitors = %llu (expected <= %u)", (unsigned long long)n_monitors,
-                                        MAX_MONITORS);
-    if (n_reactions > MAX_MONITORS) FAIL("n_reactions = %llu (expected <= %u)", (unsigned long long)n_reactions,
-                                         MAX_MONITORS);
+    if (n_monitors > MAX_MONITORS)
+        FAIL("n_monitors = %llu (expected <= %u)", (unsigned long long)n_monitors, MAX_MONITORS);
+    if (n_reactions > MAX_MONITORS)
+        FAIL("n_reactions = %llu (expected <= %u)", (unsigned long long)n_reactions, MAX_MONITORS);
     const uint64_t known = version == 1u ? VBI_BRIDGE_FLAG_MOMENT
                                          : VBI_BRIDGE_FLAG_MOMENT | VBI_BRIDGE_FLAG_TWIST | VBI_BRIDGE_FLAG_HORIZONTAL |
                                                VBI_BRIDGE_FLAG_COMPLIANCE | VBI_BRIDGE_FLAG_LONGITUDINAL |
                                                VBI_BRIDGE_FLAG_COMPLIANCE_END;
-    if (flags & ~known) FAIL("unknown flags 0x%llx for layout version %u", (unsigned long long)flags,
-                             (unsigned)version);
+    if (flags & ~known)
+        FAIL("unknown flags 0x%llx for layout version %u", (unsigned long long)flags, (unsigned)version);
     if ((flags & VBI_BRIDGE_FLAG_LONGITUDINAL) && !(flags & VBI_BRIDGE_FLAG_HORIZONTAL))
         FAIL("flags 0x%llx: the contact outputs ux, dux (bit 4) need the longitudinal-force shapes (bit 2)",
              (unsigned long long)flags);
@@ -135,11 +147,13 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
         FAIL("flags 0x%llx: the compliance end outputs uz_end, duz_end, Cv, C0, Cv0 (bit 5) need the compliance "
              "ports (bit 3)",
              (unsigned long long)flags);
-    if (n_variables > MAX_VARIABLES) FAIL("n_variables = %llu", (unsigned long long)n_variables);
-    if (names_size > MAX_NAMES || names_size % 8) FAIL("names_size = %llu (expected a multiple of 8)",
-                                                      (unsigned long long)names_size);
+    if (n_variables > MAX_VARIABLES)
+        FAIL("n_variables = %llu", (unsigned long long)n_variables);
+    if (names_size > MAX_NAMES || names_size % 8)
+        FAIL("names_size = %llu (expected a multiple of 8)", (unsigned long long)names_size);
     const char *guid = (const char *)bytes + 80;
-    if (memchr(guid, '\0', VBI_BRIDGE_GUID_SIZE) == NULL) FAIL("the GUID field is not NUL-terminated");
+    if (memchr(guid, '\0', VBI_BRIDGE_GUID_SIZE) == NULL)
+        FAIL("the GUID field is not NUL-terminated");
     counts->n_modes = (size_t)n_modes;
     counts->n_paths = (size_t)n_paths;
     counts->n_contacts = (size_t)n_contacts;
@@ -166,7 +180,8 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
     if (expected != size)
         FAIL("the counts in the header need %llu bytes, the file has %zu", (unsigned long long)expected, size);
     uint64_t stored = u64_at(bytes, size - 8), actual = bridge_checksum(bytes, size - 8);
-    if (stored != actual) FAIL("checksum mismatch (the file is corrupted)");
+    if (stored != actual)
+        FAIL("checksum mismatch (the file is corrupted)");
     return 0;
 }
 
@@ -189,17 +204,19 @@ static size_t contact_variables(const BridgeCounts *c)
 /* Slot of (role, index) among all ports, for the exactly-once check; -1 if the model has no such port. */
 static long role_slot(const BridgeCounts *c, unsigned int role, unsigned int index)
 {
-    static const int contact_ord[ROLE_COUNT] = {0, 1, 2, 3, 4, 5, 6, -1, -1, -1, 7, 8, -1, -1, -1, -1, -1, 9, 10,
-                                                -1, -1, -1, -1, -1};
+    static const int contact_ord[ROLE_COUNT] = {0,  1,  2,  3,  4,  5, 6,  -1, -1, -1, 7,  8,
+                                                -1, -1, -1, -1, -1, 9, 10, -1, -1, -1, -1, -1};
     const size_t per_contact = contact_variables(c);
     const size_t per_monitor = 2 + (c->has_moment ? 1 : 0) + (c->has_twist ? 1 : 0);
     const size_t nc = c->n_contacts;
-    if (role >= ROLE_COUNT) return -1;
+    if (role >= ROLE_COUNT)
+        return -1;
     if (role >= ROLE_UZ_END && role <= ROLE_CV0) {
         /* flag bit 5: after compliance_step and the C block: uz_end (nc), duz_end (nc), Cv, C0, Cv0 (nc^2 each) */
         const size_t end = per_contact * nc + per_monitor * c->n_monitors + c->n_reactions + 1 + nc * nc;
         const int pair = role >= ROLE_CV;
-        if (!c->compliance_end || index >= (pair ? nc * nc : nc)) return -1;
+        if (!c->compliance_end || index >= (pair ? nc * nc : nc))
+            return -1;
         const size_t first = pair ? 2 * nc + (size_t)(role - ROLE_CV) * nc * nc : (size_t)(role - ROLE_UZ_END) * nc;
         return (long)(end + first + index);
     }
@@ -208,25 +225,31 @@ static long role_slot(const BridgeCounts *c, unsigned int role, unsigned int ind
         if (index >= c->n_contacts || (!c->horizontal && (role == ROLE_FX || role == ROLE_DFX)) ||
             (!c->longitudinal && (role == ROLE_UX || role == ROLE_DUX)))
             return -1;
-        if (role == ROLE_A) return (long)(per_contact * index + per_contact - 1);
+        if (role == ROLE_A)
+            return (long)(per_contact * index + per_contact - 1);
         return (long)(per_contact * index + (size_t)contact_ord[role]);
     case OWNER_MONITOR: {
         size_t ord = role == ROLE_MONITOR_UZ ? 0 : role == ROLE_MONITOR_AZ ? 1 : 2;
         if (index >= c->n_monitors || (role == ROLE_MONITOR_MY && !c->has_moment) ||
             (role == ROLE_MONITOR_TWIST && !c->has_twist))
             return -1;
-        if (role == ROLE_MONITOR_TWIST) ord = c->has_moment ? 3 : 2;
+        if (role == ROLE_MONITOR_TWIST)
+            ord = c->has_moment ? 3 : 2;
         return (long)(per_contact * c->n_contacts + per_monitor * index + ord);
     }
     case OWNER_REACTION:
-        if (index >= c->n_reactions) return -1;
+        if (index >= c->n_reactions)
+            return -1;
         return (long)(per_contact * c->n_contacts + per_monitor * c->n_monitors + index);
     case OWNER_MODEL:
     case OWNER_PAIR: {
         const size_t base = per_contact * c->n_contacts + per_monitor * c->n_monitors + c->n_reactions;
-        if (!c->compliance) return -1;
-        if (role == ROLE_COMPLIANCE_STEP) return index == 0 ? (long)base : -1;
-        if (index >= c->n_contacts * c->n_contacts) return -1;
+        if (!c->compliance)
+            return -1;
+        if (role == ROLE_COMPLIANCE_STEP)
+            return index == 0 ? (long)base : -1;
+        if (index >= c->n_contacts * c->n_contacts)
+            return -1;
         return (long)(base + 1 + index);
     }
     }
@@ -244,10 +267,10 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
     d->zeta = (const double *)(bytes + off);
     off += 8 * nm;
     for (size_t j = 0; j < nm; j++) {
-        if (!(isfinite(d->omega[j]) && d->omega[j] >= 0.0)) FAIL("omega of mode %zu = %g (expected >= 0 rad/s)",
-                                                                 j + 1, d->omega[j]);
-        if (!(isfinite(d->zeta[j]) && d->zeta[j] >= 0.0)) FAIL("damping ratio of mode %zu = %g (expected >= 0)",
-                                                               j + 1, d->zeta[j]);
+        if (!(isfinite(d->omega[j]) && d->omega[j] >= 0.0))
+            FAIL("omega of mode %zu = %g (expected >= 0 rad/s)", j + 1, d->omega[j]);
+        if (!(isfinite(d->zeta[j]) && d->zeta[j] >= 0.0))
+            FAIL("damping ratio of mode %zu = %g (expected >= 0)", j + 1, d->zeta[j]);
     }
     const size_t seg_table = off;
     off += 8 * c->n_paths;
@@ -259,18 +282,20 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
         path->coef = (const double *)(bytes + off);
         off += 8 * path->n_segments * 4 * nm;
         const double *b = path->breaks;
-        if (b[0] != 0.0) FAIL("path %zu starts at s = %g (expected 0)", p + 1, b[0]);
+        if (b[0] != 0.0)
+            FAIL("path %zu starts at s = %g (expected 0)", p + 1, b[0]);
         for (size_t i = 0; i < path->n_segments; i++)
             if (!(isfinite(b[i + 1]) && b[i + 1] > b[i]))
-                FAIL("path %zu: break %zu (s = %g m) is not after break %zu (s = %g m)", p + 1, i + 2, b[i + 1],
-                     i + 1, b[i]);
+                FAIL("path %zu: break %zu (s = %g m) is not after break %zu (s = %g m)", p + 1, i + 2, b[i + 1], i + 1,
+                     b[i]);
         if (!finite_array(path->coef, path->n_segments * 4 * nm, &bad))
             FAIL("path %zu: shape coefficient %zu is not finite", p + 1, bad);
     }
     for (size_t k = 0; k < c->n_contacts; k++) {
         uint64_t p = u64_at(bytes, off + 8 * k);
-        if (p >= c->n_paths) FAIL("contact %zu is on path %llu; the bridge has %zu path(s)", k + 1,
-                                  (unsigned long long)p + 1, c->n_paths);
+        if (p >= c->n_paths)
+            FAIL("contact %zu is on path %llu; the bridge has %zu path(s)", k + 1, (unsigned long long)p + 1,
+                 c->n_paths);
         d->contact_path[k] = (size_t)p;
     }
     off += 8 * c->n_contacts;
@@ -278,7 +303,8 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
     off += 8 * c->n_monitors * nm;
     d->monitor_moment = (const double *)(bytes + off);
     off += 8 * c->n_monitors * nm;
-    if (!finite_array(d->monitor_phi, c->n_monitors * nm, &bad)) FAIL("monitor shape value %zu is not finite", bad);
+    if (!finite_array(d->monitor_phi, c->n_monitors * nm, &bad))
+        FAIL("monitor shape value %zu is not finite", bad);
     if (!finite_array(d->monitor_moment, c->n_monitors * nm, &bad))
         FAIL("monitor moment value %zu is not finite", bad);
     d->monitor_twist = NULL;
@@ -290,19 +316,22 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
     }
     for (size_t p = 0; p < c->n_paths; p++) {
         d->fx_coef[p] = NULL;
-        if (!c->horizontal) continue;
+        if (!c->horizontal)
+            continue;
         const size_t n = d->paths[p].n_segments * 4 * nm;
         d->fx_coef[p] = (const double *)(bytes + off);
         off += 8 * n;
-        if (!finite_array(d->fx_coef[p], n, &bad)) FAIL("path %zu: longitudinal shape coefficient %zu is not finite",
-                                                        p + 1, bad);
+        if (!finite_array(d->fx_coef[p], n, &bad))
+            FAIL("path %zu: longitudinal shape coefficient %zu is not finite", p + 1, bad);
     }
     d->reaction_rows = NULL;
-    for (size_t p = 0; p < c->n_paths; p++) d->rz_coef[p] = d->rx_coef[p] = NULL;
+    for (size_t p = 0; p < c->n_paths; p++)
+        d->rz_coef[p] = d->rx_coef[p] = NULL;
     if (nr) {
         d->reaction_rows = (const double *)(bytes + off);
         off += 8 * 3 * nr * nm;
-        if (!finite_array(d->reaction_rows, 3 * nr * nm, &bad)) FAIL("reaction row value %zu is not finite", bad);
+        if (!finite_array(d->reaction_rows, 3 * nr * nm, &bad))
+            FAIL("reaction row value %zu is not finite", bad);
         for (int which = 0; which < (c->horizontal ? 2 : 1); which++)
             for (size_t p = 0; p < c->n_paths; p++) {
                 const size_t n = d->paths[p].n_segments * 4 * nr;
@@ -311,8 +340,10 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
                 if (!finite_array(t, n, &bad))
                     FAIL("path %zu: reaction influence coefficient %zu (%s) is not finite", p + 1, bad,
                          which ? "Fx" : "Fz");
-                if (which) d->rx_coef[p] = t;
-                else d->rz_coef[p] = t;
+                if (which)
+                    d->rx_coef[p] = t;
+                else
+                    d->rz_coef[p] = t;
             }
     }
 
@@ -332,17 +363,20 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
         v->index = u32_at(bytes, off + 16 * i + 4);
         memcpy(&v->start, bytes + off + 16 * i + 8, sizeof v->start);
         const long slot = role_slot(c, v->role, v->index);
-        if (slot < 0) FAIL("variable %zu has role %u and index %u, which this model does not have", i, v->role,
-                           v->index);
-        if (!isfinite(v->start)) FAIL("variable %zu: start value %g is not finite", i, v->start);
-        if (d->seen[slot]) FAIL("variable %zu repeats a port (role %u, index %u)", i, v->role, v->index);
+        if (slot < 0)
+            FAIL("variable %zu has role %u and index %u, which this model does not have", i, v->role, v->index);
+        if (!isfinite(v->start))
+            FAIL("variable %zu: start value %g is not finite", i, v->start);
+        if (d->seen[slot])
+            FAIL("variable %zu repeats a port (role %u, index %u)", i, v->role, v->index);
         d->seen[slot] = 1;
     }
     off += 16 * c->n_variables;
     const char *names = (const char *)(bytes + off), *end = names + c->names_size;
     for (size_t i = 0; i < c->n_variables; i++) {
         const char *z = names < end ? memchr(names, '\0', (size_t)(end - names)) : NULL;
-        if (!z) FAIL("the name table ends before the name of variable %zu", i);
+        if (!z)
+            FAIL("the name table ends before the name of variable %zu", i);
         d->names[i] = names;
         names = z + 1;
     }

@@ -91,7 +91,7 @@ typedef enum {
     ROLE_DFX = 11,
     ROLE_MONITOR_TWIST = 12,
     ROLE_REACTION = 13,
-    ROLE_A = 14, /* contact[k].a: d2s/dt2 of the contact, input (issue 14) */
+    ROLE_A = 14,               /* contact[k].a: d2s/dt2 of the contact, input (issue 14) */
     ROLE_COMPLIANCE_STEP = 15, /* parameter compliance_step (issue 14), index 0 */
     ROLE_COMPLIANCE = 16,      /* output contact[k].C[l], index (k - 1) n_contacts + l - 1 */
     ROLE_UX = 17,              /* output contact[k].ux: longitudinal displacement of the surface (issue 16) */
@@ -130,17 +130,17 @@ typedef struct {
 typedef struct {
     BridgeCounts counts;
     const double *omega, *zeta;
-    VbiPathShapes *paths;    /* caller's array of n_paths */
-    size_t *contact_path;    /* caller's array of n_contacts */
+    VbiPathShapes *paths; /* caller's array of n_paths */
+    size_t *contact_path; /* caller's array of n_contacts */
     const double *monitor_phi, *monitor_moment;
-    const double *monitor_twist;  /* n_monitors x n_modes, NULL without twist */
-    const double **fx_coef;       /* caller's array of n_paths; entries NULL without horizontal forces */
-    const double *reaction_rows;  /* 3 x n_reactions x n_modes, NULL without reactions */
-    const double **rz_coef;       /* caller's array of n_paths: n_seg x 4 x n_reactions (NULL: none) */
-    const double **rx_coef;       /* caller's array of n_paths (NULL: none or no horizontal forces) */
-    BridgeVariable *variables; /* caller's array of n_variables */
-    const char **names;        /* caller's array of n_variables */
-    unsigned char *seen;       /* caller's scratch of n_variables bytes */
+    const double *monitor_twist; /* n_monitors x n_modes, NULL without twist */
+    const double **fx_coef;      /* caller's array of n_paths; entries NULL without horizontal forces */
+    const double *reaction_rows; /* 3 x n_reactions x n_modes, NULL without reactions */
+    const double **rz_coef;      /* caller's array of n_paths: n_seg x 4 x n_reactions (NULL: none) */
+    const double **rx_coef;      /* caller's array of n_paths (NULL: none or no horizontal forces) */
+    BridgeVariable *variables;   /* caller's array of n_variables */
+    const char **names;          /* caller's array of n_variables */
+    unsigned char *seen;         /* caller's scratch of n_variables bytes */
 } BridgeData;
 
 /* Check magic, version, byte order, sizes and checksum of the file's bytes and read
@@ -151,8 +151,7 @@ VBI_HIDDEN int bridge_data_header(const unsigned char *bytes, size_t size, Bridg
 /* Fill `data` (whose caller arrays are sized from the counts) from the bytes and check
  * every value: finite numbers, omega and damping >= 0, increasing breaks from 0,
  * contact paths in range, each variable (role, index) exactly once. 0 or -1 + err. */
-VBI_HIDDEN int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *data, char *err,
-                                size_t err_size);
+VBI_HIDDEN int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *data, char *err, size_t err_size);
 
 /* The file's checksum over the whole 8-byte words of n bytes (see the layout). */
 VBI_HIDDEN uint64_t bridge_checksum(const unsigned char *bytes, size_t n);

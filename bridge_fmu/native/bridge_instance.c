@@ -11,11 +11,32 @@
 void bridge_destroy(void *model, const VbiEnv *env)
 {
     Bridge *b = model;
-    if (!b) return;
-    void *blocks[] = {b->file, b->data.paths, b->data.contact_path, b->data.variables, b->data.names,
-                      b->data.seen, (void *)b->data.fx_coef, b->vars, b->two_zeta_omega, b->vr_of[0], b->state,
-                      b->p0, b->s0, b->tmp, b->coef, b->rows, b->row_s, b->row_seg, b->row_valid, b->crow, b->con, b->xrow};
-    for (size_t i = 0; i < sizeof blocks / sizeof blocks[0]; i++) vbi_free(env, blocks[i]);
+    if (!b)
+        return;
+    void *blocks[] = {b->file,
+                      b->data.paths,
+                      b->data.contact_path,
+                      b->data.variables,
+                      b->data.names,
+                      b->data.seen,
+                      (void *)b->data.fx_coef,
+                      b->vars,
+                      b->two_zeta_omega,
+                      b->vr_of[0],
+                      b->state,
+                      b->p0,
+                      b->s0,
+                      b->tmp,
+                      b->coef,
+                      b->rows,
+                      b->row_s,
+                      b->row_seg,
+                      b->row_valid,
+                      b->crow,
+                      b->con,
+                      b->xrow};
+    for (size_t i = 0; i < sizeof blocks / sizeof blocks[0]; i++)
+        vbi_free(env, blocks[i]);
     vbi_free(env, b);
 }
 
@@ -23,7 +44,8 @@ static unsigned char *read_file(const VbiEnv *env, const char *dir, size_t *size
 {
     const size_t n = strlen(dir) + strlen(VBI_BRIDGE_FILE) + 2;
     char *path = vbi_calloc(env, n, 1);
-    if (!path) return NULL;
+    if (!path)
+        return NULL;
     snprintf(path, n, "%s/%s", dir, VBI_BRIDGE_FILE);
     unsigned char *bytes = NULL;
     FILE *f = fopen(path, "rb");
@@ -32,7 +54,8 @@ static unsigned char *read_file(const VbiEnv *env, const char *dir, size_t *size
         goto done;
     }
     long len = -1;
-    if (fseek(f, 0, SEEK_END) == 0) len = ftell(f);
+    if (fseek(f, 0, SEEK_END) == 0)
+        len = ftell(f);
     if (len < 0 || fseek(f, 0, SEEK_SET) != 0) {
         vbi_log(env, VBI_ERROR, "cannot read the bridge model %s", path);
         goto done;
@@ -45,35 +68,40 @@ static unsigned char *read_file(const VbiEnv *env, const char *dir, size_t *size
     }
     *size = (size_t)len;
 done:
-    if (f) fclose(f);
+    if (f)
+        fclose(f);
     vbi_free(env, path);
     return bytes;
 }
 
-#define NEW(ptr, count)                                                                                  \
-    do {                                                                                                 \
-        (ptr) = vbi_calloc(env, (count), sizeof *(ptr));                                                 \
-        if (!(ptr)) goto fail;                                                                           \
+#define NEW(ptr, count)                                  \
+    do {                                                 \
+        (ptr) = vbi_calloc(env, (count), sizeof *(ptr)); \
+        if (!(ptr))                                      \
+            goto fail;                                   \
     } while (0)
 
 void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *guid)
 {
     Bridge *b = vbi_calloc(env, 1, sizeof *b);
-    if (!b) return NULL;
+    if (!b)
+        return NULL;
     b->env = env;
     size_t size = 0;
     char err[512];
     b->file = read_file(env, resource_dir, &size);
-    if (!b->file) goto fail;
+    if (!b->file)
+        goto fail;
     BridgeData *d = &b->data;
     if (bridge_data_header(b->file, size, &d->counts, err, sizeof err) != 0) {
         vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VBI_BRIDGE_FILE, err);
         goto fail;
     }
     if (strcmp(d->counts.guid, guid) != 0) {
-        vbi_log(env, VBI_ERROR, "the GUID %s passed to fmi2Instantiate is not the model data's %s (%s/%s): "
-                "modelDescription.xml and the resources come from different builds", guid, d->counts.guid,
-                resource_dir, VBI_BRIDGE_FILE);
+        vbi_log(env, VBI_ERROR,
+                "the GUID %s passed to fmi2Instantiate is not the model data's %s (%s/%s): "
+                "modelDescription.xml and the resources come from different builds",
+                guid, d->counts.guid, resource_dir, VBI_BRIDGE_FILE);
         goto fail;
     }
     const size_t nm = d->counts.n_modes, nc = d->counts.n_contacts, nmon = d->counts.n_monitors;
@@ -106,12 +134,17 @@ void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *gui
     size_t per_role[ROLE_COUNT], total = 0;
     for (int r = 0; r < ROLE_COUNT; r++) {
         const BridgeOwner o = bridge_role_owner((unsigned)r);
-        per_role[r] = o == OWNER_CONTACT ? nc : o == OWNER_MONITOR ? nmon : o == OWNER_REACTION ? nr
-                    : !d->counts.compliance ? 0 : o == OWNER_MODEL ? 1 : nc * nc;
+        per_role[r] = o == OWNER_CONTACT      ? nc
+                      : o == OWNER_MONITOR    ? nmon
+                      : o == OWNER_REACTION   ? nr
+                      : !d->counts.compliance ? 0
+                      : o == OWNER_MODEL      ? 1
+                                              : nc * nc;
         total += per_role[r];
     }
     NEW(b->vr_of[0], total + 1);
-    for (int r = 1; r < ROLE_COUNT; r++) b->vr_of[r] = b->vr_of[r - 1] + per_role[r - 1];
+    for (int r = 1; r < ROLE_COUNT; r++)
+        b->vr_of[r] = b->vr_of[r - 1] + per_role[r - 1];
     for (size_t i = 0; i < nv; i++) {
         const BridgeVariable *v = &d->variables[i];
         const int parameter = v->role == ROLE_COMPLIANCE_STEP;
@@ -165,11 +198,11 @@ void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *gui
         }
         NEW(b->con, nc);
     }
-    if (d->counts.longitudinal) NEW(b->xrow, 3 * nm);
+    if (d->counts.longitudinal)
+        NEW(b->xrow, 3 * nm);
     bridge_reset(b);
     return b;
 fail:
     bridge_destroy(b, env);
     return NULL;
 }
-

@@ -44,7 +44,8 @@
 static const double *rows_at(Bridge *b, size_t k, double s, int full)
 {
     const unsigned char need = full ? 2 : 1;
-    if (b->row_valid[k] >= need && b->row_s[k] == s) return b->row_on[k] ? b->rows + 3 * b->nm * k : NULL;
+    if (b->row_valid[k] >= need && b->row_s[k] == s)
+        return b->row_on[k] ? b->rows + 3 * b->nm * k : NULL;
     const VbiPathShapes *path = &b->data.paths[b->data.contact_path[k]];
     size_t seg;
     double x;
@@ -58,8 +59,10 @@ static const double *rows_at(Bridge *b, size_t k, double s, int full)
     b->row_seg[k] = seg;
     double *r = b->rows + 3 * b->nm * k;
     const double *c = path->coef + seg * 4 * b->nm;
-    if (full) vbi_shape_rows(b->nm, c, x, r, r + b->nm, r + 2 * b->nm);
-    else vbi_shape_values(b->nm, c, x, r);
+    if (full)
+        vbi_shape_rows(b->nm, c, x, r, r + b->nm, r + 2 * b->nm);
+    else
+        vbi_shape_values(b->nm, c, x, r);
     return r;
 }
 
@@ -71,7 +74,8 @@ void bridge_add_table(Bridge *b, size_t k, double s, const double *const *tables
     const VbiPathShapes *path = &b->data.paths[path_index];
     size_t seg;
     double x;
-    if (F == 0.0 || !vbi_path_locate(path, s, b->row_seg[k], &seg, &x)) return;
+    if (F == 0.0 || !vbi_path_locate(path, s, b->row_seg[k], &seg, &x))
+        return;
     vbi_shape_values(n, tables[path_index] + seg * 4 * n, x, b->tmp);
     vbi_axpy(n, F, b->tmp, out);
 }
@@ -82,15 +86,18 @@ void bridge_generalized_force(Bridge *b, const double *s, const double *F, const
     memset(p, 0, b->nm * sizeof *p);
     for (size_t k = 0; k < b->nc; k++) {
         const double *r = rows_at(b, k, s[k], full);
-        if (r && F[k] != 0.0) vbi_axpy(b->nm, F[k], r, p);
-        if (r && Fx) bridge_add_table(b, k, s[k], b->data.fx_coef, b->nm, Fx[k], p);
+        if (r && F[k] != 0.0)
+            vbi_axpy(b->nm, F[k], r, p);
+        if (r && Fx)
+            bridge_add_table(b, k, s[k], b->data.fx_coef, b->nm, Fx[k], p);
     }
 }
 
 const double *bridge_coefficients(Bridge *b, double h)
 {
     const size_t block = VBI_MODAL_NCOEF * b->nm;
-    if (b->cache_n > 0 && b->cache_h[b->cache_last] == h) return b->coef + block * (size_t)b->cache_last;
+    if (b->cache_n > 0 && b->cache_h[b->cache_last] == h)
+        return b->coef + block * (size_t)b->cache_last;
     for (int i = 0; i < b->cache_n; i++)
         if (b->cache_h[i] == h) {
             b->cache_last = i;
@@ -120,7 +127,8 @@ static void longitudinal(Bridge *b, size_t k, double s, double *ux, double *dux)
     size_t seg;
     double x;
     *ux = *dux = 0.0;
-    if (!vbi_path_locate(&b->data.paths[path_index], s, b->row_seg[k], &seg, &x)) return;
+    if (!vbi_path_locate(&b->data.paths[path_index], s, b->row_seg[k], &seg, &x))
+        return;
     double *psi = b->xrow, *dpsi = b->xrow + nm;
     vbi_shape_rows(nm, b->data.fx_coef[path_index] + seg * 4 * nm, x, psi, dpsi, b->xrow + 2 * nm);
     *ux = vbi_dot(nm, psi, b->q);
@@ -170,20 +178,25 @@ static VbiStatus compute_outputs(Bridge *b)
     }
     if (b->nr) {
         const double *rows = b->data.reaction_rows;
-        for (size_t i = 0; i < b->nr; i++) b->reac[i] = vbi_dot(nm, rows + nm * i, b->q) +
-                                                        vbi_dot(nm, rows + nm * (b->nr + i), b->qd) +
-                                                        vbi_dot(nm, rows + nm * (2 * b->nr + i), b->qdd);
+        for (size_t i = 0; i < b->nr; i++)
+            b->reac[i] = vbi_dot(nm, rows + nm * i, b->q) + vbi_dot(nm, rows + nm * (b->nr + i), b->qd) +
+                         vbi_dot(nm, rows + nm * (2 * b->nr + i), b->qdd);
         for (size_t k = 0; k < b->nc; k++) {
             bridge_add_table(b, k, b->s_eval[k], b->data.rz_coef, b->nr, b->f_eval[k], b->reac);
-            if (b->data.counts.horizontal) bridge_add_table(b, k, b->s_eval[k], b->data.rx_coef, b->nr, b->fx_eval[k], b->reac);
+            if (b->data.counts.horizontal)
+                bridge_add_table(b, k, b->s_eval[k], b->data.rx_coef, b->nr, b->fx_eval[k], b->reac);
         }
-        for (size_t i = 0; i < b->nr; i++) val[b->vr_of[ROLE_REACTION][i]] = b->reac[i];
+        for (size_t i = 0; i < b->nr; i++)
+            val[b->vr_of[ROLE_REACTION][i]] = b->reac[i];
     }
-    if (b->data.counts.compliance) bridge_compliance(b);
+    if (b->data.counts.compliance)
+        bridge_compliance(b);
     for (size_t i = 0; i < b->nv; i++) {
         if (b->vars[i].causality == VBI_OUTPUT && !isfinite(val[i])) {
-            vbi_log(b->env, VBI_ERROR, "%s evaluates to %g: the inputs are out of range (e.g. a speed so large "
-                    "that v^2 times the curvature overflows)", b->data.names[i], val[i]);
+            vbi_log(b->env, VBI_ERROR,
+                    "%s evaluates to %g: the inputs are out of range (e.g. a speed so large "
+                    "that v^2 times the curvature overflows)",
+                    b->data.names[i], val[i]);
             return VBI_ERROR;
         }
     }
@@ -213,12 +226,14 @@ static VbiStatus bridge_get_real(void *model, const unsigned int vr[], size_t n,
         for (size_t i = 0; i < n; i++) {
             if (b->vars[vr[i]].causality == VBI_OUTPUT) {
                 VbiStatus st = compute_outputs(b);
-                if (st != VBI_OK) return st;
+                if (st != VBI_OK)
+                    return st;
                 break;
             }
         }
     }
-    for (size_t i = 0; i < n; i++) value[i] = b->values[vr[i]];
+    for (size_t i = 0; i < n; i++)
+        value[i] = b->values[vr[i]];
     return VBI_OK;
 }
 
@@ -227,14 +242,17 @@ static VbiStatus bridge_set_real(void *model, const unsigned int vr[], size_t n,
     Bridge *b = model;
     for (size_t i = 0; i < n; i++)
         if (b->data.variables[vr[i]].role == ROLE_COMPLIANCE_STEP && !(value[i] >= 0.0)) {
-            vbi_log(b->env, VBI_ERROR, "compliance_step = %g s: expected >= 0 (0: no compliance computed); "
-                    "nothing set", value[i]);
+            vbi_log(b->env, VBI_ERROR,
+                    "compliance_step = %g s: expected >= 0 (0: no compliance computed); "
+                    "nothing set",
+                    value[i]);
             return VBI_ERROR;
         }
     for (size_t i = 0; i < n; i++) {
         b->values[vr[i]] = value[i];
         const BridgeVariable *v = &b->data.variables[vr[i]];
-        if (v->role == ROLE_S) b->s_eval[v->index] = value[i];
+        if (v->role == ROLE_S)
+            b->s_eval[v->index] = value[i];
     }
     b->dirty = 1;
     return VBI_OK;
@@ -251,8 +269,10 @@ static VbiStatus bridge_set_input_derivative(void *model, unsigned int vr, int o
         b->dfx_slope[v->index] = value;
         b->dfx_slope_set[v->index] = 1.0;
     } else {
-        vbi_log(b->env, VBI_OK, "derivative of order %d of %s ignored (the bridge takes Fz linear over a step and "
-                "moves the contact with v)", order, b->data.names[vr]);
+        vbi_log(b->env, VBI_OK,
+                "derivative of order %d of %s ignored (the bridge takes Fz linear over a step and "
+                "moves the contact with v)",
+                order, b->data.names[vr]);
     }
     return VBI_OK;
 }
@@ -261,7 +281,8 @@ static size_t largest(const Bridge *b, BridgeRole role, double *value)
 {
     size_t at = 0;
     for (size_t k = 0; k < b->nc; k++)
-        if (fabs(bridge_input(b, role, k)) > fabs(bridge_input(b, role, at))) at = k;
+        if (fabs(bridge_input(b, role, k)) > fabs(bridge_input(b, role, at)))
+            at = k;
     *value = bridge_input(b, role, at);
     return at;
 }
@@ -270,9 +291,11 @@ static VbiStatus step_failed(const Bridge *b, double t, double h, const char *wh
 {
     double F, v;
     size_t kF = largest(b, ROLE_FZ, &F), kv = largest(b, ROLE_V, &v);
-    vbi_log(b->env, VBI_ERROR, "the step from t = %.17g over h = %g s gives %s; the inputs or the step are out "
+    vbi_log(b->env, VBI_ERROR,
+            "the step from t = %.17g over h = %g s gives %s; the inputs or the step are out "
             "of range (largest |Fz|: contact[%zu].Fz = %g N, largest |v|: contact[%zu].v = %g m/s); "
-            "the state is unchanged", t, h, what, kF + 1, F, kv + 1, v);
+            "the state is unchanged",
+            t, h, what, kF + 1, F, kv + 1, v);
     return VBI_ERROR;
 }
 
@@ -291,15 +314,18 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
             b->x0[k] = bridge_input(b, ROLE_FX, k);
             b->x1[k] = b->x0[k] + dFx * h;
             if (!isfinite(b->x1[k])) {
-                vbi_log(b->env, VBI_ERROR, "contact %zu at t = %.17g over h = %g s: Fx + dFx h = %g N must be finite "
-                        "(Fx = %g, slope %g); the state is unchanged", k + 1, t, h, b->x1[k], b->x0[k], dFx);
+                vbi_log(b->env, VBI_ERROR,
+                        "contact %zu at t = %.17g over h = %g s: Fx + dFx h = %g N must be finite "
+                        "(Fx = %g, slope %g); the state is unchanged",
+                        k + 1, t, h, b->x1[k], b->x0[k], dFx);
                 return VBI_ERROR;
             }
         }
         if (!isfinite(b->s1[k]) || !isfinite(b->f1[k])) {
-            vbi_log(b->env, VBI_ERROR, "contact %zu at t = %.17g over h = %g s: s + v h = %g m and Fz + dFz h = %g N "
-                    "must be finite (s = %g, v = %g, Fz = %g, slope %g); the state is unchanged", k + 1, t, h,
-                    b->s1[k], b->f1[k], s, v, F, dF);
+            vbi_log(b->env, VBI_ERROR,
+                    "contact %zu at t = %.17g over h = %g s: s + v h = %g m and Fz + dFz h = %g N "
+                    "must be finite (s = %g, v = %g, Fz = %g, slope %g); the state is unchanged",
+                    k + 1, t, h, b->s1[k], b->f1[k], s, v, F, dF);
             return VBI_ERROR;
         }
     }
@@ -310,7 +336,8 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
     const int hz = b->data.counts.horizontal;
     bridge_generalized_force(b, b->s0, b->f0, hz ? b->x0 : NULL, b->p0, 0);
     bridge_generalized_force(b, b->s1, b->f1, hz ? b->x1 : NULL, b->p1, 1);
-    if (!vbi_all_finite(nm, b->p0) || !vbi_all_finite(nm, b->p1)) return step_failed(b, t, h, "non-finite generalized forces");
+    if (!vbi_all_finite(nm, b->p0) || !vbi_all_finite(nm, b->p1))
+        return step_failed(b, t, h, "non-finite generalized forces");
     const double *c = bridge_coefficients(b, h);
     vbi_modal_step(nm, c, b->q, b->qd, b->p0, b->p1, b->q1, b->qd1);
     vbi_modal_acceleration(nm, b->two_zeta_omega, b->omega2, b->q1, b->qd1, b->p1, b->qdd1);
@@ -321,8 +348,10 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
     memcpy(b->qdd, b->qdd1, nm * sizeof *b->qdd);
     memcpy(b->s_eval, b->s1, nc * sizeof *b->s_eval);
     memcpy(b->f_eval, b->f1, nc * sizeof *b->f_eval);
-    if (hz) memcpy(b->fx_eval, b->x1, nc * sizeof *b->fx_eval);
-    for (size_t k = 0; k < nc; k++) b->dfz_slope_set[k] = b->dfx_slope_set[k] = 0.0;
+    if (hz)
+        memcpy(b->fx_eval, b->x1, nc * sizeof *b->fx_eval);
+    for (size_t k = 0; k < nc; k++)
+        b->dfz_slope_set[k] = b->dfx_slope_set[k] = 0.0;
     *b->started = 1.0;
     b->dirty = 1;
     return VBI_OK;
@@ -332,12 +361,17 @@ void bridge_reset(void *model)
 {
     Bridge *b = model;
     memset(b->state, 0, b->state_len * sizeof *b->state);
-    for (size_t i = 0; i < b->nv; i++) b->values[i] = b->data.variables[i].start;
-    for (size_t k = 0; k < b->nc; k++) b->s_eval[k] = bridge_input(b, ROLE_S, k);
+    for (size_t i = 0; i < b->nv; i++)
+        b->values[i] = b->data.variables[i].start;
+    for (size_t k = 0; k < b->nc; k++)
+        b->s_eval[k] = bridge_input(b, ROLE_S, k);
     b->dirty = 1;
 }
 
-static size_t bridge_state_size(const void *model) { return ((const Bridge *)model)->state_len * sizeof(double); }
+static size_t bridge_state_size(const void *model)
+{
+    return ((const Bridge *)model)->state_len * sizeof(double);
+}
 
 static void bridge_get_state(const void *model, void *buffer)
 {
@@ -362,8 +396,10 @@ static VbiStatus bridge_set_state(void *model, const void *buffer)
         double x;
         memcpy(&x, bytes + i * sizeof x, sizeof x);
         if (x != 0.0 && x != 1.0) {
-            vbi_log(b->env, VBI_ERROR, "the FMU state holds a flag that is neither 0 nor 1 (entry %zu); "
-                    "nothing restored", i);
+            vbi_log(b->env, VBI_ERROR,
+                    "the FMU state holds a flag that is neither 0 nor 1 (entry %zu); "
+                    "nothing restored",
+                    i);
             return VBI_ERROR;
         }
     }

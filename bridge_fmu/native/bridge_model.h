@@ -50,22 +50,26 @@ typedef struct {
     double *row_s;
     size_t *row_seg;
     unsigned char *row_valid, *row_on;
-    double *crow, *cw;  /* compliance (NULL without): nc x nm shape rows at s + v H + a H^2/2; nm */
+    double *crow, *cw;   /* compliance (NULL without): nc x nm shape rows at s + v H + a H^2/2; nm */
     double *cdrow, *cwv; /* end outputs (NULL without): nc x nm slope rows there; nm + nm (cwv, ddphi scratch) */
-    unsigned char *con; /* nc: 1 if that position is on the contact's path */
-    double *xrow;       /* 3 nm: longitudinal shapes and their slopes at one contact (NULL without ux) */
-    int dirty; /* outputs out of date */
+    unsigned char *con;  /* nc: 1 if that position is on the contact's path */
+    double *xrow;        /* 3 nm: longitudinal shapes and their slopes at one contact (NULL without ux) */
+    int dirty;           /* outputs out of date */
 } Bridge;
 
 /* The current value of a contact's input (or any role with one variable per contact). */
-static inline double bridge_input(const Bridge *b, BridgeRole role, size_t k) { return b->values[b->vr_of[role][k]]; }
+static inline double bridge_input(const Bridge *b, BridgeRole role, size_t k)
+{
+    return b->values[b->vr_of[role][k]];
+}
 
 /* Where a contact is at the end of an interval of length h: s + v h + a h^2 / 2 (s + v h bit
  * for bit where a = 0; bridge_kernels/compliance.py predicted_positions). */
 static inline double bridge_predicted(double s, double v, double a, double h)
 {
     double s1 = s + v * h;
-    if (a != 0.0) s1 = s1 + 0.5 * a * h * h;
+    if (a != 0.0)
+        s1 = s1 + 0.5 * a * h * h;
     return s1;
 }
 

@@ -55,7 +55,8 @@ typedef struct {
 } Item;
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
+                   fmi2String message, ...)
+{
     (void)env;
     va_list ap;
     va_start(ap, message);
@@ -65,7 +66,8 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     va_end(ap);
 }
 
-static void *sym(void *lib, const char *name, int *ok) {
+static void *sym(void *lib, const char *name, int *ok)
+{
     void *p = dlsym(lib, name);
     if (!p) {
         fprintf(stderr, "missing symbol %s\n", name);
@@ -74,9 +76,11 @@ static void *sym(void *lib, const char *name, int *ok) {
     return p;
 }
 
-static int load(Fmu *f, const char *dir, const char *id) {
+static int load(Fmu *f, const char *dir, const char *id)
+{
     char path[4096];
-    if (snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id) >= (int)sizeof path) return 0;
+    if (snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id) >= (int)sizeof path)
+        return 0;
     f->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!f->lib) {
         fprintf(stderr, "dlopen %s: %s\n", path, dlerror());
@@ -96,59 +100,71 @@ static int load(Fmu *f, const char *dir, const char *id) {
 }
 
 /* "a:12>b:3" -> link; "a:12" -> item; "a:12=3.5" -> item with value. */
-static int side(const char *s, int *fmu, const char **rest) {
-    if ((s[0] != 'a' && s[0] != 'b') || s[1] != ':') return 0;
+static int side(const char *s, int *fmu, const char **rest)
+{
+    if ((s[0] != 'a' && s[0] != 'b') || s[1] != ':')
+        return 0;
     *fmu = s[0] == 'b';
     *rest = s + 2;
     return 1;
 }
 
-static int parse_items(char *list, Item *out, int max, int with_value) {
+static int parse_items(char *list, Item *out, int max, int with_value)
+{
     int n = 0;
     for (char *tok = strtok(list, ","); tok; tok = strtok(NULL, ",")) {
         const char *rest;
         char *end;
-        if (n >= max || !side(tok, &out[n].fmu, &rest)) return -1;
+        if (n >= max || !side(tok, &out[n].fmu, &rest))
+            return -1;
         out[n].vr = (fmi2ValueReference)strtoul(rest, &end, 10);
         out[n].value = 0.0;
         if (with_value) {
-            if (*end != '=') return -1;
+            if (*end != '=')
+                return -1;
             out[n].value = strtod(end + 1, &end);
         }
-        if (*end != '\0') return -1;
+        if (*end != '\0')
+            return -1;
         n++;
     }
     return n;
 }
 
-static int parse_links(char *list, Link *out, int max) {
+static int parse_links(char *list, Link *out, int max)
+{
     int n = 0;
     for (char *tok = strtok(list, ","); tok; tok = strtok(NULL, ",")) {
         char *gt = strchr(tok, '>');
         const char *rest;
         char *end;
-        if (n >= max || !gt) return -1;
+        if (n >= max || !gt)
+            return -1;
         *gt = '\0';
-        if (!side(tok, &out[n].from, &rest)) return -1;
+        if (!side(tok, &out[n].from, &rest))
+            return -1;
         out[n].from_vr = (fmi2ValueReference)strtoul(rest, &end, 10);
-        if (*end != '\0' || !side(gt + 1, &out[n].to, &rest)) return -1;
+        if (*end != '\0' || !side(gt + 1, &out[n].to, &rest))
+            return -1;
         out[n].to_vr = (fmi2ValueReference)strtoul(rest, &end, 10);
-        if (*end != '\0' || out[n].from == out[n].to) return -1;
+        if (*end != '\0' || out[n].from == out[n].to)
+            return -1;
         n++;
     }
     return n;
 }
 
-#define CHECK(call, what)                                                   \
-    do {                                                                    \
-        if ((call) > fmi2Warning) {                                         \
-            fprintf(stderr, "%s failed at t = %g\n", (what), t);           \
-            status = 1;                                                     \
-            goto done;                                                      \
-        }                                                                   \
+#define CHECK(call, what)                                        \
+    do {                                                         \
+        if ((call) > fmi2Warning) {                              \
+            fprintf(stderr, "%s failed at t = %g\n", (what), t); \
+            status = 1;                                          \
+            goto done;                                           \
+        }                                                        \
     } while (0)
 
-int main(int argc, char **argv) {
+int main(int argc, char **argv)
+{
     if (argc != 11 && argc != 12) {
         fprintf(stderr, "usage: cosim_host DIR_A ID_A GUID_A DIR_B ID_B GUID_B STEP N CONNECTIONS RECORD [PARAMS]\n");
         return 2;
@@ -185,14 +201,15 @@ int main(int argc, char **argv) {
         }
         CHECK(fmu[i].setup(fmu[i].c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
         for (int k = 0; k < n_par; k++)
-            if (par[k].fmu == i) CHECK(fmu[i].set_real(fmu[i].c, &par[k].vr, 1, &par[k].value), "fmi2SetReal (parameter)");
+            if (par[k].fmu == i)
+                CHECK(fmu[i].set_real(fmu[i].c, &par[k].vr, 1, &par[k].value), "fmi2SetReal (parameter)");
         CHECK(fmu[i].enter(fmu[i].c), "fmi2EnterInitializationMode");
         CHECK(fmu[i].exit_init(fmu[i].c), "fmi2ExitInitializationMode");
     }
     for (long n = 0; n <= n_steps; n++) {
         t = (double)n * h;
         double v[MAX_LINKS];
-        for (int k = 0; k < n_links; k++)        /* read every source first: Jacobi */
+        for (int k = 0; k < n_links; k++) /* read every source first: Jacobi */
             CHECK(fmu[links[k].from].get_real(fmu[links[k].from].c, &links[k].from_vr, 1, &v[k]), "fmi2GetReal");
         for (int k = 0; k < n_links; k++)
             CHECK(fmu[links[k].to].set_real(fmu[links[k].to].c, &links[k].to_vr, 1, &v[k]), "fmi2SetReal");
@@ -204,15 +221,18 @@ int main(int argc, char **argv) {
         }
         printf("\n");
         if (n < n_steps)
-            for (int i = 0; i < 2; i++) CHECK(fmu[i].do_step(fmu[i].c, t, h, fmi2True), "fmi2DoStep");
+            for (int i = 0; i < 2; i++)
+                CHECK(fmu[i].do_step(fmu[i].c, t, h, fmi2True), "fmi2DoStep");
     }
 done:
     for (int i = 0; i < 2; i++) {
         if (fmu[i].c) {
-            if (status == 0) fmu[i].terminate(fmu[i].c);
+            if (status == 0)
+                fmu[i].terminate(fmu[i].c);
             fmu[i].free_instance(fmu[i].c);
         }
-        if (fmu[i].lib) dlclose(fmu[i].lib);
+        if (fmu[i].lib)
+            dlclose(fmu[i].lib);
     }
     return status;
 }

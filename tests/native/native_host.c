@@ -76,7 +76,8 @@ typedef struct {
 static char *read_file(const char *path)
 {
     FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
+    if (!f)
+        return NULL;
     fseek(f, 0, SEEK_END);
     long n = ftell(f);
     fseek(f, 0, SEEK_SET);
@@ -85,7 +86,8 @@ static char *read_file(const char *path)
         free(text);
         text = NULL;
     }
-    if (text) text[n] = '\0';
+    if (text)
+        text[n] = '\0';
     fclose(f);
     return text;
 }
@@ -95,9 +97,11 @@ static int attribute(const char *start, const char *end, const char *attr, char 
     char key[64];
     snprintf(key, sizeof key, " %s=\"", attr);
     const char *p = strstr(start, key);
-    if (!p || p >= end) return 0;
+    if (!p || p >= end)
+        return 0;
     const char *v = p + strlen(key), *q = strchr(v, '"');
-    if (!q || q >= end || (size_t)(q - v) >= size) return 0;
+    if (!q || q >= end || (size_t)(q - v) >= size)
+        return 0;
     memcpy(out, v, (size_t)(q - v));
     out[q - v] = '\0';
     return 1;
@@ -108,9 +112,10 @@ static long value_reference(const char *xml, const char *name)
     char buf[512], vr[32];
     for (const char *p = strstr(xml, "<ScalarVariable"); p; p = strstr(p + 1, "<ScalarVariable")) {
         const char *end = strchr(p, '>');
-        if (!end) break;
-        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0
-            && attribute(p, end, "valueReference", vr, sizeof vr))
+        if (!end)
+            break;
+        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0 &&
+            attribute(p, end, "valueReference", vr, sizeof vr))
             return strtol(vr, NULL, 10);
     }
     return -1;
@@ -128,13 +133,13 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     va_end(args);
 }
 
-#define CHECK(call, what)                                                                                \
-    do {                                                                                                 \
-        fmi2Status st_ = (call);                                                                         \
-        if (st_ > fmi2Warning) {                                                                         \
-            fprintf(stderr, "native_host: %s: %s returned status %d\n", job->name, what, (int)st_);       \
-            return 1;                                                                                    \
-        }                                                                                                \
+#define CHECK(call, what)                                                                           \
+    do {                                                                                            \
+        fmi2Status st_ = (call);                                                                    \
+        if (st_ > fmi2Warning) {                                                                    \
+            fprintf(stderr, "native_host: %s: %s returned status %d\n", job->name, what, (int)st_); \
+            return 1;                                                                               \
+        }                                                                                           \
     } while (0)
 
 /* Steps n0 .. n_steps of the loop, outputs into rows n0 .. n_steps of out. */
@@ -143,15 +148,22 @@ static int run_loop(Job *job, fmi2Component c, long n0, double *out, fmi2FMUstat
     const Api *api = job->api;
     fmi2ValueReference in_vr[MAX_VARS], out_vr[MAX_VARS];
     fmi2Real in_val[MAX_VARS];
-    for (int j = 0; j < job->n_in; j++) in_vr[j] = job->inputs[j].vr;
-    for (int j = 0; j < job->n_out; j++) out_vr[j] = job->outputs[j].vr;
+    for (int j = 0; j < job->n_in; j++)
+        in_vr[j] = job->inputs[j].vr;
+    for (int j = 0; j < job->n_out; j++)
+        out_vr[j] = job->outputs[j].vr;
     for (long n = n0; n <= job->n_steps; n++) {
         double t = n * job->h; /* t_n = n h, never accumulated */
-        if (saved && n == save_at) CHECK(api->get_state(c, saved), "fmi2GetFMUstate");
-        for (int j = 0; j < job->n_in; j++) in_val[j] = job->inputs[j].a + job->inputs[j].b * t;
-        if (job->n_in) CHECK(api->set_real(c, in_vr, (size_t)job->n_in, in_val), "fmi2SetReal");
-        if (job->n_out) CHECK(api->get_real(c, out_vr, (size_t)job->n_out, out + n * job->n_out), "fmi2GetReal");
-        if (n < job->n_steps) CHECK(api->do_step(c, t, job->h, fmi2True), "fmi2DoStep");
+        if (saved && n == save_at)
+            CHECK(api->get_state(c, saved), "fmi2GetFMUstate");
+        for (int j = 0; j < job->n_in; j++)
+            in_val[j] = job->inputs[j].a + job->inputs[j].b * t;
+        if (job->n_in)
+            CHECK(api->set_real(c, in_vr, (size_t)job->n_in, in_val), "fmi2SetReal");
+        if (job->n_out)
+            CHECK(api->get_real(c, out_vr, (size_t)job->n_out, out + n * job->n_out), "fmi2GetReal");
+        if (n < job->n_steps)
+            CHECK(api->do_step(c, t, job->h, fmi2True), "fmi2DoStep");
     }
     return 0;
 }
@@ -164,14 +176,17 @@ static int initialise(Job *job, fmi2Component c)
     return 0;
 }
 
-static int same(const double *a, const double *b, size_t n) { return memcmp(a, b, n * sizeof *a) == 0; }
+static int same(const double *a, const double *b, size_t n)
+{
+    return memcmp(a, b, n * sizeof *a) == 0;
+}
 
 static int run_job(Job *job)
 {
     const Api *api = job->api;
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = api->instantiate(job->name, fmi2CoSimulation, job->guid, job->resources, &callbacks,
-                                       fmi2False, fmi2False);
+    fmi2Component c =
+        api->instantiate(job->name, fmi2CoSimulation, job->guid, job->resources, &callbacks, fmi2False, fmi2False);
     if (!c) {
         fprintf(stderr, "native_host: %s: fmi2Instantiate failed (resources %s)\n", job->name, job->resources);
         return 1;
@@ -181,16 +196,18 @@ static int run_job(Job *job)
     fmi2Byte *bytes = NULL;
     const long half = job->n_steps / 2;
     int rc = initialise(job, c);
-    if (!rc) rc = run_loop(job, c, 0, job->result, job->state ? &saved : NULL, half);
+    if (!rc)
+        rc = run_loop(job, c, 0, job->result, job->state ? &saved : NULL, half);
     if (!rc && job->state) {
         size_t size = 0;
-        if (api->state_size(c, saved, &size) > fmi2Warning || !(bytes = malloc(size))
-            || api->serialize(c, saved, bytes, size) > fmi2Warning
-            || api->deserialize(c, bytes, size, &restored) > fmi2Warning || api->set_state(c, restored) > fmi2Warning) {
+        if (api->state_size(c, saved, &size) > fmi2Warning || !(bytes = malloc(size)) ||
+            api->serialize(c, saved, bytes, size) > fmi2Warning ||
+            api->deserialize(c, bytes, size, &restored) > fmi2Warning || api->set_state(c, restored) > fmi2Warning) {
             fprintf(stderr, "native_host: %s: saving or restoring the FMU state failed\n", job->name);
             rc = 1;
         }
-        if (!rc) rc = run_loop(job, c, half, job->scratch, NULL, -1);
+        if (!rc)
+            rc = run_loop(job, c, half, job->scratch, NULL, -1);
         if (!rc && !same(job->result + half * job->n_out, job->scratch + half * job->n_out,
                          (rows - (size_t)half) * (size_t)job->n_out)) {
             fprintf(stderr, "native_host: %s: the run from the restored state differs\n", job->name);
@@ -200,16 +217,21 @@ static int run_job(Job *job)
         api->free_state(c, &restored);
         free(bytes);
     }
-    if (!rc && api->terminate(c) > fmi2Warning) rc = 1;
+    if (!rc && api->terminate(c) > fmi2Warning)
+        rc = 1;
     if (!rc && job->reset) {
-        if (api->reset(c) > fmi2Warning) rc = 1;
-        if (!rc) rc = initialise(job, c);
-        if (!rc) rc = run_loop(job, c, 0, job->scratch, NULL, -1);
+        if (api->reset(c) > fmi2Warning)
+            rc = 1;
+        if (!rc)
+            rc = initialise(job, c);
+        if (!rc)
+            rc = run_loop(job, c, 0, job->scratch, NULL, -1);
         if (!rc && !same(job->result, job->scratch, cells)) {
             fprintf(stderr, "native_host: %s: the run after fmi2Reset differs\n", job->name);
             rc = 3;
         }
-        if (!rc && api->terminate(c) > fmi2Warning) rc = 1;
+        if (!rc && api->terminate(c) > fmi2Warning)
+            rc = 1;
     }
     api->free_instance(c);
     return rc;
@@ -236,14 +258,20 @@ int main(int argc, char **argv)
 {
     int threads = 1, state = 0, reset = 0, a = 1;
     for (; a < argc && strncmp(argv[a], "--", 2) == 0; a++) {
-        if (strcmp(argv[a], "--threads") == 0 && a + 1 < argc) threads = atoi(argv[++a]);
-        else if (strcmp(argv[a], "--state") == 0) state = 1;
-        else if (strcmp(argv[a], "--reset") == 0) reset = 1;
-        else break;
+        if (strcmp(argv[a], "--threads") == 0 && a + 1 < argc)
+            threads = atoi(argv[++a]);
+        else if (strcmp(argv[a], "--state") == 0)
+            state = 1;
+        else if (strcmp(argv[a], "--reset") == 0)
+            reset = 1;
+        else
+            break;
     }
     if (argc - a < 3 || threads < 1 || threads > MAX_THREADS) {
-        fprintf(stderr, "usage: %s [--threads K] [--state] [--reset] FMU_DIR STEP N_STEPS [NAME=A | NAME=A+B*t ...] "
-                "[OUTPUT_NAME ...]\n", argv[0]);
+        fprintf(stderr,
+                "usage: %s [--threads K] [--state] [--reset] FMU_DIR STEP N_STEPS [NAME=A | NAME=A+B*t ...] "
+                "[OUTPUT_NAME ...]\n",
+                argv[0]);
         return 2;
     }
     char dir[PATH_MAX];
@@ -276,15 +304,16 @@ int main(int argc, char **argv)
     int n_in = 0, n_out = 0;
     void *lib = NULL;
     double *buffers[2 * MAX_THREADS] = {NULL};
-    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier)
-        || !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid)) {
+    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier) ||
+        !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid)) {
         fprintf(stderr, "native_host: %s has no CoSimulation modelIdentifier or no guid\n", path);
         rc = 2;
         goto done;
     }
     for (int i = a + 3; i < argc; i++) {
         char *arg = strdup(argv[i]), *eq = strchr(arg, '=');
-        if (eq) *eq = '\0';
+        if (eq)
+            *eq = '\0';
         long vr = value_reference(xml, arg);
         if (vr < 0 || n_in >= MAX_VARS || n_out >= MAX_VARS) {
             fprintf(stderr, "native_host: %s %s\n", vr < 0 ? "the FMU has no variable" : "too many variables:", arg);
@@ -350,8 +379,8 @@ int main(int argc, char **argv)
             rc = 1;
             goto done;
         }
-        jobs[k] = (Job){&api, guid, resources, h, n_steps, n_in, n_out, state, reset, inputs, outputs,
-                        buffers[2 * k], buffers[2 * k + 1], 0, ""};
+        jobs[k] = (Job){&api,    guid,           resources,          h, n_steps, n_in, n_out, state, reset, inputs,
+                        outputs, buffers[2 * k], buffers[2 * k + 1], 0, ""};
         snprintf(jobs[k].name, sizeof jobs[k].name, "host%d", k);
     }
     if (threads == 1) {
@@ -364,10 +393,12 @@ int main(int argc, char **argv)
                 threads = k;
                 break;
             }
-        for (int k = 0; k < threads; k++) pthread_join(tid[k], NULL);
+        for (int k = 0; k < threads; k++)
+            pthread_join(tid[k], NULL);
     }
     for (int k = 0; k < threads; k++) {
-        if (jobs[k].status > rc) rc = jobs[k].status;
+        if (jobs[k].status > rc)
+            rc = jobs[k].status;
         if (!jobs[k].status && !same(jobs[k].result, jobs[0].result, cells)) {
             fprintf(stderr, "native_host: instance %d differs from instance 0\n", k);
             rc = 3;
@@ -375,19 +406,25 @@ int main(int argc, char **argv)
     }
     if (rc == 0) {
         printf("time");
-        for (int j = 0; j < n_out; j++) printf(",%s", outputs[j].name);
+        for (int j = 0; j < n_out; j++)
+            printf(",%s", outputs[j].name);
         printf("\n");
         for (long n = 0; n <= n_steps; n++) {
             printf("%.17g", n * h);
-            for (int j = 0; j < n_out; j++) printf(",%.17g", jobs[0].result[n * n_out + j]);
+            for (int j = 0; j < n_out; j++)
+                printf(",%.17g", jobs[0].result[n * n_out + j]);
             printf("\n");
         }
     }
 done:
-    for (int k = 0; k < 2 * MAX_THREADS; k++) free(buffers[k]);
-    for (int j = 0; j < n_in; j++) free(inputs[j].name);
-    for (int j = 0; j < n_out; j++) free(outputs[j].name);
-    if (lib) dlclose(lib);
+    for (int k = 0; k < 2 * MAX_THREADS; k++)
+        free(buffers[k]);
+    for (int j = 0; j < n_in; j++)
+        free(inputs[j].name);
+    for (int j = 0; j < n_out; j++)
+        free(outputs[j].name);
+    if (lib)
+        dlclose(lib);
     free(xml);
     fflush(stdout);
     return rc;

@@ -15,7 +15,10 @@ typedef struct {
     char err[1024];
 } shim;
 
-const char *shim_error(shim *s) { return s ? s->err : "no vehicle"; }
+const char *shim_error(shim *s)
+{
+    return s ? s->err : "no vehicle";
+}
 
 shim *shim_create(const unsigned char *buf, size_t len, char *err, size_t errlen)
 {
@@ -40,7 +43,13 @@ void shim_free(shim *s)
     }
 }
 
-int shim_sizes(shim *s, int *out) { out[0] = s->veh.n; out[1] = s->veh.nc; out[2] = s->veh.ns; return 0; }
+int shim_sizes(shim *s, int *out)
+{
+    out[0] = s->veh.n;
+    out[1] = s->veh.nc;
+    out[2] = s->veh.ns;
+    return 0;
+}
 
 int shim_configure(shim *s, long long seed, double speed, double start, double acceleration)
 {
@@ -69,11 +78,14 @@ int shim_step(shim *s, double *x, double *xd, double t, double h, const double *
     return vv_step(&s->veh, &s->motion, x, xd, t, h, uz, duz, dduz, s->err, sizeof s->err);
 }
 
-long shim_substeps(shim *s, double t, double h) { return vv_substeps(&s->veh, &s->motion, t, h); }
+long shim_substeps(shim *s, double t, double h)
+{
+    return vv_substeps(&s->veh, &s->motion, t, h);
+}
 
 /* out: s, F, load, r (nc each), v (1), dof, dof_rate, dof_acc (n each), suspension (ns) */
-int shim_outputs(shim *s, const double *x, const double *xd, double t, double tau, const double *uz,
-                 const double *duz, const double *dduz, double *out)
+int shim_outputs(shim *s, const double *x, const double *xd, double t, double tau, const double *uz, const double *duz,
+                 const double *dduz, double *out)
 {
     int n = s->veh.n, nc = s->veh.nc;
     vv_outputs o;

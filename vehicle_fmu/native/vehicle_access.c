@@ -11,7 +11,9 @@ static long port(Vehicle *v, VbiType type, unsigned int vr)
     long i = v->pt.port_of_vr[type][vr];
     if (i < 0)
         vbi_log(v->env, VBI_ERROR, "value reference %u is not a %s variable of this FMU", vr,
-                type == VBI_REAL ? "Real" : type == VBI_INTEGER ? "Integer" : "Boolean");
+                type == VBI_REAL      ? "Real"
+                : type == VBI_INTEGER ? "Integer"
+                                      : "Boolean");
     return i;
 }
 
@@ -73,7 +75,7 @@ VbiStatus vehicle_set_real(void *model, const unsigned int vr[], size_t n, const
         v->values[v->pt.port_of_vr[VBI_REAL][vr[i]]] = value[i];
     TAU(v) = 0.0;
     if (v->implicit)
-        *v->after = 0.0;    /* the outputs follow the new inputs */
+        *v->after = 0.0; /* the outputs follow the new inputs */
     v->dirty = 1;
     return VBI_OK;
 }
@@ -114,4 +116,3 @@ const char *vehicle_variable_name(const void *model, VbiType type, unsigned int 
         return "(no variable of this type at this value reference)";
     return v->pt.ports[v->pt.port_of_vr[type][vr]].name;
 }
-

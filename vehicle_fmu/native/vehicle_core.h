@@ -37,7 +37,7 @@
 #define VV_API
 #endif
 
-#define VV_MAGIC "VBIVEH\r\n"           /* 8 bytes, no terminator in the file */
+#define VV_MAGIC "VBIVEH\r\n" /* 8 bytes, no terminator in the file */
 #define VV_VERSION 2u
 #define VV_ENDIAN_TAG 0x01020304u
 #define VV_HEADER_BYTES 96u
@@ -47,7 +47,7 @@ enum { VV_LAW_LINEAR = 0, VV_LAW_HERTZ = 1, VV_LAW_FORCE = 2 };
 
 /* Profile component types in the data file. */
 enum {
-    VV_COMP_RANDOM = 1,     /* harmonic superposition from a spectrum, seeded */
+    VV_COMP_RANDOM = 1, /* harmonic superposition from a spectrum, seeded */
     VV_COMP_STEP = 2,
     VV_COMP_RAMP = 3,
     VV_COMP_COSINE_BUMP = 4,
@@ -56,8 +56,10 @@ enum {
 };
 
 /* Header flags. */
-enum { VV_FLAG_HORIZONTAL = 1,   /* the FMU has contact[k].Fx outputs */
-       VV_FLAG_IMPLICIT = 2 };    /* implicit contacts (issue 14): the bridge-response inputs, duz_used */
+enum {
+    VV_FLAG_HORIZONTAL = 1, /* the FMU has contact[k].Fx outputs */
+    VV_FLAG_IMPLICIT = 2
+}; /* implicit contacts (issue 14): the bridge-response inputs, duz_used */
 
 /* Return codes. */
 enum { VV_OK = 0, VV_ERROR = 1 };
@@ -74,27 +76,27 @@ enum { VV_OK = 0, VV_ERROR = 1 };
 
 /* One block of a tabulated harmonic profile: knots, heights, slopes. */
 typedef struct {
-    int64_t index;          /* block number b: knots (b*VV_BLOCK + j) * ds */
+    int64_t index; /* block number b: knots (b*VV_BLOCK + j) * ds */
     int valid;
-    double *s, *z, *m;      /* VV_BLOCK + 1 each */
+    double *s, *z, *m; /* VV_BLOCK + 1 each */
 } vv_block;
 
 /* One profile component. */
 typedef struct {
-    int type;               /* VV_COMP_* */
-    int count;              /* harmonic cells or table knots */
-    int stream;             /* random stream number (random components in order) */
-    int track;              /* the profile (track) it belongs to */
-    int smoothed;           /* nonzero: evaluated as its tyre-patch average */
-    const double *p;        /* shape parameters (step 2, ramp 3, bump 3, sine 5) */
+    int type;        /* VV_COMP_* */
+    int count;       /* harmonic cells or table knots */
+    int stream;      /* random stream number (random components in order) */
+    int track;       /* the profile (track) it belongs to */
+    int smoothed;    /* nonzero: evaluated as its tyre-patch average */
+    const double *p; /* shape parameters (step 2, ramp 3, bump 3, sine 5) */
     /* random: recipe from the file and the seeded harmonics */
-    const double *cell_lo, *cell_width, *cell_amp;  /* count each */
-    double *amp, *freq, *wave, *phase, *amp_wave;   /* count each; wave = 2 pi freq */
-    double *rot_c, *rot_s;                          /* cos, sin of wave * ds */
-    double ds;                                      /* knot spacing, m */
+    const double *cell_lo, *cell_width, *cell_amp; /* count each */
+    double *amp, *freq, *wave, *phase, *amp_wave;  /* count each; wave = 2 pi freq */
+    double *rot_c, *rot_s;                         /* cos, sin of wave * ds */
+    double ds;                                     /* knot spacing, m */
     int n_slots;
     vv_block *slots;
-    double *work;           /* 2 * count doubles: rotating phasors */
+    double *work; /* 2 * count doubles: rotating phasors */
     /* table: knots, heights, slopes, running integral */
     const double *ts, *tz, *tm, *tcum;
 } vv_component;
@@ -104,70 +106,70 @@ typedef struct {
  * couplings cost, not n^2). */
 typedef struct {
     int rows;
-    int *start;             /* rows + 1 */
-    int *col;               /* nonzeros */
+    int *start; /* rows + 1 */
+    int *col;   /* nonzeros */
     double *val;
 } vv_sparse;
 
 /* Longitudinal motion (FMU parameters). */
 typedef struct {
-    double speed;           /* m/s, >= 0 */
-    double start;           /* m, path coordinate of the leading contact at t = 0 */
-    double acceleration;    /* m/s^2; negative brakes to rest */
+    double speed;        /* m/s, >= 0 */
+    double start;        /* m, path coordinate of the leading contact at t = 0 */
+    double acceleration; /* m/s^2; negative brakes to rest */
 } vv_motion;
 
 /* The vehicle: model data (pointers into the caller's block), profile, scratch. */
 typedef struct {
     int n, nc, ns, ncomp, ntrack, flags;
     double gravity, rate, max_substep, profile_frequency, patch_length;
-    double weight;          /* N, carried by the contacts (header; the implicit contacts' scale) */
-    const double *x_flat;   /* n: static equilibrium on a flat rigid track */
-    const double *K;        /* n x n suspension stiffness */
-    const double *G;        /* n gravity load */
-    const double *minv_kc;  /* n x 2n: M^-1 [K C] */
-    const double *minv_g;   /* n: M^-1 G */
-    const double *minv_wt;  /* n x nc: M^-1 W^T */
-    const double *W;        /* nc x n contact map */
-    const double *S;        /* ns x n suspension map */
-    const double *susp_k, *susp_c;          /* ns */
-    const int32_t *law;     /* nc */
+    double weight;                 /* N, carried by the contacts (header; the implicit contacts' scale) */
+    const double *x_flat;          /* n: static equilibrium on a flat rigid track */
+    const double *K;               /* n x n suspension stiffness */
+    const double *G;               /* n gravity load */
+    const double *minv_kc;         /* n x 2n: M^-1 [K C] */
+    const double *minv_g;          /* n: M^-1 G */
+    const double *minv_wt;         /* n x nc: M^-1 W^T */
+    const double *W;               /* nc x n contact map */
+    const double *S;               /* ns x n suspension map */
+    const double *susp_k, *susp_c; /* ns */
+    const int32_t *law;            /* nc */
     const double *c_stiff, *c_damp, *c_load, *c_offset, *c_mass; /* nc */
-    const int32_t *c_track; /* nc: the profile track of each contact */
-    const double *P;        /* n: load transfer per unit longitudinal acceleration */
-    const double *minv_p;   /* n: M^-1 P */
-    const double *c_long;   /* nc: braked / driven mass per contact, kg (Fx = -c_long a) */
-    int load_transfer;      /* some P != 0 */
-    int *track_start;       /* ntrack + 1: components of track t are [track_start[t], track_start[t+1]) */
-    double *g_eff;          /* n: G + P a0 for the static equilibrium */
+    const int32_t *c_track;                                      /* nc: the profile track of each contact */
+    const double *P;      /* n: load transfer per unit longitudinal acceleration */
+    const double *minv_p; /* n: M^-1 P */
+    const double *c_long; /* nc: braked / driven mass per contact, kg (Fx = -c_long a) */
+    int load_transfer;    /* some P != 0 */
+    int *track_start;     /* ntrack + 1: components of track t are [track_start[t], track_start[t+1]) */
+    double *g_eff;        /* n: G + P a0 for the static equilibrium */
     double *k_lin, *c_lin, *c_hertz, *load; /* nc: per-law coefficients */
-    int any_mass;           /* some contact carries a riding mass */
-    vv_sparse sW, sKC, sWt; /* W, M^-1 [K C], M^-1 W^T without their zeros */
-    vv_component *comp;     /* ncomp */
+    int any_mass;                           /* some contact carries a riding mass */
+    vv_sparse sW, sKC, sWt;                 /* W, M^-1 [K C], M^-1 W^T without their zeros */
+    vv_component *comp;                     /* ncomp */
     /* scratch */
-    double *r, *rd, *r2, *rd2, *r3, *rd3;   /* nc: surface at stage times */
-    double *s_buf, *F, *d, *dd;             /* nc */
-    double *z, *a1, *a2, *a3, *a4, *x2, *v2, *x3, *v3, *x4, *v4; /* 2n / n */
+    double *r, *rd, *r2, *rd2, *r3, *rd3;                                     /* nc: surface at stage times */
+    double *s_buf, *F, *d, *dd;                                               /* nc */
+    double *z, *a1, *a2, *a3, *a4, *x2, *v2, *x3, *v3, *x4, *v4;              /* 2n / n */
     double *J, *b, *xs, *xn, *R, *Rn, *step, *dF, *dn, *k0, *fixed, *d_floor; /* statics */
     int *piv;
-    int64_t seed;           /* seed the random components were drawn with */
+    int64_t seed; /* seed the random components were drawn with */
     int seeded;
-    char *blob;             /* the model arrays (copied from the file) */
+    char *blob; /* the model arrays (copied from the file) */
 } vv_vehicle;
 
 /* What vv_measure finds in a data file. */
 typedef struct {
     int n, nc, ns, ncomp;
-    size_t bytes;           /* size of the block vv_init needs */
+    size_t bytes; /* size of the block vv_init needs */
 } vv_layout;
 
 /* Outputs at one time (arrays of nc, n or ns). */
 typedef struct {
-    double *s, *F, *load, *r;       /* nc */
-    double *Fx;                     /* nc, or NULL: longitudinal force on the bridge */
+    double *s, *F, *load, *r; /* nc */
+    double *Fx;               /* nc, or NULL: longitudinal force on the bridge */
     double v;
-    double a;                       /* d2s/dt2, m/s^2 (contact[k].a) */
+    double a;                         /* d2s/dt2, m/s^2 (contact[k].a) */
     double *dof, *dof_rate, *dof_acc; /* n */
-    double *suspension;             /* ns */
+    double *suspension;               /* ns */
 } vv_outputs;
 
 /* --- data file (vv_data.c) -------------------------------------------------- */
@@ -178,15 +180,15 @@ VV_API int vv_measure(const unsigned char *buf, size_t len, vv_layout *out, char
 
 /* Lay the vehicle out in `block` (layout->bytes, 8-byte aligned) and copy the data
  * from `buf` (which must have passed vv_measure). */
-VV_API int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *layout,
-            const unsigned char *buf, size_t len, char *err, size_t errlen);
+VV_API int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *layout, const unsigned char *buf,
+                   size_t len, char *err, size_t errlen);
 
 /* --- profile (vv_harmonics.c, vv_profile.c) ------------------------------------ */
 
 /* The irregularity generator (FORMAT.md, "Random profiles"): splitmix64. */
 VV_API uint64_t vv_splitmix64_mix(uint64_t z);
 VV_API uint64_t vv_stream_state(uint64_t seed, uint64_t stream);
-VV_API double vv_uniform(uint64_t state0, uint64_t draw);  /* draw-th uniform in [0,1), draw >= 1 */
+VV_API double vv_uniform(uint64_t state0, uint64_t draw); /* draw-th uniform in [0,1), draw >= 1 */
 
 /* Draw the random components' frequencies and phases for `seed` (>= 0). */
 VV_API int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen);
@@ -209,12 +211,12 @@ VV_API double vv_acceleration_at(double t, const vv_motion *m);
 VV_API long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h);
 
 /* Static equilibrium on the track under the contacts at t = 0 (rigid, plus uz). */
-VV_API int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd,
-                     char *err, size_t errlen);
+VV_API int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd, char *err,
+                            size_t errlen);
 
 /* State at t + h from the state at t (in place). */
-VV_API int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
-            const double *uz, const double *duz, const double *dduz, char *err, size_t errlen);
+VV_API int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h, const double *uz,
+                   const double *duz, const double *dduz, char *err, size_t errlen);
 
 /* The bridge's response over an interval [t, t + h] (implicit contacts, issue 14;
  * vehicle_kernels/implicit.py): per contact uz, duz at t and the free prediction uz_end, duz_end
@@ -234,17 +236,16 @@ VV_API size_t vv_implicit_doubles(int n, int nc);
  * leaves out; docs/coupling.md). VV_ERROR (with a message) when there is no convergence or the
  * state is not finite. */
 VV_API int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
-                            const vv_response *b, const double *F0, const double *guess, double *dF,
-                            double *work, int *iwork, int *iterations, double *work_error, char *err,
-                            size_t errlen);
+                            const vv_response *b, const double *F0, const double *guess, double *dF, double *work,
+                            int *iwork, int *iterations, double *work_error, char *err, size_t errlen);
 
 /* The deck surface at t + h for the increment dFz (bridge sign): value, rate, acceleration (nc each). */
 VV_API void vv_surface_end(const vv_response *b, int nc, double h, const double *dFz, double *u, double *ud,
                            double *udd);
 
 /* Every output at time t with the inputs' surface at tau into the interval. */
-VV_API int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t,
-                  double tau, const double *uz, const double *duz, const double *dduz, vv_outputs *out,
-                  char *err, size_t errlen);
+VV_API int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t, double tau,
+                         const double *uz, const double *duz, const double *dduz, vv_outputs *out, char *err,
+                         size_t errlen);
 
 #endif

@@ -70,15 +70,15 @@ static VbiStatus configure(Vehicle *v)
     }
     gather_inputs(v);
     if (vv_initial_state(&v->veh, &m, v->uz, v->x, v->xd, v->err, sizeof v->err) != VV_OK) {
-        vbi_log(v->env, VBI_ERROR, "%s (speed %g m/s, start %g m, acceleration %g m/s2)", v->err, m.speed,
-                m.start, m.acceleration);
+        vbi_log(v->env, VBI_ERROR, "%s (speed %g m/s, start %g m, acceleration %g m/s2)", v->err, m.speed, m.start,
+                m.acceleration);
         return VBI_ERROR;
     }
     TIME(v) = 0.0;
     TAU(v) = 0.0;
-    if (v->implicit) {          /* the force the bridge is given before the first step: the static one */
-        if (vv_outputs_at(&v->veh, &m, v->x, v->xd, 0.0, 0.0, v->uz, v->duz, v->dduz, &v->out, v->err,
-                          sizeof v->err) != VV_OK) {
+    if (v->implicit) { /* the force the bridge is given before the first step: the static one */
+        if (vv_outputs_at(&v->veh, &m, v->x, v->xd, 0.0, 0.0, v->uz, v->duz, v->dduz, &v->out, v->err, sizeof v->err) !=
+            VV_OK) {
             vbi_log(v->env, VBI_ERROR, "%s", v->err);
             return VBI_ERROR;
         }
@@ -96,14 +96,14 @@ static VbiStatus configure(Vehicle *v)
 
 VbiStatus vehicle_compute_outputs(Vehicle *v)
 {
-    if (IN_INIT(v) != 0.0) {   /* parameters and uz may have changed: the start state follows them */
+    if (IN_INIT(v) != 0.0) { /* parameters and uz may have changed: the start state follows them */
         VbiStatus st = configure(v);
         if (st != VBI_OK)
             return st;
     }
     vv_motion m = motion(v);
     gather_inputs(v);
-    const int after = v->implicit && *v->after != 0.0;   /* the deck's end state of the step just done */
+    const int after = v->implicit && *v->after != 0.0; /* the deck's end state of the step just done */
     if (vv_outputs_at(&v->veh, &m, v->x, v->xd, TIME(v), after ? 0.0 : TAU(v), after ? v->end_u : v->uz,
                       after ? v->end_ud : v->duz, after ? v->end_udd : v->dduz, &v->out, v->err,
                       sizeof v->err) != VV_OK) {
@@ -240,7 +240,8 @@ static void vehicle_reset(void *model)
     START_TIME(v) = 0.0;
     IN_INIT(v) = 0.0;
     if (configure(v) != VBI_OK)
-        vbi_log(v->env, VBI_WARNING, "the start values give no initial state (see above); set other parameters "
+        vbi_log(v->env, VBI_WARNING,
+                "the start values give no initial state (see above); set other parameters "
                 "before fmi2ExitInitializationMode");
 }
 
@@ -262,8 +263,10 @@ static VbiStatus vehicle_set_state(void *model, const void *buffer)
     const double *s = buffer;
     for (size_t i = v->n_ports; i < v->state_len; i++) {
         if (!isfinite(s[i])) {
-            vbi_log(v->env, VBI_ERROR, "the FMU state holds a non-finite vehicle state (entry %zu = %g): "
-                    "a corrupted state", i, s[i]);
+            vbi_log(v->env, VBI_ERROR,
+                    "the FMU state holds a non-finite vehicle state (entry %zu = %g): "
+                    "a corrupted state",
+                    i, s[i]);
             return VBI_ERROR;
         }
     }
@@ -328,9 +331,10 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
         goto fail;
     }
     if (strcmp(v->pt.guid, guid) != 0) {
-        vbi_log(env, VBI_ERROR, "the GUID %s passed to fmi2Instantiate is not the model data's %s (%s/%s): "
-                "modelDescription.xml and the resources come from different builds", guid, v->pt.guid,
-                resource_dir, VV_PORTS_FILE);
+        vbi_log(env, VBI_ERROR,
+                "the GUID %s passed to fmi2Instantiate is not the model data's %s (%s/%s): "
+                "modelDescription.xml and the resources come from different builds",
+                guid, v->pt.guid, resource_dir, VV_PORTS_FILE);
         goto fail;
     }
     vbi_free(env, data);

@@ -16,7 +16,10 @@ static uint32_t u32(const unsigned char *p)
     return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 }
 
-static uint64_t u64(const unsigned char *p) { return (uint64_t)u32(p) | (uint64_t)u32(p + 4) << 32; }
+static uint64_t u64(const unsigned char *p)
+{
+    return (uint64_t)u32(p) | (uint64_t)u32(p + 4) << 32;
+}
 
 static double f64(const unsigned char *p)
 {
@@ -59,14 +62,15 @@ static void role_shape(int role, int n, int nc, int ns, int nfx, int nim, int *t
     }
 }
 
-#define FAIL(...)                                                                                        \
-    do {                                                                                                 \
-        if (err) snprintf(err, errlen, __VA_ARGS__);                                                     \
-        return -1;                                                                                       \
+#define FAIL(...)                               \
+    do {                                        \
+        if (err)                                \
+            snprintf(err, errlen, __VA_ARGS__); \
+        return -1;                              \
     } while (0)
 
-int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n, int nc,
-                       int ns, int nfx, int nim, char *err, size_t errlen)
+int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n, int nc, int ns,
+                       int nfx, int nim, char *err, size_t errlen)
 {
     memset(pt, 0, sizeof *pt);
     if (!buf || len < 32)
@@ -87,8 +91,10 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
     pt->guid = vbi_calloc(env, glen + 1, 1);
     pt->ports = vbi_calloc(env, np, sizeof *pt->ports);
     pt->names = vbi_calloc(env, len, 1);
-    pt->role_buf = vbi_calloc(env, 4 + 10 * (size_t)nc + (size_t)nfx + 3 * (size_t)n + (size_t)ns
-                              + 4 * (size_t)nim + 4 * (size_t)nim * (size_t)nim, sizeof(size_t));
+    pt->role_buf = vbi_calloc(env,
+                              4 + 10 * (size_t)nc + (size_t)nfx + 3 * (size_t)n + (size_t)ns + 4 * (size_t)nim +
+                                  4 * (size_t)nim * (size_t)nim,
+                              sizeof(size_t));
     if (!pt->guid || !pt->ports || !pt->names || !pt->role_buf)
         FAIL("out of memory");
     memcpy(pt->guid, buf + pos, glen);
@@ -126,13 +132,13 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
         size_t cnt;
         role_shape(q->role, n, nc, ns, nfx, nim, &ty, &ca, &cnt);
         if (q->type != ty || q->causality != ca)
-            FAIL("port %zu (%s): type %u and causality %u, expected %d and %d for its role %u", i + 1, q->name,
-                 q->type, q->causality, ty, ca, q->role);
+            FAIL("port %zu (%s): type %u and causality %u, expected %d and %d for its role %u", i + 1, q->name, q->type,
+                 q->causality, ty, ca, q->role);
         if (q->variability > VBI_CONTINUOUS)
             FAIL("port %zu (%s): variability %u, expected 0 .. 4", i + 1, q->name, q->variability);
         if (q->index >= cnt || pt->port_of_role[q->role][q->index] != (size_t)-1)
-            FAIL("port %zu (%s): index %u of role %u is out of range (0 .. %zu) or repeated", i + 1, q->name,
-                 q->index, q->role, cnt ? cnt - 1 : 0);
+            FAIL("port %zu (%s): index %u of role %u is out of range (0 .. %zu) or repeated", i + 1, q->name, q->index,
+                 q->role, cnt ? cnt - 1 : 0);
         if (q->vr >= MAX_VR)
             FAIL("port %zu (%s): value reference %u, expected < %u", i + 1, q->name, q->vr, MAX_VR);
         if (!isfinite(q->start))

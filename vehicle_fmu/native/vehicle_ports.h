@@ -16,20 +16,39 @@
 
 /* What a port is (native_data.PORT_ROLES). */
 typedef enum {
-    ROLE_SPEED = 0, ROLE_START = 1, ROLE_ACCELERATION = 2, ROLE_SEED = 3,
-    ROLE_UZ = 4, ROLE_DUZ = 5, ROLE_DDUZ = 6,
-    ROLE_S = 7, ROLE_V = 8, ROLE_FZ = 9, ROLE_WHEEL_LOAD = 10, ROLE_R = 11, ROLE_LIFTED = 12,
-    ROLE_DOF = 13, ROLE_DOF_RATE = 14, ROLE_DOF_ACC = 15, ROLE_SUSPENSION = 16,
+    ROLE_SPEED = 0,
+    ROLE_START = 1,
+    ROLE_ACCELERATION = 2,
+    ROLE_SEED = 3,
+    ROLE_UZ = 4,
+    ROLE_DUZ = 5,
+    ROLE_DDUZ = 6,
+    ROLE_S = 7,
+    ROLE_V = 8,
+    ROLE_FZ = 9,
+    ROLE_WHEEL_LOAD = 10,
+    ROLE_R = 11,
+    ROLE_LIFTED = 12,
+    ROLE_DOF = 13,
+    ROLE_DOF_RATE = 14,
+    ROLE_DOF_ACC = 15,
+    ROLE_SUSPENSION = 16,
     ROLE_FX = 17,
     ROLE_A = 18, /* contact[k].a: d2s/dt2 (issue 14) */
     /* implicit contacts (issue 14; once per contact, the matrices once per pair, when the data file's flag says so) */
-    ROLE_UZ_END = 19, ROLE_DUZ_END = 20, ROLE_C = 21, ROLE_C0 = 22, ROLE_CV = 23, ROLE_CV0 = 24, ROLE_DUZ_USED = 25,
+    ROLE_UZ_END = 19,
+    ROLE_DUZ_END = 20,
+    ROLE_C = 21,
+    ROLE_C0 = 22,
+    ROLE_CV = 23,
+    ROLE_CV0 = 24,
+    ROLE_DUZ_USED = 25,
     ROLE_WORK_ERROR = 26, /* implicit contacts: the work holding the interval mean leaves out (docs/coupling.md) */
     ROLE_COUNT = 27
 } VehicleRole;
 
 typedef struct {
-    unsigned char type, causality, variability, role;  /* VbiType, VbiCausality, VbiVariability */
+    unsigned char type, causality, variability, role; /* VbiType, VbiCausality, VbiVariability */
     unsigned int vr, index;
     double start;
     const char *name;
@@ -40,9 +59,9 @@ typedef struct {
     size_t n_ports;
     VehiclePort *ports;
     char *names;
-    size_t count[3];            /* Real, Integer, Boolean: highest value reference + 1 */
-    VbiVariable *vars[3];       /* count[t] each; holes: local constants */
-    long *port_of_vr[3];        /* count[t] each: port index, -1 for a hole */
+    size_t count[3];                  /* Real, Integer, Boolean: highest value reference + 1 */
+    VbiVariable *vars[3];             /* count[t] each; holes: local constants */
+    long *port_of_vr[3];              /* count[t] each: port index, -1 for a hole */
     size_t *port_of_role[ROLE_COUNT]; /* per role: port index of each contact / DOF / spring */
     size_t *role_buf;
 } VehiclePorts;
@@ -50,8 +69,8 @@ typedef struct {
 /* Read and check the table against the model's sizes (n DOFs, nc contacts, ns springs,
  * nfx longitudinal force outputs: nc or 0, nim implicit-contact contacts: nc or 0). Returns 0,
  * or -1 with a message in err. Allocates with vbi_calloc. */
-VBI_HIDDEN int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n, int nc,
-                       int ns, int nfx, int nim, char *err, size_t errlen);
+VBI_HIDDEN int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n,
+                                  int nc, int ns, int nfx, int nim, char *err, size_t errlen);
 VBI_HIDDEN void vehicle_ports_free(VehiclePorts *pt, const VbiEnv *env);
 
 /* The bytes of dir/name (vbi_calloc), *size their number; NULL after vbi_log. */

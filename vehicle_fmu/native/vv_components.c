@@ -14,7 +14,7 @@ int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int
     if (rd->len - rd->pos < 16u) {
         snprintf(what, sizeof what, "component %d", index + 1);
         return vv_rd_fail(rd, "file ends inside the header of %s (%g bytes left, %s)", what,
-                    (double)(rd->len - rd->pos), "16 expected");
+                          (double)(rd->len - rd->pos), "16 expected");
     }
     const unsigned char *p = rd->buf + rd->pos;
     int32_t type = (int32_t)vv_get_u32(p), count = (int32_t)vv_get_u32(p + 4), stream = (int32_t)vv_get_u32(p + 8);
@@ -22,12 +22,15 @@ int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int
     rd->pos += 16u;
     snprintf(what, sizeof what, "component %d type", index + 1);
     if (type < VV_COMP_RANDOM || type > VV_COMP_TABLE)
-        return vv_rd_fail(rd, "%s = %g: expected 1 (random), 2 (step), 3 (ramp), 4 (cosine bump), 5 (sine) or %s",
-                    what, type, "6 (table)");
+        return vv_rd_fail(rd, "%s = %g: expected 1 (random), 2 (step), 3 (ramp), 4 (cosine bump), 5 (sine) or %s", what,
+                          type, "6 (table)");
     static const int n_par[] = {0, 0, 2, 3, 3, 5, 0};
     snprintf(what, sizeof what, "component %d count", index + 1);
     if (n_par[type] && count != n_par[type])
-        return vv_rd_fail(rd, "%s = %g: expected %s", what, count, type == VV_COMP_STEP ? "2" : type == VV_COMP_SINE ? "5" : "3");
+        return vv_rd_fail(rd, "%s = %g: expected %s", what, count,
+                          type == VV_COMP_STEP   ? "2"
+                          : type == VV_COMP_SINE ? "5"
+                                                 : "3");
     if (type == VV_COMP_RANDOM && (count < 1 || count > MAX_COUNT))
         return vv_rd_fail(rd, "%s = %g: expected %s", what, count, "1 .. 16777216 harmonic cells");
     if (type == VV_COMP_TABLE && (count < 2 || count > MAX_COUNT))
@@ -95,7 +98,7 @@ int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int
         for (size_t i = 1; i < m; i++)
             if (!(vv_val(rd, i) > vv_val(rd, i - 1)))
                 return vv_rd_fail(rd, "%s: s = %g after a smaller or equal s: %s", name, vv_val(rd, i),
-                            "strictly increasing knots");
+                                  "strictly increasing knots");
         snprintf(name, sizeof name, "component %d table z", index + 1);
         if (vv_read_doubles(rd, m, name, 1, &cp->tz))
             return VV_ERROR;
@@ -112,10 +115,9 @@ int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int
         return vv_rd_fail(rd, "%s: ramp end = %g m: %s", name, vv_val(rd, 1), "a value > start");
     if (type == VV_COMP_COSINE_BUMP && !(vv_val(rd, 1) > 0.0))
         return vv_rd_fail(rd, "%s: bump length = %g m: %s", name, vv_val(rd, 1), "a value > 0");
-    if (type == VV_COMP_SINE && !(isfinite(vv_val(rd, 0)) && vv_val(rd, 1) > 0.0 && isfinite(vv_val(rd, 1)) &&
-                                  isfinite(vv_val(rd, 2))))
+    if (type == VV_COMP_SINE &&
+        !(isfinite(vv_val(rd, 0)) && vv_val(rd, 1) > 0.0 && isfinite(vv_val(rd, 1)) && isfinite(vv_val(rd, 2))))
         return vv_rd_fail(rd, "%s: sine wavelength = %g m: %s", name, vv_val(rd, 1),
-                    "a finite amplitude and phase and a finite wavelength > 0");
+                          "a finite amplitude and phase and a finite wavelength > 0");
     return VV_OK;
 }
-

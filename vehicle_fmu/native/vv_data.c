@@ -12,7 +12,6 @@
 #include <stdio.h>
 #include <string.h>
 
-
 /* Room for the nonzeros of a rows x cols matrix (NULL while measuring). */
 static void take_sparse(vv_reader *rd, vv_sparse *sp, size_t rows, size_t cols)
 {
@@ -43,19 +42,19 @@ static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
     const unsigned char *b = rd->buf;
     if (rd->len < VV_HEADER_BYTES)
         return vv_rd_fail(rd, "%s: the file has %g bytes, %s", "vehicle data", (double)rd->len,
-                    "at least 96 (the header) expected");
+                          "at least 96 (the header) expected");
     if (memcmp(b, VV_MAGIC, 8) != 0)
         return vv_rd_fail(rd, "%s: bad magic (first byte %g), %s", "vehicle data", b[0],
-                    "expected \"VBIVEH\\r\\n\" (a vehicle.bin written by vehicle_fmu/native_data.py)");
+                          "expected \"VBIVEH\\r\\n\" (a vehicle.bin written by vehicle_fmu/native_data.py)");
     if (vv_get_u32(b + 12) != VV_ENDIAN_TAG)
         return vv_rd_fail(rd, "%s: endian tag %g, %s", "vehicle data", (double)vv_get_u32(b + 12),
-                    "expected 16909060 (little-endian file)");
+                          "expected 16909060 (little-endian file)");
     if (vv_get_u32(b + 8) != VV_VERSION)
         return vv_rd_fail(rd, "%s: layout version %g, %s", "vehicle data", (double)vv_get_u32(b + 8),
-                    "expected 2 (rebuild the FMU with this vbi-cosim)");
+                          "expected 2 (rebuild the FMU with this vbi-cosim)");
     if (vv_get_u64(b + 16) != (uint64_t)rd->len)
         return vv_rd_fail(rd, "%s: the header says %g bytes, %s", "vehicle data", (double)vv_get_u64(b + 16),
-                    "expected the file size (truncated or padded file)");
+                          "expected the file size (truncated or padded file)");
     int32_t n = (int32_t)vv_get_u32(b + 24), nc = (int32_t)vv_get_u32(b + 28), ns = (int32_t)vv_get_u32(b + 32);
     int32_t ncomp = (int32_t)vv_get_u32(b + 36);
     if (n < 0 || n > MAX_DOFS)
@@ -90,7 +89,7 @@ static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
         return vv_rd_fail(rd, "%s = %g: expected %s", "max_substep", v->max_substep, "a finite number > 0 (s)");
     if (!(isfinite(v->profile_frequency) && v->profile_frequency >= 0.0))
         return vv_rd_fail(rd, "%s = %g: expected %s", "profile_frequency", v->profile_frequency,
-                    "a finite number >= 0 (cycles/m)");
+                          "a finite number >= 0 (cycles/m)");
     if (!(isfinite(v->patch_length) && v->patch_length >= 0.0))
         return vv_rd_fail(rd, "%s = %g: expected %s", "patch_length", v->patch_length, "a finite number >= 0 (m)");
     rd->pos = VV_HEADER_BYTES;
@@ -99,12 +98,14 @@ static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
     if (vv_read_doubles(rd, N, "x_flat", 1, &v->x_flat) || vv_read_doubles(rd, N * N, "stiffness", 1, &v->K) ||
         vv_read_doubles(rd, N, "gravity_load", 1, &v->G) || vv_read_doubles(rd, N * 2 * N, "minv_kc", 1, &v->minv_kc) ||
         vv_read_doubles(rd, N, "minv_g", 1, &v->minv_g) || vv_read_doubles(rd, N * NC, "minv_wt", 1, &v->minv_wt) ||
-        vv_read_doubles(rd, NC * N, "contact_map", 1, &v->W) || vv_read_doubles(rd, NS * N, "suspension_map", 1, &v->S) ||
+        vv_read_doubles(rd, NC * N, "contact_map", 1, &v->W) ||
+        vv_read_doubles(rd, NS * N, "suspension_map", 1, &v->S) ||
         vv_read_doubles(rd, NS, "suspension_stiffness", 1, &v->susp_k) ||
         vv_read_doubles(rd, NS, "suspension_damping", 1, &v->susp_c))
         return VV_ERROR;
     if (NC > (rd->len - rd->pos) / 4u)
-        return vv_rd_fail(rd, "file ends inside %s (at byte %g, %s)", "contact_law", (double)rd->pos, "nc int32 expected");
+        return vv_rd_fail(rd, "file ends inside %s (at byte %g, %s)", "contact_law", (double)rd->pos,
+                          "nc int32 expected");
     int32_t *law = (int32_t *)vv_take(rd, NC * sizeof(int32_t));
     for (size_t c = 0; c < NC; c++) {
         int32_t code = (int32_t)vv_get_u32(b + rd->pos + 4u * c);
@@ -112,7 +113,7 @@ static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
         snprintf(what, sizeof what, "contact_law[%zu]", c);
         if (code < VV_LAW_LINEAR || code > VV_LAW_FORCE || (n == 0 && code != VV_LAW_FORCE))
             return vv_rd_fail(rd, "%s = %g: expected %s", what, code,
-                        n ? "0 (linear), 1 (hertz) or 2 (force)" : "2 (force: a model without DOFs)");
+                              n ? "0 (linear), 1 (hertz) or 2 (force)" : "2 (force: a model without DOFs)");
         if (law)
             law[c] = code;
     }
@@ -121,20 +122,19 @@ static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
     if (vv_read_doubles(rd, NC, "contact_stiffness", 1, &v->c_stiff) ||
         vv_check_range(rd, "contact_stiffness", NC, 0.0, 0) ||
         vv_read_doubles(rd, NC, "contact_damping", 1, &v->c_damp) ||
-        vv_check_range(rd, "contact_damping", NC, 0.0, 0) ||
-        vv_read_doubles(rd, NC, "contact_load", 1, &v->c_load) ||
+        vv_check_range(rd, "contact_damping", NC, 0.0, 0) || vv_read_doubles(rd, NC, "contact_load", 1, &v->c_load) ||
         vv_read_doubles(rd, NC, "contact_offsets", 1, &v->c_offset))
         return VV_ERROR;
     double span = 1.0 + 2.0 * v->patch_length;
     for (size_t c = 0; c < NC; c++)
         span = fabs(vv_val(rd, c)) + 1.0 + 2.0 * v->patch_length > span
-                   ? fabs(vv_val(rd, c)) + 1.0 + 2.0 * v->patch_length : span;
-    if (
-        vv_read_doubles(rd, NC, "contact_mass", 1, &v->c_mass) ||
-        vv_check_range(rd, "contact_mass", NC, 0.0, 0))
+                   ? fabs(vv_val(rd, c)) + 1.0 + 2.0 * v->patch_length
+                   : span;
+    if (vv_read_doubles(rd, NC, "contact_mass", 1, &v->c_mass) || vv_check_range(rd, "contact_mass", NC, 0.0, 0))
         return VV_ERROR;
     if (NC > (rd->len - rd->pos) / 4u)
-        return vv_rd_fail(rd, "file ends inside %s (at byte %g, %s)", "contact_track", (double)rd->pos, "nc int32 expected");
+        return vv_rd_fail(rd, "file ends inside %s (at byte %g, %s)", "contact_track", (double)rd->pos,
+                          "nc int32 expected");
     int32_t *track = (int32_t *)vv_take(rd, NC * sizeof(int32_t));
     for (size_t c = 0; c < NC; c++) {
         int32_t t = (int32_t)vv_get_u32(b + rd->pos + 4u * c);
@@ -164,21 +164,21 @@ static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
         last_track = t;
     }
     if (rd->pos != rd->len)
-        return vv_rd_fail(rd, "%s: %g bytes after the last component, %s", "vehicle data",
-                    (double)(rd->len - rd->pos), "none expected");
+        return vv_rd_fail(rd, "%s: %g bytes after the last component, %s", "vehicle data", (double)(rd->len - rd->pos),
+                          "none expected");
     /* derived per-law coefficients and scratch */
     v->k_lin = vv_take_doubles(rd, NC);
     v->c_lin = vv_take_doubles(rd, NC);
     v->c_hertz = vv_take_doubles(rd, NC);
     v->load = vv_take_doubles(rd, NC);
-    double **nc_bufs[] = {&v->r, &v->rd, &v->r2, &v->rd2, &v->r3, &v->rd3, &v->s_buf, &v->F, &v->d, &v->dd,
-                          &v->dn, &v->k0, &v->fixed, &v->d_floor, &v->dF};
+    double **nc_bufs[] = {&v->r, &v->rd, &v->r2, &v->rd2, &v->r3,    &v->rd3,     &v->s_buf, &v->F,
+                          &v->d, &v->dd, &v->dn, &v->k0,  &v->fixed, &v->d_floor, &v->dF};
     for (size_t i = 0; i < sizeof nc_bufs / sizeof nc_bufs[0]; i++)
         *nc_bufs[i] = vv_take_doubles(rd, NC);
     v->z = vv_take_doubles(rd, 2 * N);
     v->g_eff = vv_take_doubles(rd, N);
-    double **n_bufs[] = {&v->a1, &v->a2, &v->a3, &v->a4, &v->x2, &v->v2, &v->x3, &v->v3, &v->x4, &v->v4,
-                         &v->b, &v->xs, &v->xn, &v->R, &v->Rn, &v->step};
+    double **n_bufs[] = {&v->a1, &v->a2, &v->a3, &v->a4, &v->x2, &v->v2, &v->x3, &v->v3,
+                         &v->x4, &v->v4, &v->b,  &v->xs, &v->xn, &v->R,  &v->Rn, &v->step};
     for (size_t i = 0; i < sizeof n_bufs / sizeof n_bufs[0]; i++)
         *n_bufs[i] = vv_take_doubles(rd, N);
     v->J = vv_take_doubles(rd, N * N);
@@ -225,8 +225,8 @@ int vv_measure(const unsigned char *buf, size_t len, vv_layout *out, char *err, 
     return parse(&rd, out, NULL);
 }
 
-int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *layout,
-            const unsigned char *buf, size_t len, char *err, size_t errlen)
+int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *layout, const unsigned char *buf,
+            size_t len, char *err, size_t errlen)
 {
     if (!veh || !block || !layout || !buf)
         return VV_ERROR;

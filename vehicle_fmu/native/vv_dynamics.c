@@ -35,7 +35,7 @@ void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v)
 {
     if (m->acceleration < 0.0) {
         double t_stop = -m->speed / m->acceleration;
-        t = t < t_stop ? t : t_stop;           /* numpy.minimum */
+        t = t < t_stop ? t : t_stop; /* numpy.minimum */
     }
     *dist = m->speed * t + 0.5 * m->acceleration * t * t;
     *v = m->speed + m->acceleration * t;
@@ -45,7 +45,7 @@ double vv_acceleration_at(double t, const vv_motion *m)
 {
     if (!m)
         return 0.0;
-    if (m->acceleration < 0.0 && t >= -m->speed / m->acceleration)   /* kinematics.acceleration_many */
+    if (m->acceleration < 0.0 && t >= -m->speed / m->acceleration) /* kinematics.acceleration_many */
         return 0.0;
     return m->acceleration;
 }
@@ -79,7 +79,7 @@ void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double 
         int closed = delta[c] > 0.0;
         double dp = closed ? delta[c] : 0.0;
         double lin = veh->k_lin[c] * delta[c] + veh->c_lin[c] * rate[c];
-        lin = (lin < 0.0) ? 0.0 : lin;       /* numpy.maximum: NaN stays NaN */
+        lin = (lin < 0.0) ? 0.0 : lin; /* numpy.maximum: NaN stays NaN */
         lin = lin * (double)closed;
         F[c] = lin + veh->c_hertz[c] * dp * sqrt(dp) + veh->load[c];
     }
@@ -87,8 +87,8 @@ void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double 
 
 /* model.accelerations: xdd and the contact forces F on the track (r, rd) at the
  * longitudinal acceleration acc. */
-void vv_accelerations(vv_vehicle *veh, const double *x, const double *xd, const double *r,
-                          const double *rd, double acc, double *xdd)
+void vv_accelerations(vv_vehicle *veh, const double *x, const double *xd, const double *r, const double *rd, double acc,
+                      double *xdd)
 {
     const int n = veh->n, nc = veh->nc;
     const vv_sparse *W = &veh->sW, *KC = &veh->sKC, *Wt = &veh->sWt;
@@ -126,7 +126,8 @@ static int check_positions(const double *s, int nc, double t, char *err, size_t 
     for (int c = 0; c < nc; c++) {
         if (!(fabs(s[c]) <= VV_MAX_POSITION)) {
             if (err)
-                snprintf(err, errlen, "contact %d is at s = %g m at t = %.17g s: expected a finite path "
+                snprintf(err, errlen,
+                         "contact %d is at s = %g m at t = %.17g s: expected a finite path "
                          "coordinate within +-%g m (check speed, start and acceleration)",
                          c + 1, s[c], t, VV_MAX_POSITION);
             return VV_ERROR;
@@ -136,8 +137,8 @@ static int check_positions(const double *s, int nc, double t, char *err, size_t 
 }
 
 /* Surface height and rate at time t0 + tau (runtime.step's stage values). */
-static int surface(vv_vehicle *veh, const vv_motion *m, double t0, double tau, const double *uz,
-                   const double *duz, const double *dduz, double *r, double *rd, char *err, size_t errlen)
+static int surface(vv_vehicle *veh, const vv_motion *m, double t0, double tau, const double *uz, const double *duz,
+                   const double *dduz, double *r, double *rd, char *err, size_t errlen)
 {
     double dist, v;
     vv_travelled_many(t0 + tau, m, &dist, &v);
@@ -154,19 +155,21 @@ static int surface(vv_vehicle *veh, const vv_motion *m, double t0, double tau, c
     return VV_OK;
 }
 
-int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
-            const double *uz, const double *duz, const double *dduz, char *err, size_t errlen)
+int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h, const double *uz,
+            const double *duz, const double *dduz, char *err, size_t errlen)
 {
     if (!veh || !m || !x || !xd || !uz || !duz || !dduz)
         return VV_ERROR;
     const int n = veh->n;
-    if (n == 0 || h <= 0.0)      /* moving forces: no state to advance */
+    if (n == 0 || h <= 0.0) /* moving forces: no state to advance */
         return VV_OK;
     long n_sub = vv_substeps(veh, m, t, h);
     if (n_sub == 0) {
         if (err)
-            snprintf(err, errlen, "a communication step of h = %g s needs more than %ld RK4 substeps: "
-                     "expected a shorter step", h, VV_MAX_SUBSTEPS);
+            snprintf(err, errlen,
+                     "a communication step of h = %g s needs more than %ld RK4 substeps: "
+                     "expected a shorter step",
+                     h, VV_MAX_SUBSTEPS);
         return VV_ERROR;
     }
     const double half = h / (double)(2 * n_sub);
@@ -182,7 +185,7 @@ int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t
             surface(veh, m, t, (double)(j + 2) * half, uz, duz, dduz, rn, rdn, err, errlen) != VV_OK)
             return VV_ERROR;
         vv_rk4_substep(veh, x, xd, r0, rd0, r1, rd1, rn, rdn, acc, dt, NULL, NULL, NULL, NULL);
-        double *tr = r0, *trd = rd0;     /* the end of this substep starts the next */
+        double *tr = r0, *trd = rd0; /* the end of this substep starts the next */
         r0 = rn;
         rd0 = rdn;
         rn = tr;
@@ -198,17 +201,18 @@ int vv_state_finite(const double *x, const double *xd, int n, double t, double h
     for (int k = 0; k < n; k++) {
         if (!isfinite(x[k]) || !isfinite(xd[k])) {
             if (err)
-                snprintf(err, errlen, "the vehicle state is not finite after the step from t = %.17g s "
-                         "(h = %g s): DOF %d", t, h, k + 1);
+                snprintf(err, errlen,
+                         "the vehicle state is not finite after the step from t = %.17g s "
+                         "(h = %g s): DOF %d",
+                         t, h, k + 1);
             return VV_ERROR;
         }
     }
     return VV_OK;
 }
 
-int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t,
-                  double tau, const double *uz, const double *duz, const double *dduz, vv_outputs *out,
-                  char *err, size_t errlen)
+int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t, double tau,
+                  const double *uz, const double *duz, const double *dduz, vv_outputs *out, char *err, size_t errlen)
 {
     if (!veh || !m || !x || !xd || !uz || !duz || !dduz || !out)
         return VV_ERROR;
@@ -245,7 +249,7 @@ int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const do
         for (int c = 0; c < nc; c++) {
             double r_acc = vv_track_curvature(veh, veh->c_track[c], out->s[c]) * v * v + slope[c] * acc + dduz[c];
             double l = out->F[c] + veh->c_mass[c] * (veh->gravity + r_acc);
-            out->load[c] = l < 0.0 ? 0.0 : l;     /* numpy.maximum(0, .) */
+            out->load[c] = l < 0.0 ? 0.0 : l; /* numpy.maximum(0, .) */
         }
     } else {
         for (int c = 0; c < nc; c++)
@@ -272,9 +276,9 @@ int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const do
 
 /* --- one RK4 substep (shared by vv_step and the implicit contacts, vv_implicit.c) --------------------------- */
 
-void vv_rk4_substep(vv_vehicle *veh, double *x, double *xd, const double *r0, const double *rd0,
-                    const double *r1, const double *rd1, const double *rn, const double *rdn, double acc,
-                    double dt, double *f1, double *f2, double *f3, double *imp)
+void vv_rk4_substep(vv_vehicle *veh, double *x, double *xd, const double *r0, const double *rd0, const double *r1,
+                    const double *rd1, const double *rn, const double *rdn, double acc, double dt, double *f1,
+                    double *f2, double *f3, double *imp)
 {
     const int n = veh->n, nc = veh->nc;
     vv_accelerations(veh, x, xd, r0, rd0, acc, veh->a1);

@@ -13,7 +13,7 @@
 #include <math.h>
 #include <stdio.h>
 
-static const double TWO_PI = 6.283185307179586;     /* 2 * numpy.pi, exactly */
+static const double TWO_PI = 6.283185307179586; /* 2 * numpy.pi, exactly */
 static const double PI = 3.141592653589793;
 
 /* --- generator ---------------------------------------------------------------------- */
@@ -35,10 +35,10 @@ uint64_t vv_stream_state(uint64_t seed, uint64_t stream)
 double vv_uniform(uint64_t state0, uint64_t draw)
 {
     uint64_t x = vv_splitmix64_mix(state0 + draw * UINT64_C(0x9E3779B97F4A7C15));
-    return (double)(x >> 11) * (1.0 / 9007199254740992.0);     /* 2^-53 */
+    return (double)(x >> 11) * (1.0 / 9007199254740992.0); /* 2^-53 */
 }
 
-static double sinc(double x)     /* numpy.sinc */
+static double sinc(double x) /* numpy.sinc */
 {
     double y = PI * x;
     if (y == 0.0)
@@ -68,8 +68,8 @@ int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen)
             cp->freq[i] = cp->cell_lo[i] + (0.25 + 0.5 * u) * cp->cell_width[i];
             cp->phase[i] = TWO_PI * ph;
             cp->wave[i] = TWO_PI * cp->freq[i];
-            cp->amp[i] = veh->patch_length > 0.0 ? cp->cell_amp[i] * sinc(cp->freq[i] * veh->patch_length)
-                                                : cp->cell_amp[i];
+            cp->amp[i] =
+                veh->patch_length > 0.0 ? cp->cell_amp[i] * sinc(cp->freq[i] * veh->patch_length) : cp->cell_amp[i];
             cp->amp_wave[i] = cp->amp[i] * cp->wave[i];
             if (i == 0 || cp->freq[i] > fmax)
                 fmax = cp->freq[i];
@@ -140,7 +140,7 @@ static vv_block *block_for(vv_component *c, double x, int *guess)
 {
     double span = c->ds * VV_BLOCK;
     double q = floor(x / span);
-    int64_t b = (int64_t)q;           /* |x| <= VV_MAX_POSITION: in range */
+    int64_t b = (int64_t)q; /* |x| <= VV_MAX_POSITION: in range */
     int64_t k = b % c->n_slots;
     if (k < 0)
         k += c->n_slots;

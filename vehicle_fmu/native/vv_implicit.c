@@ -28,13 +28,13 @@ static const double FD_STEP = 1e-6;
 enum { PROFILE_POINTS = 1025 };
 
 typedef struct {
-    double *x0, *xd0, *xt, *xdt, *xb, *xdb;     /* n: start state, trial and best result */
-    double *R, *Rt, *step, *dFt, *a, *c, *imp;   /* nc */
-    double *wk, *wkb;                            /* nc: the contact forces' work on the surface, trial and best */
-    double *f1, *f2, *f3, *f4;                   /* nc: stage forces */
-    double *J, *Jlu;                             /* nc x nc */
-    double *prof;                                /* PROFILE_POINTS x nc x (height, slope) */
-    long prof_n;                                 /* points of prof filled in this step */
+    double *x0, *xd0, *xt, *xdt, *xb, *xdb;    /* n: start state, trial and best result */
+    double *R, *Rt, *step, *dFt, *a, *c, *imp; /* nc */
+    double *wk, *wkb;                          /* nc: the contact forces' work on the surface, trial and best */
+    double *f1, *f2, *f3, *f4;                 /* nc: stage forces */
+    double *J, *Jlu;                           /* nc x nc */
+    double *prof;                              /* PROFILE_POINTS x nc x (height, slope) */
+    long prof_n;                               /* points of prof filled in this step */
 } work_t;
 
 size_t vv_implicit_doubles(int n, int nc)
@@ -127,9 +127,10 @@ static int surface(vv_vehicle *veh, const vv_motion *m, double t0, long point, d
             double s = m->start + dist - veh->c_offset[c];
             if (!(fabs(s) <= VV_MAX_POSITION)) {
                 if (err)
-                    snprintf(err, errlen, "contact %d is at s = %g m at t = %.17g s: expected a finite path "
-                             "coordinate within +-%g m (check speed, start and acceleration)", c + 1, s, t0 + tau,
-                             VV_MAX_POSITION);
+                    snprintf(err, errlen,
+                             "contact %d is at s = %g m at t = %.17g s: expected a finite path "
+                             "coordinate within +-%g m (check speed, start and acceleration)",
+                             c + 1, s, t0 + tau, VV_MAX_POSITION);
                 return VV_ERROR;
             }
             vv_track_eval(veh, veh->c_track[c], s, &ri, &sl);
@@ -184,9 +185,10 @@ static int run(vv_vehicle *veh, const vv_motion *m, double t, double h, long n_s
         const double th0 = (double)j * half / h, th1 = (double)(j + 1) * half / h, th2 = (double)(j + 2) * half / h;
         for (int k = 0; k < nc; k++) {
             const double u1 = deck_rate(b, k, h, th1, w->a[k], w->c[k]);
-            w->wk[k] = w->wk[k] + dt / 6.0 * (w->f1[k] * deck_rate(b, k, h, th0, w->a[k], w->c[k]) +
-                                               2.0 * (w->f2[k] + w->f3[k]) * u1 +
-                                               veh->F[k] * deck_rate(b, k, h, th2, w->a[k], w->c[k]));
+            w->wk[k] = w->wk[k] +
+                       dt / 6.0 *
+                           (w->f1[k] * deck_rate(b, k, h, th0, w->a[k], w->c[k]) + 2.0 * (w->f2[k] + w->f3[k]) * u1 +
+                            veh->F[k] * deck_rate(b, k, h, th2, w->a[k], w->c[k]));
         }
         double *tr = r0, *trd = rd0;
         r0 = rn;
@@ -227,15 +229,15 @@ static void work_error_of(const vv_response *b, int nc, const double *F0, const 
 }
 
 int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
-                     const vv_response *b, const double *F0, const double *guess, double *dF,
-                     double *work, int *iwork, int *iterations, double *work_error, char *err, size_t errlen)
+                     const vv_response *b, const double *F0, const double *guess, double *dF, double *work, int *iwork,
+                     int *iterations, double *work_error, char *err, size_t errlen)
 {
-    if (!veh || !m || !x || !xd || !b || !b->uz || !b->duz || !b->uz_end || !b->duz_end || !b->C || !b->Cv ||
-        !F0 || !guess || !dF || !work || !iwork || !iterations || !work_error)
+    if (!veh || !m || !x || !xd || !b || !b->uz || !b->duz || !b->uz_end || !b->duz_end || !b->C || !b->Cv || !F0 ||
+        !guess || !dF || !work || !iwork || !iterations || !work_error)
         return VV_ERROR;
     const int n = veh->n, nc = veh->nc;
     *iterations = 0;
-    if (n == 0 || h <= 0.0) {        /* prescribed forces: the held force is the load */
+    if (n == 0 || h <= 0.0) { /* prescribed forces: the held force is the load */
         for (int k = 0; k < nc; k++) {
             dF[k] = veh->load[k] - F0[k];
             work_error[k] = 0.0;
@@ -245,8 +247,10 @@ int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd,
     long n_sub = vv_substeps(veh, m, t, h);
     if (n_sub == 0) {
         if (err)
-            snprintf(err, errlen, "a communication step of h = %g s needs more than %ld RK4 substeps: "
-                     "expected a shorter step", h, VV_MAX_SUBSTEPS);
+            snprintf(err, errlen,
+                     "a communication step of h = %g s needs more than %ld RK4 substeps: "
+                     "expected a shorter step",
+                     h, VV_MAX_SUBSTEPS);
         return VV_ERROR;
     }
     work_t w = layout(work, n, nc);
@@ -284,7 +288,7 @@ int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd,
             *iterations = it;
             return VV_OK;
         }
-        if (it == MAX_ITERATIONS || !(max_abs(w.R, nc) < HUGE_VAL))   /* NaN, inf: no way on */
+        if (it == MAX_ITERATIONS || !(max_abs(w.R, nc) < HUGE_VAL)) /* NaN, inf: no way on */
             break;
         if (!have_jac) {
             const double eps = FD_STEP * scale / h;
@@ -313,7 +317,7 @@ int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd,
         if (run(veh, m, t, h, n_sub, b, F0, w.step, &w, err, errlen) != VV_OK)
             return VV_ERROR;
         if (max_abs(w.Rt, nc) > 0.5 * max_abs(w.R, nc))
-            have_jac = 0;   /* slow or no progress (a contact opened or closed): a fresh Jacobian */
+            have_jac = 0; /* slow or no progress (a contact opened or closed): a fresh Jacobian */
         memcpy(dF, w.step, (size_t)nc * sizeof(double));
         memcpy(w.R, w.Rt, (size_t)nc * sizeof(double));
         memcpy(w.xb, w.xt, (size_t)n * sizeof(double));
@@ -321,8 +325,9 @@ int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd,
         memcpy(w.wkb, w.wk, (size_t)nc * sizeof(double));
     }
     if (err)
-        snprintf(err, errlen, "implicit contacts: no contact force found for the step from t = %.17g s (h = %g s) "
-                 "after %d Newton iterations (impulse residual %g N s): expected a shorter step", t, h,
-                 MAX_ITERATIONS, max_abs(w.R, nc));
+        snprintf(err, errlen,
+                 "implicit contacts: no contact force found for the step from t = %.17g s (h = %g s) "
+                 "after %d Newton iterations (impulse residual %g N s): expected a shorter step",
+                 t, h, MAX_ITERATIONS, max_abs(w.R, nc));
     return VV_ERROR;
 }

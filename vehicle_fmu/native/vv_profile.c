@@ -11,7 +11,7 @@
 
 #include <math.h>
 
-static const double TWO_PI = 6.283185307179586;     /* 2 * numpy.pi, exactly */
+static const double TWO_PI = 6.283185307179586; /* 2 * numpy.pi, exactly */
 
 /* --- tables (irregularity.Tabulated) ------------------------------------------------- */
 
@@ -23,7 +23,7 @@ static int locate(const vv_table_ref *t, double x, int guess, double *h, double 
         lo = guess;
     } else {
         lo = -1;
-        hi = t->n;           /* invariant: s[lo] <= x < s[hi] (s[-1] = -inf, s[n] = +inf) */
+        hi = t->n; /* invariant: s[lo] <= x < s[hi] (s[-1] = -inf, s[n] = +inf) */
         while (hi - lo > 1) {
             int mid = lo + (hi - lo) / 2;
             if (t->s[mid] <= x)
@@ -38,7 +38,7 @@ static int locate(const vv_table_ref *t, double x, int guess, double *h, double 
         lo = t->n - 2;
     *h = t->s[lo + 1] - t->s[lo];
     double v = (x - t->s[lo]) / *h;
-    v = v < 0.0 ? 0.0 : v;                /* numpy.clip: NaN stays NaN */
+    v = v < 0.0 ? 0.0 : v; /* numpy.clip: NaN stays NaN */
     *u = v > 1.0 ? 1.0 : v;
     return lo;
 }
@@ -55,8 +55,8 @@ void vv_table_eval(const vv_table_ref *tb, double x, int guess, double *r, doubl
     double z0 = tb->z[i], z1 = tb->z[i + 1], m0 = tb->m[i] * h, m1 = tb->m[i + 1] * h;
     double t2 = t * t, t3 = t * t * t;
     *r = (2 * t3 - 3 * t2 + 1) * z0 + (t3 - 2 * t2 + t) * m0 + (-2 * t3 + 3 * t2) * z1 + (t3 - t2) * m1;
-    double dr = ((6 * t2 - 6 * t) * z0 + (3 * t2 - 4 * t + 1) * m0 + (-6 * t2 + 6 * t) * z1
-                 + (3 * t2 - 2 * t) * m1) / h;
+    double dr =
+        ((6 * t2 - 6 * t) * z0 + (3 * t2 - 4 * t + 1) * m0 + (-6 * t2 + 6 * t) * z1 + (3 * t2 - 2 * t) * m1) / h;
     *slope = outside(tb, x) ? 0.0 : dr;
 }
 
@@ -75,12 +75,12 @@ static double table_integral(const vv_table_ref *tb, const double *cum, double x
     int i = locate(tb, x, -1, &h, &t);
     double z0 = tb->z[i], z1 = tb->z[i + 1], m0 = tb->m[i] * h, m1 = tb->m[i + 1] * h;
     double t2 = t * t, t3 = pow(t, 3.0), t4 = pow(t, 4.0);
-    double part = h * ((t - t3 + t4 / 2) * z0 + (t2 / 2 - 2 * t3 / 3 + t4 / 4) * m0
-                       + (t3 - t4 / 2) * z1 + (-t3 / 3 + t4 / 4) * m1);
+    double part = h * ((t - t3 + t4 / 2) * z0 + (t2 / 2 - 2 * t3 / 3 + t4 / 4) * m0 + (t3 - t4 / 2) * z1 +
+                       (-t3 / 3 + t4 / 4) * m1);
     double inner = cum[i] + part;
     int n = tb->n;
-    return inner + (x < tb->s[0] ? (x - tb->s[0]) * tb->z[0] : 0.0)
-           + (x > tb->s[n - 1] ? (x - tb->s[n - 1]) * tb->z[n - 1] : 0.0);
+    return inner + (x < tb->s[0] ? (x - tb->s[0]) * tb->z[0] : 0.0) +
+           (x > tb->s[n - 1] ? (x - tb->s[n - 1]) * tb->z[n - 1] : 0.0);
 }
 
 /* --- one component: value, slope, curvature, antiderivative ---------------------------- */

@@ -53,8 +53,10 @@ int vv_read_doubles(vv_reader *rd, size_t count, const char *what, int finite, c
 {
     if (count > (rd->len - rd->pos) / 8u) {
         if (rd->err)
-            snprintf(rd->err, rd->errlen, "file ends inside %s (%zu values expected at byte %zu, "
-                     "the file has %zu bytes)", what, count, rd->pos, rd->len);
+            snprintf(rd->err, rd->errlen,
+                     "file ends inside %s (%zu values expected at byte %zu, "
+                     "the file has %zu bytes)",
+                     what, count, rd->pos, rd->len);
         return VV_ERROR;
     }
     double *dst = vv_take_doubles(rd, count);
@@ -93,4 +95,3 @@ int vv_check_range(vv_reader *rd, const char *what, size_t count, double lo, int
     }
     return VV_OK;
 }
-

@@ -19,9 +19,9 @@
 typedef struct {
     const unsigned char *buf;
     size_t len, pos;
-    char *block;            /* NULL while measuring */
+    char *block; /* NULL while measuring */
     size_t used, cap;
-    size_t last;            /* file offset of the array read last */
+    size_t last; /* file offset of the array read last */
     char *err;
     size_t errlen;
 } vv_reader;

@@ -148,7 +148,7 @@ int vv_static_equilibrium(vv_vehicle *veh, const double *r, const double *G, dou
         if (rmax <= 1e-14 * scale)
             break;
         for (int c = 0; c < nc; c++) {
-            double dm = d[c] > dfl[c] || isnan(d[c]) ? d[c] : dfl[c];   /* numpy.maximum */
+            double dm = d[c] > dfl[c] || isnan(d[c]) ? d[c] : dfl[c]; /* numpy.maximum */
             double dh = 1.5 * veh->c_stiff[c] * sqrt(dm);
             double kl = veh->law[c] == VV_LAW_LINEAR ? veh->c_stiff[c] : 0.0;
             dF[c] = (veh->law[c] == VV_LAW_HERTZ ? dh : kl) * (d[c] > 0 ? 1.0 : 1e-6);
@@ -193,8 +193,8 @@ int vv_static_equilibrium(vv_vehicle *veh, const double *r, const double *G, dou
     return VV_OK;
 }
 
-int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd,
-                     char *err, size_t errlen)
+int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd, char *err,
+                     size_t errlen)
 {
     if (!veh || !m || !uz || (veh->n && (!x || !xd)))
         return VV_ERROR;
@@ -205,8 +205,10 @@ int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, doub
         double s = m->start + dist - veh->c_offset[c], ri, sl;
         if (!(fabs(s) <= VV_MAX_POSITION)) {
             if (err)
-                snprintf(err, errlen, "contact %d starts at s = %g m: expected a finite path coordinate "
-                         "within +-%g m (check start)", c + 1, s, VV_MAX_POSITION);
+                snprintf(err, errlen,
+                         "contact %d starts at s = %g m: expected a finite path coordinate "
+                         "within +-%g m (check start)",
+                         c + 1, s, VV_MAX_POSITION);
             return VV_ERROR;
         }
         vv_track_eval(veh, veh->c_track[c], s, &ri, &sl);
@@ -215,7 +217,7 @@ int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, doub
     for (int k = 0; k < veh->n; k++)
         xd[k] = 0.0;
     const double *G = veh->G;
-    if (veh->load_transfer) {      /* braking from the start: its steady load transfer (model.static_equilibrium) */
+    if (veh->load_transfer) { /* braking from the start: its steady load transfer (model.static_equilibrium) */
         for (int k = 0; k < veh->n; k++)
             veh->g_eff[k] = veh->G[k] + veh->P[k] * a;
         G = veh->g_eff;

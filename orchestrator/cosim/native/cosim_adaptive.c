@@ -21,9 +21,9 @@
  *              the next h from the PI controller (Gustafsson; Hairer and Wanner II, IV.2):
  *              h * clamp(0.9 (tol / e_n)^(0.7/k) (e_{n-1} / tol)^(0.4/k), 0.2, 2)
  *              (no growth right after a rejection; an interval cut short for an output
- *              time counts with e (h / dt)^k, the error h would have had), k the order of the worst connection's estimate (its
- *              extrapolation order + 1; 3 for a Taylor polynomial to dduz), clamped to
- *              [min_step, max_step]; a row at an output time.
+ *              time counts with e (h / dt)^k, the error h would have had), k the order of the worst connection's
+ * estimate (its extrapolation order + 1; 3 for a Taylor polynomial to dduz), clamped to [min_step, max_step]; a row at
+ * an output time.
  *
  * A physical discontinuity (a kink of the road, a force switched on, a contact first
  * loaded) gives an estimate of order one whatever the step: the controller then
@@ -53,7 +53,8 @@ static const double INTERP_FACTOR[3] = {1.0, 0.125, 0.0641500299099584};
 
 /* Lagrange basis of the polynomial through nodes x[0 .. m-1] (units of the interval,
  * relative to t_n): its mean over [0, 1], its value at 0 and at 1, per node. */
-static void lagrange(const double *x, int m, double *mean, double *start, double *end) {
+static void lagrange(const double *x, int m, double *mean, double *start, double *end)
+{
     if (m == 1) {
         mean[0] = start[0] = end[0] = 1.0;
         return;
@@ -77,10 +78,14 @@ static void lagrange(const double *x, int m, double *mean, double *start, double
     }
 }
 
-static int order_for(int order, int available) { return (order < available - 1 ? order : available - 1) + 1; }
+static int order_for(int order, int available)
+{
+    return (order < available - 1 ? order : available - 1) + 1;
+}
 
 /* value, slope (dt times) and end weights of every connection for an interval of dt */
-static void step_weights(VbiCosim *p, double dt) {
+static void step_weights(VbiCosim *p, double dt)
+{
     const size_t nc = (size_t)p->n_conn, R = VBI_ROWS;
     double *wv = p->step_weights, *ws = wv + R * nc, *we = ws + R * nc;
     double theta[VBI_ROWS], mean[3], start[3], end[3];
@@ -121,7 +126,8 @@ static void step_weights(VbiCosim *p, double dt) {
 
 /* the local error estimate of the interval just stepped (y = y_{n+1}, stack rows 1..3 the
  * history); *where the worst connection, *k the order of its estimate */
-static double estimate(VbiCosim *p, double dt, int32_t *where, int *k) {
+static double estimate(VbiCosim *p, double dt, int32_t *where, int *k)
+{
     const size_t nc = (size_t)p->n_conn;
     double *group = scratch(p, SCR_X);
     const double *h1 = p->stack + nc, *h2 = h1 + nc, *h3 = h2 + nc;
@@ -169,15 +175,20 @@ static double estimate(VbiCosim *p, double dt, int32_t *where, int *k) {
     return worst;
 }
 
-static double clamp(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+static double clamp(double x, double lo, double hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
 
-static double output_time(const VbiCosim *p, int64_t k) {
+static double output_time(const VbiCosim *p, int64_t k)
+{
     return k >= p->n_outputs ? p->t_stop : p->t0 + (double)k * p->output_interval;
 }
 
 /* the end of an interval of proposed length h from p->t, cut onto the next output time
  * (*lands: it ends there; *cut: it is not t + h) */
-static double interval_end(const VbiCosim *p, double h, int *lands, int *cut) {
+static double interval_end(const VbiCosim *p, double h, int *lands, int *cut)
+{
     const double T = output_time(p, p->next_output);
     const double r = T - p->t;
     *lands = *cut = 1;
@@ -196,7 +207,8 @@ static double interval_end(const VbiCosim *p, double h, int *lands, int *cut) {
     return p->t + h;
 }
 
-static int32_t states_call(VbiCosim *p, int restore, double t) {
+static int32_t states_call(VbiCosim *p, int restore, double t)
+{
     int32_t rc;
     for (int32_t i = 0; i < p->n_fmus; ++i) {
         const VbiFmu *f = &p->fmus[i];
@@ -210,7 +222,8 @@ static int32_t states_call(VbiCosim *p, int restore, double t) {
     return VBI_OK;
 }
 
-static void note_error(VbiCosim *p, double e, int32_t where, double time) {
+static void note_error(VbiCosim *p, double e, int32_t where, double time)
+{
     if (e > p->error_since_row)
         p->error_since_row = e;
     if (where >= 0 && e > p->error_estimate_max) {
@@ -221,7 +234,8 @@ static void note_error(VbiCosim *p, double e, int32_t where, double time) {
 }
 
 /* the PI controller's next step after an accepted interval of dt (proposed h) */
-static void control(VbiCosim *p, double e, int k, double dt, double h, int cut, int retried) {
+static void control(VbiCosim *p, double e, int k, double dt, double h, int cut, int retried)
+{
     const double tol = p->step_tolerance, lo = ERR_FLOOR * tol;
     double en = e > lo ? e : lo;
     double base = dt;
@@ -237,7 +251,8 @@ static void control(VbiCosim *p, double e, int k, double dt, double h, int cut, 
     p->err_prev = en;
 }
 
-static int32_t adaptive_step(VbiCosim *p) {
+static int32_t adaptive_step(VbiCosim *p)
+{
     const double t = p->t, tol = p->step_tolerance;
     const size_t nc = (size_t)p->n_conn;
     double h = p->h_next;
@@ -297,7 +312,8 @@ static int32_t adaptive_step(VbiCosim *p) {
     }
 }
 
-void cosim_adaptive_start(VbiCosim *p) {
+void cosim_adaptive_start(VbiCosim *p)
+{
     p->t = p->t0;
     for (int i = 0; i < VBI_HISTORY; ++i)
         p->hist_t[i] = p->t0;
@@ -309,7 +325,8 @@ void cosim_adaptive_start(VbiCosim *p) {
     p->done = 0;
 }
 
-int32_t cosim_adaptive_run(VbiCosim *p, int64_t steps) {
+int32_t cosim_adaptive_run(VbiCosim *p, int64_t steps)
+{
     int32_t rc = VBI_OK;
     for (int64_t s = 0; rc == VBI_OK && s < steps && !p->done; ++s)
         rc = adaptive_step(p);
@@ -319,8 +336,7 @@ int32_t cosim_adaptive_run(VbiCosim *p, int64_t steps) {
                 continue;
             const VbiFmu *f = &p->fmus[i];
             VbiError keep = p->error;
-            int32_t freed = cosim_fmi(p, f->free_fmu_state(f->component, &p->states[i]), VBI_F_FREE_FMU_STATE, i,
-                                      p->t);
+            int32_t freed = cosim_fmi(p, f->free_fmu_state(f->component, &p->states[i]), VBI_F_FREE_FMU_STATE, i, p->t);
             p->states[i] = NULL;
             if (rc != VBI_OK)
                 p->error = keep;
@@ -332,7 +348,8 @@ int32_t cosim_adaptive_run(VbiCosim *p, int64_t steps) {
 }
 
 /* the adaptive tables and numbers (vbi_cosim_validate); 0 or a message */
-int32_t cosim_adaptive_validate(VbiCosim *p, char *message, size_t size) {
+int32_t cosim_adaptive_validate(VbiCosim *p, char *message, size_t size)
+{
     const char *why = NULL;
     if (p->scheme == VBI_ITERATIVE)
         why = "adaptive steps with the iterative scheme are not supported";

@@ -5,7 +5,8 @@
  */
 #include "cosim_internal.h"
 
-int32_t cosim_fail(VbiCosim *p, int32_t outcome, int32_t fmu, int32_t index, double time) {
+int32_t cosim_fail(VbiCosim *p, int32_t outcome, int32_t fmu, int32_t index, double time)
+{
     p->error.outcome = outcome;
     p->error.fmu = fmu;
     p->error.index = index;
@@ -13,7 +14,8 @@ int32_t cosim_fail(VbiCosim *p, int32_t outcome, int32_t fmu, int32_t index, dou
     return outcome;
 }
 
-int32_t cosim_fmi(VbiCosim *p, fmi2Status status, int32_t function, int32_t fmu, double time) {
+int32_t cosim_fmi(VbiCosim *p, fmi2Status status, int32_t function, int32_t fmu, double time)
+{
     if (status == fmi2OK || status == fmi2Warning)
         return VBI_OK;
     p->error.function = function;
@@ -21,7 +23,8 @@ int32_t cosim_fmi(VbiCosim *p, fmi2Status status, int32_t function, int32_t fmu,
     return cosim_fail(p, VBI_FMI_STATUS, fmu, -1, time);
 }
 
-int32_t cosim_get(VbiCosim *p, const VbiGroup *g, double *into, double time) {
+int32_t cosim_get(VbiCosim *p, const VbiGroup *g, double *into, double time)
+{
     if (g->n == 0)
         return VBI_OK;
     const VbiFmu *f = &p->fmus[g->fmu];
@@ -34,7 +37,8 @@ int32_t cosim_get(VbiCosim *p, const VbiGroup *g, double *into, double time) {
     return VBI_OK;
 }
 
-int32_t cosim_set(VbiCosim *p, const VbiGroup *g, const double *from, double divide, double time) {
+int32_t cosim_set(VbiCosim *p, const VbiGroup *g, const double *from, double divide, double time)
+{
     if (g->n == 0)
         return VBI_OK;
     const VbiFmu *f = &p->fmus[g->fmu];
@@ -49,7 +53,8 @@ int32_t cosim_set(VbiCosim *p, const VbiGroup *g, const double *from, double div
     return cosim_fmi(p, f->set_real(f->component, g->vrs, (size_t)g->n, buf), VBI_F_SET_REAL, g->fmu, time);
 }
 
-int32_t cosim_set_derivatives(VbiCosim *p, const VbiGroup *g, const double *slopes, double time) {
+int32_t cosim_set_derivatives(VbiCosim *p, const VbiGroup *g, const double *slopes, double time)
+{
     if (g->n == 0)
         return VBI_OK;
     const VbiFmu *f = &p->fmus[g->fmu];
@@ -63,7 +68,8 @@ int32_t cosim_set_derivatives(VbiCosim *p, const VbiGroup *g, const double *slop
                      VBI_F_SET_REAL_INPUT_DERIVATIVES, g->fmu, time);
 }
 
-int32_t cosim_do_step(VbiCosim *p, int32_t fmu, double t, double h, fmi2Boolean no_rollback) {
+int32_t cosim_do_step(VbiCosim *p, int32_t fmu, double t, double h, fmi2Boolean no_rollback)
+{
     const VbiFmu *f = &p->fmus[fmu];
     return cosim_fmi(p, f->do_step(f->component, t, h, no_rollback), VBI_F_DO_STEP, fmu, t);
 }
@@ -73,7 +79,8 @@ int32_t cosim_do_step(VbiCosim *p, int32_t fmu, double t, double h, fmi2Boolean 
  * values all equal what settling left (y) needs no fmi2SetReal: an input held at its
  * source's value at t_n (sample = start) always does, so only the others are compared,
  * and the held ones are computed only when the group is set. */
-int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, double t, int skip) {
+int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, double t, int skip)
+{
     const double *wv = weights_now(p, p->value_weights, 0);
     const double *ws = weights_now(p, p->slope_weights, 1);
     double *values = scratch(p, SCR_VALUES), *slopes = scratch(p, SCR_SLOPES);

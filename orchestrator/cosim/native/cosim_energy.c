@@ -18,9 +18,13 @@
 
 #include "cosim_internal.h"
 
-static double residual_of(double wb, double wv, double a) { return a > 0.0 ? fabs(wb - wv) / a : 0.0; }
+static double residual_of(double wb, double wv, double a)
+{
+    return a > 0.0 ? fabs(wb - wv) / a : 0.0;
+}
 
-void cosim_energy_start(VbiCosim *p) {
+void cosim_energy_start(VbiCosim *p)
+{
     for (int32_t e = 0; e < p->n_energy; ++e) {
         const int32_t *c = p->energy_conn + 3 * e;
         double *en = p->energy + (size_t)VBI_ENERGY * (size_t)e;
@@ -34,7 +38,8 @@ void cosim_energy_start(VbiCosim *p) {
     }
 }
 
-int32_t cosim_energy_update(VbiCosim *p, double h, double time) {
+int32_t cosim_energy_update(VbiCosim *p, double h, double time)
+{
     const int32_t nc = p->n_conn;
     int32_t rc;
     if (p->n_energy > 0 && p->energy_reads != NULL) /* the vehicles' own contact velocities */
@@ -74,7 +79,8 @@ int32_t cosim_energy_update(VbiCosim *p, double h, double time) {
 }
 
 /* Before the history push: y holds y_{n+1}, stack rows 1..3 y_n, y_{n-1}, y_{n-2}. */
-void cosim_error_estimate(VbiCosim *p, int short_step, double time) {
+void cosim_error_estimate(VbiCosim *p, int short_step, double time)
+{
     const int32_t nc = p->n_conn;
     if (p->available < VBI_HISTORY || short_step || p->end_weights == NULL || p->error_rows == NULL)
         return;
@@ -106,7 +112,8 @@ void cosim_error_estimate(VbiCosim *p, int short_step, double time) {
     }
 }
 
-int32_t cosim_error_check(VbiCosim *p, double time) {
+int32_t cosim_error_check(VbiCosim *p, double time)
+{
     if (p->error_limit > 0.0 && p->error_estimate_max > p->error_limit && p->error_max_time == time) {
         p->error.residual = p->error_estimate_max;
         return cosim_fail(p, VBI_ERROR_ESTIMATE, -1, p->error_max_index, time);
@@ -114,7 +121,8 @@ int32_t cosim_error_check(VbiCosim *p, double time) {
     return VBI_OK;
 }
 
-void cosim_energy_row(VbiCosim *p, int64_t row) {
+void cosim_energy_row(VbiCosim *p, int64_t row)
+{
     if (p->error_rows != NULL) {
         p->error_rows[row] = p->error_since_row;
         p->error_since_row = 0.0;

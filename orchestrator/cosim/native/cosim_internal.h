@@ -13,14 +13,16 @@
 /* Scratch buffers, each n_conn long, then one of max_group values. */
 enum { SCR_VALUES = 0, SCR_SLOPES, SCR_BEFORE, SCR_X, SCR_G, SCR_R, SCR_R_PREV, SCR_DR, SCR_BUF };
 
-static inline double *scratch(VbiCosim *p, int which) {
+static inline double *scratch(VbiCosim *p, int which)
+{
     return p->scratch + (size_t)which * (size_t)p->n_conn;
 }
 
 /* sum over the stack rows of weight * value, row 0 first: the same operations in the
  * same order as the reference's numpy (w * stack).sum(axis=0), so the same bits. The
  * weights of a connection are contiguous, w[4 j + row] (see VbiCosim.value_weights). */
-static inline double weighted(const double *w, const double *stack, int32_t nc, int32_t j) {
+static inline double weighted(const double *w, const double *stack, int32_t nc, int32_t j)
+{
     const double *wj = w + (size_t)VBI_ROWS * (size_t)j;
     const double *sj = stack + (size_t)j;
     const size_t r = (size_t)nc;
@@ -32,7 +34,8 @@ static inline double weighted(const double *w, const double *stack, int32_t nc, 
 
 /* weights for the current history length, [n_conn][VBI_ROWS]; adaptive steps: the
  * interval's own (which = 0 value, 1 slope; VbiCosim.step_weights) */
-static inline const double *weights_now(const VbiCosim *p, const double *w, int which) {
+static inline const double *weights_now(const VbiCosim *p, const double *w, int which)
+{
     if (p->adaptive)
         return p->step_weights + (size_t)which * VBI_ROWS * (size_t)p->n_conn;
     int a = p->available < 1 ? 1 : p->available;
@@ -41,7 +44,10 @@ static inline const double *weights_now(const VbiCosim *p, const double *w, int 
 
 /* the interval a slope is "h times" of: the fixed step (also over a shorter last
  * interval, whose stencils are those of h), or the adaptive interval's length */
-static inline double slope_step(const VbiCosim *p) { return p->adaptive ? p->h_now : p->h; }
+static inline double slope_step(const VbiCosim *p)
+{
+    return p->adaptive ? p->h_now : p->h;
+}
 
 int32_t cosim_fail(VbiCosim *p, int32_t outcome, int32_t fmu, int32_t index, double time);
 int32_t cosim_fmi(VbiCosim *p, fmi2Status status, int32_t function, int32_t fmu, double time);

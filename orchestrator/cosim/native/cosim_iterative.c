@@ -18,7 +18,8 @@
 
 #include "cosim_internal.h"
 
-static int32_t restore(VbiCosim *p, fmi2FMUstate *states, double t) {
+static int32_t restore(VbiCosim *p, fmi2FMUstate *states, double t)
+{
     int32_t rc;
     for (int32_t i = 0; i < p->n_fmus; ++i) {
         const VbiFmu *f = &p->fmus[i];
@@ -28,7 +29,8 @@ static int32_t restore(VbiCosim *p, fmi2FMUstate *states, double t) {
     return VBI_OK;
 }
 
-static double dot(const double *a, const double *b, int32_t n) {
+static double dot(const double *a, const double *b, int32_t n)
+{
     double acc = 0.0;
     for (int32_t j = 0; j < n; ++j)
         acc += a[j] * b[j];
@@ -36,7 +38,8 @@ static double dot(const double *a, const double *b, int32_t n) {
 }
 
 /* One evaluation x -> G(x) from the states at t_n; g receives G(x). */
-static int32_t evaluate(VbiCosim *p, const double *x, double *g, double t, double h) {
+static int32_t evaluate(VbiCosim *p, const double *x, double *g, double t, double h)
+{
     int32_t rc;
     memcpy(p->stack, x, sizeof(double) * (size_t)p->n_conn);
     for (int32_t i = 0; i < p->n_fmus; ++i)
@@ -54,7 +57,8 @@ static int32_t evaluate(VbiCosim *p, const double *x, double *g, double t, doubl
     return VBI_OK;
 }
 
-static int32_t iterate(VbiCosim *p, fmi2FMUstate *states, double t, double h) {
+static int32_t iterate(VbiCosim *p, fmi2FMUstate *states, double t, double h)
+{
     const int32_t nc = p->n_conn;
     double *x = scratch(p, SCR_X), *g = scratch(p, SCR_G), *r = scratch(p, SCR_R);
     double *r_prev = scratch(p, SCR_R_PREV), *dr = scratch(p, SCR_DR);
@@ -128,7 +132,8 @@ static int32_t iterate(VbiCosim *p, fmi2FMUstate *states, double t, double h) {
     return VBI_OK;
 }
 
-int32_t cosim_advance_iterative(VbiCosim *p, double t, double h) {
+int32_t cosim_advance_iterative(VbiCosim *p, double t, double h)
+{
     fmi2FMUstate *states = p->states;
     int32_t rc = VBI_OK, got = 0;
     for (int32_t i = 0; i < p->n_fmus; ++i)

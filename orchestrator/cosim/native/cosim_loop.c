@@ -27,11 +27,18 @@
 
 #include "cosim_internal.h"
 
-size_t vbi_cosim_size(void) { return sizeof(VbiCosim); }
+size_t vbi_cosim_size(void)
+{
+    return sizeof(VbiCosim);
+}
 
-int32_t vbi_cosim_abi(void) { return VBI_COSIM_ABI; }
+int32_t vbi_cosim_abi(void)
+{
+    return VBI_COSIM_ABI;
+}
 
-static int32_t usable(VbiCosim *p) {
+static int32_t usable(VbiCosim *p)
+{
     if (p == NULL)
         return VBI_BAD_PLAN;
     if (p->valid != VBI_VALID) {
@@ -44,7 +51,8 @@ static int32_t usable(VbiCosim *p) {
 }
 
 /* -- settling ------------------------------------------------------------------------ */
-static int32_t sweep(VbiCosim *p, int32_t level, int reuse, double time) {
+static int32_t sweep(VbiCosim *p, int32_t level, int reuse, double time)
+{
     int32_t rc;
     const int32_t s0 = p->level_src_start[level], sn = p->level_src_count[level];
     const int32_t t0 = p->level_tgt_start[level], tn = p->level_tgt_count[level];
@@ -63,7 +71,8 @@ static int32_t sweep(VbiCosim *p, int32_t level, int reuse, double time) {
     return VBI_OK;
 }
 
-static int settled(const VbiCosim *p, const double *before) {
+static int settled(const VbiCosim *p, const double *before)
+{
     for (int32_t j = 0; j < p->n_conn; ++j) {
         double mag = fabs(p->y[j]);
         /* as numpy's maximum: a NaN magnitude stays NaN, and the comparison fails */
@@ -74,7 +83,8 @@ static int settled(const VbiCosim *p, const double *before) {
     return 1;
 }
 
-int32_t cosim_settle(VbiCosim *p, int reuse, double time) {
+int32_t cosim_settle(VbiCosim *p, int reuse, double time)
+{
     int32_t rc;
     for (int32_t l = 0; l < p->n_levels; ++l) {
         if (p->loop && l == p->n_levels - 1) {
@@ -96,7 +106,8 @@ int32_t cosim_settle(VbiCosim *p, int reuse, double time) {
 /* Every interface value finite, then the history pushed (y_{n+1} into rows 0 and 1, the
  * older rows down one) and the running max |y| updated: one pass. A non-finite value
  * stops the run (the history is then of no further use). */
-int32_t cosim_check_and_push(VbiCosim *p, double time) {
+int32_t cosim_check_and_push(VbiCosim *p, double time)
+{
     const size_t nc = (size_t)p->n_conn;
     double *s0 = p->stack, *s1 = s0 + nc, *s2 = s1 + nc, *s3 = s2 + nc;
     for (size_t j = 0; j < nc; ++j) {
@@ -118,7 +129,8 @@ int32_t cosim_check_and_push(VbiCosim *p, double time) {
 }
 
 /* -- recording ----------------------------------------------------------------------- */
-int32_t cosim_record_row(VbiCosim *p, double time) {
+int32_t cosim_record_row(VbiCosim *p, double time)
+{
     if (p->rows >= p->row_capacity)
         return cosim_fail(p, VBI_RECORD_FULL, -1, -1, time);
     double *row = p->data + (size_t)p->rows * (size_t)p->n_columns;
@@ -131,20 +143,19 @@ int32_t cosim_record_row(VbiCosim *p, double time) {
             continue;
         switch (p->record_types[g]) {
         case VBI_REAL:
-            rc = cosim_fmi(p, f->get_real(f->component, grp->vrs, (size_t)grp->n, buf), VBI_F_GET_REAL,
-                           grp->fmu, time);
+            rc = cosim_fmi(p, f->get_real(f->component, grp->vrs, (size_t)grp->n, buf), VBI_F_GET_REAL, grp->fmu, time);
             for (int32_t k = 0; rc == VBI_OK && k < grp->n; ++k)
                 row[grp->index[k]] = buf[k];
             break;
         case VBI_INTEGER:
-            rc = cosim_fmi(p, f->get_integer(f->component, grp->vrs, (size_t)grp->n, p->iscratch),
-                           VBI_F_GET_INTEGER, grp->fmu, time);
+            rc = cosim_fmi(p, f->get_integer(f->component, grp->vrs, (size_t)grp->n, p->iscratch), VBI_F_GET_INTEGER,
+                           grp->fmu, time);
             for (int32_t k = 0; rc == VBI_OK && k < grp->n; ++k)
                 row[grp->index[k]] = (double)p->iscratch[k];
             break;
         default:
-            rc = cosim_fmi(p, f->get_boolean(f->component, grp->vrs, (size_t)grp->n, p->iscratch),
-                           VBI_F_GET_BOOLEAN, grp->fmu, time);
+            rc = cosim_fmi(p, f->get_boolean(f->component, grp->vrs, (size_t)grp->n, p->iscratch), VBI_F_GET_BOOLEAN,
+                           grp->fmu, time);
             for (int32_t k = 0; rc == VBI_OK && k < grp->n; ++k)
                 row[grp->index[k]] = p->iscratch[k] != fmi2False ? 1.0 : 0.0;
             break;
@@ -170,7 +181,8 @@ int32_t cosim_record_row(VbiCosim *p, double time) {
 }
 
 /* -- the schemes' advances ---------------------------------------------------------- */
-static int32_t advance_jacobi(VbiCosim *p, double t, double h, int skip) {
+static int32_t advance_jacobi(VbiCosim *p, double t, double h, int skip)
+{
     int32_t rc;
     for (int32_t i = 0; i < p->n_fmus; ++i)
         if ((rc = cosim_set_inputs(p, i, t, skip)) != VBI_OK)
@@ -183,7 +195,8 @@ static int32_t advance_jacobi(VbiCosim *p, double t, double h, int skip) {
 
 /* FMUs step one after another; later ones interpolate the new outputs (stack row 0) of
  * earlier ones, read right after their step. */
-static int32_t advance_gauss_seidel(VbiCosim *p, double t, double h, int skip) {
+static int32_t advance_gauss_seidel(VbiCosim *p, double t, double h, int skip)
+{
     int32_t rc;
     for (int32_t k = 0; k < p->n_fmus; ++k) {
         const int32_t i = p->order[k];
@@ -197,7 +210,8 @@ static int32_t advance_gauss_seidel(VbiCosim *p, double t, double h, int skip) {
     return VBI_OK;
 }
 
-int32_t cosim_advance(VbiCosim *p, double t, double h, int skip) {
+int32_t cosim_advance(VbiCosim *p, double t, double h, int skip)
+{
     switch (p->scheme) {
     case VBI_JACOBI:
         return advance_jacobi(p, t, h, skip);
@@ -208,10 +222,11 @@ int32_t cosim_advance(VbiCosim *p, double t, double h, int skip) {
     }
 }
 
-static int32_t step(VbiCosim *p) {
+static int32_t step(VbiCosim *p)
+{
     const double t = p->t0 + (double)p->n * p->h;
-    const double t_next = (p->last_step > 0 && p->n + 1 >= p->last_step) ? p->t_last
-                                                                          : p->t0 + (double)(p->n + 1) * p->h;
+    const double t_next =
+        (p->last_step > 0 && p->n + 1 >= p->last_step) ? p->t_last : p->t0 + (double)(p->n + 1) * p->h;
     int32_t rc = cosim_advance(p, t, t_next - t, p->skip_unchanged);
     if (rc != VBI_OK)
         return rc;
@@ -229,12 +244,14 @@ static int32_t step(VbiCosim *p) {
 }
 
 /* -- entry points -------------------------------------------------------------------- */
-int32_t vbi_cosim_settle(VbiCosim *p, double time) {
+int32_t vbi_cosim_settle(VbiCosim *p, double time)
+{
     int32_t rc = usable(p);
     return rc != VBI_OK ? rc : cosim_settle(p, 0, time);
 }
 
-int32_t vbi_cosim_start(VbiCosim *p) {
+int32_t vbi_cosim_start(VbiCosim *p)
+{
     int32_t rc = usable(p);
     if (rc != VBI_OK || (rc = cosim_settle(p, 0, p->t0)) != VBI_OK)
         return rc;
@@ -246,12 +263,14 @@ int32_t vbi_cosim_start(VbiCosim *p) {
     return VBI_OK;
 }
 
-int32_t vbi_cosim_record(VbiCosim *p, double time) {
+int32_t vbi_cosim_record(VbiCosim *p, double time)
+{
     int32_t rc = usable(p);
     return rc != VBI_OK ? rc : cosim_record_row(p, time);
 }
 
-int32_t vbi_cosim_run(VbiCosim *p, int64_t steps) {
+int32_t vbi_cosim_run(VbiCosim *p, int64_t steps)
+{
     int32_t rc = usable(p);
     if (rc == VBI_OK && p->adaptive)
         return cosim_adaptive_run(p, steps);

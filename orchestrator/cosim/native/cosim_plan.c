@@ -10,7 +10,8 @@
 
 #include "cosim_internal.h"
 
-static int32_t bad(VbiCosim *p, const char *fmt, ...) {
+static int32_t bad(VbiCosim *p, const char *fmt, ...)
+{
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(p->error.message, VBI_MESSAGE, fmt, ap);
@@ -21,8 +22,8 @@ static int32_t bad(VbiCosim *p, const char *fmt, ...) {
 }
 
 /* A group of FMU `fmu` (-1: any) whose indices lie in [0, limit). */
-static int32_t check_group(VbiCosim *p, const VbiGroup *g, int32_t fmu, int32_t limit, const char *table,
-                           int32_t k) {
+static int32_t check_group(VbiCosim *p, const VbiGroup *g, int32_t fmu, int32_t limit, const char *table, int32_t k)
+{
     if (g->fmu < 0 || g->fmu >= p->n_fmus || (fmu >= 0 && g->fmu != fmu))
         return bad(p, "%s[%d]: FMU index %d out of range (or not its FMU %d)", table, k, g->fmu, fmu);
     if (g->n < 0 || g->n > p->max_group)
@@ -35,7 +36,8 @@ static int32_t check_group(VbiCosim *p, const VbiGroup *g, int32_t fmu, int32_t 
     return VBI_OK;
 }
 
-static int32_t check_per_fmu(VbiCosim *p, const VbiGroup *groups, const char *table) {
+static int32_t check_per_fmu(VbiCosim *p, const VbiGroup *groups, const char *table)
+{
     if (groups == NULL)
         return bad(p, "%s: NULL", table);
     for (int32_t i = 0; i < p->n_fmus; ++i)
@@ -44,7 +46,8 @@ static int32_t check_per_fmu(VbiCosim *p, const VbiGroup *groups, const char *ta
     return VBI_OK;
 }
 
-static int32_t check_fmus(VbiCosim *p) {
+static int32_t check_fmus(VbiCosim *p)
+{
     if (p->fmus == NULL)
         return bad(p, "fmus: NULL");
     for (int32_t i = 0; i < p->n_fmus; ++i) {
@@ -60,7 +63,8 @@ static int32_t check_fmus(VbiCosim *p) {
     return VBI_OK;
 }
 
-static int32_t check_levels(VbiCosim *p) {
+static int32_t check_levels(VbiCosim *p)
+{
     if (p->n_levels < 0 || p->n_level_groups < 0)
         return bad(p, "n_levels %d or n_level_groups %d negative", p->n_levels, p->n_level_groups);
     if (p->n_levels == 0)
@@ -82,7 +86,8 @@ static int32_t check_levels(VbiCosim *p) {
     return VBI_OK;
 }
 
-static int32_t check_order(VbiCosim *p) {
+static int32_t check_order(VbiCosim *p)
+{
     if (p->order == NULL || p->feeds_later == NULL)
         return bad(p, "Gauss-Seidel order or feeds_later: NULL");
     for (int32_t k = 0; k < p->n_fmus; ++k) {
@@ -95,7 +100,8 @@ static int32_t check_order(VbiCosim *p) {
     return VBI_OK;
 }
 
-static int32_t check_record(VbiCosim *p) {
+static int32_t check_record(VbiCosim *p)
+{
     if (p->every < 1 || p->n_columns < 0 || p->row_capacity < 0 || p->n_record_groups < 0)
         return bad(p, "recording: every %d must be >= 1, counts >= 0", p->every);
     if (p->row_capacity > 0 && p->n_columns > 0 && p->data == NULL)
@@ -120,7 +126,8 @@ static int32_t check_record(VbiCosim *p) {
     return VBI_OK;
 }
 
-int32_t vbi_cosim_validate(VbiCosim *p) {
+int32_t vbi_cosim_validate(VbiCosim *p)
+{
     if (p == NULL)
         return VBI_BAD_PLAN;
     memset(&p->error, 0, sizeof p->error);
@@ -146,7 +153,7 @@ int32_t vbi_cosim_validate(VbiCosim *p) {
     if (p->n_conn > 0 && p->inputs == NULL)
         return bad(p, "buffer inputs: NULL");
     if (p->n_energy < 0 || (p->n_energy > 0 && (p->energy_conn == NULL || p->energy == NULL ||
-                                                 (p->row_capacity > 0 && p->energy_rows == NULL))))
+                                                (p->row_capacity > 0 && p->energy_rows == NULL))))
         return bad(p, "energy: %d contacts with a NULL table or buffer", p->n_energy);
     for (int32_t e = 0; e < p->n_energy; ++e) {
         const int32_t *c = p->energy_conn + 3 * e;
@@ -172,8 +179,8 @@ int32_t vbi_cosim_validate(VbiCosim *p) {
         if ((p->n_conn > 0 && p->end_weights == NULL) || p->states == NULL)
             return bad(p, "iterative: end weights or states NULL");
         if (p->max_iterations < 1 || !(p->tolerance > 0.0) || !(p->relaxation > 0.0))
-            return bad(p, "iterative: max_iterations %d >= 1, tolerance %g and relaxation %g > 0",
-                       p->max_iterations, p->tolerance, p->relaxation);
+            return bad(p, "iterative: max_iterations %d >= 1, tolerance %g and relaxation %g > 0", p->max_iterations,
+                       p->tolerance, p->relaxation);
         if (p->stats_capacity > 0 && (p->iterations == NULL || p->residuals == NULL))
             return bad(p, "iterative: iterations or residuals NULL");
     }

@@ -108,16 +108,16 @@ typedef struct {
     int32_t fmu;      /* FMU index, -1 if none */
     int32_t index;    /* connection or column, -1 if none */
     int32_t iterations;
-    double time;      /* simulation time of the failing call or check, s */
-    double value;     /* the non-finite value */
-    double residual;  /* iterative: the last residual */
+    double time;     /* simulation time of the failing call or check, s */
+    double value;    /* the non-finite value */
+    double residual; /* iterative: the last residual */
     char message[VBI_MESSAGE];
 } VbiError;
 
 typedef struct {
     /* -- what the caller configures once (read-only to the loop) ----------------------- */
-    int32_t abi;     /* VBI_COSIM_ABI */
-    int32_t scheme;  /* enum VbiScheme */
+    int32_t abi;    /* VBI_COSIM_ABI */
+    int32_t scheme; /* enum VbiScheme */
     int32_t n_fmus;
     int32_t n_conn;
     const VbiFmu *fmus; /* [n_fmus] */
@@ -178,16 +178,16 @@ typedef struct {
     const int32_t *column_from_conn; /* [n_columns] */
 
     /* -- caller-owned buffers the loop writes ------------------------------------------ */
-    double *y;        /* [n_conn] source values at the current communication point */
-    double *stack;    /* [VBI_ROWS][n_conn] */
-    double *scale;    /* [n_conn] running max |y| */
-    double *scratch;  /* [8 n_conn + max_group] */
+    double *y;            /* [n_conn] source values at the current communication point */
+    double *stack;        /* [VBI_ROWS][n_conn] */
+    double *scale;        /* [n_conn] running max |y| */
+    double *scratch;      /* [8 n_conn + max_group] */
     fmi2FMUstate *states; /* [n_fmus]: the iterative scheme's saved states */
-    int32_t *iscratch; /* [max_group]: integer values, derivative orders */
-    int32_t max_group; /* largest n of any group */
-    double *data;     /* [row_capacity][n_columns] */
-    int32_t *iterations; /* [stats_capacity] per step, iterative */
-    double *residuals;   /* [stats_capacity] */
+    int32_t *iscratch;    /* [max_group]: integer values, derivative orders */
+    int32_t max_group;    /* largest n of any group */
+    double *data;         /* [row_capacity][n_columns] */
+    int32_t *iterations;  /* [stats_capacity] per step, iterative */
+    double *residuals;    /* [stats_capacity] */
     int64_t stats_capacity;
 
     /* -- progress, written by the loop ---------------------------------------------------- */
@@ -213,9 +213,9 @@ typedef struct {
     double energy_warmup;
     const int32_t *energy_conn; /* [n_energy][3] */
     double energy_limit;
-    double *energy;       /* [n_energy][VBI_ENERGY], written */
-    double *inputs;       /* [2][n_conn]: each input's value over the current interval, h times its slope */
-    double *energy_rows;  /* [row_capacity][n_energy + 1]: residual per contact and in total, per row */
+    double *energy;      /* [n_energy][VBI_ENERGY], written */
+    double *inputs;      /* [2][n_conn]: each input's value over the current interval, h times its slope */
+    double *energy_rows; /* [row_capacity][n_energy + 1]: residual per contact and in total, per row */
 
     /* -- a last interval shorter than h (issue 14, item 5) --------------------------------
      * last_step > 0: the run has last_step intervals, the last one ends at t_last (< t0 +
@@ -270,16 +270,16 @@ typedef struct {
     double *step_weights;       /* [3][n_conn][VBI_ROWS]: value, slope, end weights of the interval, written */
     double *row_times;          /* [row_capacity]: the time of every recorded row, written (also fixed steps) */
     /* written by the loop */
-    double t;                   /* the current communication point */
-    double h_now;               /* the length of the interval being stepped */
-    double h_next;              /* the controller's next step */
-    double err_prev;            /* the error of the last accepted interval (PI controller) */
-    double hist_t[VBI_HISTORY]; /* t_n, t_{n-1}, t_{n-2} of the history rows 1..3 */
-    int64_t next_output;        /* k of the next output time */
-    int64_t rejected;           /* intervals rejected and retried */
-    int64_t over_tolerance;     /* intervals accepted over step_tolerance (at min_step, or no rollback) */
+    double t;                        /* the current communication point */
+    double h_now;                    /* the length of the interval being stepped */
+    double h_next;                   /* the controller's next step */
+    double err_prev;                 /* the error of the last accepted interval (PI controller) */
+    double hist_t[VBI_HISTORY];      /* t_n, t_{n-1}, t_{n-2} of the history rows 1..3 */
+    int64_t next_output;             /* k of the next output time */
+    int64_t rejected;                /* intervals rejected and retried */
+    int64_t over_tolerance;          /* intervals accepted over step_tolerance (at min_step, or no rollback) */
     double h_min_taken, h_max_taken; /* shortest and longest accepted interval */
-    int32_t done;               /* t_stop reached */
+    int32_t done;                    /* t_stop reached */
 
     /* -- the vehicle's own contact velocity (issue 14; energy_reads NULL: none) -------------
      * A vehicle that declares contact[k].duz_used (the elastic surface velocity its contact

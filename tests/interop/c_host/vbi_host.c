@@ -44,13 +44,18 @@ typedef struct {
 static char *read_file(const char *path)
 {
     FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
+    if (!f)
+        return NULL;
     fseek(f, 0, SEEK_END);
     long n = ftell(f);
     fseek(f, 0, SEEK_SET);
     char *text = malloc((size_t)n + 1);
-    if (text && fread(text, 1, (size_t)n, f) != (size_t)n) { free(text); text = NULL; }
-    if (text) text[n] = '\0';
+    if (text && fread(text, 1, (size_t)n, f) != (size_t)n) {
+        free(text);
+        text = NULL;
+    }
+    if (text)
+        text[n] = '\0';
     fclose(f);
     return text;
 }
@@ -62,9 +67,11 @@ static int attribute(const char *start, const char *end, const char *attr, char 
     snprintf(key, sizeof key, " %s=\"", attr);
     for (const char *p = start; p && p < end; p++) {
         p = strstr(p, key);
-        if (!p || p >= end) return 0;
+        if (!p || p >= end)
+            return 0;
         const char *v = p + strlen(key), *q = strchr(v, '"');
-        if (!q || q >= end || (size_t)(q - v) >= size) return 0;
+        if (!q || q >= end || (size_t)(q - v) >= size)
+            return 0;
         memcpy(out, v, (size_t)(q - v));
         out[q - v] = '\0';
         return 1;
@@ -78,16 +85,17 @@ static long value_reference(const char *xml, const char *name)
     char buf[512], vr[32];
     for (const char *p = strstr(xml, "<ScalarVariable"); p; p = strstr(p + 1, "<ScalarVariable")) {
         const char *end = strchr(p, '>');
-        if (!end) break;
-        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0
-            && attribute(p, end, "valueReference", vr, sizeof vr))
+        if (!end)
+            break;
+        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0 &&
+            attribute(p, end, "valueReference", vr, sizeof vr))
             return strtol(vr, NULL, 10);
     }
     return -1;
 }
 
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...)
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
+                   fmi2String message, ...)
 {
     (void)env;
     va_list args;
@@ -98,20 +106,20 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     va_end(args);
 }
 
-#define CHECK(call, what)                                                               \
-    do {                                                                                \
-        fmi2Status st_ = (call);                                                        \
-        if (st_ > fmi2Warning) {                                                        \
-            fprintf(stderr, "vbi_host: %s returned status %d at t = %.17g\n", what,     \
-                    (int)st_, t);                                                       \
-            return 1;                                                                   \
-        }                                                                               \
+#define CHECK(call, what)                                                                         \
+    do {                                                                                          \
+        fmi2Status st_ = (call);                                                                  \
+        if (st_ > fmi2Warning) {                                                                  \
+            fprintf(stderr, "vbi_host: %s returned status %d at t = %.17g\n", what, (int)st_, t); \
+            return 1;                                                                             \
+        }                                                                                         \
     } while (0)
 
 static void *symbol(void *lib, const char *name)
 {
     void *f = dlsym(lib, name);
-    if (!f) fprintf(stderr, "vbi_host: the FMU binary does not export %s\n", name);
+    if (!f)
+        fprintf(stderr, "vbi_host: the FMU binary does not export %s\n", name);
     return f;
 }
 
@@ -122,21 +130,33 @@ int main(int argc, char **argv)
         return 2;
     }
     char dir[PATH_MAX];
-    if (!realpath(argv[1], dir)) { fprintf(stderr, "vbi_host: no such folder %s\n", argv[1]); return 2; }
+    if (!realpath(argv[1], dir)) {
+        fprintf(stderr, "vbi_host: no such folder %s\n", argv[1]);
+        return 2;
+    }
     char *end;
     double h = strtod(argv[2], &end);
-    if (*end || !(h > 0)) { fprintf(stderr, "vbi_host: STEP must be a positive number, got %s\n", argv[2]); return 2; }
+    if (*end || !(h > 0)) {
+        fprintf(stderr, "vbi_host: STEP must be a positive number, got %s\n", argv[2]);
+        return 2;
+    }
     long n_steps = strtol(argv[3], &end, 10);
-    if (*end || n_steps < 0) { fprintf(stderr, "vbi_host: N_STEPS must be a whole number >= 0, got %s\n", argv[3]); return 2; }
+    if (*end || n_steps < 0) {
+        fprintf(stderr, "vbi_host: N_STEPS must be a whole number >= 0, got %s\n", argv[3]);
+        return 2;
+    }
 
     char path[PATH_MAX + 512];
     snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
     char *xml = read_file(path);
-    if (!xml) { fprintf(stderr, "vbi_host: cannot read %s\n", path); return 2; }
+    if (!xml) {
+        fprintf(stderr, "vbi_host: cannot read %s\n", path);
+        return 2;
+    }
     char identifier[256], guid[256];
     const char *cs = strstr(xml, "<CoSimulation"), *md = strstr(xml, "<fmiModelDescription");
-    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier)
-        || !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid)) {
+    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier) ||
+        !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid)) {
         fprintf(stderr, "vbi_host: %s has no CoSimulation modelIdentifier or no guid\n", path);
         return 2;
     }
@@ -145,10 +165,17 @@ int main(int argc, char **argv)
     int n_in = 0, n_out = 0;
     for (int i = 4; i < argc; i++) {
         char *arg = strdup(argv[i]), *eq = strchr(arg, '=');
-        if (eq) *eq = '\0';
+        if (eq)
+            *eq = '\0';
         long vr = value_reference(xml, arg);
-        if (vr < 0) { fprintf(stderr, "vbi_host: the FMU has no variable %s\n", arg); return 2; }
-        if (n_in >= MAX_VARS || n_out >= MAX_VARS) { fprintf(stderr, "vbi_host: too many variables\n"); return 2; }
+        if (vr < 0) {
+            fprintf(stderr, "vbi_host: the FMU has no variable %s\n", arg);
+            return 2;
+        }
+        if (n_in >= MAX_VARS || n_out >= MAX_VARS) {
+            fprintf(stderr, "vbi_host: too many variables\n");
+            return 2;
+        }
         if (eq) {
             Var *v = &inputs[n_in++];
             v->name = arg;
@@ -170,25 +197,33 @@ int main(int argc, char **argv)
 
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, identifier);
     void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) { fprintf(stderr, "vbi_host: cannot load %s: %s\n", path, dlerror()); return 1; }
+    if (!lib) {
+        fprintf(stderr, "vbi_host: cannot load %s: %s\n", path, dlerror());
+        return 1;
+    }
     fmi2InstantiateTYPE *instantiate = (fmi2InstantiateTYPE *)symbol(lib, "fmi2Instantiate");
     fmi2SetupExperimentTYPE *setup = (fmi2SetupExperimentTYPE *)symbol(lib, "fmi2SetupExperiment");
-    fmi2EnterInitializationModeTYPE *enter = (fmi2EnterInitializationModeTYPE *)symbol(lib, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE *exit_init = (fmi2ExitInitializationModeTYPE *)symbol(lib, "fmi2ExitInitializationMode");
+    fmi2EnterInitializationModeTYPE *enter =
+        (fmi2EnterInitializationModeTYPE *)symbol(lib, "fmi2EnterInitializationMode");
+    fmi2ExitInitializationModeTYPE *exit_init =
+        (fmi2ExitInitializationModeTYPE *)symbol(lib, "fmi2ExitInitializationMode");
     fmi2SetRealTYPE *set_real = (fmi2SetRealTYPE *)symbol(lib, "fmi2SetReal");
     fmi2GetRealTYPE *get_real = (fmi2GetRealTYPE *)symbol(lib, "fmi2GetReal");
     fmi2DoStepTYPE *do_step = (fmi2DoStepTYPE *)symbol(lib, "fmi2DoStep");
     fmi2TerminateTYPE *terminate = (fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate");
     fmi2FreeInstanceTYPE *free_instance = (fmi2FreeInstanceTYPE *)symbol(lib, "fmi2FreeInstance");
-    if (!instantiate || !setup || !enter || !exit_init || !set_real || !get_real || !do_step || !terminate
-        || !free_instance)
+    if (!instantiate || !setup || !enter || !exit_init || !set_real || !get_real || !do_step || !terminate ||
+        !free_instance)
         return 1;
 
     char resources[PATH_MAX + 32];
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     fmi2Component c = instantiate("vbi_host", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
-    if (!c) { fprintf(stderr, "vbi_host: fmi2Instantiate failed (resources %s)\n", resources); return 1; }
+    if (!c) {
+        fprintf(stderr, "vbi_host: fmi2Instantiate failed (resources %s)\n", resources);
+        return 1;
+    }
 
     double t = 0.0;
     CHECK(setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
@@ -196,21 +231,29 @@ int main(int argc, char **argv)
     CHECK(exit_init(c), "fmi2ExitInitializationMode");
 
     printf("time");
-    for (int j = 0; j < n_out; j++) printf(",%s", outputs[j].name);
+    for (int j = 0; j < n_out; j++)
+        printf(",%s", outputs[j].name);
     printf("\n");
     fmi2ValueReference in_vr[MAX_VARS], out_vr[MAX_VARS];
     fmi2Real in_val[MAX_VARS], out_val[MAX_VARS];
-    for (int j = 0; j < n_in; j++) in_vr[j] = inputs[j].vr;
-    for (int j = 0; j < n_out; j++) out_vr[j] = outputs[j].vr;
+    for (int j = 0; j < n_in; j++)
+        in_vr[j] = inputs[j].vr;
+    for (int j = 0; j < n_out; j++)
+        out_vr[j] = outputs[j].vr;
     for (long n = 0; n <= n_steps; n++) {
         t = n * h; /* t_n = n h, never accumulated */
-        for (int j = 0; j < n_in; j++) in_val[j] = inputs[j].a + inputs[j].b * t;
-        if (n_in) CHECK(set_real(c, in_vr, (size_t)n_in, in_val), "fmi2SetReal");
-        if (n_out) CHECK(get_real(c, out_vr, (size_t)n_out, out_val), "fmi2GetReal");
+        for (int j = 0; j < n_in; j++)
+            in_val[j] = inputs[j].a + inputs[j].b * t;
+        if (n_in)
+            CHECK(set_real(c, in_vr, (size_t)n_in, in_val), "fmi2SetReal");
+        if (n_out)
+            CHECK(get_real(c, out_vr, (size_t)n_out, out_val), "fmi2GetReal");
         printf("%.17g", t);
-        for (int j = 0; j < n_out; j++) printf(",%.17g", out_val[j]);
+        for (int j = 0; j < n_out; j++)
+            printf(",%.17g", out_val[j]);
         printf("\n");
-        if (n < n_steps) CHECK(do_step(c, t, h, fmi2True), "fmi2DoStep");
+        if (n < n_steps)
+            CHECK(do_step(c, t, h, fmi2True), "fmi2DoStep");
     }
     CHECK(terminate(c), "fmi2Terminate");
     free_instance(c);

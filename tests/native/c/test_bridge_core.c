@@ -69,7 +69,8 @@ int main(void)
         for (unsigned j = 0; j < sizeof ths / sizeof *ths; j++) {
             const double w = 12.0, h = ths[j] / w;
             double qr, vr;
-            if (zetas[i] * ths[j] > 50) continue; /* RK4 stiff there */
+            if (zetas[i] * ths[j] > 50)
+                continue; /* RK4 stiff there */
             core_step(w, zetas[i], h, 1e-3, -0.02, 3.0, -1.0, &q, &v);
             rk4(w, zetas[i], h, 1e-3, -0.02, 3.0, -1.0, 20000, &qr, &vr);
             close_to("damped q vs RK4", q, qr, 1e-9);
@@ -87,7 +88,8 @@ int main(void)
         double w = 1.0, z = 0.2, ca[8], cb[8];
         vbi_modal_coefficients(1, &w, &z, 0.5, ca);
         vbi_modal_coefficients(1, &w, &z, 0.5 * (1 + 1e-12), cb);
-        for (int k = 0; k < 8; k++) close_to("series vs closed form at the limit", cb[k], ca[k], 1e-10);
+        for (int k = 0; k < 8; k++)
+            close_to("series vs closed form at the limit", cb[k], ca[k], 1e-10);
     }
     /* locate: the count of interior breaks <= s; ends on the path; outside is rigid ground */
     {
@@ -96,9 +98,12 @@ int main(void)
         VbiPathShapes p = {3, breaks, coef};
         size_t seg;
         double x;
-        struct { double s; int on; size_t seg; } cases[] = {
-            {0.0, 1, 0}, {-0.0, 1, 0}, {0.5, 1, 0}, {1.0, 1, 1}, {2.5, 1, 2}, {3.9, 1, 2}, {4.0, 1, 2},
-            {-1e-12, 0, 0}, {4.0000001, 0, 0}, {1e300, 0, 0}};
+        struct {
+            double s;
+            int on;
+            size_t seg;
+        } cases[] = {{0.0, 1, 0}, {-0.0, 1, 0}, {0.5, 1, 0},    {1.0, 1, 1},       {2.5, 1, 2},
+                     {3.9, 1, 2}, {4.0, 1, 2},  {-1e-12, 0, 0}, {4.0000001, 0, 0}, {1e300, 0, 0}};
         for (unsigned i = 0; i < sizeof cases / sizeof *cases; i++)
             for (size_t hint = 0; hint < 5; hint++) {
                 int on = vbi_path_locate(&p, cases[i].s, hint, &seg, &x);
@@ -115,7 +120,8 @@ int main(void)
         double phi[2], dphi[2], ddphi[2], only[2], ph[2], dh[2], dd[2], e = 1e-5, x = 0.37;
         vbi_shape_rows(2, c, x, phi, dphi, ddphi);
         vbi_shape_values(2, c, x, only);
-        for (int j = 0; j < 2; j++) check(only[j] == phi[j], "phi-only bit for bit", only[j], phi[j]);
+        for (int j = 0; j < 2; j++)
+            check(only[j] == phi[j], "phi-only bit for bit", only[j], phi[j]);
         vbi_shape_rows(2, c, x + e, ph, dh, dd);
         double pm[2], dm[2], ddm[2];
         vbi_shape_rows(2, c, x - e, pm, dm, ddm);

@@ -27,22 +27,23 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     n_messages++;
 }
 
-#define EXPECT(cond, ...)                                                                                \
-    do {                                                                                                 \
-        if (!(cond)) {                                                                                   \
-            printf("FAIL line %d: ", __LINE__);                                                          \
-            printf(__VA_ARGS__);                                                                         \
-            printf(" (last message: %s)\n", last);                                                       \
-            failures++;                                                                                  \
-        }                                                                                                \
+#define EXPECT(cond, ...)                          \
+    do {                                           \
+        if (!(cond)) {                             \
+            printf("FAIL line %d: ", __LINE__);    \
+            printf(__VA_ARGS__);                   \
+            printf(" (last message: %s)\n", last); \
+            failures++;                            \
+        }                                          \
     } while (0)
 
-#define STATUS(call, want, text)                                                                         \
-    do {                                                                                                 \
-        last[0] = '\0';                                                                                  \
-        fmi2Status st_ = (call);                                                                         \
-        EXPECT(st_ == (want), "%s returned %d, expected %d", #call, (int)st_, (int)(want));             \
-        if ((text)[0]) EXPECT(strstr(last, (text)) != NULL, "%s: message without '%s'", #call, (text));   \
+#define STATUS(call, want, text)                                                             \
+    do {                                                                                     \
+        last[0] = '\0';                                                                      \
+        fmi2Status st_ = (call);                                                             \
+        EXPECT(st_ == (want), "%s returned %d, expected %d", #call, (int)st_, (int)(want));  \
+        if ((text)[0])                                                                       \
+            EXPECT(strstr(last, (text)) != NULL, "%s: message without '%s'", #call, (text)); \
     } while (0)
 
 int main(void)
@@ -58,16 +59,19 @@ int main(void)
     EXPECT(fmi2Instantiate("t", fmi2CoSimulation, "{toy}", "http://host/x", &cb, 0, 0) == NULL, "http accepted");
     fmi2Component c = fmi2Instantiate("t", fmi2CoSimulation, "{toy}", "file:///tmp/a%20b/", &cb, 0, 0);
     EXPECT(c != NULL, "instantiate failed");
-    if (!c) return 1;
+    if (!c)
+        return 1;
     EXPECT(strcmp(fmi2GetVersion(), "2.0") == 0 && strcmp(fmi2GetTypesPlatform(), "default") == 0, "version");
 
     STATUS(fmi2GetReal(c, &y, 1, &x), fmi2Error, "not allowed in state instantiated");
-    STATUS(fmi2DoStep(c, 0.0, 1e-3, 1), fmi2Error, "fmi2DoStep: not allowed in state instantiated (allowed in: stepComplete)");
+    STATUS(fmi2DoStep(c, 0.0, 1e-3, 1), fmi2Error,
+           "fmi2DoStep: not allowed in state instantiated (allowed in: stepComplete)");
     STATUS(fmi2SetReal(c, &k, 1, &three), fmi2OK, "");
     STATUS(fmi2SetReal(c, &y, 1, &one), fmi2Error, "y is an output");
     STATUS(fmi2SetReal(c, &bad, 1, &one), fmi2Error, "value reference 7 is not a Real variable of this FMU (0 .. 3)");
     STATUS(fmi2SetReal(c, &u, 1, &nan), fmi2Error, "u = nan is not a finite number");
-    STATUS(fmi2SetString(c, &zero, 1, (const char *[]){"a label that is much too long for the toy"}), fmi2Error, "longer than");
+    STATUS(fmi2SetString(c, &zero, 1, (const char *[]){"a label that is much too long for the toy"}), fmi2Error,
+           "longer than");
     STATUS(fmi2Reset(c), fmi2OK, ""); /* the error came from the model: reset to continue */
     STATUS(fmi2SetReal(c, &k, 1, &three), fmi2OK, "");
     STATUS(fmi2SetString(c, &zero, 1, (const char *[]){"named"}), fmi2OK, "");

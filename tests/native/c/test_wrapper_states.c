@@ -40,41 +40,110 @@ static fmi2Boolean bool_value = fmi2False;
 static fmi2String string_value = "x";
 
 /* one call per entry point, the arguments valid for the toy model */
-static fmi2Status setup(fmi2Component c) { return fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0); }
-static fmi2Status enter(fmi2Component c) { return fmi2EnterInitializationMode(c); }
-static fmi2Status exit_init(fmi2Component c) { return fmi2ExitInitializationMode(c); }
-static fmi2Status terminate(fmi2Component c) { return fmi2Terminate(c); }
-static fmi2Status get_real(fmi2Component c) { fmi2Real v; return fmi2GetReal(c, &vr_y, 1, &v); }
-static fmi2Status get_integer(fmi2Component c) { fmi2Integer v; return fmi2GetInteger(c, &vr0, 1, &v); }
-static fmi2Status get_boolean(fmi2Component c) { fmi2Boolean v; return fmi2GetBoolean(c, &vr0, 1, &v); }
-static fmi2Status get_string(fmi2Component c) { fmi2String v; return fmi2GetString(c, &vr0, 1, &v); }
-static fmi2Status set_real(fmi2Component c) { return fmi2SetReal(c, &vr_u, 1, &real_value); }
-static fmi2Status set_integer(fmi2Component c) { return fmi2SetInteger(c, &vr0, 1, &int_value); }
-static fmi2Status set_boolean(fmi2Component c) { return fmi2SetBoolean(c, &vr0, 1, &bool_value); }
-static fmi2Status set_string(fmi2Component c) { return fmi2SetString(c, &vr0, 1, &string_value); }
+static fmi2Status setup(fmi2Component c)
+{
+    return fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
+}
+static fmi2Status enter(fmi2Component c)
+{
+    return fmi2EnterInitializationMode(c);
+}
+static fmi2Status exit_init(fmi2Component c)
+{
+    return fmi2ExitInitializationMode(c);
+}
+static fmi2Status terminate(fmi2Component c)
+{
+    return fmi2Terminate(c);
+}
+static fmi2Status get_real(fmi2Component c)
+{
+    fmi2Real v;
+    return fmi2GetReal(c, &vr_y, 1, &v);
+}
+static fmi2Status get_integer(fmi2Component c)
+{
+    fmi2Integer v;
+    return fmi2GetInteger(c, &vr0, 1, &v);
+}
+static fmi2Status get_boolean(fmi2Component c)
+{
+    fmi2Boolean v;
+    return fmi2GetBoolean(c, &vr0, 1, &v);
+}
+static fmi2Status get_string(fmi2Component c)
+{
+    fmi2String v;
+    return fmi2GetString(c, &vr0, 1, &v);
+}
+static fmi2Status set_real(fmi2Component c)
+{
+    return fmi2SetReal(c, &vr_u, 1, &real_value);
+}
+static fmi2Status set_integer(fmi2Component c)
+{
+    return fmi2SetInteger(c, &vr0, 1, &int_value);
+}
+static fmi2Status set_boolean(fmi2Component c)
+{
+    return fmi2SetBoolean(c, &vr0, 1, &bool_value);
+}
+static fmi2Status set_string(fmi2Component c)
+{
+    return fmi2SetString(c, &vr0, 1, &string_value);
+}
 static fmi2Status directional(fmi2Component c)
 {
     fmi2Real dv;
     return fmi2GetDirectionalDerivative(c, &vr_y, 1, &vr_u, 1, &real_value, &dv);
 }
-static fmi2Status input_derivatives(fmi2Component c) { return fmi2SetRealInputDerivatives(c, &vr_u, 1, &int_value, &real_value); }
+static fmi2Status input_derivatives(fmi2Component c)
+{
+    return fmi2SetRealInputDerivatives(c, &vr_u, 1, &int_value, &real_value);
+}
 static fmi2Status output_derivatives(fmi2Component c)
 {
     fmi2Real v;
     return fmi2GetRealOutputDerivatives(c, &vr_y, 1, &int_value, &v);
 }
-static fmi2Status do_step(fmi2Component c) { return fmi2DoStep(c, 0.0, 1e-3, fmi2True); }
-static fmi2Status cancel_step(fmi2Component c) { return fmi2CancelStep(c); }
-static fmi2Status get_status(fmi2Component c) { fmi2Status v; return fmi2GetStatus(c, fmi2DoStepStatus, &v); }
-static fmi2Status get_real_status(fmi2Component c) { fmi2Real v; return fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &v); }
-static fmi2Status get_integer_status(fmi2Component c) { fmi2Integer v; return fmi2GetIntegerStatus(c, fmi2DoStepStatus, &v); }
-static fmi2Status get_boolean_status(fmi2Component c) { fmi2Boolean v; return fmi2GetBooleanStatus(c, fmi2Terminated, &v); }
-static fmi2Status get_string_status(fmi2Component c) { fmi2String v; return fmi2GetStringStatus(c, fmi2PendingStatus, &v); }
+static fmi2Status do_step(fmi2Component c)
+{
+    return fmi2DoStep(c, 0.0, 1e-3, fmi2True);
+}
+static fmi2Status cancel_step(fmi2Component c)
+{
+    return fmi2CancelStep(c);
+}
+static fmi2Status get_status(fmi2Component c)
+{
+    fmi2Status v;
+    return fmi2GetStatus(c, fmi2DoStepStatus, &v);
+}
+static fmi2Status get_real_status(fmi2Component c)
+{
+    fmi2Real v;
+    return fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &v);
+}
+static fmi2Status get_integer_status(fmi2Component c)
+{
+    fmi2Integer v;
+    return fmi2GetIntegerStatus(c, fmi2DoStepStatus, &v);
+}
+static fmi2Status get_boolean_status(fmi2Component c)
+{
+    fmi2Boolean v;
+    return fmi2GetBooleanStatus(c, fmi2Terminated, &v);
+}
+static fmi2Status get_string_status(fmi2Component c)
+{
+    fmi2String v;
+    return fmi2GetStringStatus(c, fmi2PendingStatus, &v);
+}
 
 static const struct {
     const char *name;
     fmi2Status (*call)(fmi2Component);
-    int state;   /* a state the function is not allowed in */
+    int state;                          /* a state the function is not allowed in */
     fmi2Status (*still)(fmi2Component); /* allowed there: the refusal left the state as it was */
 } CASES[] = {
     {"fmi2SetupExperiment", setup, INITIALIZATION, get_real},
@@ -106,12 +175,18 @@ static fmi2Component in_state(const fmi2CallbackFunctions *cb, int state)
 {
     fmi2Component c = fmi2Instantiate("t", fmi2CoSimulation, "{toy}", "file:///tmp", cb, fmi2False, fmi2False);
     fmi2Boolean discard = fmi2True;
-    if (!c || state == INSTANTIATED) return c;
-    if (setup(c) != fmi2OK || enter(c) != fmi2OK) goto fail;
-    if (state == INITIALIZATION) return c;
-    if (exit_init(c) != fmi2OK) goto fail;
-    if (state == STEP_FAILED && (fmi2SetBoolean(c, &vr0, 1, &discard) != fmi2OK || do_step(c) != fmi2Discard)) goto fail;
-    if (state == TERMINATED && terminate(c) != fmi2OK) goto fail;
+    if (!c || state == INSTANTIATED)
+        return c;
+    if (setup(c) != fmi2OK || enter(c) != fmi2OK)
+        goto fail;
+    if (state == INITIALIZATION)
+        return c;
+    if (exit_init(c) != fmi2OK)
+        goto fail;
+    if (state == STEP_FAILED && (fmi2SetBoolean(c, &vr0, 1, &discard) != fmi2OK || do_step(c) != fmi2Discard))
+        goto fail;
+    if (state == TERMINATED && terminate(c) != fmi2OK)
+        goto fail;
     return c;
 fail:
     fmi2FreeInstance(c);

@@ -29,22 +29,23 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     snprintf(last, sizeof last, "%s", message);
 }
 
-#define EXPECT(cond, ...)                                                                                \
-    do {                                                                                                 \
-        if (!(cond)) {                                                                                   \
-            printf("FAIL line %d: ", __LINE__);                                                          \
-            printf(__VA_ARGS__);                                                                         \
-            printf(" (last message: %s)\n", last);                                                       \
-            failures++;                                                                                  \
-        }                                                                                                \
+#define EXPECT(cond, ...)                          \
+    do {                                           \
+        if (!(cond)) {                             \
+            printf("FAIL line %d: ", __LINE__);    \
+            printf(__VA_ARGS__);                   \
+            printf(" (last message: %s)\n", last); \
+            failures++;                            \
+        }                                          \
     } while (0)
 
-#define STATUS(call, want, text)                                                                         \
-    do {                                                                                                 \
-        last[0] = '\0';                                                                                  \
-        fmi2Status st_ = (call);                                                                         \
-        EXPECT(st_ == (want), "%s returned %d, expected %d", #call, (int)st_, (int)(want));             \
-        if ((text)[0]) EXPECT(strstr(last, (text)) != NULL, "%s: message without '%s'", #call, (text));   \
+#define STATUS(call, want, text)                                                             \
+    do {                                                                                     \
+        last[0] = '\0';                                                                      \
+        fmi2Status st_ = (call);                                                             \
+        EXPECT(st_ == (want), "%s returned %d, expected %d", #call, (int)st_, (int)(want));  \
+        if ((text)[0])                                                                       \
+            EXPECT(strstr(last, (text)) != NULL, "%s: message without '%s'", #call, (text)); \
     } while (0)
 
 static const fmi2ValueReference U = 0, Y = 1, DISCARD = 0;
@@ -67,7 +68,8 @@ static fmi2Component started(const fmi2CallbackFunctions *cb, const char *name, 
 {
     fmi2Component c = fmi2Instantiate(name, fmi2CoSimulation, "{toy}", "file:///tmp", cb, 0, 0);
     EXPECT(c != NULL, "instantiate %s", name);
-    if (!c) exit(1);
+    if (!c)
+        exit(1);
     double g = 1.0, u = 1.0;
     fmi2ValueReference G = 3;
     STATUS(fmi2SetupExperiment(c, 0, 0.0, t0, 0, 0.0), fmi2OK, "");
@@ -84,8 +86,7 @@ int main(void)
 
     /* the first step starts at startTime */
     fmi2Component c = started(&cb, "a", 0.5);
-    STATUS(fmi2DoStep(c, 0.0, 0.1, 1), fmi2Error,
-           "currentCommunicationPoint = 0, but the FMU is at t = 0.5 ");
+    STATUS(fmi2DoStep(c, 0.0, 0.1, 1), fmi2Error, "currentCommunicationPoint = 0, but the FMU is at t = 0.5 ");
     STATUS(fmi2DoStep(c, 1e-300, 0.1, 1), fmi2Error, "but the FMU is at t = 0.5 ");
     STATUS(fmi2DoStep(c, 0.5 * (1.0 + 1e-12), 0.1, 1), fmi2Error, "but the FMU is at t = 0.5 ");
     /* refused: nothing changed, still stepComplete at 0.5 */
@@ -96,7 +97,8 @@ int main(void)
     /* the same step twice, a skipped step, a step back: refused, naming both times */
     STATUS(fmi2DoStep(c, 0.5, 0.1, 1), fmi2Error,
            "currentCommunicationPoint = 0.5, but the FMU is at t = 0.59999999999999998 ");
-    STATUS(fmi2DoStep(c, 0.7, 0.1, 1), fmi2Error, "currentCommunicationPoint = 0.69999999999999996, but the FMU "
+    STATUS(fmi2DoStep(c, 0.7, 0.1, 1), fmi2Error,
+           "currentCommunicationPoint = 0.69999999999999996, but the FMU "
            "is at t = 0.59999999999999998");
     STATUS(fmi2DoStep(c, 0.6 - 1e-9, 0.1, 1), fmi2Error, "but the FMU is at t = 0.59999999999999998");
     STATUS(fmi2DoStep(c, 0.6 + 1e-12, 0.1, 1), fmi2Error, "but the FMU is at t = 0.59999999999999998");
@@ -111,14 +113,16 @@ int main(void)
     const double H = 1e-3;
     int refused = 0;
     for (int n = 0; n < 20000; n++)
-        if (fmi2DoStep(m, 0.0 + (double)n * H, H, 1) != fmi2OK) refused++;
+        if (fmi2DoStep(m, 0.0 + (double)n * H, H, 1) != fmi2OK)
+            refused++;
     EXPECT(refused == 0, "%d of the t0 + n H steps refused", refused);
     /* libcosim style: integer nanoseconds, converted to seconds */
     fmi2Component ns = started(&cb, "nanoseconds", 0.0);
     const int64_t dt_ns = 333333; /* 1/3 ms, not a binary fraction */
     refused = 0;
     for (int64_t n = 0; n < 20000; n++)
-        if (fmi2DoStep(ns, (double)(n * dt_ns) * 1e-9, (double)dt_ns * 1e-9, 1) != fmi2OK) refused++;
+        if (fmi2DoStep(ns, (double)(n * dt_ns) * 1e-9, (double)dt_ns * 1e-9, 1) != fmi2OK)
+            refused++;
     EXPECT(refused == 0, "%d of the nanosecond steps refused", refused);
     fmi2FreeInstance(ns);
     fmi2FreeInstance(m);

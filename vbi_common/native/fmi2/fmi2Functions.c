@@ -27,18 +27,17 @@
 
 /* ---- the state machine as data ------------------------------------------------ */
 
-#define S_ANY_INSTANCE                                                                                   \
-    (VBI_S_INSTANTIATED | VBI_S_INITIALIZATION | VBI_S_STEP_COMPLETE | VBI_S_STEP_IN_PROGRESS |          \
-     VBI_S_STEP_FAILED | VBI_S_STEP_CANCELED | VBI_S_TERMINATED | VBI_S_ERROR)
-#define S_FREE                                                                                           \
-    (VBI_S_INSTANTIATED | VBI_S_INITIALIZATION | VBI_S_STEP_COMPLETE | VBI_S_STEP_FAILED |                \
+#define S_ANY_INSTANCE                                                                                              \
+    (VBI_S_INSTANTIATED | VBI_S_INITIALIZATION | VBI_S_STEP_COMPLETE | VBI_S_STEP_IN_PROGRESS | VBI_S_STEP_FAILED | \
      VBI_S_STEP_CANCELED | VBI_S_TERMINATED | VBI_S_ERROR)
-#define S_GET                                                                                            \
-    (VBI_S_INITIALIZATION | VBI_S_STEP_COMPLETE | VBI_S_STEP_FAILED | VBI_S_STEP_CANCELED |              \
+#define S_FREE                                                                                                   \
+    (VBI_S_INSTANTIATED | VBI_S_INITIALIZATION | VBI_S_STEP_COMPLETE | VBI_S_STEP_FAILED | VBI_S_STEP_CANCELED | \
      VBI_S_TERMINATED | VBI_S_ERROR)
+#define S_GET                                                                                                  \
+    (VBI_S_INITIALIZATION | VBI_S_STEP_COMPLETE | VBI_S_STEP_FAILED | VBI_S_STEP_CANCELED | VBI_S_TERMINATED | \
+     VBI_S_ERROR)
 #define S_SET (VBI_S_INSTANTIATED | VBI_S_INITIALIZATION | VBI_S_STEP_COMPLETE)
 #define S_STATUS (VBI_S_STEP_COMPLETE | VBI_S_STEP_IN_PROGRESS | VBI_S_STEP_FAILED | VBI_S_TERMINATED)
-
 
 static const struct {
     const char *name;
@@ -67,9 +66,9 @@ static const struct {
     [F_DeSerializeFMUstate] = {"fmi2DeSerializeFMUstate", S_FREE},
     [F_GetDirectionalDerivative] = {"fmi2GetDirectionalDerivative", S_GET},
     [F_SetRealInputDerivatives] = {"fmi2SetRealInputDerivatives", S_SET},
-    [F_GetRealOutputDerivatives] = {"fmi2GetRealOutputDerivatives",
-                                    VBI_S_STEP_COMPLETE | VBI_S_STEP_FAILED | VBI_S_STEP_CANCELED |
-                                        VBI_S_TERMINATED | VBI_S_ERROR},
+    [F_GetRealOutputDerivatives] = {"fmi2GetRealOutputDerivatives", VBI_S_STEP_COMPLETE | VBI_S_STEP_FAILED |
+                                                                        VBI_S_STEP_CANCELED | VBI_S_TERMINATED |
+                                                                        VBI_S_ERROR},
     [F_DoStep] = {"fmi2DoStep", VBI_S_STEP_COMPLETE},
     [F_CancelStep] = {"fmi2CancelStep", VBI_S_STEP_IN_PROGRESS},
     [F_GetStatus] = {"fmi2GetStatus", S_STATUS},
@@ -84,7 +83,8 @@ static const char *const TYPE_NAMES[VBI_N_TYPES] = {"Real", "Integer", "Boolean"
 VbiInstance *vbi_begin(fmi2Component c, VbiFunctionId f)
 {
     VbiInstance *inst = (VbiInstance *)c;
-    if (!inst || inst->magic != VBI_INSTANCE_MAGIC) return NULL;
+    if (!inst || inst->magic != VBI_INSTANCE_MAGIC)
+        return NULL;
     inst->env.function = FUNCTIONS[f].name;
     if (!(inst->state & FUNCTIONS[f].allowed)) {
         char allowed[256];
@@ -99,10 +99,15 @@ VbiInstance *vbi_begin(fmi2Component c, VbiFunctionId f)
 fmi2Status vbi_from_model(VbiInstance *inst, VbiStatus status)
 {
     switch (status) {
-    case VBI_OK: return fmi2OK;
-    case VBI_WARNING: return fmi2Warning;
-    case VBI_DISCARD: return fmi2Discard;
-    default: inst->state = VBI_S_ERROR; return fmi2Error;
+    case VBI_OK:
+        return fmi2OK;
+    case VBI_WARNING:
+        return fmi2Warning;
+    case VBI_DISCARD:
+        return fmi2Discard;
+    default:
+        inst->state = VBI_S_ERROR;
+        return fmi2Error;
     }
 }
 
@@ -114,28 +119,38 @@ fmi2Status vbi_refuse(VbiInstance *inst, const char *what)
 
 /* ---- platform, logging, life cycle -------------------------------------------- */
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetTypesPlatform(void)
+{
+    return fmi2TypesPlatform;
+}
 
-const char *fmi2GetVersion(void) { return fmi2Version; }
+const char *fmi2GetVersion(void)
+{
+    return fmi2Version;
+}
 
-static const char *const CATEGORY_NAMES[] = {"logStatusWarning", "logStatusDiscard", "logStatusError",
-                                             "logStatusFatal", "logAll"};
+static const char *const CATEGORY_NAMES[] = {"logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal",
+                                             "logAll"};
 #define N_CATEGORIES (sizeof CATEGORY_NAMES / sizeof CATEGORY_NAMES[0])
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[])
 {
     VbiInstance *inst = vbi_begin(c, F_SetDebugLogging);
-    if (!inst) return fmi2Error;
-    if (nCategories > 0 && !categories) return vbi_refuse(inst, "categories is NULL but nCategories > 0");
+    if (!inst)
+        return fmi2Error;
+    if (nCategories > 0 && !categories)
+        return vbi_refuse(inst, "categories is NULL but nCategories > 0");
     unsigned int mask = nCategories == 0 ? VBI_LOG_EVERYTHING : 0;
     for (size_t i = 0; i < nCategories; i++) {
         size_t k = 0;
-        while (k < N_CATEGORIES && (!categories[i] || strcmp(categories[i], CATEGORY_NAMES[k]) != 0)) k++;
+        while (k < N_CATEGORIES && (!categories[i] || strcmp(categories[i], CATEGORY_NAMES[k]) != 0))
+            k++;
         if (k == N_CATEGORIES) {
             vbi_log(&inst->env, VBI_ERROR,
                     "unknown log category '%s' (known: logStatusWarning, logStatusDiscard, logStatusError, "
-                    "logStatusFatal, logAll)", categories[i] ? categories[i] : "(NULL)");
+                    "logStatusFatal, logAll)",
+                    categories[i] ? categories[i] : "(NULL)");
             return fmi2Error;
         }
         mask |= (k == N_CATEGORIES - 1) ? VBI_LOG_EVERYTHING : (1u << k);
@@ -149,7 +164,8 @@ static void release(VbiInstance *inst)
 {
     const VbiEnv *env = &inst->env;
     fmi2CallbackFreeMemory free_memory = env->callbacks.freeMemory;
-    if (inst->model) vbi_model.destroy(inst->model, env);
+    if (inst->model)
+        vbi_model.destroy(inst->model, env);
     free_memory(inst->env.instance_name);
     free_memory(inst->env.message);
     free_memory(inst->env.escaped);
@@ -181,7 +197,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn)
 {
     (void)visible;
-    if (!functions) return NULL;
+    if (!functions)
+        return NULL;
     const char *name = instanceName ? instanceName : "";
     if (!functions->allocateMemory || !functions->freeMemory) {
         if (functions->logger)
@@ -190,7 +207,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     VbiInstance *inst = functions->allocateMemory(1, sizeof *inst);
-    if (!inst) return NULL;
+    if (!inst)
+        return NULL;
     memset(inst, 0, sizeof *inst);
     inst->env.callbacks = *functions;
     inst->env.function = "fmi2Instantiate";
@@ -205,7 +223,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     inst->env.message[0] = inst->env.escaped[0] = '\0';
     inst->env.instance_name = vbi_strdup(&inst->env, name);
-    if (!inst->env.instance_name) goto fail;
+    if (!inst->env.instance_name)
+        goto fail;
     if (!instanceName || !instanceName[0]) {
         vbi_log(&inst->env, VBI_ERROR, "instanceName must be a non-empty string");
         goto fail;
@@ -224,10 +243,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         goto fail;
     }
     char *path = vbi_resource_path(&inst->env, fmuResourceLocation);
-    if (!path) goto fail;
+    if (!path)
+        goto fail;
     inst->model = vbi_model.create(&inst->env, path, fmuGUID);
     vbi_free(&inst->env, path);
-    if (!inst->model) goto fail;
+    if (!inst->model)
+        goto fail;
     read_variables(inst);
     inst->model_state_size = vbi_model.state_size(inst->model);
     inst->guid_hash = vbi_hash(fmuGUID);
@@ -242,16 +263,18 @@ fail:
 void fmi2FreeInstance(fmi2Component c)
 {
     VbiInstance *inst = vbi_begin(c, F_FreeInstance);
-    if (inst) release(inst);
+    if (inst)
+        release(inst);
 }
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance, fmi2Real startTime,
+                               fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
     (void)toleranceDefined;
     (void)tolerance; /* the modal step is exact: there is no tolerance to control */
     VbiInstance *inst = vbi_begin(c, F_SetupExperiment);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     if (!isfinite(startTime)) {
         vbi_log(&inst->env, VBI_ERROR, "startTime = %g is not a finite number", startTime);
         return fmi2Error;
@@ -270,27 +293,34 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
     VbiInstance *inst = vbi_begin(c, F_EnterInitializationMode);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     fmi2Status st = fmi2OK;
-    if (vbi_model.enter_initialization) st = vbi_from_model(inst, vbi_model.enter_initialization(inst->model, inst->start_time));
-    if (st <= fmi2Warning) inst->state = VBI_S_INITIALIZATION;
+    if (vbi_model.enter_initialization)
+        st = vbi_from_model(inst, vbi_model.enter_initialization(inst->model, inst->start_time));
+    if (st <= fmi2Warning)
+        inst->state = VBI_S_INITIALIZATION;
     return st;
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     VbiInstance *inst = vbi_begin(c, F_ExitInitializationMode);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     fmi2Status st = fmi2OK;
-    if (vbi_model.exit_initialization) st = vbi_from_model(inst, vbi_model.exit_initialization(inst->model));
-    if (st <= fmi2Warning) inst->state = VBI_S_STEP_COMPLETE;
+    if (vbi_model.exit_initialization)
+        st = vbi_from_model(inst, vbi_model.exit_initialization(inst->model));
+    if (st <= fmi2Warning)
+        inst->state = VBI_S_STEP_COMPLETE;
     return st;
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
     VbiInstance *inst = vbi_begin(c, F_Terminate);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     inst->state = VBI_S_TERMINATED;
     return fmi2OK;
 }
@@ -298,7 +328,8 @@ fmi2Status fmi2Terminate(fmi2Component c)
 fmi2Status fmi2Reset(fmi2Component c)
 {
     VbiInstance *inst = vbi_begin(c, F_Reset);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     restart(inst);
     return fmi2OK;
 }
@@ -307,10 +338,11 @@ fmi2Status fmi2Reset(fmi2Component c)
 
 /* Check a get/set call's arguments: pointers, value references of `type`, and for a
  * set whether each variable may be set in the current state. */
-static int check_access(VbiInstance *inst, VbiType type, const fmi2ValueReference vr[], size_t nvr,
-                        const void *values, int set)
+static int check_access(VbiInstance *inst, VbiType type, const fmi2ValueReference vr[], size_t nvr, const void *values,
+                        int set)
 {
-    if (nvr == 0) return 1;
+    if (nvr == 0)
+        return 1;
     if (!vr || !values) {
         vbi_log(&inst->env, VBI_ERROR, "%s is NULL but nvr = %zu", vr ? "value" : "vr", nvr);
         return 0;
@@ -322,11 +354,12 @@ static int check_access(VbiInstance *inst, VbiType type, const fmi2ValueReferenc
                 vbi_log(&inst->env, VBI_ERROR, "value reference %u: this FMU has no %s variables", vr[i],
                         TYPE_NAMES[type]);
             else
-                vbi_log(&inst->env, VBI_ERROR, "value reference %u is not a %s variable of this FMU (0 .. %zu)",
-                        vr[i], TYPE_NAMES[type], count - 1);
+                vbi_log(&inst->env, VBI_ERROR, "value reference %u is not a %s variable of this FMU (0 .. %zu)", vr[i],
+                        TYPE_NAMES[type], count - 1);
             return 0;
         }
-        if (!set) continue;
+        if (!set)
+            continue;
         const VbiVariable *v = &inst->variables[type][vr[i]];
         /* the variable's name is looked up for a refusal's message only, not per accepted set */
         if (v->variability == VBI_CONSTANT) {
@@ -334,17 +367,19 @@ static int check_access(VbiInstance *inst, VbiType type, const fmi2ValueReferenc
                     vbi_model.variable_name(inst->model, type, vr[i]));
             return 0;
         }
-        if (v->causality == VBI_INPUT) continue;
+        if (v->causality == VBI_INPUT)
+            continue;
         if (v->causality == VBI_PARAMETER) {
             if (v->variability == VBI_TUNABLE || (inst->state & (VBI_S_INSTANTIATED | VBI_S_INITIALIZATION)))
                 continue;
-            vbi_log(&inst->env, VBI_ERROR, "%s is a fixed parameter: set it before fmi2ExitInitializationMode "
+            vbi_log(&inst->env, VBI_ERROR,
+                    "%s is a fixed parameter: set it before fmi2ExitInitializationMode "
                     "(the state is %s)",
                     vbi_model.variable_name(inst->model, type, vr[i]), vbi_state_name(inst->state));
             return 0;
         }
-        static const char *const CAUSALITY[] = {"parameter", "calculated parameter", "input", "output", "local",
-                                                "independent variable"};
+        static const char *const CAUSALITY[] = {"parameter", "calculated parameter", "input", "output",
+                                                "local",     "independent variable"};
         vbi_log(&inst->env, VBI_ERROR, "%s is %s %s; only inputs and parameters can be set",
                 vbi_model.variable_name(inst->model, type, vr[i]),
                 v->causality == VBI_INPUT || v->causality == VBI_OUTPUT || v->causality == VBI_INDEPENDENT ? "an" : "a",
@@ -357,10 +392,13 @@ static int check_access(VbiInstance *inst, VbiType type, const fmi2ValueReferenc
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
     VbiInstance *inst = vbi_begin(c, F_GetReal);
-    if (!inst || !check_access(inst, VBI_REAL, vr, nvr, value, 0)) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
+    if (!inst || !check_access(inst, VBI_REAL, vr, nvr, value, 0))
+        return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
     fmi2Status st = vbi_from_model(inst, vbi_model.get_real(inst->model, vr, nvr, value));
-    if (st > fmi2Warning) return st;
+    if (st > fmi2Warning)
+        return st;
     for (size_t i = 0; i < nvr; i++) {
         if (!isfinite(value[i])) {
             vbi_log(&inst->env, VBI_ERROR, "%s evaluates to %g", vbi_model.variable_name(inst->model, VBI_REAL, vr[i]),
@@ -375,8 +413,10 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
     VbiInstance *inst = vbi_begin(c, F_SetReal);
-    if (!inst || !check_access(inst, VBI_REAL, vr, nvr, value, 1)) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
+    if (!inst || !check_access(inst, VBI_REAL, vr, nvr, value, 1))
+        return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
     for (size_t i = 0; i < nvr; i++) {
         if (!isfinite(value[i])) {
             vbi_log(&inst->env, VBI_ERROR, "%s = %g is not a finite number; nothing was set",
@@ -390,60 +430,78 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
 {
     VbiInstance *inst = vbi_begin(c, F_GetInteger);
-    if (!inst || !check_access(inst, VBI_INTEGER, vr, nvr, value, 0)) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
-    if (!vbi_model.get_integer) return vbi_refuse(inst, "the model has no get_integer callback");
+    if (!inst || !check_access(inst, VBI_INTEGER, vr, nvr, value, 0))
+        return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
+    if (!vbi_model.get_integer)
+        return vbi_refuse(inst, "the model has no get_integer callback");
     return vbi_from_model(inst, vbi_model.get_integer(inst->model, vr, nvr, value));
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
 {
     VbiInstance *inst = vbi_begin(c, F_SetInteger);
-    if (!inst || !check_access(inst, VBI_INTEGER, vr, nvr, value, 1)) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
-    if (!vbi_model.set_integer) return vbi_refuse(inst, "the model has no set_integer callback");
+    if (!inst || !check_access(inst, VBI_INTEGER, vr, nvr, value, 1))
+        return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
+    if (!vbi_model.set_integer)
+        return vbi_refuse(inst, "the model has no set_integer callback");
     return vbi_from_model(inst, vbi_model.set_integer(inst->model, vr, nvr, value));
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
 {
     VbiInstance *inst = vbi_begin(c, F_GetBoolean);
-    if (!inst || !check_access(inst, VBI_BOOLEAN, vr, nvr, value, 0)) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
-    if (!vbi_model.get_boolean) return vbi_refuse(inst, "the model has no get_boolean callback");
+    if (!inst || !check_access(inst, VBI_BOOLEAN, vr, nvr, value, 0))
+        return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
+    if (!vbi_model.get_boolean)
+        return vbi_refuse(inst, "the model has no get_boolean callback");
     return vbi_from_model(inst, vbi_model.get_boolean(inst->model, vr, nvr, value));
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
     VbiInstance *inst = vbi_begin(c, F_SetBoolean);
-    if (!inst || !check_access(inst, VBI_BOOLEAN, vr, nvr, value, 1)) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
-    if (!vbi_model.set_boolean) return vbi_refuse(inst, "the model has no set_boolean callback");
+    if (!inst || !check_access(inst, VBI_BOOLEAN, vr, nvr, value, 1))
+        return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
+    if (!vbi_model.set_boolean)
+        return vbi_refuse(inst, "the model has no set_boolean callback");
     return vbi_from_model(inst, vbi_model.set_boolean(inst->model, vr, nvr, value));
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
     VbiInstance *inst = vbi_begin(c, F_GetString);
-    if (!inst || !check_access(inst, VBI_STRING, vr, nvr, value, 0)) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
-    if (!vbi_model.get_string) return vbi_refuse(inst, "the model has no get_string callback");
+    if (!inst || !check_access(inst, VBI_STRING, vr, nvr, value, 0))
+        return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
+    if (!vbi_model.get_string)
+        return vbi_refuse(inst, "the model has no get_string callback");
     return vbi_from_model(inst, vbi_model.get_string(inst->model, vr, nvr, value));
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
     VbiInstance *inst = vbi_begin(c, F_SetString);
-    if (!inst || !check_access(inst, VBI_STRING, vr, nvr, value, 1)) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
+    if (!inst || !check_access(inst, VBI_STRING, vr, nvr, value, 1))
+        return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
     for (size_t i = 0; i < nvr; i++)
         if (!value[i]) {
             vbi_log(&inst->env, VBI_ERROR, "value[%zu] (%s) is NULL", i,
                     vbi_model.variable_name(inst->model, VBI_STRING, vr[i]));
             return fmi2Error;
         }
-    if (!vbi_model.set_string) return vbi_refuse(inst, "the model has no set_string callback");
+    if (!vbi_model.set_string)
+        return vbi_refuse(inst, "the model has no set_string callback");
     return vbi_from_model(inst, vbi_model.set_string(inst->model, vr, nvr, value));
 }
 
@@ -453,12 +511,16 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
                                        const fmi2Integer order[], const fmi2Real value[])
 {
     VbiInstance *inst = vbi_begin(c, F_SetRealInputDerivatives);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     if (!vbi_model.set_input_derivative)
         return vbi_refuse(inst, "this FMU does not interpolate inputs (canInterpolateInputs = false)");
-    if (nvr == 0) return fmi2OK;
-    if (!order) return vbi_refuse(inst, "order is NULL");
-    if (!check_access(inst, VBI_REAL, vr, nvr, value, 0)) return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
+    if (!order)
+        return vbi_refuse(inst, "order is NULL");
+    if (!check_access(inst, VBI_REAL, vr, nvr, value, 0))
+        return fmi2Error;
     for (size_t i = 0; i < nvr; i++) {
         const char *name = vbi_model.variable_name(inst->model, VBI_REAL, vr[i]);
         if (inst->variables[VBI_REAL][vr[i]].causality != VBI_INPUT) {
@@ -477,9 +539,12 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
     }
     fmi2Status worst = fmi2OK;
     for (size_t i = 0; i < nvr; i++) {
-        fmi2Status st = vbi_from_model(inst, vbi_model.set_input_derivative(inst->model, vr[i], (int)order[i], value[i]));
-        if (st > worst) worst = st;
-        if (st == fmi2Error) break;
+        fmi2Status st =
+            vbi_from_model(inst, vbi_model.set_input_derivative(inst->model, vr[i], (int)order[i], value[i]));
+        if (st > worst)
+            worst = st;
+        if (st == fmi2Error)
+            break;
     }
     return worst;
 }
@@ -488,12 +553,16 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
                                         const fmi2Integer order[], fmi2Real value[])
 {
     VbiInstance *inst = vbi_begin(c, F_GetRealOutputDerivatives);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     if (!vbi_model.get_output_derivative)
         return vbi_refuse(inst, "this FMU provides no output derivatives (maxOutputDerivativeOrder = 0)");
-    if (nvr == 0) return fmi2OK;
-    if (!order) return vbi_refuse(inst, "order is NULL");
-    if (!check_access(inst, VBI_REAL, vr, nvr, value, 0)) return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
+    if (!order)
+        return vbi_refuse(inst, "order is NULL");
+    if (!check_access(inst, VBI_REAL, vr, nvr, value, 0))
+        return fmi2Error;
     for (size_t i = 0; i < nvr; i++) {
         const char *name = vbi_model.variable_name(inst->model, VBI_REAL, vr[i]);
         if (inst->variables[VBI_REAL][vr[i]].causality != VBI_OUTPUT) {
@@ -507,9 +576,12 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     }
     fmi2Status worst = fmi2OK;
     for (size_t i = 0; i < nvr; i++) {
-        fmi2Status st = vbi_from_model(inst, vbi_model.get_output_derivative(inst->model, vr[i], (int)order[i], &value[i]));
-        if (st > worst) worst = st;
-        if (st > fmi2Warning) break;
+        fmi2Status st =
+            vbi_from_model(inst, vbi_model.get_output_derivative(inst->model, vr[i], (int)order[i], &value[i]));
+        if (st > worst)
+            worst = st;
+        if (st > fmi2Warning)
+            break;
         if (!isfinite(value[i])) {
             vbi_log(&inst->env, VBI_ERROR, "derivative of %s evaluates to %g",
                     vbi_model.variable_name(inst->model, VBI_REAL, vr[i]), value[i]);
@@ -521,8 +593,8 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
-                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
-                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown, const fmi2Real dvKnown[],
+                                        fmi2Real dvUnknown[])
 {
     (void)vUnknown_ref;
     (void)nUnknown;
@@ -531,7 +603,8 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     (void)dvKnown;
     (void)dvUnknown;
     VbiInstance *inst = vbi_begin(c, F_GetDirectionalDerivative);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     return vbi_refuse(inst, "this FMU provides no directional derivatives (providesDirectionalDerivative = false)");
 }
 
@@ -563,21 +636,25 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 {
     (void)noSetFMUStatePriorToCurrentPoint;
     VbiInstance *inst = vbi_begin(c, F_DoStep);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     double t = currentCommunicationPoint, h = communicationStepSize;
     if (!isfinite(t)) {
         vbi_log(&inst->env, VBI_ERROR, "currentCommunicationPoint = %g is not a finite number", t);
         return fmi2Error;
     }
     if (!at_time(t, inst->last_successful_time)) {
-        vbi_log(&inst->env, VBI_ERROR, "currentCommunicationPoint = %.17g, but the FMU is at t = %.17g (the start "
+        vbi_log(&inst->env, VBI_ERROR,
+                "currentCommunicationPoint = %.17g, but the FMU is at t = %.17g (the start "
                 "time, the end of the last step or the time of the FMU state set): a step must start there",
                 t, inst->last_successful_time);
         return fmi2Error;
     }
     if (!(isfinite(h) && h > 0.0)) {
-        vbi_log(&inst->env, VBI_ERROR, "communicationStepSize = %g at t = %.17g: the step size must be a finite "
-                "number > 0", h, t);
+        vbi_log(&inst->env, VBI_ERROR,
+                "communicationStepSize = %g at t = %.17g: the step size must be a finite "
+                "number > 0",
+                h, t);
         return fmi2Error;
     }
     if (!(isfinite(t + h) && t + h > t)) {
@@ -611,8 +688,10 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
     VbiInstance *inst = vbi_begin(c, F_GetStatus);
-    if (!inst) return fmi2Error;
-    if (!value) return vbi_refuse(inst, "value is NULL");
+    if (!inst)
+        return fmi2Error;
+    if (!value)
+        return vbi_refuse(inst, "value is NULL");
     if (s != fmi2DoStepStatus) {
         vbi_log(&inst->env, VBI_DISCARD, "status kind %d is not a fmi2Status (only fmi2DoStepStatus is)", (int)s);
         return fmi2Discard;
@@ -624,8 +703,10 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
     VbiInstance *inst = vbi_begin(c, F_GetRealStatus);
-    if (!inst) return fmi2Error;
-    if (!value) return vbi_refuse(inst, "value is NULL");
+    if (!inst)
+        return fmi2Error;
+    if (!value)
+        return vbi_refuse(inst, "value is NULL");
     if (s != fmi2LastSuccessfulTime) {
         vbi_log(&inst->env, VBI_DISCARD, "status kind %d is not a Real (only fmi2LastSuccessfulTime is)", (int)s);
         return fmi2Discard;
@@ -637,8 +718,10 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
     VbiInstance *inst = vbi_begin(c, F_GetIntegerStatus);
-    if (!inst) return fmi2Error;
-    if (!value) return vbi_refuse(inst, "value is NULL");
+    if (!inst)
+        return fmi2Error;
+    if (!value)
+        return vbi_refuse(inst, "value is NULL");
     vbi_log(&inst->env, VBI_DISCARD, "status kind %d: FMI 2.0 defines no Integer status", (int)s);
     return fmi2Discard;
 }
@@ -646,8 +729,10 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
     VbiInstance *inst = vbi_begin(c, F_GetBooleanStatus);
-    if (!inst) return fmi2Error;
-    if (!value) return vbi_refuse(inst, "value is NULL");
+    if (!inst)
+        return fmi2Error;
+    if (!value)
+        return vbi_refuse(inst, "value is NULL");
     if (s != fmi2Terminated) {
         vbi_log(&inst->env, VBI_DISCARD, "status kind %d is not a Boolean (only fmi2Terminated is)", (int)s);
         return fmi2Discard;
@@ -659,8 +744,10 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
     VbiInstance *inst = vbi_begin(c, F_GetStringStatus);
-    if (!inst) return fmi2Error;
-    if (!value) return vbi_refuse(inst, "value is NULL");
+    if (!inst)
+        return fmi2Error;
+    if (!value)
+        return vbi_refuse(inst, "value is NULL");
     vbi_log(&inst->env, VBI_DISCARD, "status kind %d: there is no pending asynchronous step to describe", (int)s);
     return fmi2Discard;
 }

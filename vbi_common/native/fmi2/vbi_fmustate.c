@@ -14,13 +14,19 @@
 
 #include "vbi_instance.h"
 
-#define RESTORABLE                                                                                       \
-    (VBI_S_INSTANTIATED | VBI_S_INITIALIZATION | VBI_S_STEP_COMPLETE | VBI_S_STEP_FAILED |                \
-     VBI_S_STEP_CANCELED | VBI_S_TERMINATED | VBI_S_ERROR)
+#define RESTORABLE                                                                                               \
+    (VBI_S_INSTANTIATED | VBI_S_INITIALIZATION | VBI_S_STEP_COMPLETE | VBI_S_STEP_FAILED | VBI_S_STEP_CANCELED | \
+     VBI_S_TERMINATED | VBI_S_ERROR)
 
-static size_t snapshot_size(const VbiInstance *inst) { return sizeof(VbiSnapshot) + inst->model_state_size; }
+static size_t snapshot_size(const VbiInstance *inst)
+{
+    return sizeof(VbiSnapshot) + inst->model_state_size;
+}
 
-static unsigned char *model_bytes(VbiSnapshot *s) { return (unsigned char *)s + sizeof(VbiSnapshot); }
+static unsigned char *model_bytes(VbiSnapshot *s)
+{
+    return (unsigned char *)s + sizeof(VbiSnapshot);
+}
 
 /* 1 if `s` is a snapshot of this FMU's model data; else 0 after a message. */
 static int ours(VbiInstance *inst, const VbiSnapshot *s)
@@ -58,14 +64,18 @@ static void capture(const VbiInstance *inst, VbiSnapshot *s)
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     VbiInstance *inst = vbi_begin(c, F_GetFMUstate);
-    if (!inst) return fmi2Error;
-    if (!FMUstate) return vbi_refuse(inst, "FMUstate is NULL (a pointer to an fmi2FMUstate is expected)");
+    if (!inst)
+        return fmi2Error;
+    if (!FMUstate)
+        return vbi_refuse(inst, "FMUstate is NULL (a pointer to an fmi2FMUstate is expected)");
     VbiSnapshot *s = (VbiSnapshot *)*FMUstate;
     if (s) {
-        if (!ours(inst, s)) return fmi2Error;
+        if (!ours(inst, s))
+            return fmi2Error;
     } else {
         s = vbi_calloc(&inst->env, 1, snapshot_size(inst));
-        if (!s) return fmi2Error;
+        if (!s)
+            return fmi2Error;
     }
     capture(inst, s);
     *FMUstate = s;
@@ -75,15 +85,18 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
     VbiInstance *inst = vbi_begin(c, F_SetFMUstate);
-    if (!inst) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
     VbiSnapshot *s = (VbiSnapshot *)FMUstate;
-    if (!ours(inst, s)) return fmi2Error;
+    if (!ours(inst, s))
+        return fmi2Error;
     if (!(s->state & RESTORABLE) || (s->state & (s->state - 1))) {
         vbi_log(&inst->env, VBI_ERROR, "FMUstate holds no valid machine state (%u)", (unsigned)s->state);
         return fmi2Error;
     }
     VbiStatus st = vbi_model.set_state(inst->model, model_bytes(s));
-    if (st > VBI_WARNING) return fmi2Error; /* refused by the model: nothing restored */
+    if (st > VBI_WARNING)
+        return fmi2Error; /* refused by the model: nothing restored */
     inst->state = s->state;
     inst->start_time = s->start_time;
     inst->stop_time = s->stop_time;
@@ -96,11 +109,15 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     VbiInstance *inst = vbi_begin(c, F_FreeFMUstate);
-    if (!inst) return fmi2Error;
-    if (!FMUstate) return vbi_refuse(inst, "FMUstate is NULL (a pointer to an fmi2FMUstate is expected)");
+    if (!inst)
+        return fmi2Error;
+    if (!FMUstate)
+        return vbi_refuse(inst, "FMUstate is NULL (a pointer to an fmi2FMUstate is expected)");
     VbiSnapshot *s = (VbiSnapshot *)*FMUstate;
-    if (!s) return fmi2OK;
-    if (s->magic != VBI_STATE_MAGIC) return vbi_refuse(inst, "FMUstate is not a state of a vbi-cosim FMU (or was freed)");
+    if (!s)
+        return fmi2OK;
+    if (s->magic != VBI_STATE_MAGIC)
+        return vbi_refuse(inst, "FMUstate is not a state of a vbi-cosim FMU (or was freed)");
     s->magic = 0;
     vbi_free(&inst->env, s);
     *FMUstate = NULL;
@@ -110,9 +127,12 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
 {
     VbiInstance *inst = vbi_begin(c, F_SerializedFMUstateSize);
-    if (!inst) return fmi2Error;
-    if (!size) return vbi_refuse(inst, "size is NULL");
-    if (!ours(inst, (const VbiSnapshot *)FMUstate)) return fmi2Error;
+    if (!inst)
+        return fmi2Error;
+    if (!size)
+        return vbi_refuse(inst, "size is NULL");
+    if (!ours(inst, (const VbiSnapshot *)FMUstate))
+        return fmi2Error;
     *size = snapshot_size(inst);
     return fmi2OK;
 }
@@ -120,12 +140,17 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
 {
     VbiInstance *inst = vbi_begin(c, F_SerializeFMUstate);
-    if (!inst) return fmi2Error;
-    if (!ours(inst, (const VbiSnapshot *)FMUstate)) return fmi2Error;
-    if (!serializedState) return vbi_refuse(inst, "serializedState is NULL");
+    if (!inst)
+        return fmi2Error;
+    if (!ours(inst, (const VbiSnapshot *)FMUstate))
+        return fmi2Error;
+    if (!serializedState)
+        return vbi_refuse(inst, "serializedState is NULL");
     if (size < snapshot_size(inst)) {
-        vbi_log(&inst->env, VBI_ERROR, "size = %zu is too small: the serialized state takes %zu bytes "
-                "(fmi2SerializedFMUstateSize)", size, snapshot_size(inst));
+        vbi_log(&inst->env, VBI_ERROR,
+                "size = %zu is too small: the serialized state takes %zu bytes "
+                "(fmi2SerializedFMUstateSize)",
+                size, snapshot_size(inst));
         return fmi2Error;
     }
     memcpy(serializedState, FMUstate, snapshot_size(inst));
@@ -136,9 +161,12 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
                                    fmi2FMUstate *FMUstate)
 {
     VbiInstance *inst = vbi_begin(c, F_DeSerializeFMUstate);
-    if (!inst) return fmi2Error;
-    if (!serializedState) return vbi_refuse(inst, "serializedState is NULL");
-    if (!FMUstate) return vbi_refuse(inst, "FMUstate is NULL (a pointer to an fmi2FMUstate is expected)");
+    if (!inst)
+        return fmi2Error;
+    if (!serializedState)
+        return vbi_refuse(inst, "serializedState is NULL");
+    if (!FMUstate)
+        return vbi_refuse(inst, "FMUstate is NULL (a pointer to an fmi2FMUstate is expected)");
     VbiSnapshot head;
     if (size < sizeof head) {
         vbi_log(&inst->env, VBI_ERROR, "size = %zu bytes is too short for a serialized state of this FMU (%zu bytes)",
@@ -146,14 +174,16 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         return fmi2Error;
     }
     memcpy(&head, serializedState, sizeof head); /* the buffer need not be aligned */
-    if (!ours(inst, &head)) return fmi2Error;
+    if (!ours(inst, &head))
+        return fmi2Error;
     if (size != snapshot_size(inst)) {
         vbi_log(&inst->env, VBI_ERROR, "size = %zu bytes, but a serialized state of this FMU has %zu bytes", size,
                 snapshot_size(inst));
         return fmi2Error;
     }
     VbiSnapshot *s = vbi_calloc(&inst->env, 1, snapshot_size(inst));
-    if (!s) return fmi2Error;
+    if (!s)
+        return fmi2Error;
     memcpy(s, serializedState, size);
     *FMUstate = s;
     return fmi2OK;

@@ -11,8 +11,10 @@
 
 void *vbi_calloc(const VbiEnv *env, size_t count, size_t size)
 {
-    if (!env) return NULL;
-    if (count == 0 || size == 0) count = size = 1;
+    if (!env)
+        return NULL;
+    if (count == 0 || size == 0)
+        count = size = 1;
     if (count > (size_t)-1 / size) {
         vbi_log(env, VBI_ERROR, "cannot allocate %zu x %zu bytes (the size overflows)", count, size);
         return NULL;
@@ -29,7 +31,8 @@ void *vbi_calloc(const VbiEnv *env, size_t count, size_t size)
 
 void vbi_free(const VbiEnv *env, void *p)
 {
-    if (env && p) env->callbacks.freeMemory(p);
+    if (env && p)
+        env->callbacks.freeMemory(p);
 }
 
 const char *vbi_instance_name(const VbiEnv *env)
@@ -40,20 +43,28 @@ const char *vbi_instance_name(const VbiEnv *env)
 static unsigned int category_of(VbiStatus status)
 {
     switch (status) {
-    case VBI_OK: return VBI_LOG_ALL;
-    case VBI_WARNING: return VBI_LOG_WARNING;
-    case VBI_DISCARD: return VBI_LOG_DISCARD;
-    default: return VBI_LOG_ERROR;
+    case VBI_OK:
+        return VBI_LOG_ALL;
+    case VBI_WARNING:
+        return VBI_LOG_WARNING;
+    case VBI_DISCARD:
+        return VBI_LOG_DISCARD;
+    default:
+        return VBI_LOG_ERROR;
     }
 }
 
 static const char *category_name(VbiStatus status)
 {
     switch (status) {
-    case VBI_OK: return "logAll";
-    case VBI_WARNING: return "logStatusWarning";
-    case VBI_DISCARD: return "logStatusDiscard";
-    default: return "logStatusError";
+    case VBI_OK:
+        return "logAll";
+    case VBI_WARNING:
+        return "logStatusWarning";
+    case VBI_DISCARD:
+        return "logStatusDiscard";
+    default:
+        return "logStatusError";
     }
 }
 
@@ -62,18 +73,24 @@ static const char *category_name(VbiStatus status)
 static int wanted(const VbiEnv *env, VbiStatus status)
 {
     unsigned int cat = category_of(status);
-    if (status >= VBI_DISCARD) return 1;
-    if (!env->logging_on) return status == VBI_WARNING;
+    if (status >= VBI_DISCARD)
+        return 1;
+    if (!env->logging_on)
+        return status == VBI_WARNING;
     return (env->categories & cat) != 0;
 }
 
 void vbi_log(const VbiEnv *env, VbiStatus status, const char *format, ...)
 {
-    if (!env || !format || !env->callbacks.logger || !env->message || !env->escaped) return;
-    if (!wanted(env, status)) return;
+    if (!env || !format || !env->callbacks.logger || !env->message || !env->escaped)
+        return;
+    if (!wanted(env, status))
+        return;
     int used = 0;
-    if (env->function) used = snprintf(env->message, VBI_MESSAGE_SIZE, "%s: ", env->function);
-    if (used < 0 || used >= VBI_MESSAGE_SIZE) used = 0;
+    if (env->function)
+        used = snprintf(env->message, VBI_MESSAGE_SIZE, "%s: ", env->function);
+    if (used < 0 || used >= VBI_MESSAGE_SIZE)
+        used = 0;
     va_list args;
     va_start(args, format);
     vsnprintf(env->message + used, VBI_MESSAGE_SIZE - (size_t)used, format, args);
@@ -82,7 +99,8 @@ void vbi_log(const VbiEnv *env, VbiStatus status, const char *format, ...)
     size_t j = 0;
     for (const char *p = env->message; *p && j + 2 < 2 * VBI_MESSAGE_SIZE; p++) {
         env->escaped[j++] = *p;
-        if (*p == '%') env->escaped[j++] = '%';
+        if (*p == '%')
+            env->escaped[j++] = '%';
     }
     env->escaped[j] = '\0';
     env->callbacks.logger(env->callbacks.componentEnvironment, vbi_instance_name(env), (fmi2Status)status,
@@ -91,24 +109,28 @@ void vbi_log(const VbiEnv *env, VbiStatus status, const char *format, ...)
 
 static const char *const STATE_NAMES[VBI_N_MACHINE_STATES] = {
     "startAndEnd", "instantiated", "initializationMode", "stepComplete", "stepInProgress",
-    "stepFailed", "stepCanceled", "terminated", "error", "fatal"};
+    "stepFailed",  "stepCanceled", "terminated",         "error",        "fatal"};
 
 const char *vbi_state_name(unsigned int state)
 {
     for (int i = 0; i < VBI_N_MACHINE_STATES; i++)
-        if (state == (1u << i)) return STATE_NAMES[i];
+        if (state == (1u << i))
+            return STATE_NAMES[i];
     return "unknown";
 }
 
 void vbi_state_list(unsigned int mask, char *buf, size_t size)
 {
-    if (!buf || size == 0) return;
+    if (!buf || size == 0)
+        return;
     buf[0] = '\0';
     size_t used = 0;
     for (int i = 0; i < VBI_N_MACHINE_STATES; i++) {
-        if (!(mask & (1u << i))) continue;
+        if (!(mask & (1u << i)))
+            continue;
         int n = snprintf(buf + used, size - used, "%s%s", used ? ", " : "", STATE_NAMES[i]);
-        if (n < 0 || (size_t)n >= size - used) return;
+        if (n < 0 || (size_t)n >= size - used)
+            return;
         used += (size_t)n;
     }
 }
@@ -127,15 +149,19 @@ char *vbi_strdup(const VbiEnv *env, const char *text)
 {
     size_t n = strlen(text);
     char *copy = vbi_calloc(env, n + 1, 1);
-    if (copy) memcpy(copy, text, n + 1);
+    if (copy)
+        memcpy(copy, text, n + 1);
     return copy;
 }
 
 static int hex_value(char c)
 {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    if (c >= '0' && c <= '9')
+        return c - '0';
+    if (c >= 'a' && c <= 'f')
+        return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F')
+        return c - 'A' + 10;
     return -1;
 }
 
@@ -146,10 +172,13 @@ char *vbi_resource_path(const VbiEnv *env, const char *location)
         p += 5;
         if (strncmp(p, "//", 2) == 0) {
             p += 2;
-            if (strncmp(p, "localhost/", 10) == 0) p += 9;
+            if (strncmp(p, "localhost/", 10) == 0)
+                p += 9;
             else if (*p != '/') {
-                vbi_log(env, VBI_ERROR, "the resource location %s names a remote host; a local file URI "
-                        "(file:///path/to/resources) is expected", location);
+                vbi_log(env, VBI_ERROR,
+                        "the resource location %s names a remote host; a local file URI "
+                        "(file:///path/to/resources) is expected",
+                        location);
                 return NULL;
             }
         }
@@ -158,7 +187,8 @@ char *vbi_resource_path(const VbiEnv *env, const char *location)
         return NULL;
     }
     char *path = vbi_calloc(env, strlen(p) + 1, 1);
-    if (!path) return NULL;
+    if (!path)
+        return NULL;
     size_t j = 0;
     for (; *p; p++) {
         if (*p == '%') {
@@ -174,7 +204,8 @@ char *vbi_resource_path(const VbiEnv *env, const char *location)
             path[j++] = *p;
         }
     }
-    while (j > 1 && path[j - 1] == '/') j--;
+    while (j > 1 && path[j - 1] == '/')
+        j--;
     path[j] = '\0';
     if (j == 0) {
         vbi_log(env, VBI_ERROR, "the resource location '%s' is empty", location);

@@ -81,17 +81,43 @@ typedef struct {
 } VbiSnapshot;
 
 #define VBI_STATE_MAGIC UINT64_C(0x5642495354415445) /* "VBISTATE" */
-#define VBI_STATE_VERSION 2u /* 2: without the duplicate of last_successful_time */
+#define VBI_STATE_VERSION 2u                         /* 2: without the duplicate of last_successful_time */
 
 /* The FMI functions that take an instance (index of the FUNCTIONS table in
  * fmi2Functions.c: name and allowed states). */
 typedef enum {
-    F_SetDebugLogging, F_FreeInstance, F_SetupExperiment, F_EnterInitializationMode,
-    F_ExitInitializationMode, F_Terminate, F_Reset, F_GetReal, F_GetInteger, F_GetBoolean, F_GetString,
-    F_SetReal, F_SetInteger, F_SetBoolean, F_SetString, F_GetFMUstate, F_SetFMUstate, F_FreeFMUstate,
-    F_SerializedFMUstateSize, F_SerializeFMUstate, F_DeSerializeFMUstate, F_GetDirectionalDerivative,
-    F_SetRealInputDerivatives, F_GetRealOutputDerivatives, F_DoStep, F_CancelStep, F_GetStatus,
-    F_GetRealStatus, F_GetIntegerStatus, F_GetBooleanStatus, F_GetStringStatus, F_COUNT
+    F_SetDebugLogging,
+    F_FreeInstance,
+    F_SetupExperiment,
+    F_EnterInitializationMode,
+    F_ExitInitializationMode,
+    F_Terminate,
+    F_Reset,
+    F_GetReal,
+    F_GetInteger,
+    F_GetBoolean,
+    F_GetString,
+    F_SetReal,
+    F_SetInteger,
+    F_SetBoolean,
+    F_SetString,
+    F_GetFMUstate,
+    F_SetFMUstate,
+    F_FreeFMUstate,
+    F_SerializedFMUstateSize,
+    F_SerializeFMUstate,
+    F_DeSerializeFMUstate,
+    F_GetDirectionalDerivative,
+    F_SetRealInputDerivatives,
+    F_GetRealOutputDerivatives,
+    F_DoStep,
+    F_CancelStep,
+    F_GetStatus,
+    F_GetRealStatus,
+    F_GetIntegerStatus,
+    F_GetBooleanStatus,
+    F_GetStringStatus,
+    F_COUNT
 } VbiFunctionId;
 
 /* The instance behind c if it is ours and function f may be called in its state;
