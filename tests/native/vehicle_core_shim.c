@@ -9,23 +9,23 @@
 #include "vehicle_core.h"
 
 typedef struct {
-    vv_vehicle veh;
-    vv_motion motion;
+    VvVehicle veh;
+    VvMotion motion;
     void *block;
     char err[1024];
-} shim;
+} Shim;
 
-const char *shim_error(shim *s)
+const char *shim_error(Shim *s)
 {
     return s ? s->err : "no vehicle";
 }
 
-shim *shim_create(const unsigned char *buf, size_t len, char *err, size_t errlen)
+Shim *shim_create(const unsigned char *buf, size_t len, char *err, size_t errlen)
 {
-    vv_layout lay;
+    VvLayout lay;
     if (vv_measure(buf, len, &lay, err, errlen) != VV_OK)
         return NULL;
-    shim *s = calloc(1, sizeof *s);
+    Shim *s = calloc(1, sizeof *s);
     s->block = malloc(lay.bytes);
     if (vv_init(&s->veh, s->block, lay.bytes, &lay, buf, len, err, errlen) != VV_OK) {
         free(s->block);
@@ -35,7 +35,7 @@ shim *shim_create(const unsigned char *buf, size_t len, char *err, size_t errlen
     return s;
 }
 
-void shim_free(shim *s)
+void shim_free(Shim *s)
 {
     if (s) {
         free(s->block);
@@ -43,7 +43,7 @@ void shim_free(shim *s)
     }
 }
 
-int shim_sizes(shim *s, int *out)
+int shim_sizes(Shim *s, int *out)
 {
     out[0] = s->veh.n;
     out[1] = s->veh.nc;
@@ -51,7 +51,7 @@ int shim_sizes(shim *s, int *out)
     return 0;
 }
 
-int shim_configure(shim *s, long long seed, double speed, double start, double acceleration)
+int shim_configure(Shim *s, long long seed, double speed, double start, double acceleration)
 {
     s->motion.speed = speed;
     s->motion.start = start;
@@ -59,7 +59,7 @@ int shim_configure(shim *s, long long seed, double speed, double start, double a
     return vv_seed(&s->veh, seed, s->err, sizeof s->err);
 }
 
-void shim_profile(shim *s, const double *x, size_t n, double *r, double *d, double *c)
+void shim_profile(Shim *s, const double *x, size_t n, double *r, double *d, double *c)
 {
     for (size_t i = 0; i < n; i++) {
         vv_profile_eval(&s->veh, x[i], &r[i], &d[i]);
@@ -67,28 +67,28 @@ void shim_profile(shim *s, const double *x, size_t n, double *r, double *d, doub
     }
 }
 
-int shim_initial(shim *s, const double *uz, double *x, double *xd)
+int shim_initial(Shim *s, const double *uz, double *x, double *xd)
 {
     return vv_initial_state(&s->veh, &s->motion, uz, x, xd, s->err, sizeof s->err);
 }
 
-int shim_step(shim *s, double *x, double *xd, double t, double h, const double *uz, const double *duz,
+int shim_step(Shim *s, double *x, double *xd, double t, double h, const double *uz, const double *duz,
               const double *dduz)
 {
     return vv_step(&s->veh, &s->motion, x, xd, t, h, uz, duz, dduz, s->err, sizeof s->err);
 }
 
-long shim_substeps(shim *s, double t, double h)
+long shim_substeps(Shim *s, double t, double h)
 {
     return vv_substeps(&s->veh, &s->motion, t, h);
 }
 
 /* out: s, F, load, r (nc each), v (1), dof, dof_rate, dof_acc (n each), suspension (ns) */
-int shim_outputs(shim *s, const double *x, const double *xd, double t, double tau, const double *uz, const double *duz,
+int shim_outputs(Shim *s, const double *x, const double *xd, double t, double tau, const double *uz, const double *duz,
                  const double *dduz, double *out)
 {
     int n = s->veh.n, nc = s->veh.nc;
-    vv_outputs o;
+    VvOutputs o;
     o.s = out;
     o.F = out + nc;
     o.load = out + 2 * nc;

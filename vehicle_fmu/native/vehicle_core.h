@@ -3,7 +3,7 @@
  *
  * The C twin of vehicle_fmu/vehicle_kernels (model.py, runtime.py, integrate.py,
  * kinematics.py, irregularity.py). It knows nothing of FMI: the model glue
- * (vehicle_model.c) holds one vv_vehicle per FMU instance and calls the functions
+ * (vehicle_model.c) holds one VvVehicle per FMU instance and calls the functions
  * below. Every vehicle type is data: the Python build assembles the VehicleModel
  * matrices and the irregularity recipe into resources/vehicle.bin (layout in
  * vehicle_fmu/native/FORMAT.md, written by vehicle_fmu/native_data.py); this core
@@ -19,7 +19,7 @@
  *
  * Memory: the caller owns it. vv_measure() validates a data file and says how many
  * bytes one vehicle needs; vv_init() lays the vehicle out in that one block. No
- * function allocates, none keeps global state; a vv_vehicle is used by one thread
+ * function allocates, none keeps global state; a VvVehicle is used by one thread
  * at a time.
  */
 #ifndef VBI_VEHICLE_CORE_H
@@ -79,7 +79,7 @@ typedef struct {
     int64_t index; /* block number b: knots (b*VV_BLOCK + j) * ds */
     int valid;
     double *s, *z, *m; /* VV_BLOCK + 1 each */
-} vv_block;
+} VvBlock;
 
 /* One profile component. */
 typedef struct {
@@ -95,11 +95,11 @@ typedef struct {
     double *rot_c, *rot_s;                         /* cos, sin of wave * ds */
     double ds;                                     /* knot spacing, m */
     int n_slots;
-    vv_block *slots;
+    VvBlock *slots;
     double *work; /* 2 * count doubles: rotating phasors */
     /* table: knots, heights, slopes, running integral */
     const double *ts, *tz, *tm, *tcum;
-} vv_component;
+} VvComponent;
 
 /* The nonzeros of a dense row-major matrix, row by row in column order (skipping exact
  * zeros leaves every finite sum unchanged: the accelerations cost what the model's
@@ -109,14 +109,14 @@ typedef struct {
     int *start; /* rows + 1 */
     int *col;   /* nonzeros */
     double *val;
-} vv_sparse;
+} VvSparse;
 
 /* Longitudinal motion (FMU parameters). */
 typedef struct {
     double speed;        /* m/s, >= 0 */
     double start;        /* m, path coordinate of the leading contact at t = 0 */
     double acceleration; /* m/s^2; negative brakes to rest */
-} vv_motion;
+} VvMotion;
 
 /* The vehicle: model data (pointers into the caller's block), profile, scratch. */
 typedef struct {
@@ -143,8 +143,8 @@ typedef struct {
     double *g_eff;        /* n: G + P a0 for the static equilibrium */
     double *k_lin, *c_lin, *c_hertz, *load; /* nc: per-law coefficients */
     int any_mass;                           /* some contact carries a riding mass */
-    vv_sparse sW, sKC, sWt;                 /* W, M^-1 [K C], M^-1 W^T without their zeros */
-    vv_component *comp;                     /* ncomp */
+    VvSparse sW, sKC, sWt;                  /* W, M^-1 [K C], M^-1 W^T without their zeros */
+    VvComponent *comp;                      /* ncomp */
     /* scratch */
     double *r, *rd, *r2, *rd2, *r3, *rd3;                                     /* nc: surface at stage times */
     double *s_buf, *F, *d, *dd;                                               /* nc */
@@ -154,13 +154,13 @@ typedef struct {
     int64_t seed; /* seed the random components were drawn with */
     int seeded;
     char *blob; /* the model arrays (copied from the file) */
-} vv_vehicle;
+} VvVehicle;
 
 /* What vv_measure finds in a data file. */
 typedef struct {
     int n, nc, ns, ncomp;
     size_t bytes; /* size of the block vv_init needs */
-} vv_layout;
+} VvLayout;
 
 /* Outputs at one time (arrays of nc, n or ns). */
 typedef struct {
@@ -170,17 +170,17 @@ typedef struct {
     double a;                         /* d2s/dt2, m/s^2 (contact[k].a) */
     double *dof, *dof_rate, *dof_acc; /* n */
     double *suspension;               /* ns */
-} vv_outputs;
+} VvOutputs;
 
 /* --- data file (vv_data.c) -------------------------------------------------- */
 
 /* Validate a data file held in memory; fill *out. On failure returns VV_ERROR with
  * a message naming the field, the value and what was expected. */
-VV_API int vv_measure(const unsigned char *buf, size_t len, vv_layout *out, char *err, size_t errlen);
+VV_API int vv_measure(const unsigned char *buf, size_t len, VvLayout *out, char *err, size_t errlen);
 
 /* Lay the vehicle out in `block` (layout->bytes, 8-byte aligned) and copy the data
  * from `buf` (which must have passed vv_measure). */
-VV_API int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *layout, const unsigned char *buf,
+VV_API int vv_init(VvVehicle *veh, void *block, size_t block_bytes, const VvLayout *layout, const unsigned char *buf,
                    size_t len, char *err, size_t errlen);
 
 /* --- profile (vv_harmonics.c, vv_profile.c) ------------------------------------ */
@@ -191,31 +191,31 @@ VV_API uint64_t vv_stream_state(uint64_t seed, uint64_t stream);
 VV_API double vv_uniform(uint64_t state0, uint64_t draw); /* draw-th uniform in [0,1), draw >= 1 */
 
 /* Draw the random components' frequencies and phases for `seed` (>= 0). */
-VV_API int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen);
+VV_API int vv_seed(VvVehicle *veh, int64_t seed, char *err, size_t errlen);
 
 /* Height r (m) and slope dr/ds at path coordinate s (m); curvature d2r/ds2: on track 0,
  * and on a given track (0 .. ntrack - 1). */
-VV_API void vv_profile_eval(vv_vehicle *veh, double s, double *r, double *slope);
-VV_API double vv_profile_curvature(vv_vehicle *veh, double s);
-VV_API void vv_track_eval(vv_vehicle *veh, int track, double s, double *r, double *slope);
-VV_API double vv_track_curvature(vv_vehicle *veh, int track, double s);
+VV_API void vv_profile_eval(VvVehicle *veh, double s, double *r, double *slope);
+VV_API double vv_profile_curvature(VvVehicle *veh, double s);
+VV_API void vv_track_eval(VvVehicle *veh, int track, double s, double *r, double *slope);
+VV_API double vv_track_curvature(VvVehicle *veh, int track, double s);
 
 /* --- dynamics (vv_dynamics.c) --------------------------------------------------- */
 
-VV_API void vv_travelled(double t, const vv_motion *m, double *dist, double *v, double *a);
-VV_API void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v);
+VV_API void vv_travelled(double t, const VvMotion *m, double *dist, double *v, double *a);
+VV_API void vv_travelled_many(double t, const VvMotion *m, double *dist, double *v);
 /* The acceleration at t: m->acceleration, 0 once a braking vehicle has stopped. */
-VV_API double vv_acceleration_at(double t, const vv_motion *m);
+VV_API double vv_acceleration_at(double t, const VvMotion *m);
 
 /* Number of RK4 substeps for [t, t + h]; 0 when h is too long (> VV_MAX_SUBSTEPS). */
-VV_API long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h);
+VV_API long vv_substeps(const VvVehicle *veh, const VvMotion *m, double t, double h);
 
 /* Static equilibrium on the track under the contacts at t = 0 (rigid, plus uz). */
-VV_API int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd, char *err,
+VV_API int vv_initial_state(VvVehicle *veh, const VvMotion *m, const double *uz, double *x, double *xd, char *err,
                             size_t errlen);
 
 /* State at t + h from the state at t (in place). */
-VV_API int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h, const double *uz,
+VV_API int vv_step(VvVehicle *veh, const VvMotion *m, double *x, double *xd, double t, double h, const double *uz,
                    const double *duz, const double *dduz, char *err, size_t errlen);
 
 /* The bridge's response over an interval [t, t + h] (implicit contacts, issue 14;
@@ -224,7 +224,7 @@ VV_API int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, d
  * compliance to a change of the force held over the interval (the bridge's C0 + C, Cv0 + Cv). */
 typedef struct {
     const double *uz, *duz, *uz_end, *duz_end, *C, *Cv;
-} vv_response;
+} VvResponse;
 
 /* Scratch vv_step_implicit needs: that many doubles, and 2 nc ints. */
 VV_API size_t vv_implicit_doubles(int n, int nc);
@@ -235,17 +235,17 @@ VV_API size_t vv_implicit_doubles(int n, int nc);
  * variation within the interval does on the deck surface, bridge sign, J (what holding the mean
  * leaves out; docs/coupling.md). VV_ERROR (with a message) when there is no convergence or the
  * state is not finite. */
-VV_API int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
-                            const vv_response *b, const double *F0, const double *guess, double *dF, double *work,
+VV_API int vv_step_implicit(VvVehicle *veh, const VvMotion *m, double *x, double *xd, double t, double h,
+                            const VvResponse *b, const double *F0, const double *guess, double *dF, double *work,
                             int *iwork, int *iterations, double *work_error, char *err, size_t errlen);
 
 /* The deck surface at t + h for the increment dFz (bridge sign): value, rate, acceleration (nc each). */
-VV_API void vv_surface_end(const vv_response *b, int nc, double h, const double *dFz, double *u, double *ud,
+VV_API void vv_surface_end(const VvResponse *b, int nc, double h, const double *dFz, double *u, double *ud,
                            double *udd);
 
 /* Every output at time t with the inputs' surface at tau into the interval. */
-VV_API int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t, double tau,
-                         const double *uz, const double *duz, const double *dduz, vv_outputs *out, char *err,
+VV_API int vv_outputs_at(VvVehicle *veh, const VvMotion *m, const double *x, const double *xd, double t, double tau,
+                         const double *uz, const double *duz, const double *dduz, VvOutputs *out, char *err,
                          size_t errlen);
 
 #endif

@@ -2,7 +2,7 @@
  * vehicle_model.c - the vehicle model of vbi-cosim's FMI 2.0 wrapper
  * (vbi_common/native/fmi2/vbi_model.h): the C twin of vehicle_fmu/vehicle_slave.py.
  *
- * It holds one vv_vehicle (vehicle_core.h) and translates ports to core arguments.
+ * It holds one VvVehicle (vehicle_core.h) and translates ports to core arguments.
  * resources/vehicle.bin is the model (FORMAT.md), resources/vehicle_ports.bin the
  * variable table: every port with its type, causality, variability, value reference,
  * start value and role (which quantity of which contact or DOF it is), in the order
@@ -39,9 +39,9 @@ static void gather_inputs(Vehicle *v)
     }
 }
 
-static vv_motion motion(const Vehicle *v)
+static VvMotion motion(const Vehicle *v)
 {
-    vv_motion m;
+    VvMotion m;
     m.speed = value_of(v, ROLE_SPEED, 0);
     m.start = value_of(v, ROLE_START, 0);
     m.acceleration = value_of(v, ROLE_ACCELERATION, 0);
@@ -52,7 +52,7 @@ static vv_motion motion(const Vehicle *v)
  * (vehicle_slave._configure). */
 static VbiStatus configure(Vehicle *v)
 {
-    vv_motion m = motion(v);
+    VvMotion m = motion(v);
     if (!(m.speed >= 0.0)) {
         vbi_log(v->env, VBI_ERROR, "speed = %g m/s: expected a speed >= 0", m.speed);
         return VBI_ERROR;
@@ -101,7 +101,7 @@ VbiStatus vehicle_compute_outputs(Vehicle *v)
         if (st != VBI_OK)
             return st;
     }
-    vv_motion m = motion(v);
+    VvMotion m = motion(v);
     gather_inputs(v);
     const int after = v->implicit && *v->after != 0.0; /* the deck's end state of the step just done */
     if (vv_outputs_at(&v->veh, &m, v->x, v->xd, TIME(v), after ? 0.0 : TAU(v), after ? v->end_u : v->uz,
@@ -179,8 +179,8 @@ static VbiStatus step_implicit(Vehicle *v, double tt, double h)
             v->Cvsum[i] = v->values[p->port_of_role[ROLE_CV][i]] + v->values[p->port_of_role[ROLE_CV0][i]];
         }
     }
-    vv_response b = {v->uz, v->duz, v->uz_end, v->duz_end, v->Csum, v->Cvsum};
-    vv_motion m = motion(v);
+    VvResponse b = {v->uz, v->duz, v->uz_end, v->duz_end, v->Csum, v->Cvsum};
+    VvMotion m = motion(v);
     memcpy(v->xs, v->x, (size_t)n * sizeof(double));
     memcpy(v->vs, v->xd, (size_t)n * sizeof(double));
     int iterations = 0;
@@ -216,7 +216,7 @@ static VbiStatus vehicle_do_step(void *model, double t, double h)
     gather_inputs(v);
     if (v->implicit)
         return step_implicit(v, tt, h);
-    vv_motion m = motion(v);
+    VvMotion m = motion(v);
     const int n = v->veh.n;
     memcpy(v->xs, v->x, (size_t)n * sizeof(double));
     memcpy(v->vs, v->xd, (size_t)n * sizeof(double));
@@ -309,7 +309,7 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
     size_t size = 0, psize = 0;
     unsigned char *data = vehicle_read_file(env, resource_dir, VV_DATA_FILE, &size);
     unsigned char *pdata = data ? vehicle_read_file(env, resource_dir, VV_PORTS_FILE, &psize) : NULL;
-    vv_layout lay;
+    VvLayout lay;
     if (!data || !pdata)
         goto fail;
     if (vv_measure(data, size, &lay, v->err, sizeof v->err) != VV_OK) {

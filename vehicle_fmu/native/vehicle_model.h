@@ -11,7 +11,7 @@
 
 typedef struct {
     const VbiEnv *env;
-    vv_vehicle veh;
+    VvVehicle veh;
     void *block;
     VehiclePorts pt;
     size_t n_ports;
@@ -25,7 +25,7 @@ typedef struct {
     double *F_held, *dF_guess, *end_u, *end_ud, *end_udd, *after, *work_error; /* in the state */
     double *imp_buf, *uz_end, *duz_end, *Csum, *Cvsum, *dF, *imp_work;         /* scratch */
     int *imp_iwork;
-    vv_outputs out;
+    VvOutputs out;
     double *out_buf;
     int dirty;
     char err[VBI_MESSAGE_SIZE];

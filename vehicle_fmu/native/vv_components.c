@@ -8,7 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
-int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int index, double span)
+int vv_read_component(VvReader *rd, const VvVehicle *veh, VvComponent *c, int index, double span)
 {
     char what[64];
     if (rd->len - rd->pos < 16u) {
@@ -41,9 +41,9 @@ int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int
     snprintf(what, sizeof what, "component %d track", index + 1);
     if (track < 0 || track >= veh->ntrack)
         return vv_rd_fail(rd, "%s = %g: expected %s", what, track, "a track 0 .. n_tracks - 1 (the header's)");
-    vv_component tmp;
+    VvComponent tmp;
     memset(&tmp, 0, sizeof tmp);
-    vv_component *cp = c ? c : &tmp;
+    VvComponent *cp = c ? c : &tmp;
     cp->type = type;
     cp->count = count;
     cp->stream = stream;
@@ -78,7 +78,7 @@ int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int
         cp->rot_c = vv_take_doubles(rd, m);
         cp->rot_s = vv_take_doubles(rd, m);
         cp->work = vv_take_doubles(rd, 2 * m);
-        cp->slots = (vv_block *)vv_take(rd, (size_t)cp->n_slots * sizeof(vv_block));
+        cp->slots = (VvBlock *)vv_take(rd, (size_t)cp->n_slots * sizeof(VvBlock));
         for (int k = 0; k < cp->n_slots; k++) {
             double *s = vv_take_doubles(rd, 3u * (VV_BLOCK + 1));
             if (cp->slots) {

@@ -13,7 +13,7 @@
 #include <string.h>
 
 /* Room for the nonzeros of a rows x cols matrix (NULL while measuring). */
-static void take_sparse(vv_reader *rd, vv_sparse *sp, size_t rows, size_t cols)
+static void take_sparse(VvReader *rd, VvSparse *sp, size_t rows, size_t cols)
 {
     sp->rows = (int)rows;
     sp->start = (int *)vv_take(rd, (rows + 1) * sizeof(int));
@@ -21,7 +21,7 @@ static void take_sparse(vv_reader *rd, vv_sparse *sp, size_t rows, size_t cols)
     sp->val = vv_take_doubles(rd, rows * cols);
 }
 
-static void fill_sparse(vv_sparse *sp, const double *a, size_t cols)
+static void fill_sparse(VvSparse *sp, const double *a, size_t cols)
 {
     int k = 0;
     for (int i = 0; i < sp->rows; i++) {
@@ -37,7 +37,7 @@ static void fill_sparse(vv_sparse *sp, const double *a, size_t cols)
     sp->start[sp->rows] = k;
 }
 
-static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
+static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
 {
     const unsigned char *b = rd->buf;
     if (rd->len < VV_HEADER_BYTES)
@@ -71,9 +71,9 @@ static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
     if (flags & ~(uint32_t)(VV_FLAG_HORIZONTAL | VV_FLAG_IMPLICIT))
         return vv_rd_fail(rd, "%s = %g: expected %s", "flags", (double)flags,
                           "0 .. 3 (bit 0 horizontal forces, bit 1 implicit contacts)");
-    vv_vehicle tmp;
+    VvVehicle tmp;
     memset(&tmp, 0, sizeof tmp);
-    vv_vehicle *v = veh ? veh : &tmp;
+    VvVehicle *v = veh ? veh : &tmp;
     v->n = n, v->nc = nc, v->ns = ns, v->ncomp = ncomp, v->ntrack = (int)ntrack, v->flags = (int)flags;
     v->gravity = vv_get_f64(b + 40);
     v->rate = vv_get_f64(b + 48);
@@ -93,7 +93,7 @@ static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
     if (!(isfinite(v->patch_length) && v->patch_length >= 0.0))
         return vv_rd_fail(rd, "%s = %g: expected %s", "patch_length", v->patch_length, "a finite number >= 0 (m)");
     rd->pos = VV_HEADER_BYTES;
-    v->comp = (vv_component *)vv_take(rd, (size_t)ncomp * sizeof(vv_component));
+    v->comp = (VvComponent *)vv_take(rd, (size_t)ncomp * sizeof(VvComponent));
     size_t N = (size_t)n, NC = (size_t)nc, NS = (size_t)ns;
     if (vv_read_doubles(rd, N, "x_flat", 1, &v->x_flat) || vv_read_doubles(rd, N * N, "stiffness", 1, &v->K) ||
         vv_read_doubles(rd, N, "gravity_load", 1, &v->G) || vv_read_doubles(rd, N * 2 * N, "minv_kc", 1, &v->minv_kc) ||
@@ -217,15 +217,15 @@ static int parse(vv_reader *rd, vv_layout *lay, vv_vehicle *veh)
     return VV_OK;
 }
 
-int vv_measure(const unsigned char *buf, size_t len, vv_layout *out, char *err, size_t errlen)
+int vv_measure(const unsigned char *buf, size_t len, VvLayout *out, char *err, size_t errlen)
 {
     if (!buf || !out)
         return VV_ERROR;
-    vv_reader rd = {buf, len, 0, NULL, 0, 0, 0, err, errlen};
+    VvReader rd = {buf, len, 0, NULL, 0, 0, 0, err, errlen};
     return parse(&rd, out, NULL);
 }
 
-int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *layout, const unsigned char *buf,
+int vv_init(VvVehicle *veh, void *block, size_t block_bytes, const VvLayout *layout, const unsigned char *buf,
             size_t len, char *err, size_t errlen)
 {
     if (!veh || !block || !layout || !buf)
@@ -236,8 +236,8 @@ int vv_init(vv_vehicle *veh, void *block, size_t block_bytes, const vv_layout *l
         return VV_ERROR;
     }
     memset(veh, 0, sizeof *veh);
-    vv_reader rd = {buf, len, 0, (char *)block, 0, block_bytes, 0, err, errlen};
-    vv_layout check;
+    VvReader rd = {buf, len, 0, (char *)block, 0, block_bytes, 0, err, errlen};
+    VvLayout check;
     if (parse(&rd, &check, veh) != VV_OK)
         return VV_ERROR;
     if (rd.used > block_bytes) {

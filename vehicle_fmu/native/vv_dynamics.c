@@ -15,7 +15,7 @@ static const double RK4_SAFETY = 0.15;
 
 /* --- kinematics ----------------------------------------------------------------------- */
 
-void vv_travelled(double t, const vv_motion *m, double *dist, double *v, double *a)
+void vv_travelled(double t, const VvMotion *m, double *dist, double *v, double *a)
 {
     if (m->acceleration < 0.0) {
         double t_stop = -m->speed / m->acceleration;
@@ -31,7 +31,7 @@ void vv_travelled(double t, const vv_motion *m, double *dist, double *v, double 
     *a = m->acceleration;
 }
 
-void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v)
+void vv_travelled_many(double t, const VvMotion *m, double *dist, double *v)
 {
     if (m->acceleration < 0.0) {
         double t_stop = -m->speed / m->acceleration;
@@ -41,7 +41,7 @@ void vv_travelled_many(double t, const vv_motion *m, double *dist, double *v)
     *v = m->speed + m->acceleration * t;
 }
 
-double vv_acceleration_at(double t, const vv_motion *m)
+double vv_acceleration_at(double t, const VvMotion *m)
 {
     if (!m)
         return 0.0;
@@ -50,7 +50,7 @@ double vv_acceleration_at(double t, const vv_motion *m)
     return m->acceleration;
 }
 
-long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h)
+long vv_substeps(const VvVehicle *veh, const VvMotion *m, double t, double h)
 {
     double h_max = veh->max_substep, d, v0, v1, a;
     vv_travelled(t, m, &d, &v0, &a);
@@ -73,7 +73,7 @@ long vv_substeps(const vv_vehicle *veh, const vv_motion *m, double t, double h)
 /* --- contact laws and accelerations ----------------------------------------------------- */
 
 /* model.contact_forces: F = max(0, k d + c d') [d > 0] + C_H d+^1.5 + load. */
-void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double *rate, double *F)
+void vv_contact_forces(const VvVehicle *veh, const double *delta, const double *rate, double *F)
 {
     for (int c = 0; c < veh->nc; c++) {
         int closed = delta[c] > 0.0;
@@ -87,11 +87,11 @@ void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double 
 
 /* model.accelerations: xdd and the contact forces F on the track (r, rd) at the
  * longitudinal acceleration acc. */
-void vv_accelerations(vv_vehicle *veh, const double *x, const double *xd, const double *r, const double *rd, double acc,
+void vv_accelerations(VvVehicle *veh, const double *x, const double *xd, const double *r, const double *rd, double acc,
                       double *xdd)
 {
     const int n = veh->n, nc = veh->nc;
-    const vv_sparse *W = &veh->sW, *KC = &veh->sKC, *Wt = &veh->sWt;
+    const VvSparse *W = &veh->sW, *KC = &veh->sKC, *Wt = &veh->sWt;
     for (int c = 0; c < nc; c++) {
         double wx = 0.0, wv = 0.0;
         for (int k = W->start[c]; k < W->start[c + 1]; k++) {
@@ -137,7 +137,7 @@ static int check_positions(const double *s, int nc, double t, char *err, size_t 
 }
 
 /* Surface height and rate at time t0 + tau (runtime.step's stage values). */
-static int surface(vv_vehicle *veh, const vv_motion *m, double t0, double tau, const double *uz, const double *duz,
+static int surface(VvVehicle *veh, const VvMotion *m, double t0, double tau, const double *uz, const double *duz,
                    const double *dduz, double *r, double *rd, char *err, size_t errlen)
 {
     double dist, v;
@@ -155,7 +155,7 @@ static int surface(vv_vehicle *veh, const vv_motion *m, double t0, double tau, c
     return VV_OK;
 }
 
-int vv_step(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h, const double *uz,
+int vv_step(VvVehicle *veh, const VvMotion *m, double *x, double *xd, double t, double h, const double *uz,
             const double *duz, const double *dduz, char *err, size_t errlen)
 {
     if (!veh || !m || !x || !xd || !uz || !duz || !dduz)
@@ -211,8 +211,8 @@ int vv_state_finite(const double *x, const double *xd, int n, double t, double h
     return VV_OK;
 }
 
-int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const double *xd, double t, double tau,
-                  const double *uz, const double *duz, const double *dduz, vv_outputs *out, char *err, size_t errlen)
+int vv_outputs_at(VvVehicle *veh, const VvMotion *m, const double *x, const double *xd, double t, double tau,
+                  const double *uz, const double *duz, const double *dduz, VvOutputs *out, char *err, size_t errlen)
 {
     if (!veh || !m || !x || !xd || !uz || !duz || !dduz || !out)
         return VV_ERROR;
@@ -276,7 +276,7 @@ int vv_outputs_at(vv_vehicle *veh, const vv_motion *m, const double *x, const do
 
 /* --- one RK4 substep (shared by vv_step and the implicit contacts, vv_implicit.c) --------------------------- */
 
-void vv_rk4_substep(vv_vehicle *veh, double *x, double *xd, const double *r0, const double *rd0, const double *r1,
+void vv_rk4_substep(VvVehicle *veh, double *x, double *xd, const double *r0, const double *rd0, const double *r1,
                     const double *rd1, const double *rn, const double *rdn, double acc, double dt, double *f1,
                     double *f2, double *f3, double *imp)
 {

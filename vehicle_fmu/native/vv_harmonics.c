@@ -46,7 +46,7 @@ static double sinc(double x) /* numpy.sinc */
     return sin(y) / y;
 }
 
-int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen)
+int vv_seed(VvVehicle *veh, int64_t seed, char *err, size_t errlen)
 {
     if (!veh)
         return VV_ERROR;
@@ -56,7 +56,7 @@ int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen)
         return VV_ERROR;
     }
     for (int c = 0; c < veh->ncomp; c++) {
-        vv_component *cp = &veh->comp[c];
+        VvComponent *cp = &veh->comp[c];
         if (cp->type != VV_COMP_RANDOM)
             continue;
         int m = cp->count;
@@ -89,7 +89,7 @@ int vv_seed(vv_vehicle *veh, int64_t seed, char *err, size_t errlen)
 
 /* --- harmonic blocks (harmonics.block_table) ------------------------------------------ */
 
-static void fill_block(vv_component *c, vv_block *blk, int64_t b)
+static void fill_block(VvComponent *c, VvBlock *blk, int64_t b)
 {
     const int m = c->count;
     const double ds = c->ds;
@@ -136,7 +136,7 @@ static void fill_block(vv_component *c, vv_block *blk, int64_t b)
     blk->valid = 1;
 }
 
-static vv_block *block_for(vv_component *c, double x, int *guess)
+static VvBlock *block_for(VvComponent *c, double x, int *guess)
 {
     double span = c->ds * VV_BLOCK;
     double q = floor(x / span);
@@ -144,7 +144,7 @@ static vv_block *block_for(vv_component *c, double x, int *guess)
     int64_t k = b % c->n_slots;
     if (k < 0)
         k += c->n_slots;
-    vv_block *blk = &c->slots[k];
+    VvBlock *blk = &c->slots[k];
     if (!blk->valid || blk->index != b)
         fill_block(c, blk, b);
     long g = (long)floor((x - blk->s[0]) / c->ds);
@@ -159,24 +159,24 @@ static int indexable(double x)
 }
 
 /* Height and slope of random component c at x (its table), NaN where x cannot be indexed. */
-void vv_harmonic_eval(vv_component *c, double x, double *r, double *d)
+void vv_harmonic_eval(VvComponent *c, double x, double *r, double *d)
 {
     if (!indexable(x)) {
         *r = *d = NAN;
         return;
     }
     int g;
-    vv_block *blk = block_for(c, x, &g);
-    vv_table_ref tb = {blk->s, blk->z, blk->m, VV_BLOCK + 1};
+    VvBlock *blk = block_for(c, x, &g);
+    VvTableRef tb = {blk->s, blk->z, blk->m, VV_BLOCK + 1};
     vv_table_eval(&tb, x, g, r, d);
 }
 
-double vv_harmonic_curvature(vv_component *c, double x)
+double vv_harmonic_curvature(VvComponent *c, double x)
 {
     if (!indexable(x))
         return NAN;
     int g;
-    vv_block *blk = block_for(c, x, &g);
-    vv_table_ref tb = {blk->s, blk->z, blk->m, VV_BLOCK + 1};
+    VvBlock *blk = block_for(c, x, &g);
+    VvTableRef tb = {blk->s, blk->z, blk->m, VV_BLOCK + 1};
     return vv_table_curvature(&tb, x, g);
 }

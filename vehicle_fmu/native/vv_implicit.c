@@ -35,16 +35,16 @@ typedef struct {
     double *J, *Jlu;                           /* nc x nc */
     double *prof;                              /* PROFILE_POINTS x nc x (height, slope) */
     long prof_n;                               /* points of prof filled in this step */
-} work_t;
+} ImplicitWork;
 
 size_t vv_implicit_doubles(int n, int nc)
 {
     return 6 * (size_t)n + 13 * (size_t)nc + 2 * (size_t)nc * (size_t)nc + 2 * (size_t)PROFILE_POINTS * (size_t)nc;
 }
 
-static work_t layout(double *w, int n, int nc)
+static ImplicitWork layout(double *w, int n, int nc)
 {
-    work_t k;
+    ImplicitWork k;
     double **vn[] = {&k.x0, &k.xd0, &k.xt, &k.xdt, &k.xb, &k.xdb};
     double **vc[] = {&k.R, &k.Rt, &k.step, &k.dFt, &k.a, &k.c, &k.imp, &k.f1, &k.f2, &k.f3, &k.f4, &k.wk, &k.wkb};
     for (size_t i = 0; i < sizeof vn / sizeof vn[0]; i++, w += n)
@@ -60,7 +60,7 @@ static work_t layout(double *w, int n, int nc)
 
 /* Elastic surface value, rate and acceleration at theta (deck_surface), a and c: the step
  * response's coefficients (3 C - h Cv) dFz and (h Cv - 2 C) dFz of this contact. */
-static void deck(const vv_response *b, int k, double h, double th, double a, double c, double *u, double *ud,
+static void deck(const VvResponse *b, int k, double h, double th, double a, double c, double *u, double *ud,
                  double *udd)
 {
     const double th2 = th * th;
@@ -75,7 +75,7 @@ static void deck(const vv_response *b, int k, double h, double th, double a, dou
         *udd = (e00 * a0 + e10 * a1 + e01 * b0 + e11 * b1 + 2 * a + 6 * th * c) / (h * h);
 }
 
-static void coefficients(const vv_response *b, int nc, double h, const double *dFz, double *a, double *c)
+static void coefficients(const VvResponse *b, int nc, double h, const double *dFz, double *a, double *c)
 {
     for (int k = 0; k < nc; k++) {
         double sa = 0.0, sc = 0.0;
@@ -89,7 +89,7 @@ static void coefficients(const vv_response *b, int nc, double h, const double *d
     }
 }
 
-void vv_surface_end(const vv_response *b, int nc, double h, const double *dFz, double *u, double *ud, double *udd)
+void vv_surface_end(const VvResponse *b, int nc, double h, const double *dFz, double *u, double *ud, double *udd)
 {
     if (!b || !dFz || !u || !ud || !udd)
         return;
@@ -110,8 +110,8 @@ void vv_surface_end(const vv_response *b, int nc, double h, const double *dFz, d
 
 /* Profile and deck surface under the contacts at t0 + tau, stage point `point` of the interval
  * (runtime.step_implicit's stage values); the profile from w->prof where this step has it. */
-static int surface(vv_vehicle *veh, const vv_motion *m, double t0, long point, double tau, double h,
-                   const vv_response *b, work_t *w, double *r, double *rd, char *err, size_t errlen)
+static int surface(VvVehicle *veh, const VvMotion *m, double t0, long point, double tau, double h, const VvResponse *b,
+                   ImplicitWork *w, double *r, double *rd, char *err, size_t errlen)
 {
     double dist, v;
     vv_travelled_many(t0 + tau, m, &dist, &v);
@@ -149,7 +149,7 @@ static int surface(vv_vehicle *veh, const vv_motion *m, double t0, long point, d
 }
 
 /* Elastic surface velocity of contact k at theta (the deck() rate), for the work sums. */
-static double deck_rate(const vv_response *b, int k, double h, double th, double a, double c)
+static double deck_rate(const VvResponse *b, int k, double h, double th, double a, double c)
 {
     double u, ud;
     deck(b, k, h, th, a, c, &u, &ud, NULL);
@@ -159,8 +159,8 @@ static double deck_rate(const vv_response *b, int k, double h, double th, double
 /* RK4 over the interval from (x0, xd0) for the increment dF; result into (xt, xdt), R = the
  * impulse residual J - (F0 + dF) h, wk = the contact forces' work on the elastic surface
  * (compressive force times the surface's elastic rate, RK4-weighted like the impulse). */
-static int run(vv_vehicle *veh, const vv_motion *m, double t, double h, long n_sub, const vv_response *b,
-               const double *F0, const double *dF, work_t *w, char *err, size_t errlen)
+static int run(VvVehicle *veh, const VvMotion *m, double t, double h, long n_sub, const VvResponse *b, const double *F0,
+               const double *dF, ImplicitWork *w, char *err, size_t errlen)
 {
     const int n = veh->n, nc = veh->nc;
     for (int k = 0; k < nc; k++)
@@ -217,7 +217,7 @@ static double max_abs(const double *v, int n)
  * sign (Fz = -F): int (Fz - Fz_held) du/dt dtau = (F0 + dF) (u(h) - u(0)) - wk, u the elastic
  * surface for the held force's increment dFz = -dF (u(0) = uz, u(h) = uz_end + C dFz). The bridge,
  * given the held mean, receives the first term; the vehicle's contacts did the second. */
-static void work_error_of(const vv_response *b, int nc, const double *F0, const double *dF, const double *wk,
+static void work_error_of(const VvResponse *b, int nc, const double *F0, const double *dF, const double *wk,
                           double *out)
 {
     for (int k = 0; k < nc; k++) {
@@ -228,9 +228,9 @@ static void work_error_of(const vv_response *b, int nc, const double *F0, const 
     }
 }
 
-int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd, double t, double h,
-                     const vv_response *b, const double *F0, const double *guess, double *dF, double *work, int *iwork,
-                     int *iterations, double *work_error, char *err, size_t errlen)
+int vv_step_implicit(VvVehicle *veh, const VvMotion *m, double *x, double *xd, double t, double h, const VvResponse *b,
+                     const double *F0, const double *guess, double *dF, double *work, int *iwork, int *iterations,
+                     double *work_error, char *err, size_t errlen)
 {
     if (!veh || !m || !x || !xd || !b || !b->uz || !b->duz || !b->uz_end || !b->duz_end || !b->C || !b->Cv || !F0 ||
         !guess || !dF || !work || !iwork || !iterations || !work_error)
@@ -253,7 +253,7 @@ int vv_step_implicit(vv_vehicle *veh, const vv_motion *m, double *x, double *xd,
                      h, VV_MAX_SUBSTEPS);
         return VV_ERROR;
     }
-    work_t w = layout(work, n, nc);
+    ImplicitWork w = layout(work, n, nc);
     int *live = iwork, *piv = iwork + nc;
     memcpy(w.x0, x, (size_t)n * sizeof(double));
     memcpy(w.xd0, xd, (size_t)n * sizeof(double));

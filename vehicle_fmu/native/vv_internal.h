@@ -7,25 +7,24 @@
 #include "vehicle_core.h"
 
 /* Compressive contact force on the vehicle per contact (model.contact_forces). */
-VV_API void vv_contact_forces(const vv_vehicle *veh, const double *delta, const double *rate, double *F);
+VV_API void vv_contact_forces(const VvVehicle *veh, const double *delta, const double *rate, double *F);
 
 /* Static equilibrium on a rigid track of heights r under the load G (n; the gravity load,
  * or G + P a0 for a vehicle braking from the start) (model.static_equilibrium). */
-VV_API int vv_static_equilibrium(vv_vehicle *veh, const double *r, const double *G, double *x, char *err,
-                                 size_t errlen);
+VV_API int vv_static_equilibrium(VvVehicle *veh, const double *r, const double *G, double *x, char *err, size_t errlen);
 
 /* model.accelerations: xdd, and the contact forces into veh->F, on the track (r, rd) at the
  * longitudinal acceleration acc. */
-VV_API void vv_accelerations(vv_vehicle *veh, const double *x, const double *xd, const double *r, const double *rd,
+VV_API void vv_accelerations(VvVehicle *veh, const double *x, const double *xd, const double *r, const double *rd,
                              double acc, double *xdd);
 
 /* One RK4 substep of length dt from (x, xd) in place on the track (r0, rd0) at its start, (r1, rd1) at its
  * middle and (rn, rdn) at its end, at the longitudinal acceleration acc (integrate.advance). With imp not NULL
  * (f1, f2, f3: nc scratch each) the stage contact forces, weighted as RK4 weights its stages, are added to imp
  * (the impulse over the substep, integrate.advance's impulse output). */
-VV_API void vv_rk4_substep(vv_vehicle *veh, double *x, double *xd, const double *r0, const double *rd0,
-                           const double *r1, const double *rd1, const double *rn, const double *rdn, double acc,
-                           double dt, double *f1, double *f2, double *f3, double *imp);
+VV_API void vv_rk4_substep(VvVehicle *veh, double *x, double *xd, const double *r0, const double *rd0, const double *r1,
+                           const double *rd1, const double *rn, const double *rdn, double acc, double dt, double *f1,
+                           double *f2, double *f3, double *imp);
 
 /* VV_OK if every x[k], xd[k] (n) is finite, else VV_ERROR with the first bad DOF named in err
  * ("the vehicle state is not finite after the step from t = .. (h = ..)"). */
@@ -38,14 +37,14 @@ VV_API int vv_lu_solve(double *A, int n, double *b, int *piv);
 typedef struct {
     const double *s, *z, *m;
     int n;
-} vv_table_ref;
+} VvTableRef;
 
 /* Height and slope, curvature of a table at x; guess: a likely interval or -1. */
-VV_API void vv_table_eval(const vv_table_ref *tb, double x, int guess, double *r, double *slope);
-VV_API double vv_table_curvature(const vv_table_ref *tb, double x, int guess);
+VV_API void vv_table_eval(const VvTableRef *tb, double x, int guess, double *r, double *slope);
+VV_API double vv_table_curvature(const VvTableRef *tb, double x, int guess);
 
 /* A random component through its table (vv_harmonics.c). */
-VV_API void vv_harmonic_eval(vv_component *c, double x, double *r, double *d);
-VV_API double vv_harmonic_curvature(vv_component *c, double x);
+VV_API void vv_harmonic_eval(VvComponent *c, double x, double *r, double *d);
+VV_API double vv_harmonic_curvature(VvComponent *c, double x);
 
 #endif

@@ -16,7 +16,7 @@ static const double TWO_PI = 6.283185307179586; /* 2 * numpy.pi, exactly */
 /* --- tables (irregularity.Tabulated) ------------------------------------------------- */
 
 /* i = searchsorted(s, x, 'right') - 1 clipped to [0, n - 2]; the guess is checked. */
-static int locate(const vv_table_ref *t, double x, int guess, double *h, double *u)
+static int locate(const VvTableRef *t, double x, int guess, double *h, double *u)
 {
     int lo, hi;
     if (guess >= 0 && guess <= t->n - 2 && t->s[guess] <= x && x < t->s[guess + 1]) {
@@ -43,12 +43,12 @@ static int locate(const vv_table_ref *t, double x, int guess, double *h, double 
     return lo;
 }
 
-static int outside(const vv_table_ref *t, double x)
+static int outside(const VvTableRef *t, double x)
 {
     return x < t->s[0] || x > t->s[t->n - 1];
 }
 
-void vv_table_eval(const vv_table_ref *tb, double x, int guess, double *r, double *slope)
+void vv_table_eval(const VvTableRef *tb, double x, int guess, double *r, double *slope)
 {
     double h, t;
     int i = locate(tb, x, guess, &h, &t);
@@ -60,7 +60,7 @@ void vv_table_eval(const vv_table_ref *tb, double x, int guess, double *r, doubl
     *slope = outside(tb, x) ? 0.0 : dr;
 }
 
-double vv_table_curvature(const vv_table_ref *tb, double x, int guess)
+double vv_table_curvature(const VvTableRef *tb, double x, int guess)
 {
     double h, t;
     int i = locate(tb, x, guess, &h, &t);
@@ -69,7 +69,7 @@ double vv_table_curvature(const vv_table_ref *tb, double x, int guess)
     return outside(tb, x) ? 0.0 : c;
 }
 
-static double table_integral(const vv_table_ref *tb, const double *cum, double x)
+static double table_integral(const VvTableRef *tb, const double *cum, double x)
 {
     double h, t;
     int i = locate(tb, x, -1, &h, &t);
@@ -85,7 +85,7 @@ static double table_integral(const vv_table_ref *tb, const double *cum, double x
 
 /* --- one component: value, slope, curvature, antiderivative ---------------------------- */
 
-static void base_eval(vv_component *c, double x, double *r, double *d)
+static void base_eval(VvComponent *c, double x, double *r, double *d)
 {
     const double *p = c->p;
     switch (c->type) {
@@ -123,7 +123,7 @@ static void base_eval(vv_component *c, double x, double *r, double *d)
         return;
     }
     case VV_COMP_TABLE: {
-        vv_table_ref tb = {c->ts, c->tz, c->tm, c->count};
+        VvTableRef tb = {c->ts, c->tz, c->tm, c->count};
         vv_table_eval(&tb, x, -1, r, d);
         return;
     }
@@ -132,7 +132,7 @@ static void base_eval(vv_component *c, double x, double *r, double *d)
     }
 }
 
-static double base_curvature(vv_component *c, double x)
+static double base_curvature(VvComponent *c, double x)
 {
     const double *p = c->p;
     switch (c->type) {
@@ -150,7 +150,7 @@ static double base_curvature(vv_component *c, double x)
         return in ? -p[0] * k * k * sin(TWO_PI * (x - s0) / p[1] + p[2]) : 0.0;
     }
     case VV_COMP_TABLE: {
-        vv_table_ref tb = {c->ts, c->tz, c->tm, c->count};
+        VvTableRef tb = {c->ts, c->tz, c->tm, c->count};
         return vv_table_curvature(&tb, x, -1);
     }
     default:
@@ -158,7 +158,7 @@ static double base_curvature(vv_component *c, double x)
     }
 }
 
-static double base_integral(const vv_component *c, double x)
+static double base_integral(const VvComponent *c, double x)
 {
     const double *p = c->p;
     switch (c->type) {
@@ -187,7 +187,7 @@ static double base_integral(const vv_component *c, double x)
         return -p[0] / k * cos(TWO_PI * (u - s0) / p[1] + p[2]) - lo;
     }
     case VV_COMP_TABLE: {
-        vv_table_ref tb = {c->ts, c->tz, c->tm, c->count};
+        VvTableRef tb = {c->ts, c->tz, c->tm, c->count};
         return table_integral(&tb, c->tcum, x);
     }
     default:
@@ -196,7 +196,7 @@ static double base_integral(const vv_component *c, double x)
 }
 
 /* A component as the profile sees it: patch-averaged shapes (PatchAverage). */
-static void comp_eval(vv_component *c, double L, double x, double *r, double *d)
+static void comp_eval(VvComponent *c, double L, double x, double *r, double *d)
 {
     if (!c->smoothed) {
         base_eval(c, x, r, d);
@@ -209,7 +209,7 @@ static void comp_eval(vv_component *c, double L, double x, double *r, double *d)
     *d = (rp - rm) / L;
 }
 
-static double comp_curvature(vv_component *c, double L, double x)
+static double comp_curvature(VvComponent *c, double L, double x)
 {
     if (!c->smoothed)
         return base_curvature(c, x);
@@ -220,7 +220,7 @@ static double comp_curvature(vv_component *c, double L, double x)
 }
 
 /* The profile of one track: the sum of its components (profiles.Sum, in order). */
-void vv_track_eval(vv_vehicle *veh, int track, double x, double *r, double *slope)
+void vv_track_eval(VvVehicle *veh, int track, double x, double *r, double *slope)
 {
     if (!r || !slope)
         return;
@@ -249,7 +249,7 @@ void vv_track_eval(vv_vehicle *veh, int track, double x, double *r, double *slop
     *slope = dd;
 }
 
-double vv_track_curvature(vv_vehicle *veh, int track, double x)
+double vv_track_curvature(VvVehicle *veh, int track, double x)
 {
     int lo = 0, hi = 0;
     if (veh && track >= 0 && track < veh->ntrack) {
@@ -266,12 +266,12 @@ double vv_track_curvature(vv_vehicle *veh, int track, double x)
     return cc;
 }
 
-void vv_profile_eval(vv_vehicle *veh, double x, double *r, double *slope)
+void vv_profile_eval(VvVehicle *veh, double x, double *r, double *slope)
 {
     vv_track_eval(veh, 0, x, r, slope);
 }
 
-double vv_profile_curvature(vv_vehicle *veh, double x)
+double vv_profile_curvature(VvVehicle *veh, double x)
 {
     return vv_track_curvature(veh, 0, x);
 }

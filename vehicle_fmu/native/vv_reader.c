@@ -8,7 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
-int vv_rd_fail(vv_reader *rd, const char *fmt, const char *what, double value, const char *expected)
+int vv_rd_fail(VvReader *rd, const char *fmt, const char *what, double value, const char *expected)
 {
     if (rd->err)
         snprintf(rd->err, rd->errlen, fmt, what, value, expected);
@@ -34,7 +34,7 @@ double vv_get_f64(const unsigned char *p)
 }
 
 /* Reserve `bytes` (8-byte aligned) of the block; NULL while measuring. */
-void *vv_take(vv_reader *rd, size_t bytes)
+void *vv_take(VvReader *rd, size_t bytes)
 {
     size_t at = (rd->used + 7u) & ~(size_t)7u;
     rd->used = at + bytes;
@@ -43,13 +43,13 @@ void *vv_take(vv_reader *rd, size_t bytes)
     return rd->block + at;
 }
 
-double *vv_take_doubles(vv_reader *rd, size_t count)
+double *vv_take_doubles(VvReader *rd, size_t count)
 {
     return (double *)vv_take(rd, count * sizeof(double));
 }
 
 /* Read `count` f64 at the cursor into the block (checked); *out NULL while measuring. */
-int vv_read_doubles(vv_reader *rd, size_t count, const char *what, int finite, const double **out)
+int vv_read_doubles(VvReader *rd, size_t count, const char *what, int finite, const double **out)
 {
     if (count > (rd->len - rd->pos) / 8u) {
         if (rd->err)
@@ -77,12 +77,12 @@ int vv_read_doubles(vv_reader *rd, size_t count, const char *what, int finite, c
 }
 
 /* value i of the array read last (from the file: valid while measuring too) */
-double vv_val(const vv_reader *rd, size_t i)
+double vv_val(const VvReader *rd, size_t i)
 {
     return vv_get_f64(rd->buf + rd->last + 8u * i);
 }
 
-int vv_check_range(vv_reader *rd, const char *what, size_t count, double lo, int strict)
+int vv_check_range(VvReader *rd, const char *what, size_t count, double lo, int strict)
 {
     for (size_t i = 0; i < count; i++) {
         double v = vv_val(rd, i);

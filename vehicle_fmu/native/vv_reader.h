@@ -24,22 +24,22 @@ typedef struct {
     size_t last; /* file offset of the array read last */
     char *err;
     size_t errlen;
-} vv_reader;
+} VvReader;
 
 /* A message "fmt" % (what, value, expected) into rd->err; returns VV_ERROR. */
-VV_API int vv_rd_fail(vv_reader *rd, const char *fmt, const char *what, double value, const char *expected);
+VV_API int vv_rd_fail(VvReader *rd, const char *fmt, const char *what, double value, const char *expected);
 VV_API uint32_t vv_get_u32(const unsigned char *p);
 VV_API uint64_t vv_get_u64(const unsigned char *p);
 VV_API double vv_get_f64(const unsigned char *p);
 /* Reserve `bytes` (8-byte aligned) of the block; NULL while measuring. */
-VV_API void *vv_take(vv_reader *rd, size_t bytes);
-VV_API double *vv_take_doubles(vv_reader *rd, size_t count);
+VV_API void *vv_take(VvReader *rd, size_t bytes);
+VV_API double *vv_take_doubles(VvReader *rd, size_t count);
 /* Read `count` f64 at the cursor into the block (checked); *out NULL while measuring. */
-VV_API int vv_read_doubles(vv_reader *rd, size_t count, const char *what, int finite, const double **out);
+VV_API int vv_read_doubles(VvReader *rd, size_t count, const char *what, int finite, const double **out);
 /* value i of the array read last (from the file: valid while measuring too) */
-VV_API double vv_val(const vv_reader *rd, size_t i);
-VV_API int vv_check_range(vv_reader *rd, const char *what, size_t count, double lo, int strict);
+VV_API double vv_val(const VvReader *rd, size_t i);
+VV_API int vv_check_range(VvReader *rd, const char *what, size_t count, double lo, int strict);
 /* One profile component (FORMAT.md); c NULL while measuring. */
-VV_API int vv_read_component(vv_reader *rd, const vv_vehicle *veh, vv_component *c, int index, double span);
+VV_API int vv_read_component(VvReader *rd, const VvVehicle *veh, VvComponent *c, int index, double span);
 
 #endif

@@ -67,7 +67,7 @@ int vv_lu_solve(double *A, int n, double *b, int *piv)
 }
 
 /* J = K + W^T diag(k) W */
-static void tangent(const vv_vehicle *veh, const double *k, double *J)
+static void tangent(const VvVehicle *veh, const double *k, double *J)
 {
     const int n = veh->n, nc = veh->nc;
     for (int i = 0; i < n; i++) {
@@ -81,7 +81,7 @@ static void tangent(const vv_vehicle *veh, const double *k, double *J)
 }
 
 /* R = G - K x + W^T F(r - W x, 0); d = r - W x */
-static void residual(vv_vehicle *veh, const double *r, const double *G, const double *x, double *R, double *d)
+static void residual(VvVehicle *veh, const double *r, const double *G, const double *x, double *R, double *d)
 {
     const int n = veh->n, nc = veh->nc;
     for (int c = 0; c < nc; c++) {
@@ -102,7 +102,7 @@ static void residual(vv_vehicle *veh, const double *r, const double *G, const do
     }
 }
 
-int vv_static_equilibrium(vv_vehicle *veh, const double *r, const double *G, double *x, char *err, size_t errlen)
+int vv_static_equilibrium(VvVehicle *veh, const double *r, const double *G, double *x, char *err, size_t errlen)
 {
     const int n = veh->n, nc = veh->nc;
     if (n == 0)
@@ -193,7 +193,7 @@ int vv_static_equilibrium(vv_vehicle *veh, const double *r, const double *G, dou
     return VV_OK;
 }
 
-int vv_initial_state(vv_vehicle *veh, const vv_motion *m, const double *uz, double *x, double *xd, char *err,
+int vv_initial_state(VvVehicle *veh, const VvMotion *m, const double *uz, double *x, double *xd, char *err,
                      size_t errlen)
 {
     if (!veh || !m || !uz || (veh->n && (!x || !xd)))
