@@ -20,6 +20,14 @@ Only the public API (``orchestrator.load_scenario``, ``to_system``, ``run_option
 ``Orchestrator``) is used, so the same script runs on both sides of a move. Slow
 scenarios (``e2_*``) are included only with ``--slow``. FMUs are built into a private
 cache per call, so the FMUs themselves are rebuilt from the code under test.
+
+``--golden`` runs the golden cases of ``tests/orchestrator/golden.py`` instead (the
+compiled loop's reference data, committed in ``tests/orchestrator/data/golden/``; the
+folder argument defaults to it) and compares them within that module's ``TOLERANCE``
+(1e-10 of each series' largest magnitude) unless ``--rtol`` is given::
+
+    python scripts/record_histories.py record --golden
+    python scripts/record_histories.py compare --golden
 """
 
 from __future__ import annotations
@@ -70,10 +78,44 @@ def relative_difference(a: np.ndarray, b: np.ndarray) -> float:
     return diff / scale if scale > 0.0 else diff
 
 
+def golden_main(args: argparse.Namespace) -> int:
+    """record/compare the golden cases (tests/orchestrator/golden.py); the number of cases that differ."""
+    sys.path.insert(0, str(ROOT))
+    from tests.orchestrator import golden
+
+    folder = args.folder if args.folder is not None else golden.FOLDER
+    rtol = golden.TOLERANCE if args.rtol is None else args.rtol
+    failures = 0
+    with tempfile.TemporaryDirectory(prefix="vbi_golden_") as tmp:
+        fmus = golden.fmu_builder(Path(tmp) / "test_fmus")
+        for name, case in golden.CASES.items():
+            if args.only and name not in args.only:
+                continue
+            got = golden.record(case, fmus, Path(tmp))
+            target = folder / f"{name}.npz"
+            if args.mode == "record":
+                folder.mkdir(parents=True, exist_ok=True)
+                np.savez_compressed(target, **got)
+                failed = f" ({got['error']})" if got["error"].item() else ""
+                print(f"{name}: {len(got)} arrays x {got['time'].size} rows, {target.stat().st_size} bytes{failed}")
+                continue
+            if not target.exists():
+                print(f"{name}: new (no golden to compare with)")
+                continue
+            with np.load(target) as f:
+                bad = golden.differences({k: f[k] for k in f.files}, got, rtol)
+            failures += bool(bad)
+            print(f"{name}: DIFFERS: {'; '.join(bad[:5])}" if bad else f"{name}: within rtol {rtol:g}")
+    return failures
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("mode", choices=("record", "compare"))
-    ap.add_argument("folder", type=Path)
+    ap.add_argument("folder", type=Path, nargs="?", default=None,
+                    help="where the records are (with --golden: default tests/orchestrator/data/golden)")
+    ap.add_argument("--golden", action="store_true",
+                    help="the golden cases of tests/orchestrator/golden.py instead of the scenarios")
     ap.add_argument("--slow", action="store_true", help="include the slow scenarios")
     ap.add_argument("--only", nargs="*", default=None, help="scenario stems to run (default: all)")
     ap.add_argument("--cache", type=Path, default=None,
@@ -82,9 +124,18 @@ def main(argv: list[str] | None = None) -> int:
                     help="build the scenarios' FMUs with this backend (default: each scenario's own)")
     ap.add_argument("--scheme", choices=("jacobi", "gauss-seidel", "iterative"), default=None,
                     help="run every scenario with this coupling scheme (default: each scenario's own)")
-    ap.add_argument("--rtol", type=float, default=0.0,
-                    help="compare: relative tolerance (of each series' max |value|); 0 = bit for bit")
+    ap.add_argument("--rtol", type=float, default=None,
+                    help="compare: relative tolerance (of each series' max |value|); 0 = bit for bit (the "
+                         "default; with --golden the golden TOLERANCE)")
     args = ap.parse_args(argv)
+    if args.golden:
+        failures = golden_main(args)
+        sys.stdout.flush()
+        os._exit(1 if failures else 0)   # pythonfmu 0.7.0 can abort at interpreter teardown
+    if args.folder is None:
+        ap.error("the folder of the records is required without --golden")
+    if args.rtol is None:
+        args.rtol = 0.0
     args.folder.mkdir(parents=True, exist_ok=True)
     failures = 0
     with tempfile.TemporaryDirectory(prefix="vbi_hist_") as tmp:
