@@ -1,7 +1,7 @@
 """What a scenario file says, as frozen dataclasses (docs/scenarios.md lists every key).
 
 A **domain scenario** holds the validated bridge and vehicle specs
-(:class:`bridge_fmu.spec.BridgeSpec`, :class:`vehicle_fmu.spec.VehicleSpec`); a **system
+(:class:`bridge_fmu.spec.bridge.BridgeSpec`, :class:`vehicle_fmu.spec.VehicleSpec`); a **system
 file** names FMU files, their start values and connections. Both share the coupling,
 run and output tables.
 """
@@ -21,6 +21,8 @@ SAMPLES = ("interval", "start")
 #: ``sweep``: the defaults of ``vbi sweep`` (validated by orchestrator.sweeps.spec; ``vbi run`` ignores it).
 TOP_KEYS_DOMAIN = {"name", "bridge", "vehicle", "coupling", "run", "outputs", "reference", "sweep"}
 TOP_KEYS_SYSTEM = {"name", "fmu", "connection", "gradient", "coupling", "run", "outputs", "reference"}
+#: ``[coupling]`` keys; the adaptive-step keys are read only with ``step = "auto"`` (``[run]`` and
+#: ``[outputs]`` know the keys their readers ask for, vbi_common.keys).
 COUPLING_KEYS = {"step", "scheme", "extrapolation", "order", "tolerance", "max_iterations", "relaxation",
                  "auto_gradients", "energy_limit", "energy_warmup", "energy_warmup_time", "error_limit",
                  "step_tolerance", "min_step", "max_step", "contacts"}
@@ -29,9 +31,6 @@ COUPLING_KEYS = {"step", "scheme", "extrapolation", "order", "tolerance", "max_i
 #: ``implicit`` (the vehicle solves its contacts with the compliance the bridge publishes for the next
 #: interval; docs/coupling.md).
 CONTACT_COUPLINGS = ("auto", "explicit", "implicit")
-RUN_KEYS_DOMAIN = {"start_time", "stop_time", "output_interval", "gravity", "backend"}
-RUN_KEYS_SYSTEM = {"start_time", "stop_time", "output_interval"}
-OUTPUT_KEYS = {"variables", "plot"}
 
 
 @dataclass(frozen=True)
@@ -93,7 +92,7 @@ class OutputSpec:
 @dataclass(frozen=True)
 class DomainScenario:
     name: str
-    bridge: Any  # bridge_fmu.spec.BridgeSpec
+    bridge: Any  # bridge_fmu.spec.bridge.BridgeSpec
     vehicle: Any  # vehicle_fmu.spec.VehicleSpec
     coupling: CouplingSpec
     run: RunSpec

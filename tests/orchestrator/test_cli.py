@@ -89,7 +89,7 @@ def test_validate_and_inspect(capsys, tmp_path, gain_fmu):
 def test_unknown_key(capsys, tmp_path, gain_fmu):
     code, _, err = run(capsys, "run", gains(tmp_path, gain_fmu, extra="delay = 2"))
     assert code == 2
-    assert "connection[1].delay: unknown key; allowed here: ['extrapolation', 'from', 'sample', 'to']" in err
+    assert "connection[1].delay: unknown key (value 2); allowed here: ['extrapolation', 'from', 'sample', 'to']" in err
 
 
 def test_missing_fmu_file(capsys, tmp_path, gain_fmu):

@@ -26,10 +26,10 @@ def test_domain_problems_are_listed_with_key_paths():
         parse_scenario_text(text)
     msg = str(info.value)
     for line in ("coupling.step: must be > 0 s, got -0.001",
-                 "coupling.stepp: unknown key; allowed here:",
-                 "coupling.scheme: expected one of ['jacobi', 'gauss-seidel', 'iterative'], got 'seidel'",
-                 "run.gravity: expected a number in m/s^2, got 'down'",
-                 "extra: unknown key; allowed at the top of a scenario"):
+                 "coupling.stepp: unknown key (value 2); allowed here:",
+                 "coupling.scheme: unknown scheme 'seidel'; expected one of ['jacobi', 'gauss-seidel', 'iterative']",
+                 "run.gravity: expected a finite number in m/s^2, got 'down'",
+                 "extra: unknown key (value a table); allowed here: ['bridge', 'coupling',"):
         assert line in msg
 
 
@@ -42,9 +42,9 @@ def test_bridge_and_vehicle_tables_are_validated_by_their_owners():
 
 
 def test_mixing_bridge_and_fmu_tables_is_an_error(tmp_path):
-    with pytest.raises(ScenarioError, match="bridge: unknown key; allowed at the top of a system file"):
+    with pytest.raises(ScenarioError, match=r"bridge: unknown key \(value a table\); allowed here: .*\(a system file names its FMUs in \[\[fmu\]\]"):
         parse_scenario_text('[[fmu]]\nname = "a"\npath = "a.fmu"\n[bridge]\ntype = "beam"\n[run]\nstop_time = 1.0')
-    with pytest.raises(ScenarioError, match="run.stop_time: required key missing"):
+    with pytest.raises(ScenarioError, match=r"run.stop_time: required key is missing \(a number in s\)"):
         parse_scenario_text('[[fmu]]\nname = "a"\npath = "a.fmu"\n')
 
 
