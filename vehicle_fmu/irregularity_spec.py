@@ -8,13 +8,14 @@ from typing import Any, Dict, Mapping, Sequence, Tuple
 import numpy as np
 
 from vbi_common.errors import ProblemCollector
-from vehicle_fmu.tables import Table, read_csv_columns
+from vbi_common.keys import KeyTable
+from vehicle_fmu.csv_columns import read_csv_columns
 from vehicle_fmu.vehicle_kernels.spectra import FRA_CLASSES, ISO8608_CLASSES, SPECTRA
 
 IRREGULARITY_TYPES = ("none", "iso8608", "fra", "german", "step", "ramp", "cosine_bump", "sine", "csv")
 
 
-def _parse_component(t: Table, base_dir: Path) -> Tuple[Dict[str, Any] | None, int | None]:
+def _parse_component(t: KeyTable, base_dir: Path) -> Tuple[Dict[str, Any] | None, int | None]:
     kind = t.choice("type", IRREGULARITY_TYPES, what="irregularity type")
     seed = None
     comp: Dict[str, Any] = {"type": kind}
@@ -26,7 +27,7 @@ def _parse_component(t: Table, base_dir: Path) -> Tuple[Dict[str, Any] | None, i
         lo = t.number("min_frequency", "cycles/m", SPECTRA[kind].min_frequency, positive=True)
         hi = t.number("max_frequency", "cycles/m", SPECTRA[kind].max_frequency, positive=True)
         if lo is not None and hi is not None and hi <= lo:
-            t.problems.add(t.key_of("max_frequency"), f"must exceed min_frequency = {lo!r} cycles/m, got {hi!r}")
+            t.problem("max_frequency", f"must exceed min_frequency = {lo!r} cycles/m, got {hi!r}")
         comp.update(min_frequency=lo, max_frequency=hi, harmonics=t.integer("harmonics", 1000, minimum=1))
         seed = t.integer("seed", None, minimum=0)
     elif kind == "step":
@@ -34,7 +35,7 @@ def _parse_component(t: Table, base_dir: Path) -> Tuple[Dict[str, Any] | None, i
     elif kind == "ramp":
         comp.update(start=t.number("start", "m"), end=t.number("end", "m"), height=t.number("height", "m"))
         if comp["start"] is not None and comp["end"] is not None and comp["end"] <= comp["start"]:
-            t.problems.add(t.key_of("end"), f"must be > start = {comp['start']!r} m, got {comp['end']!r}")
+            t.problem("end", f"must be > start = {comp['start']!r} m, got {comp['end']!r}")
     elif kind == "cosine_bump":
         comp.update(start=t.number("start", "m"), length=t.number("length", "m", positive=True),
                     height=t.number("height", "m"))
@@ -52,8 +53,8 @@ def _parse_component(t: Table, base_dir: Path) -> Tuple[Dict[str, Any] | None, i
             if data is not None:
                 s = data[s_col]
                 if len(s) < 2 or np.any(np.diff(s) <= 0):
-                    t.problems.add(t.key_of("file"), f"file {fname!r}: column {s_col!r} must be strictly increasing "
-                                                 f"with at least 2 rows")
+                    t.problem("file", f"file {fname!r}: column {s_col!r} must be strictly increasing "
+                                      f"with at least 2 rows")
                 else:
                     comp = {"type": "table", "s": s.tolist(), "z": data[z_col].tolist()}
     t.finish()
@@ -74,7 +75,7 @@ def parse_irregularity(value: Any, problems: ProblemCollector, key: str,
         if not isinstance(tab, Mapping):
             problems.add(k, f"expected a table with a 'type' key, got {tab!r}")
             continue
-        c, seed = _parse_component(Table(tab, problems, k), base_dir)
+        c, seed = _parse_component(KeyTable(tab, problems, k), base_dir)
         if seed is not None:
             seeds.append((k, seed))
         if c is not None and c.get("type") not in (None, "none"):

@@ -16,9 +16,9 @@ from typing import Any, Dict, Mapping, Tuple
 import numpy as np
 
 from vbi_common.errors import ProblemCollector
+from vbi_common.keys import KeyTable
 from vehicle_fmu.contact_paths import check_contact_paths, parse_paths
 from vehicle_fmu.irregularity_spec import parse_irregularity, profile_max_frequency
-from vehicle_fmu.tables import Table
 from vehicle_fmu.vehicle_kernels.irregularity import TRACK_MODES
 from vehicle_fmu.vehicle_kernels.model import VehicleModel, contact_forces, static_equilibrium
 from vehicle_fmu.vehicle_types import VEHICLE_TYPES
@@ -138,67 +138,68 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
     if not isinstance(table, Mapping):
         problems.add(key, f"expected a table, got {table!r}")
         return None
-    t = Table(table, problems, key)
+    t = KeyTable(table, problems, key, allowed=("irregularity", "path", "paths"))
     kind = t.choice("type", list(VEHICLE_TYPES), what="vehicle type")
-    speed = t.number("speed", "m/s", nonnegative=True)
-    start = t.number("start", "m", 0.0)
-    accel = t.number("acceleration", "m/s^2", 0.0)
-    patch = t.number("patch_length", "m", 0.0, nonnegative=True)
-    max_sub = t.number("max_substep", "s", 1e-3, positive=True)
-    horizontal = t.boolean("horizontal_forces", False)
-    tracks = t.choice("irregularity_tracks", list(TRACK_MODES), "identical", what="irregularity_tracks mode")
+    motion = dict(speed=t.number("speed", "m/s", nonnegative=True), start=t.number("start", "m", 0.0),
+                  acceleration=t.number("acceleration", "m/s^2", 0.0))
+    common = dict(patch_length=t.number("patch_length", "m", 0.0, nonnegative=True),
+                  max_substep=t.number("max_substep", "s", 1e-3, positive=True),
+                  horizontal_forces=t.boolean("horizontal_forces", False),
+                  irregularity_tracks=t.choice("irregularity_tracks", list(TRACK_MODES), "identical",
+                                               what="irregularity_tracks mode"))
+    speed, accel = motion["speed"], motion["acceleration"]
     if speed is not None and accel is not None and speed == 0.0 and accel < 0.0:
         problems.add(f"{key}.acceleration", f"a vehicle at rest cannot brake (speed 0, acceleration {accel!r})")
     comps: Tuple[Dict[str, Any], ...] = ()
     seed = 0
-    t.used.add("irregularity")
     if "irregularity" in table:
         comps, seed = parse_irregularity(table["irregularity"], problems, f"{key}.irregularity", base_dir)
-    built = None
     if kind is not None:
         built = VEHICLE_TYPES[kind](t, base_dir, gravity)
-        t.finish(allowed_extra=("path", "paths"))
     else:
-        t.used.update(k for k in table if k not in _COMMON)  # unknown type: its keys cannot be judged
-        t.finish(allowed_extra=("path", "paths"))
-    model = None
-    if built is not None and len(problems.problems) == n_before:
-        params, make = built
-        try:
-            with np.errstate(all="ignore"):     # a non-finite result is reported below, not warned about
-                model = make(params)
-                if model.n_dofs:
-                    _check_finite(model, kind)
-                    x = static_equilibrium(model)
-                    F = contact_forces(model, -model.contact_map @ x, np.zeros(model.n_contacts))
-                    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(F))):
-                        raise _NotFinite(f"the {kind} parameters give a static equilibrium that is not finite in "
-                                         f"double precision: {_RANGES}")
-                    if np.any(F <= 0.0):
-                        raise ValueError(f"at rest on a flat road contact(s) "
-                                         f"{[int(k) + 1 for k in np.nonzero(F <= 0)[0]]} "
-                                         f"carry no load (contact forces {F.tolist()} N)")
-        except _NotFinite as e:
-            problems.add(key, str(e))
-            model = None
-        except (ValueError, np.linalg.LinAlgError) as e:
-            problems.add(key, f"the {kind} parameters give no static equilibrium: {e}")
-            model = None
+        built = None
+        t.allow(*(k for k in table if k not in _COMMON))  # unknown type: its keys cannot be judged
+    t.finish()
+    model = _build_model(built, kind, problems, key) if len(problems.problems) == n_before else None
     paths = parse_paths(table, problems, key, model)
     if model is None or paths is None or len(problems.problems) != n_before:
         return None
     # no problems: every reader returned a value
-    assert built is not None and kind is not None and speed is not None and start is not None
-    assert accel is not None and patch is not None and max_sub is not None
-    assert horizontal is not None and tracks is not None
-    params, _ = built
-    if horizontal and not np.any(model.contact_longitudinal):
+    assert built is not None and kind is not None
+    if common["horizontal_forces"] and not np.any(model.contact_longitudinal):
         problems.add(f"{key}.horizontal_forces", f"the {kind} has no mass to brake (gravity {gravity!r} m/s^2)")
         return None
-    return VehicleSpec(type=kind, speed=speed, start=start, acceleration=accel,
-                       parameters=tuple(sorted(params.items())), irregularity=comps, seed=seed,
-                       patch_length=patch, gravity=gravity, contact_paths=paths, max_substep=max_sub, model=model,
-                       horizontal_forces=horizontal, irregularity_tracks=tracks)
+    return VehicleSpec(type=kind, **motion, parameters=tuple(sorted(built[0].items())), irregularity=comps,
+                       seed=seed, gravity=gravity, contact_paths=paths, model=model, **common)
+
+
+def _build_model(built, kind: str | None, problems: ProblemCollector, key: str) -> VehicleModel | None:
+    """The assembled model of the validated parameters, checked for a finite static equilibrium
+    that loads every contact; None (and a problem) when it has none."""
+    if built is None:
+        return None
+    params, make = built
+    try:
+        with np.errstate(all="ignore"):     # a non-finite result is reported below, not warned about
+            model = make(params)
+            if model.n_dofs:
+                _check_finite(model, kind)
+                x = static_equilibrium(model)
+                F = contact_forces(model, -model.contact_map @ x, np.zeros(model.n_contacts))
+                if not (np.all(np.isfinite(x)) and np.all(np.isfinite(F))):
+                    raise _NotFinite(f"the {kind} parameters give a static equilibrium that is not finite in "
+                                     f"double precision: {_RANGES}")
+                if np.any(F <= 0.0):
+                    raise ValueError(f"at rest on a flat road contact(s) "
+                                     f"{[int(k) + 1 for k in np.nonzero(F <= 0)[0]]} "
+                                     f"carry no load (contact forces {F.tolist()} N)")
+    except _NotFinite as e:
+        problems.add(key, str(e))
+        return None
+    except (ValueError, np.linalg.LinAlgError) as e:
+        problems.add(key, f"the {kind} parameters give no static equilibrium: {e}")
+        return None
+    return model
 
 
 class _NotFinite(ValueError):

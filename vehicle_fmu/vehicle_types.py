@@ -1,6 +1,6 @@
 """The type-specific keys of a ``[vehicle]`` table: one parser per vehicle type.
 
-Each parser reads its keys from a :class:`~vehicle_fmu.tables.Table` (every key it
+Each parser reads its keys from a :class:`~vbi_common.keys.KeyTable` (every key it
 reads is an allowed key, every problem goes to the table's collector) and returns the
 validated parameters and a function that builds the :class:`VehicleModel` from them,
 or None. ``vehicle_fmu/README.md`` documents every key.
@@ -11,7 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable, Dict, Tuple
 
-from vehicle_fmu.tables import MISSING, Table, read_csv_columns
+from vbi_common.keys import REQUIRED, KeyTable
+from vehicle_fmu.csv_columns import read_csv_columns
 from vehicle_fmu.vehicle_kernels import library
 from vehicle_fmu.vehicle_kernels.rail import RailCarSides
 
@@ -26,51 +27,51 @@ _WHEEL_KEYS = (("wheel_mass", "kg", True, None), ("suspension_stiffness", "N/m",
 MAX_CARS = 100
 
 
-def _axle_keys(t: Table, n: int | None, sides: int = 1) -> Dict[str, Any]:
+def _axle_keys(t: KeyTable, n: int | None, sides: int = 1) -> Dict[str, Any]:
     """Per-axle keys: a number for every axle (wheel), a list of ``n`` (per axle) or, with
     left and right wheels (sides = 2), of ``2 n`` numbers (per wheel). n None: unknown."""
     out: Dict[str, Any] = {}
     for name, unit, positive, default in _WHEEL_KEYS:
         kw = dict(positive=True) if positive else dict(default=default, nonnegative=True)
-        if sides == 1 or n is None or not isinstance(t.table.get(name), list):
-            out[name] = t.numbers(name, unit, n, **kw)
+        if sides == 1 or n is None or not isinstance(t.data.get(name), list):
+            out[name] = t.numbers(name, unit, n, each="axle", **kw)
             continue
         v = t.numbers(name, unit, None, **kw)
         if v is not None and len(v) not in (n, 2 * n):
-            t.problems.add(t.key_of(name), f"expected {n} values (one per axle) or {2 * n} (one per wheel: axle 1 "
+            t.problem(name, f"expected {n} values (one per axle) or {2 * n} (one per wheel: axle 1 "
                                            f"left, axle 1 right, ...), got {len(v)}: {list(v)!r}")
             v = None
         out[name] = v
     return out
 
 
-def _heights(t: Table, *names: str) -> Dict[str, Any]:
+def _heights(t: KeyTable, *names: str) -> Dict[str, Any]:
     """Centre-of-gravity and link heights above the road (m, >= 0, default 0)."""
     return {n: t.number(n, "m", 0.0, nonnegative=True) for n in names}
 
 
-def _sides(t: Table, n_axles: int | None, roll_keys: Tuple[str, ...]) -> Tuple[Dict[str, Any], int]:
+def _sides(t: KeyTable, n_axles: int | None, roll_keys: Tuple[str, ...]) -> Tuple[Dict[str, Any], int]:
     """``track_width`` (a number or one per axle) and the roll inertias it needs."""
     if not t.has("track_width"):
+        t.allow(*roll_keys)
         for k in roll_keys:
-            t.used.add(k)
             if t.has(k):
-                t.problems.add(t.key_of(k), "a roll inertia needs track_width (left and right wheels)")
+                t.problem(k, "a roll inertia needs track_width (left and right wheels)")
         return {}, 1
-    tw = t.numbers("track_width", "m", n_axles, positive=True)
+    tw = t.numbers("track_width", "m", n_axles, positive=True, each="axle")
     p: Dict[str, Any] = {"track_width": tw[0] if tw is not None and len(set(tw)) == 1 else tw}
     for k in roll_keys:
         p[k] = t.number(k, "kg m^2", positive=True)
     return p, 2
 
 
-def _moving_force(t: Table, base_dir: Path, g: float):
-    """``loads`` are Fz values as INTERFACE.md defines them: force on the bridge, weight < 0."""
+def _moving_force(t: KeyTable, base_dir: Path, g: float):
+    """``loads`` are Fz values as docs/interface.md defines them: force on the bridge, weight < 0."""
     if t.has("axle_file"):
         if t.has("loads") or t.has("offsets"):
-            t.problems.add(t.key_of("axle_file"), "give either axle_file or loads and offsets, not both")
+            t.problem("axle_file", "give either axle_file or loads and offsets, not both")
         fname = t.string("axle_file")
-        t.used.update({"loads", "offsets"})
+        t.allow("loads", "offsets")
         if fname is None:
             return None
         data = read_csv_columns(Path(base_dir) / fname, ["offset", "Fz"], t.problems, t.key_of("axle_file"))
@@ -80,7 +81,8 @@ def _moving_force(t: Table, base_dir: Path, g: float):
         where = f"{fname!r} column 'Fz'"
     else:
         loads = t.numbers("loads", "N", scalar_ok=False)
-        offsets = t.numbers("offsets", "m", None if loads is None else len(loads), scalar_ok=False, nonnegative=True)
+        offsets = t.numbers("offsets", "m", None if loads is None else len(loads), scalar_ok=False, nonnegative=True,
+                            each="load")
         where = None
     if loads is None or offsets is None:
         return None
@@ -92,10 +94,10 @@ def _moving_force(t: Table, base_dir: Path, g: float):
                              f"bridge (weight is negative, e.g. -170e3 N); got {f!r} > 0"))
         return None
     if len(loads) != len(offsets):
-        t.problems.add(t.key_of("offsets"), f"expected {len(loads)} offsets (one per load), got {len(offsets)}")
+        t.problem("offsets", f"expected {len(loads)} offsets (one per load), got {len(offsets)}")
         return None
     if offsets[0] != 0.0 or any(b < a for a, b in zip(offsets, offsets[1:])):
-        t.problems.add(t.key_of("offsets"), f"must start at 0 (the leading contact) and not decrease, got {list(offsets)!r}")
+        t.problem("offsets", f"must start at 0 (the leading contact) and not decrease, got {list(offsets)!r}")
         return None
     return {"loads": loads, "offsets": offsets}, lambda p: library.moving_forces(p["loads"], p["offsets"], g)
 
@@ -124,8 +126,8 @@ def _two_axle(t, base_dir, g, kind: str):
     if kind == "half_car":
         sides_p, sides = {}, 1
         if t.has("track_width"):
-            t.used.add("track_width")
-            t.problems.add(t.key_of("track_width"), 'a half car is planar; type = "full_car" has left and right wheels')
+            t.allow("track_width")
+            t.problem("track_width", 'a half car is planar; type = "full_car" has left and right wheels')
     elif t.has("track_width"):
         sides_p, sides = _sides(t, 2, ("roll_inertia",))
     else:                                               # full car: both keys required
@@ -136,7 +138,7 @@ def _two_axle(t, base_dir, g, kind: str):
              wheelbase=t.number("wheelbase", "m", positive=True), cg_offset=t.number("cg_offset", "m", nonnegative=True))
     p.update(_axle_keys(t, 2, sides), **_heights(t, "cg_height"), **sides_p)
     if p["wheelbase"] is not None and p["cg_offset"] is not None and p["cg_offset"] > p["wheelbase"]:
-        t.problems.add(t.key_of("cg_offset"), f"must lie between the axles (0 .. {p['wheelbase']!r} m behind the front axle), "
+        t.problem("cg_offset", f"must lie between the axles (0 .. {p['wheelbase']!r} m behind the front axle), "
                                           f"got {p['cg_offset']!r}")
 
     def make(p):
@@ -158,7 +160,7 @@ def _truck(t, base_dir, g):
     off = t.numbers("axle_offsets", "m", scalar_ok=False, nonnegative=True, increasing=True)
     n = len(off) if off else None
     if off is not None and (off[0] != 0.0 or len(off) < 2):
-        t.problems.add(t.key_of("axle_offsets"), f"expected at least 2 offsets starting at 0 (the front axle), got {list(off)!r}")
+        t.problem("axle_offsets", f"expected at least 2 offsets starting at 0 (the front axle), got {list(off)!r}")
     sides_p, sides = _sides(t, n, ("roll_inertia",))
     p = dict(body_mass=t.number("body_mass", "kg", positive=True),
              pitch_inertia=t.number("pitch_inertia", "kg m^2", positive=True),
@@ -171,7 +173,7 @@ def _tractor_semitrailer(t, base_dir, g):
     t_off = t.numbers("tractor_axle_offsets", "m", scalar_ok=False, nonnegative=True, increasing=True)
     s_off = t.numbers("trailer_axle_offsets", "m", scalar_ok=False, positive=True, increasing=True)
     if t_off is not None and t_off[0] != 0.0:
-        t.problems.add(t.key_of("tractor_axle_offsets"), f"must start at 0 (the front axle), got {list(t_off)!r}")
+        t.problem("tractor_axle_offsets", f"must start at 0 (the front axle), got {list(t_off)!r}")
     n = len(t_off) + len(s_off) if t_off and s_off else None
     sides_p, sides = _sides(t, n, ("tractor_roll_inertia", "trailer_roll_inertia"))
     p = dict(tractor_mass=t.number("tractor_mass", "kg", positive=True),
@@ -198,7 +200,7 @@ _RAIL_SIDE_KEYS = ("track_width", "primary_spacing", "secondary_spacing", "body_
 _RAIL_HEIGHTS = ("body_cg_height", "bogie_cg_height", "pivot_height")
 
 
-def _rail_data(t: Table) -> Dict[str, Any]:
+def _rail_data(t: KeyTable) -> Dict[str, Any]:
     preset = t.choice("preset", list(library.RAIL_CAR_PRESETS), None, what="rail car preset")
     base = dict(library.RAIL_CAR_PRESETS[preset].__dict__) if preset else {}
     if t.has("track_width"):
@@ -206,12 +208,12 @@ def _rail_data(t: Table) -> Dict[str, Any]:
     p: Dict[str, Any] = {}
     for name, unit in _RAIL_UNITS.items():
         damping = name.endswith("damping")
-        p[name] = t.number(name, unit, base.get(name, 0.0 if damping else MISSING),
+        p[name] = t.number(name, unit, base.get(name, 0.0 if damping else REQUIRED),
                            positive=not damping, nonnegative=damping)
     return p
 
 
-def _rail_extras(t: Table, p: Dict[str, Any]) -> None:
+def _rail_extras(t: KeyTable, p: Dict[str, Any]) -> None:
     """Heights, ``contact`` and the left/right keys of a rail car or train (into ``p``)."""
     p["contact"] = t.choice("contact", ["hertz", "rigid"], "hertz", what="rail contact model")
     p.update(_heights(t, *_RAIL_HEIGHTS))
@@ -221,13 +223,13 @@ def _rail_extras(t: Table, p: Dict[str, Any]) -> None:
                           secondary_spacing=t.number("secondary_spacing", "m", tw, positive=True),
                           **{k: t.number(k, "kg m^2", positive=True) for k in _RAIL_SIDE_KEYS[3:]})
         if p["contact"] == "rigid":
-            t.problems.add(t.key_of("contact"), "left and right wheels (track_width) need contact = \"hertz\"; "
+            t.problem("contact", "left and right wheels (track_width) need contact = \"hertz\"; "
                                                 "rigid contact is planar only")
     else:
+        t.allow(*_RAIL_SIDE_KEYS[1:])
         for k in _RAIL_SIDE_KEYS[1:]:
-            t.used.add(k)
             if t.has(k):
-                t.problems.add(t.key_of(k), "needs track_width (left and right wheels)")
+                t.problem(k, "needs track_width (left and right wheels)")
 
 
 def _rail_make_args(q: Dict[str, Any]) -> Dict[str, Any]:
@@ -252,12 +254,12 @@ def _train(t, base_dir, g):
     _rail_extras(t, p)
     p["cars"] = t.integer("cars", minimum=1, maximum=MAX_CARS)
     n_gaps = None if p["cars"] is None else max(p["cars"] - 1, 1)
-    spacing = t.numbers("car_spacing", "m", n_gaps, positive=True)
+    spacing = t.numbers("car_spacing", "m", n_gaps, positive=True, each="gap between cars")
     p["car_spacing"] = spacing
     car_length = (None if None in (p["bogie_spacing"], p["bogie_wheelbase"])
                   else p["bogie_spacing"] + p["bogie_wheelbase"])
     if spacing is not None and car_length is not None and min(spacing) <= car_length:
-        t.problems.add(t.key_of("car_spacing"), f"must exceed bogie_spacing + bogie_wheelbase = {car_length!r} m "
+        t.problem("car_spacing", f"must exceed bogie_spacing + bogie_wheelbase = {car_length!r} m "
                                                 f"(leading wheelset to leading wheelset), got {list(spacing)!r}")
 
     def make(p):

@@ -40,7 +40,7 @@ def test_full_car_spec():
     (dict(TRUCK, track_width=2.0), ["vehicle.roll_inertia: required key is missing (a number in kg m^2)"]),
     (dict(FULL, type="half_car", wheel_mass=[40.0, 35.0]),
      ['vehicle.track_width: a half car is planar; type = "full_car" has left and right wheels',
-      "vehicle.roll_inertia: unknown key (value 450.0); keys here are"]),
+      "vehicle.roll_inertia: unknown key (value 450.0); allowed here: ["]),
     (dict(TRUCK, track_width=2.0, roll_inertia=3e4, tyre_stiffness=[3e6] * 5),
      ["vehicle.tyre_stiffness: expected 3 values (one per axle) or 6 (one per wheel: axle 1 left, axle 1 right, ...), "
       "got 5"]),
