@@ -35,10 +35,9 @@ import re
 from dataclasses import dataclass
 from typing import Any, Mapping, MutableMapping, Sequence
 
-from vbi_common.errors import ProblemCollector, ScenarioError, finite_number
+from vbi_common.errors import ProblemCollector, ScenarioError
+from vbi_common.keys import KeyTable
 
-#: Keys of the ``[sweep]`` table.
-SWEEP_KEYS = {"vary", "acceleration_limit"}
 #: Deck acceleration limit of EN 1990 A2 for ballasted track, m/s^2 (REFERENCES.md R3).
 DEFAULT_ACCELERATION_LIMIT = 3.5
 #: Unit suffixes of speeds and their factor to m/s.
@@ -223,26 +222,18 @@ def parse_sweep_table(table: Any, source: Any = None) -> SweepSettings:
     if table is None:
         return SweepSettings()
     problems = ProblemCollector(source)
-    if not isinstance(table, Mapping):
-        raise ScenarioError(f"sweep: expected a table, got {table!r}", source)
-    for k in sorted(set(table) - SWEEP_KEYS):
-        problems.add(f"sweep.{k}", f"unknown key; allowed here: {sorted(SWEEP_KEYS)}")
-    limit = table.get("acceleration_limit", DEFAULT_ACCELERATION_LIMIT)
-    if not finite_number(limit) or not limit > 0:
-        problems.add("sweep.acceleration_limit", f"expected a positive number in m/s^2, got {limit!r}")
-        limit = DEFAULT_ACCELERATION_LIMIT
-    vary = table.get("vary", {})
+    t = KeyTable(table, problems, "sweep")
+    limit = t.number("acceleration_limit", "m/s^2", DEFAULT_ACCELERATION_LIMIT, positive=True)
     variations = []
-    if not isinstance(vary, Mapping):
-        problems.add("sweep.vary", f"expected a table of KEY = VALUES, got {vary!r}")
-    else:
-        for key, values in vary.items():
-            try:
-                variations.append(variation(key, values, where=f"sweep.vary.{key}"))
-            except ScenarioError as exc:
-                problems.extend(exc.problems)
+    for key, values in t.subtable("vary").data.items():     # its keys are scenario key paths, checked here
+        try:
+            variations.append(variation(key, values, where=f"sweep.vary.{key}"))
+        except ScenarioError as exc:
+            problems.extend(exc.problems)
+    t.finish()
     problems.raise_if_any()
-    return SweepSettings(tuple(variations), float(limit))
+    assert limit is not None
+    return SweepSettings(tuple(variations), limit)
 
 
 def merge(file_variations: Sequence[Variation], cli_variations: Sequence[Variation]) -> tuple[Variation, ...]:
