@@ -5,10 +5,9 @@ FMUs, resolves their FMI functions and turns statuses into errors (:mod:`.fmi`),
 instances kept across runs (:mod:`.instances`), system assembly and its checks
 (:mod:`.system`), extrapolation stencils (:mod:`.extrapolation`), the plan of a scheme
 (:mod:`.plan`), the master and its schemes (:mod:`.master`, :mod:`.schemes`), adaptive
-exchange steps (:mod:`.step_control`: the controller's tables and its Python twin), the
-compiled co-simulation loop that runs every exchange step and makes the per-step FMI
-calls (:mod:`.native`, C), its reference in Python for the tests and the no-compiler
-fallback (:mod:`.reference_loop`), the loop's failures as typed errors
+exchange steps (:mod:`.step_control`: the settings of the controller), the compiled
+co-simulation loop that runs every exchange step and makes the per-step FMI calls
+(:mod:`.native`, C), the loop's failures as typed errors
 (:mod:`.loop_error`), a run from instantiation to results (:mod:`.runner`) and the
 result files (:mod:`.results`).
 

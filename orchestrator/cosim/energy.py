@@ -1,7 +1,6 @@
-"""Interface energy of the bridge-vehicle contacts (issue 14): which connections, and the limit.
+"""Interface energy of the bridge-vehicle contacts (docs/coupling.md): which connections, and the limit.
 
-Per contact the compiled loop (``native/cosim_energy.c``; its twin in
-:mod:`orchestrator.cosim.reference_loop`) sums the power ``Fz * w_dot`` each side saw
+Per contact the compiled loop (``native/cosim_energy.c``) sums the power ``Fz * w_dot`` each side saw
 over the run: the bridge with its own force input (value + h * slope over the interval)
 and its settled contact velocity ``contact[k].duz``; the vehicle with its settled
 force output and the elastic contact velocity of the surface polynomial it was given
@@ -159,5 +158,5 @@ def coupling_summary(names: tuple[str, ...], energy: np.ndarray, steps: int, h: 
             "min_step": h if steps else None, "max_step": h if steps else None}
 
 
-__all__ = ["ENERGY_LIMIT", "ENERGY_WARMUP_TIME", "final_failure", "EnergyCheck", "TOTAL_COLUMN", "coupling_summary", "energy_contacts",
-           "energy_message", "energy_series", "vehicle_velocity_ports"]
+__all__ = ["ENERGY_LIMIT", "ENERGY_WARMUP_TIME", "final_failure", "EnergyCheck", "TOTAL_COLUMN", "coupling_summary",
+           "energy_contacts", "energy_message", "energy_series", "vehicle_velocity_ports"]

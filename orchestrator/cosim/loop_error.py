@@ -1,6 +1,6 @@
 """What the loop reports when a step fails, and the typed error it becomes.
 
-The compiled loop (and the reference of the tests) stops at the first failure and
+The compiled loop stops at the first failure and
 returns a :class:`LoopError`: the outcome, the simulation time, the FMU, the FMI
 function and status, the connection or column. :func:`raise_loop_error` turns it into
 the error users see: an :class:`~orchestrator.cosim.fmi.FmiCallError` (built by the

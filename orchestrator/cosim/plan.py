@@ -5,14 +5,15 @@ value references into which connection, the settle levels along the declared dir
 feedthrough, the Gauss-Seidel order, the stencil weights of
 :mod:`orchestrator.cosim.extrapolation` for every history length, and the recording
 (which columns are read by which call, and which are a connection's settled value
-already). The loop that executes it is :mod:`orchestrator.cosim.native` (C); the
-reference of the tests (:mod:`orchestrator.cosim.reference_loop`) executes the same plan.
+already), and the tables of the adaptive steps' error estimate. The loop that
+executes it is :mod:`orchestrator.cosim.native` (C).
 
 Groups are in order of first appearance, as every call sequence of the master.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -20,7 +21,6 @@ import numpy as np
 
 from orchestrator.cosim.energy import energy_contacts, vehicle_velocity_ports
 from orchestrator.cosim.extrapolation import EXTRAPOLATION, INTERPOLATION, MAX_ORDER
-from orchestrator.cosim.step_control import adaptive_tables
 from orchestrator.cosim.system import Assembly, ResolvedConnection
 
 HISTORY = MAX_ORDER + 1
@@ -33,6 +33,7 @@ LOOP_TOLERANCE = 1e-14
 JACOBI, GAUSS_SEIDEL, ITERATIVE = 0, 1, 2
 REAL, INTEGER, BOOLEAN = 0, 1, 2
 _TYPES = {"Real": REAL, "Integer": INTEGER, "Boolean": BOOLEAN}
+_INDEX = re.compile(r"\[\d+\]")
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,7 @@ class Plan:
     #: interface energy (orchestrator/cosim/energy.py): [n_contacts][3] fz, duz, dduz connections
     energy_conn: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int32))
     energy_names: tuple[str, ...] = ()
-    #: adaptive steps (orchestrator/cosim/step_control.py), int32 per connection: extrapolation
+    #: adaptive steps (adaptive_tables), int32 per connection: extrapolation
     #: order, interpolated, carries a slope, Taylor partners [n_conn][2] (-1), scale family
     orders: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
     interp: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
@@ -191,6 +192,38 @@ def end_weights(conns: Sequence[ResolvedConnection]) -> np.ndarray:
             st = EXTRAPOLATION[max(0, min(int(c.order), available - 1))]
             we[available - 1, :len(st.nodes), j] = st.end
     return we
+
+
+def adaptive_tables(conns: Sequence[ResolvedConnection]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per connection: extrapolation order, carries a slope, Taylor partners ([n][2], -1) and scale family.
+
+    The adaptive steps' local error estimate (``native/cosim_adaptive.c``) compares every
+    connection's settled value with what its target predicted: the master's extrapolation
+    end value (a connection it extrapolates) or, for a kinematic input the target extends
+    itself (``sample = "start"``), the target's own Taylor polynomial
+    ``uz + h duz + h^2/2 dduz`` (the surface polynomial of docs/interface.md; its partners
+    found by name: ``P.uz`` with ``P.duz`` and ``P.dduz`` from the same source into the
+    same target). It is relative to the largest magnitude so far of the connection's
+    *family* (the same variable of every contact, ``contact[*].uz``: the first connection
+    of the family indexes it), so a contact first loaded is measured against the contacts
+    already on the deck.
+    """
+    orders = np.array([int(c.order) for c in conns], dtype=np.int32)
+    carries = np.array([bool(c.carries_slope) for c in conns], dtype=np.int32)
+    held = {(c.source.instance, c.target.instance, c.target.variable.name): j
+            for j, c in enumerate(conns) if c.sample == "start"}
+    taylor = np.full((len(conns), 2), -1, dtype=np.int32)
+    for (src, dst, name), j in held.items():
+        if name == "uz" or name.endswith(".uz"):
+            stem = name[:-2]
+            d1, d2 = held.get((src, dst, stem + "duz")), held.get((src, dst, stem + "dduz"))
+            if d1 is not None:
+                taylor[j] = (d1, -1 if d2 is None else d2)
+    family: dict[tuple[int, int, str], int] = {}
+    group = np.array([family.setdefault((c.source.instance, c.target.instance,
+                                         _INDEX.sub("[]", c.source.variable.name)), j)
+                      for j, c in enumerate(conns)], dtype=np.int32)
+    return orders, carries, taylor, group
 
 
 def _recording(assembly: Assembly, loop_conns: set[int]) -> tuple[tuple[Group, ...], np.ndarray, np.ndarray]:

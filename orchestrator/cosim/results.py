@@ -1,4 +1,4 @@
-"""Recorded results: the in-memory :class:`Result` and the files of INTERFACE.md.
+"""Recorded results: the in-memory :class:`Result` and the files of docs/interface.md.
 
 ``DIR/results.csv``: a ``time`` column (s), then one column per recorded variable.
 ``DIR/summary.json``: monitor extremes, steps, wall time, coupling statistics.

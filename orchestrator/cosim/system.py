@@ -24,7 +24,7 @@ from vbi_common.errors import ProblemCollector, ScenarioError
 
 #: Gradient partners found by name: an input whose last name segment is a key here,
 #: connected, next to an unconnected Real input named by the value, gets its slope
-#: over the coming interval from the master (INTERFACE.md: ``contact[k].dFz``).
+#: over the coming interval from the master (docs/interface.md: ``contact[k].dFz``).
 GRADIENT_PARTNERS: Mapping[str, str] = MappingProxyType({"Fx": "dFx", "Fy": "dFy", "Fz": "dFz"})
 
 #: How a connection's input follows its source over an interval (see Connection).
@@ -263,7 +263,8 @@ def _assemble(system: System, default_order: int, source: str | Path | None) -> 
             problems.add(key, f"only Real variables can be connected: {c.source!r} is {src.variable.type}, "
                               f"{c.target!r} is {dst.variable.type}")
         elif src.variable.type != dst.variable.type:
-            problems.add(key, f"type mismatch: {c.source!r} is {src.variable.type}, {c.target!r} is {dst.variable.type}")
+            problems.add(key, f"type mismatch: {c.source!r} is {src.variable.type}, "
+                              f"{c.target!r} is {dst.variable.type}")
         elif src.variable.unit != dst.variable.unit:
             problems.add(key, f"unit mismatch: {c.source!r} is in {src.variable.unit!r}, "
                               f"{c.target!r} is in {dst.variable.unit!r}")

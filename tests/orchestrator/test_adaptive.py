@@ -1,12 +1,11 @@
-"""Issue 14, item 2: adaptive exchange steps (``[coupling] step = "auto"``).
+"""Adaptive exchange steps (``[coupling] step = "auto"``; docs/coupling_error.md).
 
-The controller's pieces on numbers (stencils over non-uniform history, the cut onto
-output times, the PI factor's bounds), then runs of the issue's sprung mass on a 20 m
-beam: steps grow on a smooth run, shrink and are rejected (state rollback) at a
-ramp's kink without halving forever, end exactly on every output time and on a
-stop_time that is no multiple of anything, honour min/max_step; without rollback
-nothing is rejected and the summary says so; the compiled loop and its Python twin
-give the same bits; and the peaks agree with the monolithic solution.
+Runs of the sprung mass on a 20 m beam (tests/orchestrator/issue14.py): steps grow on
+a smooth run, shrink and are rejected (state rollback) at a ramp's kink without halving
+forever, end exactly on every output time and on a stop_time that is no multiple of
+anything, honour min/max_step; without rollback nothing is rejected and the summary
+says so; and the peaks agree with the monolithic solution. The histories of a ramp's
+run under both schemes are held to golden records (test_golden.py: adaptive_ramp_*).
 """
 
 from __future__ import annotations
@@ -18,9 +17,8 @@ import numpy as np
 import pytest
 
 import orchestrator as vbi
-from orchestrator.cosim import native, runner
-from orchestrator.cosim.extrapolation import EXTRAPOLATION, INTERPOLATION
-from orchestrator.cosim.step_control import AdaptiveRun, Controller, _lagrange, output_times
+from orchestrator.cosim import runner
+from orchestrator.cosim.step_control import output_times
 from orchestrator.references.monolithic import solve_monolithic
 from orchestrator.scenarios.parse import load_scenario
 from tests.orchestrator.issue14 import issue14_case
@@ -56,60 +54,9 @@ def cache(tmp_path_factory):
     return tmp_path_factory.mktemp("adaptive_fmus")
 
 
-# -- the pieces, on numbers ---------------------------------------------------------------
-@pytest.mark.parametrize("nodes", [(0.0, -1.0, -2.0), (0.0, -0.37, -1.9), (1.0, 0.0, -2.5)])
-def test_the_stencils_over_any_spacing_are_exact_for_quadratics(nodes):
-    rng = np.random.default_rng(1)
-    a, b, c = rng.normal(size=3)
-    f = lambda x: a + b * x + c * x * x  # noqa: E731
-    for m in (1, 2, 3):
-        mean, start, end = _lagrange(nodes, m)
-        vals = [f(x) for x in nodes[:m]]
-        if m == 3:  # a quadratic through three nodes is the quadratic itself
-            assert np.dot(mean, vals) == pytest.approx(a + b / 2 + c / 3, rel=1e-12)
-            assert np.dot(start, vals) == pytest.approx(a, rel=1e-12)
-            assert np.dot(end, vals) == pytest.approx(a + b + c, rel=1e-12)
-        assert sum(mean) == pytest.approx(1.0) and sum(end) == pytest.approx(1.0)
-
-
-def test_uniform_spacing_gives_the_fixed_tables():
-    for table, nodes in ((EXTRAPOLATION, (0.0, -1.0, -2.0)), (INTERPOLATION, (1.0, 0.0, -1.0))):
-        for order, st in table.items():
-            mean, start, end = _lagrange(nodes, order + 1)
-            assert mean == pytest.approx(st.mean, abs=1e-15) and end == pytest.approx(st.end, abs=1e-15)
-            assert start == pytest.approx(st.start, abs=1e-15)
-
-
-def controller(oi=1e-3, stop=0.01, min_step=1e-5, max_step=1e-2, tol=1e-3):
-    return Controller(AdaptiveRun(tol, min_step, 1e-4, oi, stop, len(output_times(0.0, stop, oi)) - 1, True),
-                      0.0, max_step)
-
-
-def test_intervals_land_on_output_times_without_slivers():
-    ctl = controller(oi=1e-3)
-    assert ctl.interval_end(2e-3) == (1e-3, True, True)          # longer than the way there: cut onto it
-    assert ctl.interval_end(4e-4) == (4e-4, False, False)        # far away: the step itself
-    end, lands, cut = ctl.interval_end(6e-4)                      # 1 ms < 2 h: two halves, no sliver
-    assert end == 5e-4 and not lands and cut
-    ctl.t, ctl.next_output = 0.0095, 10                          # the last output is stop_time itself
-    assert ctl.interval_end(1e-3) == (0.01, True, True)
+def test_the_output_times_end_exactly_on_stop_time():
     assert output_times(0.0, 0.0105, 1e-3)[-2:].tolist() == [0.01, 0.0105]
     assert output_times(0.0, 0.01, 1e-3)[-1] == 0.01 and output_times(0.0, 0.01, 1e-3).size == 11
-
-
-def test_the_pi_factor_is_bounded_and_min_max_clamp():
-    ctl = controller(max_step=2e-3, min_step=1e-4)
-    ctl.control(0.0, 2, 1e-3, 1e-3, False, False)       # no error at all: at most twice the step
-    assert ctl.h_next == 2e-3
-    ctl.control(0.0, 2, 1.5e-3, 1.5e-3, False, False)   # ... and never over max_step
-    assert ctl.h_next == 2e-3
-    ctl.control(1.0, 2, 1e-3, 1e-3, False, False)       # order one: at least a fifth, never under min_step
-    assert ctl.h_next == pytest.approx(2e-4)
-    ctl.control(1.0, 2, 1e-4, 1e-4, False, False)
-    assert ctl.h_next == 1e-4
-    ctl.err_prev = 1e-3
-    ctl.control(1e-6, 2, 1e-3, 1e-3, False, True)      # right after a rejection: no growth
-    assert ctl.h_next == 1e-3
 
 
 # -- runs ---------------------------------------------------------------------------------------
@@ -162,27 +109,6 @@ def test_without_rollback_nothing_is_rejected_and_the_summary_says_so(cache, tmp
     c = r.summary()["coupling"]
     assert c["rollback"] is False and c["rejected_steps"] == 0 and "canGetAndSetFMUstate" in c["note"]
     assert c["steps_over_tolerance"] > 0 and r.completed
-
-
-@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
-def test_compiled_and_python_twin_are_bit_identical(cache, tmp_path, monkeypatch, scheme):
-    ramp = 'irregularity = { type = "ramp", start = 2.0, end = 4.0, height = 0.01 }'
-    sc = scenario(tmp_path, f"twin_{scheme}", k=1.6e6, c=4e5, scheme=scheme, irregularity=ramp,
-                  run="stop_time = 0.2\noutput_interval = 2.5e-3")
-    results = {}
-    for loop in ("compiled", "reference"):
-        monkeypatch.setenv(native.ENV, loop)
-        results[loop] = run(sc, cache)
-    a, b = results["compiled"], results["reference"]
-    if native.unavailable_reason() is not None:
-        pytest.skip(f"the compiled loop is not available: {native.unavailable_reason()}")
-    assert a.summary()["coupling"]["rejected_steps"] > 0       # rollback exercised in both
-    assert a.steps == b.steps and a.time.tobytes() == b.time.tobytes()
-    for col in a.columns:
-        assert a[col].tobytes() == b[col].tobytes(), col
-    ca, cb = a.summary()["coupling"], b.summary()["coupling"]
-    assert {k: ca[k] for k in ("rejected_steps", "min_step", "max_step", "steps_over_tolerance")} == \
-        {k: cb[k] for k in ("rejected_steps", "min_step", "max_step", "steps_over_tolerance")}
 
 
 def test_iterative_with_auto_is_refused_naming_the_key(tmp_path):

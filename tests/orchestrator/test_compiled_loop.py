@@ -1,13 +1,12 @@
-"""The compiled co-simulation loop against the reference loop, and its own guarantees.
+"""The compiled co-simulation loop's own guarantees.
 
-Every scheme and extrapolation order runs through both executors of the same plan
-(orchestrator/cosim/native: C; orchestrator/cosim/reference_loop.py: Python) and must
-give the same bits: series, iteration counts and residuals, errors. The loop's two
-call-saving shortcuts (a recorded output taken from the settled interface value; a
-Gauss-Seidel source read right after its step reused by the settle sweep) are checked
-by switching them off. A C FMU that is neither pythonfmu nor ours (input derivatives,
-Integer and Boolean outputs, FMU state) checks the loop on any FMI 2.0 FMU against the
-exact solution x = t^2 / 2.
+Its histories under every scheme and extrapolation order are held to golden records
+(test_golden.py). Here: the loop's two call-saving shortcuts (a recorded output taken
+from the settled interface value; a Gauss-Seidel source read right after its step
+reused by the settle sweep) change no bit when switched off; a C FMU that is neither
+pythonfmu nor ours (input derivatives, Integer and Boolean outputs, FMU state) checks the
+loop on any FMI 2.0 FMU against the exact solution x = t^2 / 2; failures are the typed
+errors; a bad plan and a loop that cannot be built are refused with their reasons.
 """
 
 import dataclasses
@@ -32,10 +31,6 @@ ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "tests" / "fmu_sources" / "c_integrator"
 HEADERS = ROOT / "vbi_common" / "native" / "fmi2"      # the FMI 2.0 headers, vendored once
 SCHEMES = ("jacobi", "gauss-seidel", "iterative")
-
-pytestmark = pytest.mark.skipif(native.unavailable_reason() is not None,
-                                reason=f"the compiled loop is not available: {native.unavailable_reason()}")
-
 
 @pytest.fixture(scope="module")
 def two_mass(mass_fmu, spring_mass_fmu):
@@ -63,8 +58,7 @@ def c_integrator(tmp_path_factory):
     return fmu
 
 
-def run(system, loop, monkeypatch, **options):
-    monkeypatch.setenv(native.ENV, loop)
+def run(system, **options):
     opts = RunOptions(**{"step": 1e-3, "stop_time": 0.2, **options})
     try:
         return Orchestrator(system, opts).run()
@@ -84,34 +78,10 @@ def assert_same(a, b):
         assert (x is None and y is None) or x.tobytes() == y.tobytes()
 
 
-@pytest.mark.parametrize("scheme", SCHEMES)
-@pytest.mark.parametrize("order", [0, 1, 2])
-def test_compiled_loop_gives_the_reference_bits(two_mass, monkeypatch, scheme, order):
-    compiled = run(two_mass, "compiled", monkeypatch, scheme=scheme, extrapolation=order, output_interval=2e-3)
-    reference = run(two_mass, "reference", monkeypatch, scheme=scheme, extrapolation=order, output_interval=2e-3)
-    assert compiled.completed and compiled.steps == 200 and compiled.time.size == 101
-    assert_same(compiled, reference)
-    if scheme == "iterative":
-        assert compiled.iterations.min() >= 2 and compiled.residuals.max() <= 1e-10
-
-
-@pytest.mark.parametrize("scheme", SCHEMES)
-def test_an_algebraic_loop_is_swept_as_the_reference_does(gain_fmu, monkeypatch, scheme):
-    # a.y = k a.u -> b.u, b.y = k b.u -> a.u: both feed through, one algebraic loop,
-    # swept to its fixed point (or LOOP_PASSES times) at every communication point
-    system = System(instances=(FmuInstance("a", gain_fmu, {"k": 0.5, "u": 1.0}), FmuInstance("b", gain_fmu,
-                                                                                          {"k": -0.9})),
-                    connections=(Connection("a.y", "b.u"), Connection("b.y", "a.u")))
-    compiled = run(system, "compiled", monkeypatch, scheme=scheme, stop_time=0.02)
-    if scheme != "iterative":   # (which fails here: a residual relative to values near 0 does not drop)
-        assert compiled.completed and np.all(np.abs(compiled["a.y"]) < 1e-15)  # 0.45 per pass
-    assert_same(compiled, run(system, "reference", monkeypatch, scheme=scheme, stop_time=0.02))
-
-
 @pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
 def test_shortcuts_change_no_bit(two_mass, monkeypatch, scheme):
     """Recorded outputs from the settled values, Gauss-Seidel reads reused: switched off, the same bits."""
-    fast = run(two_mass, "compiled", monkeypatch, scheme=scheme)
+    fast = run(two_mass, scheme=scheme)
     plan = master_module.build_plan
 
     def no_shortcuts(*args, **kwargs):
@@ -124,7 +94,7 @@ def test_shortcuts_change_no_bit(two_mass, monkeypatch, scheme):
 
     monkeypatch.setattr(master_module, "build_plan", no_shortcuts)
     monkeypatch.setattr(master_module, "_PLANS", {})
-    assert_same(fast, run(two_mass, "compiled", monkeypatch, scheme=scheme))
+    assert_same(fast, run(two_mass, scheme=scheme))
 
 
 def _all_columns(assembly):
@@ -135,14 +105,14 @@ def _all_columns(assembly):
 
 
 @pytest.mark.parametrize("scheme", SCHEMES)
-def test_any_fmu_input_derivatives_integer_and_boolean_outputs(gain_fmu, c_integrator, monkeypatch, scheme):
+def test_any_fmu_input_derivatives_integer_and_boolean_outputs(gain_fmu, c_integrator, scheme):
     # the clock t, extrapolated linearly with its slope through fmi2SetRealInputDerivatives
     # (the FMU declares canInterpolateInputs), integrated exactly: x = x0 + t^2 / 2
     system = System(instances=(FmuInstance("clock", gain_fmu), FmuInstance("int", c_integrator, {"x0": -0.01})),
                     connections=(Connection("clock.t", "int.u", extrapolation=1),),
                     record=(Recorded("int.x", "x"), Recorded("int.steps", "steps"),
                             Recorded("int.positive", "positive"), Recorded("clock.t", "t")))
-    result = run(system, "compiled", monkeypatch, scheme=scheme, stop_time=0.3, step=0.01)
+    result = run(system, scheme=scheme, stop_time=0.3, step=0.01)
     t = result.time
     assert np.allclose(result["t"], t, rtol=0, atol=1e-15)
     exact = -0.01 + 0.5 * t ** 2
@@ -152,31 +122,29 @@ def test_any_fmu_input_derivatives_integer_and_boolean_outputs(gain_fmu, c_integ
     assert np.array_equal(result["steps"], np.round(t / 0.01))
     assert np.array_equal(result["positive"], (result["x"] > 0).astype(float))
     assert result["positive"][0] == 0.0 and result["positive"][-1] == 1.0
-    assert_same(result, run(system, "reference", monkeypatch, scheme=scheme, stop_time=0.3, step=0.01))
 
 
 @pytest.mark.parametrize("scheme", SCHEMES)
-def test_errors_are_the_same_typed_errors(fail_fmu, gain_fmu, monkeypatch, scheme):
+def test_failures_are_typed_errors_with_the_results_so_far(fail_fmu, gain_fmu, scheme):
     system = System(instances=(FmuInstance("clock", fail_fmu, {"fail_at": 0.05, "mode": 0.0}),
                                FmuInstance("gain", gain_fmu, {"k": 2.0})),
                     connections=(Connection("clock.y", "gain.u"),))
-    compiled = run(system, "compiled", monkeypatch, scheme=scheme, step=0.01)
+    compiled = run(system, scheme=scheme, step=0.01)
     assert isinstance(compiled, FmiCallError)
     assert (compiled.fmu, compiled.function, compiled.status) == ("clock", "fmi2DoStep", "fmi2Discard")
     assert compiled.time == pytest.approx(0.05) and compiled.result.steps == 5
-    assert_same(compiled, run(system, "reference", monkeypatch, scheme=scheme, step=0.01))
+    assert compiled.result.time.size == 6 and not compiled.result.completed
     nan = System(instances=(FmuInstance("clock", fail_fmu, {"fail_at": 0.05, "mode": 1.0}),), record=())
-    compiled = run(nan, "compiled", monkeypatch, scheme=scheme, step=0.01)
+    compiled = run(nan, scheme=scheme, step=0.01)
     assert "non-finite value nan of a recorded variable" in str(compiled)
     assert (compiled.fmu, compiled.variable, compiled.time) == ("clock", "y", pytest.approx(0.06))
-    assert_same(compiled, run(nan, "reference", monkeypatch, scheme=scheme, step=0.01))
 
 
-def test_iteration_limit_is_the_same_error(two_mass, monkeypatch):
+def test_the_iteration_limit_is_an_error_naming_it(two_mass):
     opts = dict(scheme="iterative", iteration=IterationOptions(tolerance=1e-14, max_iterations=2))
-    compiled = run(two_mass, "compiled", monkeypatch, **opts)
+    compiled = run(two_mass, **opts)
+    assert isinstance(compiled, SimulationError)
     assert "did not converge in 2 iterations (residual" in str(compiled) and compiled.time == pytest.approx(1e-3)
-    assert_same(compiled, run(two_mass, "reference", monkeypatch, **opts))
 
 
 def test_a_bad_plan_is_refused_with_its_reason(two_mass, monkeypatch):
@@ -190,11 +158,10 @@ def test_a_bad_plan_is_refused_with_its_reason(two_mass, monkeypatch):
     monkeypatch.setattr(master_module, "build_plan", broken)
     monkeypatch.setattr(master_module, "_PLANS", {})
     with pytest.raises(ValueError, match=r"the compiled loop refused its plan: sources\[0\]: index 99 out of range"):
-        run(two_mass, "compiled", monkeypatch)
+        run(two_mass)
 
 
-def test_instances_are_reset_and_reused_across_runs(two_mass, monkeypatch):
-    monkeypatch.setenv(native.ENV, "compiled")
+def test_instances_are_reset_and_reused_across_runs(two_mass):
     pool = InstancePool(keep=True)
     opts = RunOptions(step=1e-3, stop_time=0.1, scheme="gauss-seidel", extrapolation=1)
     try:
@@ -207,16 +174,18 @@ def test_instances_are_reset_and_reused_across_runs(two_mass, monkeypatch):
     assert_same(first, Orchestrator(two_mass, opts).run())
 
 
-def test_without_the_library_the_reference_runs_and_says_so_once(two_mass, monkeypatch, capsys):
-    monkeypatch.setenv(native.ENV, "compiled")
-    monkeypatch.setitem(native._STATE, "reason", "NativeBuildError: no C compiler found")
-    monkeypatch.setitem(native._STATE, "told", False)
-    results = [Orchestrator(two_mass, RunOptions(step=1e-3, stop_time=0.05)).run() for _ in range(2)]
-    err = capsys.readouterr().err
-    assert err.count("the compiled co-simulation loop is not available (NativeBuildError: no C compiler found); "
-                     "running the Python reference loop") == 1
-    monkeypatch.setitem(native._STATE, "reason", None)
-    assert_same(results[0], Orchestrator(two_mass, RunOptions(step=1e-3, stop_time=0.05)).run())
+def test_without_a_compiler_the_run_says_what_is_missing(two_mass, monkeypatch):
+    from vbi_common.native import build_native as bn
+
+    def no_compiler(*args, **kwargs):
+        raise bn.NativeBuildError("no C compiler found (set $CC or install cc/gcc/clang)")
+
+    monkeypatch.setattr(native, "_STATE", {})          # as in a new process ...
+    monkeypatch.setattr(bn, "is_up_to_date", lambda model, lib: False)   # ... without the library
+    monkeypatch.setattr(bn, "compile_library", no_compiler)
+    with pytest.raises(bn.NativeBuildError, match=r"the compiled co-simulation loop \(.*\) cannot be built: no C "
+                                                  r"compiler found .*vbi needs a C compiler"):
+        run(two_mass)
 
 
 def test_the_c_sources_are_warning_free_c99():

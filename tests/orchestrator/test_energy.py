@@ -1,19 +1,18 @@
-"""Interface energy of the contacts (issue 14, items 1, 4 and 6): the residual is small where
-the coupling converges, large where it is made to fail, and a run over the limit stops
+"""Interface energy of the contacts (docs/coupling.md): the residual is small where the
+coupling converges, large where it is made to fail, and a run over the limit stops
 loudly (exit code 1, the time, the contact and what to change), keeping its results.
-The compiled loop and the reference loop compute it bit for bit alike."""
+The sums of every scheme and the error-estimate stop are held to golden records
+(test_golden.py: energy_1e7_*, error_estimate_limit)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 import orchestrator as vbi
 from orchestrator.cli.main import main
-from orchestrator.cosim import native
 from orchestrator.references.monolithic import solve_monolithic
 from orchestrator.scenarios.parse import load_scenario
 from tests.orchestrator.issue14 import issue14_case
@@ -105,20 +104,6 @@ def test_the_limit_is_settable_and_checked(tmp_path):
         load_scenario(scenario(tmp_path, "1e6", extra="energy_limit = -1"))
 
 
-@pytest.mark.skipif(native.unavailable_reason() is not None, reason="the compiled loop is not available")
-@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel", "iterative"])
-def test_compiled_and_reference_loops_give_the_same_energy_bits(tmp_path, monkeypatch, scheme):
-    path = scenario(tmp_path, "1e7", h="2e-3", scheme=scheme)
-    monkeypatch.setenv(native.ENV, "compiled")
-    a, _ = run(path)
-    monkeypatch.setenv(native.ENV, "reference")
-    b, _ = run(path)
-    for c in ("coupling.energy_residual", "coupling.energy_residual[bridge.contact[1]]", "monitor.mid.uz"):
-        assert a[c].tobytes() == b[c].tobytes(), c
-    assert a.summary()["coupling"] == b.summary()["coupling"]
-    assert np.all(np.isfinite(a["coupling.energy_residual"]))
-
-
 def test_the_error_estimate_is_small_where_converged_and_order_one_at_lift_off(tmp_path):
     soft, _ = run(scenario(tmp_path, "1e6"))
     c = soft.summary()["coupling"]
@@ -135,13 +120,3 @@ def test_the_error_limit_is_settable_and_names_the_connection(tmp_path):
     assert err.time < 0.02 and not result.completed
 
 
-@pytest.mark.skipif(native.unavailable_reason() is not None, reason="the compiled loop is not available")
-def test_compiled_and_reference_error_estimates_are_the_same_bits(tmp_path, monkeypatch):
-    path = scenario(tmp_path, "1e7", h="2e-3", extra="energy_limit = 0\nerror_limit = 1e-9")
-    monkeypatch.setenv(native.ENV, "compiled")
-    a, ea = run(path)
-    monkeypatch.setenv(native.ENV, "reference")
-    b, eb = run(path)
-    assert str(ea) == str(eb) and "local error estimate" in str(ea)
-    assert a["coupling.error_estimate"].tobytes() == b["coupling.error_estimate"].tobytes()
-    assert a.summary()["coupling"] == b.summary()["coupling"]

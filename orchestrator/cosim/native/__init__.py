@@ -19,17 +19,14 @@ of ``vbi run --default`` is one second in all), and calls of C function pointers
 through ctypes signatures it must type-infer; and the same code would still need a
 C-level FMI call for FMUs' pointers. C keeps one language for everything below FMI.
 
-Without a C compiler
---------------------
-The install still succeeds; the library is then missing, and a run uses
-:class:`~orchestrator.cosim.reference_loop.ReferenceLoop`, saying so once per process.
-That is not a second implementation kept beside the first: it is the reference the
-tests check the compiled loop against (same plan, same FMI calls by the same pointers,
-same order of floating-point operations, results compared bit for bit), written for
-reading, not speed; it is promoted to run the product only where the compiled loop
-cannot exist. Any change to the algorithm changes both or the tests fail. The
-environment variable ``VBI_COSIM_LOOP=reference`` selects it explicitly (for those
-tests); ``compiled`` (default) falls back only when the library cannot be had.
+A C compiler is an install requirement
+--------------------------------------
+``setup.py`` refuses to install without one, naming the packages that provide it, as
+numpy and scipy do when built from source. The compiled loop is the one implementation
+of the master's algorithm; the tests hold it to golden histories recorded from it
+(``tests/orchestrator/golden.py``) and to independent solutions (closed forms, the
+monolithic solve) at a tolerance. The Python FMU backend (pythonfmu FMUs) runs under it
+like any other FMU.
 
 May import: the standard library, numpy and :mod:`orchestrator.cosim` (plan, errors),
 and :mod:`vbi_common.native.build_native` to compile when the library is out of date.
@@ -38,14 +35,10 @@ and :mod:`vbi_common.native.build_native` to compile when the library is out of 
 from __future__ import annotations
 
 import ctypes
-import os
-import sys
 from pathlib import Path
 from typing import Any
 
 FOLDER = Path(__file__).resolve().parent
-#: Selects the loop: "compiled" (default; the reference only when no library can be had) or "reference".
-ENV = "VBI_COSIM_LOOP"
 
 _STATE: dict[str, Any] = {}
 
@@ -75,43 +68,28 @@ def library() -> ctypes.CDLL:
 
     Raises
     ------
-    OSError, NativeBuildError
-        It cannot be built or loaded (the reason is in the message).
+    OSError
+        The library cannot be loaded, or it is of another ABI (rebuild it).
+    NativeBuildError
+        It cannot be built: the message says why and that vbi needs a C compiler.
     """
     if "lib" not in _STATE:
         from orchestrator.cosim.native.abi import declare
+        from vbi_common.native.build_native import NativeBuildError
 
-        _STATE["lib"] = declare(ctypes.CDLL(str(build())))
+        try:
+            path = build()
+        except NativeBuildError as exc:
+            raise NativeBuildError(f"the compiled co-simulation loop ({FOLDER}) cannot be built: {exc}. vbi needs a "
+                                   "C compiler (see the README's install notes), then: pip install -e .") from exc
+        _STATE["lib"] = declare(ctypes.CDLL(str(path)))
     return _STATE["lib"]
 
 
-def unavailable_reason() -> str | None:
-    """None when the compiled loop loads, else why not (the first attempt's reason, kept)."""
-    if "reason" not in _STATE:
-        try:
-            library()
-            _STATE["reason"] = None
-        except Exception as exc:  # NativeBuildError, OSError: any reason means the reference runs
-            _STATE["reason"] = f"{type(exc).__name__}: {exc}"
-    return _STATE["reason"]
-
-
 def loop_executor(master: Any) -> Any:
-    """The executor of ``master``'s plan: the compiled loop, or the reference (see above)."""
-    choice = os.environ.get(ENV, "compiled")
-    args = (master.buffers, master.t0, master.h, master.every, master.iteration.tolerance,
-            master.iteration.max_iterations, master.iteration.relaxation)
-    if choice != "reference":
-        reason = unavailable_reason()
-        if reason is None:
-            from orchestrator.cosim.native.abi import CompiledLoop
+    """The compiled loop over ``master``'s plan, FMUs and buffers."""
+    from orchestrator.cosim.native.abi import CompiledLoop
 
-            return CompiledLoop(library(), master.plan, [a.functions() for a in master.adapters], *args)
-        if not _STATE.get("told"):
-            _STATE["told"] = True
-            print(f"vbi: the compiled co-simulation loop is not available ({reason.splitlines()[0]}); "
-                  "running the Python reference loop instead, several times slower. Install a C compiler "
-                  "and reinstall (pip install -e .) to get it.", file=sys.stderr)
-    from orchestrator.cosim.reference_loop import ReferenceLoop
-
-    return ReferenceLoop(master.plan, master.adapters, *args)
+    return CompiledLoop(library(), master.plan, [a.functions() for a in master.adapters], master.buffers,
+                        master.t0, master.h, master.every, master.iteration.tolerance,
+                        master.iteration.max_iterations, master.iteration.relaxation)

@@ -252,10 +252,6 @@ class CompiledLoop:
         return int(self._c.rows)
 
     @property
-    def available(self) -> int:
-        return int(self._c.available)
-
-    @property
     def error_estimate(self) -> tuple[float, float, int]:
         """The largest local error estimate so far, its time and connection (-1: none yet)."""
         c = self._c
