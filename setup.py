@@ -1,12 +1,14 @@
-"""Install-time compile of the native FMU libraries; everything else is in pyproject.toml.
+"""Install-time compile of the native libraries; everything else is in pyproject.toml.
 
-``pip install -e .`` (and a wheel build) runs ``build_py``; after it, every model folder
-with a ``native.json`` manifest (``bridge_fmu/native``, ``vehicle_fmu/native``) is
-compiled with the FMI 2.0 wrapper by ``vbi_common/native/build_native.py`` into
-``<folder>/_build/<platform>/<ModelIdentifier>.so`` (for a wheel also copied into the
-build tree). Without a C compiler the install still succeeds: the missing library is
-reported here, and ``vbi`` says once that it falls back to the Python backend (for the
-co-simulation loop of ``orchestrator/cosim/native``: to the reference loop).
+``pip install -e .`` (and a wheel build) runs ``build_py``; after it, every folder of the
+packages with a ``native.json`` manifest (the compiled co-simulation loop of the
+orchestrator, the bridge and vehicle FMU runtimes) is compiled by
+``vbi_common/native/build_native.py`` into ``<folder>/_build/<platform>/<ModelIdentifier>.so``
+(for a wheel also copied into the build tree).
+
+A C compiler is an install requirement, as for numpy or scipy built from source: the
+co-simulation loop exists only compiled. Without one, or when a library does not
+compile, the install fails and says what is missing and how to get it.
 """
 
 import importlib.util
@@ -16,8 +18,24 @@ from pathlib import Path
 
 from setuptools import setup
 from setuptools.command.build_py import build_py
+from setuptools.errors import SetupError
 
 ROOT = Path(__file__).resolve().parent
+#: The packages whose folders may hold a native.json manifest.
+PACKAGES = ("orchestrator", "bridge_fmu", "vehicle_fmu", "vbi_common")
+
+NO_COMPILER = """vbi-cosim needs a C compiler to install, and none was found ($CC, cc, gcc or clang on PATH).
+
+Its co-simulation loop and its native FMU runtimes are C99 that this install compiles.
+Install a compiler, then run pip again:
+
+  Debian, Ubuntu:    sudo apt-get install gcc        (or build-essential)
+  Fedora, RHEL:      sudo dnf install gcc
+  macOS:             xcode-select --install          (the Command Line Tools' clang)
+  Windows:           install under WSL (wsl --install, then as on Ubuntu); a native Windows
+                     toolchain (MSVC, MinGW-w64) is not supported by the build script yet
+
+or point the environment variable CC at a compiler you have (CC=/path/to/gcc pip install ...)."""
 
 
 def _builder():
@@ -29,24 +47,26 @@ def _builder():
     return module
 
 
+def native_folders(manifest: str) -> list[Path]:
+    """Every folder of the packages with a manifest (build output excluded), in path order."""
+    found = {p.parent for pkg in PACKAGES for p in (ROOT / pkg).rglob(manifest) if "_build" not in p.parts}
+    return sorted(found)
+
+
 class BuildPyWithNative(build_py):
-    """build_py, then the native libraries (a failure to compile is reported, not fatal)."""
+    """build_py, then the native libraries; no compiler, or a failed compile, fails the install."""
 
     def run(self):
-        super().run()
         builder = _builder()
-        # FMU models (bridge_fmu/native, vehicle_fmu/native) and the orchestrator's compiled
-        # co-simulation loop (orchestrator/cosim/native, "fmi_wrapper": false)
-        manifests = [*ROOT.glob(f"*/native/{builder.MANIFEST}"), *ROOT.glob(f"*/*/native/{builder.MANIFEST}")]
-        for manifest in sorted(manifests):
+        if builder.find_compiler() is None:
+            raise SetupError(NO_COMPILER)
+        super().run()
+        for folder in native_folders(builder.MANIFEST):
             try:
-                model = builder.read_manifest(manifest.parent)
-                lib = builder.compile_library(model)
+                lib = builder.compile_library(builder.read_manifest(folder))
             except (builder.NativeBuildError, OSError) as exc:
-                reason = str(exc).strip().splitlines()[0] if str(exc).strip() else repr(exc)
-                print(f"vbi-cosim: the native library of {manifest.parent.relative_to(ROOT)} was not built "
-                      f"({reason}); vbi falls back to Python for it", file=sys.stderr)
-                continue
+                raise SetupError(f"vbi-cosim: the native library of {folder.relative_to(ROOT)} did not build:\n"
+                                 f"{str(exc).strip() or repr(exc)}") from exc
             print(f"vbi-cosim: built {lib.relative_to(ROOT)}")
             if not getattr(self, "editable_mode", False):
                 target = Path(self.build_lib) / lib.relative_to(ROOT)
