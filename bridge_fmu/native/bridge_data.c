@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "bridge_data.h"
+#include "vbi_bytes.h"
 
 /* Upper limits that keep every size product far below 2^63. */
 #define MAX_MODES (1u << 20)
@@ -17,28 +18,12 @@
 #define MAX_NAMES (1u << 30)
 #define MAX_COMPLIANCE_CONTACTS (1u << 13) /* n_contacts^2 compliance outputs <= MAX_VARIABLES */
 
-static uint64_t u64_at(const unsigned char *bytes, size_t offset);
-
 uint64_t bridge_checksum(const unsigned char *bytes, size_t n)
 {
     uint64_t sum = 0;
     for (size_t i = 0; 8 * i + 8 <= n; i++)
-        sum += (u64_at(bytes, 8 * i) ^ UINT64_C(0x9E3779B97F4A7C15)) * (2 * (uint64_t)i + 1);
+        sum += (vbi_le_u64(bytes + 8 * i) ^ UINT64_C(0x9E3779B97F4A7C15)) * (2 * (uint64_t)i + 1);
     return sum;
-}
-
-static uint64_t u64_at(const unsigned char *bytes, size_t offset)
-{
-    uint64_t v;
-    memcpy(&v, bytes + offset, sizeof v);
-    return v;
-}
-
-static uint32_t u32_at(const unsigned char *bytes, size_t offset)
-{
-    uint32_t v;
-    memcpy(&v, bytes + offset, sizeof v);
-    return v;
 }
 
 #define FAIL(...)                             \
@@ -67,7 +52,7 @@ int bridge_role_is_input(unsigned int role)
 
 static uint64_t seg_count(const BridgeCounts *c, const unsigned char *bytes, size_t p)
 {
-    return u64_at(bytes, c->header_size + 16 * c->n_modes + 8 * p);
+    return vbi_le_u64(bytes + c->header_size + 16 * c->n_modes + 8 * p);
 }
 
 /* Byte size of the arrays after the header, given the counts and segment counts
@@ -103,8 +88,8 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
         FAIL("the file has %zu bytes, fewer than the %u of its header", size, VBI_BRIDGE_HEADER_SIZE_V1);
     if (memcmp(bytes, VBI_BRIDGE_MAGIC, 8) != 0)
         FAIL("not a vbi-cosim bridge model (bad magic bytes)");
-    uint32_t version = u32_at(bytes, 8), order = u32_at(bytes, 12);
-    if (order != VBI_BRIDGE_BYTE_ORDER)
+    uint32_t version = vbi_le_u32(bytes + 8), order = vbi_le_u32(bytes + 12);
+    if (order != VBI_BRIDGE_BYTE_ORDER || !vbi_host_is_little_endian()) /* the arrays are used in place */
         FAIL("byte-order mark 0x%08x: the file is little-endian and this machine is not", (unsigned)order);
     if (version != 1u && version != VBI_BRIDGE_VERSION)
         FAIL("layout version %u; this runtime reads versions 1 and %u (rebuild the FMU)", (unsigned)version,
@@ -112,15 +97,17 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
     const size_t header = version == 1u ? VBI_BRIDGE_HEADER_SIZE_V1 : VBI_BRIDGE_HEADER_SIZE;
     if (size < header)
         FAIL("the file has %zu bytes, fewer than the %zu of its header", size, header);
-    uint64_t file_size = u64_at(bytes, 16);
+    uint64_t file_size = vbi_le_u64(bytes + 16);
     if (size % 8)
         FAIL("the file has %zu bytes, not a whole number of 8-byte words", size);
     if (file_size != size)
         FAIL("the header says %llu bytes, the file has %zu (truncated or padded)", (unsigned long long)file_size, size);
-    const uint64_t n_modes = u64_at(bytes, 24), n_paths = u64_at(bytes, 32), n_contacts = u64_at(bytes, 40);
-    const uint64_t n_monitors = u64_at(bytes, 48), flags = u64_at(bytes, 56), n_variables = u64_at(bytes, 64);
-    const uint64_t names_size = u64_at(bytes, 72);
-    const uint64_t n_reactions = version == 1u ? 0u : u64_at(bytes, 144);
+    const uint64_t n_modes = vbi_le_u64(bytes + 24), n_paths = vbi_le_u64(bytes + 32),
+                   n_contacts = vbi_le_u64(bytes + 40);
+    const uint64_t n_monitors = vbi_le_u64(bytes + 48), flags = vbi_le_u64(bytes + 56),
+                   n_variables = vbi_le_u64(bytes + 64);
+    const uint64_t names_size = vbi_le_u64(bytes + 72);
+    const uint64_t n_reactions = version == 1u ? 0u : vbi_le_u64(bytes + 144);
     if (n_modes < 1 || n_modes > MAX_MODES)
         FAIL("n_modes = %llu (expected 1 .. %u)", (unsigned long long)n_modes, MAX_MODES);
     if (n_paths < 1 || n_paths > MAX_CONTACTS)
@@ -179,7 +166,7 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
     uint64_t expected = header + body_size(counts, bytes, 1);
     if (expected != size)
         FAIL("the counts in the header need %llu bytes, the file has %zu", (unsigned long long)expected, size);
-    uint64_t stored = u64_at(bytes, size - 8), actual = bridge_checksum(bytes, size - 8);
+    uint64_t stored = vbi_le_u64(bytes + size - 8), actual = bridge_checksum(bytes, size - 8);
     if (stored != actual)
         FAIL("checksum mismatch (the file is corrupted)");
     return 0;
@@ -276,7 +263,7 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
     off += 8 * c->n_paths;
     for (size_t p = 0; p < c->n_paths; p++) {
         VbiPathShapes *path = &d->paths[p];
-        path->n_segments = (size_t)u64_at(bytes, seg_table + 8 * p);
+        path->n_segments = (size_t)vbi_le_u64(bytes + seg_table + 8 * p);
         path->breaks = (const double *)(bytes + off);
         off += 8 * (path->n_segments + 1);
         path->coef = (const double *)(bytes + off);
@@ -292,7 +279,7 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
             FAIL("path %zu: shape coefficient %zu is not finite", p + 1, bad);
     }
     for (size_t k = 0; k < c->n_contacts; k++) {
-        uint64_t p = u64_at(bytes, off + 8 * k);
+        uint64_t p = vbi_le_u64(bytes + off + 8 * k);
         if (p >= c->n_paths)
             FAIL("contact %zu is on path %llu; the bridge has %zu path(s)", k + 1, (unsigned long long)p + 1,
                  c->n_paths);
@@ -359,9 +346,9 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
     memset(d->seen, 0, c->n_variables);
     for (size_t i = 0; i < c->n_variables; i++) {
         BridgeVariable *v = &d->variables[i];
-        v->role = u32_at(bytes, off + 16 * i);
-        v->index = u32_at(bytes, off + 16 * i + 4);
-        memcpy(&v->start, bytes + off + 16 * i + 8, sizeof v->start);
+        v->role = vbi_le_u32(bytes + off + 16 * i);
+        v->index = vbi_le_u32(bytes + off + 16 * i + 4);
+        v->start = vbi_le_f64(bytes + off + 16 * i + 8);
         const long slot = role_slot(c, v->role, v->index);
         if (slot < 0)
             FAIL("variable %zu has role %u and index %u, which this model does not have", i, v->role, v->index);

@@ -2,11 +2,10 @@
  * bridge_instance.c - life cycle of the bridge model: read resources/bridge_model.bin,
  * check it (bridge_data.c), allocate the instance's state and scratch once.
  */
-#include <errno.h>
-#include <stdio.h>
 #include <string.h>
 
 #include "bridge_model.h"
+#include "vbi_resource.h"
 
 void bridge_destroy(void *model, const VbiEnv *env)
 {
@@ -40,40 +39,6 @@ void bridge_destroy(void *model, const VbiEnv *env)
     vbi_free(env, b);
 }
 
-static unsigned char *read_file(const VbiEnv *env, const char *dir, size_t *size)
-{
-    const size_t n = strlen(dir) + strlen(VBI_BRIDGE_FILE) + 2;
-    char *path = vbi_calloc(env, n, 1);
-    if (!path)
-        return NULL;
-    snprintf(path, n, "%s/%s", dir, VBI_BRIDGE_FILE);
-    unsigned char *bytes = NULL;
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        vbi_log(env, VBI_ERROR, "cannot open the bridge model %s: %s", path, strerror(errno));
-        goto done;
-    }
-    long len = -1;
-    if (fseek(f, 0, SEEK_END) == 0)
-        len = ftell(f);
-    if (len < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        vbi_log(env, VBI_ERROR, "cannot read the bridge model %s", path);
-        goto done;
-    }
-    bytes = vbi_calloc(env, len > 0 ? (size_t)len : 1, 1);
-    if (bytes && len > 0 && fread(bytes, 1, (size_t)len, f) != (size_t)len) {
-        vbi_log(env, VBI_ERROR, "cannot read the %ld bytes of the bridge model %s", len, path);
-        vbi_free(env, bytes);
-        bytes = NULL;
-    }
-    *size = (size_t)len;
-done:
-    if (f)
-        fclose(f);
-    vbi_free(env, path);
-    return bytes;
-}
-
 #define NEW(ptr, count)                                  \
     do {                                                 \
         (ptr) = vbi_calloc(env, (count), sizeof *(ptr)); \
@@ -89,7 +54,7 @@ void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *gui
     b->env = env;
     size_t size = 0;
     char err[512];
-    b->file = read_file(env, resource_dir, &size);
+    b->file = vbi_read_resource(env, resource_dir, VBI_BRIDGE_FILE, "bridge model", &size);
     if (!b->file)
         goto fail;
     BridgeData *d = &b->data;

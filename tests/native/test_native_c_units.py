@@ -61,8 +61,9 @@ def test_fmu_library_builds_warning_free_and_exports_only_fmi2(cc, tmp_path, fol
     model = read_manifest(ROOT / folder)
     lib = compile_library(model, tmp_path / "lib.so", extra_flags=["-Werror", "-pedantic"], compiler=cc)
     plain = tmp_path / "plain.so"
-    subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-shared", "-I", str(WRAPPER_DIR), "-I", str(model.folder),
-                    *map(str, model.sources), "-o", str(plain), "-lm"], check=True, capture_output=True, text=True)
+    includes = [arg for d in model.include_dirs for arg in ("-I", str(d))]
+    subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-shared", *includes, *map(str, model.sources), "-o", str(plain),
+                    "-lm"], check=True, capture_output=True, text=True)
     if shutil.which("nm") is None:
         pytest.skip("nm not on PATH (binutils)")
     for so in (lib, plain):

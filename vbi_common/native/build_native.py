@@ -1,17 +1,26 @@
 """Compile a native FMU model together with the FMI 2.0 wrapper into a shared library.
 
-A model folder (``bridge_fmu/native``, ``vehicle_fmu/native``) holds its C files and a
-manifest ``native.json``::
+A model folder (``bridge_fmu/native``, ``vehicle_fmu/native``) holds its C files, in
+subfolders if it likes, and a manifest ``native.json`` that names them relative to it::
 
-    {"model_identifier": "VbiBridge",
-     "sources": ["bridge_core.c", "bridge_data.c", "bridge_model.c"],
-     "headers": ["bridge_core.h", "bridge_data.h"]}
+    {"model_identifier": "VbiVehicle",
+     "sources": ["core/vv_data.c", ..., "fmi/vehicle_model.c"],
+     "headers": ["core/vehicle_core.h", ..., "fmi/vehicle_model.h"]}
 
-The library is ``<folder>/_build/<platform>/<model_identifier>.so`` (FMI 2.0 platform
-names: ``linux64``, ``darwin64``), built from the wrapper's sources (``fmi2/``) and the
-model's with::
+Every FMU is built from two parts of ``vbi_common/native``, then the model's files:
 
-    cc -std=c99 -O2 -Wall -Wextra -fPIC -fvisibility=hidden -shared -I fmi2 -I <folder> ... -lm
+- ``fmi2/``: the FMI 2.0 wrapper (every entry point, the state machine, the model API
+  ``vbi_model.h``) and the FMI 2.0 standard headers;
+- ``data/``: what the models' data readers share: the resource file reader
+  (``vbi_resource.c``) and the little-endian byte reader (``vbi_bytes.h``).
+
+An FMU's ``sources/`` folder is flat (vbi_common.packaging.native), so every file name
+is unique across the parts and the C files include each other by name; the compiler gets
+one ``-I`` per folder that holds a header. The library is
+``<folder>/_build/<platform>/<model_identifier>.so`` (FMI 2.0 platform names:
+``linux64``, ``darwin64``), built with::
+
+    cc -std=c99 -O2 -Wall -Wextra -fPIC -fvisibility=hidden -shared -I fmi2 -I data -I <folder>/... ... -lm
 
 ``setup.py`` loads this file by path at ``pip install`` time (so it imports only the
 standard library); the FMU builders call :func:`ensure_library`, which compiles when the
@@ -34,6 +43,10 @@ from typing import Sequence
 WRAPPER_DIR = Path(__file__).resolve().parent / "fmi2"
 WRAPPER_SOURCES = ("fmi2Functions.c", "vbi_instance.c", "vbi_fmustate.c")
 WRAPPER_HEADERS = ("vbi_model.h", "vbi_instance.h", "fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+#: The data readers' shared code, compiled into every FMU with the wrapper.
+DATA_DIR = Path(__file__).resolve().parent / "data"
+DATA_SOURCES = ("vbi_resource.c",)
+DATA_HEADERS = ("vbi_bytes.h", "vbi_resource.h")
 MANIFEST = "native.json"
 BUILD_DIR = "_build"
 CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-fPIC", "-fvisibility=hidden")
@@ -55,9 +68,10 @@ class NativeModel:
     folder : Path
     model_identifier : str
     sources : tuple of Path
-        The wrapper's C files, then the model's.
+        The wrapper's C files, the shared data readers', then the model's.
     headers : tuple of Path
-        The wrapper's headers (FMI 2.0 standard headers included), then the model's.
+        The wrapper's headers (FMI 2.0 standard headers included), the shared data
+        readers', then the model's.
     """
 
     folder: Path
@@ -69,6 +83,12 @@ class NativeModel:
     def files(self) -> tuple:
         """Every file that goes into the library (and into an FMU's ``sources/``)."""
         return self.sources + self.headers
+
+    @property
+    def include_dirs(self) -> tuple:
+        """The folders that hold a header, in order of first appearance, then the model folder."""
+        dirs = dict.fromkeys([*(h.parent for h in self.headers), self.folder])
+        return tuple(dirs)
 
 
 def read_manifest(folder: Path) -> NativeModel:
@@ -83,13 +103,19 @@ def read_manifest(folder: Path) -> NativeModel:
         m = json.load(f)
     wrapped = m.get("fmi_wrapper", True)
     standard = tuple(h for h in WRAPPER_HEADERS if h.startswith("fmi2"))
-    sources = (tuple(WRAPPER_DIR / s for s in WRAPPER_SOURCES) if wrapped else ()) + tuple(
-        folder / s for s in m["sources"])
-    headers = tuple(WRAPPER_DIR / h for h in (WRAPPER_HEADERS if wrapped else standard)) + tuple(
+    sources = (tuple(WRAPPER_DIR / s for s in WRAPPER_SOURCES) + tuple(DATA_DIR / s for s in DATA_SOURCES)
+               if wrapped else ()) + tuple(folder / s for s in m["sources"])
+    headers = (tuple(WRAPPER_DIR / h for h in WRAPPER_HEADERS) + tuple(DATA_DIR / h for h in DATA_HEADERS)
+               if wrapped else tuple(WRAPPER_DIR / h for h in standard)) + tuple(
         folder / h for h in m.get("headers", ()))
     missing = [str(p) for p in sources + headers if not p.is_file()]
     if missing:
         raise NativeBuildError(f"{folder / MANIFEST} lists files that do not exist: {missing}")
+    names = [p.name for p in sources + headers]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise NativeBuildError(f"{folder / MANIFEST}: an FMU's sources/ folder is flat, but these file names occur "
+                               f"twice: {repeated}")
     return NativeModel(folder, str(m["model_identifier"]), sources, headers)
 
 
@@ -124,8 +150,8 @@ def find_compiler() -> str | None:
 
 
 def compile_command(model: NativeModel, out: Path, compiler: str, extra_flags: Sequence[str] = ()) -> list[str]:
-    return [compiler, *CFLAGS, *extra_flags, "-shared", "-I", str(WRAPPER_DIR), "-I", str(model.folder),
-            *map(str, model.sources), "-o", str(out), *LIBS]
+    includes = [arg for d in model.include_dirs for arg in ("-I", str(d))]
+    return [compiler, *CFLAGS, *extra_flags, "-shared", *includes, *map(str, model.sources), "-o", str(out), *LIBS]
 
 
 def compile_library(model: NativeModel, out: Path | None = None, extra_flags: Sequence[str] = (),

@@ -23,6 +23,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "vbi_resource.h"
 #include "vehicle_model.h"
 
 static double value_of(const Vehicle *v, int role, size_t index)
@@ -307,8 +308,8 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
         return NULL;
     v->env = env;
     size_t size = 0, psize = 0;
-    unsigned char *data = vehicle_read_file(env, resource_dir, VV_DATA_FILE, &size);
-    unsigned char *pdata = data ? vehicle_read_file(env, resource_dir, VV_PORTS_FILE, &psize) : NULL;
+    unsigned char *data = vbi_read_resource(env, resource_dir, VV_DATA_FILE, "vehicle data", &size);
+    unsigned char *pdata = data ? vbi_read_resource(env, resource_dir, VV_PORTS_FILE, "vehicle data", &psize) : NULL;
     VvLayout lay;
     if (!data || !pdata)
         goto fail;

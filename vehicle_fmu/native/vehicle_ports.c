@@ -1,33 +1,15 @@
 /*
  * vehicle_ports.c - read and check resources/vehicle_ports.bin (FORMAT.md).
  */
-#include <errno.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "vbi_bytes.h"
 #include "vehicle_ports.h"
 
 #define MAX_VR 16777216u
-
-static uint32_t u32(const unsigned char *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
-static uint64_t u64(const unsigned char *p)
-{
-    return (uint64_t)u32(p) | (uint64_t)u32(p + 4) << 32;
-}
-
-static double f64(const unsigned char *p)
-{
-    uint64_t u = u64(p);
-    double d;
-    memcpy(&d, &u, sizeof d);
-    return d;
-}
 
 /* Type, causality and how many of each role a vehicle of n DOFs, nc contacts, ns springs
  * and nfx longitudinal force outputs has. */
@@ -77,13 +59,14 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
         FAIL("the file has %zu bytes, at least 32 expected", len);
     if (memcmp(buf, VV_PORTS_MAGIC, 8) != 0)
         FAIL("bad magic: expected \"VBIPORT\\n\" (a vehicle_ports.bin written by vehicle_fmu/native_data.py)");
-    if (u32(buf + 12) != 0x01020304u)
-        FAIL("endian tag %u, expected 16909060 (little-endian file)", u32(buf + 12));
-    if (u32(buf + 8) != VV_PORTS_VERSION)
-        FAIL("layout version %u, expected %u (rebuild the FMU with this vbi-cosim)", u32(buf + 8), VV_PORTS_VERSION);
-    if (u64(buf + 16) != (uint64_t)len)
-        FAIL("the header says %llu bytes, the file has %zu", (unsigned long long)u64(buf + 16), len);
-    size_t np = u32(buf + 24), glen = u32(buf + 28), pos = 32;
+    if (vbi_le_u32(buf + 12) != 0x01020304u)
+        FAIL("endian tag %u, expected 16909060 (little-endian file)", vbi_le_u32(buf + 12));
+    if (vbi_le_u32(buf + 8) != VV_PORTS_VERSION)
+        FAIL("layout version %u, expected %u (rebuild the FMU with this vbi-cosim)", vbi_le_u32(buf + 8),
+             VV_PORTS_VERSION);
+    if (vbi_le_u64(buf + 16) != (uint64_t)len)
+        FAIL("the header says %llu bytes, the file has %zu", (unsigned long long)vbi_le_u64(buf + 16), len);
+    size_t np = vbi_le_u32(buf + 24), glen = vbi_le_u32(buf + 28), pos = 32;
     if (np < 1 || np > MAX_VR)
         FAIL("n_ports = %zu: expected 1 .. %u", np, MAX_VR);
     if (glen < 1 || glen > 256 || glen > len - pos)
@@ -116,9 +99,9 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
         const unsigned char *p = buf + pos;
         VehiclePort *q = &pt->ports[i];
         q->type = p[0], q->causality = p[1], q->variability = p[2], q->role = p[3];
-        q->vr = u32(p + 4), q->index = u32(p + 8);
-        size_t nl = u32(p + 12);
-        q->start = f64(p + 16);
+        q->vr = vbi_le_u32(p + 4), q->index = vbi_le_u32(p + 8);
+        size_t nl = vbi_le_u32(p + 12);
+        q->start = vbi_le_f64(p + 16);
         pos += 24;
         if (nl > len - pos)
             FAIL("the file ends inside the name of port %zu", i + 1);
@@ -189,38 +172,4 @@ void vehicle_ports_free(VehiclePorts *pt, const VbiEnv *env)
         vbi_free(env, pt->port_of_vr[t]);
     }
     memset(pt, 0, sizeof *pt);
-}
-
-unsigned char *vehicle_read_file(const VbiEnv *env, const char *dir, const char *name, size_t *size)
-{
-    const size_t n = strlen(dir) + strlen(name) + 2;
-    char *path = vbi_calloc(env, n, 1);
-    if (!path)
-        return NULL;
-    snprintf(path, n, "%s/%s", dir, name);
-    unsigned char *bytes = NULL;
-    FILE *f = fopen(path, "rb");
-    long len = -1;
-    if (!f) {
-        vbi_log(env, VBI_ERROR, "cannot open the vehicle data %s: %s", path, strerror(errno));
-        goto done;
-    }
-    if (fseek(f, 0, SEEK_END) == 0)
-        len = ftell(f);
-    if (len < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        vbi_log(env, VBI_ERROR, "cannot read the vehicle data %s", path);
-        goto done;
-    }
-    bytes = vbi_calloc(env, len > 0 ? (size_t)len : 1, 1);
-    if (bytes && len > 0 && fread(bytes, 1, (size_t)len, f) != (size_t)len) {
-        vbi_log(env, VBI_ERROR, "cannot read the %ld bytes of the vehicle data %s", len, path);
-        vbi_free(env, bytes);
-        bytes = NULL;
-    }
-    *size = (size_t)len;
-done:
-    if (f)
-        fclose(f);
-    vbi_free(env, path);
-    return bytes;
 }

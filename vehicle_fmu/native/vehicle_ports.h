@@ -73,7 +73,4 @@ VBI_HIDDEN int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const uns
                                   int nc, int ns, int nfx, int nim, char *err, size_t errlen);
 VBI_HIDDEN void vehicle_ports_free(VehiclePorts *pt, const VbiEnv *env);
 
-/* The bytes of dir/name (vbi_calloc), *size their number; NULL after vbi_log. */
-VBI_HIDDEN unsigned char *vehicle_read_file(const VbiEnv *env, const char *dir, const char *name, size_t *size);
-
 #endif

@@ -17,8 +17,8 @@ int vv_read_component(VvReader *rd, const VvVehicle *veh, VvComponent *c, int in
                           (double)(rd->len - rd->pos), "16 expected");
     }
     const unsigned char *p = rd->buf + rd->pos;
-    int32_t type = (int32_t)vv_get_u32(p), count = (int32_t)vv_get_u32(p + 4), stream = (int32_t)vv_get_u32(p + 8);
-    int32_t track = (int32_t)vv_get_u32(p + 12);
+    int32_t type = (int32_t)vbi_le_u32(p), count = (int32_t)vbi_le_u32(p + 4), stream = (int32_t)vbi_le_u32(p + 8);
+    int32_t track = (int32_t)vbi_le_u32(p + 12);
     rd->pos += 16u;
     snprintf(what, sizeof what, "component %d type", index + 1);
     if (type < VV_COMP_RANDOM || type > VV_COMP_TABLE)
@@ -62,7 +62,7 @@ int vv_read_component(VvReader *rd, const VvVehicle *veh, VvComponent *c, int in
         /* the shortest block (largest possible frequency) sets the number of slots */
         double fmax = 0.0;
         for (size_t i = 0; i < m; i++) {
-            double hi = vv_get_f64(rd->buf + lo_at + 8u * i) + vv_val(rd, i);
+            double hi = vbi_le_f64(rd->buf + lo_at + 8u * i) + vv_val(rd, i);
             fmax = fmax > hi ? fmax : hi;
         }
         snprintf(name, sizeof name, "component %d amplitude", index + 1);

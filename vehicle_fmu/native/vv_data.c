@@ -46,17 +46,17 @@ static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
     if (memcmp(b, VV_MAGIC, 8) != 0)
         return vv_rd_fail(rd, "%s: bad magic (first byte %g), %s", "vehicle data", b[0],
                           "expected \"VBIVEH\\r\\n\" (a vehicle.bin written by vehicle_fmu/native_data.py)");
-    if (vv_get_u32(b + 12) != VV_ENDIAN_TAG)
-        return vv_rd_fail(rd, "%s: endian tag %g, %s", "vehicle data", (double)vv_get_u32(b + 12),
+    if (vbi_le_u32(b + 12) != VV_ENDIAN_TAG)
+        return vv_rd_fail(rd, "%s: endian tag %g, %s", "vehicle data", (double)vbi_le_u32(b + 12),
                           "expected 16909060 (little-endian file)");
-    if (vv_get_u32(b + 8) != VV_VERSION)
-        return vv_rd_fail(rd, "%s: layout version %g, %s", "vehicle data", (double)vv_get_u32(b + 8),
+    if (vbi_le_u32(b + 8) != VV_VERSION)
+        return vv_rd_fail(rd, "%s: layout version %g, %s", "vehicle data", (double)vbi_le_u32(b + 8),
                           "expected 2 (rebuild the FMU with this vbi-cosim)");
-    if (vv_get_u64(b + 16) != (uint64_t)rd->len)
-        return vv_rd_fail(rd, "%s: the header says %g bytes, %s", "vehicle data", (double)vv_get_u64(b + 16),
+    if (vbi_le_u64(b + 16) != (uint64_t)rd->len)
+        return vv_rd_fail(rd, "%s: the header says %g bytes, %s", "vehicle data", (double)vbi_le_u64(b + 16),
                           "expected the file size (truncated or padded file)");
-    int32_t n = (int32_t)vv_get_u32(b + 24), nc = (int32_t)vv_get_u32(b + 28), ns = (int32_t)vv_get_u32(b + 32);
-    int32_t ncomp = (int32_t)vv_get_u32(b + 36);
+    int32_t n = (int32_t)vbi_le_u32(b + 24), nc = (int32_t)vbi_le_u32(b + 28), ns = (int32_t)vbi_le_u32(b + 32);
+    int32_t ncomp = (int32_t)vbi_le_u32(b + 36);
     if (n < 0 || n > MAX_DOFS)
         return vv_rd_fail(rd, "%s = %g: expected %s", "n_dofs", n, "0 .. 4096");
     if (nc < 1 || nc > MAX_CONTACTS)
@@ -65,7 +65,7 @@ static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
         return vv_rd_fail(rd, "%s = %g: expected %s", "n_suspension", ns, "0 .. 65536");
     if (ncomp < 0 || ncomp > MAX_COMPONENTS)
         return vv_rd_fail(rd, "%s = %g: expected %s", "n_components", ncomp, "0 .. 4096");
-    uint32_t ntrack = vv_get_u32(b + 88), flags = vv_get_u32(b + 92);
+    uint32_t ntrack = vbi_le_u32(b + 88), flags = vbi_le_u32(b + 92);
     if (ntrack < 1 || ntrack > MAX_CONTACTS)
         return vv_rd_fail(rd, "%s = %g: expected %s", "n_tracks", (double)ntrack, "1 .. 65536");
     if (flags & ~(uint32_t)(VV_FLAG_HORIZONTAL | VV_FLAG_IMPLICIT))
@@ -75,12 +75,12 @@ static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
     memset(&tmp, 0, sizeof tmp);
     VvVehicle *v = veh ? veh : &tmp;
     v->n = n, v->nc = nc, v->ns = ns, v->ncomp = ncomp, v->ntrack = (int)ntrack, v->flags = (int)flags;
-    v->gravity = vv_get_f64(b + 40);
-    v->rate = vv_get_f64(b + 48);
-    v->max_substep = vv_get_f64(b + 56);
-    v->profile_frequency = vv_get_f64(b + 64);
-    v->patch_length = vv_get_f64(b + 72);
-    v->weight = vv_get_f64(b + 80);
+    v->gravity = vbi_le_f64(b + 40);
+    v->rate = vbi_le_f64(b + 48);
+    v->max_substep = vbi_le_f64(b + 56);
+    v->profile_frequency = vbi_le_f64(b + 64);
+    v->patch_length = vbi_le_f64(b + 72);
+    v->weight = vbi_le_f64(b + 80);
     if (!isfinite(v->gravity))
         return vv_rd_fail(rd, "%s = %g: expected %s", "gravity", v->gravity, "a finite number (m/s^2)");
     if (!(isfinite(v->rate) && v->rate >= 0.0))
@@ -108,7 +108,7 @@ static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
                           "nc int32 expected");
     int32_t *law = (int32_t *)vv_take(rd, NC * sizeof(int32_t));
     for (size_t c = 0; c < NC; c++) {
-        int32_t code = (int32_t)vv_get_u32(b + rd->pos + 4u * c);
+        int32_t code = (int32_t)vbi_le_u32(b + rd->pos + 4u * c);
         char what[48];
         snprintf(what, sizeof what, "contact_law[%zu]", c);
         if (code < VV_LAW_LINEAR || code > VV_LAW_FORCE || (n == 0 && code != VV_LAW_FORCE))
@@ -137,7 +137,7 @@ static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
                           "nc int32 expected");
     int32_t *track = (int32_t *)vv_take(rd, NC * sizeof(int32_t));
     for (size_t c = 0; c < NC; c++) {
-        int32_t t = (int32_t)vv_get_u32(b + rd->pos + 4u * c);
+        int32_t t = (int32_t)vbi_le_u32(b + rd->pos + 4u * c);
         char what[48];
         snprintf(what, sizeof what, "contact_track[%zu]", c);
         if (t < 0 || t >= (int32_t)ntrack)
@@ -157,7 +157,7 @@ static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
         size_t at = rd->pos;
         if (vv_read_component(rd, v, v->comp ? &v->comp[k] : NULL, k, span))
             return VV_ERROR;
-        int t = (int)vv_get_u32(b + at + 12u);
+        int t = (int)vbi_le_u32(b + at + 12u);
         if (t < last_track)
             return vv_rd_fail(rd, "component %s: track %g after a higher track, %s", "order", t,
                               "the components grouped by track in increasing order");

@@ -1,5 +1,5 @@
 /*
- * vv_reader.c - reading resources/vehicle.bin: little-endian values, checked arrays,
+ * vv_reader.c - reading resources/vehicle.bin: checked arrays (little-endian values: vbi_bytes.h)
  * and the layout of the caller's block (vv_reader.h).
  */
 #include "vv_reader.h"
@@ -13,24 +13,6 @@ int vv_rd_fail(VvReader *rd, const char *fmt, const char *what, double value, co
     if (rd->err)
         snprintf(rd->err, rd->errlen, fmt, what, value, expected);
     return VV_ERROR;
-}
-
-uint32_t vv_get_u32(const unsigned char *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
-uint64_t vv_get_u64(const unsigned char *p)
-{
-    return (uint64_t)vv_get_u32(p) | (uint64_t)vv_get_u32(p + 4) << 32;
-}
-
-double vv_get_f64(const unsigned char *p)
-{
-    uint64_t u = vv_get_u64(p);
-    double d;
-    memcpy(&d, &u, sizeof d);
-    return d;
 }
 
 /* Reserve `bytes` (8-byte aligned) of the block; NULL while measuring. */
@@ -62,7 +44,7 @@ int vv_read_doubles(VvReader *rd, size_t count, const char *what, int finite, co
     double *dst = vv_take_doubles(rd, count);
     rd->last = rd->pos;
     for (size_t i = 0; i < count; i++) {
-        double v = vv_get_f64(rd->buf + rd->pos + 8u * i);
+        double v = vbi_le_f64(rd->buf + rd->pos + 8u * i);
         if ((finite && !isfinite(v)) || isnan(v)) {
             if (rd->err)
                 snprintf(rd->err, rd->errlen, "%s[%zu] = %g: expected a finite number", what, i, v);
@@ -79,7 +61,7 @@ int vv_read_doubles(VvReader *rd, size_t count, const char *what, int finite, co
 /* value i of the array read last (from the file: valid while measuring too) */
 double vv_val(const VvReader *rd, size_t i)
 {
-    return vv_get_f64(rd->buf + rd->last + 8u * i);
+    return vbi_le_f64(rd->buf + rd->last + 8u * i);
 }
 
 int vv_check_range(VvReader *rd, const char *what, size_t count, double lo, int strict)

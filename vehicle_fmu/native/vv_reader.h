@@ -5,6 +5,7 @@
 #ifndef VBI_VV_READER_H
 #define VBI_VV_READER_H
 
+#include "vbi_bytes.h"
 #include "vehicle_core.h"
 
 #include <stddef.h>
@@ -28,9 +29,6 @@ typedef struct {
 
 /* A message "fmt" % (what, value, expected) into rd->err; returns VV_ERROR. */
 VV_API int vv_rd_fail(VvReader *rd, const char *fmt, const char *what, double value, const char *expected);
-VV_API uint32_t vv_get_u32(const unsigned char *p);
-VV_API uint64_t vv_get_u64(const unsigned char *p);
-VV_API double vv_get_f64(const unsigned char *p);
 /* Reserve `bytes` (8-byte aligned) of the block; NULL while measuring. */
 VV_API void *vv_take(VvReader *rd, size_t bytes);
 VV_API double *vv_take_doubles(VvReader *rd, size_t count);
