@@ -1,4 +1,4 @@
-"""The vehicle numerics core (vehicle_fmu/native) compiled with a flat test shim and loaded with ctypes.
+"""The vehicle numerics core (vehicle_fmu/native/core) compiled with a flat test shim and loaded with ctypes.
 
 Test helper: lets the tests drive the C core step by step next to the Python
 runtime, without the FMI layer in between.
@@ -17,10 +17,13 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-CORE = ROOT / "vehicle_fmu" / "native"
+NATIVE = ROOT / "vehicle_fmu" / "native"
+CORE = NATIVE / "core"
+#: The shared little-endian byte reader the core's data reader uses (vbi_bytes.h).
+DATA = ROOT / "vbi_common" / "native" / "data"
 SHIM = Path(__file__).resolve().parent / "vehicle_core_shim.c"
-#: The numerics core: every vv_*.c source of the native model (not the FMI glue).
-CORE_SOURCES = tuple(f for f in json.loads((CORE / "native.json").read_text())["sources"] if f.startswith("vv_"))
+#: The numerics core: every source of the native model under core/ (not the FMI glue of fmi/).
+CORE_SOURCES = tuple(f for f in json.loads((NATIVE / "native.json").read_text())["sources"] if f.startswith("core/"))
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fPIC", "-shared", "-DVV_EXPORT_CORE"]
 
 _LIB = None
@@ -32,14 +35,14 @@ def compiler_available() -> bool:
 
 
 def _build() -> Path:
-    sources = [CORE / f for f in CORE_SOURCES] + [SHIM]
-    headers = [CORE / "vehicle_core.h", CORE / "vv_internal.h", CORE / "vv_reader.h"]
+    sources = [NATIVE / f for f in CORE_SOURCES] + [SHIM]
+    headers = [CORE / "vehicle_core.h", CORE / "vv_internal.h", CORE / "vv_reader.h", DATA / "vbi_bytes.h"]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources + headers)).hexdigest()[:16]
     out = Path(tempfile.gettempdir()) / f"vbi_vehicle_core_{digest}.so"
     if not out.exists():
         cc = shutil.which("gcc") or shutil.which("cc")
         tmp = out.with_suffix(".tmp.so")
-        subprocess.run([cc, *CFLAGS, "-I", str(CORE), *map(str, sources), "-o", str(tmp), "-lm"], check=True,
+        subprocess.run([cc, *CFLAGS, "-I", str(CORE), "-I", str(DATA), *map(str, sources), "-o", str(tmp), "-lm"], check=True,
                        capture_output=True, text=True)
         tmp.replace(out)
     return out

@@ -2,8 +2,8 @@
  * vehicle_core.h - the numerics core of the native vehicle FMU (C99, libc + libm).
  *
  * The C twin of vehicle_fmu/vehicle_kernels (model.py, runtime.py, integrate.py,
- * kinematics.py, irregularity.py). It knows nothing of FMI: the model glue
- * (vehicle_model.c) holds one VvVehicle per FMU instance and calls the functions
+ * kinematics.py, irregularity.py). It knows nothing of FMI: the FMI glue in
+ * ../fmi (vehicle_model.c) holds one VvVehicle per FMU instance and calls the functions
  * below. Every vehicle type is data: the Python build assembles the VehicleModel
  * matrices and the irregularity recipe into resources/vehicle.bin (layout in
  * vehicle_fmu/native/FORMAT.md, written by vehicle_fmu/native_data.py); this core
