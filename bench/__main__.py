@@ -75,12 +75,13 @@ def bridge_step_md(rows, steps, repeats) -> str:
 
 def master_md(rows, steps, repeats) -> str:
     header, body = master_overhead.format_rows(rows)
-    return (f"The compiled co-simulation loop (orchestrator/cosim/native) against its floor: a C loop making the same "
-            f"FMI calls on the same FMUs with no coupling logic (bench/floor_loop.py: the loop's calls of a traced run "
-            f"replayed with their arguments). Systems: two trivial pythonfmu FMUs (y = k u and a clock) coupled both "
-            f"ways, and the native FMUs of scenarios R2 (b1_r2_smooth) and HSLM-A1 (d_hslm_a1, 50 axles); every "
-            f"output recorded every step; {steps} steps (the native scenarios: at most theirs), instantiation and "
-            f"initialisation excluded; median of {repeats} interleaved runs.\n\n{table(header, body)}")
+    return (f"The compiled co-simulation loop (orchestrator/cosim/loop/native) against its floor: a C loop making the "
+            f"same FMI calls on the same FMUs with no coupling logic (bench/floor_loop.py: the loop's calls of a "
+            f"traced run replayed with their arguments). Systems: two trivial pythonfmu FMUs (y = k u and a clock) "
+            f"coupled both ways, and the native FMUs of scenarios R2 (b1_r2_smooth) and HSLM-A1 (d_hslm_a1, 50 "
+            f"axles); every output recorded every step; {steps} steps (the native scenarios: at most theirs), "
+            f"instantiation and initialisation excluded; median of {repeats} interleaved runs.\n\n"
+            f"{table(header, body)}")
 
 
 def targets(mf, gr, bs, mo, nb=(), veh=(), red=()) -> list[tuple[str, str, str]]:

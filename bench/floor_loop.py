@@ -22,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.cosim import native
-from orchestrator.cosim.instances import InstancePool
-from orchestrator.cosim.native.abi import FMI_FUNCTIONS, CompiledLoop, VbiFmu
+from orchestrator.cosim.fmi.instances import InstancePool
+from orchestrator.cosim.loop import native
+from orchestrator.cosim.loop.native.abi import FMI_FUNCTIONS, CompiledLoop, VbiFmu
+from orchestrator.cosim.loop.schemes import SCHEMES
 from orchestrator.cosim.runner import Orchestrator, RunOptions
-from orchestrator.cosim.schemes import SCHEMES
 from orchestrator.cosim.system import Assembly, System, assemble
 
 FLOOR = Path(__file__).resolve().parent / "floor"

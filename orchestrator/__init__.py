@@ -17,10 +17,10 @@ Python API::
 or, in one call, ``vbi.run_scenario(path, out_dir="results/r2")``.
 """
 
-from orchestrator.cosim.master import IterationOptions
+from orchestrator.cosim.loop.master import IterationOptions
+from orchestrator.cosim.loop.schemes import SCHEMES
 from orchestrator.cosim.results import Result, write_results
 from orchestrator.cosim.runner import Orchestrator, RunOptions
-from orchestrator.cosim.schemes import SCHEMES
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System, assemble
 from orchestrator.scenarios.model import DomainScenario, SystemScenario
 from orchestrator.scenarios.parse import load_scenario, parse_scenario_text

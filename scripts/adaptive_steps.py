@@ -1,4 +1,4 @@
-"""Adaptive exchange steps over the scenario suite (issue 14, item 2): steps and peak errors.
+"""Adaptive exchange steps over the scenario suite (docs/coupling_error.md): steps and peak errors.
 
 For every scenario in scenarios/ (the slow e2 only with --slow), runs the scenario as
 it is (fixed step), and with ``[coupling] step = "auto"`` at step_tolerance 1e-3
@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 import orchestrator as vbi
-from orchestrator.cosim.step_control import StepControl
+from orchestrator.cosim.coupling.step_control import StepControl
 from orchestrator.references.monolithic import solve_monolithic
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,16 +89,15 @@ def study(path: Path, cache: Path) -> dict:
 
 METHOD = """`[coupling] step = "auto"` (`step_tolerance`, `min_step`, `max_step`; docs/scenarios.md) runs the
 same schemes (Jacobi, Gauss-Seidel) under a step controller in the compiled loop
-(`orchestrator/cosim/native/cosim_adaptive.c`, its header lists every operation; the Python twin
-`orchestrator/cosim/step_control.py` does the same operations in the same order and is compared bit for
-bit, rejections and rollbacks included, by `tests/orchestrator/test_adaptive.py`).
+(`orchestrator/cosim/loop/native/cosim_adaptive.c`, its header lists every operation; its histories,
+rejections and rollbacks included, are held to golden records by `tests/orchestrator/test_golden.py`).
 
 * **Error estimate.** After each interval, every connection's settled value `y_{n+1}` against what its
   target predicted: the master's extrapolation end value from `y_n, y_{n-1}, y_{n-2}` (a connection the
   master extrapolates; where a Gauss-Seidel target interpolates between `y_n` and `y_{n+1}` instead, that
   difference times the interpolant's error constant, 1/8 linear, 1/(9 sqrt 3) quadratic), or, for the
   deck kinematics the vehicle extends itself (`sample = "start"`), the vehicle's own surface polynomial
-  `uz + h duz + h^2/2 dduz` (INTERFACE.md). Relative to the largest magnitude so far of the same variable
+  `uz + h duz + h^2/2 dduz` (docs/interface.md). Relative to the largest magnitude so far of the same variable
   over all contacts (`contact[*].uz` share one scale: a contact first loaded is measured against those on
   the deck already, not against its own zero). The fixed-step `coupling.error_estimate` of
   docs/coupling.md is unchanged; with `"auto"` the column and summary report this one.

@@ -143,7 +143,7 @@ class Sandbox:
             f.mkdir(parents=True, exist_ok=True)
 
     def __enter__(self):
-        from orchestrator.cosim import fmi
+        from orchestrator.cosim.fmi import adapter as fmi
 
         self._tempdir, self._roots = tempfile.tempdir, list(fmi._UNZIP_ROOT)
         tempfile.tempdir = str(self.tmp)
@@ -151,7 +151,7 @@ class Sandbox:
         return self
 
     def __exit__(self, *exc):
-        from orchestrator.cosim import fmi
+        from orchestrator.cosim.fmi import adapter as fmi
 
         tempfile.tempdir = self._tempdir
         fmi._UNZIP_ROOT[:] = self._roots

@@ -75,7 +75,7 @@ def _deliver(stem: str, key: str, build: Callable[[Path], Path], out: Path, cach
     out.mkdir(parents=True, exist_ok=True)
     if cache is None:
         return Path(build(out))
-    from orchestrator.cosim.fmu_info import read_fmu_info
+    from orchestrator.cosim.fmi.fmu_info import read_fmu_info
     from orchestrator.scenarios.systems import cached_fmu
 
     cached = cached_fmu(Path(cache), stem, key, build)
@@ -100,7 +100,7 @@ def _build_one(kind: str, path: Path, out: Path, cache: Path | None, backend: st
             if isinstance(scenario, DomainScenario):
                 contact_paths = scenario.vehicle.contact_paths
         return _deliver("bridge", *_bridge_build(spec, contact_paths, backend), out, cache)
-    from vehicle_fmu.spec import parse_vehicle
+    from vehicle_fmu.spec.vehicle import parse_vehicle
 
     problems = ProblemCollector(path)
     if "vehicle" not in table:

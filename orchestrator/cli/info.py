@@ -41,7 +41,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_inspect(args) -> int:
-    from orchestrator.cosim.fmu_info import read_fmu_info
+    from orchestrator.cosim.fmi.fmu_info import read_fmu_info
 
     info = read_fmu_info(args.fmu)
     print(f"{info.path}\n  model: {info.model_name} ({info.model_identifier}), FMI {info.fmi_version}, "

@@ -20,7 +20,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from orchestrator.cosim.energy import TOTAL_COLUMN as ENERGY_COLUMN  # the energy residual's column prefix
+from orchestrator.cosim.coupling.energy import TOTAL_COLUMN as ENERGY_COLUMN  # the energy residual's column prefix
 
 RESULTS_CSV = "results.csv"
 SUMMARY_JSON = "summary.json"

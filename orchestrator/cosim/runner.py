@@ -18,14 +18,20 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.cosim.energy import EnergyCheck, coupling_summary, energy_message, energy_series, final_failure
-from orchestrator.cosim.extrapolation import MAX_ORDER
-from orchestrator.cosim.fmi import FmuAdapter, set_start_values
-from orchestrator.cosim.instances import InstancePool
-from orchestrator.cosim.master import IterationOptions, Master
+from orchestrator.cosim.coupling.energy import (
+    EnergyCheck,
+    coupling_summary,
+    energy_message,
+    energy_series,
+    final_failure,
+)
+from orchestrator.cosim.coupling.extrapolation import MAX_ORDER
+from orchestrator.cosim.coupling.step_control import adaptive_run, output_times
+from orchestrator.cosim.fmi.adapter import FmuAdapter, set_start_values
+from orchestrator.cosim.fmi.instances import InstancePool
+from orchestrator.cosim.loop.master import IterationOptions, Master
+from orchestrator.cosim.loop.schemes import SCHEMES
 from orchestrator.cosim.results import Result, write_results
-from orchestrator.cosim.schemes import SCHEMES
-from orchestrator.cosim.step_control import adaptive_run, output_times
 from orchestrator.cosim.system import Assembly, System, assemble
 from vbi_common.errors import ProblemCollector, SimulationError
 
@@ -51,7 +57,7 @@ class RunOptions:
     start_time : float
         s.
     scheme : str
-        ``jacobi``, ``gauss-seidel`` or ``iterative`` (see :data:`~orchestrator.cosim.schemes.SCHEMES`).
+        ``jacobi``, ``gauss-seidel`` or ``iterative`` (see :data:`~orchestrator.cosim.loop.schemes.SCHEMES`).
     extrapolation : int
         Default extrapolation order (0, 1, 2) of connections that set none.
     output_interval : float, optional
@@ -59,7 +65,7 @@ class RunOptions:
     iteration : IterationOptions
         Tolerance, iteration limit and initial relaxation of iterative coupling.
     energy : EnergyCheck
-        Limit of the interface energy residual per contact (:mod:`orchestrator.cosim.energy`);
+        Limit of the interface energy residual per contact (:mod:`orchestrator.cosim.coupling.energy`);
         a run over it stops with a SimulationError (exit code 1), its results kept.
     output_dir : Path, optional
         Write results.csv, summary.json and plot.png here (also after a failure).
@@ -71,7 +77,7 @@ class RunOptions:
         Run name for the summary and the plot.
     adaptive : StepControl, optional
         Adaptive exchange steps (anything with ``tolerance``, ``min_step``, ``max_step``:
-        :class:`~orchestrator.cosim.step_control.StepControl`, a scenario's AdaptiveStep);
+        :class:`~orchestrator.cosim.coupling.step_control.StepControl`, a scenario's AdaptiveStep);
         its ``max_step`` is then the largest step (``step`` is not used), and
         ``output_interval`` (default: ``max_step``) any positive interval: the steps are
         cut to end on every output time.

@@ -18,8 +18,8 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Mapping
 
-from orchestrator.cosim.extrapolation import MAX_ORDER
-from orchestrator.cosim.fmu_info import FmuInfo, VariableInfo, read_fmu_info
+from orchestrator.cosim.coupling.extrapolation import MAX_ORDER
+from orchestrator.cosim.fmi.fmu_info import FmuInfo, VariableInfo, read_fmu_info
 from vbi_common.errors import ProblemCollector, ScenarioError
 
 #: Gradient partners found by name: an input whose last name segment is a key here,

@@ -1,7 +1,7 @@
 """What a scenario file says, as frozen dataclasses (docs/scenarios.md lists every key).
 
 A **domain scenario** holds the validated bridge and vehicle specs
-(:class:`bridge_fmu.spec.bridge.BridgeSpec`, :class:`vehicle_fmu.spec.VehicleSpec`); a **system
+(:class:`bridge_fmu.spec.bridge.BridgeSpec`, :class:`vehicle_fmu.spec.vehicle.VehicleSpec`); a **system
 file** names FMU files, their start values and connections. Both share the coupling,
 run and output tables.
 """
@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
-from orchestrator.cosim.energy import EnergyCheck
-from orchestrator.cosim.master import IterationOptions
+from orchestrator.cosim.coupling.energy import EnergyCheck
+from orchestrator.cosim.loop.master import IterationOptions
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient
 
 SAMPLES = ("interval", "start")
@@ -93,7 +93,7 @@ class OutputSpec:
 class DomainScenario:
     name: str
     bridge: Any  # bridge_fmu.spec.bridge.BridgeSpec
-    vehicle: Any  # vehicle_fmu.spec.VehicleSpec
+    vehicle: Any  # vehicle_fmu.spec.vehicle.VehicleSpec
     coupling: CouplingSpec
     run: RunSpec
     outputs: OutputSpec

@@ -3,7 +3,7 @@
 Two kinds of file (``docs/scenarios.md`` documents every key):
 
 * a **domain scenario** with ``[bridge]`` and ``[vehicle]`` tables (validated by
-  :func:`bridge_fmu.spec.bridge.parse_bridge` and :func:`vehicle_fmu.spec.parse_vehicle`),
+  :func:`bridge_fmu.spec.bridge.parse_bridge` and :func:`vehicle_fmu.spec.vehicle.parse_vehicle`),
   which :func:`orchestrator.scenarios.systems.to_system` turns into built, cached FMUs and the connections
   docs/interface.md defines;
 * a **system file** with ``[[fmu]]`` and ``[[connection]]`` tables naming any FMU
@@ -21,9 +21,9 @@ import tomllib
 from pathlib import Path
 from typing import Any, Mapping
 
-from orchestrator.cosim.energy import ENERGY_LIMIT, ENERGY_WARMUP_TIME, EnergyCheck
-from orchestrator.cosim.master import IterationOptions
-from orchestrator.cosim.schemes import SCHEMES
+from orchestrator.cosim.coupling.energy import ENERGY_LIMIT, ENERGY_WARMUP_TIME, EnergyCheck
+from orchestrator.cosim.loop.master import IterationOptions
+from orchestrator.cosim.loop.schemes import SCHEMES
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient
 from orchestrator.scenarios.model import (CONTACT_COUPLINGS, COUPLING_KEYS, SAMPLES, TOP_KEYS_DOMAIN, TOP_KEYS_SYSTEM,
                                           AdaptiveStep, CouplingSpec, DomainScenario, OutputSpec, RunSpec, Scenario,
@@ -164,7 +164,7 @@ def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
     top.finish(hints={k: " ([[fmu]] tables make a system file; they cannot be mixed with [bridge])"
                       for k in TOP_KEYS_SYSTEM})
     from bridge_fmu.spec.bridge import parse_bridge
-    from vehicle_fmu.spec import check_contact_paths, parse_vehicle
+    from vehicle_fmu.spec.vehicle import check_contact_paths, parse_vehicle
 
     bridge = parse_bridge(table["bridge"], problems, "bridge", base_dir) if "bridge" in table else None
     gravity = 9.81 if run.gravity is None else run.gravity      # a bad gravity is reported
@@ -190,7 +190,7 @@ def resolve_path_names(vehicle, bridge, problems: ProblemCollector):
     ``path1``, ``path2``, ...). None after a problem."""
     import dataclasses
 
-    from vehicle_fmu.contact_paths import resolve_paths
+    from vehicle_fmu.spec.contact_paths import resolve_paths
 
     if not any(isinstance(p, str) for p in vehicle.contact_paths):
         return vehicle
@@ -208,7 +208,7 @@ def exit_time(bridge, vehicle) -> float | None:
     distance = length - (vehicle.start - max(vehicle.contact_offsets, default=0.0))
     if distance <= 0:
         return None
-    from vehicle_fmu.vehicle_kernels.kinematics import time_to_travel
+    from vehicle_fmu.vehicle_kernels.stepping.kinematics import time_to_travel
 
     return time_to_travel(distance, vehicle.speed, vehicle.acceleration)
 

@@ -212,7 +212,7 @@ def _implicit_connections(bridge_fmu: Path, n: int) -> list:
 
 def _declares(fmu: Path, causality: str, name: str) -> bool:
     """Whether the FMU's model description has the variable ``name`` with ``causality``."""
-    from orchestrator.cosim.fmu_info import read_fmu_info
+    from orchestrator.cosim.fmi.fmu_info import read_fmu_info
 
     v = read_fmu_info(fmu).variables.get(name)
     return v is not None and v.causality == causality

@@ -38,8 +38,8 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
-from orchestrator.cosim.archive import check_archive, safe_extract
-from orchestrator.cosim.fmu_info import read_fmu_info
+from orchestrator.cosim.fmi.archive import check_archive, safe_extract
+from orchestrator.cosim.fmi.fmu_info import read_fmu_info
 from orchestrator.cosim.runner import Orchestrator, RunOptions
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System, assemble
 from orchestrator.scenarios.parse import load_scenario
@@ -353,7 +353,7 @@ def read_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> tuple[Sy
         system = System(tuple(instances), connections)
         return system, RunOptions(step=step, stop_time=stop, start_time=start, name=root.get("name", ""))
 
-    from orchestrator.cosim.master import IterationOptions
+    from orchestrator.cosim.loop.master import IterationOptions
     from orchestrator.cosim.system import SAMPLES
 
     connections = []

@@ -21,7 +21,6 @@ from typing import Any, Iterator, Mapping, Sequence
 from orchestrator.sweeps.plan import RunTask
 from vbi_common.errors import ScenarioError, SimulationError
 
-
 # -- one run (in a worker) ------------------------------------------------------------
 _POOL: list = []
 
@@ -29,7 +28,7 @@ _POOL: list = []
 def _instances():
     """This worker process's FMU instances, kept across its runs (reset between them)."""
     if not _POOL:
-        from orchestrator.cosim.instances import InstancePool
+        from orchestrator.cosim.fmi.instances import InstancePool
 
         _POOL.append(InstancePool(keep=True))
     return _POOL[0]

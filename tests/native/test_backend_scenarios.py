@@ -1,21 +1,23 @@
-"""Issue 12: every scenario of the suite runs alike with the native and the pythonfmu FMUs.
+"""Every scenario of the suite runs alike with the native and the pythonfmu FMUs.
 
 Each scenario of ``scenarios/`` is run twice with the same master, once with
 ``[run] backend = "python"`` (pythonfmu FMUs over the Python kernels, the readable
 reference) and once with ``"native"`` (the C runtime); every recorded series must
-agree to 1e-10 relative L2. The slow scenarios run with ``--run-slow``.
+agree to 1e-10 relative L2. The scenarios with a golden history
+(tests/orchestrator/golden.py: ``SCENARIOS``) are also held to it, each backend to its
+own. The slow scenarios run with ``--run-slow``.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import orchestrator as vbi
-from bridge_fmu.native_fmu import resolve_backend
+from tests.orchestrator import golden
+from bridge_fmu.routes.modal.native_fmu import resolve_backend
 
 ROOT = Path(__file__).resolve().parents[2]
 SLOW = {"e2_ice3_eight_coaches_slow"}
@@ -28,12 +30,7 @@ def params():
 
 
 def run(scenario, backend: str, cache: Path):
-    s = dataclasses.replace(scenario, run=dataclasses.replace(scenario.run, backend=backend))
-    if s.coupling.contacts == "auto":
-        # the backends are compared on the explicit exchange (the implicit contacts' two backends:
-        # tests/native/test_vehicle_implicit_native.py; the pythonfmu vehicle's Newton iteration takes
-        # minutes over a whole crossing of scenario e)
-        s = dataclasses.replace(s, coupling=dataclasses.replace(s.coupling, contacts="explicit"))
+    s = golden.backend_variant(scenario, backend)    # on the explicit exchange: see its docstring
     system = vbi.to_system(s, cache)
     return vbi.Orchestrator(system, vbi.run_options(s)).run(), system
 
@@ -58,3 +55,8 @@ def test_both_backends_give_the_same_histories(path, tmp_path_factory):
         worst[name] = err
     name = max(worst, key=worst.get)
     assert worst[name] <= TOLERANCE, f"{path.stem}: {name} differs by {worst[name]:.3g} relative L2"
+    if path.stem in golden.SCENARIOS:
+        for backend, result in (("python", ref), ("native", got)):
+            name = golden.scenario_case(path.stem, backend)
+            bad = golden.differences(golden.load(name), golden.history(result, golden.CASES[name].max_rows))
+            assert not bad, f"{name}: " + "; ".join(bad[:8])

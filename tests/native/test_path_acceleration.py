@@ -11,7 +11,7 @@ import pytest
 from bridge_native_lib import SPAN, beam_spec
 
 from bridge_fmu.build import build_bridge_fmu
-from orchestrator.cosim.fmu_info import read_fmu_info
+from orchestrator.cosim.fmi.fmu_info import read_fmu_info
 
 
 def _bridge(tmp_path, backend):

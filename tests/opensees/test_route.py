@@ -114,7 +114,7 @@ def test_sprung_mass_runs_with_the_same_ports(tmp_path):
     """The R2 sprung mass on the OpenSees model of the R2 beam (REFERENCES.md R2: -0.41855 mm)."""
     res = run(tmp_path, "r2", opensees_bridge(SS_BEAM), SPRUNG_MASS)
     assert res["monitor.mid.uz"].min() == pytest.approx(-0.41855e-3, rel=5e-3)
-    from orchestrator.cosim.fmu_info import read_fmu_info
+    from orchestrator.cosim.fmi.fmu_info import read_fmu_info
     fmus = sorted((tmp_path / "fmus").glob("bridge-*.fmu"))
     info = read_fmu_info(fmus[0])
     modal = vbi.load_scenario(write(tmp_path, "modal", opensees_bridge(SS_BEAM, "modal"), SPRUNG_MASS))

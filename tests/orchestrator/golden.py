@@ -1,6 +1,6 @@
 """Golden histories: runs of the compiled loop recorded once, and their comparison at a tolerance.
 
-The compiled loop (``orchestrator/cosim/native``) is the one implementation of the master's
+The compiled loop (``orchestrator/cosim/loop/native``) is the one implementation of the master's
 algorithm. These cases hold it to the histories it gave when they were recorded, one
 compressed ``.npz`` per case in ``tests/orchestrator/data/golden/``, written by::
 

@@ -18,11 +18,12 @@ import pytest
 
 import orchestrator as vbi
 from orchestrator.cosim import runner
-from orchestrator.cosim.step_control import output_times
+from orchestrator.cosim.coupling.step_control import output_times
 from orchestrator.references.monolithic import solve_monolithic
 from orchestrator.scenarios.parse import load_scenario
 from tests.orchestrator.issue14 import issue14_case
 from vbi_common.errors import ScenarioError
+
 
 def case(name: str, k: float = 1e6, c: float = 1e3, tol: float = 1e-3, min_step: float = 1e-5,
          max_step: float = 1e-2, scheme: str = "gauss-seidel", run: str = "", irregularity: str = "",

@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import orchestrator.cosim.master as master_module
-from orchestrator.cosim import native
-from orchestrator.cosim.fmi import FmiCallError
-from orchestrator.cosim.instances import InstancePool
-from orchestrator.cosim.master import IterationOptions
+import orchestrator.cosim.loop.master as master_module
+from orchestrator.cosim.fmi.adapter import FmiCallError
+from orchestrator.cosim.fmi.instances import InstancePool
+from orchestrator.cosim.loop import native
+from orchestrator.cosim.loop.master import IterationOptions
 from orchestrator.cosim.runner import Orchestrator, RunOptions
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System
 from vbi_common.errors import SimulationError
@@ -98,7 +98,7 @@ def test_shortcuts_change_no_bit(two_mass, monkeypatch, scheme):
 
 
 def _all_columns(assembly):
-    from orchestrator.cosim.plan import group_by_fmu
+    from orchestrator.cosim.coupling.plan import group_by_fmu
 
     rec = assembly.record
     return tuple(group_by_fmu(range(len(rec)), lambda c: rec[c][1].instance, lambda c: rec[c][1].vr))

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import orchestrator as vbi
-from orchestrator.cosim.plan import GAUSS_SEIDEL, build_plan
+from orchestrator.cosim.coupling.plan import GAUSS_SEIDEL, build_plan
 from orchestrator.scenarios.parse import load_scenario
 
 from .test_stiff_contacts import scenario

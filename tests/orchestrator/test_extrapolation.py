@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from orchestrator.cosim.extrapolation import EXTRAPOLATION, INTERPOLATION, stencil
+from orchestrator.cosim.coupling.extrapolation import EXTRAPOLATION, INTERPOLATION, stencil
 
 TABLES = [("extrapolation", EXTRAPOLATION), ("interpolation", INTERPOLATION)]
 

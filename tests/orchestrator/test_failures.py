@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from orchestrator.cosim.fmi import FmiCallError
+from orchestrator.cosim.fmi.adapter import FmiCallError
 from orchestrator.cosim.runner import Orchestrator, RunOptions
 from orchestrator.cosim.system import Connection, FmuInstance, System
 from vbi_common.errors import SimulationError

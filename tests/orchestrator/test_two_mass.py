@@ -12,7 +12,7 @@ undamped 2-DOF system, x(t) = V diag(cos w t) V^-1 x(0).
 import numpy as np
 import pytest
 
-from orchestrator.cosim.master import IterationOptions
+from orchestrator.cosim.loop.master import IterationOptions
 from orchestrator.cosim.runner import Orchestrator, RunOptions
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System
 

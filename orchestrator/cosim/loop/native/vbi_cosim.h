@@ -7,7 +7,7 @@
  * the output interval, for any FMI 2.0 co-simulation FMU: every FMI call goes through
  * the function pointers and component handles in VbiFmu.
  *
- * The Python side (orchestrator/cosim/master.py, loop.py) loads and initialises the
+ * The Python side (orchestrator/cosim/loop/master.py, native/abi.py) loads and initialises the
  * FMUs, fills one VbiCosim with the precomputed tables (connection groups, settle
  * levels, stencil weights) and caller-owned buffers, and calls the functions below.
  * Nothing here allocates, and there is no global mutable state: everything lives in

@@ -3,7 +3,7 @@
 A scheme decides which input values each FMU sees over an interval and in which order
 the FMUs step; here it is a name, the loop's scheme code and which connections see a
 source already at t_{n+1}. The algorithms themselves run in the compiled loop
-(:mod:`orchestrator.cosim.native`): ``advance_jacobi`` and ``advance_gauss_seidel`` in
+(:mod:`orchestrator.cosim.loop.native`): ``advance_jacobi`` and ``advance_gauss_seidel`` in
 ``cosim_loop.c``, the iterative scheme in ``cosim_iterative.c``.
 """
 
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from orchestrator.cosim.master import IterationOptions, Master
-from orchestrator.cosim.plan import GAUSS_SEIDEL, ITERATIVE, JACOBI
+from orchestrator.cosim.coupling.plan import GAUSS_SEIDEL, ITERATIVE, JACOBI
+from orchestrator.cosim.loop.master import IterationOptions, Master
 
 __all__ = ["SCHEMES", "GaussSeidelMaster", "IterationOptions", "IterativeMaster", "JacobiMaster", "Master"]
 

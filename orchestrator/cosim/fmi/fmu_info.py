@@ -14,9 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from orchestrator.cosim.archive import check_archive, check_shared_library
+from orchestrator.cosim.fmi.archive import check_archive, check_shared_library
 from vbi_common.errors import Problem, ScenarioError
-
 
 #: FMI 2.0 causalities and variabilities (a model description with another is refused).
 CAUSALITIES = ("parameter", "calculatedParameter", "input", "output", "local", "independent")

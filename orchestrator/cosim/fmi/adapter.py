@@ -9,7 +9,7 @@ and, through :meth:`FmuAdapter.call_error`, for the statuses the loop reports.
 
 Each FMU file is unzipped once per process (:func:`unzipped`), wherever many runs and
 instances use it; its library stays loaded. Only this module and
-:mod:`orchestrator.cosim.fmu_info` (which reads model descriptions) import fmpy.
+:mod:`orchestrator.cosim.fmi.fmu_info` (which reads model descriptions) import fmpy.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
-from orchestrator.cosim.archive import safe_extract
-from orchestrator.cosim.fmu_info import FmuInfo
+from orchestrator.cosim.fmi.archive import safe_extract
+from orchestrator.cosim.fmi.fmu_info import FmuInfo
 from vbi_common.errors import SimulationError
 
 #: FMI 2.0 status codes, in order.

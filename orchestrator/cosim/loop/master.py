@@ -1,8 +1,8 @@
 """The master: a scheme's plan, the buffers of a run, and the compiled loop that runs them.
 
-The schemes (Jacobi, Gauss-Seidel, iterative) are in :mod:`orchestrator.cosim.schemes`.
+The schemes (Jacobi, Gauss-Seidel, iterative) are in :mod:`orchestrator.cosim.loop.schemes`.
 Every scheme advances all FMUs from ``t_n = t0 + n h`` to ``t_{n+1}``; each exchange
-step does, in the compiled loop (:mod:`orchestrator.cosim.native`, ``cosim_loop.c``):
+step does, in the compiled loop (:mod:`orchestrator.cosim.loop.native`, ``cosim_loop.c``):
 the scheme's advance (which input values each FMU sees over the interval, and in which
 order the FMUs step), the settle sweep, the finiteness check of every interface value,
 the history, and every ``every`` steps a recorded row.
@@ -13,17 +13,17 @@ feedthrough declared in ``ModelStructure`` (a bridge's ``contact[k].uz`` depends
 ``contact[k].s``), so that recorded values are consistent at ``t_{n+1}``.
 
 Over an interval, an input is seen through the stencils of
-:mod:`orchestrator.cosim.extrapolation`: plain inputs get the stencil's mean over the
+:mod:`orchestrator.cosim.coupling.extrapolation`: plain inputs get the stencil's mean over the
 interval; inputs with a gradient partner (``Fz`` -> ``dFz``) or of an FMU that can
 interpolate inputs get the value at ``t_n`` and the slope of the straight line that
 carries the stencil's impulse over the interval.
 
-With adaptive steps (:mod:`orchestrator.cosim.step_control`, ``native/cosim_adaptive.c``)
+With adaptive steps (:mod:`orchestrator.cosim.coupling.step_control`, ``native/cosim_adaptive.c``)
 the same advance, settle, check and record run under a step controller: every
 interval's length from the local error estimate, rejection with state rollback,
 intervals cut onto the output times, stencils over the real history times.
 
-This class only configures: it builds the :class:`~orchestrator.cosim.plan.Plan`, owns
+This class only configures: it builds the :class:`~orchestrator.cosim.coupling.plan.Plan`, owns
 the arrays the loop writes, and turns the loop's :class:`LoopError` into the typed error.
 """
 
@@ -34,11 +34,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from orchestrator.cosim.energy import EnergyCheck
-from orchestrator.cosim.fmi import FmuAdapter
-from orchestrator.cosim.loop_error import LoopError, raise_loop_error
-from orchestrator.cosim.plan import HISTORY, LOOP_PASSES, LOOP_TOLERANCE, ROWS, Plan, build_plan
-from orchestrator.cosim.step_control import AdaptiveRun, StepStats
+from orchestrator.cosim.coupling.energy import EnergyCheck
+from orchestrator.cosim.coupling.plan import HISTORY, LOOP_PASSES, LOOP_TOLERANCE, ROWS, Plan, build_plan
+from orchestrator.cosim.coupling.step_control import AdaptiveRun, StepStats
+from orchestrator.cosim.fmi.adapter import FmuAdapter
+from orchestrator.cosim.loop.errors import LoopError, raise_loop_error
 from orchestrator.cosim.system import Assembly
 
 #: Doubles per contact in LoopBuffers.energy (VBI_ENERGY of vbi_cosim.h): W_bridge, W_vehicle,
@@ -80,7 +80,7 @@ class LoopBuffers:
     ``data`` (rows, columns): the recorded rows; ``iterations`` and ``residuals`` per
     step of the iterative scheme; ``inputs`` (2 n_conn): what each input holds over the
     interval (value, h times slope); ``energy`` (contacts, 6): the sums of
-    :mod:`orchestrator.cosim.energy`; ``energy_rows`` (rows, contacts + 1): the residual
+    :mod:`orchestrator.cosim.coupling.energy`; ``energy_rows`` (rows, contacts + 1): the residual
     per contact and in total at each recorded row.
     """
 
@@ -132,7 +132,7 @@ class Master:
     steps : int
         Steps the run will take at most (the size of the recording and statistics).
     adaptive : AdaptiveRun, optional
-        Adaptive exchange steps (:mod:`orchestrator.cosim.step_control`): ``h`` is then the
+        Adaptive exchange steps (:mod:`orchestrator.cosim.coupling.step_control`): ``h`` is then the
         largest step, rows are recorded at the run's output times, ``steps`` is unused.
     """
 
@@ -178,7 +178,7 @@ class Master:
         raise NotImplementedError
 
     def _executor(self) -> Any:
-        from orchestrator.cosim.native import loop_executor
+        from orchestrator.cosim.loop.native import loop_executor
 
         return loop_executor(self)
 

@@ -1,6 +1,6 @@
 """Interface energy of the bridge-vehicle contacts (docs/coupling.md): which connections, and the limit.
 
-Per contact the compiled loop (``native/cosim_energy.c``) sums the power ``Fz * w_dot`` each side saw
+Per contact the compiled loop (``loop/native/cosim_energy.c``) sums the power ``Fz * w_dot`` each side saw
 over the run: the bridge with its own force input (value + h * slope over the interval)
 and its settled contact velocity ``contact[k].duz``; the vehicle with its settled
 force output and the elastic contact velocity of the surface polynomial it was given

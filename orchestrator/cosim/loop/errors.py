@@ -3,7 +3,7 @@
 The compiled loop stops at the first failure and
 returns a :class:`LoopError`: the outcome, the simulation time, the FMU, the FMI
 function and status, the connection or column. :func:`raise_loop_error` turns it into
-the error users see: an :class:`~orchestrator.cosim.fmi.FmiCallError` (built by the
+the error users see: an :class:`~orchestrator.cosim.fmi.adapter.FmiCallError` (built by the
 FMU's adapter, the one place that turns statuses into errors) or a
 :class:`~vbi_common.errors.SimulationError` naming the time, the FMU and the variable.
 """
@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, NoReturn, Sequence
 from vbi_common.errors import SimulationError
 
 if TYPE_CHECKING:
-    from orchestrator.cosim.fmi import FmuAdapter
+    from orchestrator.cosim.fmi.adapter import FmuAdapter
     from orchestrator.cosim.system import Assembly
 
 # enum VbiOutcome of vbi_cosim.h
@@ -66,7 +66,7 @@ def raise_loop_error(err: LoopError, assembly: Assembly, adapters: Sequence[FmuA
         raise SimulationError(f"iterative coupling did not converge in {max_iterations} iterations "
                               f"(residual {err.residual:.3g} > tolerance {tolerance:g})", time=err.time)
     if err.outcome == ENERGY_RESIDUAL:
-        from orchestrator.cosim.energy import energy_message
+        from orchestrator.cosim.coupling.energy import energy_message
 
         raise SimulationError(energy_message(energy_names[err.index], err.time, err.residual, energy_limit,
                                              err.value, step), time=err.time)

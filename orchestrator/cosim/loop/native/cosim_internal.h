@@ -18,9 +18,10 @@ static inline double *scratch(VbiCosim *p, int which)
     return p->scratch + (size_t)which * (size_t)p->n_conn;
 }
 
-/* sum over the stack rows of weight * value, row 0 first: the same operations in the
- * same order as the reference's numpy (w * stack).sum(axis=0), so the same bits. The
- * weights of a connection are contiguous, w[4 j + row] (see VbiCosim.value_weights). */
+/* sum over the stack rows of weight * value, row 0 first (the order of numpy's
+ * (w * stack).sum(axis=0), kept so that results stay bit for bit those of the golden
+ * histories). The weights of a connection are contiguous, w[4 j + row] (see
+ * VbiCosim.value_weights). */
 static inline double weighted(const double *w, const double *stack, int32_t nc, int32_t j)
 {
     const double *wj = w + (size_t)VBI_ROWS * (size_t)j;

@@ -1,10 +1,10 @@
 """The ctypes mirror of ``vbi_cosim.h`` and the executor that runs a Plan in C.
 
-:class:`CompiledLoop` fills one ``VbiCosim`` from a :class:`~orchestrator.cosim.plan.Plan`,
+:class:`CompiledLoop` fills one ``VbiCosim`` from a :class:`~orchestrator.cosim.coupling.plan.Plan`,
 the FMUs' function pointers (resolved by :meth:`FmuAdapter.functions`) and buffers it
 owns (numpy arrays the C loop writes: history, recorded rows, iteration statistics),
 and calls the library. Every call returns ``None`` or a
-:class:`~orchestrator.cosim.loop_error.LoopError` read from ``VbiCosim.error``.
+:class:`~orchestrator.cosim.loop.errors.LoopError` read from ``VbiCosim.error``.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from orchestrator.cosim.loop_error import LoopError
-from orchestrator.cosim.plan import HISTORY, ROWS, Group, Plan
-from orchestrator.cosim.step_control import StepStats
+from orchestrator.cosim.coupling.plan import HISTORY, ROWS, Group, Plan
+from orchestrator.cosim.coupling.step_control import StepStats
+from orchestrator.cosim.loop.errors import LoopError
 
 ABI = 8
 _P = ctypes.c_void_p
@@ -188,12 +188,12 @@ class _Tables:
 
 
 class CompiledLoop:
-    """Runs a Plan in the compiled library on the given buffers (see :class:`~orchestrator.cosim.master.Master`).
+    """Runs a Plan in the compiled library on the given buffers (see :class:`~orchestrator.cosim.loop.master.Master`).
 
     Parameters
     ----------
     lib : ctypes.CDLL
-        From :func:`orchestrator.cosim.native.library`.
+        From :func:`orchestrator.cosim.loop.native.library`.
     plan : Plan
     functions : sequence of dict
         Per FMU: ``component`` and the addresses of :data:`FMI_FUNCTIONS` (0 if absent).

@@ -1,6 +1,6 @@
 """FMU instances for runs: fresh for one run, or kept and reset across the runs of a sweep.
 
-:class:`InstancePool` hands out instantiated :class:`~orchestrator.cosim.fmi.FmuAdapter`
+:class:`InstancePool` hands out instantiated :class:`~orchestrator.cosim.fmi.adapter.FmuAdapter`
 objects. With ``keep=False`` (one run) every instance is new and freed at the end.
 With ``keep=True`` (a sweep worker) an instance that finished a run cleanly goes back
 to the pool and is handed out again after ``fmi2Reset``, which the FMI 2.0 standard
@@ -15,8 +15,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Iterable
 
-from orchestrator.cosim.fmi import FmuAdapter
-from orchestrator.cosim.fmu_info import FmuInfo
+from orchestrator.cosim.fmi.adapter import FmuAdapter
+from orchestrator.cosim.fmi.fmu_info import FmuInfo
 
 
 def _key(info: FmuInfo, name: str) -> tuple[str, int, int, str]:

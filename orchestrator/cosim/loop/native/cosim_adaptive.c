@@ -31,8 +31,8 @@
  * halves forever; after it, the error falls with the step again and the PI controller
  * grows it back by at most 2 per interval.
  *
- * The reference loop (orchestrator/cosim/reference_loop.py with step_control.py) does
- * the same operations in the same order.
+ * The tests hold it to golden histories (tests/orchestrator/golden.py: adaptive_ramp_*)
+ * and to the monolithic solution (tests/orchestrator/test_adaptive.py).
  */
 #include <math.h>
 #include <string.h>

@@ -11,8 +11,7 @@
  * with the step; an unstable or badly resolved coupling makes it large (the energy the
  * exchange itself creates or destroys), which is what the limit catches.
  *
- * The reference loop (orchestrator/cosim/reference_loop.py, _energy_*) does the same
- * operations in the same order.
+ * The tests hold it to golden histories (tests/orchestrator/golden.py: energy_1e7_*).
  */
 #include <math.h>
 

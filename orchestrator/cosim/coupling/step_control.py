@@ -1,13 +1,13 @@
 """Adaptive exchange steps (``[coupling] step = "auto"``): the settings the compiled loop runs with.
 
-The step controller runs in the compiled loop (``native/cosim_adaptive.c``, whose header
+The step controller runs in the compiled loop (``loop/native/cosim_adaptive.c``, whose header
 says what one interval does: the local error estimate of every connection, the PI
 controller, rejection with state rollback, intervals cut onto the output times;
 docs/coupling_error.md has the argument). This module holds what the Python side
 passes to it and reads back: the options of a scenario (:class:`StepControl`), the
 loop's settings (:func:`adaptive_run`), the output times (:func:`output_times`) and the
 step statistics (:class:`StepStats`). The per-connection tables the estimate needs are
-part of the plan (:func:`orchestrator.cosim.plan.adaptive_tables`).
+part of the plan (:func:`orchestrator.cosim.coupling.plan.adaptive_tables`).
 
 May import: numpy.
 """

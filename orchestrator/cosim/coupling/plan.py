@@ -3,10 +3,10 @@
 A :class:`Plan` is plain data (numpy arrays): which FMI call reads or writes which
 value references into which connection, the settle levels along the declared direct
 feedthrough, the Gauss-Seidel order, the stencil weights of
-:mod:`orchestrator.cosim.extrapolation` for every history length, and the recording
+:mod:`orchestrator.cosim.coupling.extrapolation` for every history length, and the recording
 (which columns are read by which call, and which are a connection's settled value
 already), and the tables of the adaptive steps' error estimate. The loop that
-executes it is :mod:`orchestrator.cosim.native` (C).
+executes it is :mod:`orchestrator.cosim.loop.native` (C).
 
 Groups are in order of first appearance, as every call sequence of the master.
 """
@@ -19,8 +19,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from orchestrator.cosim.energy import energy_contacts, vehicle_velocity_ports
-from orchestrator.cosim.extrapolation import EXTRAPOLATION, INTERPOLATION, MAX_ORDER
+from orchestrator.cosim.coupling.energy import energy_contacts, vehicle_velocity_ports
+from orchestrator.cosim.coupling.extrapolation import EXTRAPOLATION, INTERPOLATION, MAX_ORDER
 from orchestrator.cosim.system import Assembly, ResolvedConnection
 
 HISTORY = MAX_ORDER + 1
@@ -80,7 +80,7 @@ class Plan:
     record_groups: tuple[Group, ...]
     record_types: np.ndarray      # int32, per record group
     column_from_conn: np.ndarray  # int32 [n_columns], -1: read by a record group
-    #: interface energy (orchestrator/cosim/energy.py): [n_contacts][3] fz, duz, dduz connections
+    #: interface energy (orchestrator/cosim/coupling/energy.py): [n_contacts][3] fz, duz, dduz connections
     energy_conn: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int32))
     energy_names: tuple[str, ...] = ()
     #: adaptive steps (adaptive_tables), int32 per connection: extrapolation
@@ -197,7 +197,7 @@ def end_weights(conns: Sequence[ResolvedConnection]) -> np.ndarray:
 def adaptive_tables(conns: Sequence[ResolvedConnection]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per connection: extrapolation order, carries a slope, Taylor partners ([n][2], -1) and scale family.
 
-    The adaptive steps' local error estimate (``native/cosim_adaptive.c``) compares every
+    The adaptive steps' local error estimate (``loop/native/cosim_adaptive.c``) compares every
     connection's settled value with what its target predicted: the master's extrapolation
     end value (a connection it extrapolates) or, for a kinematic input the target extends
     itself (``sample = "start"``), the target's own Taylor polynomial

@@ -74,7 +74,7 @@ def library() -> ctypes.CDLL:
         It cannot be built: the message says why and that vbi needs a C compiler.
     """
     if "lib" not in _STATE:
-        from orchestrator.cosim.native.abi import declare
+        from orchestrator.cosim.loop.native.abi import declare
         from vbi_common.native.build_native import NativeBuildError
 
         try:
@@ -88,7 +88,7 @@ def library() -> ctypes.CDLL:
 
 def loop_executor(master: Any) -> Any:
     """The compiled loop over ``master``'s plan, FMUs and buffers."""
-    from orchestrator.cosim.native.abi import CompiledLoop
+    from orchestrator.cosim.loop.native.abi import CompiledLoop
 
     return CompiledLoop(library(), master.plan, [a.functions() for a in master.adapters], master.buffers,
                         master.t0, master.h, master.every, master.iteration.tolerance,
