@@ -27,7 +27,7 @@ from fmpy.fmi2 import FMU2Slave
 from bench.common import machine, table
 from vbi_common.native.build_native import WRAPPER_DIR, find_compiler
 from vehicle_fmu.build import build_vehicle_fmu
-from vehicle_fmu.spec import load_vehicle
+from vehicle_fmu.spec.vehicle import load_vehicle
 
 DRIVER = Path(__file__).with_name("vehicle_native_step.c")
 QUARTER_CAR = dict(type="quarter_car", speed=20.0, start=0.0, body_mass=3000.0, wheel_mass=400.0,

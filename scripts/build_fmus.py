@@ -23,10 +23,10 @@ except ImportError:  # Python 3.10
     import tomli as tomllib
 
 from bridge_fmu.build import build_bridge_fmu
-from bridge_fmu.spec import parse_bridge
+from bridge_fmu.spec.bridge import parse_bridge
 from vbi_common.errors import ProblemCollector, ScenarioError
 from vehicle_fmu.build import build_vehicle_fmu
-from vehicle_fmu.spec import parse_vehicle
+from vehicle_fmu.spec.vehicle import parse_vehicle
 
 #: Vehicle output -> bridge input, and bridge output -> vehicle input, per contact (INTERFACE.md).
 VEHICLE_TO_BRIDGE = ("s", "v", "Fz")

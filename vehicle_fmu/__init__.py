@@ -1,11 +1,13 @@
 """vbi-cosim vehicles: vehicle models (planar, or with left and right wheels) and the vehicle FMU.
 
 * :mod:`vehicle_fmu.spec` validates a scenario's ``[vehicle]`` table
-  (:func:`~vehicle_fmu.spec.parse_vehicle`);
+  (:func:`~vehicle_fmu.spec.vehicle.parse_vehicle`; the keys of each type, the
+  irregularity components, the contact paths);
 * :mod:`vehicle_fmu.build` builds the FMU (:func:`~vehicle_fmu.build.build_vehicle_fmu`,
   native by default, ``backend="python"`` for pythonfmu);
-* :mod:`vehicle_fmu.vehicle_kernels` holds the pure-numpy models, irregularity,
-  kinematics and integrator (copied into the FMU);
+* :mod:`vehicle_fmu.vehicle_kernels` holds the pure-numpy generic model and its rooms
+  ``models/`` (the model library), ``irregularity/`` and ``stepping/`` (kinematics,
+  integrator, implicit contacts, runtime), copied into the FMU;
 * ``vehicle_slave.py`` is the pythonfmu adapter that runs inside the FMU;
 * ``vehicle_fmu/native/``: the C runtime of the native vehicle FMU (data layout in
   ``native/FORMAT.md``), fed by :mod:`vehicle_fmu.native_data` and packaged by

@@ -1,4 +1,4 @@
-"""Build the vehicle FMU from a :class:`~vehicle_fmu.spec.VehicleSpec`.
+"""Build the vehicle FMU from a :class:`~vehicle_fmu.spec.vehicle.VehicleSpec`.
 
 Structural things (model type, number and paths of contacts, masses, stiffnesses,
 the irregularity's shape and spectrum) are fixed at build; ``speed``, ``start``,
@@ -17,7 +17,7 @@ from typing import Dict, List
 from vbi_common.fmu_ports import Port
 from vbi_common.packaging.cache_key import build_digest
 from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
-from vehicle_fmu.spec import VehicleSpec, profile_max_frequency
+from vehicle_fmu.spec.vehicle import VehicleSpec, profile_max_frequency
 from vehicle_fmu.vehicle_kernels.model import CONTACT_LAWS
 from vehicle_fmu.vehicle_kernels.naming import contact_name, dof_port_names, suspension_port_names
 
@@ -30,7 +30,7 @@ DATA_FILE = "vehicle.json"
 def vehicle_ports(spec: VehicleSpec, implicit_contacts: bool = False) -> List[Port]:
     """The port table of the vehicle FMU for ``spec`` (order = value references).
 
-    ``implicit_contacts`` (issue 14, :mod:`vehicle_fmu.vehicle_kernels.implicit`): the inputs
+    ``implicit_contacts`` (stiff contacts, :mod:`vehicle_fmu.vehicle_kernels.stepping.implicit`): the inputs
     of the bridge's response over the coming interval and the outputs ``contact[k].duz_used``
     are appended after every other port, and ``Fz`` is the held interval-mean force (it
     depends on no input once initialised)."""
@@ -74,7 +74,7 @@ def vehicle_ports(spec: VehicleSpec, implicit_contacts: bool = False) -> List[Po
             Port(contact_name(k, "s"), "output", "m",
                  f"path coordinate of contact {k} (path {spec.contact_paths[k - 1]}{side})"),
             Port(contact_name(k, "v"), "output", "m/s", "ds/dt"),
-            Port(contact_name(k, "a"), "output", "m/s2", "d2s/dt2 (0 at constant speed and at rest; issue 14)"),
+            Port(contact_name(k, "a"), "output", "m/s2", "d2s/dt2 (0 at constant speed and at rest)"),
             Port(contact_name(k, "Fz"), "output", "N", "vertical force on the bridge (weight: Fz < 0)"
                  + ("; implicit contacts: the mean over the last interval, held" if implicit_contacts else ""),
                  depends_on=() if implicit_contacts else feed[k], initial_depends_on=init_of(feed[k])),
@@ -210,7 +210,7 @@ def build_vehicle_fmu(spec: VehicleSpec, dest: Path, backend: str = "native", im
         (pythonfmu); same variables and results (to rounding).
     implicit_contacts : bool
         Solve the contacts against the bridge's response over each interval
-        (:mod:`vehicle_fmu.vehicle_kernels.implicit`; ``[coupling] contacts = "implicit"``).
+        (:mod:`vehicle_fmu.vehicle_kernels.stepping.implicit`; ``[coupling] contacts = "implicit"``).
 
     Returns
     -------

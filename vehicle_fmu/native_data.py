@@ -7,7 +7,7 @@ profile recipe; this module writes them in the binary layout that the C runtime
 
 Seed-independent parts of the random profile components (cell edges and amplitudes)
 are written here; the frequencies and phases are drawn from the seed at
-initialisation by both backends alike (:mod:`vehicle_fmu.vehicle_kernels.harmonics`).
+initialisation by both backends alike (:mod:`vehicle_fmu.vehicle_kernels.irregularity.harmonics`).
 """
 
 from __future__ import annotations
@@ -19,10 +19,10 @@ import numpy as np
 
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.fmu_ports import Port
-from vehicle_fmu.vehicle_kernels.irregularity import n_random_components, profile_tracks, spectrum_cells
+from vehicle_fmu.vehicle_kernels.irregularity.build import n_random_components, profile_tracks, spectrum_cells
 from vehicle_fmu.vehicle_kernels.model import VehicleModel, fastest_rate, static_equilibrium
-from vehicle_fmu.vehicle_kernels.profiles import Tabulated
-from vehicle_fmu.vehicle_kernels.spectra import SPECTRA
+from vehicle_fmu.vehicle_kernels.irregularity.profiles import Tabulated
+from vehicle_fmu.vehicle_kernels.irregularity.spectra import SPECTRA
 
 MAGIC = b"VBIVEH\r\n"
 PORTS_MAGIC = b"VBIPORT\n"

@@ -4,7 +4,7 @@
 Same variables (names, order, value references, units, causality, ``ModelStructure``),
 parameters and semantics as the pythonfmu vehicle FMU (``vehicle_slave.py``). It does
 not declare ``canInterpolateInputs``: the vehicle takes ``uz``, ``duz``, ``dduz`` as
-the polynomial of the interval (INTERFACE.md) and has no use for their derivatives.
+the polynomial of the interval (docs/interface.md) and has no use for their derivatives.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from typing import List
 
 from vbi_common.native.build_native import NativeModel, read_manifest
 from vbi_common.packaging.native import DefaultExperiment, build_native_fmu
-from vehicle_fmu.irregularity_spec import profile_max_frequency
+from vehicle_fmu.spec.irregularity import profile_max_frequency
 from vehicle_fmu.native_data import DATA_FILE, PORTS_FILE, native_data, port_table
-from vehicle_fmu.spec import VehicleSpec
+from vehicle_fmu.spec.vehicle import VehicleSpec
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"
 

@@ -1,6 +1,6 @@
-"""The vehicle FMU: a thin pythonfmu adapter over ``vehicle_kernels.runtime``.
+"""The vehicle FMU: a thin pythonfmu adapter over ``vehicle_kernels.stepping.runtime``.
 
-Ports (INTERFACE.md): outputs ``contact[k].s/v/Fz`` (and ``.Fx`` with horizontal forces),
+Ports (docs/interface.md, "Ports of the vehicle FMU"): outputs ``contact[k].s/v/Fz`` (and ``.Fx`` with horizontal forces),
 inputs ``contact[k].uz/duz/dduz``;
 extra outputs: wheel loads, irregularity under each contact, lift-off flags, DOF
 displacements (from the flat-road static equilibrium), velocities and
@@ -20,11 +20,11 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from fmu_ports import ArraySlave
-from vehicle_kernels.implicit import BridgeResponse, surface_end
-from vehicle_kernels.irregularity import build_contact_profiles
+from vehicle_kernels.stepping.implicit import BridgeResponse, surface_end
+from vehicle_kernels.irregularity.build import build_contact_profiles
 from vehicle_kernels.model import VehicleModel
 from vehicle_kernels.naming import CONTACT_INPUTS, contact_name, dof_port_names, suspension_port_names
-from vehicle_kernels.runtime import Motion, VehicleRuntime
+from vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 
 DATA_FILE = "vehicle.json"
 
@@ -54,7 +54,7 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         self._dof_acc = idx([p[2] for p in dof_ports])
         self._susp = idx(suspension_port_names(self.model.suspension_names))
         self.implicit = bool(self.data.get("implicit_contacts"))
-        if self.implicit:   # issue 14: the bridge's response over the interval in, the velocity used out
+        if self.implicit:   # implicit contacts: the bridge's response over the interval in, the velocity used out
             self._in_end = {w: idx([contact_name(k, w) for k in ks]) for w in ("uz_end", "duz_end")}
             self._in_mat = {w: np.array([[pi[contact_name(k, f"{w}[{l}]")] for l in ks] for k in ks], dtype=int)
                             for w in ("C", "C0", "Cv", "Cv0")}

@@ -14,14 +14,14 @@ kinematics, each contact on its own path (``Phi`` of a path at a lateral offset
 carries the deck's twist: torsion comes in through the modes) and its own track's
 irregularity, and the longitudinal forces ``Fx = -X a(t)`` where both the vehicle
 (``horizontal_forces``) and the bridge (``[bridge] horizontal_forces``, shapes
-``Psi`` of :meth:`bridge_fmu.paths.HermitePath.longitudinal_shapes`) model them. The
+``Psi`` of :meth:`bridge_fmu.model.paths.HermitePath.longitudinal_shapes`) model them. The
 bridge starts at rest and undeformed, the vehicle in static equilibrium on the rigid
 track under it (with the load transfer of a vehicle braking from the start), as in
 the FMUs. Contact laws with kinks (lift-off) make the right-hand side non-smooth; use
 it for vehicles that stay in contact.
 
 Recorded: every monitor's ``uz`` (and ``twist`` with torsion), the support reactions
-of a bridge built with ``reactions = true`` (:mod:`bridge_fmu.reactions`: rows on q,
+of a bridge built with ``reactions = true`` (:mod:`bridge_fmu.reduction.reactions`: rows on q,
 q', q'' and the influence lines of the contact forces), ``contact[k].Fz`` /
 ``contact[k].Fx`` and the vehicle's DOFs (``body.roll``, ...) from its flat-road equilibrium.
 """
@@ -86,10 +86,10 @@ def solve_monolithic(scenario, times: np.ndarray, rtol: float = 1e-10, atol_scal
     method : str
         ``solve_ivp`` method.
     """
-    from bridge_fmu.bridge_kernels import evaluate_shapes, shape_values
+    from bridge_fmu.kernels.modal import evaluate_shapes, shape_values
     from bridge_fmu.build import modal_model
-    from vehicle_fmu.vehicle_kernels.irregularity import build_contact_profiles
-    from vehicle_fmu.vehicle_kernels.kinematics import contact_positions
+    from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles
+    from vehicle_fmu.vehicle_kernels.stepping.kinematics import contact_positions
     from vehicle_fmu.vehicle_kernels.model import accelerations, contact_forces, static_equilibrium
 
     bspec, vspec = scenario.bridge, scenario.vehicle
@@ -164,7 +164,7 @@ def solve_monolithic(scenario, times: np.ndarray, rtol: float = 1e-10, atol_scal
 
 def _series(scenario, bridge, sol, nm, nc, paths, height, horizontal, forces, rhs, kin) -> dict:
     """The recorded columns of the monolithic solution (see :class:`MonolithicResult`)."""
-    from bridge_fmu.bridge_kernels import evaluate_shapes, shape_values
+    from bridge_fmu.kernels.modal import evaluate_shapes, shape_values
 
     bspec = scenario.bridge
     q = sol.y[:nm]
@@ -192,7 +192,7 @@ def _series(scenario, bridge, sol, nm, nc, paths, height, horizontal, forces, rh
         for j, name in enumerate(vm.dof_names):
             out[name] = sol.y[2 * nm + j] - x_flat[j]
     if getattr(bspec, "reactions", False):
-        from bridge_fmu.reactions import reaction_model
+        from bridge_fmu.reduction.reactions import reaction_model
         rm = reaction_model(bridge.fe, bridge.vectors, bridge.omega, bridge.damping_ratio, height)
         qd = sol.y[nm:2 * nm]
         qdd = np.array([rhs(t, sol.y[:, i])[nm:2 * nm] for i, t in enumerate(sol.t)]).T

@@ -23,7 +23,7 @@ def entry_time(vehicle, start_time: float = 0.0) -> float | None:
     distance = -(vehicle.start - min(vehicle.contact_offsets, default=0.0))
     if distance <= 0:
         return start_time
-    from vehicle_fmu.vehicle_kernels.kinematics import time_to_travel
+    from vehicle_fmu.vehicle_kernels.stepping.kinematics import time_to_travel
 
     t = time_to_travel(distance, vehicle.speed, vehicle.acceleration)
     return None if t is None else start_time + t

@@ -1,7 +1,7 @@
 """What one exchange step costs the vehicle, checked before a domain scenario runs.
 
 The vehicle FMU integrates its equations with explicit RK4 substeps inside every
-exchange step (vehicle_fmu/vehicle_kernels/integrate.py ``substep_count``, the C core's
+exchange step (vehicle_fmu/vehicle_kernels/stepping/integrate.py ``substep_count``, the C core's
 ``vv_substeps``): no longer than ``[vehicle] max_substep``, than 0.15 over the fastest
 mode of the vehicle on its contacts, and than a twentieth of the shortest wavelength of
 the road profile at the vehicle's speed. A stiffness or damping typed a few orders of
@@ -28,8 +28,8 @@ def substep_limits(scenario, step: float, stop: float) -> dict[str, tuple[float,
     """The longest substep (s) each bound allows, with the figure behind it: ``max_substep`` (s),
     ``rate`` (the fastest mode, rad/s) and ``profile`` (the profile's highest frequency in cycles/m
     times the highest speed of the run, 1/s); absent bounds are left out."""
-    from vehicle_fmu.irregularity_spec import profile_max_frequency
-    from vehicle_fmu.vehicle_kernels.integrate import RK4_SAFETY
+    from vehicle_fmu.spec.irregularity import profile_max_frequency
+    from vehicle_fmu.vehicle_kernels.stepping.integrate import RK4_SAFETY
     from vehicle_fmu.vehicle_kernels.model import fastest_rate, static_equilibrium
 
     spec = scenario.vehicle

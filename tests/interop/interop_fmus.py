@@ -24,10 +24,10 @@ import scipy.io
 import scipy.sparse as sp
 
 from bridge_fmu.build import build_bridge_fmu, fe_model
-from bridge_fmu.spec import BridgeSpec, parse_bridge
+from bridge_fmu.spec.bridge import BridgeSpec, parse_bridge
 from vbi_common.errors import ProblemCollector
 from vehicle_fmu.build import build_vehicle_fmu
-from vehicle_fmu.spec import load_vehicle
+from vehicle_fmu.spec.vehicle import load_vehicle
 
 # The R2 beam of ../shared/REFERENCES.md: L = 25 m, E I = 3.5e10 * 1.3901 N m^2, mu = 18358 kg/m.
 SPAN = 25.0

@@ -206,6 +206,6 @@ def test_initial_unknowns_cover_observed_feedthrough(fmu_path):
 
 def test_every_vehicle_type_is_checked():
     """A new vehicle type must join VEHICLE_CONFIGS, so that its FMU is checked here too."""
-    from vehicle_fmu.spec import VEHICLE_TYPES
+    from vehicle_fmu.spec.vehicle import VEHICLE_TYPES
 
     assert {table["type"] for table in VEHICLE_CONFIGS.values()} == set(VEHICLE_TYPES)

@@ -157,7 +157,7 @@ def check_time_and_rollback(fmu: Path, inputs, t0: float, h: float, capfd) -> No
 
 
 def test_native_bridge_fmu_steps_from_its_time_only(tmp_path, capfd):
-    from bridge_fmu.native_fmu import build_native_bridge_fmu
+    from bridge_fmu.routes.modal.native_fmu import build_native_bridge_fmu
     from vbi_common.packaging.pythonfmu_build import DefaultExperiment
 
     npz, ports = regimes_npz(3)
@@ -167,7 +167,7 @@ def test_native_bridge_fmu_steps_from_its_time_only(tmp_path, capfd):
 
 def test_native_vehicle_fmu_steps_from_its_time_only(tmp_path, capfd):
     from vehicle_fmu.build import build_vehicle_fmu
-    from vehicle_fmu.spec import load_vehicle
+    from vehicle_fmu.spec.vehicle import load_vehicle
 
     spec = load_vehicle(CASES["quarter_car_iso"])
     fmu = build_vehicle_fmu(spec, tmp_path / "vehicle_native.fmu")

@@ -1,5 +1,5 @@
-"""The native vehicle's implicit contacts (issue 14; vehicle_fmu/native/vv_implicit.c) against the Python
-reference (vehicle_kernels/implicit.py) through the master, and the native FMUs under valgrind."""
+"""The native vehicle's implicit contacts (issue 14; vehicle_fmu/native/core/vv_implicit.c) against the Python
+reference (vehicle_kernels/stepping/implicit.py) through the master, and the native FMUs under valgrind."""
 
 from __future__ import annotations
 

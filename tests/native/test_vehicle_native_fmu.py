@@ -19,7 +19,7 @@ from fmpy.validation import validate_fmu
 
 from vbi_common.native.build_native import find_compiler
 from vehicle_fmu.build import build_vehicle_fmu, vehicle_build_key
-from vehicle_fmu.spec import load_vehicle
+from vehicle_fmu.spec.vehicle import load_vehicle
 from vehicle_native_cases import CASES, bridge_inputs
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "vehicle"))

@@ -12,7 +12,7 @@ import pytest
 
 from vbi_common.native.build_native import find_compiler
 from vehicle_fmu.build import build_vehicle_fmu
-from vehicle_fmu.spec import load_vehicle
+from vehicle_fmu.spec.vehicle import load_vehicle
 from vehicle_native_cases import CASES
 
 pytestmark = [pytest.mark.integration,

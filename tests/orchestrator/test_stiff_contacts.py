@@ -2,7 +2,7 @@
 
 Two levels:
 
-* the vehicle kernel (``vehicle_kernels.implicit``, the reference the FMUs run) coupled,
+* the vehicle kernel (``vehicle_kernels.stepping.implicit``, the reference the FMUs run) coupled,
   Gauss-Seidel vehicle-first, to the exact modal step of the bridge kernels here in the
   test, with the bridge's end prediction and compliances computed from the modes: the
   issue's 20 m beam and 10 t sprung mass at k = 1e9 .. 1e13 N/m and 1 ms / 5 ms, peak
@@ -33,11 +33,11 @@ def scenario(tmp_path: Path, k: str, h: str = "1e-3", scheme: str = "gauss-seide
 
 
 class ModalBridge:
-    """The bridge FMU's modal step (bridge_fmu.bridge_kernels), a force held over each interval."""
+    """The bridge FMU's modal step (bridge_fmu.kernels.modal), a force held over each interval."""
 
     def __init__(self, spec, paths):
         from bridge_fmu.build import modal_model
-        from bridge_fmu.bridge_kernels import modal_coefficients
+        from bridge_fmu.kernels.modal import modal_coefficients
 
         self.m = modal_model(spec)
         self.paths = paths
@@ -46,7 +46,7 @@ class ModalBridge:
         self.coef = lambda h, c={}: c.setdefault(h, modal_coefficients(self.w, self.z, h))
 
     def shapes(self, s):
-        from bridge_fmu.bridge_kernels import evaluate_shapes
+        from bridge_fmu.kernels.modal import evaluate_shapes
 
         rows = [evaluate_shapes(self.m.paths[p], s[k:k + 1]) for k, p in enumerate(self.paths)]
         return [np.array([r[i][0] for r in rows]) for i in range(3)]
@@ -57,7 +57,7 @@ class ModalBridge:
 
     def published(self, s, v, F, h):
         """uz_end, duz_end (force F held) and the held-force compliances C0 + C, Cv0 + Cv."""
-        from bridge_fmu.bridge_kernels import modal_step
+        from bridge_fmu.kernels.modal import modal_step
 
         c, s1 = self.coef(h), s + v * h
         f0, (f1, d1, _) = self.shapes(s)[0], self.shapes(s1)
@@ -67,7 +67,7 @@ class ModalBridge:
         return f1 @ q, f1 @ qd + v * (d1 @ q), f1 @ gq, f1 @ gv + v * (d1 @ gq)
 
     def step(self, s, v, F, h):
-        from bridge_fmu.bridge_kernels import modal_step
+        from bridge_fmu.kernels.modal import modal_step
 
         p0, p1 = self.shapes(s)[0].T @ F, self.shapes(s + v * h)[0].T @ F
         self.q, self.qd = modal_step(self.q, self.qd, p0, p1, self.coef(h))
@@ -76,10 +76,10 @@ class ModalBridge:
 
 def kernel_cosim(sc, h: float, t_end: float):
     """Midspan deflection history of the implicit coupling: vehicle kernel, then the bridge step."""
-    from bridge_fmu.bridge_kernels import shape_values
-    from vehicle_fmu.vehicle_kernels.implicit import BridgeResponse
-    from vehicle_fmu.vehicle_kernels.irregularity import build_contact_profiles
-    from vehicle_fmu.vehicle_kernels.runtime import Motion, VehicleRuntime
+    from bridge_fmu.kernels.modal import shape_values
+    from vehicle_fmu.vehicle_kernels.stepping.implicit import BridgeResponse
+    from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles
+    from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 
     vs = sc.vehicle
     br = ModalBridge(sc.bridge, [p - 1 for p in vs.contact_paths])
@@ -172,11 +172,11 @@ def test_scenario_e_hertz_at_5_ms_matches_the_monolithic_peaks_within_1_percent(
     the exact modal step here, against the stored monolithic peaks.
     Measured: mid -1.03015 vs -1.03108 mm, span1 -0.81687 vs -0.81847 mm, largest wheel load 299.925 vs
     299.915 kN, smallest 53.502 vs 53.499 kN (the contact force at the communication points)."""
-    from bridge_fmu.bridge_kernels import shape_values
+    from bridge_fmu.kernels.modal import shape_values
     from orchestrator.scenarios.systems import run_options
-    from vehicle_fmu.vehicle_kernels.implicit import BridgeResponse, surface_end
-    from vehicle_fmu.vehicle_kernels.irregularity import build_contact_profiles
-    from vehicle_fmu.vehicle_kernels.runtime import Motion, VehicleRuntime
+    from vehicle_fmu.vehicle_kernels.stepping.implicit import BridgeResponse, surface_end
+    from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles
+    from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 
     sc = load_scenario(Path(__file__).parents[2] / "scenarios" / "e_ice3_train_three_span.toml")
     h = 5e-3

@@ -1,4 +1,4 @@
-"""Tier 1: braking and traction (issue 16): the longitudinal contact forces and the load
+"""Tier 1: braking and traction: the longitudinal contact forces and the load
 transfer they cause, against statics and the exact solution of the linear system.
 
 * The whole vehicle in equilibrium under its d'Alembert forces ``-m_i a`` at the
@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from vehicle_fmu.vehicle_kernels import library as lib
+from vehicle_fmu.vehicle_kernels.models import library as lib
 from vehicle_fmu.vehicle_kernels.model import contact_forces, static_equilibrium, track_loads
-from vehicle_fmu.vehicle_kernels.profiles import Flat
-from vehicle_fmu.vehicle_kernels.rail import RailCarSides
-from vehicle_fmu.vehicle_kernels.runtime import Motion, VehicleRuntime
+from vehicle_fmu.vehicle_kernels.irregularity.profiles import Flat
+from vehicle_fmu.vehicle_kernels.models.rail import RailCarSides
+from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 
 G = 9.81
 TRUCK2 = dict(body_mass=14000.0, pitch_inertia=6.0e4, axle_offsets=[0.0, 5.0], cg_offset=2.0,

@@ -6,7 +6,7 @@ from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
 from vehicle_fmu.build import build_vehicle_fmu
-from vehicle_fmu.spec import load_vehicle
+from vehicle_fmu.spec.vehicle import load_vehicle
 from vehicle_fmu_runner import FmuInstance, run_fmu
 
 pytestmark = pytest.mark.integration
@@ -420,7 +420,7 @@ def test_parameters_speed_start_seed(tmp_path):
     t = res["time"]
     assert res["contact[1].s"] == pytest.approx(-3.0 + 20.0 * t + t * t, abs=1e-12)
     assert res["contact[1].v"] == pytest.approx(20.0 + 2.0 * t, abs=1e-12)
-    from vehicle_fmu.vehicle_kernels.irregularity import build_profile
+    from vehicle_fmu.vehicle_kernels.irregularity.build import build_profile
     prof = build_profile(list(spec.irregularity), 11)
     assert res["contact[1].r"] == pytest.approx(prof.exact(res["contact[1].s"])[0], abs=1e-8)
 

@@ -1,4 +1,4 @@
-"""Tier 1: vehicles with left and right wheels (issue 16) against hand derivations.
+"""Tier 1: vehicles with left and right wheels against hand derivations.
 
 A symmetric vehicle with left and right wheels splits into its planar (symmetric)
 motions, which are those of the planar model with per-axle values, and its
@@ -10,10 +10,10 @@ profile of ``identical``, other paths other realisations of the same spectrum.
 import numpy as np
 import pytest
 
-from vehicle_fmu.vehicle_kernels import library as lib
-from vehicle_fmu.vehicle_kernels.irregularity import build_contact_profiles, build_profile, profile_tracks
+from vehicle_fmu.vehicle_kernels.models import library as lib
+from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles, build_profile, profile_tracks
 from vehicle_fmu.vehicle_kernels.model import natural_frequencies
-from vehicle_fmu.vehicle_kernels.rail import RailCarSides
+from vehicle_fmu.vehicle_kernels.models.rail import RailCarSides
 
 G = 9.81
 HALF = dict(body_mass=1200.0, pitch_inertia=1800.0, cg_offset=1.1, wheel_mass=[40.0, 35.0],

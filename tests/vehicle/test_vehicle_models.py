@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from vehicle_fmu.vehicle_kernels import library as lib
+from vehicle_fmu.vehicle_kernels.models import library as lib
 from vehicle_fmu.vehicle_kernels.model import contact_forces, natural_frequencies, static_equilibrium
-from vehicle_fmu.vehicle_kernels.profiles import Flat
-from vehicle_fmu.vehicle_kernels.runtime import Motion, VehicleRuntime
+from vehicle_fmu.vehicle_kernels.irregularity.profiles import Flat
+from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 
 G = 9.81
 ICE3 = lib.RAIL_CAR_PRESETS["ice3"]
@@ -236,7 +236,7 @@ def test_hslm_trains_match_en1991_2_annex_e():
 
 
 def test_braking_vehicle_stops():
-    from vehicle_fmu.vehicle_kernels.kinematics import contact_positions
+    from vehicle_fmu.vehicle_kernels.stepping.kinematics import contact_positions
     s, v, a = contact_positions(3.0, 10.0, 20.0, -5.0, np.array([0.0, 2.0]))
     # stops after 4 s at 10 + 20*4 - 2.5*16 = 50
     assert v == pytest.approx(20 - 15) and s == pytest.approx([10 + 60 - 22.5, 10 + 60 - 22.5 - 2])

@@ -9,7 +9,7 @@ from vehicle_fmu_runner import FmuInstance
 
 from vbi_common.errors import ProblemCollector
 from vehicle_fmu.build import build_vehicle_fmu
-from vehicle_fmu.spec import load_vehicle
+from vehicle_fmu.spec.vehicle import load_vehicle
 
 pytestmark = pytest.mark.integration
 
@@ -26,7 +26,7 @@ CASES = {
 
 def r2_bridge(dest, n_contacts=1, modes=20):
     from bridge_fmu.build import build_bridge_fmu
-    from bridge_fmu.spec import parse_bridge
+    from bridge_fmu.spec.bridge import parse_bridge
     pc = ProblemCollector()
     spec = parse_bridge({"type": "beam", "spans": [L], "EI": 3.5e10 * 1.3901, "mass_per_length": 18358.0,
                          "elements_per_span": 40, "modes": modes, "damping_ratio": 0.0,

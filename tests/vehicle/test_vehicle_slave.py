@@ -8,7 +8,7 @@ import pytest
 
 from vbi_common import fmu_ports
 from vehicle_fmu import build as vbuild
-from vehicle_fmu.spec import load_vehicle
+from vehicle_fmu.spec.vehicle import load_vehicle
 
 G = 9.81
 QC = dict(type="quarter_car", speed=10.0, start=0.0, body_mass=400.0, wheel_mass=40.0, suspension_stiffness=2.0e4,

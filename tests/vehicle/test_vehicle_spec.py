@@ -6,7 +6,7 @@ import pytest
 
 from vbi_common.errors import ProblemCollector, ScenarioError
 from vehicle_fmu.build import vehicle_build_key, vehicle_parameters
-from vehicle_fmu.spec import check_contact_paths, load_vehicle, parse_vehicle
+from vehicle_fmu.spec.vehicle import check_contact_paths, load_vehicle, parse_vehicle
 
 QC = dict(type="quarter_car", speed=10.0, body_mass=400.0, wheel_mass=40.0, suspension_stiffness=2e4,
           tyre_stiffness=2e5)
@@ -76,7 +76,7 @@ def test_profile_csv_missing_column(tmp_path):
 
 
 def test_contact_on_a_path_the_bridge_does_not_have():
-    from bridge_fmu.spec import parse_bridge
+    from bridge_fmu.spec.bridge import parse_bridge
     pc = ProblemCollector()
     bridge = parse_bridge(dict(type="beam", spans=[25.0], EI=4.8654e10, mass_per_length=18358.0), pc)
     assert bridge is not None and not pc.problems

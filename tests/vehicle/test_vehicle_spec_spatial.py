@@ -8,7 +8,7 @@ import pytest
 import orchestrator as vbi
 from vbi_common.errors import ProblemCollector
 from vehicle_fmu.build import build_vehicle_fmu, vehicle_build_key
-from vehicle_fmu.spec import load_vehicle, parse_vehicle
+from vehicle_fmu.spec.vehicle import load_vehicle, parse_vehicle
 
 FULL = dict(type="full_car", speed=15.0, body_mass=1200.0, pitch_inertia=1800.0, roll_inertia=450.0, wheelbase=2.6,
             cg_offset=1.1, track_width=1.5, wheel_mass=20.0, suspension_stiffness=1.1e4, tyre_stiffness=1e5)

@@ -8,7 +8,7 @@ A vehicle assigns its contacts to the bridge's paths (rails, lanes, wheel tracks
     paths = ["left", "right", "left", "right"]
     paths = { left = "rail_l", right = "rail_r" }   # left and right wheels (contact_lateral)
 
-Names stay names in the :class:`~vehicle_fmu.spec.VehicleSpec` until the scenario
+Names stay names in the :class:`~vehicle_fmu.spec.vehicle.VehicleSpec` until the scenario
 resolves them against the bridge's path names (``orchestrator/scenarios``); nothing
 inside an FMU sees a name.
 """

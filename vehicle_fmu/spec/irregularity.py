@@ -9,8 +9,8 @@ import numpy as np
 
 from vbi_common.errors import ProblemCollector
 from vbi_common.keys import KeyTable
-from vehicle_fmu.csv_columns import read_csv_columns
-from vehicle_fmu.vehicle_kernels.spectra import FRA_CLASSES, ISO8608_CLASSES, SPECTRA
+from vehicle_fmu.spec.csv_columns import read_csv_columns
+from vehicle_fmu.vehicle_kernels.irregularity.spectra import FRA_CLASSES, ISO8608_CLASSES, SPECTRA
 
 IRREGULARITY_TYPES = ("none", "iso8608", "fra", "german", "step", "ramp", "cosine_bump", "sine", "csv")
 

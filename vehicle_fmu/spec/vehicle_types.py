@@ -12,9 +12,9 @@ from pathlib import Path
 from typing import Any, Callable, Dict, Tuple
 
 from vbi_common.keys import REQUIRED, KeyTable
-from vehicle_fmu.csv_columns import read_csv_columns
-from vehicle_fmu.vehicle_kernels import library
-from vehicle_fmu.vehicle_kernels.rail import RailCarSides
+from vehicle_fmu.spec.csv_columns import read_csv_columns
+from vehicle_fmu.vehicle_kernels.models import library
+from vehicle_fmu.vehicle_kernels.models.rail import RailCarSides
 
 _WHEEL_KEYS = (("wheel_mass", "kg", True, None), ("suspension_stiffness", "N/m", True, None),
                ("tyre_stiffness", "N/m", True, None), ("suspension_damping", "N s/m", False, 0.0),

@@ -3,7 +3,7 @@
 Every vehicle model of this package is one :class:`VehicleModel`: a linear
 multibody system (mass, suspension stiffness and damping matrices in generalized
 coordinates) standing on ``n_contacts`` unilateral contact elements. The model
-builders in :mod:`.library` only fill these arrays; the equations below are the
+builders in :mod:`.models.library` only fill these arrays; the equations below are the
 same for all of them::
 
     M x'' + C x' + K x = G + P a(t) + W^T F(delta, delta'),   delta = r - W x
@@ -15,7 +15,7 @@ track surface height under each contact (irregularity + bridge deflection) and
 ``F >= 0`` is the compressive contact force on the vehicle (the bridge gets
 ``Fz = -F``), ``a(t)`` the vehicle's longitudinal acceleration (0 once stopped) and
 ``P`` the pitch moments its braking or traction forces cause (load transfer, from the
-centre-of-gravity heights; zero when they are 0, see :mod:`.longitudinal`). Contact laws (methods as data, :data:`CONTACT_LAWS`):
+centre-of-gravity heights; zero when they are 0, see :mod:`.models.longitudinal`). Contact laws (methods as data, :data:`CONTACT_LAWS`):
 
 * ``linear``: ``F = max(0, k delta + c delta')`` while ``delta > 0``, else 0
   (tyre, or the spring of a sprung mass);

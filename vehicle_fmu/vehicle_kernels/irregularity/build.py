@@ -176,7 +176,7 @@ def build_profile(components: Sequence[Mapping], seed: int, patch_length: float 
 
     Each component is a mapping with ``type`` in ``iso8608``, ``fra``, ``german``,
     ``step``, ``ramp``, ``cosine_bump``, ``sine``, ``table`` and its parameters (see
-    :mod:`vehicle_fmu.spec`). Random components are numbered in order for their
+    :mod:`vehicle_fmu.spec.vehicle`). Random components are numbered in order for their
     random streams, from ``stream_offset`` on.
     """
     parts: List[Profile] = []

@@ -2,7 +2,7 @@
 
 A profile is evaluated at the path coordinate of each contact, on and off the
 bridge; it returns the height (m, z up) and the slope dr/ds. Random profiles
-(:class:`~.irregularity.Harmonic`) share the :class:`Profile` interface.
+(:class:`~.build.Harmonic`) share the :class:`Profile` interface.
 """
 
 from __future__ import annotations

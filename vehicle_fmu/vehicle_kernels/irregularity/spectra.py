@@ -2,7 +2,7 @@
 
 * ``iso8608``: ``G(n) = G0 (n / 0.1)^-2``, G0 by class A..H (REFERENCES.md R4).
 * ``fra``: FRA classes 1..6 after Fryba (1996); ``german``: low-disturbance spectrum.
-  Units and forms: see :mod:`.irregularity`.
+  Units and forms: see :mod:`.build`.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Multibody assembly: bodies, springs and contacts in physical coordinates, reduced to
-the generalized coordinates of a :class:`~.model.VehicleModel`.
+the generalized coordinates of a :class:`~vehicle_kernels.model.VehicleModel`.
 
 Conventions: see :mod:`.library`. Bodies bounce (``NAME.z``) and optionally pitch
 (``NAME.pitch``, nose down positive) and roll (``NAME.roll``, right-handed about x,
@@ -16,7 +16,7 @@ from typing import Dict, List, Sequence, Tuple
 import numpy as np
 
 from .longitudinal import LongitudinalBody, brake_shares, load_transfer
-from .model import CONTACT_LAWS, VehicleModel, contact_forces, static_equilibrium, track_loads
+from ..model import CONTACT_LAWS, VehicleModel, contact_forces, static_equilibrium, track_loads
 
 
 class PlanarAssembly:

@@ -1,4 +1,4 @@
-"""The vehicle model library: builders that fill a :class:`~.model.VehicleModel`.
+"""The vehicle model library: builders that fill a :class:`~vehicle_kernels.model.VehicleModel`.
 
 Conventions shared by every model (vertical dynamics; left and right wheels and roll
 where a model has them, see :mod:`.assembly`)::
@@ -22,7 +22,7 @@ from typing import Dict, Sequence
 import numpy as np
 
 from .assembly import PlanarAssembly
-from .model import CONTACT_LAWS, VehicleModel
+from ..model import CONTACT_LAWS, VehicleModel
 from .rail import HERTZ_CONSTANT_PER_WHEEL, RAIL_CAR_PRESETS, RailCarData, rail_car, train
 from .road import rigid_truck, tractor_semitrailer
 
@@ -38,7 +38,7 @@ def moving_forces(Fz: Sequence[float] | np.ndarray, offsets: Sequence[float] | n
     ::
 
         | Fz1     | Fz2         | Fz3       Fz_k (N): force on the track, weight < 0
-        v         v             v           (INTERFACE.md); internally the contact
+        v         v             v           (docs/interface.md); internally the contact
         o---------o-------------o           load is -Fz_k (compression positive)
         offsets: 0, d2, d3 behind the first axle
     """

@@ -8,7 +8,7 @@ The model of this package:
   static weight on a flat road (a fixed brake and traction distribution in
   proportion to the static loads): the road pushes the vehicle with
   ``X_k a``, ``X_k = m_total w_k`` (kg), so the bridge gets ``Fx_k = -X_k a``
-  (INTERFACE.md: forces on the bridge; braking in +x gives ``Fx > 0``). The sum is
+  (docs/interface.md: forces on the bridge; braking in +x gives ``Fx > 0``). The sum is
   exactly ``-m_total a``: the force that decelerates the vehicle acts on the bridge.
 * **Load transfer.** Each body's d'Alembert force ``-m_i a`` acts at its centre of
   gravity, ``h_i`` above the road; the contact forces act at road level on the body

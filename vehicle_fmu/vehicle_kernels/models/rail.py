@@ -12,7 +12,7 @@ from typing import Dict, Tuple
 import numpy as np
 
 from .assembly import PlanarAssembly
-from .model import VehicleModel
+from ..model import VehicleModel
 
 
 @dataclass(frozen=True)

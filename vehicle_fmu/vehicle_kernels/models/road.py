@@ -16,7 +16,7 @@ from typing import List, Sequence, Tuple
 import numpy as np
 
 from .assembly import PlanarAssembly
-from .model import VehicleModel
+from ..model import VehicleModel
 
 _WHEEL_KEYS = ("wheel_mass", "suspension_stiffness", "tyre_stiffness", "suspension_damping", "tyre_damping")
 

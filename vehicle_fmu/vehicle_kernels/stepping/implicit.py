@@ -1,4 +1,4 @@
-"""Implicit contacts (issue 14, ``[coupling] contacts = "implicit"``): the vehicle solves
+"""Implicit contacts (``[coupling] contacts = "implicit"``; docs/interface.md, "Stiff contacts"): the vehicle solves
 its contacts against the bridge's response over the coming exchange interval.
 
 The Gauss-Seidel master steps the vehicle first and then gives the bridge the vehicle's

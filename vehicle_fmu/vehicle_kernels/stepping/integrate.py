@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .model import VehicleModel, accelerations
+from ..model import VehicleModel, accelerations
 
 #: |lambda_max| * h_sub for the RK4 substeps (stability limit 2.78; 0.15 keeps the
 #: per-step amplitude error of the fastest mode ~1e-7).

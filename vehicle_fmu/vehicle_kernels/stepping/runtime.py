@@ -1,7 +1,7 @@
 """A vehicle in motion: the model, its profile and kinematics, stepped over intervals.
 
 This is what the FMU adapter drives; it holds no FMI knowledge. The elastic track
-input of one exchange interval (INTERFACE.md) enters as three arrays
+input of one exchange interval (docs/interface.md) enters as three arrays
 ``uz, duz, dduz`` (m, m/s, m/s^2, one value per contact): over the interval the
 surface under contact k is ``r_irr(s_k(tau)) + uz + duz tau + dduz tau^2 / 2``.
 """
@@ -16,8 +16,8 @@ import numpy as np
 from .implicit import BridgeResponse, solve_interval
 from .integrate import advance, stage_times, substep_count
 from .kinematics import acceleration_many, contact_positions, travelled_many
-from .model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium, track_loads
-from .profiles import Profile
+from ..model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium, track_loads
+from ..irregularity.profiles import Profile
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class VehicleRuntime:
     ----------
     model : VehicleModel
     profile : Profile
-        Track irregularity (a :class:`~.irregularity.TrackProfiles` for one profile
+        Track irregularity (a :class:`~vehicle_kernels.irregularity.build.TrackProfiles` for one profile
         per track), evaluated with the contacts along the last axis.
     motion : Motion
     max_substep : float
