@@ -8,7 +8,8 @@
 #include <stdio.h>
 #include <string.h>
 
-int vv_read_component(VvReader *rd, const VvVehicle *veh, VvComponent *c, int index, double span)
+/* The component's 16-byte header (type, count, stream, track), checked, into cp. */
+static int read_component_header(VvReader *rd, const VvVehicle *veh, VvComponent *cp, int index)
 {
     char what[64];
     if (rd->len - rd->pos < 16u) {
@@ -41,73 +42,81 @@ int vv_read_component(VvReader *rd, const VvVehicle *veh, VvComponent *c, int in
     snprintf(what, sizeof what, "component %d track", index + 1);
     if (track < 0 || track >= veh->ntrack)
         return vv_rd_fail(rd, "%s = %g: expected %s", what, track, "a track 0 .. n_tracks - 1 (the header's)");
-    VvComponent tmp;
-    memset(&tmp, 0, sizeof tmp);
-    VvComponent *cp = c ? c : &tmp;
     cp->type = type;
     cp->count = count;
     cp->stream = stream;
     cp->track = track;
     cp->smoothed = type != VV_COMP_RANDOM && veh->patch_length > 0.0;
-    size_t m = (size_t)count;
+    return VV_OK;
+}
+
+/* A random component: its m cells (lower edge, width, amplitude) and room for the seeded
+ * harmonics and the table slots (as many as the span needs at the largest frequency). */
+static int read_random(VvReader *rd, VvComponent *cp, int index, size_t m, double span)
+{
     char name[64];
-    if (type == VV_COMP_RANDOM) {
-        snprintf(name, sizeof name, "component %d cell_lo", index + 1);
-        if (vv_read_doubles(rd, m, name, 1, &cp->cell_lo) || vv_check_range(rd, name, m, 0.0, 1))
-            return VV_ERROR;
-        size_t lo_at = rd->last;
-        snprintf(name, sizeof name, "component %d cell_width", index + 1);
-        if (vv_read_doubles(rd, m, name, 1, &cp->cell_width) || vv_check_range(rd, name, m, 0.0, 1))
-            return VV_ERROR;
-        /* the shortest block (largest possible frequency) sets the number of slots */
-        double fmax = 0.0;
-        for (size_t i = 0; i < m; i++) {
-            double hi = vbi_le_f64(rd->buf + lo_at + 8u * i) + vv_val(rd, i);
-            fmax = fmax > hi ? fmax : hi;
-        }
-        snprintf(name, sizeof name, "component %d amplitude", index + 1);
-        if (vv_read_doubles(rd, m, name, 1, &cp->cell_amp) || vv_check_range(rd, name, m, 0.0, 0))
-            return VV_ERROR;
-        double slots = ceil(span / (VV_BLOCK / (32.0 * fmax))) + 3.0;
-        cp->n_slots = slots > MAX_SLOTS ? MAX_SLOTS : (int)slots;
-        cp->amp = vv_take_doubles(rd, m);
-        cp->freq = vv_take_doubles(rd, m);
-        cp->wave = vv_take_doubles(rd, m);
-        cp->phase = vv_take_doubles(rd, m);
-        cp->amp_wave = vv_take_doubles(rd, m);
-        cp->rot_c = vv_take_doubles(rd, m);
-        cp->rot_s = vv_take_doubles(rd, m);
-        cp->work = vv_take_doubles(rd, 2 * m);
-        cp->slots = (VvBlock *)vv_take(rd, (size_t)cp->n_slots * sizeof(VvBlock));
-        for (int k = 0; k < cp->n_slots; k++) {
-            double *s = vv_take_doubles(rd, 3u * (VV_BLOCK + 1));
-            if (cp->slots) {
-                cp->slots[k].valid = 0;
-                cp->slots[k].index = 0;
-                cp->slots[k].s = s;
-                cp->slots[k].z = s ? s + VV_BLOCK + 1 : NULL;
-                cp->slots[k].m = s ? s + 2 * (VV_BLOCK + 1) : NULL;
-            }
-        }
-        return VV_OK;
+    snprintf(name, sizeof name, "component %d cell_lo", index + 1);
+    if (vv_read_doubles(rd, m, name, 1, &cp->cell_lo) || vv_check_range(rd, name, m, 0.0, 1))
+        return VV_ERROR;
+    size_t lo_at = rd->last;
+    snprintf(name, sizeof name, "component %d cell_width", index + 1);
+    if (vv_read_doubles(rd, m, name, 1, &cp->cell_width) || vv_check_range(rd, name, m, 0.0, 1))
+        return VV_ERROR;
+    /* the shortest block (largest possible frequency) sets the number of slots */
+    double fmax = 0.0;
+    for (size_t i = 0; i < m; i++) {
+        double hi = vbi_le_f64(rd->buf + lo_at + 8u * i) + vv_val(rd, i);
+        fmax = fmax > hi ? fmax : hi;
     }
-    if (type == VV_COMP_TABLE) {
-        snprintf(name, sizeof name, "component %d table s", index + 1);
-        if (vv_read_doubles(rd, m, name, 1, &cp->ts))
-            return VV_ERROR;
-        for (size_t i = 1; i < m; i++)
-            if (!(vv_val(rd, i) > vv_val(rd, i - 1)))
-                return vv_rd_fail(rd, "%s: s = %g after a smaller or equal s: %s", name, vv_val(rd, i),
-                                  "strictly increasing knots");
-        snprintf(name, sizeof name, "component %d table z", index + 1);
-        if (vv_read_doubles(rd, m, name, 1, &cp->tz))
-            return VV_ERROR;
-        snprintf(name, sizeof name, "component %d table slope", index + 1);
-        if (vv_read_doubles(rd, m, name, 1, &cp->tm))
-            return VV_ERROR;
-        snprintf(name, sizeof name, "component %d table integral", index + 1);
-        return vv_read_doubles(rd, m, name, 1, &cp->tcum);
+    snprintf(name, sizeof name, "component %d amplitude", index + 1);
+    if (vv_read_doubles(rd, m, name, 1, &cp->cell_amp) || vv_check_range(rd, name, m, 0.0, 0))
+        return VV_ERROR;
+    double slots = ceil(span / (VV_BLOCK / (32.0 * fmax))) + 3.0;
+    cp->n_slots = slots > MAX_SLOTS ? MAX_SLOTS : (int)slots;
+    double **arrays[] = {&cp->amp, &cp->freq, &cp->wave, &cp->phase, &cp->amp_wave, &cp->rot_c, &cp->rot_s};
+    for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++)
+        *arrays[i] = vv_take_doubles(rd, m);
+    cp->work = vv_take_doubles(rd, 2 * m);
+    cp->slots = (VvBlock *)vv_take(rd, (size_t)cp->n_slots * sizeof(VvBlock));
+    for (int k = 0; k < cp->n_slots; k++) {
+        double *s = vv_take_doubles(rd, 3u * (VV_BLOCK + 1));
+        if (cp->slots) {
+            cp->slots[k].valid = 0;
+            cp->slots[k].index = 0;
+            cp->slots[k].s = s;
+            cp->slots[k].z = s ? s + VV_BLOCK + 1 : NULL;
+            cp->slots[k].m = s ? s + 2 * (VV_BLOCK + 1) : NULL;
+        }
     }
+    return VV_OK;
+}
+
+/* A measured table: m strictly increasing knots s, heights z, slopes, running integral. */
+static int read_table(VvReader *rd, VvComponent *cp, int index, size_t m)
+{
+    char name[64];
+    snprintf(name, sizeof name, "component %d table s", index + 1);
+    if (vv_read_doubles(rd, m, name, 1, &cp->ts))
+        return VV_ERROR;
+    for (size_t i = 1; i < m; i++)
+        if (!(vv_val(rd, i) > vv_val(rd, i - 1)))
+            return vv_rd_fail(rd, "%s: s = %g after a smaller or equal s: %s", name, vv_val(rd, i),
+                              "strictly increasing knots");
+    static const char *const columns[] = {"z", "slope", "integral"};
+    const double **out[] = {&cp->tz, &cp->tm, &cp->tcum};
+    for (size_t i = 0; i < 3; i++) {
+        snprintf(name, sizeof name, "component %d table %s", index + 1, columns[i]);
+        if (vv_read_doubles(rd, m, name, 1, out[i]))
+            return VV_ERROR;
+    }
+    return VV_OK;
+}
+
+/* A shape (step, ramp, cosine bump, sine): its m parameters, checked. */
+static int read_shape(VvReader *rd, VvComponent *cp, int index, size_t m)
+{
+    char name[64];
+    const int type = cp->type;
     snprintf(name, sizeof name, "component %d parameters", index + 1);
     if (vv_read_doubles(rd, m, name, type != VV_COMP_SINE, &cp->p))
         return VV_ERROR;
@@ -120,4 +129,19 @@ int vv_read_component(VvReader *rd, const VvVehicle *veh, VvComponent *c, int in
         return vv_rd_fail(rd, "%s: sine wavelength = %g m: %s", name, vv_val(rd, 1),
                           "a finite amplitude and phase and a finite wavelength > 0");
     return VV_OK;
+}
+
+int vv_read_component(VvReader *rd, const VvVehicle *veh, VvComponent *c, int index, double span)
+{
+    VvComponent tmp;
+    memset(&tmp, 0, sizeof tmp);
+    VvComponent *cp = c ? c : &tmp;
+    if (read_component_header(rd, veh, cp, index))
+        return VV_ERROR;
+    const size_t m = (size_t)cp->count;
+    if (cp->type == VV_COMP_RANDOM)
+        return read_random(rd, cp, index, m, span);
+    if (cp->type == VV_COMP_TABLE)
+        return read_table(rd, cp, index, m);
+    return read_shape(rd, cp, index, m);
 }

@@ -37,7 +37,8 @@ static void fill_sparse(VvSparse *sp, const double *a, size_t cols)
     sp->start[sp->rows] = k;
 }
 
-static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
+/* The file's header (FORMAT.md): magic, version, size, counts, flags and the scalars, checked. */
+static int read_header(VvReader *rd, VvVehicle *v)
 {
     const unsigned char *b = rd->buf;
     if (rd->len < VV_HEADER_BYTES)
@@ -55,109 +56,104 @@ static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
     if (vbi_le_u64(b + 16) != (uint64_t)rd->len)
         return vv_rd_fail(rd, "%s: the header says %g bytes, %s", "vehicle data", (double)vbi_le_u64(b + 16),
                           "expected the file size (truncated or padded file)");
-    int32_t n = (int32_t)vbi_le_u32(b + 24), nc = (int32_t)vbi_le_u32(b + 28), ns = (int32_t)vbi_le_u32(b + 32);
-    int32_t ncomp = (int32_t)vbi_le_u32(b + 36);
-    if (n < 0 || n > MAX_DOFS)
-        return vv_rd_fail(rd, "%s = %g: expected %s", "n_dofs", n, "0 .. 4096");
-    if (nc < 1 || nc > MAX_CONTACTS)
-        return vv_rd_fail(rd, "%s = %g: expected %s", "n_contacts", nc, "1 .. 65536");
-    if (ns < 0 || ns > MAX_CONTACTS)
-        return vv_rd_fail(rd, "%s = %g: expected %s", "n_suspension", ns, "0 .. 65536");
-    if (ncomp < 0 || ncomp > MAX_COMPONENTS)
-        return vv_rd_fail(rd, "%s = %g: expected %s", "n_components", ncomp, "0 .. 4096");
+    /* the counts: name, offset, range */
+    static const struct {
+        const char *name;
+        unsigned offset;
+        int32_t lo, hi;
+        const char *expected;
+    } COUNTS[] = {{"n_dofs", 24, 0, MAX_DOFS, "0 .. 4096"},
+                  {"n_contacts", 28, 1, MAX_CONTACTS, "1 .. 65536"},
+                  {"n_suspension", 32, 0, MAX_CONTACTS, "0 .. 65536"},
+                  {"n_components", 36, 0, MAX_COMPONENTS, "0 .. 4096"}};
+    int *count[] = {&v->n, &v->nc, &v->ns, &v->ncomp};
+    for (size_t i = 0; i < sizeof COUNTS / sizeof COUNTS[0]; i++) {
+        int32_t x = (int32_t)vbi_le_u32(b + COUNTS[i].offset);
+        if (x < COUNTS[i].lo || x > COUNTS[i].hi)
+            return vv_rd_fail(rd, "%s = %g: expected %s", COUNTS[i].name, x, COUNTS[i].expected);
+        *count[i] = x;
+    }
     uint32_t ntrack = vbi_le_u32(b + 88), flags = vbi_le_u32(b + 92);
     if (ntrack < 1 || ntrack > MAX_CONTACTS)
         return vv_rd_fail(rd, "%s = %g: expected %s", "n_tracks", (double)ntrack, "1 .. 65536");
     if (flags & ~(uint32_t)(VV_FLAG_HORIZONTAL | VV_FLAG_IMPLICIT))
         return vv_rd_fail(rd, "%s = %g: expected %s", "flags", (double)flags,
                           "0 .. 3 (bit 0 horizontal forces, bit 1 implicit contacts)");
-    VvVehicle tmp;
-    memset(&tmp, 0, sizeof tmp);
-    VvVehicle *v = veh ? veh : &tmp;
-    v->n = n, v->nc = nc, v->ns = ns, v->ncomp = ncomp, v->ntrack = (int)ntrack, v->flags = (int)flags;
-    v->gravity = vbi_le_f64(b + 40);
-    v->rate = vbi_le_f64(b + 48);
-    v->max_substep = vbi_le_f64(b + 56);
-    v->profile_frequency = vbi_le_f64(b + 64);
-    v->patch_length = vbi_le_f64(b + 72);
+    v->ntrack = (int)ntrack, v->flags = (int)flags;
+    /* the scalars: name, offset, bound (0: any finite number, 1: >= 0, 2: > 0) */
+    static const struct {
+        const char *name;
+        unsigned offset;
+        int bound;
+        const char *expected;
+    } REALS[] = {{"gravity", 40, 0, "a finite number (m/s^2)"},
+                 {"fastest_rate", 48, 1, "a finite number >= 0 (1/s)"},
+                 {"max_substep", 56, 2, "a finite number > 0 (s)"},
+                 {"profile_frequency", 64, 1, "a finite number >= 0 (cycles/m)"},
+                 {"patch_length", 72, 1, "a finite number >= 0 (m)"}};
+    double *real[] = {&v->gravity, &v->rate, &v->max_substep, &v->profile_frequency, &v->patch_length};
+    for (size_t i = 0; i < sizeof REALS / sizeof REALS[0]; i++)
+        *real[i] = vbi_le_f64(b + REALS[i].offset);
     v->weight = vbi_le_f64(b + 80);
-    if (!isfinite(v->gravity))
-        return vv_rd_fail(rd, "%s = %g: expected %s", "gravity", v->gravity, "a finite number (m/s^2)");
-    if (!(isfinite(v->rate) && v->rate >= 0.0))
-        return vv_rd_fail(rd, "%s = %g: expected %s", "fastest_rate", v->rate, "a finite number >= 0 (1/s)");
-    if (!(isfinite(v->max_substep) && v->max_substep > 0.0))
-        return vv_rd_fail(rd, "%s = %g: expected %s", "max_substep", v->max_substep, "a finite number > 0 (s)");
-    if (!(isfinite(v->profile_frequency) && v->profile_frequency >= 0.0))
-        return vv_rd_fail(rd, "%s = %g: expected %s", "profile_frequency", v->profile_frequency,
-                          "a finite number >= 0 (cycles/m)");
-    if (!(isfinite(v->patch_length) && v->patch_length >= 0.0))
-        return vv_rd_fail(rd, "%s = %g: expected %s", "patch_length", v->patch_length, "a finite number >= 0 (m)");
+    for (size_t i = 0; i < sizeof REALS / sizeof REALS[0]; i++) {
+        double x = *real[i];
+        int bad = REALS[i].bound == 0   ? !isfinite(x)
+                  : REALS[i].bound == 1 ? !(isfinite(x) && x >= 0.0)
+                                        : !(isfinite(x) && x > 0.0);
+        if (bad)
+            return vv_rd_fail(rd, "%s = %g: expected %s", REALS[i].name, x, REALS[i].expected);
+    }
     rd->pos = VV_HEADER_BYTES;
-    v->comp = (VvComponent *)vv_take(rd, (size_t)ncomp * sizeof(VvComponent));
-    size_t N = (size_t)n, NC = (size_t)nc, NS = (size_t)ns;
-    if (vv_read_doubles(rd, N, "x_flat", 1, &v->x_flat) || vv_read_doubles(rd, N * N, "stiffness", 1, &v->K) ||
-        vv_read_doubles(rd, N, "gravity_load", 1, &v->G) || vv_read_doubles(rd, N * 2 * N, "minv_kc", 1, &v->minv_kc) ||
-        vv_read_doubles(rd, N, "minv_g", 1, &v->minv_g) || vv_read_doubles(rd, N * NC, "minv_wt", 1, &v->minv_wt) ||
-        vv_read_doubles(rd, NC * N, "contact_map", 1, &v->W) ||
-        vv_read_doubles(rd, NS * N, "suspension_map", 1, &v->S) ||
-        vv_read_doubles(rd, NS, "suspension_stiffness", 1, &v->susp_k) ||
-        vv_read_doubles(rd, NS, "suspension_damping", 1, &v->susp_c))
-        return VV_ERROR;
-    if (NC > (rd->len - rd->pos) / 4u)
-        return vv_rd_fail(rd, "file ends inside %s (at byte %g, %s)", "contact_law", (double)rd->pos,
-                          "nc int32 expected");
-    int32_t *law = (int32_t *)vv_take(rd, NC * sizeof(int32_t));
-    for (size_t c = 0; c < NC; c++) {
-        int32_t code = (int32_t)vbi_le_u32(b + rd->pos + 4u * c);
+    return VV_OK;
+}
+
+/* One array of finite f64 in the file, into the block; nonnegative: each value >= 0. */
+typedef struct {
+    const char *name;
+    size_t count;
+    const double **out;
+    int nonnegative;
+} VvArraySpec;
+
+static int read_arrays(VvReader *rd, const VvArraySpec *a, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (vv_read_doubles(rd, a[i].count, a[i].name, 1, a[i].out) ||
+            (a[i].nonnegative && vv_check_range(rd, a[i].name, a[i].count, 0.0, 0)))
+            return VV_ERROR;
+    return VV_OK;
+}
+
+/* `count` int32 codes, each in lo .. hi, into the block (*out NULL while measuring). */
+static int read_codes(VvReader *rd, const char *name, size_t count, int32_t lo, int32_t hi, const char *expected,
+                      const int32_t **out)
+{
+    if (count > (rd->len - rd->pos) / 4u)
+        return vv_rd_fail(rd, "file ends inside %s (at byte %g, %s)", name, (double)rd->pos, "nc int32 expected");
+    int32_t *dst = (int32_t *)vv_take(rd, count * sizeof(int32_t));
+    for (size_t c = 0; c < count; c++) {
+        int32_t code = (int32_t)vbi_le_u32(rd->buf + rd->pos + 4u * c);
         char what[48];
-        snprintf(what, sizeof what, "contact_law[%zu]", c);
-        if (code < VV_LAW_LINEAR || code > VV_LAW_FORCE || (n == 0 && code != VV_LAW_FORCE))
-            return vv_rd_fail(rd, "%s = %g: expected %s", what, code,
-                              n ? "0 (linear), 1 (hertz) or 2 (force)" : "2 (force: a model without DOFs)");
-        if (law)
-            law[c] = code;
+        snprintf(what, sizeof what, "%s[%zu]", name, c);
+        if (code < lo || code > hi)
+            return vv_rd_fail(rd, "%s = %g: expected %s", what, code, expected);
+        if (dst)
+            dst[c] = code;
     }
-    v->law = law;
-    rd->pos += 4u * NC;
-    if (vv_read_doubles(rd, NC, "contact_stiffness", 1, &v->c_stiff) ||
-        vv_check_range(rd, "contact_stiffness", NC, 0.0, 0) ||
-        vv_read_doubles(rd, NC, "contact_damping", 1, &v->c_damp) ||
-        vv_check_range(rd, "contact_damping", NC, 0.0, 0) || vv_read_doubles(rd, NC, "contact_load", 1, &v->c_load) ||
-        vv_read_doubles(rd, NC, "contact_offsets", 1, &v->c_offset))
-        return VV_ERROR;
-    double span = 1.0 + 2.0 * v->patch_length;
-    for (size_t c = 0; c < NC; c++)
-        span = fabs(vv_val(rd, c)) + 1.0 + 2.0 * v->patch_length > span
-                   ? fabs(vv_val(rd, c)) + 1.0 + 2.0 * v->patch_length
-                   : span;
-    if (vv_read_doubles(rd, NC, "contact_mass", 1, &v->c_mass) || vv_check_range(rd, "contact_mass", NC, 0.0, 0))
-        return VV_ERROR;
-    if (NC > (rd->len - rd->pos) / 4u)
-        return vv_rd_fail(rd, "file ends inside %s (at byte %g, %s)", "contact_track", (double)rd->pos,
-                          "nc int32 expected");
-    int32_t *track = (int32_t *)vv_take(rd, NC * sizeof(int32_t));
-    for (size_t c = 0; c < NC; c++) {
-        int32_t t = (int32_t)vbi_le_u32(b + rd->pos + 4u * c);
-        char what[48];
-        snprintf(what, sizeof what, "contact_track[%zu]", c);
-        if (t < 0 || t >= (int32_t)ntrack)
-            return vv_rd_fail(rd, "%s = %g: expected %s", what, t, "a track 0 .. n_tracks - 1");
-        if (track)
-            track[c] = t;
-    }
-    v->c_track = track;
-    rd->pos += 4u * NC;
-    if (vv_read_doubles(rd, N, "longitudinal_load", 1, &v->P) || vv_read_doubles(rd, N, "minv_p", 1, &v->minv_p) ||
-        vv_read_doubles(rd, NC, "contact_longitudinal", 1, &v->c_long) ||
-        vv_check_range(rd, "contact_longitudinal", NC, 0.0, 0))
-        return VV_ERROR;
-    v->track_start = (int *)vv_take(rd, (ntrack + 1u) * sizeof(int));
+    *out = dst;
+    rd->pos += 4u * count;
+    return VV_OK;
+}
+
+/* The profile components, grouped by track in increasing order. */
+static int read_components(VvReader *rd, VvVehicle *v, double span)
+{
     int last_track = 0;
-    for (int k = 0; k < ncomp; k++) {
+    for (int k = 0; k < v->ncomp; k++) {
         size_t at = rd->pos;
         if (vv_read_component(rd, v, v->comp ? &v->comp[k] : NULL, k, span))
             return VV_ERROR;
-        int t = (int)vbi_le_u32(b + at + 12u);
+        int t = (int)vbi_le_u32(rd->buf + at + 12u);
         if (t < last_track)
             return vv_rd_fail(rd, "component %s: track %g after a higher track, %s", "order", t,
                               "the components grouped by track in increasing order");
@@ -166,7 +162,12 @@ static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
     if (rd->pos != rd->len)
         return vv_rd_fail(rd, "%s: %g bytes after the last component, %s", "vehicle data", (double)(rd->len - rd->pos),
                           "none expected");
-    /* derived per-law coefficients and scratch */
+    return VV_OK;
+}
+
+/* Room for the derived per-law coefficients and every scratch array. */
+static void take_scratch(VvReader *rd, VvVehicle *v, size_t N, size_t NC)
+{
     v->k_lin = vv_take_doubles(rd, NC);
     v->c_lin = vv_take_doubles(rd, NC);
     v->c_hertz = vv_take_doubles(rd, NC);
@@ -186,32 +187,86 @@ static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
     take_sparse(rd, &v->sKC, N, 2 * N);
     take_sparse(rd, &v->sWt, N, NC);
     v->piv = (int *)vv_take(rd, N * sizeof(int));
-    if (veh) {
-        v->any_mass = 0;
-        for (int c = 0; c < nc; c++) {
-            v->k_lin[c] = law[c] == VV_LAW_LINEAR ? v->c_stiff[c] : 0.0;
-            v->c_lin[c] = law[c] == VV_LAW_LINEAR ? v->c_damp[c] : 0.0;
-            v->c_hertz[c] = law[c] == VV_LAW_HERTZ ? v->c_stiff[c] : 0.0;
-            v->load[c] = law[c] == VV_LAW_FORCE ? v->c_load[c] : 0.0;
-            v->any_mass |= v->c_mass[c] != 0.0;
-        }
-        v->seeded = 0;
-        v->seed = -1;
-        v->load_transfer = 0;
-        for (int k = 0; k < n; k++)
-            v->load_transfer |= v->P[k] != 0.0;
-        for (uint32_t t = 0; t <= ntrack; t++)
-            v->track_start[t] = 0;
-        for (int k = 0; k < ncomp; k++)
-            v->track_start[v->comp[k].track + 1]++;
-        for (uint32_t t = 0; t < ntrack; t++)
-            v->track_start[t + 1] += v->track_start[t];
-        fill_sparse(&v->sW, v->W, N);
-        fill_sparse(&v->sKC, v->minv_kc, 2 * N);
-        fill_sparse(&v->sWt, v->minv_wt, NC);
+}
+
+/* What the block holds beyond the file's arrays: per-law coefficients, flags, track index, sparse maps. */
+static void derive(VvVehicle *v)
+{
+    const size_t N = (size_t)v->n, NC = (size_t)v->nc;
+    const int32_t *law = v->law;
+    v->any_mass = 0;
+    for (int c = 0; c < v->nc; c++) {
+        v->k_lin[c] = law[c] == VV_LAW_LINEAR ? v->c_stiff[c] : 0.0;
+        v->c_lin[c] = law[c] == VV_LAW_LINEAR ? v->c_damp[c] : 0.0;
+        v->c_hertz[c] = law[c] == VV_LAW_HERTZ ? v->c_stiff[c] : 0.0;
+        v->load[c] = law[c] == VV_LAW_FORCE ? v->c_load[c] : 0.0;
+        v->any_mass |= v->c_mass[c] != 0.0;
     }
+    v->seeded = 0;
+    v->seed = -1;
+    v->load_transfer = 0;
+    for (int k = 0; k < v->n; k++)
+        v->load_transfer |= v->P[k] != 0.0;
+    for (int t = 0; t <= v->ntrack; t++)
+        v->track_start[t] = 0;
+    for (int k = 0; k < v->ncomp; k++)
+        v->track_start[v->comp[k].track + 1]++;
+    for (int t = 0; t < v->ntrack; t++)
+        v->track_start[t + 1] += v->track_start[t];
+    fill_sparse(&v->sW, v->W, N);
+    fill_sparse(&v->sKC, v->minv_kc, 2 * N);
+    fill_sparse(&v->sWt, v->minv_wt, NC);
+}
+
+/* The whole file in its order (FORMAT.md); veh NULL while measuring. */
+static int parse(VvReader *rd, VvLayout *lay, VvVehicle *veh)
+{
+    VvVehicle tmp;
+    memset(&tmp, 0, sizeof tmp);
+    VvVehicle *v = veh ? veh : &tmp;
+    if (read_header(rd, v))
+        return VV_ERROR;
+    v->comp = (VvComponent *)vv_take(rd, (size_t)v->ncomp * sizeof(VvComponent));
+    const size_t N = (size_t)v->n, NC = (size_t)v->nc, NS = (size_t)v->ns;
+    const VvArraySpec model[] = {{"x_flat", N, &v->x_flat, 0},
+                                 {"stiffness", N * N, &v->K, 0},
+                                 {"gravity_load", N, &v->G, 0},
+                                 {"minv_kc", N * 2 * N, &v->minv_kc, 0},
+                                 {"minv_g", N, &v->minv_g, 0},
+                                 {"minv_wt", N * NC, &v->minv_wt, 0},
+                                 {"contact_map", NC * N, &v->W, 0},
+                                 {"suspension_map", NS * N, &v->S, 0},
+                                 {"suspension_stiffness", NS, &v->susp_k, 0},
+                                 {"suspension_damping", NS, &v->susp_c, 0}};
+    const VvArraySpec contacts[] = {{"contact_stiffness", NC, &v->c_stiff, 1},
+                                    {"contact_damping", NC, &v->c_damp, 1},
+                                    {"contact_load", NC, &v->c_load, 0},
+                                    {"contact_offsets", NC, &v->c_offset, 0}};
+    const VvArraySpec masses[] = {{"contact_mass", NC, &v->c_mass, 1}};
+    const VvArraySpec longitudinal[] = {
+        {"longitudinal_load", N, &v->P, 0}, {"minv_p", N, &v->minv_p, 0}, {"contact_longitudinal", NC, &v->c_long, 1}};
+    if (read_arrays(rd, model, sizeof model / sizeof model[0]) ||
+        read_codes(rd, "contact_law", NC, v->n ? VV_LAW_LINEAR : VV_LAW_FORCE, VV_LAW_FORCE,
+                   v->n ? "0 (linear), 1 (hertz) or 2 (force)" : "2 (force: a model without DOFs)", &v->law) ||
+        read_arrays(rd, contacts, sizeof contacts / sizeof contacts[0]))
+        return VV_ERROR;
+    double span = 1.0 + 2.0 * v->patch_length; /* the contacts' reach: from the offsets just read */
+    for (size_t c = 0; c < NC; c++)
+        span = fabs(vv_val(rd, c)) + 1.0 + 2.0 * v->patch_length > span
+                   ? fabs(vv_val(rd, c)) + 1.0 + 2.0 * v->patch_length
+                   : span;
+    if (read_arrays(rd, masses, 1) ||
+        read_codes(rd, "contact_track", NC, 0, v->ntrack - 1, "a track 0 .. n_tracks - 1", &v->c_track) ||
+        read_arrays(rd, longitudinal, sizeof longitudinal / sizeof longitudinal[0]))
+        return VV_ERROR;
+    v->track_start = (int *)vv_take(rd, ((size_t)v->ntrack + 1u) * sizeof(int));
+    if (read_components(rd, v, span))
+        return VV_ERROR;
+    take_scratch(rd, v, N, NC);
+    if (veh)
+        derive(v);
     if (lay) {
-        lay->n = n, lay->nc = nc, lay->ns = ns, lay->ncomp = ncomp;
+        lay->n = v->n, lay->nc = v->nc, lay->ns = v->ns, lay->ncomp = v->ncomp;
         lay->bytes = rd->used + 8u;
     }
     return VV_OK;

@@ -228,6 +228,63 @@ static void work_error_of(const VvResponse *b, int nc, const double *F0, const d
     }
 }
 
+/* The residual's scale (N s): the largest of 1 N, max |F0| and the weight per contact, times h. */
+static double residual_scale(const VvVehicle *veh, const double *F0, int nc, double h)
+{
+    double scale = 1.0, wt = isfinite(veh->weight) ? veh->weight / (double)(nc > 1 ? nc : 1) : 0.0;
+    double f0max = max_abs(F0, nc);
+    scale = f0max > scale ? f0max : scale;
+    scale = (wt > scale ? wt : scale) * h;
+    return scale;
+}
+
+/* live[l]: the force of contact l moves some deck surface (column l of C or Cv is not zero). */
+static void live_columns(const VvResponse *b, int nc, int *live)
+{
+    for (int l = 0; l < nc; l++) {
+        double col = 0.0, colv = 0.0;
+        for (int k = 0; k < nc; k++) {
+            col += fabs(b->C[(size_t)k * nc + l]);
+            colv += fabs(b->Cv[(size_t)k * nc + l]);
+        }
+        live[l] = col + colv > 0.0;
+    }
+}
+
+/* The trial run (xt, xdt, Rt, wk) becomes the best one (xb, xdb, R, wkb). */
+static void keep_trial(ImplicitWork *w, int n, int nc)
+{
+    memcpy(w->R, w->Rt, (size_t)nc * sizeof(double));
+    memcpy(w->xb, w->xt, (size_t)n * sizeof(double));
+    memcpy(w->xdb, w->xdt, (size_t)n * sizeof(double));
+    memcpy(w->wkb, w->wk, (size_t)nc * sizeof(double));
+}
+
+/* w->J = dR/d(dF) by forward differences of step FD_STEP scale / h in each live column (dead
+ * columns: the held impulse's -h on the diagonal). */
+static int jacobian(VvVehicle *veh, const VvMotion *m, double t, double h, long n_sub, const VvResponse *b,
+                    const double *F0, const double *dF, ImplicitWork *w, const int *live, double scale, char *err,
+                    size_t errlen)
+{
+    const int nc = veh->nc;
+    const double eps = FD_STEP * scale / h;
+    for (size_t i = 0; i < (size_t)nc * nc; i++)
+        w->J[i] = 0.0;
+    for (int k = 0; k < nc; k++)
+        w->J[(size_t)k * nc + k] = -h;
+    for (int l = 0; l < nc; l++) {
+        if (!live[l])
+            continue;
+        memcpy(w->step, dF, (size_t)nc * sizeof(double));
+        w->step[l] = w->step[l] + eps;
+        if (run(veh, m, t, h, n_sub, b, F0, w->step, w, err, errlen) != VV_OK)
+            return VV_ERROR;
+        for (int k = 0; k < nc; k++)
+            w->J[(size_t)k * nc + l] = (w->Rt[k] - w->R[k]) / eps;
+    }
+    return VV_OK;
+}
+
 int vv_step_implicit(VvVehicle *veh, const VvMotion *m, double *x, double *xd, double t, double h, const VvResponse *b,
                      const double *F0, const double *guess, double *dF, double *work, int *iwork, int *iterations,
                      double *work_error, char *err, size_t errlen)
@@ -257,26 +314,13 @@ int vv_step_implicit(VvVehicle *veh, const VvMotion *m, double *x, double *xd, d
     int *live = iwork, *piv = iwork + nc;
     memcpy(w.x0, x, (size_t)n * sizeof(double));
     memcpy(w.xd0, xd, (size_t)n * sizeof(double));
-    double scale = 1.0, wt = isfinite(veh->weight) ? veh->weight / (double)(nc > 1 ? nc : 1) : 0.0;
-    double f0max = max_abs(F0, nc);
-    scale = f0max > scale ? f0max : scale;
-    scale = (wt > scale ? wt : scale) * h;
+    const double scale = residual_scale(veh, F0, nc, h);
     const double tol = TOLERANCE * scale;
-    for (int l = 0; l < nc; l++) {
-        double col = 0.0, colv = 0.0;
-        for (int k = 0; k < nc; k++) {
-            col += fabs(b->C[(size_t)k * nc + l]);
-            colv += fabs(b->Cv[(size_t)k * nc + l]);
-        }
-        live[l] = col + colv > 0.0;
-    }
+    live_columns(b, nc, live);
     memcpy(dF, guess, (size_t)nc * sizeof(double));
     if (run(veh, m, t, h, n_sub, b, F0, dF, &w, err, errlen) != VV_OK)
         return VV_ERROR;
-    memcpy(w.R, w.Rt, (size_t)nc * sizeof(double));
-    memcpy(w.xb, w.xt, (size_t)n * sizeof(double));
-    memcpy(w.xdb, w.xdt, (size_t)n * sizeof(double));
-    memcpy(w.wkb, w.wk, (size_t)nc * sizeof(double));
+    keep_trial(&w, n, nc);
     int have_jac = 0;
     for (int it = 0; it <= MAX_ITERATIONS; it++) {
         if (max_abs(w.R, nc) <= tol) {
@@ -291,21 +335,8 @@ int vv_step_implicit(VvVehicle *veh, const VvMotion *m, double *x, double *xd, d
         if (it == MAX_ITERATIONS || !(max_abs(w.R, nc) < HUGE_VAL)) /* NaN, inf: no way on */
             break;
         if (!have_jac) {
-            const double eps = FD_STEP * scale / h;
-            for (size_t i = 0; i < (size_t)nc * nc; i++)
-                w.J[i] = 0.0;
-            for (int k = 0; k < nc; k++)
-                w.J[(size_t)k * nc + k] = -h;
-            for (int l = 0; l < nc; l++) {
-                if (!live[l])
-                    continue;
-                memcpy(w.step, dF, (size_t)nc * sizeof(double));
-                w.step[l] = w.step[l] + eps;
-                if (run(veh, m, t, h, n_sub, b, F0, w.step, &w, err, errlen) != VV_OK)
-                    return VV_ERROR;
-                for (int k = 0; k < nc; k++)
-                    w.J[(size_t)k * nc + l] = (w.Rt[k] - w.R[k]) / eps;
-            }
+            if (jacobian(veh, m, t, h, n_sub, b, F0, dF, &w, live, scale, err, errlen) != VV_OK)
+                return VV_ERROR;
             have_jac = 1;
         }
         memcpy(w.Jlu, w.J, (size_t)nc * nc * sizeof(double));
@@ -319,10 +350,7 @@ int vv_step_implicit(VvVehicle *veh, const VvMotion *m, double *x, double *xd, d
         if (max_abs(w.Rt, nc) > 0.5 * max_abs(w.R, nc))
             have_jac = 0; /* slow or no progress (a contact opened or closed): a fresh Jacobian */
         memcpy(dF, w.step, (size_t)nc * sizeof(double));
-        memcpy(w.R, w.Rt, (size_t)nc * sizeof(double));
-        memcpy(w.xb, w.xt, (size_t)n * sizeof(double));
-        memcpy(w.xdb, w.xdt, (size_t)n * sizeof(double));
-        memcpy(w.wkb, w.wk, (size_t)nc * sizeof(double));
+        keep_trial(&w, n, nc);
     }
     if (err)
         snprintf(err, errlen,

@@ -102,14 +102,13 @@ static void residual(VvVehicle *veh, const double *r, const double *G, const dou
     }
 }
 
-int vv_static_equilibrium(VvVehicle *veh, const double *r, const double *G, double *x, char *err, size_t errlen)
+/* The start of the Newton iteration: the linear solve with each contact's stiffness at the mean
+ * load (k0, fixed loads, the Hertz floor d_floor); *scale the residual's scale, max(1, max |G|). */
+static int start_point(VvVehicle *veh, const double *r, const double *G, double *x, double *scale, char *err,
+                       size_t errlen)
 {
     const int n = veh->n, nc = veh->nc;
-    if (n == 0)
-        return VV_OK;
     double *k0 = veh->k0, *fixed = veh->fixed, *dfl = veh->d_floor, *J = veh->J;
-    double *R = veh->R, *Rn = veh->Rn, *step = veh->step, *xn = veh->xn, *dF = veh->dF;
-    double *d = veh->d, *dn = veh->dn;
     int n_support = 0;
     double gsum = 0.0, gmax = 0.0;
     for (int c = 0; c < nc; c++)
@@ -120,7 +119,7 @@ int vv_static_equilibrium(VvVehicle *veh, const double *r, const double *G, doub
         gmax = fabs(G[i]) > gmax ? fabs(G[i]) : gmax;
     }
     double mean_load = (fabs(gsum) > 1.0 ? fabs(gsum) : 1.0) / n_support;
-    double scale = gmax > 1.0 ? gmax : 1.0;
+    *scale = gmax > 1.0 ? gmax : 1.0;
     for (int c = 0; c < nc; c++) {
         int hz = veh->law[c] == VV_LAW_HERTZ;
         k0[c] = veh->law[c] == VV_LAW_LINEAR ? veh->c_stiff[c] : 0.0;
@@ -142,35 +141,59 @@ int vv_static_equilibrium(VvVehicle *veh, const double *r, const double *G, doub
             snprintf(err, errlen, "no static equilibrium found: the linearised stiffness matrix is singular");
         return VV_ERROR;
     }
+    return VV_OK;
+}
+
+/* dF: each contact's tangent stiffness at the compressions d (semi-smooth: 1e-6 of it when open). */
+static void contact_tangent(const VvVehicle *veh, const double *d, double *dF)
+{
+    const double *dfl = veh->d_floor;
+    for (int c = 0; c < veh->nc; c++) {
+        double dm = d[c] > dfl[c] || isnan(d[c]) ? d[c] : dfl[c]; /* numpy.maximum */
+        double dh = 1.5 * veh->c_stiff[c] * sqrt(dm);
+        double kl = veh->law[c] == VV_LAW_LINEAR ? veh->c_stiff[c] : 0.0;
+        dF[c] = (veh->law[c] == VV_LAW_HERTZ ? dh : kl) * (d[c] > 0 ? 1.0 : 1e-6);
+    }
+}
+
+/* Backtracking from x along step: the first of 1, 1/2, 1/4, ... (60 tries) with a sufficient
+ * decrease of the residual; the point into xn, Rn, dn. 1 if one is found. */
+static int line_search(VvVehicle *veh, const double *r, const double *G, const double *x, double rmax, double scale)
+{
+    double lam = 1.0;
+    for (int ls = 0; ls < 60; ls++) {
+        for (int i = 0; i < veh->n; i++)
+            veh->xn[i] = x[i] + lam * veh->step[i];
+        residual(veh, r, G, veh->xn, veh->Rn, veh->dn);
+        if (max_abs(veh->Rn, veh->n) <= rmax * (1 - 1e-4 * lam) + 1e-15 * scale)
+            return 1;
+        lam *= 0.5;
+    }
+    return 0;
+}
+
+int vv_static_equilibrium(VvVehicle *veh, const double *r, const double *G, double *x, char *err, size_t errlen)
+{
+    const int n = veh->n, nc = veh->nc;
+    if (n == 0)
+        return VV_OK;
+    double *J = veh->J, *R = veh->R, *Rn = veh->Rn, *step = veh->step, *xn = veh->xn, *dF = veh->dF;
+    double *d = veh->d, *dn = veh->dn;
+    double scale;
+    if (start_point(veh, r, G, x, &scale, err, errlen) != VV_OK)
+        return VV_ERROR;
     residual(veh, r, G, x, R, d);
     for (int it = 0; it < 100; it++) {
         double rmax = max_abs(R, n);
         if (rmax <= 1e-14 * scale)
             break;
-        for (int c = 0; c < nc; c++) {
-            double dm = d[c] > dfl[c] || isnan(d[c]) ? d[c] : dfl[c]; /* numpy.maximum */
-            double dh = 1.5 * veh->c_stiff[c] * sqrt(dm);
-            double kl = veh->law[c] == VV_LAW_LINEAR ? veh->c_stiff[c] : 0.0;
-            dF[c] = (veh->law[c] == VV_LAW_HERTZ ? dh : kl) * (d[c] > 0 ? 1.0 : 1e-6);
-        }
+        contact_tangent(veh, d, dF);
         tangent(veh, dF, J);
         for (int i = 0; i < n; i++)
             step[i] = R[i];
         if (vv_lu_solve(J, n, step, veh->piv) != VV_OK)
             break;
-        double lam = 1.0;
-        int accepted = 0;
-        for (int ls = 0; ls < 60; ls++) {
-            for (int i = 0; i < n; i++)
-                xn[i] = x[i] + lam * step[i];
-            residual(veh, r, G, xn, Rn, dn);
-            if (max_abs(Rn, n) <= rmax * (1 - 1e-4 * lam) + 1e-15 * scale) {
-                accepted = 1;
-                break;
-            }
-            lam *= 0.5;
-        }
-        if (!accepted)
+        if (!line_search(veh, r, G, x, rmax, scale))
             break;
         for (int i = 0; i < n; i++) {
             x[i] = xn[i];

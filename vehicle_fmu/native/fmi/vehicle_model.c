@@ -301,74 +301,85 @@ static void vehicle_destroy(void *model, const VbiEnv *env)
     vbi_free(env, v);
 }
 
-static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const char *guid)
+/* Read and check resources/vehicle.bin into v->veh (in v->block) and resources/vehicle_ports.bin
+ * into v->pt, and that the ports' GUID is `guid`. VBI_ERROR after a message. */
+static VbiStatus load_model(Vehicle *v, const char *resource_dir, const char *guid)
 {
-    Vehicle *v = vbi_calloc(env, 1, sizeof *v);
-    if (!v)
-        return NULL;
-    v->env = env;
+    const VbiEnv *env = v->env;
     size_t size = 0, psize = 0;
     unsigned char *data = vbi_read_resource(env, resource_dir, VV_DATA_FILE, "vehicle data", &size);
     unsigned char *pdata = data ? vbi_read_resource(env, resource_dir, VV_PORTS_FILE, "vehicle data", &psize) : NULL;
+    VbiStatus st = VBI_ERROR;
     VvLayout lay;
     if (!data || !pdata)
-        goto fail;
+        goto done;
     if (vv_measure(data, size, &lay, v->err, sizeof v->err) != VV_OK) {
         vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VV_DATA_FILE, v->err);
-        goto fail;
+        goto done;
     }
     v->block = vbi_calloc(env, 1, lay.bytes);
     if (!v->block)
-        goto fail;
+        goto done;
     if (vv_init(&v->veh, v->block, lay.bytes, &lay, data, size, v->err, sizeof v->err) != VV_OK) {
         vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VV_DATA_FILE, v->err);
-        goto fail;
+        goto done;
     }
     const int nfx = (v->veh.flags & VV_FLAG_HORIZONTAL) ? lay.nc : 0;
     v->implicit = (v->veh.flags & VV_FLAG_IMPLICIT) != 0;
     const int nim = v->implicit ? lay.nc : 0;
     if (vehicle_ports_read(&v->pt, env, pdata, psize, lay.n, lay.nc, lay.ns, nfx, nim, v->err, sizeof v->err) != 0) {
         vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VV_PORTS_FILE, v->err);
-        goto fail;
+        goto done;
     }
     if (strcmp(v->pt.guid, guid) != 0) {
         vbi_log(env, VBI_ERROR,
                 "the GUID %s passed to fmi2Instantiate is not the model data's %s (%s/%s): "
                 "modelDescription.xml and the resources come from different builds",
                 guid, v->pt.guid, resource_dir, VV_PORTS_FILE);
-        goto fail;
+        goto done;
     }
+    st = VBI_OK;
+done:
     vbi_free(env, data);
     vbi_free(env, pdata);
-    data = pdata = NULL;
-    const size_t n = (size_t)lay.n, nc = (size_t)lay.nc, ns = (size_t)lay.ns;
+    return st;
+}
+
+/* Implicit contacts: their scratch, and their part of the state (after values, x, xd and the scalars). */
+static VbiStatus allocate_implicit(Vehicle *v, size_t n, size_t nc)
+{
+    v->imp_buf = vbi_calloc(v->env, 5 * nc + 2 * nc * nc + vv_implicit_doubles(v->veh.n, v->veh.nc), sizeof(double));
+    v->imp_iwork = vbi_calloc(v->env, 2 * nc, sizeof(int));
+    if (!v->imp_buf || !v->imp_iwork)
+        return VBI_ERROR;
+    double *q = v->imp_buf;
+    v->uz_end = q, q += nc;
+    v->duz_end = q, q += nc;
+    v->dF = q, q += nc;
+    v->Csum = q, q += nc * nc;
+    v->Cvsum = q, q += nc * nc;
+    v->imp_work = q;
+    double *st = v->state + v->n_ports + 2 * n + 4;
+    v->F_held = st, st += nc;
+    v->dF_guess = st, st += nc;
+    v->end_u = st, st += nc;
+    v->end_ud = st, st += nc;
+    v->end_udd = st, st += nc;
+    v->after = st, st += 1;
+    v->work_error = st;
+    return VBI_OK;
+}
+
+/* The state (one block of doubles: see Vehicle) and the inputs', outputs' and steps' scratch. */
+static VbiStatus allocate_state(Vehicle *v)
+{
+    const size_t n = (size_t)v->veh.n, nc = (size_t)v->veh.nc, ns = (size_t)v->veh.ns;
     v->n_ports = v->pt.n_ports;
     v->state_len = v->n_ports + 2 * n + 4 + (v->implicit ? 6 * nc + 1 : 0);
-    v->state = vbi_calloc(env, v->state_len, sizeof(double));
-    v->out_buf = vbi_calloc(env, 8 * nc + 5 * n + ns + 1, sizeof(double));
-    if (!v->state || !v->out_buf)
-        goto fail;
-    if (v->implicit) {
-        v->imp_buf = vbi_calloc(env, 5 * nc + 2 * nc * nc + vv_implicit_doubles(lay.n, lay.nc), sizeof(double));
-        v->imp_iwork = vbi_calloc(env, 2 * nc, sizeof(int));
-        if (!v->imp_buf || !v->imp_iwork)
-            goto fail;
-        double *q = v->imp_buf;
-        v->uz_end = q, q += nc;
-        v->duz_end = q, q += nc;
-        v->dF = q, q += nc;
-        v->Csum = q, q += nc * nc;
-        v->Cvsum = q, q += nc * nc;
-        v->imp_work = q;
-        double *st = v->state + v->n_ports + 2 * n + 4;
-        v->F_held = st, st += nc;
-        v->dF_guess = st, st += nc;
-        v->end_u = st, st += nc;
-        v->end_ud = st, st += nc;
-        v->end_udd = st, st += nc;
-        v->after = st, st += 1;
-        v->work_error = st;
-    }
+    v->state = vbi_calloc(v->env, v->state_len, sizeof(double));
+    v->out_buf = vbi_calloc(v->env, 8 * nc + 5 * n + ns + 1, sizeof(double));
+    if (!v->state || !v->out_buf || (v->implicit && allocate_implicit(v, n, nc) != VBI_OK))
+        return VBI_ERROR;
     v->values = v->state;
     v->x = v->values + v->n_ports;
     v->xd = v->x + n;
@@ -381,13 +392,24 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
     v->out.F = o, o += nc;
     v->out.load = o, o += nc;
     v->out.r = o, o += nc;
-    v->out.Fx = nfx ? o : NULL, o += nc;
+    v->out.Fx = (v->veh.flags & VV_FLAG_HORIZONTAL) ? o : NULL, o += nc;
     v->out.dof = o, o += n;
     v->out.dof_rate = o, o += n;
     v->out.dof_acc = o, o += n;
     v->xs = o, o += n;
     v->vs = o, o += n;
     v->out.suspension = o;
+    return VBI_OK;
+}
+
+static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const char *guid)
+{
+    Vehicle *v = vbi_calloc(env, 1, sizeof *v);
+    if (!v)
+        return NULL;
+    v->env = env;
+    if (load_model(v, resource_dir, guid) != VBI_OK || allocate_state(v) != VBI_OK)
+        goto fail;
     for (size_t i = 0; i < v->n_ports; i++)
         v->values[i] = v->pt.ports[i].start;
     IN_INIT(v) = 0.0;
@@ -395,8 +417,6 @@ static void *vehicle_create(const VbiEnv *env, const char *resource_dir, const c
         goto fail;
     return v;
 fail:
-    vbi_free(env, data);
-    vbi_free(env, pdata);
     vehicle_destroy(v, env);
     return NULL;
 }

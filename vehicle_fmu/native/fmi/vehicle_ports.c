@@ -51,10 +51,14 @@ static void role_shape(int role, int n, int nc, int ns, int nfx, int nim, int *t
         return -1;                              \
     } while (0)
 
-int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n, int nc, int ns,
-                       int nfx, int nim, char *err, size_t errlen)
+/* The model's sizes the table is checked against (vehicle_ports_read). */
+typedef struct {
+    int n, nc, ns, nfx, nim;
+} VehicleSizes;
+
+/* The 32-byte header: magic, endian tag, version, size; the number of ports and the GUID's length. */
+static int read_header(const unsigned char *buf, size_t len, size_t *np, size_t *glen, char *err, size_t errlen)
 {
-    memset(pt, 0, sizeof *pt);
     if (!buf || len < 32)
         FAIL("the file has %zu bytes, at least 32 expected", len);
     if (memcmp(buf, VV_PORTS_MAGIC, 8) != 0)
@@ -66,11 +70,91 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
              VV_PORTS_VERSION);
     if (vbi_le_u64(buf + 16) != (uint64_t)len)
         FAIL("the header says %llu bytes, the file has %zu", (unsigned long long)vbi_le_u64(buf + 16), len);
-    size_t np = vbi_le_u32(buf + 24), glen = vbi_le_u32(buf + 28), pos = 32;
-    if (np < 1 || np > MAX_VR)
-        FAIL("n_ports = %zu: expected 1 .. %u", np, MAX_VR);
-    if (glen < 1 || glen > 256 || glen > len - pos)
-        FAIL("GUID length %zu: expected 1 .. 256 bytes inside the file", glen);
+    *np = vbi_le_u32(buf + 24), *glen = vbi_le_u32(buf + 28);
+    if (*np < 1 || *np > MAX_VR)
+        FAIL("n_ports = %zu: expected 1 .. %u", *np, MAX_VR);
+    if (*glen < 1 || *glen > 256 || *glen > len - 32)
+        FAIL("GUID length %zu: expected 1 .. 256 bytes inside the file", *glen);
+    return 0;
+}
+
+/* Port i at *pos (its name copied to *names), checked against its role's shape. */
+static int read_port(VehiclePorts *pt, const unsigned char *buf, size_t len, size_t *pos, char **names, size_t i,
+                     const VehicleSizes *z, char *err, size_t errlen)
+{
+    if (len - *pos < 24)
+        FAIL("the file ends inside port %zu", i + 1);
+    const unsigned char *p = buf + *pos;
+    VehiclePort *q = &pt->ports[i];
+    q->type = p[0], q->causality = p[1], q->variability = p[2], q->role = p[3];
+    q->vr = vbi_le_u32(p + 4), q->index = vbi_le_u32(p + 8);
+    size_t nl = vbi_le_u32(p + 12);
+    q->start = vbi_le_f64(p + 16);
+    *pos += 24;
+    if (nl > len - *pos)
+        FAIL("the file ends inside the name of port %zu", i + 1);
+    memcpy(*names, buf + *pos, nl);
+    q->name = *names;
+    *names += nl + 1;
+    *pos += nl;
+    if (q->role >= ROLE_COUNT)
+        FAIL("port %zu (%s): role %u, expected 0 .. %d", i + 1, q->name, q->role, ROLE_COUNT - 1);
+    int ty, ca;
+    size_t cnt;
+    role_shape(q->role, z->n, z->nc, z->ns, z->nfx, z->nim, &ty, &ca, &cnt);
+    if (q->type != ty || q->causality != ca)
+        FAIL("port %zu (%s): type %u and causality %u, expected %d and %d for its role %u", i + 1, q->name, q->type,
+             q->causality, ty, ca, q->role);
+    if (q->variability > VBI_CONTINUOUS)
+        FAIL("port %zu (%s): variability %u, expected 0 .. 4", i + 1, q->name, q->variability);
+    if (q->index >= cnt || pt->port_of_role[q->role][q->index] != (size_t)-1)
+        FAIL("port %zu (%s): index %u of role %u is out of range (0 .. %zu) or repeated", i + 1, q->name, q->index,
+             q->role, cnt ? cnt - 1 : 0);
+    if (q->vr >= MAX_VR)
+        FAIL("port %zu (%s): value reference %u, expected < %u", i + 1, q->name, q->vr, MAX_VR);
+    if (!isfinite(q->start))
+        FAIL("port %zu (%s): start value %g is not finite", i + 1, q->name, q->start);
+    pt->port_of_role[q->role][q->index] = i;
+    if (q->vr + 1 > pt->count[q->type])
+        pt->count[q->type] = q->vr + 1;
+    return 0;
+}
+
+/* Per type, the variable array and the port of each value reference (holes: local constants). */
+static int index_by_value_reference(VehiclePorts *pt, const VbiEnv *env, char *err, size_t errlen)
+{
+    for (int t = 0; t < 3; t++) {
+        if (!pt->count[t])
+            continue;
+        pt->vars[t] = vbi_calloc(env, pt->count[t], sizeof(VbiVariable));
+        pt->port_of_vr[t] = vbi_calloc(env, pt->count[t], sizeof(long));
+        if (!pt->vars[t] || !pt->port_of_vr[t])
+            FAIL("out of memory");
+        for (size_t j = 0; j < pt->count[t]; j++) {
+            pt->vars[t][j].causality = VBI_LOCAL;
+            pt->vars[t][j].variability = VBI_CONSTANT;
+            pt->port_of_vr[t][j] = -1;
+        }
+    }
+    for (size_t i = 0; i < pt->n_ports; i++) {
+        const VehiclePort *q = &pt->ports[i];
+        if (pt->port_of_vr[q->type][q->vr] != -1)
+            FAIL("port %zu (%s): value reference %u is already %s", i + 1, q->name, q->vr,
+                 pt->ports[pt->port_of_vr[q->type][q->vr]].name);
+        pt->port_of_vr[q->type][q->vr] = (long)i;
+        pt->vars[q->type][q->vr].causality = q->causality;
+        pt->vars[q->type][q->vr].variability = q->variability;
+    }
+    return 0;
+}
+
+int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char *buf, size_t len, int n, int nc, int ns,
+                       int nfx, int nim, char *err, size_t errlen)
+{
+    memset(pt, 0, sizeof *pt);
+    size_t np, glen, pos = 32;
+    if (read_header(buf, len, &np, &glen, err, errlen))
+        return -1;
     pt->guid = vbi_calloc(env, glen + 1, 1);
     pt->ports = vbi_calloc(env, np, sizeof *pt->ports);
     pt->names = vbi_calloc(env, len, 1);
@@ -92,73 +176,19 @@ int vehicle_ports_read(VehiclePorts *pt, const VbiEnv *env, const unsigned char 
         for (size_t k = 0; k < expected[r]; k++)
             pt->port_of_role[r][k] = (size_t)-1;
     }
+    const VehicleSizes sizes = {n, nc, ns, nfx, nim};
     char *names = pt->names;
     for (size_t i = 0; i < np; i++) {
-        if (len - pos < 24)
-            FAIL("the file ends inside port %zu", i + 1);
-        const unsigned char *p = buf + pos;
-        VehiclePort *q = &pt->ports[i];
-        q->type = p[0], q->causality = p[1], q->variability = p[2], q->role = p[3];
-        q->vr = vbi_le_u32(p + 4), q->index = vbi_le_u32(p + 8);
-        size_t nl = vbi_le_u32(p + 12);
-        q->start = vbi_le_f64(p + 16);
-        pos += 24;
-        if (nl > len - pos)
-            FAIL("the file ends inside the name of port %zu", i + 1);
-        memcpy(names, buf + pos, nl);
-        q->name = names;
-        names += nl + 1;
-        pos += nl;
-        if (q->role >= ROLE_COUNT)
-            FAIL("port %zu (%s): role %u, expected 0 .. %d", i + 1, q->name, q->role, ROLE_COUNT - 1);
-        int ty, ca;
-        size_t cnt;
-        role_shape(q->role, n, nc, ns, nfx, nim, &ty, &ca, &cnt);
-        if (q->type != ty || q->causality != ca)
-            FAIL("port %zu (%s): type %u and causality %u, expected %d and %d for its role %u", i + 1, q->name, q->type,
-                 q->causality, ty, ca, q->role);
-        if (q->variability > VBI_CONTINUOUS)
-            FAIL("port %zu (%s): variability %u, expected 0 .. 4", i + 1, q->name, q->variability);
-        if (q->index >= cnt || pt->port_of_role[q->role][q->index] != (size_t)-1)
-            FAIL("port %zu (%s): index %u of role %u is out of range (0 .. %zu) or repeated", i + 1, q->name, q->index,
-                 q->role, cnt ? cnt - 1 : 0);
-        if (q->vr >= MAX_VR)
-            FAIL("port %zu (%s): value reference %u, expected < %u", i + 1, q->name, q->vr, MAX_VR);
-        if (!isfinite(q->start))
-            FAIL("port %zu (%s): start value %g is not finite", i + 1, q->name, q->start);
-        pt->port_of_role[q->role][q->index] = i;
-        seen_count[q->role]++;
-        if (q->vr + 1 > pt->count[q->type])
-            pt->count[q->type] = q->vr + 1;
+        if (read_port(pt, buf, len, &pos, &names, i, &sizes, err, errlen))
+            return -1;
+        seen_count[pt->ports[i].role]++;
     }
     if (pos != len)
         FAIL("%zu bytes after the last port, none expected", len - pos);
     for (int r = 0; r < ROLE_COUNT; r++)
         if (seen_count[r] != expected[r])
             FAIL("role %d has %zu ports, the model needs %zu", r, seen_count[r], expected[r]);
-    for (int t = 0; t < 3; t++) {
-        if (!pt->count[t])
-            continue;
-        pt->vars[t] = vbi_calloc(env, pt->count[t], sizeof(VbiVariable));
-        pt->port_of_vr[t] = vbi_calloc(env, pt->count[t], sizeof(long));
-        if (!pt->vars[t] || !pt->port_of_vr[t])
-            FAIL("out of memory");
-        for (size_t j = 0; j < pt->count[t]; j++) {
-            pt->vars[t][j].causality = VBI_LOCAL;
-            pt->vars[t][j].variability = VBI_CONSTANT;
-            pt->port_of_vr[t][j] = -1;
-        }
-    }
-    for (size_t i = 0; i < np; i++) {
-        const VehiclePort *q = &pt->ports[i];
-        if (pt->port_of_vr[q->type][q->vr] != -1)
-            FAIL("port %zu (%s): value reference %u is already %s", i + 1, q->name, q->vr,
-                 pt->ports[pt->port_of_vr[q->type][q->vr]].name);
-        pt->port_of_vr[q->type][q->vr] = (long)i;
-        pt->vars[q->type][q->vr].causality = q->causality;
-        pt->vars[q->type][q->vr].variability = q->variability;
-    }
-    return 0;
+    return index_by_value_reference(pt, env, err, errlen);
 }
 
 void vehicle_ports_free(VehiclePorts *pt, const VbiEnv *env)
