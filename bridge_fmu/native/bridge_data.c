@@ -80,28 +80,35 @@ static uint64_t body_size(const BridgeCounts *c, const unsigned char *bytes, int
     return size;
 }
 
-int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *counts, char *err, size_t err_size)
+/* Magic, byte order, version and size of the file; *version and its *header size. */
+static int check_preamble(const unsigned char *bytes, size_t size, uint32_t *version, size_t *header, char *err,
+                          size_t err_size)
 {
-    if (!bytes || !counts)
-        FAIL("no data");
     if (size < VBI_BRIDGE_HEADER_SIZE_V1)
         FAIL("the file has %zu bytes, fewer than the %u of its header", size, VBI_BRIDGE_HEADER_SIZE_V1);
     if (memcmp(bytes, VBI_BRIDGE_MAGIC, 8) != 0)
         FAIL("not a vbi-cosim bridge model (bad magic bytes)");
-    uint32_t version = vbi_le_u32(bytes + 8), order = vbi_le_u32(bytes + 12);
+    uint32_t order = vbi_le_u32(bytes + 12);
+    *version = vbi_le_u32(bytes + 8);
     if (order != VBI_BRIDGE_BYTE_ORDER || !vbi_host_is_little_endian()) /* the arrays are used in place */
         FAIL("byte-order mark 0x%08x: the file is little-endian and this machine is not", (unsigned)order);
-    if (version != 1u && version != VBI_BRIDGE_VERSION)
-        FAIL("layout version %u; this runtime reads versions 1 and %u (rebuild the FMU)", (unsigned)version,
+    if (*version != 1u && *version != VBI_BRIDGE_VERSION)
+        FAIL("layout version %u; this runtime reads versions 1 and %u (rebuild the FMU)", (unsigned)*version,
              VBI_BRIDGE_VERSION);
-    const size_t header = version == 1u ? VBI_BRIDGE_HEADER_SIZE_V1 : VBI_BRIDGE_HEADER_SIZE;
-    if (size < header)
-        FAIL("the file has %zu bytes, fewer than the %zu of its header", size, header);
+    *header = *version == 1u ? VBI_BRIDGE_HEADER_SIZE_V1 : VBI_BRIDGE_HEADER_SIZE;
+    if (size < *header)
+        FAIL("the file has %zu bytes, fewer than the %zu of its header", size, *header);
     uint64_t file_size = vbi_le_u64(bytes + 16);
     if (size % 8)
         FAIL("the file has %zu bytes, not a whole number of 8-byte words", size);
     if (file_size != size)
         FAIL("the header says %llu bytes, the file has %zu (truncated or padded)", (unsigned long long)file_size, size);
+    return 0;
+}
+
+/* The counts and flags of the header, checked, into *counts (with the GUID). */
+static int read_counts(const unsigned char *bytes, uint32_t version, BridgeCounts *counts, char *err, size_t err_size)
+{
     const uint64_t n_modes = vbi_le_u64(bytes + 24), n_paths = vbi_le_u64(bytes + 32),
                    n_contacts = vbi_le_u64(bytes + 40);
     const uint64_t n_monitors = vbi_le_u64(bytes + 48), flags = vbi_le_u64(bytes + 56),
@@ -154,8 +161,20 @@ int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *co
     counts->compliance = (flags & VBI_BRIDGE_FLAG_COMPLIANCE) != 0;
     counts->longitudinal = (flags & VBI_BRIDGE_FLAG_LONGITUDINAL) != 0;
     counts->compliance_end = (flags & VBI_BRIDGE_FLAG_COMPLIANCE_END) != 0;
-    counts->header_size = header;
     memcpy(counts->guid, guid, VBI_BRIDGE_GUID_SIZE);
+    return 0;
+}
+
+int bridge_data_header(const unsigned char *bytes, size_t size, BridgeCounts *counts, char *err, size_t err_size)
+{
+    if (!bytes || !counts)
+        FAIL("no data");
+    uint32_t version;
+    size_t header;
+    if (check_preamble(bytes, size, &version, &header, err, err_size) ||
+        read_counts(bytes, version, counts, err, err_size))
+        return -1;
+    counts->header_size = header;
     if (header + body_size(counts, bytes, 0) > size)
         FAIL("the file ends inside the mode table (%zu bytes)", size);
     for (size_t p = 0; p < counts->n_paths; p++) {
@@ -243,31 +262,41 @@ static long role_slot(const BridgeCounts *c, unsigned int role, unsigned int ind
     return -1;
 }
 
-int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, char *err, size_t err_size)
+/* The n doubles at *off, used in place; *off moves past them. */
+static const double *take(const unsigned char *bytes, size_t *off, size_t n)
 {
-    const BridgeCounts *c = &d->counts;
-    const size_t nm = c->n_modes, nr = c->n_reactions;
-    size_t off = c->header_size, bad = 0;
-    (void)size;
-    d->omega = (const double *)(bytes + off);
-    off += 8 * nm;
-    d->zeta = (const double *)(bytes + off);
-    off += 8 * nm;
+    const double *a = (const double *)(bytes + *off);
+    *off += 8 * n;
+    return a;
+}
+
+/* omega and damping ratio of each mode, >= 0. */
+static int read_modes(const unsigned char *bytes, size_t *off, BridgeData *d, char *err, size_t err_size)
+{
+    const size_t nm = d->counts.n_modes;
+    d->omega = take(bytes, off, nm);
+    d->zeta = take(bytes, off, nm);
     for (size_t j = 0; j < nm; j++) {
         if (!(isfinite(d->omega[j]) && d->omega[j] >= 0.0))
             FAIL("omega of mode %zu = %g (expected >= 0 rad/s)", j + 1, d->omega[j]);
         if (!(isfinite(d->zeta[j]) && d->zeta[j] >= 0.0))
             FAIL("damping ratio of mode %zu = %g (expected >= 0)", j + 1, d->zeta[j]);
     }
-    const size_t seg_table = off;
-    off += 8 * c->n_paths;
+    return 0;
+}
+
+/* Each path's segment count, breaks (from 0, increasing) and shape coefficients (finite). */
+static int read_paths(const unsigned char *bytes, size_t *off, BridgeData *d, char *err, size_t err_size)
+{
+    const BridgeCounts *c = &d->counts;
+    const size_t nm = c->n_modes, seg_table = *off;
+    size_t bad = 0;
+    *off += 8 * c->n_paths;
     for (size_t p = 0; p < c->n_paths; p++) {
         VbiPathShapes *path = &d->paths[p];
         path->n_segments = (size_t)vbi_le_u64(bytes + seg_table + 8 * p);
-        path->breaks = (const double *)(bytes + off);
-        off += 8 * (path->n_segments + 1);
-        path->coef = (const double *)(bytes + off);
-        off += 8 * path->n_segments * 4 * nm;
+        path->breaks = take(bytes, off, path->n_segments + 1);
+        path->coef = take(bytes, off, path->n_segments * 4 * nm);
         const double *b = path->breaks;
         if (b[0] != 0.0)
             FAIL("path %zu starts at s = %g (expected 0)", p + 1, b[0]);
@@ -278,71 +307,90 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
         if (!finite_array(path->coef, path->n_segments * 4 * nm, &bad))
             FAIL("path %zu: shape coefficient %zu is not finite", p + 1, bad);
     }
+    return 0;
+}
+
+/* The path of each contact, and the monitors' shape, bending-moment (and twist) rows. */
+static int read_contacts_and_monitors(const unsigned char *bytes, size_t *off, BridgeData *d, char *err,
+                                      size_t err_size)
+{
+    const BridgeCounts *c = &d->counts;
+    const size_t rows = c->n_monitors * c->n_modes;
+    size_t bad = 0;
     for (size_t k = 0; k < c->n_contacts; k++) {
-        uint64_t p = vbi_le_u64(bytes + off + 8 * k);
+        uint64_t p = vbi_le_u64(bytes + *off + 8 * k);
         if (p >= c->n_paths)
             FAIL("contact %zu is on path %llu; the bridge has %zu path(s)", k + 1, (unsigned long long)p + 1,
                  c->n_paths);
         d->contact_path[k] = (size_t)p;
     }
-    off += 8 * c->n_contacts;
-    d->monitor_phi = (const double *)(bytes + off);
-    off += 8 * c->n_monitors * nm;
-    d->monitor_moment = (const double *)(bytes + off);
-    off += 8 * c->n_monitors * nm;
-    if (!finite_array(d->monitor_phi, c->n_monitors * nm, &bad))
+    *off += 8 * c->n_contacts;
+    d->monitor_phi = take(bytes, off, rows);
+    d->monitor_moment = take(bytes, off, rows);
+    if (!finite_array(d->monitor_phi, rows, &bad))
         FAIL("monitor shape value %zu is not finite", bad);
-    if (!finite_array(d->monitor_moment, c->n_monitors * nm, &bad))
+    if (!finite_array(d->monitor_moment, rows, &bad))
         FAIL("monitor moment value %zu is not finite", bad);
     d->monitor_twist = NULL;
     if (c->has_twist) {
-        d->monitor_twist = (const double *)(bytes + off);
-        off += 8 * c->n_monitors * nm;
-        if (!finite_array(d->monitor_twist, c->n_monitors * nm, &bad))
+        d->monitor_twist = take(bytes, off, rows);
+        if (!finite_array(d->monitor_twist, rows, &bad))
             FAIL("monitor twist value %zu is not finite", bad);
     }
+    return 0;
+}
+
+/* Flag bit 2: each path's longitudinal-force shapes; the reaction rows and influence tables. */
+static int read_forces_and_reactions(const unsigned char *bytes, size_t *off, BridgeData *d, char *err, size_t err_size)
+{
+    const BridgeCounts *c = &d->counts;
+    const size_t nm = c->n_modes, nr = c->n_reactions;
+    size_t bad = 0;
     for (size_t p = 0; p < c->n_paths; p++) {
         d->fx_coef[p] = NULL;
         if (!c->horizontal)
             continue;
         const size_t n = d->paths[p].n_segments * 4 * nm;
-        d->fx_coef[p] = (const double *)(bytes + off);
-        off += 8 * n;
+        d->fx_coef[p] = take(bytes, off, n);
         if (!finite_array(d->fx_coef[p], n, &bad))
             FAIL("path %zu: longitudinal shape coefficient %zu is not finite", p + 1, bad);
     }
     d->reaction_rows = NULL;
     for (size_t p = 0; p < c->n_paths; p++)
         d->rz_coef[p] = d->rx_coef[p] = NULL;
-    if (nr) {
-        d->reaction_rows = (const double *)(bytes + off);
-        off += 8 * 3 * nr * nm;
-        if (!finite_array(d->reaction_rows, 3 * nr * nm, &bad))
-            FAIL("reaction row value %zu is not finite", bad);
-        for (int which = 0; which < (c->horizontal ? 2 : 1); which++)
-            for (size_t p = 0; p < c->n_paths; p++) {
-                const size_t n = d->paths[p].n_segments * 4 * nr;
-                const double *t = (const double *)(bytes + off);
-                off += 8 * n;
-                if (!finite_array(t, n, &bad))
-                    FAIL("path %zu: reaction influence coefficient %zu (%s) is not finite", p + 1, bad,
-                         which ? "Fx" : "Fz");
-                if (which)
-                    d->rx_coef[p] = t;
-                else
-                    d->rz_coef[p] = t;
-            }
-    }
+    if (!nr)
+        return 0;
+    d->reaction_rows = take(bytes, off, 3 * nr * nm);
+    if (!finite_array(d->reaction_rows, 3 * nr * nm, &bad))
+        FAIL("reaction row value %zu is not finite", bad);
+    for (int which = 0; which < (c->horizontal ? 2 : 1); which++)
+        for (size_t p = 0; p < c->n_paths; p++) {
+            const size_t n = d->paths[p].n_segments * 4 * nr;
+            const double *t = take(bytes, off, n);
+            if (!finite_array(t, n, &bad))
+                FAIL("path %zu: reaction influence coefficient %zu (%s) is not finite", p + 1, bad,
+                     which ? "Fx" : "Fz");
+            if (which)
+                d->rx_coef[p] = t;
+            else
+                d->rz_coef[p] = t;
+        }
+    return 0;
+}
 
-    /* every (role, index) exactly once */
+/* The variable table: every (role, index) the counts call for exactly once, finite start
+ * values; then the names. */
+static int read_variables(const unsigned char *bytes, size_t off, BridgeData *d, char *err, size_t err_size)
+{
+    const BridgeCounts *c = &d->counts;
     const size_t per_contact = contact_variables(c);
     const size_t per_monitor = 2 + (c->has_moment ? 1 : 0) + (c->has_twist ? 1 : 0);
     const size_t n_comp = (c->compliance ? 1 + c->n_contacts * c->n_contacts : 0) +
                           (c->compliance_end ? c->n_contacts * (2 + 3 * c->n_contacts) : 0);
-    const size_t expected = per_contact * c->n_contacts + per_monitor * c->n_monitors + nr + n_comp;
+    const size_t expected = per_contact * c->n_contacts + per_monitor * c->n_monitors + c->n_reactions + n_comp;
     if (c->n_variables != expected)
         FAIL("%zu variables; %zu contact(s), %zu monitor(s), %zu reaction(s) and %zu compliance port(s) need %zu",
-             c->n_variables, c->n_contacts, c->n_monitors, nr, n_comp, expected);
+             c->n_variables, c->n_contacts, c->n_monitors, c->n_reactions, n_comp, expected);
     memset(d->seen, 0, c->n_variables);
     for (size_t i = 0; i < c->n_variables; i++) {
         BridgeVariable *v = &d->variables[i];
@@ -368,4 +416,15 @@ int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, cha
         names = z + 1;
     }
     return 0;
+}
+
+int bridge_data_read(const unsigned char *bytes, size_t size, BridgeData *d, char *err, size_t err_size)
+{
+    size_t off = d->counts.header_size;
+    (void)size;
+    if (read_modes(bytes, &off, d, err, err_size) || read_paths(bytes, &off, d, err, err_size) ||
+        read_contacts_and_monitors(bytes, &off, d, err, err_size) ||
+        read_forces_and_reactions(bytes, &off, d, err, err_size))
+        return -1;
+    return read_variables(bytes, off, d, err, err_size);
 }

@@ -39,42 +39,41 @@ void bridge_destroy(void *model, const VbiEnv *env)
     vbi_free(env, b);
 }
 
-#define NEW(ptr, count)                                  \
-    do {                                                 \
-        (ptr) = vbi_calloc(env, (count), sizeof *(ptr)); \
-        if (!(ptr))                                      \
-            goto fail;                                   \
+/* ptr = count zeroed elements from the host's allocator, or return -1 (vbi_calloc has logged why). */
+#define NEW(ptr, count)                                     \
+    do {                                                    \
+        (ptr) = vbi_calloc(b->env, (count), sizeof *(ptr)); \
+        if (!(ptr))                                         \
+            return -1;                                      \
     } while (0)
 
-void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *guid)
+/* Read and check resources/bridge_model.bin into b->file and b->data (whose arrays it allocates),
+ * and that its GUID is `guid`; -1 after a message. */
+static int load_model(Bridge *b, const char *resource_dir, const char *guid)
 {
-    Bridge *b = vbi_calloc(env, 1, sizeof *b);
-    if (!b)
-        return NULL;
-    b->env = env;
+    const VbiEnv *env = b->env;
     size_t size = 0;
     char err[512];
     b->file = vbi_read_resource(env, resource_dir, VBI_BRIDGE_FILE, "bridge model", &size);
     if (!b->file)
-        goto fail;
+        return -1;
     BridgeData *d = &b->data;
     if (bridge_data_header(b->file, size, &d->counts, err, sizeof err) != 0) {
         vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VBI_BRIDGE_FILE, err);
-        goto fail;
+        return -1;
     }
     if (strcmp(d->counts.guid, guid) != 0) {
         vbi_log(env, VBI_ERROR,
                 "the GUID %s passed to fmi2Instantiate is not the model data's %s (%s/%s): "
                 "modelDescription.xml and the resources come from different builds",
                 guid, d->counts.guid, resource_dir, VBI_BRIDGE_FILE);
-        goto fail;
+        return -1;
     }
-    const size_t nm = d->counts.n_modes, nc = d->counts.n_contacts, nmon = d->counts.n_monitors;
-    const size_t nv = d->counts.n_variables, nr = d->counts.n_reactions, np = d->counts.n_paths;
-    b->nr = nr;
-    b->nm = nm;
+    const size_t nc = d->counts.n_contacts, nv = d->counts.n_variables, np = d->counts.n_paths;
+    b->nr = d->counts.n_reactions;
+    b->nm = d->counts.n_modes;
     b->nc = nc;
-    b->nmon = nmon;
+    b->nmon = d->counts.n_monitors;
     b->nv = nv;
     NEW(d->paths, d->counts.n_paths);
     NEW(d->contact_path, nc);
@@ -86,8 +85,17 @@ void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *gui
     d->rx_coef = d->rz_coef + np;
     if (bridge_data_read(b->file, size, d, err, sizeof err) != 0) {
         vbi_log(env, VBI_ERROR, "%s/%s: %s", resource_dir, VBI_BRIDGE_FILE, err);
-        goto fail;
+        return -1;
     }
+    return 0;
+}
+
+/* The modal coefficients 2 zeta omega and omega^2, the variable table and the value reference of
+ * each role's variable per contact, monitor or reaction (one block). */
+static int index_variables(Bridge *b)
+{
+    const BridgeData *d = &b->data;
+    const size_t nm = b->nm, nc = b->nc, nv = b->nv;
     NEW(b->vars, nv);
     NEW(b->two_zeta_omega, 2 * nm);
     b->omega2 = b->two_zeta_omega + nm;
@@ -95,13 +103,12 @@ void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *gui
         b->two_zeta_omega[j] = 2.0 * d->zeta[j] * d->omega[j];
         b->omega2[j] = d->omega[j] * d->omega[j];
     }
-    /* one block of value references: per role, one per contact, monitor or reaction */
     size_t per_role[ROLE_COUNT], total = 0;
     for (int r = 0; r < ROLE_COUNT; r++) {
         const BridgeOwner o = bridge_role_owner((unsigned)r);
         per_role[r] = o == OWNER_CONTACT      ? nc
-                      : o == OWNER_MONITOR    ? nmon
-                      : o == OWNER_REACTION   ? nr
+                      : o == OWNER_MONITOR    ? b->nmon
+                      : o == OWNER_REACTION   ? b->nr
                       : !d->counts.compliance ? 0
                       : o == OWNER_MODEL      ? 1
                                               : nc * nc;
@@ -117,7 +124,13 @@ void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *gui
         b->vars[i].variability = parameter ? VBI_FIXED : VBI_CONTINUOUS;
         b->vr_of[v->role][v->index] = (unsigned int)i;
     }
+    return 0;
+}
 
+/* The state: one block of doubles (values, q, qd, qdd, then per contact; flags last). */
+static int allocate_state(Bridge *b)
+{
+    const size_t nm = b->nm, nc = b->nc, nv = b->nv;
     b->state_len = nv + 3 * nm + 7 * nc + 1;
     NEW(b->state, b->state_len);
     b->values = b->state;
@@ -132,7 +145,13 @@ void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *gui
     b->dfz_slope_set = b->fx_eval + nc; /* flags from here to the end (bridge_set_state) */
     b->dfx_slope_set = b->dfz_slope_set + nc;
     b->started = b->dfx_slope_set + nc;
+    return 0;
+}
 
+/* Scratch of the step, the coefficient cache, the shape rows (and the compliance's). */
+static int allocate_scratch(Bridge *b)
+{
+    const size_t nm = b->nm, nc = b->nc, nr = b->nr;
     NEW(b->p0, 5 * nm);
     b->p1 = b->p0 + nm;
     b->q1 = b->p1 + nm;
@@ -152,9 +171,9 @@ void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *gui
     NEW(b->row_seg, nc);
     NEW(b->row_valid, 2 * nc);
     b->row_on = b->row_valid + nc;
-    if (d->counts.compliance) {
+    if (b->data.counts.compliance) {
         /* phi rows, cw; with the end outputs also dphi rows, cwv and a ddphi row of scratch */
-        const size_t end = d->counts.compliance_end ? 1 : 0;
+        const size_t end = b->data.counts.compliance_end ? 1 : 0;
         NEW(b->crow, (nc + 1 + end * (nc + 2)) * nm);
         b->cw = b->crow + nc * nm;
         if (end) {
@@ -163,11 +182,21 @@ void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *gui
         }
         NEW(b->con, nc);
     }
-    if (d->counts.longitudinal)
+    if (b->data.counts.longitudinal)
         NEW(b->xrow, 3 * nm);
+    return 0;
+}
+
+void *bridge_create(const VbiEnv *env, const char *resource_dir, const char *guid)
+{
+    Bridge *b = vbi_calloc(env, 1, sizeof *b);
+    if (!b)
+        return NULL;
+    b->env = env;
+    if (load_model(b, resource_dir, guid) || index_variables(b) || allocate_state(b) || allocate_scratch(b)) {
+        bridge_destroy(b, env);
+        return NULL;
+    }
     bridge_reset(b);
     return b;
-fail:
-    bridge_destroy(b, env);
-    return NULL;
 }
