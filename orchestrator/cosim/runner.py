@@ -18,15 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.cosim.coupling.energy import (
-    EnergyCheck,
-    coupling_summary,
-    energy_message,
-    energy_series,
-    final_failure,
-)
+from orchestrator.cosim.coupling.energy import (EnergyCheck, coupling_summary, energy_message, energy_series,
+                                                final_failure)
 from orchestrator.cosim.coupling.extrapolation import MAX_ORDER
-from orchestrator.cosim.coupling.step_control import adaptive_run, output_times
+from orchestrator.cosim.coupling.step_control import AdaptiveRun, adaptive_run, output_times
 from orchestrator.cosim.fmi.adapter import FmuAdapter, set_start_values
 from orchestrator.cosim.fmi.instances import InstancePool
 from orchestrator.cosim.loop.master import IterationOptions, Master
@@ -235,20 +230,7 @@ class Orchestrator:
         """
         opts = self.options
         wall0 = wallclock.perf_counter()
-        columns = [r.column for r, _ in self.assembly.record]
-        adaptive = None
-        if opts.adaptive is not None:  # adaptive steps: rows at the output times, the loop's count of steps
-            n_steps, every, times = 0, 1, output_times(opts.start_time, opts.stop_time,
-                                                        opts.output_interval or opts.adaptive.max_step)
-            adaptive = adaptive_run(opts.adaptive, opts.start_time, opts.stop_time, opts.output_interval,
-                                    all(info.can_get_and_set_state for info in self.assembly.infos))
-        else:
-            n_steps = opts.n_steps
-            every = opts.output_every
-            n_out = n_steps // every + 1
-            times = opts.start_time + every * opts.step * np.arange(n_out)
-            if opts.t_last is not None:  # the shorter last interval's end is recorded too
-                times = np.append(times[:(n_steps - 1) // every + 1], opts.t_last)
+        n_steps, every, times, adaptive = self._schedule()
         master: Master | None = None
         adapters: list[FmuAdapter] = []
         error: SimulationError | None = None
@@ -280,21 +262,7 @@ class Orchestrator:
             error = SimulationError("interrupted", time=master.time if master is not None else opts.start_time)
         finally:
             pool.release(adapters, reusable=error is None)
-        rows = master.rows if master is not None else 0
-        data = master.data if master is not None else np.zeros((0, len(columns)))
-        series = {c: data[:, k].copy() for k, c in enumerate(columns)}
-        if master is not None:
-            series.update(energy_series(master.plan.energy_names, master.buffers.energy_rows[:rows],
-                                        master.buffers.error_rows[:rows]))
-        result = Result(
-            time=(times[:rows] if adaptive is None or master is None else master.row_times).copy(), series=series,
-            steps=master.n if master is not None else 0,
-            wall_time_s=wallclock.perf_counter() - wall0, scheme=opts.scheme, exchange_step=opts.step,
-            iterations=master.iterations.copy() if master is not None and master.iterative else None,
-            residuals=master.residuals.copy() if master is not None and master.iterative else None,
-            completed=error is None, error=str(error) if error is not None else None, name=opts.name,
-            timing=timing, extra=self._coupling(master),
-        )
+        result = self._result(master, times if adaptive is None else None, error, timing, wall0)
         if opts.output_dir is not None:
             path = write_results(result, opts.output_dir, plot=opts.plot)
             if error is not None:
@@ -303,6 +271,48 @@ class Orchestrator:
             error.result = result  # type: ignore[attr-defined]
             raise error
         return result
+
+    def _schedule(self) -> tuple[int, int, np.ndarray, AdaptiveRun | None]:
+        """Steps, rows every so many steps, the rows' times and the adaptive settings (None: fixed steps).
+
+        With adaptive steps the rows are at the output times and the loop counts the steps.
+        """
+        opts = self.options
+        if opts.adaptive is not None:
+            times = output_times(opts.start_time, opts.stop_time, opts.output_interval or opts.adaptive.max_step)
+            adaptive = adaptive_run(opts.adaptive, opts.start_time, opts.stop_time, opts.output_interval,
+                                    all(info.can_get_and_set_state for info in self.assembly.infos))
+            return 0, 1, times, adaptive
+        n_steps = opts.n_steps
+        every = opts.output_every
+        n_out = n_steps // every + 1
+        times = opts.start_time + every * opts.step * np.arange(n_out)
+        if opts.t_last is not None:  # the shorter last interval's end is recorded too
+            times = np.append(times[:(n_steps - 1) // every + 1], opts.t_last)
+        return n_steps, every, times, None
+
+    def _result(self, master: Master | None, times: np.ndarray | None, error: SimulationError | None,
+                timing: dict[str, float], wall0: float) -> Result:
+        """The Result of the run so far; ``times`` of the rows (None: the loop's, adaptive steps)."""
+        opts = self.options
+        columns = [r.column for r, _ in self.assembly.record]
+        rows = master.rows if master is not None else 0
+        data = master.data if master is not None else np.zeros((0, len(columns)))
+        series = {c: data[:, k].copy() for k, c in enumerate(columns)}
+        if master is not None:
+            series.update(energy_series(master.plan.energy_names, master.buffers.energy_rows[:rows],
+                                        master.buffers.error_rows[:rows]))
+        if times is None and master is None:   # adaptive steps, failed before the loop existed
+            times = np.zeros(0)
+        return Result(
+            time=(times[:rows] if times is not None else master.row_times).copy(), series=series,
+            steps=master.n if master is not None else 0,
+            wall_time_s=wallclock.perf_counter() - wall0, scheme=opts.scheme, exchange_step=opts.step,
+            iterations=master.iterations.copy() if master is not None and master.iterative else None,
+            residuals=master.residuals.copy() if master is not None and master.iterative else None,
+            completed=error is None, error=str(error) if error is not None else None, name=opts.name,
+            timing=timing, extra=self._coupling(master),
+        )
 
     def _final_energy_check(self, master: Master) -> None:
         """The end of the run checks every loaded contact's residual, whatever its warm-up."""

@@ -207,6 +207,31 @@ def assemble(system: System, default_order: int = 0, source: str | Path | None =
 
 def _assemble(system: System, default_order: int, source: str | Path | None) -> Assembly:
     problems = ProblemCollector(source)
+    infos, index = _read_instances(system, problems)
+    endpoint = _Endpoints(infos, index, problems)
+    writers: dict[str, str] = {}
+    pending = []
+    for j, c in enumerate(system.connections):
+        checked = _check_connection(c, c.key or f"connection[{j + 1}]", default_order, endpoint, writers, problems)
+        if checked is not None:
+            pending.append((c, *checked))
+    gradients = _gradients(system, infos, writers, problems, endpoint)
+    resolved = []
+    for c, src, dst, order in pending:
+        grad = gradients.get(c.target)
+        deriv = (grad is None and c.sample == "interval" and dst.variable.type == "Real"
+                 and infos[system.instances[dst.instance].name].can_interpolate_inputs)
+        resolved.append(ResolvedConnection(src, dst, order if isinstance(order, int) else 0,
+                                           grad, deriv, f"{c.source} -> {c.target}", c.sample))
+    record = _recorded(system, infos, index, endpoint, problems)
+    gs_order = _gauss_seidel_order(system, index, resolved, problems)
+    problems.raise_if_any()
+    return Assembly(system, tuple(infos[i.name] for i in system.instances), tuple(resolved),
+                    tuple(record), gs_order)
+
+
+def _read_instances(system: System, problems: ProblemCollector) -> tuple[dict[str, FmuInfo], dict[str, int]]:
+    """The model description of every instance by name, and the instances' indices by name."""
     infos: dict[str, FmuInfo] = {}
     index: dict[str, int] = {}
     for i, inst in enumerate(system.instances):
@@ -223,64 +248,70 @@ def _assemble(system: System, default_order: int, source: str | Path | None) -> 
             problems.extend(exc.problems)
             continue
         _check_parameters(inst, infos[inst.name], key, problems)
+    return infos, index
 
-    def endpoint(name: str, key: str, causalities: tuple[str, ...], role: str) -> Endpoint | None:
+
+class _Endpoints:
+    """``instance.variable`` to its Endpoint, each problem added (None when there is one)."""
+
+    def __init__(self, infos: dict[str, FmuInfo], index: dict[str, int], problems: ProblemCollector):
+        self.infos, self.index, self.problems = infos, index, problems
+
+    def __call__(self, name: str, key: str, causalities: tuple[str, ...], role: str) -> Endpoint | None:
         inst, var = split_name(name)
-        if inst not in index:
-            problems.add(key, f"unknown FMU instance {inst!r} in {name!r}; instances are {sorted(index)}")
+        if inst not in self.index:
+            self.problems.add(key, f"unknown FMU instance {inst!r} in {name!r}; instances are {sorted(self.index)}")
             return None
-        if inst not in infos:
+        if inst not in self.infos:
             return None  # its FMU could not be read; already reported
-        info = infos[inst]
+        info = self.infos[inst]
         if var not in info.variables:
-            problems.add(key, f"FMU instance {inst!r} has no variable {var!r}")
+            self.problems.add(key, f"FMU instance {inst!r} has no variable {var!r}")
             return None
         v = info.variables[var]
         if v.causality not in causalities:
-            problems.add(key, f"{name!r} is not {role} (its causality is {v.causality!r})")
+            self.problems.add(key, f"{name!r} is not {role} (its causality is {v.causality!r})")
             return None
-        return Endpoint(index[inst], v)
+        return Endpoint(self.index[inst], v)
 
-    writers: dict[str, str] = {}
-    pending = []
-    for j, c in enumerate(system.connections):
-        key = c.key or f"connection[{j + 1}]"
-        src = endpoint(c.source, f"{key}.from", ("output",), "an output")
-        dst = endpoint(c.target, f"{key}.to", ("input",), "an input")
-        order = default_order if c.extrapolation is None else c.extrapolation
-        if not (isinstance(order, int) and 0 <= order <= MAX_ORDER):
-            problems.add(f"{key}.extrapolation", f"extrapolation order must be 0, 1 or 2, got {order!r}")
-        if c.sample not in SAMPLES:
-            problems.add(f"{key}.sample", f"expected one of {list(SAMPLES)}, got {c.sample!r}")
-        if dst is not None:
-            if c.target in writers:
-                problems.add(f"{key}.to", f"input {c.target!r} has two writers: {writers[c.target]!r} and {c.source!r}")
-            else:
-                writers[c.target] = c.source
-        if src is None or dst is None:
-            continue
-        if src.variable.type != "Real" or dst.variable.type != "Real":
-            problems.add(key, f"only Real variables can be connected: {c.source!r} is {src.variable.type}, "
-                              f"{c.target!r} is {dst.variable.type}")
-        elif src.variable.type != dst.variable.type:
-            problems.add(key, f"type mismatch: {c.source!r} is {src.variable.type}, "
-                              f"{c.target!r} is {dst.variable.type}")
-        elif src.variable.unit != dst.variable.unit:
-            problems.add(key, f"unit mismatch: {c.source!r} is in {src.variable.unit!r}, "
-                              f"{c.target!r} is in {dst.variable.unit!r}")
-        if src.instance == dst.instance:
-            problems.add(key, f"connection {c.source!r} -> {c.target!r} loops back into the same instance")
-        pending.append((c, src, dst, order))
 
-    gradients = _gradients(system, infos, writers, problems, endpoint)
-    resolved = []
-    for c, src, dst, order in pending:
-        grad = gradients.get(c.target)
-        deriv = (grad is None and c.sample == "interval" and dst.variable.type == "Real"
-                 and infos[system.instances[dst.instance].name].can_interpolate_inputs)
-        resolved.append(ResolvedConnection(src, dst, order if isinstance(order, int) else 0,
-                                           grad, deriv, f"{c.source} -> {c.target}", c.sample))
+def _check_connection(c: Connection, key: str, default_order: int, endpoint: _Endpoints, writers: dict[str, str],
+                      problems: ProblemCollector) -> tuple[Endpoint, Endpoint, Any] | None:
+    """Source, target and extrapolation order of a connection; None when an end is unknown.
 
+    Records the target's writer in ``writers`` (two writers to one input are a problem).
+    """
+    src = endpoint(c.source, f"{key}.from", ("output",), "an output")
+    dst = endpoint(c.target, f"{key}.to", ("input",), "an input")
+    order = default_order if c.extrapolation is None else c.extrapolation
+    if not (isinstance(order, int) and 0 <= order <= MAX_ORDER):
+        problems.add(f"{key}.extrapolation", f"extrapolation order must be 0, 1 or 2, got {order!r}")
+    if c.sample not in SAMPLES:
+        problems.add(f"{key}.sample", f"expected one of {list(SAMPLES)}, got {c.sample!r}")
+    if dst is not None:
+        if c.target in writers:
+            problems.add(f"{key}.to", f"input {c.target!r} has two writers: {writers[c.target]!r} and {c.source!r}")
+        else:
+            writers[c.target] = c.source
+    if src is None or dst is None:
+        return None
+    if src.variable.type != "Real" or dst.variable.type != "Real":
+        problems.add(key, f"only Real variables can be connected: {c.source!r} is {src.variable.type}, "
+                          f"{c.target!r} is {dst.variable.type}")
+    elif src.variable.type != dst.variable.type:
+        problems.add(key, f"type mismatch: {c.source!r} is {src.variable.type}, "
+                          f"{c.target!r} is {dst.variable.type}")
+    elif src.variable.unit != dst.variable.unit:
+        problems.add(key, f"unit mismatch: {c.source!r} is in {src.variable.unit!r}, "
+                          f"{c.target!r} is in {dst.variable.unit!r}")
+    if src.instance == dst.instance:
+        problems.add(key, f"connection {c.source!r} -> {c.target!r} loops back into the same instance")
+    return src, dst, order
+
+
+def _recorded(system: System, infos: dict[str, FmuInfo], index: dict[str, int], endpoint: _Endpoints,
+              problems: ProblemCollector) -> list[tuple[Recorded, Endpoint]]:
+    """The recorded variables: those asked for, or every Real, Integer and Boolean output."""
     record = []
     if system.record:
         for r in system.record:
@@ -297,11 +328,7 @@ def _assemble(system: System, default_order: int, source: str | Path | None) -> 
             for v in info.by_causality("output"):
                 if v.type in ("Real", "Integer", "Boolean"):
                     record.append((Recorded(f"{name}.{v.name}", f"{name}.{v.name}"), Endpoint(index[name], v)))
-
-    gs_order = _gauss_seidel_order(system, index, resolved, problems)
-    problems.raise_if_any()
-    return Assembly(system, tuple(infos[i.name] for i in system.instances), tuple(resolved),
-                    tuple(record), gs_order)
+    return record
 
 
 def _check_parameters(inst: FmuInstance, info: FmuInfo, key: str, problems: ProblemCollector) -> None:

@@ -86,44 +86,77 @@ def solve_monolithic(scenario, times: np.ndarray, rtol: float = 1e-10, atol_scal
     method : str
         ``solve_ivp`` method.
     """
-    from bridge_fmu.kernels.modal import evaluate_shapes, shape_values
-    from bridge_fmu.build import modal_model
-    from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles
-    from vehicle_fmu.vehicle_kernels.stepping.kinematics import contact_positions
-    from vehicle_fmu.vehicle_kernels.model import accelerations, contact_forces, static_equilibrium
+    model = _Coupled(scenario, float(times[0]))
+    t_start = wallclock.perf_counter()
+    sol = solve_ivp(model.rhs, (model.t0, float(times[-1])), model.initial_state(), method=method, rtol=rtol,
+                    atol=model.atol(atol_scale), t_eval=times)
+    if not sol.success:
+        raise SimulationError(f"monolithic reference did not converge: {sol.message}", time=float(sol.t[-1]))
+    wall = wallclock.perf_counter() - t_start
+    nm, nv = model.nm, model.nv
+    series = _series(scenario, model.bridge, sol, nm, model.nc, model.paths, model.height, model.horizontal,
+                     model.forces, model.rhs, model.kin)
+    Fz = series.pop("Fz")
+    return MonolithicResult(sol.t, series, Fz, sol.y[2 * nm:2 * nm + nv].T, wall, model.n_rhs)
 
-    bspec, vspec = scenario.bridge, scenario.vehicle
-    bridge = modal_model(bspec)
-    vm = vspec.model
-    paths = [p - 1 for p in vspec.contact_paths]
-    profile = build_contact_profiles(vspec.irregularity, vspec.seed, vspec.patch_length, vspec.contact_paths,
-                                     vspec.irregularity_tracks)
-    nm, nv, nc = bridge.n_modes, vm.n_dofs, vm.n_contacts
-    w, z = bridge.omega, bridge.damping_ratio
-    t0 = float(times[0])
-    height = float(getattr(bspec, "contact_height", 0.0))
-    horizontal = bool(vspec.horizontal_forces and getattr(bspec, "horizontal_forces", False))
-    fx_shapes = [p.longitudinal_shapes(bridge.vectors, height) for p in bridge.fe.paths] if horizontal else None
 
-    def kin(t):
-        return contact_positions(t - t0, vspec.start, vspec.speed, vspec.acceleration, vm.contact_offsets)
+class _Coupled:
+    """The bridge's modal equations and the vehicle's, coupled at the contacts, in one ODE system.
 
-    def shapes(s):
-        phi = np.zeros((nc, nm))
-        dphi = np.zeros((nc, nm))
-        for k in range(nc):
-            f, d, _ = evaluate_shapes(bridge.paths[paths[k]], s[k:k + 1])
+    The state is ``y = [q, q', x, x']``: modal coordinates (n_modes) and their rates, the
+    vehicle's DOFs (n_dofs) and their rates; the contacts move with the vehicle's kinematics
+    from the scenario's start time ``t0`` (s).
+    """
+
+    def __init__(self, scenario, t0: float):
+        from bridge_fmu.build import modal_model
+        from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles
+
+        bspec, vspec = scenario.bridge, scenario.vehicle
+        self.vspec = vspec
+        self.bridge = bridge = modal_model(bspec)
+        self.vm = vm = vspec.model
+        self.paths = [p - 1 for p in vspec.contact_paths]
+        self.profile = build_contact_profiles(vspec.irregularity, vspec.seed, vspec.patch_length, vspec.contact_paths,
+                                              vspec.irregularity_tracks)
+        self.nm, self.nv, self.nc = bridge.n_modes, vm.n_dofs, vm.n_contacts
+        self.w, self.z = bridge.omega, bridge.damping_ratio
+        self.t0 = t0
+        self.height = float(getattr(bspec, "contact_height", 0.0))
+        self.horizontal = bool(vspec.horizontal_forces and getattr(bspec, "horizontal_forces", False))
+        self.fx_shapes = ([p.longitudinal_shapes(bridge.vectors, self.height) for p in bridge.fe.paths]
+                          if self.horizontal else None)
+        self.n_rhs = 0
+
+    def kin(self, t):
+        from vehicle_fmu.vehicle_kernels.stepping.kinematics import contact_positions
+
+        vspec = self.vspec
+        return contact_positions(t - self.t0, vspec.start, vspec.speed, vspec.acceleration, self.vm.contact_offsets)
+
+    def shapes(self, s):
+        from bridge_fmu.kernels.modal import evaluate_shapes
+
+        phi = np.zeros((self.nc, self.nm))
+        dphi = np.zeros((self.nc, self.nm))
+        for k in range(self.nc):
+            f, d, _ = evaluate_shapes(self.bridge.paths[self.paths[k]], s[k:k + 1])
             phi[k], dphi[k] = f[0], d[0]
         return phi, dphi
 
-    def fx_rows(s):
-        return np.array([shape_values(fx_shapes[paths[k]], s[k:k + 1])[0] for k in range(nc)])
+    def fx_rows(self, s):
+        from bridge_fmu.kernels.modal import shape_values
 
-    def forces(t, y):
+        return np.array([shape_values(self.fx_shapes[self.paths[k]], s[k:k + 1])[0] for k in range(self.nc)])
+
+    def forces(self, t, y):
+        from vehicle_fmu.vehicle_kernels.model import accelerations, contact_forces
+
+        nm, nv, vm = self.nm, self.nv, self.vm
         q, qd, x, xd = y[:nm], y[nm:2 * nm], y[2 * nm:2 * nm + nv], y[2 * nm + nv:]
-        s, v, a = kin(t)
-        phi, dphi = shapes(s)
-        r_irr, slope = profile.evaluate(s)
+        s, v, a = self.kin(t)
+        phi, dphi = self.shapes(s)
+        r_irr, slope = self.profile.evaluate(s)
         r = r_irr + phi @ q
         rd = slope * v + phi @ qd + v * (dphi @ q)
         if nv:
@@ -132,34 +165,37 @@ def solve_monolithic(scenario, times: np.ndarray, rtol: float = 1e-10, atol_scal
             xdd, F = np.zeros(0), contact_forces(vm, r - vm.contact_map @ x, rd - vm.contact_map @ xd)
         p = phi.T @ (-F)
         Fx = -vm.contact_longitudinal * a
-        if horizontal:
-            p = p + fx_rows(s).T @ Fx
+        if self.horizontal:
+            p = p + self.fx_rows(s).T @ Fx
         return p, xdd, F, Fx
 
-    n_rhs = [0]
-
-    def rhs(t, y):
-        n_rhs[0] += 1
-        p, xdd, _, _ = forces(t, y)
+    def rhs(self, t, y):
+        self.n_rhs += 1
+        nm, nv, w, z = self.nm, self.nv, self.w, self.z
+        p, xdd, _, _ = self.forces(t, y)
         q, qd = y[:nm], y[nm:2 * nm]
         qdd = p - 2 * z * w * qd - w * w * q
         return np.concatenate([qd, qdd, y[2 * nm + nv:], xdd])
 
-    s0, _, a0 = kin(t0)
-    x0 = static_equilibrium(vm, profile.evaluate(s0)[0], acc=a0) if nv else np.zeros(0)
-    y0 = np.concatenate([np.zeros(2 * nm), x0, np.zeros(nv)])
-    weight = max(abs(vm.weight), 1.0)
-    q_scale = weight * np.max(np.abs(shape_values(bridge.paths[0], np.linspace(0, bridge.paths[0].length, 9)))) / \
-        np.maximum(w * w, (w[w > 0].min() if np.any(w > 0) else 1.0) ** 2)
-    atol = np.concatenate([q_scale, q_scale * np.maximum(w, 1.0), np.full(nv, 1e-3), np.full(nv, 1e-2)]) * atol_scale
-    t_start = wallclock.perf_counter()
-    sol = solve_ivp(rhs, (t0, float(times[-1])), y0, method=method, rtol=rtol, atol=atol, t_eval=times)
-    if not sol.success:
-        raise SimulationError(f"monolithic reference did not converge: {sol.message}", time=float(sol.t[-1]))
-    wall = wallclock.perf_counter() - t_start
-    series = _series(scenario, bridge, sol, nm, nc, paths, height, horizontal, forces, rhs, kin)
-    Fz = series.pop("Fz")
-    return MonolithicResult(sol.t, series, Fz, sol.y[2 * nm:2 * nm + nv].T, wall, n_rhs[0])
+    def initial_state(self):
+        """The bridge at rest, the vehicle in static equilibrium on the road at t0."""
+        from vehicle_fmu.vehicle_kernels.model import static_equilibrium
+
+        nm, nv, vm = self.nm, self.nv, self.vm
+        s0, _, a0 = self.kin(self.t0)
+        x0 = static_equilibrium(vm, self.profile.evaluate(s0)[0], acc=a0) if nv else np.zeros(0)
+        return np.concatenate([np.zeros(2 * nm), x0, np.zeros(nv)])
+
+    def atol(self, atol_scale: float):
+        """Absolute tolerances: ``atol_scale`` times the static scale of each unknown."""
+        from bridge_fmu.kernels.modal import shape_values
+
+        bridge, w, nv = self.bridge, self.w, self.nv
+        weight = max(abs(self.vm.weight), 1.0)
+        q_scale = weight * np.max(np.abs(shape_values(bridge.paths[0], np.linspace(0, bridge.paths[0].length, 9)))) / \
+            np.maximum(w * w, (w[w > 0].min() if np.any(w > 0) else 1.0) ** 2)
+        scales = np.concatenate([q_scale, q_scale * np.maximum(w, 1.0), np.full(nv, 1e-3), np.full(nv, 1e-2)])
+        return scales * atol_scale
 
 
 def _series(scenario, bridge, sol, nm, nc, paths, height, horizontal, forces, rhs, kin) -> dict:

@@ -38,7 +38,7 @@ def static_wheel_loads(vehicle) -> np.ndarray:
 
 def static_deflections(scenario) -> dict[str, float]:
     """Monitor name -> the largest static sag (min uz, m, <= 0) as the vehicle crawls across."""
-    from bridge_fmu.bridge_kernels.shapes import shape_values
+    from bridge_fmu.kernels.modal.shapes import shape_values
     from bridge_fmu.build import modal_model
 
     bridge, vehicle = scenario.bridge, scenario.vehicle

@@ -29,8 +29,6 @@ and the ``.ssp`` branch of ``run`` call it.
 from __future__ import annotations
 
 import atexit
-import math
-import re
 import shutil
 import tempfile
 import zipfile
@@ -44,25 +42,13 @@ from orchestrator.cosim.runner import Orchestrator, RunOptions
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient, Recorded, System, assemble
 from orchestrator.scenarios.parse import load_scenario
 from orchestrator.scenarios.systems import run_options, to_system
-from vbi_common.errors import Problem, ProblemCollector, ScenarioError
-
-SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
-SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
-SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
-OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
-VBI = "https://github.com/vbi-cosim/ssp/1.0"
-NS = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "osp": OSP, "vbi": VBI}
-for _prefix, _uri in NS.items():
-    ET.register_namespace(_prefix, _uri)
+from orchestrator.ssp.ssd import NS, SsdReader, qname, source_in_package
+from vbi_common.errors import Problem, ScenarioError
 
 SSD_FILE = "SystemStructure.ssd"
 DEFAULT_STEP = 1e-3
 CONNECTOR_KINDS = {"input": "input", "output": "output", "parameter": "parameter"}
 SSC_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String"}
-
-
-def _q(prefix: str, tag: str) -> str:
-    return f"{{{NS[prefix]}}}{tag}"
 
 
 def _unit_definitions(fmu: Path) -> dict[str, dict[str, str]]:
@@ -79,7 +65,7 @@ def _unit_definitions(fmu: Path) -> dict[str, dict[str, str]]:
 def _value_element(parent: ET.Element, ns: str, vtype: str, value) -> None:
     text = {"Real": lambda v: repr(float(v)), "Integer": lambda v: str(int(v)),
             "Boolean": lambda v: "true" if v else "false", "String": str}[vtype](value)
-    ET.SubElement(parent, _q(ns, vtype), value=text)
+    ET.SubElement(parent, qname(ns, vtype), value=text)
 
 
 def system_structure(system: System, opts: RunOptions, fmu_sources: dict[str, str], name: str) -> ET.Element:
@@ -87,56 +73,56 @@ def system_structure(system: System, opts: RunOptions, fmu_sources: dict[str, st
 
     ``fmu_sources`` maps instance names to the FMU's path inside the package.
     """
-    root = ET.Element(_q("ssd", "SystemStructureDescription"), version="1.0", name=name or "vbi-cosim system",
+    root = ET.Element(qname("ssd", "SystemStructureDescription"), version="1.0", name=name or "vbi-cosim system",
                       generationTool="vbi-cosim")
-    sysel = ET.SubElement(root, _q("ssd", "System"), name="vbi")
-    elements = ET.SubElement(sysel, _q("ssd", "Elements"))
+    sysel = ET.SubElement(root, qname("ssd", "System"), name="vbi")
+    elements = ET.SubElement(sysel, qname("ssd", "Elements"))
     units: dict[str, dict[str, str]] = {}
     for inst in system.instances:
         info = read_fmu_info(inst.path)
         known_units = _unit_definitions(inst.path)
-        comp = ET.SubElement(elements, _q("ssd", "Component"), name=inst.name,
+        comp = ET.SubElement(elements, qname("ssd", "Component"), name=inst.name,
                              type="application/x-fmu-sharedlibrary", source=fmu_sources[inst.name])
-        connectors = ET.SubElement(comp, _q("ssd", "Connectors"))
+        connectors = ET.SubElement(comp, qname("ssd", "Connectors"))
         for var in info.variables.values():
             if var.causality not in CONNECTOR_KINDS or var.type not in SSC_TYPES:
                 continue
-            c = ET.SubElement(connectors, _q("ssd", "Connector"), name=var.name, kind=CONNECTOR_KINDS[var.causality])
-            typed = ET.SubElement(c, _q("ssc", SSC_TYPES[var.type]))
+            c = ET.SubElement(connectors, qname("ssd", "Connector"), name=var.name, kind=CONNECTOR_KINDS[var.causality])
+            typed = ET.SubElement(c, qname("ssc", SSC_TYPES[var.type]))
             if var.type == "Real" and var.unit and var.unit in known_units:
                 typed.set("unit", var.unit)
                 units[var.unit] = known_units[var.unit]
         if inst.parameters:
-            bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
-            binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))
-            values = ET.SubElement(binding, _q("ssd", "ParameterValues"))
-            pset = ET.SubElement(values, _q("ssv", "ParameterSet"), version="1.0", name=f"{inst.name} parameters")
-            params = ET.SubElement(pset, _q("ssv", "Parameters"))
+            bindings = ET.SubElement(comp, qname("ssd", "ParameterBindings"))
+            binding = ET.SubElement(bindings, qname("ssd", "ParameterBinding"))
+            values = ET.SubElement(binding, qname("ssd", "ParameterValues"))
+            pset = ET.SubElement(values, qname("ssv", "ParameterSet"), version="1.0", name=f"{inst.name} parameters")
+            params = ET.SubElement(pset, qname("ssv", "Parameters"))
             for pname, value in inst.parameters.items():
                 var = info.variables[pname]
-                p = ET.SubElement(params, _q("ssv", "Parameter"), name=pname)
+                p = ET.SubElement(params, qname("ssv", "Parameter"), name=pname)
                 _value_element(p, "ssv", var.type, value)
     if system.connections:
-        conns = ET.SubElement(sysel, _q("ssd", "Connections"))
+        conns = ET.SubElement(sysel, qname("ssd", "Connections"))
         for c in system.connections:
             (src_inst, src_var), (dst_inst, dst_var) = (c.source.split(".", 1), c.target.split(".", 1))
-            ET.SubElement(conns, _q("ssd", "Connection"), startElement=src_inst, startConnector=src_var,
+            ET.SubElement(conns, qname("ssd", "Connection"), startElement=src_inst, startConnector=src_var,
                           endElement=dst_inst, endConnector=dst_var)
     if units:
-        uel = ET.SubElement(root, _q("ssd", "Units"))
+        uel = ET.SubElement(root, qname("ssd", "Units"))
         for uname in sorted(units):
-            u = ET.SubElement(uel, _q("ssc", "Unit"), name=uname)
-            ET.SubElement(u, _q("ssc", "BaseUnit"), units[uname])
-    de = ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime=repr(opts.start_time),
+            u = ET.SubElement(uel, qname("ssc", "Unit"), name=uname)
+            ET.SubElement(u, qname("ssc", "BaseUnit"), units[uname])
+    de = ET.SubElement(root, qname("ssd", "DefaultExperiment"), startTime=repr(opts.start_time),
                        stopTime=repr(opts.stop_time))
-    ann = ET.SubElement(ET.SubElement(de, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+    ann = ET.SubElement(ET.SubElement(de, qname("ssd", "Annotations")), qname("ssc", "Annotation"),
                         type="com.opensimulationplatform")
-    algo = ET.SubElement(ann, _q("osp", "Algorithm"))
-    ET.SubElement(algo, _q("osp", "FixedStepAlgorithm"), baseStepSize=repr(opts.step))
+    algo = ET.SubElement(ann, qname("osp", "Algorithm"))
+    ET.SubElement(algo, qname("osp", "FixedStepAlgorithm"), baseStepSize=repr(opts.step))
 
-    vbi = ET.SubElement(ET.SubElement(root, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+    vbi = ET.SubElement(ET.SubElement(root, qname("ssd", "Annotations")), qname("ssc", "Annotation"),
                         type="org.vbi-cosim.coupling")
-    coupling = ET.SubElement(vbi, _q("vbi", "Coupling"), step=repr(opts.step), scheme=opts.scheme,
+    coupling = ET.SubElement(vbi, qname("vbi", "Coupling"), step=repr(opts.step), scheme=opts.scheme,
                              extrapolation=str(opts.extrapolation), autoGradients=str(system.auto_gradients).lower(),
                              tolerance=repr(opts.iteration.tolerance),
                              maxIterations=str(opts.iteration.max_iterations),
@@ -146,13 +132,13 @@ def system_structure(system: System, opts: RunOptions, fmu_sources: dict[str, st
     if system.gauss_seidel_order:
         coupling.set("order", " ".join(system.gauss_seidel_order))
     for c in system.connections:
-        el = ET.SubElement(coupling, _q("vbi", "Connection"), start=c.source, end=c.target, sample=c.sample)
+        el = ET.SubElement(coupling, qname("vbi", "Connection"), start=c.source, end=c.target, sample=c.sample)
         if c.extrapolation is not None:
             el.set("extrapolation", str(c.extrapolation))
     for g in system.gradients:
-        ET.SubElement(coupling, _q("vbi", "Gradient"), value=g.value, slope=g.slope)
+        ET.SubElement(coupling, qname("vbi", "Gradient"), value=g.value, slope=g.slope)
     for r in system.record:
-        ET.SubElement(coupling, _q("vbi", "Record"), variable=r.variable, column=r.column)
+        ET.SubElement(coupling, qname("vbi", "Record"), variable=r.variable, column=r.column)
     return root
 
 
@@ -185,84 +171,6 @@ def export_ssp(scenario_path: str | Path, out: str | Path, cache_dir: str | Path
 
 # -- reading a package back -----------------------------------------------------------
 
-class _Reader:
-    """Typed reading of the SystemStructure.ssd of one package; every problem names the element and
-    attribute (``DefaultExperiment.stopTime``, ``Component 'bridge'.source``) and the package."""
-
-    def __init__(self, path: Path):
-        self.path = path
-        self.problems = ProblemCollector(path)
-
-    def number(self, text: str | None, key: str, default=None, kind=float, positive: bool = False,
-               lo: float | None = None, hi: float | None = None):
-        if text is None:
-            if default is None:
-                self.problems.add(key, "missing: expected a number")
-            return default
-        try:
-            value = kind(text.strip())
-        except ValueError:
-            self.problems.add(key, f"expected {'an integer' if kind is int else 'a number'}, got {text!r}")
-            return default
-        if kind is float and not math.isfinite(value):
-            self.problems.add(key, f"expected a finite number, got {text!r}")
-            return default
-        if positive and not value > 0:
-            self.problems.add(key, f"expected a number > 0, got {text!r}")
-            return default
-        if (lo is not None and value < lo) or (hi is not None and value > hi):
-            self.problems.add(key, f"expected {'an integer' if kind is int else 'a number'} in {lo}..{hi}, "
-                                   f"got {text!r}")
-            return default
-        return value
-
-    def attribute(self, el: ET.Element, name: str, key: str) -> str | None:
-        value = el.get(name)
-        if value is None or not value.strip():
-            self.problems.add(f"{key}.{name}", "missing: a required attribute")
-            return None
-        return value
-
-    def parameter_value(self, p: ET.Element, key: str):
-        for vtype in ("Real", "Integer", "Boolean", "String"):
-            el = p.find(f"ssv:{vtype}", NS)
-            if el is None:
-                continue
-            text = el.get("value")
-            if text is None:
-                self.problems.add(key, f"ssv:{vtype} has no value attribute")
-                return None
-            if vtype == "Real":
-                return self.number(text, key, math.nan)
-            if vtype == "Integer":
-                return self.number(text, key, 0, int)
-            if vtype == "Boolean":
-                if text not in ("true", "false", "1", "0"):
-                    self.problems.add(key, f"expected true, false, 1 or 0, got {text!r}")
-                return text in ("true", "1")
-            return text
-        self.problems.add(key, "has no Real, Integer, Boolean or String value")
-        return None
-
-
-def _source_in_package(reader: _Reader, source: str, names: set[str], key: str) -> str | None:
-    """The package entry a Component's ``source`` names; a problem for anything outside the package."""
-    if re.match(r"^[A-Za-z][A-Za-z0-9+.-]*:", source):
-        reader.problems.add(key, f"{source!r} is a URI; expected a path inside the package, e.g. "
-                                 "resources/bridge.fmu")
-        return None
-    parts = source.split("/")
-    if source.startswith("/") or "\\" in source or ".." in parts:
-        reader.problems.add(key, f"{source!r} leaves the package; expected a path inside it, e.g. "
-                                 "resources/bridge.fmu")
-        return None
-    entry = "/".join(x for x in parts if x not in ("", "."))
-    if entry not in names:
-        have = sorted(n for n in names if n.endswith(".fmu"))
-        reader.problems.add(key, f"{source!r} is not a file in the package; expected one of {have}")
-        return None
-    return entry
-
 
 def read_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> tuple[System, RunOptions]:
     """The System and RunOptions of an SSP package (unpacked into ``unpack_dir``, default a fresh
@@ -276,69 +184,22 @@ def read_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> tuple[Sy
         a Component whose source is not a file in the package.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"file not found: {path}")
-    if not zipfile.is_zipfile(path):
-        raise ScenarioError(f"not an SSP package (not a zip archive): {path}")
-    names = set(check_archive(path, what="SSP package"))
-    if SSD_FILE not in names:
-        raise ScenarioError(f"{path}: no {SSD_FILE} at the root of the package")
-    with zipfile.ZipFile(path) as z:
-        ssd = z.read(SSD_FILE)
-    try:
-        root = ET.fromstring(ssd)
-    except ET.ParseError as exc:
-        raise ScenarioError(f"{path}: {SSD_FILE} is not valid XML: {exc}") from None
-    if root.tag != _q("ssd", "SystemStructureDescription"):
-        raise ScenarioError(f"{path}: {SSD_FILE} has the root element {root.tag!r}; expected "
-                            f"ssd:SystemStructureDescription (SSP 1.0)")
-    system_el = root.find("ssd:System", NS)
-    if system_el is None:
-        raise ScenarioError(f"{path}: {SSD_FILE} has no ssd:System element")
-    reader = _Reader(path)
+    root, system_el, names = _read_structure(path)
+    reader = SsdReader(path)
     rp = reader.problems
     if unpack_dir is not None:
         unpack = Path(unpack_dir)
     else:
         unpack = Path(tempfile.mkdtemp(prefix="vbi_ssp_"))
         atexit.register(shutil.rmtree, str(unpack), True)
-    instances, seen = [], set()
-    for k, comp in enumerate(system_el.findall("ssd:Elements/ssd:Component", NS)):
-        key = f"Component[{k + 1}]"
-        name = reader.attribute(comp, "name", key)
-        if name is not None:
-            key = f"Component {name!r}"
-            if name in seen:
-                rp.add(f"{key}.name", "used twice; expected one name per component")
-            seen.add(name)
-        source = reader.attribute(comp, "source", key)
-        entry = _source_in_package(reader, source, names, f"{key}.source") if source is not None else None
-        params = {}
-        for p in comp.findall("ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/"
-                              "ssv:ParameterSet/ssv:Parameters/ssv:Parameter", NS):
-            pname = reader.attribute(p, "name", f"{key}.Parameter")
-            if pname is not None:
-                params[pname] = reader.parameter_value(p, f"{key}.Parameter {pname!r}")
-        if name is not None and entry is not None:
-            instances.append(FmuInstance(name, unpack / entry, params, key=f"component {name!r}"))
-    if not instances and not rp:
-        rp.add("System.Elements", "no ssd:Component: expected one per FMU")
-
-    de = root.find("ssd:DefaultExperiment", NS)
-    if de is None:
-        rp.add("DefaultExperiment", "missing: expected startTime and stopTime")
-    start = reader.number(de.get("startTime") if de is not None else "0", "DefaultExperiment.startTime", 0.0)
-    stop = reader.number(de.get("stopTime") if de is not None else "1", "DefaultExperiment.stopTime")
-    fixed = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
-    step = reader.number(fixed.get("baseStepSize") if fixed is not None else None,
-                         "DefaultExperiment osp:FixedStepAlgorithm.baseStepSize", DEFAULT_STEP, positive=True)
+    instances = _components(reader, system_el, names, unpack)
+    start, stop, step = _experiment(reader, root)
     ssd_connections = []
     for j, el in enumerate(system_el.findall("ssd:Connections/ssd:Connection", NS)):
         key = f"Connection[{j + 1}]"
         ends = [reader.attribute(el, a, key) for a in ("startElement", "startConnector", "endElement", "endConnector")]
         if None not in ends:
             ssd_connections.append((f"{ends[0]}.{ends[1]}", f"{ends[2]}.{ends[3]}"))
-
     vbi = None
     for ann in root.findall("ssd:Annotations/ssc:Annotation", NS):
         if ann.get("type") == "org.vbi-cosim.coupling":
@@ -352,10 +213,85 @@ def read_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> tuple[Sy
         connections = tuple(Connection(a, b) for a, b in ssd_connections)
         system = System(tuple(instances), connections)
         return system, RunOptions(step=step, stop_time=stop, start_time=start, name=root.get("name", ""))
+    connections, gradients, record = _coupling_tables(reader, c, ssd_connections)
+    opts = _coupling_options(reader, c, start, stop, root.get("name", ""))
+    rp.raise_if_any()
+    safe_extract(path, unpack, what="SSP package")
+    system = System(tuple(instances), tuple(connections), tuple(gradients), tuple(record),
+                    tuple(c.get("order", "").split()), c.get("autoGradients") == "true")
+    return system, opts
 
-    from orchestrator.cosim.loop.master import IterationOptions
+
+def _read_structure(path: Path) -> tuple[ET.Element, ET.Element, set[str]]:
+    """The package's SystemStructure.ssd root and its ssd:System, and the package's entries."""
+    if not path.is_file():
+        raise ScenarioError(f"file not found: {path}")
+    if not zipfile.is_zipfile(path):
+        raise ScenarioError(f"not an SSP package (not a zip archive): {path}")
+    names = set(check_archive(path, what="SSP package"))
+    if SSD_FILE not in names:
+        raise ScenarioError(f"{path}: no {SSD_FILE} at the root of the package")
+    with zipfile.ZipFile(path) as z:
+        ssd = z.read(SSD_FILE)
+    try:
+        root = ET.fromstring(ssd)
+    except ET.ParseError as exc:
+        raise ScenarioError(f"{path}: {SSD_FILE} is not valid XML: {exc}") from None
+    if root.tag != qname("ssd", "SystemStructureDescription"):
+        raise ScenarioError(f"{path}: {SSD_FILE} has the root element {root.tag!r}; expected "
+                            f"ssd:SystemStructureDescription (SSP 1.0)")
+    system_el = root.find("ssd:System", NS)
+    if system_el is None:
+        raise ScenarioError(f"{path}: {SSD_FILE} has no ssd:System element")
+    return root, system_el, names
+
+
+def _components(reader: SsdReader, system_el: ET.Element, names: set[str], unpack: Path) -> list[FmuInstance]:
+    """One FmuInstance per ssd:Component, its FMU where the package is unpacked, its parameters."""
+    rp = reader.problems
+    instances, seen = [], set()
+    for k, comp in enumerate(system_el.findall("ssd:Elements/ssd:Component", NS)):
+        key = f"Component[{k + 1}]"
+        name = reader.attribute(comp, "name", key)
+        if name is not None:
+            key = f"Component {name!r}"
+            if name in seen:
+                rp.add(f"{key}.name", "used twice; expected one name per component")
+            seen.add(name)
+        source = reader.attribute(comp, "source", key)
+        entry = source_in_package(reader, source, names, f"{key}.source") if source is not None else None
+        params = {}
+        for p in comp.findall("ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/"
+                              "ssv:ParameterSet/ssv:Parameters/ssv:Parameter", NS):
+            pname = reader.attribute(p, "name", f"{key}.Parameter")
+            if pname is not None:
+                params[pname] = reader.parameter_value(p, f"{key}.Parameter {pname!r}")
+        if name is not None and entry is not None:
+            instances.append(FmuInstance(name, unpack / entry, params, key=f"component {name!r}"))
+    if not instances and not rp:
+        rp.add("System.Elements", "no ssd:Component: expected one per FMU")
+    return instances
+
+
+def _experiment(reader: SsdReader, root: ET.Element) -> tuple[float, float, float]:
+    """Start and stop time of the ssd:DefaultExperiment and its OSP fixed step, s."""
+    de = root.find("ssd:DefaultExperiment", NS)
+    if de is None:
+        reader.problems.add("DefaultExperiment", "missing: expected startTime and stopTime")
+    start = reader.number(de.get("startTime") if de is not None else "0", "DefaultExperiment.startTime", 0.0)
+    stop = reader.number(de.get("stopTime") if de is not None else "1", "DefaultExperiment.stopTime")
+    fixed = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
+    step = reader.number(fixed.get("baseStepSize") if fixed is not None else None,
+                         "DefaultExperiment osp:FixedStepAlgorithm.baseStepSize", DEFAULT_STEP, positive=True)
+    return start, stop, step
+
+
+def _coupling_tables(reader: SsdReader, c: ET.Element, ssd_connections: list[tuple[str, str]]
+                     ) -> tuple[list[Connection], list[Gradient], list[Recorded]]:
+    """The vbi:Coupling annotation's connections (the same as the ssd:Connections), gradients and records."""
     from orchestrator.cosim.system import SAMPLES
 
+    rp = reader.problems
     connections = []
     for j, el in enumerate(c.findall("vbi:Connection", NS)):
         key = f"vbi:Connection[{j + 1}]"
@@ -385,22 +321,23 @@ def read_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> tuple[Sy
         v, col = reader.attribute(el, "variable", key), reader.attribute(el, "column", key)
         if v is not None and col is not None:
             record.append(Recorded(v, col))
-    order = tuple(c.get("order", "").split())
+    return connections, gradients, record
+
+
+def _coupling_options(reader: SsdReader, c: ET.Element, start: float, stop: float, name: str) -> RunOptions:
+    """The run options of the vbi:Coupling annotation (step, scheme, extrapolation, iteration, output)."""
+    from orchestrator.cosim.loop.master import IterationOptions
+
     iteration = IterationOptions(reader.number(c.get("tolerance"), "vbi:Coupling.tolerance", 1e-10, positive=True),
                                  reader.number(c.get("maxIterations"), "vbi:Coupling.maxIterations", 50, int, lo=1),
                                  reader.number(c.get("relaxation"), "vbi:Coupling.relaxation", 1.0, positive=True))
     oi = c.get("outputInterval")
-    opts = RunOptions(step=reader.number(c.get("step"), "vbi:Coupling.step", positive=True),
+    return RunOptions(step=reader.number(c.get("step"), "vbi:Coupling.step", positive=True),
                       stop_time=stop, start_time=start, scheme=c.get("scheme", "jacobi"),
                       extrapolation=reader.number(c.get("extrapolation"), "vbi:Coupling.extrapolation", 1, int,
                                                   lo=0, hi=2),
                       output_interval=reader.number(oi, "vbi:Coupling.outputInterval", positive=True)
-                      if oi is not None else None, iteration=iteration, name=root.get("name", ""))
-    rp.raise_if_any()
-    safe_extract(path, unpack, what="SSP package")
-    system = System(tuple(instances), tuple(connections), tuple(gradients), tuple(record), order,
-                    c.get("autoGradients") == "true")
-    return system, opts
+                      if oi is not None else None, iteration=iteration, name=name)
 
 
 def run_ssp(path: str | Path, out_dir: str | Path | None = None, plot: bool = False):
