@@ -1,5 +1,5 @@
 /*
- * cosim_adaptive.c - adaptive exchange steps (issue 14, item 2): the step controller,
+ * cosim_adaptive.c - adaptive exchange steps (docs/coupling_error.md): the step controller,
  * rejection with state rollback, the stencils over non-uniform history, and the cut of
  * intervals onto the output times (see VbiCosim.adaptive in vbi_cosim.h).
  *

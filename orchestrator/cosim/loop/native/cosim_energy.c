@@ -1,5 +1,5 @@
 /*
- * cosim_energy.c - the interface energy of every bridge-vehicle contact (issue 14).
+ * cosim_energy.c - the interface energy of every bridge-vehicle contact (docs/coupling.md).
  *
  * Per contact and communication point, the power Fz * w_dot as each side saw it at the
  * end of the interval just done (see VbiCosim.n_energy in vbi_cosim.h): the bridge with

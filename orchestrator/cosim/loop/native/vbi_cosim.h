@@ -71,7 +71,7 @@ enum VbiOutcome {
     VBI_ERROR_ESTIMATE       /* local error estimate over the limit: index = connection, residual */
 };
 
-/* Interface energy (issue 14): per contact e, energy[VBI_ENERGY * e + ...]. */
+/* Interface energy (docs/coupling.md): per contact e, energy[VBI_ENERGY * e + ...]. */
 enum { VBI_E_BRIDGE = 0, VBI_E_VEHICLE, VBI_E_ABS, VBI_E_P_BRIDGE, VBI_E_P_VEHICLE, VBI_E_LOADED, VBI_ENERGY };
 
 /* Per-variable type of a record group. */
@@ -197,7 +197,7 @@ typedef struct {
     int32_t valid;     /* set by vbi_cosim_validate */
     VbiError error;
 
-    /* -- interface energy (issue 14; n_energy = 0: none) ------------------------------------
+    /* -- interface energy (docs/coupling.md; n_energy = 0: none) ----------------------------
      * Contact e couples connections energy_conn[3 e ..]: fz (vehicle Fz -> bridge Fz),
      * duz (bridge duz -> vehicle duz) and dduz (bridge dduz -> vehicle dduz, -1 if none).
      * At every communication point t_{n+1} the power each side saw at the end of the
@@ -217,14 +217,14 @@ typedef struct {
     double *inputs;      /* [2][n_conn]: each input's value over the current interval, h times its slope */
     double *energy_rows; /* [row_capacity][n_energy + 1]: residual per contact and in total, per row */
 
-    /* -- a last interval shorter than h (issue 14, item 5) --------------------------------
+    /* -- a last interval shorter than h (it ends at the stop time) ------------------------
      * last_step > 0: the run has last_step intervals, the last one ends at t_last (< t0 +
      * last_step h) instead of t0 + last_step h, and its end is recorded whatever `every`.
      * 0: every interval is h long (t_last unused). */
     int64_t last_step;
     double t_last;
 
-    /* -- local error estimate (issue 14, item 2's estimate) ---------------------------------
+    /* -- local error estimate (docs/coupling.md) --------------------------------------------
      * Per interval, once the history is full (and not over a shorter last interval):
      * max over the connections not held (held[j] = 0: the master extrapolates them) of
      * |y_{n+1,j} - P_j(t_{n+1})| / max(scale_j, |y_{n+1,j}|), P the connection's
@@ -238,7 +238,7 @@ typedef struct {
     double error_since_row;    /* written */
     double *error_rows;        /* [row_capacity] */
 
-    /* -- adaptive exchange steps (issue 14, item 2; cosim_adaptive.c) ----------------------
+    /* -- adaptive exchange steps (docs/coupling_error.md; cosim_adaptive.c) ----------------
      * adaptive = 0: fixed steps, nothing below is read. adaptive = 1: every interval's
      * length is chosen by the step controller from the local error estimate (settled
      * value against the prediction its target used: the master's extrapolation for a
@@ -281,7 +281,7 @@ typedef struct {
     double h_min_taken, h_max_taken; /* shortest and longest accepted interval */
     int32_t done;                    /* t_stop reached */
 
-    /* -- the vehicle's own contact velocity (issue 14; energy_reads NULL: none) -------------
+    /* -- the vehicle's own contact velocity (implicit contacts; energy_reads NULL: none) ----
      * A vehicle that declares contact[k].duz_used (the elastic surface velocity its contact
      * law used at the end of the interval) has it read after every interval (energy_reads,
      * per FMU, index = contact e) into energy_used[e]; where bit 0 of energy_read[e] is set,
