@@ -13,72 +13,14 @@
  * Build: cc -std=c99 -O2 -I vbi_common/native/fmi2 -o native_bridge_step native_bridge_step.c -ldl -lm
  */
 #define _XOPEN_SOURCE 700
-#include <dlfcn.h>
 #include <limits.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
-#include "fmi2Functions.h"
-
-static char *read_file(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *text = malloc((size_t)n + 1);
-    if (text && fread(text, 1, (size_t)n, f) != (size_t)n) {
-        free(text);
-        text = NULL;
-    }
-    if (text)
-        text[n] = '\0';
-    fclose(f);
-    return text;
-}
-
-static int attribute(const char *start, const char *end, const char *attr, char *out, size_t size)
-{
-    char key[64];
-    snprintf(key, sizeof key, " %s=\"", attr);
-    const char *p = strstr(start, key);
-    if (!p || p >= end)
-        return 0;
-    const char *v = p + strlen(key), *q = strchr(v, '"');
-    if (!q || q >= end || (size_t)(q - v) >= size)
-        return 0;
-    memcpy(out, v, (size_t)(q - v));
-    out[q - v] = '\0';
-    return 1;
-}
-
-static long value_reference(const char *xml, const char *name)
-{
-    char buf[512], vr[32];
-    for (const char *p = strstr(xml, "<ScalarVariable"); p; p = strstr(p + 1, "<ScalarVariable")) {
-        const char *end = strchr(p, '>');
-        if (!end)
-            break;
-        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0 &&
-            attribute(p, end, "valueReference", vr, sizeof vr))
-            return strtol(vr, NULL, 10);
-    }
-    return -1;
-}
-
-static void log_message(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                        fmi2String message, ...)
-{
-    (void)env;
-    (void)category;
-    fprintf(stderr, "[%s] status %d: %s\n", instance ? instance : "?", (int)status, message);
-}
+#include "../tests/native/host_common.h" /* file, XML and dlopen helpers shared by the C hosts */
 
 static int cmp(const void *a, const void *b)
 {
@@ -108,12 +50,10 @@ int main(int argc, char **argv)
     if (nc < 1 || n_steps < 1 || repeats < 1)
         return 2;
     snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
-    char *xml = read_file(path);
+    char *xml = host_read_file(path);
     if (!xml)
         return 2;
-    const char *cs = strstr(xml, "<CoSimulation"), *md = strstr(xml, "<fmiModelDescription");
-    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier) ||
-        !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid))
+    if (!host_identity(xml, identifier, sizeof identifier, guid, sizeof guid))
         return 2;
     const int n_in = 4 * nc, n_out = 3 * nc + 1;
     fmi2ValueReference *vin = malloc(sizeof *vin * (size_t)n_in), *vout = malloc(sizeof *vout * (size_t)n_out);
@@ -123,37 +63,25 @@ int main(int argc, char **argv)
     for (int k = 0; k < nc; k++) {
         for (int q = 0; q < 4; q++) {
             snprintf(name, sizeof name, "contact[%d].%s", k + 1, IN[q]);
-            vin[4 * k + q] = (fmi2ValueReference)value_reference(xml, name);
+            vin[4 * k + q] = (fmi2ValueReference)host_value_reference(xml, name);
         }
         for (int q = 0; q < 3; q++) {
             snprintf(name, sizeof name, "contact[%d].%s", k + 1, OUT[q]);
-            vout[3 * k + q] = (fmi2ValueReference)value_reference(xml, name);
+            vout[3 * k + q] = (fmi2ValueReference)host_value_reference(xml, name);
         }
         s0[k] = 1.0 + 23.0 * k / nc;
         in[4 * k + 1] = 10.0;
         in[4 * k + 2] = -1.0e5;
     }
-    vout[3 * nc] = (fmi2ValueReference)value_reference(xml, "monitor.mid.uz");
+    vout[3 * nc] = (fmi2ValueReference)host_value_reference(xml, "monitor.mid.uz");
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, identifier);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "cannot load %s: %s\n", path, dlerror());
+    HostFmu fmu;
+    if (!host_load(&fmu, path, "native_bridge_step", 0))
         return 1;
-    }
-    fmi2InstantiateTYPE *instantiate = (fmi2InstantiateTYPE *)dlsym(lib, "fmi2Instantiate");
-    fmi2SetupExperimentTYPE *setup = (fmi2SetupExperimentTYPE *)dlsym(lib, "fmi2SetupExperiment");
-    fmi2EnterInitializationModeTYPE *enter =
-        (fmi2EnterInitializationModeTYPE *)dlsym(lib, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE *exit_init =
-        (fmi2ExitInitializationModeTYPE *)dlsym(lib, "fmi2ExitInitializationMode");
-    fmi2SetRealTYPE *set_real = (fmi2SetRealTYPE *)dlsym(lib, "fmi2SetReal");
-    fmi2GetRealTYPE *get_real = (fmi2GetRealTYPE *)dlsym(lib, "fmi2GetReal");
-    fmi2DoStepTYPE *do_step = (fmi2DoStepTYPE *)dlsym(lib, "fmi2DoStep");
-    fmi2FreeInstanceTYPE *free_instance = (fmi2FreeInstanceTYPE *)dlsym(lib, "fmi2FreeInstance");
     snprintf(path, sizeof path, "file://%s/resources", dir);
-    fmi2CallbackFunctions cb = {log_message, calloc, free, NULL, NULL};
-    fmi2Component c = instantiate("bench", fmi2CoSimulation, guid, path, &cb, fmi2False, fmi2False);
-    if (!c || setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) || enter(c) || exit_init(c))
+    fmi2CallbackFunctions cb = {host_logger, calloc, free, NULL, NULL};
+    fmi2Component c = fmu.instantiate("bench", fmi2CoSimulation, guid, path, &cb, fmi2False, fmi2False);
+    if (!c || fmu.setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) || fmu.enter(c) || fmu.exit_init(c))
         return 1;
     const double h = 1e-3;
     long step = 0;
@@ -163,8 +91,8 @@ int main(int argc, char **argv)
             const double t = step * h;
             for (int k = 0; k < nc; k++)
                 in[4 * k] = 1.0 + fmod(s0[k] - 1.0 + 10.0 * t, 23.0);
-            if (set_real(c, vin, (size_t)n_in, in) > fmi2Warning || do_step(c, t, h, fmi2True) > fmi2Warning ||
-                get_real(c, vout, (size_t)n_out, out) > fmi2Warning) {
+            if (fmu.set_real(c, vin, (size_t)n_in, in) > fmi2Warning || fmu.do_step(c, t, h, fmi2True) > fmi2Warning ||
+                fmu.get_real(c, vout, (size_t)n_out, out) > fmi2Warning) {
                 fprintf(stderr, "an FMI call failed at step %ld\n", step);
                 return 1;
             }
@@ -174,8 +102,8 @@ int main(int argc, char **argv)
     }
     qsort(times, (size_t)repeats, sizeof *times, cmp);
     printf("us_per_step %.4f min %.4f\n", times[repeats / 2], times[0]);
-    free_instance(c);
-    dlclose(lib);
+    fmu.free_instance(c);
+    host_unload(&fmu);
     free(vin);
     free(vout);
     free(in);

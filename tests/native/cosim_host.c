@@ -19,28 +19,17 @@
  * Build: cc -std=c99 -O2 -Wall -Wextra -I vbi_common/native/fmi2 -o cosim_host cosim_host.c -ldl
  */
 #define _XOPEN_SOURCE 700
-#include <dlfcn.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
+#include "host_common.h"
 
 #define MAX_LINKS 1024
 
 typedef struct {
-    void *lib;
+    HostFmu fn;
     fmi2Component c;
-    fmi2InstantiateTYPE *instantiate;
-    fmi2SetupExperimentTYPE *setup;
-    fmi2EnterInitializationModeTYPE *enter;
-    fmi2ExitInitializationModeTYPE *exit_init;
-    fmi2SetRealTYPE *set_real;
-    fmi2GetRealTYPE *get_real;
-    fmi2DoStepTYPE *do_step;
-    fmi2TerminateTYPE *terminate;
-    fmi2FreeInstanceTYPE *free_instance;
 } Fmu;
 
 typedef struct {
@@ -54,49 +43,12 @@ typedef struct {
     double value;
 } Item;
 
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...)
-{
-    (void)env;
-    va_list ap;
-    va_start(ap, message);
-    fprintf(stderr, "[%s] %s (status %d): ", name ? name : "?", category ? category : "", (int)status);
-    vfprintf(stderr, message, ap);
-    fputc('\n', stderr);
-    va_end(ap);
-}
-
-static void *sym(void *lib, const char *name, int *ok)
-{
-    void *p = dlsym(lib, name);
-    if (!p) {
-        fprintf(stderr, "missing symbol %s\n", name);
-        *ok = 0;
-    }
-    return p;
-}
-
 static int load(Fmu *f, const char *dir, const char *id)
 {
     char path[4096];
     if (snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id) >= (int)sizeof path)
         return 0;
-    f->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!f->lib) {
-        fprintf(stderr, "dlopen %s: %s\n", path, dlerror());
-        return 0;
-    }
-    int ok = 1;
-    *(void **)&f->instantiate = sym(f->lib, "fmi2Instantiate", &ok);
-    *(void **)&f->setup = sym(f->lib, "fmi2SetupExperiment", &ok);
-    *(void **)&f->enter = sym(f->lib, "fmi2EnterInitializationMode", &ok);
-    *(void **)&f->exit_init = sym(f->lib, "fmi2ExitInitializationMode", &ok);
-    *(void **)&f->set_real = sym(f->lib, "fmi2SetReal", &ok);
-    *(void **)&f->get_real = sym(f->lib, "fmi2GetReal", &ok);
-    *(void **)&f->do_step = sym(f->lib, "fmi2DoStep", &ok);
-    *(void **)&f->terminate = sym(f->lib, "fmi2Terminate", &ok);
-    *(void **)&f->free_instance = sym(f->lib, "fmi2FreeInstance", &ok);
-    return ok;
+    return host_load(&f->fn, path, "cosim_host", 0);
 }
 
 /* "a:12>b:3" -> link; "a:12" -> item; "a:12=3.5" -> item with value. */
@@ -184,7 +136,7 @@ int main(int argc, char **argv)
     memset(fmu, 0, sizeof fmu);
     int status = 0;
     double t = 0.0;
-    const fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    const fmi2CallbackFunctions cb = {host_logger, calloc, free, NULL, NULL};
     for (int i = 0; i < 2; i++) {
         const char *dir = argv[1 + 3 * i], *id = argv[2 + 3 * i], *guid = argv[3 + 3 * i];
         char uri[4200];
@@ -193,46 +145,45 @@ int main(int argc, char **argv)
             goto done;
         }
         snprintf(uri, sizeof uri, "file://%s/resources", dir);
-        fmu[i].c = fmu[i].instantiate(i ? "b" : "a", fmi2CoSimulation, guid, uri, &cb, fmi2False, fmi2False);
+        fmu[i].c = fmu[i].fn.instantiate(i ? "b" : "a", fmi2CoSimulation, guid, uri, &cb, fmi2False, fmi2False);
         if (!fmu[i].c) {
             fprintf(stderr, "fmi2Instantiate of %s failed\n", id);
             status = 1;
             goto done;
         }
-        CHECK(fmu[i].setup(fmu[i].c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
+        CHECK(fmu[i].fn.setup(fmu[i].c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
         for (int k = 0; k < n_par; k++)
             if (par[k].fmu == i)
-                CHECK(fmu[i].set_real(fmu[i].c, &par[k].vr, 1, &par[k].value), "fmi2SetReal (parameter)");
-        CHECK(fmu[i].enter(fmu[i].c), "fmi2EnterInitializationMode");
-        CHECK(fmu[i].exit_init(fmu[i].c), "fmi2ExitInitializationMode");
+                CHECK(fmu[i].fn.set_real(fmu[i].c, &par[k].vr, 1, &par[k].value), "fmi2SetReal (parameter)");
+        CHECK(fmu[i].fn.enter(fmu[i].c), "fmi2EnterInitializationMode");
+        CHECK(fmu[i].fn.exit_init(fmu[i].c), "fmi2ExitInitializationMode");
     }
     for (long n = 0; n <= n_steps; n++) {
         t = (double)n * h;
         double v[MAX_LINKS];
         for (int k = 0; k < n_links; k++) /* read every source first: Jacobi */
-            CHECK(fmu[links[k].from].get_real(fmu[links[k].from].c, &links[k].from_vr, 1, &v[k]), "fmi2GetReal");
+            CHECK(fmu[links[k].from].fn.get_real(fmu[links[k].from].c, &links[k].from_vr, 1, &v[k]), "fmi2GetReal");
         for (int k = 0; k < n_links; k++)
-            CHECK(fmu[links[k].to].set_real(fmu[links[k].to].c, &links[k].to_vr, 1, &v[k]), "fmi2SetReal");
+            CHECK(fmu[links[k].to].fn.set_real(fmu[links[k].to].c, &links[k].to_vr, 1, &v[k]), "fmi2SetReal");
         printf("%.17g", t);
         for (int k = 0; k < n_rec; k++) {
             double x;
-            CHECK(fmu[rec[k].fmu].get_real(fmu[rec[k].fmu].c, &rec[k].vr, 1, &x), "fmi2GetReal (record)");
+            CHECK(fmu[rec[k].fmu].fn.get_real(fmu[rec[k].fmu].c, &rec[k].vr, 1, &x), "fmi2GetReal (record)");
             printf(",%.17g", x);
         }
         printf("\n");
         if (n < n_steps)
             for (int i = 0; i < 2; i++)
-                CHECK(fmu[i].do_step(fmu[i].c, t, h, fmi2True), "fmi2DoStep");
+                CHECK(fmu[i].fn.do_step(fmu[i].c, t, h, fmi2True), "fmi2DoStep");
     }
 done:
     for (int i = 0; i < 2; i++) {
         if (fmu[i].c) {
             if (status == 0)
-                fmu[i].terminate(fmu[i].c);
-            fmu[i].free_instance(fmu[i].c);
+                fmu[i].fn.terminate(fmu[i].c);
+            fmu[i].fn.free_instance(fmu[i].c);
         }
-        if (fmu[i].lib)
-            dlclose(fmu[i].lib);
+        host_unload(&fmu[i].fn);
     }
     return status;
 }

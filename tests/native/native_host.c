@@ -22,15 +22,13 @@
  * Build: cc -std=c99 -O2 -I vbi_common/native/fmi2 -o native_host native_host.c -ldl -lpthread -lm
  */
 #define _XOPEN_SOURCE 700
-#include <dlfcn.h>
 #include <limits.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
+#include "host_common.h"
 
 #define MAX_VARS 512
 #define MAX_THREADS 16
@@ -41,24 +39,7 @@ typedef struct {
     double a, b; /* input value a + b t */
 } Var;
 
-typedef struct {
-    fmi2InstantiateTYPE *instantiate;
-    fmi2SetupExperimentTYPE *setup;
-    fmi2EnterInitializationModeTYPE *enter;
-    fmi2ExitInitializationModeTYPE *exit_init;
-    fmi2SetRealTYPE *set_real;
-    fmi2GetRealTYPE *get_real;
-    fmi2DoStepTYPE *do_step;
-    fmi2TerminateTYPE *terminate;
-    fmi2ResetTYPE *reset;
-    fmi2FreeInstanceTYPE *free_instance;
-    fmi2GetFMUstateTYPE *get_state;
-    fmi2SetFMUstateTYPE *set_state;
-    fmi2FreeFMUstateTYPE *free_state;
-    fmi2SerializedFMUstateSizeTYPE *state_size;
-    fmi2SerializeFMUstateTYPE *serialize;
-    fmi2DeSerializeFMUstateTYPE *deserialize;
-} Api;
+typedef HostFmu Api;
 
 typedef struct {
     const Api *api;
@@ -72,66 +53,6 @@ typedef struct {
     int status;      /* 0 ok, 1 FMI failure, 3 mismatch */
     char name[32];
 } Job;
-
-static char *read_file(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *text = malloc((size_t)n + 1);
-    if (text && fread(text, 1, (size_t)n, f) != (size_t)n) {
-        free(text);
-        text = NULL;
-    }
-    if (text)
-        text[n] = '\0';
-    fclose(f);
-    return text;
-}
-
-static int attribute(const char *start, const char *end, const char *attr, char *out, size_t size)
-{
-    char key[64];
-    snprintf(key, sizeof key, " %s=\"", attr);
-    const char *p = strstr(start, key);
-    if (!p || p >= end)
-        return 0;
-    const char *v = p + strlen(key), *q = strchr(v, '"');
-    if (!q || q >= end || (size_t)(q - v) >= size)
-        return 0;
-    memcpy(out, v, (size_t)(q - v));
-    out[q - v] = '\0';
-    return 1;
-}
-
-static long value_reference(const char *xml, const char *name)
-{
-    char buf[512], vr[32];
-    for (const char *p = strstr(xml, "<ScalarVariable"); p; p = strstr(p + 1, "<ScalarVariable")) {
-        const char *end = strchr(p, '>');
-        if (!end)
-            break;
-        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0 &&
-            attribute(p, end, "valueReference", vr, sizeof vr))
-            return strtol(vr, NULL, 10);
-    }
-    return -1;
-}
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...)
-{
-    (void)env;
-    va_list args;
-    va_start(args, message);
-    fprintf(stderr, "[%s] %s (status %d): ", instance ? instance : "?", category ? category : "", (int)status);
-    vfprintf(stderr, message, args);
-    fputc('\n', stderr);
-    va_end(args);
-}
 
 #define CHECK(call, what)                                                                           \
     do {                                                                                            \
@@ -184,7 +105,7 @@ static int same(const double *a, const double *b, size_t n)
 static int run_job(Job *job)
 {
     const Api *api = job->api;
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmi2CallbackFunctions callbacks = {host_logger, calloc, free, NULL, NULL};
     fmi2Component c =
         api->instantiate(job->name, fmi2CoSimulation, job->guid, job->resources, &callbacks, fmi2False, fmi2False);
     if (!c) {
@@ -244,16 +165,6 @@ static void *thread_main(void *arg)
     return NULL;
 }
 
-static void *symbol(void *lib, const char *name, int *missing)
-{
-    void *f = dlsym(lib, name);
-    if (!f) {
-        fprintf(stderr, "native_host: the FMU binary does not export %s\n", name);
-        *missing = 1;
-    }
-    return f;
-}
-
 int main(int argc, char **argv)
 {
     int threads = 1, state = 0, reset = 0, a = 1;
@@ -292,20 +203,18 @@ int main(int argc, char **argv)
     }
     char path[PATH_MAX + 512];
     snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
-    char *xml = read_file(path);
+    char *xml = host_read_file(path);
     if (!xml) {
         fprintf(stderr, "native_host: cannot read %s\n", path);
         return 2;
     }
     int rc = 0;
     char identifier[256], guid[256];
-    const char *cs = strstr(xml, "<CoSimulation"), *md = strstr(xml, "<fmiModelDescription");
     Var inputs[MAX_VARS], outputs[MAX_VARS];
     int n_in = 0, n_out = 0;
-    void *lib = NULL;
+    Api api = {0};
     double *buffers[2 * MAX_THREADS] = {NULL};
-    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier) ||
-        !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid)) {
+    if (!host_identity(xml, identifier, sizeof identifier, guid, sizeof guid)) {
         fprintf(stderr, "native_host: %s has no CoSimulation modelIdentifier or no guid\n", path);
         rc = 2;
         goto done;
@@ -314,7 +223,7 @@ int main(int argc, char **argv)
         char *arg = strdup(argv[i]), *eq = strchr(arg, '=');
         if (eq)
             *eq = '\0';
-        long vr = value_reference(xml, arg);
+        long vr = host_value_reference(xml, arg);
         if (vr < 0 || n_in >= MAX_VARS || n_out >= MAX_VARS) {
             fprintf(stderr, "native_host: %s %s\n", vr < 0 ? "the FMU has no variable" : "too many variables:", arg);
             free(arg);
@@ -338,32 +247,7 @@ int main(int argc, char **argv)
         }
     }
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, identifier);
-    lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "native_host: cannot load %s: %s\n", path, dlerror());
-        rc = 1;
-        goto done;
-    }
-    int missing = 0;
-    Api api = {
-        (fmi2InstantiateTYPE *)symbol(lib, "fmi2Instantiate", &missing),
-        (fmi2SetupExperimentTYPE *)symbol(lib, "fmi2SetupExperiment", &missing),
-        (fmi2EnterInitializationModeTYPE *)symbol(lib, "fmi2EnterInitializationMode", &missing),
-        (fmi2ExitInitializationModeTYPE *)symbol(lib, "fmi2ExitInitializationMode", &missing),
-        (fmi2SetRealTYPE *)symbol(lib, "fmi2SetReal", &missing),
-        (fmi2GetRealTYPE *)symbol(lib, "fmi2GetReal", &missing),
-        (fmi2DoStepTYPE *)symbol(lib, "fmi2DoStep", &missing),
-        (fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate", &missing),
-        (fmi2ResetTYPE *)symbol(lib, "fmi2Reset", &missing),
-        (fmi2FreeInstanceTYPE *)symbol(lib, "fmi2FreeInstance", &missing),
-        (fmi2GetFMUstateTYPE *)symbol(lib, "fmi2GetFMUstate", &missing),
-        (fmi2SetFMUstateTYPE *)symbol(lib, "fmi2SetFMUstate", &missing),
-        (fmi2FreeFMUstateTYPE *)symbol(lib, "fmi2FreeFMUstate", &missing),
-        (fmi2SerializedFMUstateSizeTYPE *)symbol(lib, "fmi2SerializedFMUstateSize", &missing),
-        (fmi2SerializeFMUstateTYPE *)symbol(lib, "fmi2SerializeFMUstate", &missing),
-        (fmi2DeSerializeFMUstateTYPE *)symbol(lib, "fmi2DeSerializeFMUstate", &missing),
-    };
-    if (missing) {
+    if (!host_load(&api, path, "native_host", 1)) {
         rc = 1;
         goto done;
     }
@@ -423,8 +307,7 @@ done:
         free(inputs[j].name);
     for (int j = 0; j < n_out; j++)
         free(outputs[j].name);
-    if (lib)
-        dlclose(lib);
+    host_unload(&api);
     free(xml);
     fflush(stdout);
     return rc;

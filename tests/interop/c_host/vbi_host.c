@@ -19,19 +19,17 @@
  * libpython (see docs/fmu_guide.md), e.g.
  *   LD_PRELOAD=/path/to/libpython3.11.so ./vbi_host VbiBridge 0.001 1000 ...
  *
- * Build: cc -std=c99 -O2 -I fmi2 -o vbi_host vbi_host.c -ldl
- * The fmi2*.h headers are the FMI 2.0.1 standard headers (2-clause BSD,
- * Modelica Association Project FMI).
+ * Build: cc -std=c99 -O2 -I fmi2 -o vbi_host vbi_host.c -ldl (tests/native/host_common.h is found
+ * by its path relative to this file). The fmi2*.h headers are the FMI 2.0.1 standard headers
+ * (2-clause BSD, Modelica Association Project FMI).
  */
 #define _XOPEN_SOURCE 700
-#include <dlfcn.h>
 #include <limits.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
+#include "../../native/host_common.h" /* file, XML and dlopen helpers shared by the C hosts */
 
 #define MAX_VARS 256
 
@@ -41,71 +39,6 @@ typedef struct {
     double a, b; /* input value a + b t */
 } Var;
 
-static char *read_file(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *text = malloc((size_t)n + 1);
-    if (text && fread(text, 1, (size_t)n, f) != (size_t)n) {
-        free(text);
-        text = NULL;
-    }
-    if (text)
-        text[n] = '\0';
-    fclose(f);
-    return text;
-}
-
-/* Copy the value of attribute `attr` found in [start, end) into out; 0 if absent. */
-static int attribute(const char *start, const char *end, const char *attr, char *out, size_t size)
-{
-    char key[64];
-    snprintf(key, sizeof key, " %s=\"", attr);
-    for (const char *p = start; p && p < end; p++) {
-        p = strstr(p, key);
-        if (!p || p >= end)
-            return 0;
-        const char *v = p + strlen(key), *q = strchr(v, '"');
-        if (!q || q >= end || (size_t)(q - v) >= size)
-            return 0;
-        memcpy(out, v, (size_t)(q - v));
-        out[q - v] = '\0';
-        return 1;
-    }
-    return 0;
-}
-
-/* Value reference of the ScalarVariable called `name`; -1 if there is none. */
-static long value_reference(const char *xml, const char *name)
-{
-    char buf[512], vr[32];
-    for (const char *p = strstr(xml, "<ScalarVariable"); p; p = strstr(p + 1, "<ScalarVariable")) {
-        const char *end = strchr(p, '>');
-        if (!end)
-            break;
-        if (attribute(p, end, "name", buf, sizeof buf) && strcmp(buf, name) == 0 &&
-            attribute(p, end, "valueReference", vr, sizeof vr))
-            return strtol(vr, NULL, 10);
-    }
-    return -1;
-}
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...)
-{
-    (void)env;
-    va_list args;
-    va_start(args, message);
-    fprintf(stderr, "[%s] %s (status %d): ", instance ? instance : "?", category ? category : "", (int)status);
-    vfprintf(stderr, message, args);
-    fputc('\n', stderr);
-    va_end(args);
-}
-
 #define CHECK(call, what)                                                                         \
     do {                                                                                          \
         fmi2Status st_ = (call);                                                                  \
@@ -114,14 +47,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
             return 1;                                                                             \
         }                                                                                         \
     } while (0)
-
-static void *symbol(void *lib, const char *name)
-{
-    void *f = dlsym(lib, name);
-    if (!f)
-        fprintf(stderr, "vbi_host: the FMU binary does not export %s\n", name);
-    return f;
-}
 
 int main(int argc, char **argv)
 {
@@ -148,15 +73,13 @@ int main(int argc, char **argv)
 
     char path[PATH_MAX + 512];
     snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
-    char *xml = read_file(path);
+    char *xml = host_read_file(path);
     if (!xml) {
         fprintf(stderr, "vbi_host: cannot read %s\n", path);
         return 2;
     }
     char identifier[256], guid[256];
-    const char *cs = strstr(xml, "<CoSimulation"), *md = strstr(xml, "<fmiModelDescription");
-    if (!cs || !md || !attribute(cs, strchr(cs, '>'), "modelIdentifier", identifier, sizeof identifier) ||
-        !attribute(md, strchr(md, '>'), "guid", guid, sizeof guid)) {
+    if (!host_identity(xml, identifier, sizeof identifier, guid, sizeof guid)) {
         fprintf(stderr, "vbi_host: %s has no CoSimulation modelIdentifier or no guid\n", path);
         return 2;
     }
@@ -167,7 +90,7 @@ int main(int argc, char **argv)
         char *arg = strdup(argv[i]), *eq = strchr(arg, '=');
         if (eq)
             *eq = '\0';
-        long vr = value_reference(xml, arg);
+        long vr = host_value_reference(xml, arg);
         if (vr < 0) {
             fprintf(stderr, "vbi_host: the FMU has no variable %s\n", arg);
             return 2;
@@ -196,39 +119,23 @@ int main(int argc, char **argv)
     }
 
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, identifier);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "vbi_host: cannot load %s: %s\n", path, dlerror());
-        return 1;
-    }
-    fmi2InstantiateTYPE *instantiate = (fmi2InstantiateTYPE *)symbol(lib, "fmi2Instantiate");
-    fmi2SetupExperimentTYPE *setup = (fmi2SetupExperimentTYPE *)symbol(lib, "fmi2SetupExperiment");
-    fmi2EnterInitializationModeTYPE *enter =
-        (fmi2EnterInitializationModeTYPE *)symbol(lib, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE *exit_init =
-        (fmi2ExitInitializationModeTYPE *)symbol(lib, "fmi2ExitInitializationMode");
-    fmi2SetRealTYPE *set_real = (fmi2SetRealTYPE *)symbol(lib, "fmi2SetReal");
-    fmi2GetRealTYPE *get_real = (fmi2GetRealTYPE *)symbol(lib, "fmi2GetReal");
-    fmi2DoStepTYPE *do_step = (fmi2DoStepTYPE *)symbol(lib, "fmi2DoStep");
-    fmi2TerminateTYPE *terminate = (fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate");
-    fmi2FreeInstanceTYPE *free_instance = (fmi2FreeInstanceTYPE *)symbol(lib, "fmi2FreeInstance");
-    if (!instantiate || !setup || !enter || !exit_init || !set_real || !get_real || !do_step || !terminate ||
-        !free_instance)
+    HostFmu fmu;
+    if (!host_load(&fmu, path, "vbi_host", 0))
         return 1;
 
     char resources[PATH_MAX + 32];
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = instantiate("vbi_host", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
+    fmi2CallbackFunctions callbacks = {host_logger, calloc, free, NULL, NULL};
+    fmi2Component c = fmu.instantiate("vbi_host", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
     if (!c) {
         fprintf(stderr, "vbi_host: fmi2Instantiate failed (resources %s)\n", resources);
         return 1;
     }
 
     double t = 0.0;
-    CHECK(setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
-    CHECK(enter(c), "fmi2EnterInitializationMode");
-    CHECK(exit_init(c), "fmi2ExitInitializationMode");
+    CHECK(fmu.setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
+    CHECK(fmu.enter(c), "fmi2EnterInitializationMode");
+    CHECK(fmu.exit_init(c), "fmi2ExitInitializationMode");
 
     printf("time");
     for (int j = 0; j < n_out; j++)
@@ -245,18 +152,19 @@ int main(int argc, char **argv)
         for (int j = 0; j < n_in; j++)
             in_val[j] = inputs[j].a + inputs[j].b * t;
         if (n_in)
-            CHECK(set_real(c, in_vr, (size_t)n_in, in_val), "fmi2SetReal");
+            CHECK(fmu.set_real(c, in_vr, (size_t)n_in, in_val), "fmi2SetReal");
         if (n_out)
-            CHECK(get_real(c, out_vr, (size_t)n_out, out_val), "fmi2GetReal");
+            CHECK(fmu.get_real(c, out_vr, (size_t)n_out, out_val), "fmi2GetReal");
         printf("%.17g", t);
         for (int j = 0; j < n_out; j++)
             printf(",%.17g", out_val[j]);
         printf("\n");
         if (n < n_steps)
-            CHECK(do_step(c, t, h, fmi2True), "fmi2DoStep");
+            CHECK(fmu.do_step(c, t, h, fmi2True), "fmi2DoStep");
     }
-    CHECK(terminate(c), "fmi2Terminate");
-    free_instance(c);
+    CHECK(fmu.terminate(c), "fmi2Terminate");
+    fmu.free_instance(c);
+    host_unload(&fmu);
     fflush(stdout);
     free(xml);
     return 0;
