@@ -78,7 +78,7 @@ VBI_HIDDEN double vbi_dot(size_t n, const double *a, const double *b);
 VBI_HIDDEN void vbi_contact_dots(size_t n, const double *phi, const double *dphi, const double *ddphi, const double *q,
                                  const double *qd, const double *qdd, double out[6]);
 
-/* Deflection and its total time derivatives along a point moving at speed v (INTERFACE.md):
+/* Deflection and its total time derivatives along a point moving at speed v (docs/interface.md):
  * uz = phi q, duz = phi qd + v phi' q, dduz = phi qdd + 2 v phi' qd + v^2 phi'' q. */
 VBI_HIDDEN void vbi_contact_outputs(const double dots[6], double v, double *uz, double *duz, double *dduz);
 

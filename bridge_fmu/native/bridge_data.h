@@ -91,12 +91,12 @@ typedef enum {
     ROLE_DFX = 11,
     ROLE_MONITOR_TWIST = 12,
     ROLE_REACTION = 13,
-    ROLE_A = 14,               /* contact[k].a: d2s/dt2 of the contact, input (issue 14) */
-    ROLE_COMPLIANCE_STEP = 15, /* parameter compliance_step (issue 14), index 0 */
+    ROLE_A = 14,               /* contact[k].a: d2s/dt2 of the contact, input (docs/interface.md) */
+    ROLE_COMPLIANCE_STEP = 15, /* parameter compliance_step, index 0 */
     ROLE_COMPLIANCE = 16,      /* output contact[k].C[l], index (k - 1) n_contacts + l - 1 */
-    ROLE_UX = 17,              /* output contact[k].ux: longitudinal displacement of the surface (issue 16) */
+    ROLE_UX = 17,              /* output contact[k].ux: longitudinal displacement of the surface */
     ROLE_DUX = 18,             /* output contact[k].dux: its total time derivative */
-    ROLE_UZ_END = 19,          /* output contact[k].uz_end: uz at t + H after the held-force step (issue 14) */
+    ROLE_UZ_END = 19,          /* output contact[k].uz_end: uz at t + H after the held-force step */
     ROLE_DUZ_END = 20,         /* output contact[k].duz_end: its total time derivative there */
     ROLE_CV = 21,              /* output contact[k].Cv[l] = d duz_k(t + H) / d Fz_l(t + H), index as C */
     ROLE_C0 = 22,              /* output contact[k].C0[l] = d uz_k(t + H) / d Fz_l(t), index as C */

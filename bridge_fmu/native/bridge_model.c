@@ -3,7 +3,7 @@
  * (vbi_common/native/fmi2): ports, state and one exchange step, over the numerics
  * of bridge_core.c and the model data of bridge_data.c.
  *
- * Semantics (the same as bridge_fmu/vbi_bridge_slave.py and ../shared/INTERFACE.md):
+ * Semantics (the same as bridge_fmu/vbi_bridge_slave.py and docs/interface.md):
  * - over [t, t + h] the generalized force is linear from p0 = Phi(s)^T Fz to
  *   p1 = Phi(s + v h)^T (Fz + dFz h); every mode is advanced exactly;
  * - the force slope of contact k is the first derivative of contact[k].Fz set with
@@ -23,12 +23,12 @@
  * - monitor twist = twist rows . q; a support reaction = rows . (q, qd, qdd) plus the
  *   influence lines of the forces the accelerations follow (f_eval: the inputs before
  *   the first step, Fz + dFz h after a step) at the contacts' s_eval;
- * - contact compliance (flag bit 3 of the model file, issue 14): contact[k].C[l] =
- *   Phi(s'_k) diag(c1q(H)) Phi(s'_l)^T with H = compliance_step and s' = s_eval + v H + a H^2/2,
- *   the derivative d uz_k(t + H) / d Fz_l(t + H) of the next step of length H (Fz ramped
- *   from its value at t); flag bit 5: the held-force end values uz_end, duz_end and
- *   Cv = d duz(t + H) / d Fz(t + H); all zero while compliance_step = 0 (bridge_compliance.c,
- *   bridge_fmu/compliance.py).
+ * - contact compliance (flag bit 3 of the model file; docs/interface.md, "Contact compliance
+ *   of the bridge"): contact[k].C[l] = Phi(s'_k) diag(c1q(H)) Phi(s'_l)^T with H = compliance_step
+ *   and s' = s_eval + v H + a H^2/2, the derivative d uz_k(t + H) / d Fz_l(t + H) of the next
+ *   step of length H (Fz ramped from its value at t); flag bit 5: the held-force end values
+ *   uz_end, duz_end and Cv = d duz(t + H) / d Fz(t + H); all zero while compliance_step = 0
+ *   (bridge_compliance.c, bridge_fmu/compliance.py).
  */
 #include <math.h>
 #include <stdio.h>
@@ -158,7 +158,7 @@ static VbiStatus compute_outputs(Bridge *b)
             vbi_contact_dots(nm, r, r + nm, r + 2 * nm, b->q, b->qd, b->qdd, dots);
             vbi_contact_outputs(dots, bridge_input(b, ROLE_V, k), &uz, &duz, &dduz);
             const double a = bridge_input(b, ROLE_A, k);
-            if (a != 0.0) /* the path acceleration's term s'' Phi' q (issue 14); none at constant speed */
+            if (a != 0.0) /* the path acceleration's term s'' Phi' q; none at constant speed */
                 dduz = dduz + a * dots[3];
         }
         val[b->vr_of[ROLE_UZ][k]] = uz;
@@ -307,7 +307,7 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
         const double s = bridge_input(b, ROLE_S, k), v = bridge_input(b, ROLE_V, k), F = bridge_input(b, ROLE_FZ, k);
         /* integrator inputs of the interval (vbi_bridge_slave.py do_step) */
         const double dF = b->dfz_slope_set[k] != 0.0 ? b->dfz_slope[k] : bridge_input(b, ROLE_DFZ, k);
-        b->s1[k] = bridge_predicted(s, v, bridge_input(b, ROLE_A, k), h); /* s + v h + a h^2 / 2 (issue 14) */
+        b->s1[k] = bridge_predicted(s, v, bridge_input(b, ROLE_A, k), h); /* s + v h + a h^2 / 2 */
         b->f1[k] = F + dF * h;
         if (b->data.counts.horizontal) {
             const double dFx = b->dfx_slope_set[k] != 0.0 ? b->dfx_slope[k] : bridge_input(b, ROLE_DFX, k);

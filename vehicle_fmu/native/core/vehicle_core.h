@@ -1,8 +1,8 @@
 /*
  * vehicle_core.h - the numerics core of the native vehicle FMU (C99, libc + libm).
  *
- * The C twin of vehicle_fmu/vehicle_kernels (model.py, runtime.py, integrate.py,
- * kinematics.py, irregularity.py). It knows nothing of FMI: the FMI glue in
+ * The C twin of vehicle_fmu/vehicle_kernels (model.py; stepping/: runtime.py, integrate.py,
+ * kinematics.py; irregularity/). It knows nothing of FMI: the FMI glue in
  * ../fmi (vehicle_model.c) holds one VvVehicle per FMU instance and calls the functions
  * below. Every vehicle type is data: the Python build assembles the VehicleModel
  * matrices and the irregularity recipe into resources/vehicle.bin (layout in
@@ -59,7 +59,7 @@ enum {
 enum {
     VV_FLAG_HORIZONTAL = 1, /* the FMU has contact[k].Fx outputs */
     VV_FLAG_IMPLICIT = 2
-}; /* implicit contacts (issue 14): the bridge-response inputs, duz_used */
+}; /* implicit contacts: the bridge-response inputs, duz_used */
 
 /* Return codes. */
 enum { VV_OK = 0, VV_ERROR = 1 };
@@ -218,8 +218,8 @@ VV_API int vv_initial_state(VvVehicle *veh, const VvMotion *m, const double *uz,
 VV_API int vv_step(VvVehicle *veh, const VvMotion *m, double *x, double *xd, double t, double h, const double *uz,
                    const double *duz, const double *dduz, char *err, size_t errlen);
 
-/* The bridge's response over an interval [t, t + h] (implicit contacts, issue 14;
- * vehicle_kernels/implicit.py): per contact uz, duz at t and the free prediction uz_end, duz_end
+/* The bridge's response over an interval [t, t + h] (implicit contacts, docs/interface.md;
+ * vehicle_kernels/stepping/implicit.py): per contact uz, duz at t and the free prediction uz_end, duz_end
  * at t + h; nc x nc row-major C (m/N), Cv (m/(N s)): the end deflection's and velocity's
  * compliance to a change of the force held over the interval (the bridge's C0 + C, Cv0 + Cv). */
 typedef struct {

@@ -1,7 +1,7 @@
 /*
  * vv_dynamics.c - kinematics, contact laws, RK4 substeps, outputs: the C twin of
- * vehicle_kernels/kinematics.py, model.py (contact_forces, accelerations,
- * track_loads), integrate.py and runtime.py. Operation order follows the numpy code.
+ * vehicle_kernels/stepping/kinematics.py, model.py (contact_forces, accelerations,
+ * track_loads), stepping/integrate.py and stepping/runtime.py. Operation order follows the numpy code.
  */
 #include "vehicle_core.h"
 #include "vv_internal.h"

@@ -1,6 +1,6 @@
 /*
  * vv_harmonics.c - random profiles: the seeded generator and the tabulated harmonic
- * sum; the C twin of vehicle_kernels/harmonics.py (the reference; FORMAT.md gives
+ * sum; the C twin of vehicle_kernels/irregularity/harmonics.py (the reference; FORMAT.md gives
  * the formulas both implement).
  *
  * A random component is drawn from the seed with splitmix64 and tabulated in blocks

@@ -1,6 +1,7 @@
 /*
- * vv_implicit.c - implicit contacts (issue 14): the C twin of vehicle_kernels/implicit.py and
- * VehicleRuntime.step_implicit. Over the interval the vehicle rides on the deck surface
+ * vv_implicit.c - implicit contacts (docs/interface.md, "The vehicle side of implicit contacts"):
+ * the C twin of vehicle_kernels/stepping/implicit.py and VehicleRuntime.step_implicit. Over the
+ * interval the vehicle rides on the deck surface
  *
  *     u(tau) = Hermite(uz, duz | uz_end, duz_end)(theta) + (3 C - h Cv) dFz theta^2 + (h Cv - 2 C) dFz theta^3
  *

@@ -1,6 +1,6 @@
 /*
  * vv_profile.c - track irregularity r(s): shapes, measured tables, tyre-patch averages
- * and their sum; the C twin of vehicle_kernels/profiles.py and irregularity.py.
+ * and their sum; the C twin of vehicle_kernels/irregularity/ (profiles.py, build.py).
  * Random components are in vv_harmonics.c.
  *
  * Every formula keeps the operation order of the numpy code, so both backends agree

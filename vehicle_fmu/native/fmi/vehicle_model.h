@@ -21,7 +21,7 @@ typedef struct {
     size_t state_len;
     double *state, *values, *x, *xd, *scalars;
     double *uz, *duz, *dduz, *xs, *vs; /* scratch */
-    int implicit;                      /* implicit contacts (issue 14, data-file flag bit 1) */
+    int implicit;                      /* implicit contacts (data-file flag bit 1) */
     double *F_held, *dF_guess, *end_u, *end_ud, *end_udd, *after, *work_error; /* in the state */
     double *imp_buf, *uz_end, *duz_end, *Csum, *Cvsum, *dF, *imp_work;         /* scratch */
     int *imp_iwork;

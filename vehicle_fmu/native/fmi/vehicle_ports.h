@@ -34,8 +34,8 @@ typedef enum {
     ROLE_DOF_ACC = 15,
     ROLE_SUSPENSION = 16,
     ROLE_FX = 17,
-    ROLE_A = 18, /* contact[k].a: d2s/dt2 (issue 14) */
-    /* implicit contacts (issue 14; once per contact, the matrices once per pair, when the data file's flag says so) */
+    ROLE_A = 18, /* contact[k].a: d2s/dt2 */
+    /* implicit contacts (once per contact, the matrices once per pair, when the data file's flag says so) */
     ROLE_UZ_END = 19,
     ROLE_DUZ_END = 20,
     ROLE_C = 21,
