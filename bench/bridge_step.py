@@ -24,7 +24,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from bench.common import machine, median_time, record, table
 from bridge_fmu.build import build_bridge_fmu
-from bridge_fmu.spec import parse_bridge
+from bridge_fmu.spec.bridge import parse_bridge
 from vbi_common.errors import ProblemCollector
 from vbi_common.fmu_ports import Port
 from vbi_common.packaging.pythonfmu_build import build_fmu

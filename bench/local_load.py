@@ -79,7 +79,7 @@ def newmark_reference(n_spans: int) -> dict:
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    from bridge_fmu.fe import SUPPORTS, assemble_beam
+    from bridge_fmu.model.fe import SUPPORTS, assemble_beam
 
     t0 = time.perf_counter()
     fe = assemble_beam([L] * n_spans, [EI] * n_spans, [MU] * n_spans, ELEMENTS_PER_SPAN,

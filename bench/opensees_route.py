@@ -30,7 +30,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from bench.common import machine
 from bridge_fmu.build import build_bridge_fmu
-from bridge_fmu.spec import load_bridge_spec
+from bridge_fmu.spec.bridge import load_bridge_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 BEAM = ROOT / "tests" / "opensees" / "models" / "ss_beam_25m.py"

@@ -4,8 +4,8 @@ Continuous viaducts of equal 25 m spans (40 Hermite elements each, pinned at eve
 support) have the clustered spectra that make shift-invert Lanczos at shift 0 slow:
 the first n_spans modes lie within a few percent of one frequency. Per size: the
 reduction time of bridge_fmu's solver (what ``modal.solve_eigenmodes`` runs: algebraic
-substructuring refined by subspace iteration, ``bridge_fmu/eigen_substructure.py``,
-where it applies, else spectrum slicing with Sturm counts, ``bridge_fmu/eigen.py``)
+substructuring refined by subspace iteration, ``bridge_fmu/reduction/eigen_substructure.py``,
+where it applies, else spectrum slicing with Sturm counts, ``bridge_fmu/reduction/eigen.py``)
 for ``modes`` modes, its peak memory (resident set of the child process), the Sturm
 check (modes below the last kept one = kept), and, up to ``baseline_max_dofs``,
 slicing alone and the first method (one ``eigsh`` at shift 0 for all modes) side by
@@ -32,8 +32,8 @@ def _case(n_spans: int, modes: int, method: str, queue) -> None:
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    from bridge_fmu import eigen, eigen_substructure
-    from bridge_fmu.fe import SUPPORTS, assemble_beam
+    from bridge_fmu.reduction import eigen, eigen_substructure
+    from bridge_fmu.model.fe import SUPPORTS, assemble_beam
 
     fe = assemble_beam([25.0] * n_spans, [4.8654e10] * n_spans, [18358.0] * n_spans, ELEMENTS_PER_SPAN,
                        [SUPPORTS["pinned"]] * (n_spans + 1))

@@ -1,16 +1,24 @@
-"""vbi-cosim bridges: FE models, modal reduction and the bridge FMU.
+"""vbi-cosim bridges: from a ``[bridge]`` table to a bridge FMU, in five rooms.
 
-* :mod:`bridge_fmu.spec` validates a scenario's ``[bridge]`` table
-  (:func:`~bridge_fmu.spec.parse_bridge`);
-* :mod:`bridge_fmu.fe`, :mod:`bridge_fmu.paths`, :mod:`bridge_fmu.importer`: the FE model
-  (built-in beams, or M and K imported) and its load paths;
-* :mod:`bridge_fmu.modal`: modal reduction; :mod:`bridge_fmu.report`: the table of
-  ``vbi modes``;
-* :mod:`bridge_fmu.build`: spec -> FE model -> modal model -> FMU;
-* :mod:`bridge_fmu.bridge_kernels`: the pure-numpy run-time kernels (copied into the FMU);
-  ``vbi_bridge_slave.py`` is the pythonfmu adapter that runs inside the FMU;
-* ``bridge_fmu/native/``: the C runtime of the native bridge FMU.
+* ``spec/``: the ``[bridge]`` table validated into a frozen
+  :class:`~bridge_fmu.spec.bridge.BridgeSpec` (:func:`~bridge_fmu.spec.bridge.parse_bridge`,
+  one parser per bridge type); light, so reading a scenario imports no scipy;
+* ``model/``: the FE model a spec describes (built-in beam ``fe``, ``grillage``, the load
+  ``paths`` and their ``operators``; ``importers/`` for Matrix Market, ANSYS, NASTRAN and
+  OpenSees models);
+* ``reduction/``: modal reduction (``modal``), its eigensolvers (``eigen``,
+  ``eigen_substructure``), the component basis, truncation measures and support reactions;
+* ``kernels/``: what runs every step inside the pythonfmu FMUs, pure functions over arrays
+  (``modal``, ``full``, ``opensees``; copied into the FMU as ``bridge_kernels``,
+  ``full_kernels``, ``opensees_kernels``);
+* ``routes/``: one builder and one pythonfmu slave per route (``modal``, ``full``,
+  ``opensees``); the modal route also builds the native FMU;
+* ``native/``: the C runtime of the native (default) bridge FMU.
 
-May import: ``vbi_common``, numpy, scipy (and pythonfmu in the slave). Never
+At the top: :mod:`bridge_fmu.build` (spec -> FE model -> modal model -> the FMU of the
+route), :mod:`bridge_fmu.ports` (the port table every route shares),
+:mod:`bridge_fmu.build_key` (the cache key) and :mod:`bridge_fmu.report` (``vbi modes``).
+
+May import: ``vbi_common``, numpy, scipy (and pythonfmu in the slaves). Never
 ``orchestrator``: the master sees the bridge only through FMI.
 """

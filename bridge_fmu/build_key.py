@@ -7,7 +7,7 @@ import hashlib
 from pathlib import Path
 from typing import Sequence
 
-from bridge_fmu.spec import BridgeSpec
+from bridge_fmu.spec.bridge import BridgeSpec
 from vbi_common.packaging.cache_key import build_digest
 
 HERE = Path(__file__).resolve().parent
@@ -22,7 +22,7 @@ def bridge_build_key(spec: BridgeSpec, contact_paths: Sequence[int] | None = Non
     and the build option ``compliance`` of :func:`bridge_fmu.build.build_bridge_fmu`
     (only when set, so the keys of FMUs without it are unchanged).
     """
-    from bridge_fmu.native_fmu import native_key_files, resolve_backend
+    from bridge_fmu.routes.modal.native_fmu import native_key_files, resolve_backend
 
     backend = resolve_backend(backend, spec.route)
     builder = [HERE, *native_key_files()] if backend == "native" else [HERE]

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from bridge_fmu.build import modal_model
-from bridge_fmu.modal import ModalModel
-from bridge_fmu.spec import BridgeSpec
+from bridge_fmu.reduction.modal import ModalModel
+from bridge_fmu.spec.bridge import BridgeSpec
 
 
 def format_modes_table(model: ModalModel) -> str:
@@ -24,7 +24,7 @@ def format_modes_table(model: ModalModel) -> str:
 
 def modes_table(spec: BridgeSpec) -> str:
     """The table that ``vbi modes`` prints, for a validated ``BridgeSpec``."""
-    from bridge_fmu.truncation import format_truncation
+    from bridge_fmu.reduction.truncation import format_truncation
     model = modal_model(spec)
     extra = format_truncation(model)
     return format_modes_table(model) + ("\n" + extra if extra else "")

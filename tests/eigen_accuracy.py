@@ -1,7 +1,7 @@
 """How closely two eigensolutions of one model can agree: the tolerance of tests that solve a
 model twice (in other units, or with the sparse solver against the dense one).
 
-Neither path of :func:`bridge_fmu.modal.solve_eigenmodes` promises more than round-off of
+Neither path of :func:`bridge_fmu.reduction.modal.solve_eigenmodes` promises more than round-off of
 the largest eigenvalue:
 
 - the dense path (``n <= DENSE_MAX_DOFS``) is LAPACK's generalised symmetric eigensolver,
@@ -9,7 +9,7 @@ the largest eigenvalue:
   Cholesky factor of M to a symmetric matrix C (norm ``w2_max``) and solves that backward
   stably, so by Weyl's theorem ``|dw2_i| <= p(n) eps w2_max``, a relative error of
   ``p(n) eps w2_max / w2_i`` that grows towards the lowest mode;
-- the sparse path (spectrum slicing, :mod:`bridge_fmu.eigen`) runs ARPACK with ``tol = 0``
+- the sparse path (spectrum slicing, :mod:`bridge_fmu.reduction.eigen`) runs ARPACK with ``tol = 0``
   (converged to machine precision) on the shift-inverted operator, whose LU factors of
   ``K - sigma M`` carry the same ``eps w2_max`` in absolute terms. (The substructured solver
   of models from ``eigen_substructure.MIN_DOFS`` DOFs stops at a residual ``RESIDUAL_TOL``

@@ -26,8 +26,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("vbi_common", "bridge_fmu", "vehicle_fmu", "orchestrator")
 #: Bare names the FMU slaves import inside an FMU, and what they are copies of.
-IN_FMU = {"fmu_ports": "vbi_common.fmu_ports", "bridge_kernels": "bridge_fmu.bridge_kernels",
-          "full_kernels": "bridge_fmu.full_kernels", "opensees_kernels": "bridge_fmu.opensees_kernels",
+IN_FMU = {"fmu_ports": "vbi_common.fmu_ports", "bridge_kernels": "bridge_fmu.kernels.modal",
+          "full_kernels": "bridge_fmu.kernels.full", "opensees_kernels": "bridge_fmu.kernels.opensees",
           "vehicle_kernels": "vehicle_fmu.vehicle_kernels"}
 MAX_LINES = 420
 
@@ -148,10 +148,10 @@ def find_cycle(graph: dict[str, list[tuple[str, int]]]) -> list[str] | None:
 
 def test_the_walker_sees_the_known_imports():
     """Guard against a walker that finds nothing: a few imports that must be there."""
-    assert any(d == "bridge_fmu.modal" for d, _ in GRAPH["bridge_fmu.build"])
+    assert any(d == "bridge_fmu.reduction.modal" for d, _ in GRAPH["bridge_fmu.build"])
     assert any(d == "vbi_common.fmu_ports" for d, _ in GRAPH["vehicle_fmu.vehicle_slave"])   # bare in-FMU name
     # a function-level import is seen
-    assert any(d == "bridge_fmu.importer" for d, _ in GRAPH["bridge_fmu.build"])
+    assert any(d == "bridge_fmu.model.importers.matrices" for d, _ in GRAPH["bridge_fmu.build"])
 
 
 def test_cycle_detection_finds_a_planted_cycle():
@@ -213,9 +213,9 @@ def test_the_architecture_doc_names_files_that_exist():
 
 
 #: What runs inside a pythonfmu FMU, and so may import only its own kind.
-IN_FMU_MODULES = ("vbi_common.fmu_ports", "bridge_fmu.bridge_kernels", "bridge_fmu.full_kernels",
-                  "bridge_fmu.opensees_kernels", "vehicle_fmu.vehicle_kernels", "bridge_fmu.vbi_bridge_slave",
-                  "bridge_fmu.full.vbi_full_bridge_slave", "bridge_fmu.opensees.vbi_opensees_bridge_slave",
+IN_FMU_MODULES = ("vbi_common.fmu_ports", "bridge_fmu.kernels.modal", "bridge_fmu.kernels.full",
+                  "bridge_fmu.kernels.opensees", "vehicle_fmu.vehicle_kernels", "bridge_fmu.routes.modal.vbi_bridge_slave",
+                  "bridge_fmu.routes.full.vbi_full_bridge_slave", "bridge_fmu.routes.opensees.vbi_opensees_bridge_slave",
                   "vehicle_fmu.vehicle_slave")
 
 

@@ -3,7 +3,7 @@
 The model handed to modal reduction is :class:`FEModel`: sparse mass and stiffness
 matrices over the free DOFs, a label per DOF, the paths along the deck and the
 vertical rigid-body influence vector (for effective modal masses). The beam
-assembler below and the Matrix Market importer (:mod:`bridge_fmu.importer`) both
+assembler below and the Matrix Market importer (:mod:`bridge_fmu.model.importers.matrices`) both
 produce one.
 
 Beam sign convention: x along the deck from the entry, deflection w positive up
@@ -24,7 +24,7 @@ Conditioning: the stiffness of a Hermite element grows as EI / l^3, so very shor
 elements lose digits in double precision: with the diagonal scaling of the sparse
 solver, 5000 elements per span still give the first frequency to 2e-5, 50 000 give
 nonsense. Scenario files are limited to 2000 elements per span
-(``bridge_fmu.spec.MAX_ELEMENTS_PER_SPAN``); long viaducts with many spans and
+(``bridge_fmu.spec.bridge.MAX_ELEMENTS_PER_SPAN``); long viaducts with many spans and
 ordinary element lengths are fine.
 """
 
@@ -36,8 +36,8 @@ from typing import Sequence, Union
 import numpy as np
 import scipy.sparse as sp
 
-from bridge_fmu.paths import HermitePath, SplinePath, hermite_row
-from bridge_fmu.properties import SUPPORTS, ModelError, Support  # noqa: F401 (re-exported)
+from bridge_fmu.model.paths import HermitePath, SplinePath, hermite_row
+from bridge_fmu.spec.properties import SUPPORTS, ModelError, Support  # noqa: F401 (re-exported)
 
 Path_ = Union[HermitePath, SplinePath]
 
@@ -89,7 +89,7 @@ class FEModel:
 @dataclass(frozen=True)
 class BeamRestraints:
     """What a beam's supports hold, over all DOFs before the restrained ones were removed
-    (for support reactions, :mod:`bridge_fmu.reactions`).
+    (for support reactions, :mod:`bridge_fmu.reduction.reactions`).
 
     Attributes
     ----------

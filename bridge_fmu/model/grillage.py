@@ -7,7 +7,7 @@ positive twist). Girder g runs along x at the lateral position y_g on the nodes 
 beam mesh (``elements_per_span`` per span); its elements are the cubic Hermite bending
 element on (w, theta) and the linear St. Venant torsion element on the twist, with
 consistent mass (mass per length on w, polar mass moment on the twist), exactly the
-elements of :func:`bridge_fmu.fe.assemble_beam`. A cross beam runs along y between two
+elements of :func:`bridge_fmu.model.fe.assemble_beam`. A cross beam runs along y between two
 neighbouring girders at a cross-beam station (every span end and every
 ``cross_beam_spacing``): one Hermite bending element on (w, twist) (its slope dw/dy is
 the girders' twist there) and one torsion element on theta (its rotation about y is
@@ -43,11 +43,11 @@ from typing import Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from bridge_fmu.fe import BeamRestraints, FEModel, ModelError, beam_element_matrices, summarise_spans, \
+from bridge_fmu.model.fe import BeamRestraints, FEModel, ModelError, beam_element_matrices, summarise_spans, \
     torsion_element_matrices
-from bridge_fmu.paths import CombinedPath, HermitePath
-from bridge_fmu.properties import Support
-from bridge_fmu.spec_grillage import GrillageSpec
+from bridge_fmu.model.paths import CombinedPath, HermitePath
+from bridge_fmu.spec.properties import Support
+from bridge_fmu.spec.grillage import GrillageSpec
 from vbi_common.errors import Problem, ScenarioError
 
 NAMES = ("w", "theta", "twist")

@@ -1,9 +1,9 @@
 """Path operators of an FE model: the sparse rows behind a path's shape functions.
 
-A path (:mod:`bridge_fmu.paths`) maps any set of DOF vectors to piecewise cubics
+A path (:mod:`bridge_fmu.model.paths`) maps any set of DOF vectors to piecewise cubics
 (``path.shapes(V)``, linear in V). Probed with vectors of the DOFs the path touches it
 gives, per segment and power, the weights of those DOFs: the rows of
-:class:`~bridge_fmu.full_kernels.PathOperator`. A Hermite segment (beams, grillage
+:class:`~bridge_fmu.kernels.full.PathOperator`. A Hermite segment (beams, grillage
 girders and their weighted sums) depends on the DOFs of its two nodes only, so a few
 probes serve every node at once (one unit per every third node and DOF slot; a
 10^5-DOF viaduct's path in a fraction of a second). The not-a-knot spline of imported
@@ -18,8 +18,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from bridge_fmu.full_kernels import PathOperator
-from bridge_fmu.paths import CombinedPath, HermitePath, SplinePath
+from bridge_fmu.kernels.full import PathOperator
+from bridge_fmu.model.paths import CombinedPath, HermitePath, SplinePath
 
 #: Spline weights below this fraction of the largest in their row are dropped.
 DROP_TOLERANCE = 1e-15

@@ -11,7 +11,7 @@ deck. Two kinds, both piecewise cubic in the path coordinate s:
 * :class:`CombinedPath`, a weighted sum of Hermite paths on the same nodes (a wheel
   track of a grillage deck between or beside its girders).
 
-Each turns mode shapes into :class:`~bridge_fmu.bridge_kernels.PathShapes` for the
+Each turns mode shapes into :class:`~bridge_fmu.kernels.modal.PathShapes` for the
 run-time kernel, and gives the consistent load vector of a unit vertical force at s
 (the transpose of the same interpolation, so loads and deflections are work
 conjugate).
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from bridge_fmu.bridge_kernels import PathShapes
+from bridge_fmu.kernels.modal import PathShapes
 
 #: Largest number of path nodes for which a spline path builds load vectors.
 SPLINE_LOAD_NODES_MAX = 5000
@@ -181,7 +181,7 @@ class SplinePath:
 @dataclass(frozen=True)
 class CombinedPath:
     """A weighted sum of Hermite paths over the same nodes: the deflection of a grillage's
-    wheel track (:mod:`bridge_fmu.grillage`), linear across between two girders, or a girder's
+    wheel track (:mod:`bridge_fmu.model.grillage`), linear across between two girders, or a girder's
     ``w + twist * (y - y_girder)`` outside the outer girders.
 
     Attributes

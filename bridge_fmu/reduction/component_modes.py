@@ -40,9 +40,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
-from bridge_fmu.eigen import SlicingError, dense_lowest_pairs, lowest_eigenpairs
-from bridge_fmu.properties import ModelError
-from bridge_fmu.spec_basis import ComponentOptions
+from bridge_fmu.reduction.eigen import SlicingError, dense_lowest_pairs, lowest_eigenpairs
+from bridge_fmu.spec.properties import ModelError
+from bridge_fmu.spec.basis import ComponentOptions
 
 #: Components up to this many DOFs are solved densely.
 DENSE_COMPONENT_DOFS = 1500

@@ -1,6 +1,6 @@
 """The lowest eigenpairs of a large banded model by algebraic substructuring, checked by Sturm counts.
 
-Spectrum slicing (:mod:`bridge_fmu.eigen`) spends most of its time in ARPACK's
+Spectrum slicing (:mod:`bridge_fmu.reduction.eigen`) spends most of its time in ARPACK's
 orthogonalisation of long Lanczos vectors (memory-bound work on ~100 vectors of the
 full length per slice). For models whose stiffness is banded in its own DOF order
 (beams and viaducts: half-bandwidth 3), this module does what AMLS-type solvers do:
@@ -8,7 +8,7 @@ full length per slice). For models whose stiffness is banded in its own DOF orde
 1. **Substructures.** The DOF range is cut into blocks of ``BLOCK_DOFS`` DOFs
    separated by ``bandwidth`` DOFs; with a half-bandwidth b no matrix entry couples two
    blocks, so the separators are the interface of a Craig-Bampton basis
-   (:func:`bridge_fmu.component_modes.craig_bampton`): ``MODES_PER_BLOCK``
+   (:func:`bridge_fmu.reduction.component_modes.craig_bampton`): ``MODES_PER_BLOCK``
    fixed-interface modes per block plus the static constraint modes of the separators.
 2. **Reduced problem.** Its lowest ``want + margin`` eigenpairs (sparse, a few
    thousand DOFs: spectrum slicing) give a subspace of the model's lowest modes.
@@ -32,8 +32,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
-from bridge_fmu.component_modes import craig_bampton
-from bridge_fmu.eigen import SlicingError, _just_above, _lowest_eigenpairs, _Pencil
+from bridge_fmu.reduction.component_modes import craig_bampton
+from bridge_fmu.reduction.eigen import SlicingError, _just_above, _lowest_eigenpairs, _Pencil
 
 #: Models from this many DOFs on are tried (below, slicing is fast anyway).
 MIN_DOFS = 20_000
@@ -60,7 +60,7 @@ def substructured_eigenpairs(K: sp.spmatrix, M: sp.spmatrix, want: int, limit: f
     Returns
     -------
     w2, V, info
-        As :func:`bridge_fmu.eigen.lowest_eigenpairs` (V not yet mass-normalised); ``info`` holds
+        As :func:`bridge_fmu.reduction.eigen.lowest_eigenpairs` (V not yet mass-normalised); ``info`` holds
         ``method = "substructured"``, ``blocks``, ``reduced_dofs``, ``iterations``, ``residual``
         (the largest relative residual) and ``sturm_check``.
     """

@@ -2,9 +2,9 @@
 
 The generalized eigenproblem ``K phi = w^2 M phi`` is solved densely for small
 models; large banded ones by algebraic substructuring refined by subspace iteration
-(:mod:`bridge_fmu.eigen_substructure`), others (or where that does not converge) by spectrum
-slicing (Sturm counts, shift-invert Lanczos per slice; :mod:`bridge_fmu.eigen`). The
-``component`` basis (:mod:`bridge_fmu.component_modes`) keeps Ritz modes of component
+(:mod:`bridge_fmu.reduction.eigen_substructure`), others (or where that does not converge) by spectrum
+slicing (Sturm counts, shift-invert Lanczos per slice; :mod:`bridge_fmu.reduction.eigen`). The
+``component`` basis (:mod:`bridge_fmu.reduction.component_modes`) keeps Ritz modes of component
 modes per span instead of the lowest eigenmodes. Massless DOFs (lumped mass) are handled by both: the dense solver
 then works on the inverse problem ``M phi = (1/w^2) K phi``, ARPACK's shift-invert
 mode accepts a semidefinite M.
@@ -24,12 +24,12 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from bridge_fmu.bridge_kernels import PathShapes
-from bridge_fmu.component_modes import component_basis
-from bridge_fmu.eigen import SlicingError, dense_lowest_pairs, lowest_eigenpairs
-from bridge_fmu.eigen_substructure import substructured_eigenpairs
-from bridge_fmu.fe import FEModel, ModelError
-from bridge_fmu.properties import Damping  # noqa: F401 (re-exported)
+from bridge_fmu.kernels.modal import PathShapes
+from bridge_fmu.reduction.component_modes import component_basis
+from bridge_fmu.reduction.eigen import SlicingError, dense_lowest_pairs, lowest_eigenpairs
+from bridge_fmu.reduction.eigen_substructure import substructured_eigenpairs
+from bridge_fmu.model.fe import FEModel, ModelError
+from bridge_fmu.spec.properties import Damping  # noqa: F401 (re-exported)
 
 #: Models up to this many free DOFs use the dense eigensolver under solver "auto".
 DENSE_MAX_DOFS = 1500
@@ -54,7 +54,7 @@ class ReductionOptions:
         ``auto``, ``dense`` or ``sparse``.
     component : ComponentOptions, optional
         Instead of the lowest eigenmodes, the Ritz modes of the component basis per span
-        (:mod:`bridge_fmu.component_modes`; ``modes`` and ``max_frequency`` unused).
+        (:mod:`bridge_fmu.reduction.component_modes`; ``modes`` and ``max_frequency`` unused).
     """
 
     modes: int | None = 20
@@ -160,8 +160,8 @@ def solve_eigenmodes(K: sp.spmatrix, M: sp.spmatrix, modes: int | None, max_freq
         w2, V = dense_lowest_pairs(Kd, Md, want, limit, mass_definite)
     else:
         # Large banded models: algebraic substructuring refined by subspace iteration
-        # (bridge_fmu/eigen_substructure.py); otherwise, or if it does not converge, spectrum
-        # slicing (bridge_fmu/eigen.py). Both are checked by a Sturm count: no mode below the
+        # (bridge_fmu/reduction/eigen_substructure.py); otherwise, or if it does not converge, spectrum
+        # slicing (bridge_fmu/reduction/eigen.py). Both are checked by a Sturm count: no mode below the
         # last one is missed, reliable on the clustered spectra of long viaducts.
         if np.any(K.diagonal() <= 0):
             raise ModelError("K has a zero or negative diagonal entry: K is not positive definite")

@@ -10,7 +10,7 @@ through D gives the reaction on the bridge (positive along +z or +x)::
 exactly, with no truncation of the static part: ``D^T f`` is the static influence
 line of the reaction, which is ``-D(s)`` along a path for a unit vertical force and
 ``-(D_u(s) - e D_w'(s))`` for a unit longitudinal force at height e above the axis
-(:meth:`bridge_fmu.paths.HermitePath.longitudinal_shapes`). With the modes V
+(:meth:`bridge_fmu.model.paths.HermitePath.longitudinal_shapes`). With the modes V
 (``u = V q``, mass-normalised, modal damping ``C_ff V = M_ff V diag(2 zeta w)``) the
 dynamic part is two rows on the modal accelerations and velocities. An elastic
 vertical support (spring k) gives ``R = -k w`` there: a row on q.
@@ -28,7 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from bridge_fmu.fe import FEModel
+from bridge_fmu.model.fe import FEModel
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,7 @@ def reaction_fields(fe: FEModel) -> ReactionFields:
     """The fields D of every reaction of a beam (``fe.restraints`` must be set)."""
     r = fe.restraints
     if r is None:
-        raise ValueError("support reactions need a beam assembled with its restraints (bridge_fmu.fe)")
+        raise ValueError("support reactions need a beam assembled with its restraints (bridge_fmu.model.fe)")
     n_all = r.K.shape[0]
     free = r.free
     wanted = [(f"support[{i}].Rz", c, k) for i, c, k in r.vertical] + \
@@ -162,7 +162,7 @@ def full_reaction_rows(fe: FEModel, C: sp.spmatrix | None) -> tuple[ReactionFiel
 def evaluate_reactions(model: ReactionModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
                        loads: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]) -> np.ndarray:
     """Reactions (N) for a modal state and loads ``[(path, s, Fz, Fx), ...]`` (for tests and tools)."""
-    from bridge_fmu.bridge_kernels import shape_values
+    from bridge_fmu.kernels.modal import shape_values
 
     out = model.rows[0] @ q + model.rows[1] @ qd + model.rows[2] @ qdd
     for p, s, fz, fx in loads:

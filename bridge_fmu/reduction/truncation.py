@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from bridge_fmu.bridge_kernels import shape_values
+from bridge_fmu.kernels.modal import shape_values
 
 #: DOF names that are a translation along X, Y, Z.
 DIRECTION_NAMES = ({"UX", "T1"}, {"UY", "T2"}, {"UZ", "T3", "w"})

@@ -10,7 +10,7 @@
     spans = [1, 4]               # optional window: first and last span (1-based); default all
 
 ``basis = "component"`` (beams, modal route) builds the Craig-Bampton basis of
-:mod:`bridge_fmu.component_modes`; the count of modes then follows from the
+:mod:`bridge_fmu.reduction.component_modes`; the count of modes then follows from the
 component table, so ``modes`` and ``max_frequency`` of ``[bridge]`` are refused
 with it. numpy-free and scipy-free: reading a scenario imports neither.
 """

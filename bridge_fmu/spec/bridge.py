@@ -3,7 +3,7 @@
 Every problem is collected with its key path (``bridge.EI[2]``) and the offending
 value; nothing is built until the whole table is valid. File contents (Matrix
 Market matrices, DOF and node tables) are checked when the model is loaded
-(:mod:`bridge_fmu.importer`), still before anything runs.
+(:mod:`bridge_fmu.model.importers.matrices`), still before anything runs.
 """
 
 from __future__ import annotations
@@ -12,17 +12,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bridge_fmu.full.spec import FullSpec, parse_full
-from bridge_fmu.importers.keys import IMPORT_KEYS, IMPORT_TYPES, ImportSpec, parse_import
-from bridge_fmu.opensees.spec import OPENSEES_KEYS, OpenSeesSpec, parse_model_file, parse_opensees
-from bridge_fmu.properties import SUPPORTS, Damping, Support
-from bridge_fmu.spec_basis import BASIS_KEYS, ComponentOptions, parse_basis
-from bridge_fmu.spec_grillage import GrillageSpec, parse_grillage
-from bridge_fmu.spec_spatial import SPATIAL_KEYS, SpatialProperties, parse_path_names, parse_spatial
+from bridge_fmu.spec.full import FullSpec, parse_full
+from bridge_fmu.spec.imported import IMPORT_KEYS, IMPORT_TYPES, ImportSpec, parse_import
+from bridge_fmu.spec.opensees import OPENSEES_KEYS, OpenSeesSpec, parse_model_file, parse_opensees
+from bridge_fmu.spec.properties import SUPPORTS, Damping, Support
+from bridge_fmu.spec.basis import BASIS_KEYS, ComponentOptions, parse_basis
+from bridge_fmu.spec.grillage import GrillageSpec, parse_grillage
+from bridge_fmu.spec.spatial import SPATIAL_KEYS, SpatialProperties, parse_path_names, parse_spatial
 from vbi_common.errors import ProblemCollector, ScenarioError, finite_number
 
 BRIDGE_TYPES = ("beam", "matrices") + IMPORT_TYPES + ("opensees", "grillage")
-#: Finer beam meshes lose the lowest frequencies to round-off (see bridge_fmu/fe.py).
+#: Finer beam meshes lose the lowest frequencies to round-off (see bridge_fmu/model/fe.py).
 MAX_ELEMENTS_PER_SPAN = 2000
 COMMON_KEYS = {"type", "modes", "max_frequency", "damping_ratio", "rayleigh", "static_modes", "solver",
                "monitor", "path", "contact_paths", "route", "full"} | BASIS_KEYS
@@ -67,7 +67,7 @@ class BridgeSpec(SpatialProperties):
     point_masses: tuple = ()
     path_offsets: tuple = (0.0,)
     path_names: tuple = ()                 # one per path; empty: path1, path2, ...
-    # spatial beam options (bridge_fmu/spec_spatial.py); none: the planar beam
+    # spatial beam options (bridge_fmu/spec/spatial.py); none: the planar beam
     GJ: tuple = ()
     polar_mass_moment: tuple = ()
     axial: bool = False
@@ -76,7 +76,7 @@ class BridgeSpec(SpatialProperties):
     horizontal_forces: bool = False
     contact_height: float = 0.0
     reactions: bool = False
-    grillage: GrillageSpec | None = None   # type grillage (bridge_fmu/spec_grillage.py)
+    grillage: GrillageSpec | None = None   # type grillage (bridge_fmu/spec/grillage.py)
     # matrices
     mass_matrix: Path | None = None
     stiffness_matrix: Path | None = None
@@ -84,12 +84,12 @@ class BridgeSpec(SpatialProperties):
     nodes: Path | None = None
     vertical_dof: str = "UZ"
     path_nodes: tuple = ()
-    imported: ImportSpec | None = None     # types ansys, nastran (bridge_fmu.importers)
-    route: str = "modal"                   # or "full" (bridge_fmu.full), "opensees" (bridge_fmu.opensees)
+    imported: ImportSpec | None = None     # types ansys, nastran (bridge_fmu.model.importers)
+    route: str = "modal"                   # or "full" (bridge_fmu.routes.full), "opensees" (bridge_fmu.routes.opensees)
     full: FullSpec | None = None
     model: Path | None = None              # type opensees: the OpenSeesPy model file
     opensees: OpenSeesSpec | None = None   # route opensees: the transient analysis
-    component: ComponentOptions | None = None  # basis = "component" (bridge_fmu/spec_basis.py); None: global modes
+    component: ComponentOptions | None = None  # basis = "component" (bridge_fmu/spec/basis.py); None: global modes
     source: str | None = field(default=None, compare=False)
 
     @property

@@ -20,7 +20,7 @@ from typing import Any
 
 from vbi_common.errors import ProblemCollector
 
-ROUTES = ("modal", "full", "opensees")   # opensees: type = "opensees" only (bridge_fmu.opensees)
+ROUTES = ("modal", "full", "opensees")   # opensees: type = "opensees" only (bridge_fmu.routes.opensees)
 INTEGRATORS = ("average_acceleration", "generalized_alpha", "linear_acceleration")
 FULL_KEYS = {"integrator", "rho_infinity", "time_step"}
 

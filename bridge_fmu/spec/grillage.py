@@ -1,4 +1,4 @@
-"""The ``[bridge]`` table of a grillage deck (``type = "grillage"``, issue 16).
+"""The ``[bridge]`` table of a grillage deck (``type = "grillage"``; docs/scenarios.md).
 
 ::
 
@@ -23,7 +23,7 @@
 The common keys (modes, damping, paths, monitors, static modes, route, reactions,
 horizontal forces) are those of a beam: :func:`parse_grillage` checks the grillage's own
 keys and has the beam parser (passed in, so that this module does not import
-:mod:`bridge_fmu.spec`) check the rest with the same key paths.
+:mod:`bridge_fmu.spec.bridge`) check the rest with the same key paths.
 """
 
 from __future__ import annotations
@@ -162,7 +162,7 @@ def _check_torsion(problems: ProblemCollector, key: str, kw: dict, spec) -> None
 def parse_grillage(table: dict, problems: ProblemCollector, key: str, base_dir, parse_beam: Callable):
     """Validate a grillage ``[bridge]`` table; returns a BridgeSpec with ``type = "grillage"`` or None.
 
-    ``parse_beam`` is :func:`bridge_fmu.spec.parse_bridge`: it checks the shared keys of a
+    ``parse_beam`` is :func:`bridge_fmu.spec.bridge.parse_bridge`: it checks the shared keys of a
     beam table made from this one (placeholders for the beam's EI and mass per length).
     """
     start = len(problems.problems)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from bridge_fmu.importers.units import UNIT_SYSTEMS, UnitSystem, parse_units
+from bridge_fmu.spec.units import UNIT_SYSTEMS, UnitSystem, parse_units
 from vbi_common.errors import ProblemCollector
 
 #: The bridge types these importers read.
@@ -109,7 +109,7 @@ def parse_import(table: dict, problems: ProblemCollector, key: str, base_dir: Pa
                  path_nodes: tuple) -> ImportSpec | None:
     """Validate the import keys of a ``[bridge]`` table of type ``ansys`` or ``nastran``.
 
-    Unknown keys are reported by the caller (``bridge_fmu.spec``); this checks the
+    Unknown keys are reported by the caller (``bridge_fmu.spec.bridge``); this checks the
     values of the keys in :data:`IMPORT_KEYS`.
     """
     kind = table["type"]

@@ -4,7 +4,7 @@
 
     [bridge]
     type = "opensees"
-    model = "bridge_model.py"      # an OpenSeesPy model file (see bridge_fmu.opensees)
+    model = "bridge_model.py"      # an OpenSeesPy model file (see bridge_fmu.routes.opensees)
     route = "opensees"             # or "modal", "full": M and K from OpenSees' assembly
 
     [bridge.opensees]              # route = "opensees" only; every key optional
@@ -18,7 +18,7 @@
     max_halvings = 4               # a step that does not converge is halved up to this often
 
 The file is checked to exist here; what it defines (paths, DOFs, units) is checked
-when it is run (:mod:`bridge_fmu.opensees.layout`), still before anything runs.
+when it is run (:mod:`bridge_fmu.model.importers.opensees_layout`), still before anything runs.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Light data types of a bridge model: supports, damping, the model error (numpy only).
 
-:mod:`bridge_fmu.spec` validates a scenario with these alone, so that reading a
+:mod:`bridge_fmu.spec.bridge` validates a scenario with these alone, so that reading a
 scenario does not import scipy (the FE assembly and the eigensolver do, when a
 bridge is actually built).
 """

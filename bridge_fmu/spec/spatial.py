@@ -1,4 +1,4 @@
-"""The spatial keys of a beam's ``[bridge]`` table (issue 16): torsion, axial DOFs,
+"""The spatial keys of a beam's ``[bridge]`` table: torsion, axial DOFs,
 longitudinal contact forces, support reactions; and the names of paths.
 
 ::
@@ -14,7 +14,7 @@ longitudinal contact forces, support reactions; and the names of paths.
     reactions = true             # outputs support[i].Rz (and support[i].Rx at the fixed bearing)
 
 Every key is optional; a beam with none of them is the planar beam of
-:mod:`bridge_fmu.fe`, unchanged.
+:mod:`bridge_fmu.model.fe`, unchanged.
 """
 
 from __future__ import annotations
@@ -116,12 +116,12 @@ def reaction_names(spec) -> tuple:
     """The reaction outputs a beam spec with ``reactions = true`` gets: ``support[i].Rz`` of every
     support with a vertical restraint, then ``support[i].Rx`` of the fixed bearing (axial beams),
     then ``support[i].Mx`` of every fork support (beams with torsion); the order of
-    :func:`bridge_fmu.reactions.reaction_model`. A grillage numbers its bearings span end by span
+    :func:`bridge_fmu.reduction.reactions.reaction_model`. A grillage numbers its bearings span end by span
     end, girder by girder (Mx at each with fork supports)."""
     if not spec.reactions:
         return ()
     grillage = getattr(spec, "grillage", None)
-    if grillage is not None:          # one bearing per girder at every span end (bridge_fmu/grillage.py)
+    if grillage is not None:          # one bearing per girder at every span end (bridge_fmu/model/grillage.py)
         n = grillage.n_girders
         held = [i * n + g for i, sup in enumerate(spec.supports) if sup.vertical > 0 for g in range(1, n + 1)]
         return tuple(f"support[{b}].Rz" for b in held) + \

@@ -21,7 +21,7 @@ def read_toml(path: Path) -> dict:
 
 
 def bridge_spec(path: Path, table: dict):
-    from bridge_fmu.spec import parse_bridge
+    from bridge_fmu.spec.bridge import parse_bridge
     from vbi_common.errors import ProblemCollector
 
     problems = ProblemCollector(path)

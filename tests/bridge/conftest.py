@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from bridge_fmu.spec import parse_bridge
+from bridge_fmu.spec.bridge import parse_bridge
 from vbi_common.errors import ProblemCollector
 
 L = 25.0

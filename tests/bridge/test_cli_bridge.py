@@ -1,4 +1,4 @@
-"""`vbi modes` and `vbi build bridge` on a scenario file (issue 2's command-line points)."""
+"""`vbi modes` and `vbi build bridge` on a scenario file."""
 
 import re
 

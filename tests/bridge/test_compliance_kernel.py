@@ -1,4 +1,4 @@
-"""bridge_kernels.compliance (issue 14): C = Phi diag(c1q) Phi^T and the velocity compliance
+"""bridge_kernels.compliance (the contact compliance of implicit contacts): C = Phi diag(c1q) Phi^T and the velocity compliance
 Cv = Phi diag(c1v) Phi^T + diag(v') Phi' diag(c1q) Phi^T in the C twin's summation order
 (bridge_fmu/native/bridge_compliance.c, vbi_dot), checked against a scalar transcription of
 that order (bit for bit) and against the matrix product (rounding); the end values."""
@@ -6,7 +6,7 @@ that order (bit for bit) and against the matrix product (rounding); the end valu
 import numpy as np
 import pytest
 
-from bridge_fmu.bridge_kernels import (contact_compliance, end_values, predicted_positions, start_compliance,
+from bridge_fmu.kernels.modal import (contact_compliance, end_values, predicted_positions, start_compliance,
                                        velocity_compliance)
 
 

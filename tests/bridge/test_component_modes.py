@@ -1,4 +1,4 @@
-"""The component basis per span (``[bridge] basis = "component"``, bridge_fmu/component_modes.py).
+"""The component basis per span (``[bridge] basis = "component"``, bridge_fmu/reduction/component_modes.py).
 
 Independent references: the global eigenvalues of the same FE model (a complete
 component basis must reproduce them), the exact static deflection ``g^T K^-1 g``, and
@@ -14,11 +14,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import orchestrator as vbi
-from bridge_fmu.bridge_kernels import shape_values
+from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.build import fe_model, modal_model
-from bridge_fmu.component_modes import beam_partition, component_basis
-from bridge_fmu.spec_basis import ComponentOptions
-from bridge_fmu.truncation import static_errors
+from bridge_fmu.reduction.component_modes import beam_partition, component_basis
+from bridge_fmu.spec.basis import ComponentOptions
+from bridge_fmu.reduction.truncation import static_errors
 from tests.bridge.conftest import make_spec
 from vbi_common.errors import ScenarioError
 
@@ -194,7 +194,7 @@ def test_bad_basis_keys_are_named(keys, where, says):
 
 
 def test_component_basis_needs_a_beam(tmp_path):
-    from bridge_fmu.spec import parse_bridge
+    from bridge_fmu.spec.bridge import parse_bridge
     from vbi_common.errors import ProblemCollector
     pc = ProblemCollector("t.toml")
     parse_bridge({"type": "matrices", "basis": "component", "mass_matrix": "m.mtx"}, pc, "bridge", tmp_path)
@@ -211,7 +211,7 @@ def test_an_empty_component_basis_is_refused(table):
 
 
 def test_a_basis_too_large_for_the_dense_reduced_problem_asks_for_a_window(monkeypatch):
-    import bridge_fmu.component_modes as cm
+    import bridge_fmu.reduction.component_modes as cm
     monkeypatch.setattr(cm, "MAX_BASIS", 20)
     with pytest.raises(ScenarioError) as err:
         modal_model(viaduct(10, 4, **component(4)))           # 40 + 9 vectors

@@ -1,11 +1,11 @@
-"""Tier 1: spectrum slicing (bridge_fmu/eigen.py) against dense eigensolutions, on a clustered spectrum."""
+"""Tier 1: spectrum slicing (bridge_fmu/reduction/eigen.py) against dense eigensolutions, on a clustered spectrum."""
 
 import numpy as np
 import pytest
 import scipy.linalg as la
 
-from bridge_fmu import eigen
-from bridge_fmu.fe import SUPPORTS, assemble_beam
+from bridge_fmu.reduction import eigen
+from bridge_fmu.model.fe import SUPPORTS, assemble_beam
 
 
 @pytest.fixture(scope="module")

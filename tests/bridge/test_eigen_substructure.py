@@ -1,4 +1,4 @@
-"""Tier 1: the substructured eigensolver (bridge_fmu/eigen_substructure.py) against dense eigensolutions,
+"""Tier 1: the substructured eigensolver (bridge_fmu/reduction/eigen_substructure.py) against dense eigensolutions,
 on the clustered spectrum of a 80-span viaduct (the size threshold and the blocks made small for the test)."""
 
 import numpy as np
@@ -6,9 +6,9 @@ import pytest
 import scipy.linalg as la
 import scipy.sparse as sp
 
-from bridge_fmu import eigen_substructure as es
-from bridge_fmu import modal
-from bridge_fmu.fe import SUPPORTS, assemble_beam
+from bridge_fmu.reduction import eigen_substructure as es
+from bridge_fmu.reduction import modal
+from bridge_fmu.model.fe import SUPPORTS, assemble_beam
 
 
 @pytest.fixture(scope="module")

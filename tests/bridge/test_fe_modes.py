@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from bridge_fmu.bridge_kernels import shape_values
-from bridge_fmu.fe import SUPPORTS, Support, assemble_beam
-from bridge_fmu.modal import Damping, ReductionOptions, reduce_model, solve_eigenmodes, static_correction_modes
+from bridge_fmu.kernels.modal import shape_values
+from bridge_fmu.model.fe import SUPPORTS, Support, assemble_beam
+from bridge_fmu.reduction.modal import Damping, ReductionOptions, reduce_model, solve_eigenmodes, static_correction_modes
 from bridge_fmu.report import format_modes_table
 from tests.eigen_accuracy import assert_same_frequencies
 
@@ -155,7 +155,7 @@ def test_large_model_takes_the_sparse_path():
     alternating in sign from span to span; the first band of 200 modes lies below the clamped-clamped
     span mode, and the second band starts at the second simply supported span mode.
     """
-    from bridge_fmu.modal import DENSE_MAX_DOFS
+    from bridge_fmu.reduction.modal import DENSE_MAX_DOFS
     n = 200
     fe = assemble_beam([L] * n, [EI] * n, [MU] * n, 25, [SUPPORTS["pinned"]] + [SUPPORTS["roller"]] * n)
     assert fe.n_dofs > DENSE_MAX_DOFS

@@ -1,4 +1,4 @@
-"""The grillage deck (``type = "grillage"``, issue 16) against independent references:
+"""The grillage deck (``type = "grillage"``) against independent references:
 OpenSees (elasticBeamColumn 3D, consistent mass) for frequencies and a static eccentric
 load at the same mesh; closed forms (one girder = the beam with torsion, two girders
 under a symmetric load = a beam of doubled EI, a two-girder deck with rigid cross beams
@@ -13,14 +13,14 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from bridge_fmu.bridge_kernels import shape_values
+from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.build import fe_model, modal_model
-from bridge_fmu.fe import SUPPORTS, assemble_beam
-from bridge_fmu.grillage import assemble_grillage
-from bridge_fmu.modal import ReductionOptions, reduce_model
-from bridge_fmu.reactions import evaluate_reactions, reaction_model
-from bridge_fmu.spec import parse_bridge
-from bridge_fmu.spec_grillage import GrillageSpec
+from bridge_fmu.model.fe import SUPPORTS, assemble_beam
+from bridge_fmu.model.grillage import assemble_grillage
+from bridge_fmu.reduction.modal import ReductionOptions, reduce_model
+from bridge_fmu.reduction.reactions import evaluate_reactions, reaction_model
+from bridge_fmu.spec.bridge import parse_bridge
+from bridge_fmu.spec.grillage import GrillageSpec
 from tests.eigen_accuracy import assert_same_frequencies
 from vbi_common.errors import ProblemCollector, ScenarioError
 
@@ -280,8 +280,10 @@ def test_model_data_and_native_file():
     """The grillage needs nothing new of the FMU: its tracks are piecewise cubic shapes."""
     import io
 
-    from bridge_fmu.build import bridge_ports, model_data, port_options
-    from bridge_fmu.native_data import read_bridge_model, write_bridge_model
+    from bridge_fmu.build import port_options
+    from bridge_fmu.ports import bridge_ports
+    from bridge_fmu.routes.modal.build import model_data
+    from bridge_fmu.routes.modal.native_data import read_bridge_model, write_bridge_model
     spec = spec_of(path=[{"offset": 3.0, "name": "left"}, {"offset": 1.0, "name": "right"}],
                    monitor=[{"name": "mid", "s": 10.0}], reactions=True)
     model = modal_model(spec)

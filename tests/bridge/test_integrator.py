@@ -4,7 +4,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from bridge_fmu.bridge_kernels.integrator import ModalCoefficients, modal_coefficients, modal_step
+from bridge_fmu.kernels.modal.integrator import ModalCoefficients, modal_coefficients, modal_step
 
 mp.mp.dps = 40
 N_STEPS = 10_000
@@ -86,7 +86,7 @@ def test_transition_tends_to_identity():
 
 def test_branches_agree_at_the_switch():
     """Series and closed form give the same coefficients where one hands over to the other."""
-    from bridge_fmu.bridge_kernels import integrator as I
+    from bridge_fmu.kernels.modal import integrator as I
     w = np.array([1.0])
     for z in (0.0, 0.3, 1.0, 1.5):
         lo = I._series(np.array([0.49]), np.array([z]), 0.49)

@@ -1,4 +1,4 @@
-"""Beams with St. Venant torsion, axial DOFs and support reactions (issue 16), against
+"""Beams with St. Venant torsion, axial DOFs and support reactions, against
 closed forms: torsional frequencies of a simply supported beam with fork supports,
 the twist and deflection under an eccentric static load, and the reactions of a
 two-span beam."""
@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from bridge_fmu.build import fe_model, modal_model, model_data
-from bridge_fmu.fe import SUPPORTS, assemble_beam
-from bridge_fmu.modal import ReductionOptions, reduce_model
-from bridge_fmu.reactions import evaluate_reactions, reaction_model
+from bridge_fmu.build import fe_model, modal_model
+from bridge_fmu.routes.modal.build import model_data
+from bridge_fmu.model.fe import SUPPORTS, assemble_beam
+from bridge_fmu.reduction.modal import ReductionOptions, reduce_model
+from bridge_fmu.reduction.reactions import evaluate_reactions, reaction_model
 from vbi_common.errors import ScenarioError
 
 from .conftest import EI, MU, L, make_spec
@@ -67,7 +68,7 @@ def test_eccentric_static_load_twist_and_deflection(a_frac, y):
     twist = (fe.twist_path.shapes(u[:, None]).coef[:, 0, 0].tolist() + [0.0])[round(a_frac * n_el)]
     assert abs(twist / twist_exact - 1) < 1e-4
     uz = fe.paths[0].shapes(u[:, None])
-    from bridge_fmu.bridge_kernels import shape_values
+    from bridge_fmu.kernels.modal import shape_values
     assert abs(shape_values(uz, np.array([a]))[0, 0] / (w_exact + twist_exact * y) - 1) < 1e-4
     # a path on the axis sees the bending alone
     axis = assemble_beam([L], [EI], [MU], n_el, SS, path_offsets=(0.0,), GJ=[GJ], polar_mass_moment=[IM]).paths[0]
@@ -155,8 +156,8 @@ def test_spatial_keys_are_validated(table, key, text):
 
 
 def test_full_route_takes_the_torsion_beam():
-    from bridge_fmu.full.operators import path_operator
-    from bridge_fmu.full_kernels import locate, point_values, powers
+    from bridge_fmu.model.operators import path_operator
+    from bridge_fmu.kernels.full import locate, point_values, powers
 
     spec = make_spec(GJ=GJ, polar_mass_moment=IM, path=[{"offset": 1.5}], route="full")
     fe = fe_model(spec)
@@ -164,7 +165,7 @@ def test_full_route_takes_the_torsion_beam():
     u = np.random.default_rng(1).normal(size=fe.n_dofs)
     s = np.array([3.3, 12.5, 21.0])
     seg, x, on = locate(op.breaks, s)
-    from bridge_fmu.bridge_kernels import shape_values
+    from bridge_fmu.kernels.modal import shape_values
     np.testing.assert_allclose(point_values(op, seg, powers(x, on), u[:, None])[0][:, 0],
                                shape_values(fe.paths[0].shapes(u[:, None]), s)[:, 0], rtol=1e-12)
 
@@ -177,7 +178,7 @@ def test_full_route_takes_the_torsion_beam():
     {"GJ": GJ, "polar_mass_moment": IM},
 ])
 def test_reaction_names_of_the_spec_are_those_of_the_model(table):
-    from bridge_fmu.build import reaction_names
+    from bridge_fmu.ports import reaction_names
 
     spec = make_spec(**table)
     assert spec.reaction_names == (reaction_names(fe_model(spec)) if spec.reactions else ())
@@ -223,7 +224,8 @@ def test_dynamic_reaction_of_a_moving_force_against_the_analytic_modes(tmp_path)
 
 def test_full_route_fmu_with_torsion_has_the_twist_monitor(tmp_path):
     """(Its values: tests/full/test_full_spatial.py.)"""
-    from bridge_fmu.build import bridge_ports, port_options
+    from bridge_fmu.build import port_options
+    from bridge_fmu.ports import bridge_ports
 
     spec = make_spec(GJ=GJ, polar_mass_moment=IM, path=[{"offset": 1.5}], route="full")
     names = [p.name for p in bridge_ports((1,), ["mid"], True, **port_options(spec))]

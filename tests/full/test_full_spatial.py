@@ -103,7 +103,7 @@ def test_grillage_through_the_full_route_matches_the_modal_route_with_every_mode
 def test_the_reaction_size_guard_counts_the_fork_torques(monkeypatch):
     """Scenario k's grillage has 6 bearings with Rz and Mx each: 12 dense reaction rows, not 6."""
     from bridge_fmu.build import fe_model
-    from bridge_fmu.full import build as full_build
+    from bridge_fmu.routes.full import build as full_build
     from vbi_common.errors import ScenarioError
 
     table = tomllib.loads((ROOT / "scenarios" / "k_grillage_truck_eccentric.toml").read_text())

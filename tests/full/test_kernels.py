@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from bridge_fmu.fe import SUPPORTS, assemble_beam
-from bridge_fmu.full.operators import path_operator
-from bridge_fmu.full_kernels import (METHODS, StepMatrices, generalized_alpha, initial_acceleration, load_vector,
+from bridge_fmu.model.fe import SUPPORTS, assemble_beam
+from bridge_fmu.model.operators import path_operator
+from bridge_fmu.kernels.full import (METHODS, StepMatrices, generalized_alpha, initial_acceleration, load_vector,
                                      locate, newmark_step, point_values, powers)
-from bridge_fmu.paths import SplinePath
+from bridge_fmu.model.paths import SplinePath
 
 
 def _sdof(k=4.0 * np.pi**2, m=1.0, c=0.0):
@@ -100,7 +100,7 @@ def test_path_rows_match_the_path_and_are_work_conjugate(kind):
     assert np.allclose(f, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
     U = np.random.default_rng(1).standard_normal((fe.n_dofs, 3))
     val, d1, d2 = point_values(op, seg, P, U)
-    from bridge_fmu.bridge_kernels import evaluate_shapes
+    from bridge_fmu.kernels.modal import evaluate_shapes
     r0, r1, r2 = evaluate_shapes(path.shapes(U), s)
     for got, want in ((val, r0), (d1, r1), (d2, r2)):
         assert np.allclose(got, want, rtol=0, atol=1e-10 * np.abs(want).max())

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from bridge_fmu.build import fe_model
-from bridge_fmu.full import operators
-from bridge_fmu.full.operators import _pack, _unit_vector_weights, path_operator
-from bridge_fmu.paths import CombinedPath
-from bridge_fmu.spec import parse_bridge
+from bridge_fmu.model import operators
+from bridge_fmu.model.operators import _pack, _unit_vector_weights, path_operator
+from bridge_fmu.model.paths import CombinedPath
+from bridge_fmu.spec.bridge import parse_bridge
 from vbi_common.errors import ProblemCollector
 
 ROOT = Path(__file__).resolve().parents[2]

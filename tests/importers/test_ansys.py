@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bridge_fmu.importers.keys import ImportSpec
-from bridge_fmu.importers.units import UNIT_SYSTEMS
-from bridge_fmu.modal import DENSE_MAX_DOFS, solve_eigenmodes
+from bridge_fmu.spec.imported import ImportSpec
+from bridge_fmu.spec.units import UNIT_SYSTEMS
+from bridge_fmu.reduction.modal import DENSE_MAX_DOFS, solve_eigenmodes
 from tests.eigen_accuracy import assert_same_frequencies
 from vbi_common.errors import ScenarioError
 
@@ -24,7 +24,7 @@ def examples():
 
 
 def _load(**kw):
-    from bridge_fmu.importers.ansys import load_ansys
+    from bridge_fmu.model.importers.ansys import load_ansys
     return load_ansys(ImportSpec("ansys", **kw))
 
 

@@ -5,10 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bridge_fmu.importers.keys import ImportSpec
-from bridge_fmu.importers.nastran import load_nastran
-from bridge_fmu.importers.units import UNIT_SYSTEMS
-from bridge_fmu.modal import solve_eigenmodes
+from bridge_fmu.spec.imported import ImportSpec
+from bridge_fmu.model.importers.nastran import load_nastran
+from bridge_fmu.spec.units import UNIT_SYSTEMS
+from bridge_fmu.reduction.modal import solve_eigenmodes
 from tests.importers.nastran_beam import L, analytic_frequencies, card, write_model
 from vbi_common.errors import ScenarioError
 

@@ -1,8 +1,8 @@
 """Shared helpers of the native bridge FMU tests: FMU pairs (native and pythonfmu from
 the same model data) and a scripted fmpy loop that drives both alike.
 
-The loop exercises what the semantics of the bridge FMU cover (INTERFACE.md,
-bridge_fmu/vbi_bridge_slave.py): moving forces with slopes, contacts that start off
+The loop exercises what the semantics of the bridge FMU cover (docs/interface.md,
+bridge_fmu/routes/modal/vbi_bridge_slave.py): moving forces with slopes, contacts that start off
 the bridge and leave it, variable step sizes (small and large w h), outputs read right
 after a step (at the predicted s + v h) and after the master sets s (to the predicted
 value, or to a slightly different one).
@@ -18,9 +18,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from bridge_fmu.build import KERNELS, SLAVE_SCRIPT, bridge_ports, build_bridge_fmu, modal_model, model_data
-from bridge_fmu.native_fmu import build_native_bridge_fmu
-from bridge_fmu.spec import BridgeSpec, parse_bridge
+from bridge_fmu.build import build_bridge_fmu, modal_model
+from bridge_fmu.ports import bridge_ports
+from bridge_fmu.routes.modal.build import KERNELS, SLAVE_SCRIPT, model_data
+from bridge_fmu.routes.modal.native_fmu import build_native_bridge_fmu
+from bridge_fmu.spec.bridge import BridgeSpec, parse_bridge
 from vbi_common.errors import ProblemCollector
 from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
 
@@ -82,7 +84,7 @@ def regimes_npz(n_contacts: int = 3) -> tuple[bytes, list]:
 
 def build_pair_from_npz(npz: bytes, ports, dest: Path) -> tuple[Path, Path]:
     nat = build_native_bridge_fmu(dest / "native", ports, npz, "synthetic regimes", DefaultExperiment())
-    py = build_fmu(SLAVE_SCRIPT, dest / "python", ports, runtime=[KERNELS], data_files={"bridge_model.npz": npz},
+    py = build_fmu(SLAVE_SCRIPT, dest / "python", ports, runtime=KERNELS, data_files={"bridge_model.npz": npz},
                    description="synthetic regimes", default_experiment=DefaultExperiment())
     return nat, py
 

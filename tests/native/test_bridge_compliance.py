@@ -1,5 +1,5 @@
 """Issue 14: the bridge's contact compliance outputs ``contact[k].C[l]`` (build option
-``compliance=True``, bridge_fmu/compliance.py) in both backends.
+``compliance=True``, bridge_fmu/routes/modal/compliance.py) in both backends.
 
 C is checked against the FMU itself: from a saved state, one step of length H with the
 end force of contact l perturbed (``dFz`` = dF / H: Fz ramped from its held start value)
@@ -26,13 +26,15 @@ import numpy as np
 import pytest
 from bridge_native_lib import EI, SPAN, beam_spec, build_pair_from_npz, regimes_npz
 
-from bridge_fmu.build import bridge_ports, build_bridge_fmu, modal_model, model_data
+from bridge_fmu.build import build_bridge_fmu, modal_model
+from bridge_fmu.ports import bridge_ports
+from bridge_fmu.routes.modal.build import model_data
 from bridge_fmu.build_key import bridge_build_key
-from bridge_fmu.compliance import (COMPLIANCE_STEP, compliance_name, compliance_ports, duz_end_name,
+from bridge_fmu.routes.modal.compliance import (COMPLIANCE_STEP, compliance_name, compliance_ports, duz_end_name,
                                    start_compliance_name, start_velocity_compliance_name, uz_end_name,
                                    velocity_compliance_name)
-from bridge_fmu.native_data import read_bridge_model
-from bridge_fmu.native_fmu import build_native_bridge_fmu
+from bridge_fmu.routes.modal.native_data import read_bridge_model
+from bridge_fmu.routes.modal.native_fmu import build_native_bridge_fmu
 from vbi_common.errors import ScenarioError
 from vbi_common.packaging.pythonfmu_build import DefaultExperiment
 
@@ -415,7 +417,7 @@ def test_a_short_interval_gives_the_response_of_the_modal_masses(tmp_path, backe
     modal model) C = Phi(s') Phi(s')^T H^2/6, C0 = Phi(s') Phi(s)^T H^2/3, and the rates
     Cv = Phi(s') Phi(s')^T H/2 + v Phi'(s') Phi(s')^T H^2/6, Cv0 = Phi(s') Phi(s)^T H/2 + v Phi'(s') Phi(s)^T H^2/3,
     up to O((w H)^2, zeta w H) of the highest of 10 modes (w H = 0.03 at H = 10 us)."""
-    from bridge_fmu.bridge_kernels import evaluate_shapes
+    from bridge_fmu.kernels.modal import evaluate_shapes
 
     h, v = 1e-5, 20.0
     spec = beam_spec(damping_ratio=0.001)
@@ -545,7 +547,7 @@ def test_a_table_with_C_only_runs_as_before_and_bit_5_needs_bit_3(regimes, tmp_p
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from bridge_fmu.native_data import FLAG_COMPLIANCE, FLAG_COMPLIANCE_END, HEADER, checksum
+    from bridge_fmu.routes.modal.native_data import FLAG_COMPLIANCE, FLAG_COMPLIANCE_END, HEADER, checksum
     npz, ports = regimes_npz(3)
     c_only = [p for p in compliance_ports((1, 2, 1)) if ".C[" in p.name or p.name == COMPLIANCE_STEP]
     nat, py = build_pair_from_npz(npz, with_step(ports + c_only, H), tmp_path / "c_only")

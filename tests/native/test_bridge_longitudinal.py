@@ -21,7 +21,7 @@ import pytest
 from bridge_native_lib import EI, SPAN, Slave, beam_spec
 
 from bridge_fmu.build import build_bridge_fmu, fe_model
-from bridge_fmu.native_data import FLAG_LONGITUDINAL, HEADER, checksum, read_bridge_model
+from bridge_fmu.routes.modal.native_data import FLAG_LONGITUDINAL, HEADER, checksum, read_bridge_model
 
 pytestmark = pytest.mark.integration
 EA = 2.5e11
@@ -258,7 +258,9 @@ def test_a_port_table_from_before_without_ux_still_runs_on_both_backends(tmp_pat
     import bridge_native_lib
     from bridge_native_lib import build_pair_from_npz, drive
     from test_bridge_native_spatial import with_fx
-    from bridge_fmu.build import bridge_ports, modal_model, model_data, port_options
+    from bridge_fmu.build import modal_model, port_options
+    from bridge_fmu.ports import bridge_ports
+    from bridge_fmu.routes.modal.build import model_data
     spec = spec_of(0.7, reactions=True)
     cp = (1, 1)
     new = bridge_ports(cp, ["mid"], True, **port_options(spec))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from bridge_native_lib import beam_spec
 
-import bridge_fmu.native_fmu as native_fmu
+import bridge_fmu.routes.modal.native_fmu as native_fmu
 from bridge_fmu.build_key import bridge_build_key
 from vbi_common.errors import ScenarioError
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from bridge_native_lib import STEPS, Slave, build_pair, build_pair_from_npz, n_contacts, regimes_npz, scripted_inputs
 
-from bridge_fmu.native_data import read_bridge_model
+from bridge_fmu.routes.modal.native_data import read_bridge_model
 
 pytestmark = pytest.mark.integration
 

@@ -16,7 +16,7 @@ from bridge_native_lib import SPAN, Slave, beam_spec, drive, relative_l2, script
 
 import bridge_native_lib
 from bridge_fmu.build import build_bridge_fmu
-from bridge_fmu.native_data import HEADER, HEADER_V1, checksum, read_bridge_model
+from bridge_fmu.routes.modal.native_data import HEADER, HEADER_V1, checksum, read_bridge_model
 
 pytestmark = pytest.mark.integration
 TOLERANCE = 1e-10

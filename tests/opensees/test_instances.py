@@ -11,7 +11,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
 from bridge_fmu.build import build_bridge_fmu, fe_model
-from bridge_fmu.spec import load_bridge_spec
+from bridge_fmu.spec.bridge import load_bridge_spec
 from vbi_common.errors import ScenarioError
 
 SS_BEAM = Path(__file__).resolve().parent / "models" / "ss_beam_25m.py"

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from bridge_fmu.build import modal_model
-from bridge_fmu.spec import load_bridge_spec
+from bridge_fmu.spec.bridge import load_bridge_spec
 from tests.eigen_accuracy import assert_same_frequencies
 from vbi_common.errors import ScenarioError
 
@@ -57,7 +57,7 @@ def test_mass_and_stiffness_are_opensees_own_assembly(tmp_path):
     # nodes 2..40 carry w; the consistent mass of a rigid translation of those nodes: mu le (39 - 2 * 27/420 ...)
     rigid = np.zeros(41)
     rigid[1:40] = 1.0
-    from bridge_fmu.fe import beam_element_matrices
+    from bridge_fmu.model.fe import beam_element_matrices
     _, m_e = beam_element_matrices(EI, MU, le)
     expected = sum(np.array([rigid[e], 0, rigid[e + 1], 0]) @ m_e @ np.array([rigid[e], 0, rigid[e + 1], 0])
                    for e in range(40))

@@ -108,7 +108,7 @@ def test_cache_key_covers_every_file_in_the_fmu(tmp_path, scenario, capsys, kind
     assert code == 0, err
     fmu = next((tmp_path / "o").glob("*.fmu"))
     if kind == "bridge":  # what bridge_build_key / vehicle_build_key hash for the default (native) backend
-        from bridge_fmu.native_fmu import native_key_files
+        from bridge_fmu.routes.modal.native_fmu import native_key_files
         code = [ROOT / "bridge_fmu", *native_key_files()]
     else:
         from vehicle_fmu.build import vehicle_code

@@ -31,7 +31,7 @@ def build_fmu(
     slave_script: Path,
     dest: Path,
     ports: Sequence[Port],
-    runtime: Sequence[Path] = (),
+    runtime: Mapping[str, Path] | Sequence[Path] = (),
     data_files: Mapping[str, bytes] | None = None,
     description: str = "",
     default_experiment: DefaultExperiment | None = None,
@@ -48,9 +48,11 @@ def build_fmu(
         Output ``.fmu`` file, or a folder to write ``<ModelIdentifier>.fmu`` into.
     ports : sequence of Port
         The variables, in the order the slave registers them.
-    runtime : sequence of Path
-        Modules or packages the slave imports, copied next to the script.
-        :mod:`vbi_common.fmu_ports` is always added.
+    runtime : mapping of str to Path, or sequence of Path
+        Modules or packages the slave imports, copied next to the script: by the name
+        the slave imports them as (``{"bridge_kernels": .../kernels/modal}``), or a
+        sequence of paths copied under their own names. :mod:`vbi_common.fmu_ports` is
+        always added.
     data_files : mapping of str to bytes
         Extra files for ``resources/`` (model data), by file name.
     description, default_experiment
@@ -64,9 +66,21 @@ def build_fmu(
     Path
         The written FMU file.
     """
-    from pythonfmu.builder import FmuBuilder
-
     dest = Path(dest)
+    _check_ports(ports)
+    named = dict(runtime) if isinstance(runtime, Mapping) else {Path(p).name: p for p in runtime}
+    with tempfile.TemporaryDirectory(prefix="vbi_fmu_") as tmp:
+        tmp = Path(tmp)
+        script, project_files = _stage(tmp / "src", slave_script, ports, named, data_files or {})
+        flags = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, **(capabilities or {})}
+        raw = _pythonfmu_build(tmp, script, project_files, flags)
+        target = dest / raw.name if (dest.is_dir() or dest.suffix != ".fmu") else dest
+        target.parent.mkdir(parents=True, exist_ok=True)
+        _rewrite(raw, target, ports, description, default_experiment)
+    return target
+
+
+def _check_ports(ports: Sequence[Port]) -> None:
     unknown_units = sorted({p.unit for p in ports if p.unit not in UNIT_BASES})
     if unknown_units:
         raise ScenarioError(f"ports use units without a definition: {unknown_units}; "
@@ -75,45 +89,48 @@ def build_fmu(
     if len(set(names)) != len(names):
         raise ScenarioError(f"port names are not unique: {sorted({n for n in names if names.count(n) > 1})}")
 
-    with tempfile.TemporaryDirectory(prefix="vbi_fmu_") as tmp:
-        tmp = Path(tmp)
-        src = tmp / "src"
-        src.mkdir()
-        script = src / slave_script.name
-        shutil.copy2(slave_script, script)
-        extras = [Path(fmu_ports.__file__), *map(Path, runtime)]
-        project_files = []
-        for item in extras:
-            target = src / item.name
-            if item.is_dir():
-                shutil.copytree(item, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-            else:
-                shutil.copy2(item, target)
-            project_files.append(target)
-        fmu_ports.write_ports(str(src / fmu_ports.PORTS_FILE), ports)
-        project_files.append(src / fmu_ports.PORTS_FILE)
-        for fname, blob in (data_files or {}).items():
-            (src / fname).write_bytes(blob)
-            project_files.append(src / fname)
 
-        raw_dir = tmp / "raw"
-        raw_dir.mkdir()
-        saved_path = list(sys.path)
-        saved_modules = set(sys.modules)
-        try:
-            flags = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, **(capabilities or {})}
-            raw = FmuBuilder.build_FMU(script, dest=raw_dir, project_files=project_files, **flags)
-        finally:
-            sys.path[:] = saved_path
-            for name in set(sys.modules) - saved_modules:
-                mod = sys.modules.get(name)
-                if getattr(mod, "__file__", None) and str(tmp) in str(mod.__file__):
-                    del sys.modules[name]
-        raw = Path(raw)
-        target = dest / raw.name if (dest.is_dir() or dest.suffix != ".fmu") else dest
-        target.parent.mkdir(parents=True, exist_ok=True)
-        _rewrite(raw, target, ports, description, default_experiment)
-    return target
+def _stage(src: Path, slave_script: Path, ports: Sequence[Port], runtime: Mapping[str, Path],
+           data_files: Mapping[str, bytes]) -> tuple[Path, list[Path]]:
+    """Copy the script, its runtime (each under the name it is imported by), the port table and
+    the data files into ``src``; the script's copy and the files pythonfmu puts into ``resources/``."""
+    src.mkdir()
+    script = src / slave_script.name
+    shutil.copy2(slave_script, script)
+    project_files = []
+    for name, item in {Path(fmu_ports.__file__).name: Path(fmu_ports.__file__), **runtime}.items():
+        item, target = Path(item), src / name
+        if item.is_dir():
+            shutil.copytree(item, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        else:
+            shutil.copy2(item, target)
+        project_files.append(target)
+    fmu_ports.write_ports(str(src / fmu_ports.PORTS_FILE), ports)
+    project_files.append(src / fmu_ports.PORTS_FILE)
+    for fname, blob in data_files.items():
+        (src / fname).write_bytes(blob)
+        project_files.append(src / fname)
+    return script, project_files
+
+
+def _pythonfmu_build(tmp: Path, script: Path, project_files: list[Path], flags: Mapping[str, bool]) -> Path:
+    """pythonfmu's FMU of ``script`` in ``tmp/raw``; the modules it imported from ``tmp`` are forgotten
+    (the next build of a slave of the same name must not find them)."""
+    from pythonfmu.builder import FmuBuilder
+
+    raw_dir = tmp / "raw"
+    raw_dir.mkdir()
+    saved_path = list(sys.path)
+    saved_modules = set(sys.modules)
+    try:
+        raw = FmuBuilder.build_FMU(script, dest=raw_dir, project_files=project_files, **flags)
+    finally:
+        sys.path[:] = saved_path
+        for name in set(sys.modules) - saved_modules:
+            mod = sys.modules.get(name)
+            if getattr(mod, "__file__", None) and str(tmp) in str(mod.__file__):
+                del sys.modules[name]
+    return Path(raw)
 
 
 def _rewrite(raw: Path, target: Path, ports: Sequence[Port], description: str,

@@ -1,7 +1,8 @@
-"""Run-time kernels of the bridge FMU: pure functions over numpy arrays.
+"""Run-time kernels of the modal bridge FMU: pure functions over numpy arrays.
 
-This package is copied into every bridge FMU (as the top-level package
-``bridge_kernels``), so it imports nothing but numpy and its own modules.
+This package is copied into every pythonfmu modal bridge FMU (as the top-level package
+``bridge_kernels``), so it imports nothing but numpy and its own modules. The build uses
+its path shapes too (:mod:`bridge_fmu.model.paths`, :mod:`bridge_fmu.reduction`).
 
 May import: numpy and its own modules only (it runs inside the FMU).
 """

@@ -1,4 +1,4 @@
-"""The contact compliance of the modal bridge over one interval (issue 14).
+"""The contact compliance of the modal bridge over one interval (docs/interface.md, "Contact compliance of the bridge").
 
 For the exact modal step ``q(t + H) = A [q, q'] + c0q p0 + c1q p1`` with
 ``p1 = Phi(s')^T Fz(t + H)`` and the outputs ``uz_k = Phi(s'_k) q(t + H)``, the

@@ -2,7 +2,7 @@
 running a model file, and advancing it over an exchange interval under moving loads.
 
 Copied into every OpenSees-route bridge FMU as the top-level package
-``opensees_kernels`` and used by the builder (:mod:`bridge_fmu.opensees`) to run the
+``opensees_kernels`` and used by the builder (:mod:`bridge_fmu.routes.opensees`) to run the
 model file for its layout and matrices.
 
 May import: numpy, openseespy and its own modules only (it runs inside the FMU).

@@ -1,7 +1,7 @@
 """Advancing an OpenSees model over one exchange interval under loads linear in time.
 
 Over [t, t + h] the contact loads are ``f(t + tau) = f0 (1 - tau/h) + f1 tau/h``
-(../shared/INTERFACE.md). They enter OpenSees as two plain load patterns whose
+(docs/interface.md, "What the bridge does over an interval"). They enter OpenSees as two plain load patterns whose
 ``Path`` time series are that straight line and its complement, given at
 ``t - h, t, t + h, t + 2h`` so that rounding of the domain time at the ends of the
 interval cannot step outside them. The patterns are replaced every interval; their
@@ -27,7 +27,7 @@ PATTERN_TAGS = (2_000_000_001, 2_000_000_002)
 
 @dataclass(frozen=True)
 class AnalysisOptions:
-    """The transient analysis of the direct route (see bridge_fmu.opensees.spec.OpenSeesSpec)."""
+    """The transient analysis of the direct route (see bridge_fmu.spec.opensees.OpenSeesSpec)."""
 
     integrator: str = "newmark"
     alpha: float = 1.0

@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from bridge_fmu.importers.checks import (DofTable, check_pair, check_rigid_motion, fail, imported_model,
+from bridge_fmu.model.importers.checks import (DofTable, check_pair, check_rigid_motion, fail, imported_model,
                                          read_node_csv, spline_paths, symmetric_matrix)
-from bridge_fmu.importers.keys import DOF_NAMES, ImportSpec
-from bridge_fmu.importers.units import to_si
+from bridge_fmu.spec.imported import DOF_NAMES, ImportSpec
+from bridge_fmu.spec.units import to_si
 
 #: MAPDL DOF reference numbers of structural DOFs (UX..ROTZ) -> index in DOF_NAMES["ansys"].
 STRUCTURAL_KEYS = {1: 0, 2: 1, 3: 2, 4: 3, 5: 4, 6: 5}
@@ -108,7 +108,7 @@ def read_coordinates(imp: ImportSpec) -> dict | None:
 
 
 def load_ansys(imp: ImportSpec):
-    """Build an :class:`~bridge_fmu.fe.FEModel` (SI units) from an ANSYS import."""
+    """Build an :class:`~bridge_fmu.model.fe.FEModel` (SI units) from an ANSYS import."""
     path = imp.file
     dof_ref, M, K, constrained, keys = read_full(path)
     names = DOF_NAMES["ansys"]

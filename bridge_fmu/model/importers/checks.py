@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from bridge_fmu.fe import FEModel
-from bridge_fmu.paths import SplinePath
+from bridge_fmu.model.fe import FEModel
+from bridge_fmu.model.paths import SplinePath
 from vbi_common.errors import Problem, ScenarioError
 
 #: Relative asymmetry |A - A^T|_max / |A|_max above which a fully stored matrix is rejected.

@@ -22,8 +22,8 @@ import numpy as np
 import scipy.io
 import scipy.sparse as sp
 
-from bridge_fmu.fe import FEModel
-from bridge_fmu.importers.checks import read_csv, read_node_csv, spline_paths, symmetric_matrix
+from bridge_fmu.model.fe import FEModel
+from bridge_fmu.model.importers.checks import read_csv, read_node_csv, spline_paths, symmetric_matrix
 from vbi_common.errors import Problem, ScenarioError
 
 

@@ -23,10 +23,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from bridge_fmu.importers.checks import (DofTable, check_pair, check_rigid_motion, fail, imported_model,
+from bridge_fmu.model.importers.checks import (DofTable, check_pair, check_rigid_motion, fail, imported_model,
                                          spline_paths, symmetric_matrix)
-from bridge_fmu.importers.keys import DOF_NAMES, MATRIX_PAIRS, ImportSpec
-from bridge_fmu.importers.units import to_si
+from bridge_fmu.spec.imported import DOF_NAMES, MATRIX_PAIRS, ImportSpec
+from bridge_fmu.spec.units import to_si
 
 INSTALL_HINT = "install the optional extra: pip install 'vbi-cosim[fe]' (pyyeti)"
 #: Cards whose effect the importer cannot reproduce (constraint equations, resequencing, other points).
@@ -146,7 +146,7 @@ def _pick_matrices(data: dict, imp: ImportSpec):
 
 
 def load_nastran(imp: ImportSpec):
-    """Build an :class:`~bridge_fmu.fe.FEModel` (SI units) from a NASTRAN import."""
+    """Build an :class:`~bridge_fmu.model.fe.FEModel` (SI units) from a NASTRAN import."""
     bulk, op4 = _pyyeti()
     path, bdf = imp.op4, imp.bdf
     try:

@@ -1,7 +1,7 @@
 """M and K of an OpenSees model from OpenSees' own assembly, as an FEModel (routes modal, full).
 
 The model file is run in this process (its domain claimed for the time,
-:mod:`bridge_fmu.opensees_kernels.domain`), then OpenSees assembles the matrices
+:mod:`bridge_fmu.kernels.opensees.domain`), then OpenSees assembles the matrices
 itself: with the ``GimmeMCK`` integrator one analysis step of size 0 forms
 ``m M + c C + k K`` in a ``FullGeneral`` system, which ``printA`` returns; once with
 (1, 0, 0) for M and once with (0, 0, 1) for K. K is the tangent at the state the file
@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from bridge_fmu.fe import FEModel
-from bridge_fmu.importers.checks import check_pair, symmetric_matrix
-from bridge_fmu.importers.units import to_si
-from bridge_fmu.opensees.layout import ModelLayout, describe_failure, fail, read_layout
-from bridge_fmu.opensees_kernels.domain import DomainBusy, claim_domain, release_domain, run_model_file
-from bridge_fmu.paths import HermitePath
+from bridge_fmu.model.fe import FEModel
+from bridge_fmu.model.importers.checks import check_pair, symmetric_matrix
+from bridge_fmu.spec.units import to_si
+from bridge_fmu.model.importers.opensees_layout import ModelLayout, describe_failure, fail, read_layout
+from bridge_fmu.kernels.opensees.domain import DomainBusy, claim_domain, release_domain, run_model_file
+from bridge_fmu.model.paths import HermitePath
 
 #: Largest model whose matrices are formed (a dense n x n system: 8 n^2 bytes).
 MAX_DENSE_EQUATIONS = 8000
@@ -38,7 +38,7 @@ class SignedHermitePath(HermitePath):
     """A HermitePath whose slope DOF is ``r_sign`` times a rotation of the model.
 
     OpenSees' rotations are about global axes; the slope along a path is one of them
-    up to the sign (``bridge_fmu.opensees.layout``). The sign is applied by evaluating
+    up to the sign (``bridge_fmu.model.importers.opensees_layout``). The sign is applied by evaluating
     the plain Hermite path on ``[V; -V]`` with the negated rotations in the second half,
     so the shape functions are HermitePath's own.
     """

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bridge_fmu.importers.units import UnitSystem, parse_units
+from bridge_fmu.spec.units import UnitSystem, parse_units
 from vbi_common.errors import Problem, ProblemCollector, ScenarioError
 
 #: OpenSees element classes whose displacement field along the axis is the cubic Hermite one.

@@ -21,17 +21,18 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from bridge_fmu.fe import FEModel, ModelError
-from bridge_fmu.full.operators import path_operator
-from bridge_fmu.full.spec import FullSpec
-from bridge_fmu.full_kernels import METHODS, NewmarkMethod, generalized_alpha
-from bridge_fmu.reactions import full_reaction_rows
+from bridge_fmu.model.fe import FEModel, ModelError
+from bridge_fmu.model.operators import path_operator
+from bridge_fmu.spec.full import FullSpec
+from bridge_fmu.kernels.full import METHODS, NewmarkMethod, generalized_alpha
+from bridge_fmu.reduction.reactions import full_reaction_rows
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
 
 HERE = Path(__file__).resolve().parent
 SLAVE_SCRIPT = HERE / "vbi_full_bridge_slave.py"
-KERNELS = HERE.parent / "full_kernels"
+#: The packages the slave imports inside the FMU, by the names it imports them as.
+KERNELS = {"full_kernels": HERE.parents[1] / "kernels" / "full"}
 
 
 def method_of(full: FullSpec) -> NewmarkMethod:
@@ -62,7 +63,7 @@ def damping_matrix(spec, fe: FEModel) -> tuple[sp.csr_matrix | None, str]:
     elif d.ratio == 0.0:
         return None, "undamped"
     else:
-        from bridge_fmu.modal import solve_eigenmodes
+        from bridge_fmu.reduction.modal import solve_eigenmodes
         try:
             w2, _ = solve_eigenmodes(fe.K, fe.M, spec.modes, spec.max_frequency, spec.solver,
                                      check_rigid=not fe.supports_checked)
@@ -157,7 +158,7 @@ def build_full_fmu(spec, fe: FEModel, ports, dest: Path, contact_paths: Sequence
     """Build the full-order bridge FMU (a pythonfmu FMU; its slave needs numpy and scipy)."""
     data, text = full_model_data(spec, fe, contact_paths, key)
     return build_fmu(
-        SLAVE_SCRIPT, Path(dest), ports, runtime=[KERNELS],
+        SLAVE_SCRIPT, Path(dest), ports, runtime=KERNELS,
         data_files={"bridge_full_model.npz": data},
         description=f"vbi-cosim bridge: {fe.description}; {text}; {len(contact_paths)} contact(s)",
         default_experiment=DefaultExperiment(0.0, 1.0, 1e-3),

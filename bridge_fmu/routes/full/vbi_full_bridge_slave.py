@@ -4,7 +4,7 @@ Inside the FMU this file, the package ``full_kernels``, the module ``fmu_ports``
 the model data (``bridge_full_model.npz``, ``ports.json``) sit in ``resources/``; it
 needs numpy, scipy and pythonfmu's runtime, nothing of vbi-cosim.
 
-Per exchange interval [t, t + h] (../shared/INTERFACE.md): the load vector is taken
+Per exchange interval [t, t + h] (docs/interface.md, "One exchange interval"): the load vector is taken
 linear in time from ``f0 = G(s)^T Fz`` to ``f1 = G(s + v h)^T (Fz + dFz h)`` (G: the
 path rows of the FE model) and the FE equations are integrated over equal sub-steps
 no longer than the model's ``time_step``; the step matrix is factorised once per
@@ -26,7 +26,7 @@ try:
                               newmark_step, point_values, powers)
     from fmu_ports import ContactSlave
 except ImportError:  # imported from the source tree (tests of the slave class)
-    from bridge_fmu.full_kernels import (NewmarkMethod, PathOperator, StepMatrices, initial_acceleration, load_vector,
+    from bridge_fmu.kernels.full import (NewmarkMethod, PathOperator, StepMatrices, initial_acceleration, load_vector,
                                          locate, newmark_step, point_values, powers)
     from vbi_common.fmu_ports import ContactSlave
 
@@ -63,7 +63,7 @@ class VbiFullBridge(ContactSlave, Fmi2Slave):
         idx = self.port_index
 
         self._init_contacts(n_c)
-        # the path acceleration (issue 14): a port table from before it has none
+        # the path acceleration contact[k].a: a port table from before it has none
         self.i_a = self._columns("contact[{}].a", n_c) if "contact[1].a" in idx else None
         self.groups = [(p, np.nonzero(contact_path == p)[0]) for p in range(len(self.ops)) if np.any(contact_path == p)]
         names = [str(x) for x in d["monitor_names"]]

@@ -1,4 +1,5 @@
-"""The bridge FMU's contact compliance over the next interval (issue 14, stiff contacts).
+"""The bridge FMU's contact compliance over the next interval (stiff contacts: docs/interface.md,
+"Contact compliance of the bridge").
 
 Build option ``compliance = True`` of :func:`bridge_fmu.build.build_bridge_fmu` (modal
 route, both backends; not a ``[bridge]`` key: the orchestrator asks for it when
@@ -90,7 +91,7 @@ def start_velocity_compliance_name(k: int, l: int) -> str:  # noqa: E741
 
 
 def compliance_ports(contact_paths: Sequence[int], route: str = "modal", source=None) -> list[Port]:
-    """The ports the option adds (appended after :func:`bridge_fmu.build.bridge_ports`).
+    """The ports the option adds (appended after :func:`bridge_fmu.ports.bridge_ports`).
 
     Raises
     ------

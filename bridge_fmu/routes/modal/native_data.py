@@ -2,7 +2,7 @@
 
 The C runtime (``bridge_fmu/native/bridge_data.c``) reads this file at
 ``fmi2Instantiate`` and checks every field. The numbers are those of the pythonfmu
-FMU's ``bridge_model.npz`` (:func:`bridge_fmu.build.model_data`), so both backends run
+FMU's ``bridge_model.npz`` (:func:`bridge_fmu.routes.modal.build.model_data`), so both backends run
 on one set of data. Layout, little-endian, every field 8-byte aligned (version 2;
 the runtime still reads version 1 files, which end their header at offset 144 and
 have none of the v2 sections):
@@ -46,18 +46,18 @@ Roles: contact inputs ``s`` 0, ``v`` 1, ``Fz`` 2, ``dFz`` 3, contact outputs ``u
 ``duz`` 5, ``dduz`` 6 (index: the contact, 0-based); monitor outputs ``uz`` 7, ``az`` 8,
 ``My`` 9 (index: the monitor); v2: contact inputs ``Fx`` 10, ``dFx`` 11, monitor output
 ``twist`` 12, reaction outputs ``support[i].Rz`` / ``.Rx`` 13 (index: the reaction); contact
-input ``a`` 14 (d²s/dt², issue 14; every contact has it, so a contact has 8 variables, 10
-with ``Fx``/``dFx``); flag bit 3 (issue 14, build option ``compliance``): the parameter
+input ``a`` 14 (d²s/dt², the path acceleration; every contact has it, so a contact has 8 variables, 10
+with ``Fx``/``dFx``); flag bit 3 (build option ``compliance``): the parameter
 ``compliance_step`` 15 (index 0) and the outputs ``contact[k].C[l]`` 16 (index
 (k - 1) n_contacts + (l - 1)), 1 + n_contacts^2 variables after all others; flag bit 4
-(issue 16, every bridge with ``Fx``): contact outputs ``ux`` 17, ``dux`` 18 (12 variables per
-contact). Files without bit 4 are read as before. Flag bit 5 (issue 14, with bit 3: the ports of
-:func:`bridge_fmu.compliance.end_ports`): contact outputs ``uz_end`` 19, ``duz_end`` 20 (index: the
+(every bridge with ``Fx``): contact outputs ``ux`` 17, ``dux`` 18 (12 variables per
+contact). Files without bit 4 are read as before. Flag bit 5 (with bit 3: the ports of
+:func:`bridge_fmu.routes.modal.compliance.end_ports`): contact outputs ``uz_end`` 19, ``duz_end`` 20 (index: the
 contact), ``contact[k].Cv[l]`` 21, ``contact[k].C0[l]`` 22, ``contact[k].Cv0[l]`` 23 (index as C),
 2 n_contacts + 3 n_contacts^2 variables after the C block; files with bit 3 alone (C only) are
 read as before. The
 value reference of a variable is its position in the port table
-(:func:`bridge_fmu.build.bridge_ports`), as in the pythonfmu FMU.
+(:func:`bridge_fmu.ports.bridge_ports`), as in the pythonfmu FMU.
 """
 
 from __future__ import annotations
@@ -149,7 +149,7 @@ def write_bridge_model(arrays: Mapping[str, np.ndarray], ports: Sequence[Port]) 
     Parameters
     ----------
     arrays : mapping of str to ndarray
-        The arrays of :func:`bridge_fmu.build.model_data` (``omega``, ``damping_ratio``,
+        The arrays of :func:`bridge_fmu.routes.modal.build.model_data` (``omega``, ``damping_ratio``,
         ``n_paths``, ``contact_path`` (0-based), ``path{p}_breaks``, ``path{p}_coef``,
         ``monitor_names``, ``monitor_phi``, ``monitor_moment``, ``has_moment``).
     ports : sequence of Port

@@ -1,14 +1,14 @@
 """The native bridge FMU: the C runtime of ``bridge_fmu/native`` on the model data of
-:func:`bridge_fmu.build.model_data`, packaged by :mod:`vbi_common.packaging.native`.
+:func:`bridge_fmu.routes.modal.build.model_data`, packaged by :mod:`vbi_common.packaging.native`.
 
 Same variables (names, order, value references, units, causality, ``ModelStructure``)
 and semantics as the pythonfmu bridge FMU; in addition it declares
 ``canInterpolateInputs``: the first derivative of ``contact[k].Fz`` set with
 ``fmi2SetRealInputDerivatives`` is the force slope of the next step (over ``dFz``);
 derivatives of the other inputs are accepted and ignored (docs/fmu_guide.md). Ports
-of the build option ``compliance`` (bridge_fmu/compliance.py: ``compliance_step``,
+of the build option ``compliance`` (bridge_fmu/routes/modal/compliance.py: ``compliance_step``,
 ``contact[k].C[l]``; ``uz_end``, ``duz_end``, ``Cv``, ``C0``, ``Cv0``) are carried by the model
-file's flag bits 3 and 5 (bridge_fmu/native_data.py);
+file's flag bits 3 and 5 (bridge_fmu/routes/modal/native_data.py);
 the longitudinal contact displacements ``contact[k].ux``, ``dux`` of a bridge with
 ``horizontal_forces`` by flag bit 4 (they use the longitudinal-force shapes of bit 2).
 """
@@ -23,14 +23,15 @@ from typing import Sequence
 
 import numpy as np
 
-from bridge_fmu.native_data import FILE_NAME, write_bridge_model
+from bridge_fmu.routes.modal.native_data import FILE_NAME, write_bridge_model
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.fmu_ports import Port
 from vbi_common.native.build_native import (MANIFEST, WRAPPER_DIR, NativeBuildError, NativeModel, ensure_library,
                                             read_manifest)
 from vbi_common.packaging.native import DefaultExperiment, build_native_fmu
 
-NATIVE_DIR = Path(__file__).resolve().parent / "native"
+#: The C runtime of the native bridge FMU (sources, headers, manifest): ``bridge_fmu/native``.
+NATIVE_DIR = Path(__file__).resolve().parents[2] / "native"
 
 
 def native_model() -> NativeModel:
@@ -47,9 +48,9 @@ def build_native_bridge_fmu(dest: Path, ports: Sequence[Port], npz_data: bytes, 
     dest : Path
         A folder (the FMU is ``VbiBridge.fmu`` in it) or a ``.fmu`` file name.
     ports : sequence of Port
-        :func:`bridge_fmu.build.bridge_ports`.
+        :func:`bridge_fmu.ports.bridge_ports`.
     npz_data : bytes
-        :func:`bridge_fmu.build.model_data` (the pythonfmu FMU's data, converted here).
+        :func:`bridge_fmu.routes.modal.build.model_data` (the pythonfmu FMU's data, converted here).
 
     Raises
     ------

@@ -4,21 +4,22 @@ Inside the FMU this file, the package ``bridge_kernels``, the module ``fmu_ports
 and the model data (``bridge_model.npz``, ``ports.json``) sit in ``resources/``; it
 needs numpy and pythonfmu's runtime, nothing of vbi-cosim.
 
-Per exchange interval [t, t + h] (../shared/INTERFACE.md): the generalized force is
+Per exchange interval [t, t + h] (docs/interface.md, "One exchange interval"): the generalized force is
 taken linear in time from ``p0 = Phi(s)^T Fz`` to ``p1 = Phi(s + v h)^T (Fz + dFz h)``
 and every mode is advanced exactly. Outputs are evaluated at the contacts' current
 ``s`` with total time derivatives along the moving point.
 
-Spatial options (issue 16), present only in the model data of bridges that have them:
-longitudinal forces ``contact[k].Fx`` (linear over the interval with ``dFx``) load the
+Spatial options (torsion, axial DOFs, horizontal forces, reactions), present only in the
+model data of bridges that have them: longitudinal forces ``contact[k].Fx`` (linear over the interval with ``dFx``) load the
 modes through the longitudinal shapes ``path{p}_fx_coef``, and the same shapes give the
 outputs ``contact[k].ux = Psi(s) q`` (the surface's longitudinal displacement, work
 conjugate to Fx) and ``contact[k].dux = Psi q' + v Psi' q``; monitors output the twist
 (``monitor_twist``); support reactions are rows on q, q', q'' plus influence lines of
 the forces the modal accelerations were computed with (``reaction_*``, ``path{p}_r?_coef``).
 
-Contact compliance (issue 14), present when the port table has ``compliance_step`` (build
-option ``compliance=True``, bridge_fmu/compliance.py): ``contact[k].C[l]`` =
+Contact compliance (docs/interface.md, "Contact compliance of the bridge"), present when
+the port table has ``compliance_step`` (build option ``compliance=True``,
+bridge_fmu/routes/modal/compliance.py): ``contact[k].C[l]`` =
 ``Phi(s') diag(c1q(H)) Phi(s')^T`` with H = compliance_step and s' = s + v H + a H^2/2 from
 the positions the outputs are evaluated at, i.e. d uz_k(t + H) / d Fz_l(t + H) of the next
 step of length H; zero while compliance_step = 0. With the end ports (``contact[k].uz_end``
@@ -38,7 +39,7 @@ try:
                                 shape_values, start_compliance, velocity_compliance)
     from fmu_ports import ContactSlave
 except ImportError:  # imported from the source tree (tests of the slave class)
-    from bridge_fmu.bridge_kernels import (PathShapes, contact_compliance, end_values, evaluate_shapes,
+    from bridge_fmu.kernels.modal import (PathShapes, contact_compliance, end_values, evaluate_shapes,
                                            generalized_force, locate, modal_coefficients, modal_step, path_response,
                                            powers, predicted_positions, shape_values, start_compliance,
                                            velocity_compliance)
@@ -213,7 +214,7 @@ class VbiBridge(ContactSlave, Fmi2Slave):
             vals[self.i_duz[k]] = u[:, 1] + vk * du[:, 0]
             dduz = u[:, 2] + 2.0 * vk * du[:, 1] + vk * vk * ddu[:, 0]
             ak = vals[self.i_a[k]]
-            if np.any(ak != 0.0):  # the path acceleration's term s'' Phi' q (issue 14)
+            if np.any(ak != 0.0):  # the path acceleration's term s'' Phi' q
                 dduz = np.where(ak != 0.0, dduz + ak * du[:, 0], dduz)
             vals[self.i_dduz[k]] = dduz
             if self.longitudinal:   # the surface's longitudinal displacement Psi q, its total derivative
@@ -283,7 +284,7 @@ class VbiBridge(ContactSlave, Fmi2Slave):
             Fx1 = Fx0 + vals[self.i_dFx] * step_size
         p0 = self._generalized_force(s, F, Fx0)
         F1 = F + dF * step_size
-        s1 = predicted_positions(s, v, vals[self.i_a], step_size)  # s + v h + a h^2 / 2 (issue 14)
+        s1 = predicted_positions(s, v, vals[self.i_a], step_size)  # s + v h + a h^2 / 2
         p1 = self._generalized_force(s1, F1, Fx1)
         self.q, self.qd = modal_step(self.q, self.qd, p0, p1, self._coefficients(step_size))
         self.qdd = self._modal_acceleration(p1)

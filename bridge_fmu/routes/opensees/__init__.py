@@ -15,7 +15,7 @@ level:
   default 2 (y) for ``-ndm 2 -ndf 3`` models, 3 (z) for ``-ndm 3 -ndf 6``;
 * ``units`` (optional): the model's consistent unit system, ``"SI"`` (default),
   ``"mm-t-s"``, ``"m-t-s"`` (kN), ... or ``{length = m, mass = kg, force = N}`` as for the
-  importers (:mod:`bridge_fmu.importers.units`). Ports stay SI.
+  importers (:mod:`bridge_fmu.spec.units`). Ports stay SI.
 
 Whatever the file analyses itself (a gravity analysis, ``loadConst``) stays: the
 routes start from the state it leaves, and deflections are measured from it.
@@ -24,15 +24,18 @@ Routes on the same file:
 
 * ``route = "opensees"``: OpenSees integrates the model (nonlinear materials and
   elements allowed) and the FMU applies the contact loads each exchange interval
-  (``build``, ``vbi_opensees_bridge_slave``; kernels in ``bridge_fmu/opensees_kernels``).
+  (``build``, ``vbi_opensees_bridge_slave``; kernels in ``bridge_fmu/kernels/opensees``).
   A pythonfmu FMU; one instance per process, no FMU state;
 * ``route = "modal"`` and ``"full"``: M and K from OpenSees' own assembly, linearised at
-  the file's final state (``assembly``), reduced or integrated like any FE model.
+  the file's final state (:mod:`bridge_fmu.model.importers.opensees`), reduced or
+  integrated like any FE model.
 
-Modules: ``spec`` (keys), ``layout`` (what the file defines, checked), ``assembly``
-(M, K and the FEModel), ``build`` (model data and FMU), ``vbi_opensees_bridge_slave``.
+Modules here: ``build`` (model data and FMU), ``vbi_opensees_bridge_slave``. Elsewhere:
+the keys in :mod:`bridge_fmu.spec.opensees`, what the file defines (checked) in
+:mod:`bridge_fmu.model.importers.opensees_layout`, M, K and the FEModel in
+:mod:`bridge_fmu.model.importers.opensees`.
 
-May import: vbi_common, bridge_fmu (fe, paths, modal, importers, full, full_kernels,
-opensees_kernels), numpy, scipy, openseespy; the slave only what travels with it
-(``opensees_kernels``, ``full_kernels``, ``fmu_ports``, numpy, openseespy, pythonfmu).
+May import: vbi_common, bridge_fmu (spec, model, reduction, routes.full, kernels), numpy,
+scipy, openseespy; the slave only what travels with it (``opensees_kernels``,
+``full_kernels``, ``fmu_ports``, numpy, openseespy, pythonfmu).
 """

@@ -7,8 +7,8 @@ again in the importing process.
 
 The paths are evaluated on a small vector of *path DOFs*: each path node's vertical
 displacement (in m) and its slope rotation times the sign that makes it ``dw/ds``
-(:mod:`bridge_fmu.opensees.layout`). A :class:`~bridge_fmu.paths.HermitePath` over
-those DOFs gives, through :func:`bridge_fmu.full.operators.path_operator`, the same
+(:mod:`bridge_fmu.model.importers.opensees_layout`). A :class:`~bridge_fmu.model.paths.HermitePath` over
+those DOFs gives, through :func:`bridge_fmu.model.operators.path_operator`, the same
 sparse rows the full-order route uses: loads ``G^T F`` and deflections ``G q``.
 
 Damping: the model's own (``ops.rayleigh`` in the file) unless the scenario gives
@@ -27,19 +27,21 @@ from typing import Sequence
 
 import numpy as np
 
-from bridge_fmu.full.operators import path_operator
-from bridge_fmu.opensees.assembly import model_session
-from bridge_fmu.opensees.layout import ModelLayout, fail, read_layout
-from bridge_fmu.opensees.spec import OpenSeesSpec
-from bridge_fmu.opensees_kernels import AnalysisOptions
-from bridge_fmu.opensees_kernels.stepping import PATTERN_TAGS
-from bridge_fmu.paths import HermitePath
+from bridge_fmu.model.operators import path_operator
+from bridge_fmu.model.importers.opensees import model_session
+from bridge_fmu.model.importers.opensees_layout import ModelLayout, fail, read_layout
+from bridge_fmu.spec.opensees import OpenSeesSpec
+from bridge_fmu.kernels.opensees import AnalysisOptions
+from bridge_fmu.kernels.opensees.stepping import PATTERN_TAGS
+from bridge_fmu.model.paths import HermitePath
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
 
 HERE = Path(__file__).resolve().parent
 SLAVE_SCRIPT = HERE / "vbi_opensees_bridge_slave.py"
-KERNELS = (HERE.parent / "opensees_kernels", HERE.parent / "full_kernels")
+#: The packages the slave imports inside the FMU, by the names it imports them as.
+KERNELS = {"opensees_kernels": HERE.parents[1] / "kernels" / "opensees",
+           "full_kernels": HERE.parents[1] / "kernels" / "full"}
 MODEL_FILE = "vbi_opensees_model.py"         # the user's file inside the FMU (a name nothing imports)
 DATA_FILE = "bridge_opensees_model.npz"
 OPTIONS_FILE = "bridge_opensees_options.json"
@@ -76,7 +78,7 @@ def path_dofs(layout: ModelLayout) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
 
 def rayleigh_of(spec) -> tuple[tuple, str]:
     """(alpha_M, beta_K0) for OpenSees, or () for the model's own damping; and a description."""
-    from bridge_fmu.full.build import rayleigh_fit
+    from bridge_fmu.routes.full.build import rayleigh_fit
 
     d = spec.damping
     if d.kind == "rayleigh":
@@ -87,8 +89,8 @@ def rayleigh_of(spec) -> tuple[tuple, str]:
                                     "route = \"opensees\""), spec.source)
     if d.ratio == 0.0:
         return (), "the model file's own damping"
-    from bridge_fmu.modal import solve_eigenmodes
-    from bridge_fmu.opensees.assembly import load_opensees
+    from bridge_fmu.reduction.modal import solve_eigenmodes
+    from bridge_fmu.model.importers.opensees import load_opensees
 
     fe = load_opensees(spec.model)
     w2, _ = solve_eigenmodes(fe.K, fe.M, spec.modes, spec.max_frequency, spec.solver, check_rigid=True)
@@ -151,7 +153,7 @@ def build_opensees_fmu(spec, ports, dest: Path, contact_paths: Sequence[int]) ->
     """Build the OpenSees-route bridge FMU (pythonfmu; needs numpy and openseespy where it runs)."""
     data, options, text = opensees_model_data(spec, contact_paths)
     return build_fmu(
-        SLAVE_SCRIPT, Path(dest), ports, runtime=list(KERNELS),
+        SLAVE_SCRIPT, Path(dest), ports, runtime=KERNELS,
         data_files={DATA_FILE: data, OPTIONS_FILE: options, MODEL_FILE: Path(spec.model).read_bytes()},
         description=f"vbi-cosim bridge: {text}; {len(contact_paths)} contact(s)",
         default_experiment=DefaultExperiment(0.0, 1.0, 1e-3), capabilities=CAPABILITIES,

@@ -14,7 +14,7 @@ fmi2Discard, the message logged and printed on stderr). ``fmi2Terminate`` and
 ``fmi2FreeInstance`` give the domain back. No FMU state: OpenSees' domain cannot be
 saved and restored, so ``canGetAndSetFMUstate = false``.
 
-Per exchange interval [t, t + h] (../shared/INTERFACE.md): the contact loads
+Per exchange interval [t, t + h] (docs/interface.md, "One exchange interval"): the contact loads
 ``G(s)^T Fz`` at t and ``G(s + v h)^T (Fz + dFz h)`` at t + h, linear in between, enter
 OpenSees as nodal loads on the deck nodes (Hermite shape functions of the deck
 elements); OpenSees advances (Newmark or HHT, sub-steps, halving on failure); outputs
@@ -35,9 +35,9 @@ try:
     from full_kernels import PathOperator, load_vector, locate, point_values, powers
     from fmu_ports import ContactSlave
 except ImportError:  # imported from the source tree (tests), not from inside an FMU
-    from bridge_fmu.opensees_kernels import (AnalysisOptions, DomainBusy, IntervalLoads, advance, claim_domain,
+    from bridge_fmu.kernels.opensees import (AnalysisOptions, DomainBusy, IntervalLoads, advance, claim_domain,
                                              release_domain, run_model_file, setup_transient)
-    from bridge_fmu.full_kernels import PathOperator, load_vector, locate, point_values, powers
+    from bridge_fmu.kernels.full import PathOperator, load_vector, locate, point_values, powers
     from vbi_common.fmu_ports import ContactSlave
 
 MODEL_FILE = "vbi_opensees_model.py"
