@@ -7,8 +7,9 @@
 #   valgrind            memcheck of the native FMUs
 #   libgl1 libxrender1  vtk, imported by ansys-mapdl-reader (the ANSYS importer)
 #   libblas3 liblapack3 openseespy (type = "opensees" bridges, the OpenSees benchmark)
+#   gcc-mingw-w64-x86-64 the Windows cross-compile of the native libraries (tests/native/test_native_c_units.py)
 set -euo pipefail
-PKGS="libtbb12 gcc unzip valgrind libgl1 libxrender1 libblas3 liblapack3"
+PKGS="libtbb12 gcc unzip valgrind libgl1 libxrender1 libblas3 liblapack3 gcc-mingw-w64-x86-64"
 if dpkg -s $PKGS >/dev/null 2>&1; then
   exit 0
 fi

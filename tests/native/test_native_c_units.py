@@ -70,3 +70,37 @@ def test_fmu_library_builds_warning_free_and_exports_only_fmi2(cc, tmp_path, fol
         out = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True).stdout
         names = {line.split()[-1] for line in out.splitlines() if line.strip()}
         assert names and all(n.startswith("fmi2") for n in names), sorted(n for n in names if not n.startswith("fmi2"))
+
+
+MINGW = "x86_64-w64-mingw32-gcc"
+#: Every library the package builds: the FMU models and the compiled co-simulation loop.
+PRODUCT_MANIFESTS = sorted(p.parent for pkg in ("bridge_fmu", "vehicle_fmu", "orchestrator")
+                           for p in (ROOT / pkg).rglob("native/native.json") if "_build" not in p.parts)
+
+
+def test_the_product_manifests_are_found():
+    names = {read_manifest(folder).model_identifier for folder in PRODUCT_MANIFESTS}
+    assert {"VbiBridge", "VbiVehicle", "vbi_cosim"} <= names
+
+
+@pytest.mark.parametrize("folder", PRODUCT_MANIFESTS, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_the_libraries_cross_compile_for_windows(tmp_path, folder):
+    """C99 with MinGW-w64, -Werror -pedantic: what an importer on Windows compiles from the FMU's
+    sources/ (the FMUs) builds warning-free there too, and the DLL exports only the FMI
+    functions (FMUs) or the loop's vbi_cosim_* API."""
+    mingw = shutil.which(MINGW)
+    if mingw is None:
+        pytest.skip(f"{MINGW} is not installed (Debian package gcc-mingw-w64-x86-64)")
+    model = read_manifest(folder)
+    dll = tmp_path / f"{model.model_identifier}.dll"
+    includes = [arg for d in model.include_dirs for arg in ("-I", str(d))]
+    proc = subprocess.run([mingw, *FLAGS, "-shared", *includes, *map(str, model.sources), "-o", str(dll), "-lm"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    objdump = shutil.which("x86_64-w64-mingw32-objdump")
+    if objdump is None:
+        return
+    table = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True, check=True).stdout
+    exported = [line.split()[-1] for line in table.split("[Ordinal/Name Pointer] Table")[-1].splitlines()
+                if line.strip().startswith("[")]
+    assert exported and all(n.startswith(("fmi2", "vbi_cosim_")) for n in exported), exported
