@@ -600,11 +600,12 @@ def test_the_compliance_code_is_warning_free_with_werror(tmp_path):
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None:
         pytest.skip("no C compiler")
-    src = ROOT / "bridge_fmu/native"
-    wrapper = ROOT / "vbi_common/native/fmi2"
-    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-Wpedantic", "-fPIC", "-shared", "-I",
-                    str(wrapper), "-I", str(src), *map(str, sorted(src.glob("*.c"))),
-                    *map(str, sorted(wrapper.glob("*.c"))), "-o", str(tmp_path / "b.so"), "-lm"],
+    from vbi_common.native.build_native import read_manifest
+
+    model = read_manifest(ROOT / "bridge_fmu/native")  # the wrapper, the shared data readers, the bridge
+    includes = [arg for d in model.include_dirs for arg in ("-I", str(d))]
+    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-Wpedantic", "-fPIC", "-shared", *includes,
+                    *map(str, model.sources), "-o", str(tmp_path / "b.so"), "-lm"],
                    check=True, capture_output=True, text=True, timeout=120)
 
 
