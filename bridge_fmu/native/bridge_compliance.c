@@ -1,8 +1,8 @@
 /*
  * bridge_compliance.c - the contact compliance outputs of the bridge (docs/interface.md,
  * "Contact compliance of the bridge"; model-file flag bits 3 and 5; the same numbers as
- * bridge_fmu/vbi_bridge_slave.py _compliance and
- * bridge_fmu/bridge_kernels/compliance.py, in the same summation order).
+ * bridge_fmu/routes/modal/vbi_bridge_slave.py _compliance and
+ * bridge_fmu/kernels/modal/compliance.py, in the same summation order).
  *
  * For the next step of length H = compliance_step from the current state, with the contacts
  * at s = s_eval (where the outputs are evaluated) and s' = s + v H + a H^2/2 at its end:

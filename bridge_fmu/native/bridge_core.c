@@ -1,6 +1,6 @@
 /*
  * bridge_core.c - numerics of the modal bridge (see bridge_core.h), the C twin of
- * bridge_fmu/bridge_kernels/integrator.py and shapes.py: the same two formulas for
+ * bridge_fmu/kernels/modal/integrator.py and shapes.py: the same two formulas for
  * the exact modal step, chosen by the same limits, in the same operation order
  * where that is cheap to keep.
  */

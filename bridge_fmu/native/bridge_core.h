@@ -1,7 +1,7 @@
 /*
  * bridge_core.h - numerics of the modal bridge: pure functions over arrays.
  *
- * The C twin of bridge_fmu/bridge_kernels (integrator.py, shapes.py). Nothing here
+ * The C twin of bridge_fmu/kernels/modal (integrator.py, shapes.py). Nothing here
  * knows FMI, allocates or keeps state: the caller owns every array.
  *
  * Modal equations (mass-normalised), per mode j over [t_n, t_n + h]:

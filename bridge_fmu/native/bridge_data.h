@@ -1,6 +1,6 @@
 /*
  * bridge_data.h - the bridge model file resources/bridge_model.bin (written by
- * bridge_fmu/native_data.py; the layout is documented there and in docs/fmu_guide.md).
+ * bridge_fmu/routes/modal/native_data.py; the layout is documented there and in docs/fmu_guide.md).
  *
  * Little-endian, every field 8-byte aligned, version 2 (version 1 files are read too:
  * their header ends at 144, n_reactions = 0, and they have none of the v2 sections):

@@ -3,7 +3,7 @@
  * (vbi_common/native/fmi2): ports, state and one exchange step, over the numerics
  * of bridge_core.c and the model data of bridge_data.c.
  *
- * Semantics (the same as bridge_fmu/vbi_bridge_slave.py and docs/interface.md):
+ * Semantics (the same as bridge_fmu/routes/modal/vbi_bridge_slave.py and docs/interface.md):
  * - over [t, t + h] the generalized force is linear from p0 = Phi(s)^T Fz to
  *   p1 = Phi(s + v h)^T (Fz + dFz h); every mode is advanced exactly;
  * - the force slope of contact k is the first derivative of contact[k].Fz set with
@@ -28,7 +28,7 @@
  *   and s' = s_eval + v H + a H^2/2, the derivative d uz_k(t + H) / d Fz_l(t + H) of the next
  *   step of length H (Fz ramped from its value at t); flag bit 5: the held-force end values
  *   uz_end, duz_end and Cv = d duz(t + H) / d Fz(t + H); all zero while compliance_step = 0
- *   (bridge_compliance.c, bridge_fmu/compliance.py).
+ *   (bridge_compliance.c, bridge_fmu/routes/modal/compliance.py).
  */
 #include <math.h>
 #include <stdio.h>

@@ -64,7 +64,7 @@ static inline double bridge_input(const Bridge *b, BridgeRole role, size_t k)
 }
 
 /* Where a contact is at the end of an interval of length h: s + v h + a h^2 / 2 (s + v h bit
- * for bit where a = 0; bridge_kernels/compliance.py predicted_positions). */
+ * for bit where a = 0; kernels/modal/compliance.py predicted_positions). */
 static inline double bridge_predicted(double s, double v, double a, double h)
 {
     double s1 = s + v * h;
