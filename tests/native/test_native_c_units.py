@@ -104,3 +104,25 @@ def test_the_libraries_cross_compile_for_windows(tmp_path, folder):
     exported = [line.split()[-1] for line in table.split("[Ordinal/Name Pointer] Table")[-1].splitlines()
                 if line.strip().startswith("[")]
     assert exported and all(n.startswith(("fmi2", "vbi_cosim_")) for n in exported), exported
+
+
+def test_a_manifest_names_files_in_subfolders_and_each_name_once(tmp_path):
+    """An FMU's sources/ folder is flat: sources in subfolders get one -I each, and a file name
+    that occurs twice (here the wrapper's vbi_model.h) is refused, naming it."""
+    import json
+
+    from vbi_common.native.build_native import DATA_DIR, NativeBuildError
+
+    (tmp_path / "core").mkdir()
+    (tmp_path / "fmi").mkdir()
+    for name in ("core/a.c", "core/a.h", "fmi/m.c", "fmi/vbi_model.h"):
+        (tmp_path / name).write_text("/* */\n")
+    manifest = {"model_identifier": "M", "sources": ["core/a.c", "fmi/m.c"], "headers": ["core/a.h"]}
+    (tmp_path / "native.json").write_text(json.dumps(manifest))
+    model = read_manifest(tmp_path)
+    assert model.include_dirs == (WRAPPER_DIR, DATA_DIR, tmp_path / "core", tmp_path)
+    assert [p.name for p in model.sources][-2:] == ["a.c", "m.c"]
+    manifest["headers"].append("fmi/vbi_model.h")
+    (tmp_path / "native.json").write_text(json.dumps(manifest))
+    with pytest.raises(NativeBuildError, match=r"sources/ folder is flat.*\['vbi_model.h'\]"):
+        read_manifest(tmp_path)
