@@ -20,9 +20,9 @@ import numpy as np
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.fmu_ports import Port
 from vehicle_fmu.vehicle_kernels.irregularity.build import n_random_components, profile_tracks, spectrum_cells
-from vehicle_fmu.vehicle_kernels.model import VehicleModel, fastest_rate, static_equilibrium
 from vehicle_fmu.vehicle_kernels.irregularity.profiles import Tabulated
 from vehicle_fmu.vehicle_kernels.irregularity.spectra import SPECTRA
+from vehicle_fmu.vehicle_kernels.model import VehicleModel, fastest_rate, static_equilibrium
 
 MAGIC = b"VBIVEH\r\n"
 PORTS_MAGIC = b"VBIPORT\n"

@@ -16,8 +16,8 @@ from typing import List
 
 from vbi_common.native.build_native import NativeModel, read_manifest
 from vbi_common.packaging.native import DefaultExperiment, build_native_fmu
-from vehicle_fmu.spec.irregularity import profile_max_frequency
 from vehicle_fmu.native_data import DATA_FILE, PORTS_FILE, native_data, port_table
+from vehicle_fmu.spec.irregularity import profile_max_frequency
 from vehicle_fmu.spec.vehicle import VehicleSpec
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"

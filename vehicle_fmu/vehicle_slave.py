@@ -20,10 +20,10 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from fmu_ports import ArraySlave
-from vehicle_kernels.stepping.implicit import BridgeResponse, surface_end
 from vehicle_kernels.irregularity.build import build_contact_profiles
 from vehicle_kernels.model import VehicleModel
 from vehicle_kernels.naming import CONTACT_INPUTS, contact_name, dof_port_names, suspension_port_names
+from vehicle_kernels.stepping.implicit import BridgeResponse, surface_end
 from vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 
 DATA_FILE = "vehicle.json"

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from vehicle_fmu.vehicle_kernels.models import library as lib
-from vehicle_fmu.vehicle_kernels.model import contact_forces, static_equilibrium, track_loads
 from vehicle_fmu.vehicle_kernels.irregularity.profiles import Flat
+from vehicle_fmu.vehicle_kernels.model import contact_forces, static_equilibrium, track_loads
+from vehicle_fmu.vehicle_kernels.models import library as lib
 from vehicle_fmu.vehicle_kernels.models.rail import RailCarSides
 from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 

@@ -7,7 +7,6 @@ from scipy.signal import welch
 
 from vehicle_fmu.vehicle_kernels.irregularity import build as irr
 
-
 ISO_C = [{"type": "iso8608", "class": "C", "min_frequency": 0.0078, "max_frequency": 4.0, "harmonics": 1000}]
 
 

@@ -10,9 +10,9 @@ profile of ``identical``, other paths other realisations of the same spectrum.
 import numpy as np
 import pytest
 
-from vehicle_fmu.vehicle_kernels.models import library as lib
 from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles, build_profile, profile_tracks
 from vehicle_fmu.vehicle_kernels.model import natural_frequencies
+from vehicle_fmu.vehicle_kernels.models import library as lib
 from vehicle_fmu.vehicle_kernels.models.rail import RailCarSides
 
 G = 9.81

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from vehicle_fmu.vehicle_kernels.models import library as lib
-from vehicle_fmu.vehicle_kernels.model import contact_forces, natural_frequencies, static_equilibrium
 from vehicle_fmu.vehicle_kernels.irregularity.profiles import Flat
+from vehicle_fmu.vehicle_kernels.model import contact_forces, natural_frequencies, static_equilibrium
+from vehicle_fmu.vehicle_kernels.models import library as lib
 from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 
 G = 9.81

@@ -19,9 +19,9 @@ from vbi_common.errors import ProblemCollector
 from vbi_common.keys import KeyTable
 from vehicle_fmu.spec.contact_paths import check_contact_paths, parse_paths
 from vehicle_fmu.spec.irregularity import parse_irregularity, profile_max_frequency
+from vehicle_fmu.spec.vehicle_types import VEHICLE_TYPES
 from vehicle_fmu.vehicle_kernels.irregularity.build import TRACK_MODES
 from vehicle_fmu.vehicle_kernels.model import VehicleModel, contact_forces, static_equilibrium
-from vehicle_fmu.spec.vehicle_types import VEHICLE_TYPES
 
 __all__ = ["VEHICLE_TYPES", "VehicleSpec", "parse_vehicle", "check_contact_paths", "load_vehicle",
            "profile_max_frequency"]

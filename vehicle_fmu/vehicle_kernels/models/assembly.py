@@ -15,8 +15,8 @@ from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
-from .longitudinal import LongitudinalBody, brake_shares, load_transfer
 from ..model import CONTACT_LAWS, VehicleModel, contact_forces, static_equilibrium, track_loads
+from .longitudinal import LongitudinalBody, brake_shares, load_transfer
 
 
 class PlanarAssembly:

@@ -21,8 +21,8 @@ from typing import Dict, Sequence
 
 import numpy as np
 
-from .assembly import PlanarAssembly
 from ..model import CONTACT_LAWS, VehicleModel
+from .assembly import PlanarAssembly
 from .rail import HERTZ_CONSTANT_PER_WHEEL, RAIL_CAR_PRESETS, RailCarData, rail_car, train
 from .road import rigid_truck, tractor_semitrailer
 

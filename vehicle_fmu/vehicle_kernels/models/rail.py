@@ -11,8 +11,8 @@ from typing import Dict, Tuple
 
 import numpy as np
 
-from .assembly import PlanarAssembly
 from ..model import VehicleModel
+from .assembly import PlanarAssembly
 
 
 @dataclass(frozen=True)

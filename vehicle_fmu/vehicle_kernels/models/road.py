@@ -15,8 +15,8 @@ from typing import List, Sequence, Tuple
 
 import numpy as np
 
-from .assembly import PlanarAssembly
 from ..model import VehicleModel
+from .assembly import PlanarAssembly
 
 _WHEEL_KEYS = ("wheel_mass", "suspension_stiffness", "tyre_stiffness", "suspension_damping", "tyre_damping")
 

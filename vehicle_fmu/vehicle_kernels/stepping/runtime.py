@@ -13,11 +13,11 @@ from typing import Dict, Tuple
 
 import numpy as np
 
+from ..irregularity.profiles import Profile
+from ..model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium, track_loads
 from .implicit import BridgeResponse, solve_interval
 from .integrate import advance, stage_times, substep_count
 from .kinematics import acceleration_many, contact_positions, travelled_many
-from ..model import VehicleModel, accelerations, contact_forces, fastest_rate, static_equilibrium, track_loads
-from ..irregularity.profiles import Profile
 
 
 @dataclass(frozen=True)
