@@ -16,12 +16,16 @@ import orchestrator as vbi
 from orchestrator.references.checks import statistic
 from orchestrator.references.monolithic import solve_monolithic
 
+from scripts.record_monolithic import CHECK_RTOL, largest_difference, scenario_digest, with_monolithic_references
+
 from . import independent
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 #: Too long for CI (minutes each); run with --run-slow.
 SLOW: set[str] = {"e2_ice3_eight_coaches_slow"}
+#: The stored monolithic references (scripts/record_monolithic.py).
+DATA = Path(__file__).resolve().parent / "data" / "monolithic"
 
 
 def params():
@@ -66,6 +70,25 @@ def independent_bending_torsion(scenario, times: np.ndarray, quantity: str) -> n
     return {"uz": uz, "twist": twist}[what]
 
 
+def monolithic_reference(path: Path, scenario, times: np.ndarray) -> dict[str, np.ndarray]:
+    """The monolithic solution at ``times``: stored by scripts/record_monolithic.py, or solved.
+
+    A slow scenario solves it here; the others use the stored file, which must be of the
+    same scenario file and the same time grid (a stale record fails, naming the script).
+    """
+    if path.stem in SLOW:
+        return solve_monolithic(scenario, times)
+    record = DATA / f"{path.stem}.npz"
+    fix = f"run `python scripts/record_monolithic.py {path.stem}`"
+    assert record.is_file(), f"{path.name} has a monolithic reference but no stored solution {record}; {fix}"
+    with np.load(record) as ref:
+        assert str(ref["scenario_sha256"]) == scenario_digest(path), \
+            f"{record.name} was solved for another version of {path.name}; {fix}"
+        assert ref["time"].shape == times.shape and np.allclose(ref["time"], times, rtol=0, atol=1e-12), \
+            f"{record.name} was solved at other communication times than this run's; {fix}"
+        return {q: ref[q] for q in ref.files if q not in ("time", "scenario_sha256")}
+
+
 def vbi_bridge_modes(spec) -> int:
     from bridge_fmu.build import modal_model
     return modal_model(spec).n_modes
@@ -91,7 +114,7 @@ def test_scenario(path: Path, tmp_path: Path):
             assert ref.holds(got, ref.expected), f"{ref.quantity} {ref.statistic} = {got!r}, " \
                 f"expected {ref.expected!r} within {ref.tolerance} ({ref.source})"
         elif ref.method == "monolithic":
-            mono = mono or solve_monolithic(scenario, result.time)
+            mono = mono or monolithic_reference(path, scenario, result.time)
             err = relative_l2(series, mono[ref.quantity])
             report.append((ref.quantity, "L2 vs monolithic", err, ref.tolerance))
             assert err <= ref.tolerance, f"relative L2 error {err:.3g} > {ref.tolerance} ({ref.source})"
@@ -116,3 +139,16 @@ def test_scenario(path: Path, tmp_path: Path):
         else:
             pytest.fail(f"unknown reference method {ref.method}")
     print(f"\n{path.name}: " + "; ".join(f"{q} {s}: {g:.6g} (ref {e:.6g})" for q, s, g, e in report))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", [pytest.param(p, id=p.stem) for p in with_monolithic_references()
+                                  if p.stem not in SLOW])
+def test_stored_monolithic_reference_is_the_solution(path: Path):
+    """The stored monolithic solution is what solve_monolithic gives today (minutes each: --run-slow)."""
+    scenario = vbi.load_scenario(path)
+    with np.load(DATA / f"{path.stem}.npz") as ref:
+        fresh = solve_monolithic(scenario, ref["time"])
+        for q in ref.files:
+            if q not in ("time", "scenario_sha256"):
+                assert largest_difference(ref[q], np.asarray(fresh[q])) <= CHECK_RTOL, q
