@@ -2,8 +2,9 @@
 
 ``modal_moving_forces``: moving constant forces on a simply supported Euler-Bernoulli
 beam by modal superposition with the analytic modes ``sin(j pi x / L)`` and
-frequencies ``(j pi / L)^2 sqrt(EI / mu)``, each modal equation integrated by
-``solve_ivp`` (rtol 1e-10) with the axle positions from the constant speed.
+frequencies ``(j pi / L)^2 sqrt(EI / mu)``, each damped modal equation solved in closed
+form (Fryba's moving-force problem: a sine while the force is on the span, free
+vibration after).
 
 ``hslm_axles``: the HSLM-A trains of EN 1991-2 Annex E from REFERENCES.md R3.
 """
@@ -38,6 +39,11 @@ def modal_moving_forces(L: float, EI: float, mu: float, zeta: float, n_modes: in
                         start: float = 0.0):
     """Deflection (m, up) and acceleration (m/s^2) at ``x_out`` under moving forces.
 
+    Every modal equation ``q'' + 2 zeta w q' + w^2 q = p(t)`` is solved in closed form
+    (:func:`_damped_sine_then_free`): each force loads mode j with ``-F sin(j pi x / L)``
+    per modal mass ``mu L / 2`` from the time it enters the span to the time it leaves,
+    the beam at rest at ``times[0]``.
+
     Parameters
     ----------
     offsets : ndarray
@@ -47,24 +53,66 @@ def modal_moving_forces(L: float, EI: float, mu: float, zeta: float, n_modes: in
     """
     j = np.arange(1, n_modes + 1)
     w = (j * np.pi / L) ** 2 * np.sqrt(EI / mu)
+    om = j * np.pi * speed / L
     m_modal = mu * L / 2
-
-    def load(t):
-        x = start + speed * t - offsets
-        on = (x >= 0) & (x <= L)
-        return -(np.sin(np.outer(j, x[on]) * np.pi / L) @ forces_down[on]) / m_modal
-
-    def rhs(t, y):
-        q, qd = y[:n_modes], y[n_modes:]
-        return np.concatenate([qd, load(t) - 2 * zeta * w * qd - w * w * q])
-
-    sol = solve_ivp(rhs, (times[0], times[-1]), np.zeros(2 * n_modes), method="DOP853", rtol=1e-10,
-                    atol=1e-14, t_eval=times, max_step=2e-3)
-    assert sol.success, sol.message
-    q, qd = sol.y[:n_modes], sol.y[n_modes:]
-    qdd = np.array([load(t) for t in sol.t]).T - 2 * zeta * w[:, None] * qd - (w * w)[:, None] * q
+    t0 = float(times[0])
+    q = np.zeros((n_modes, times.size))
+    qd = np.zeros_like(q)
+    p = np.zeros_like(q)
+    for offset, force in zip(offsets, forces_down):
+        t_in = (offset - start) / speed
+        t_out = t_in + L / speed
+        if t_out <= t0:
+            continue
+        qa, qda, pa = _damped_sine_then_free(-force / m_modal, w, zeta, om, t_in, t_out, t0, times)
+        q, qd, p = q + qa, qd + qda, p + pa
+    qdd = p - 2 * zeta * w[:, None] * qd - (w * w)[:, None] * q
     phi = np.sin(j * np.pi * x_out / L)
     return phi @ q, phi @ qdd
+
+
+def _damped_sine_then_free(A: float, w: np.ndarray, zeta: float, om: np.ndarray, t_in: float, t_out: float,
+                           t0: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Modal coordinates under ``p = A sin(om (t - t_in))`` on [t_in, t_out], free after.
+
+    ``q'' + 2 zeta w q' + w^2 q = p``, at rest at ``max(t_in, t0)``; closed form: the
+    steady-state sine plus the damped homogeneous solution that starts it from rest, then
+    free damped vibration from the state at ``t_out``. Returns q, q' and p, each of shape
+    (n_modes, n_times); ``p`` includes both ends of [t_in, t_out].
+    """
+    w, om = (np.asarray(a, dtype=float)[:, None] for a in (w, om))
+    wd = w * np.sqrt(1.0 - zeta * zeta)
+    sigma = zeta * w
+    t_a = max(t_in, t0)
+    phase = om * (t_a - t_in)
+    a, b = w * w - om * om, 2 * zeta * w * om
+    C, D = A * a / (a * a + b * b), -A * b / (a * a + b * b)
+    # homogeneous part exp(-sigma tau) (E cos(wd tau) + F sin(wd tau)) with q(0) = q'(0) = 0
+    E = -(C * np.sin(phase) + D * np.cos(phase))
+    F = (sigma * E - C * om * np.cos(phase) + D * om * np.sin(phase)) / wd
+
+    def forced(tau):
+        arg, decay = om * tau + phase, np.exp(-sigma * tau)
+        cw, sw = np.cos(wd * tau), np.sin(wd * tau)
+        q = C * np.sin(arg) + D * np.cos(arg) + decay * (E * cw + F * sw)
+        qd = C * om * np.cos(arg) - D * om * np.sin(arg) \
+            + decay * ((wd * F - sigma * E) * cw - (wd * E + sigma * F) * sw)
+        return q, qd
+
+    tt = t[None, :]
+    q, qd = forced(np.clip(tt - t_a, 0.0, t_out - t_a))
+    q1, qd1 = forced(np.full((1, 1), t_out - t_a))
+    s = np.maximum(tt - t_out, 0.0)
+    decay, cw, sw = np.exp(-sigma * s), np.cos(wd * s), np.sin(wd * s)
+    free_q = decay * (q1 * cw + (qd1 + sigma * q1) / wd * sw)
+    free_qd = decay * (qd1 * cw - (w * w * q1 + sigma * qd1) / wd * sw)
+    after = tt > t_out
+    before = tt < t_a
+    q = np.where(after, free_q, np.where(before, 0.0, q))
+    qd = np.where(after, free_qd, np.where(before, 0.0, qd))
+    on = (tt >= t_in) & (tt <= t_out)
+    p = np.where(on, A * np.sin(om * (tt - t_in)), 0.0)
+    return q, qd, p * np.ones_like(w)
 
 
 def _forced_then_free(A: np.ndarray, w: np.ndarray, Om: np.ndarray, t_in: float, t_out: float,
