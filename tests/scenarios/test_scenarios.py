@@ -7,6 +7,7 @@ every one. Scenarios listed in SLOW run only with ``--run-slow``.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -102,7 +103,10 @@ def test_scenario(path: Path, tmp_path: Path):
         from tests.opensees.conftest import _missing
         if _missing():
             pytest.skip(_missing())
-    result = vbi.run_scenario(scenario, out_dir=tmp_path, cache_dir=tmp_path.parent / "fmu_cache")
+    # as `vbi run` would, without the plot (seconds per scenario; test_cli draws plots)
+    opts = dataclasses.replace(vbi.run_options(scenario, output_dir=tmp_path), plot=False)
+    result = vbi.Orchestrator(vbi.to_system(scenario, tmp_path.parent / "fmu_cache"), opts,
+                              source=scenario.source).run()
     assert (tmp_path / "results.csv").is_file() and (tmp_path / "summary.json").is_file()
     report = []
     mono = None
