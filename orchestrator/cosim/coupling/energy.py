@@ -5,7 +5,7 @@ over the run: the bridge with its own force input (value + h * slope over the in
 and its settled contact velocity ``contact[k].duz``; the vehicle with its settled
 force output and the elastic contact velocity of the surface polynomial it was given
 (``duz + h * dduz`` at the end of the interval: how both vehicle backends read
-``uz, duz, dduz``, vehicle_fmu/native/vehicle_model.c), or, where the vehicle declares
+``uz, duz, dduz``, vehicle_fmu/native/fmi/vehicle_model.c), or, where the vehicle declares
 ``contact[k].duz_used`` (implicit contacts), that output after the step. The residual is
 ``|W_bridge - W_vehicle| / integral |P_bridge|``: small (falling with h) where the
 coupling converges, of order one where the exchange itself creates energy. A contact
