@@ -49,7 +49,25 @@ def scenario_e_peaks() -> dict[str, float]:
             "wheel_load_max": float(load.max()), "wheel_load_min": float(load.min())}
 
 
+def stiff_contacts_peak(k: str) -> float:
+    """Peak midspan deflection (m) of tests/orchestrator/test_stiff_contacts.py's case (0.667 s)."""
+    from tests.orchestrator.test_energy import case
+
+    sc = parse_scenario_text(case(k, "1e-3", "gauss-seidel", ""))
+    return float(solve_monolithic(sc, np.arange(0.0, 0.667, 1e-3)).monitors["monitor.mid.uz"].min())
+
+
 def main() -> int:
+    if sys.argv[1:] == ["stiff_contacts"]:   # only the test_stiff_contacts peaks, merged into the file
+        out = json.loads(OUT.read_text())
+        out["stiff_contacts_peak_mid_uz"] = {}
+        for k in STIFFNESSES:
+            t = time.perf_counter()
+            out["stiff_contacts_peak_mid_uz"][k] = stiff_contacts_peak(k)
+            print(f"k = {k} N/m: {out['stiff_contacts_peak_mid_uz'][k]:.9e} m ({time.perf_counter() - t:.0f} s)",
+                  flush=True)
+        OUT.write_text(json.dumps(out, indent=2) + "\n")
+        return 0
     out = {"method": "orchestrator.references.monolithic.solve_monolithic, DOP853, rtol 1e-10",
            "made": date.today().isoformat(), "stiff_set_peak_mid_uz": {}, "scenario_e_5ms": {}}
     for k in STIFFNESSES:
@@ -58,6 +76,7 @@ def main() -> int:
         print(f"k = {k} N/m: {out['stiff_set_peak_mid_uz'][k]:.9e} m ({time.perf_counter() - t:.0f} s)", flush=True)
     t = time.perf_counter()
     out["scenario_e_5ms"] = scenario_e_peaks()
+    out["stiff_contacts_peak_mid_uz"] = {k: stiff_contacts_peak(k) for k in STIFFNESSES}
     print(f"scenario e: {out['scenario_e_5ms']} ({time.perf_counter() - t:.0f} s)", flush=True)
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(out, indent=2) + "\n")

@@ -227,3 +227,109 @@ def test_what_runs_inside_an_fmu_imports_only_what_travels_with_it():
     bad = [f"{m}:{line} imports {d}" for m, deps in GRAPH.items() if _in_fmu(m)
            for d, line in deps if not _in_fmu(d)]
     assert not bad, "\n".join(bad)
+
+
+# ---- size limits, doc coverage, citations (docs/architecture.md, "Limits") ----
+
+MAX_FUNCTION_LINES = 80
+MAX_MODULES_PER_PACKAGE_TOP = 12
+#: C folders of the product (the FMUs' runtimes, the wrapper, the compiled loop).
+C_SOURCES = sorted(p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.c"))
+
+
+def test_no_package_top_holds_more_than_twelve_modules():
+    crowded = {}
+    for pkg in PACKAGES:
+        for folder in [ROOT / pkg, *(p.parent for p in (ROOT / pkg).rglob("__init__.py"))]:
+            n = len([p for p in folder.glob("*.py") if p.name != "__init__.py"])
+            if n > MAX_MODULES_PER_PACKAGE_TOP:
+                crowded[str(folder.relative_to(ROOT))] = n
+    assert not crowded, f"package folders with more than {MAX_MODULES_PER_PACKAGE_TOP} modules: {crowded}"
+
+
+def python_function_lengths() -> dict[str, int]:
+    out = {}
+    for path in MODULES.values():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                out[f"{path.relative_to(ROOT)}:{node.lineno} {node.name}"] = node.end_lineno - node.lineno + 1
+    return out
+
+
+def c_function_lengths(path: Path) -> dict[str, int]:
+    """Lines of each function definition, signature to closing brace (.clang-format puts a
+    function's braces alone in column 0)."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    out, i = {}, 0
+    while i < len(lines):
+        if lines[i] != "{":
+            i += 1
+            continue
+        start = i
+        while start > 0 and lines[start - 1].strip() and not lines[start - 1].rstrip().endswith((";", "}", "*/")) \
+                and not lines[start - 1].startswith("#"):
+            start -= 1
+        end = next(j for j in range(i + 1, len(lines)) if lines[j] == "}")
+        out[f"{path.relative_to(ROOT)}:{start + 1} {lines[start].split('(')[0].split()[-1]}"] = end - start + 1
+        i = end + 1
+    return out
+
+
+def test_the_c_function_measure_sees_functions():
+    lengths = {k: v for p in C_SOURCES for k, v in c_function_lengths(p).items()}
+    assert any("fmi2DoStep" in k for k in lengths) and any("vbi_cosim_run" in k or "cosim" in k for k in lengths)
+    assert len(lengths) > 100
+
+
+def test_no_product_function_is_longer_than_80_lines():
+    lengths = python_function_lengths()
+    for p in C_SOURCES:
+        lengths.update(c_function_lengths(p))
+    long = {k: n for k, n in lengths.items() if n > MAX_FUNCTION_LINES}
+    assert not long, f"functions over {MAX_FUNCTION_LINES} lines (split them): {long}"
+
+
+_ISSUE = __import__("re").compile(r"\b[Ii]ssues? #?\d+")
+
+
+def test_product_code_cites_docs_not_issue_numbers():
+    """The repository has no tracker that issue numbers point to: code says what it does or
+    points to a doc section; the contract it cites is docs/interface.md, not a file outside."""
+    bad = []
+    files = [p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*") if p.suffix in (".py", ".c", ".h", ".md")]
+    for p in files:
+        text = p.read_text(encoding="utf-8")
+        for n, line in enumerate(text.splitlines(), 1):
+            if _ISSUE.search(line) or "shared/INTERFACE.md" in line or "`INTERFACE.md`" in line:
+                bad.append(f"{p.relative_to(ROOT)}:{n}: {line.strip()[:100]}")
+    assert not bad, "\n".join(bad)
+
+
+def package_folders() -> list[str]:
+    """Every product folder: Python packages and the C folders."""
+    found = set()
+    for pkg in PACKAGES:
+        for p in (ROOT / pkg).rglob("*"):
+            if p.is_dir() and "__pycache__" not in p.parts and "_build" not in p.parts and \
+                    (any(p.glob("*.py")) or any(p.glob("*.c")) or any(p.glob("*.h"))):
+                found.add(str(p.relative_to(ROOT)) + "/")
+    return sorted(found)
+
+
+def test_the_architecture_doc_names_every_package_folder():
+    doc = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    missing = [f for f in package_folders() if f"`{f}`" not in doc]
+    assert not missing, f"docs/architecture.md does not describe these folders: {missing}"
+
+
+def test_the_architecture_doc_names_only_paths_that_exist():
+    import re
+
+    doc = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    roots = "|".join(list(PACKAGES) + ["scenarios", "tests", "scripts", "bench", "docs"])
+    named = set(re.findall(rf"(?<![\w/])((?:{roots})/[\w/.\-]*)", doc))
+    # a bare file name in backticks belongs to the folder of the list item or sentence it is in;
+    # full paths are checked here
+    assert len(named) >= 40, f"docs/architecture.md names too few paths: {sorted(named)}"
+    missing = sorted(n for n in named if not (ROOT / n.rstrip("/.")).exists())
+    assert not missing, f"docs/architecture.md names paths that do not exist: {missing}"

@@ -1,4 +1,4 @@
-"""Warnings about a domain scenario that runs but may not compute what its author meant (issue 14).
+"""Warnings about a domain scenario that runs but may not compute what its author meant.
 
 * ``bridge.modes`` asks for more eigenmodes than the beam model has degrees of freedom:
   the reduction keeps all it has, fewer than asked for.

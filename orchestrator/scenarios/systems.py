@@ -173,11 +173,11 @@ def to_system(scenario: Scenario, cache_dir: Path | None = None) -> System:
             conns.append(Connection(f"bridge.contact[{k}].{q}", f"vehicle.contact[{k}].{q}", sample=sample))
     gradients = tuple(Gradient(f"bridge.contact[{k}].Fz", f"bridge.contact[{k}].dFz") for k in range(1, n + 1))
     if _declares(vehicle_fmu, "output", "contact[1].a") and _declares(bridge_fmu, "input", "contact[1].a"):
-        # the path acceleration s'' (issue 14): the bridge predicts s + v h + a h^2/2 and adds s'' Phi' q to dduz
+        # the path acceleration s'' (docs/interface.md, "Path acceleration"): the bridge predicts s + v h + a h^2/2 and adds s'' Phi' q to dduz
         conns += [Connection(f"vehicle.contact[{k}].a", f"bridge.contact[{k}].a", sample="start")
                   for k in range(1, n + 1)]
     if _declares(vehicle_fmu, "output", "contact[1].Fx") and _declares(bridge_fmu, "input", "contact[1].Fx"):
-        # braking and traction (issue 16): the longitudinal force follows Fz's extrapolation and slope
+        # braking and traction: the longitudinal force follows Fz's extrapolation and slope
         conns += [Connection(f"vehicle.contact[{k}].Fx", f"bridge.contact[{k}].Fx", sample="interval")
                   for k in range(1, n + 1)]
         if _declares(bridge_fmu, "input", "contact[1].dFx"):
@@ -247,7 +247,7 @@ def _domain_record(scenario: DomainScenario, n: int, implicit: bool) -> tuple[Re
         if scenario.vehicle.horizontal_forces:
             rec.append(Recorded(f"vehicle.contact[{k}].Fx", f"contact[{k}].Fx"))
         rec.append(Recorded(f"bridge.contact[{k}].uz", f"contact[{k}].uz"))
-        if getattr(scenario.bridge, "horizontal_forces", False):   # the bridge outputs ux (issue 16)
+        if getattr(scenario.bridge, "horizontal_forces", False):   # the bridge outputs ux
             rec.append(Recorded(f"bridge.contact[{k}].ux", f"contact[{k}].ux"))
     return tuple(rec)
 

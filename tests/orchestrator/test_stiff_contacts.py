@@ -1,18 +1,20 @@
-"""Stiff contacts (issue 14, item 3): the implicit contact coupling against the monolithic solution.
+"""Stiff contacts: the implicit contact coupling against the monolithic solution.
 
 Two levels:
 
 * the vehicle kernel (``vehicle_kernels.stepping.implicit``, the reference the FMUs run) coupled,
   Gauss-Seidel vehicle-first, to the exact modal step of the bridge kernels here in the
   test, with the bridge's end prediction and compliances computed from the modes: the
-  issue's 20 m beam and 10 t sprung mass at k = 1e9 .. 1e13 N/m and 1 ms / 5 ms, peak
-  midspan deflection within 1 % of ``solve_monolithic`` (DOP853, rtol 1e-10);
+  20 m beam and 10 t sprung mass at k = 1e9 .. 1e13 N/m and 1 ms / 5 ms, peak
+  midspan deflection within 1 % of ``solve_monolithic`` (DOP853, rtol 1e-10; the peaks are
+  stored in data/stiff_monolithic.json by scripts/stiff_set_reference.py, --run-slow solves one);
 * the scenario route (``[coupling] contacts = "implicit"``): refusals, and the FMUs through
   the master where the bridge FMU publishes what the vehicle needs.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +26,8 @@ from orchestrator.scenarios.parse import load_scenario
 from tests.orchestrator.test_energy import case as energy_case
 from vbi_common.errors import ScenarioError
 
-
+#: The monolithic peaks, stored by scripts/stiff_set_reference.py (solve_monolithic, DOP853 at rtol 1e-10).
+REFERENCE = json.loads((Path(__file__).parent / "data" / "stiff_monolithic.json").read_text())
 
 def scenario(tmp_path: Path, k: str, h: str = "1e-3", scheme: str = "gauss-seidel", extra: str = "") -> Path:
     p = tmp_path / f"k{k}_{h}_{scheme}.toml"
@@ -105,14 +108,20 @@ def kernel_cosim(sc, h: float, t_end: float):
     return np.array(mid)
 
 
-_MONO: dict = {}
+def monolithic_peak(k: str) -> float:
+    """The monolithic peak of this module's case (REFERENCE: 0.5 to 2 minutes of solve each;
+    test_the_stored_monolithic_peak_is_the_solution solves one again)."""
+    return REFERENCE["stiff_contacts_peak_mid_uz"][k]
 
 
-def monolithic_peak(tmp_path, k):
-    if k not in _MONO:
-        sc = load_scenario(scenario(tmp_path, k))
-        _MONO[k] = solve_monolithic(sc, np.arange(0.0, 0.667, 1e-3)).monitors["monitor.mid.uz"].min()
-    return _MONO[k]
+def solved_monolithic_peak(tmp_path, k: str) -> float:
+    sc = load_scenario(scenario(tmp_path, k))
+    return float(solve_monolithic(sc, np.arange(0.0, 0.667, 1e-3)).monitors["monitor.mid.uz"].min())
+
+
+@pytest.mark.slow
+def test_the_stored_monolithic_peak_is_the_solution(tmp_path):
+    assert solved_monolithic_peak(tmp_path, "1e9") == pytest.approx(monolithic_peak("1e9"), rel=1e-8)
 
 
 FAST = [("1e9", "1e-3"), ("1e9", "5e-3"), ("1e11", "1e-3"), ("1e11", "5e-3")]
@@ -123,7 +132,7 @@ SLOW = [("1e12", "1e-3"), ("1e12", "5e-3"), ("1e13", "1e-3"), ("1e13", "5e-3")]
 def test_the_implicit_kernel_matches_the_monolithic_peak_within_1_percent(tmp_path, k, h):
     sc = load_scenario(scenario(tmp_path, k, h))
     mid = kernel_cosim(sc, float(h), round(0.667 / float(h)) * float(h))
-    peak, mono = mid.min(), monolithic_peak(tmp_path, k)
+    peak, mono = mid.min(), monolithic_peak(k)
     assert np.all(np.isfinite(mid)) and np.abs(mid).max() < 3e-3
     assert abs(peak / mono - 1) < 1e-2, (peak, mono)
 
@@ -134,7 +143,7 @@ def test_contacts_implicit_through_the_master_matches_the_monolithic_peak_within
     Gauss-Seidel, exit 0, the peak within 1 % and the interface energy small."""
     result = vbi.run_scenario(load_scenario(scenario(tmp_path, k, h, extra='contacts = "implicit"')))
     assert result.completed
-    peak, mono = result["monitor.mid.uz"].min(), monolithic_peak(tmp_path, k)
+    peak, mono = result["monitor.mid.uz"].min(), monolithic_peak(k)
     assert abs(peak / mono - 1) < 1e-2, (peak, mono)
     assert result.summary()["coupling"]["energy_residual_rel"] < 1e-2
     # Fz is the interval mean the bridge was given; wheel_load the contact force; both near the weight
@@ -208,9 +217,8 @@ def test_scenario_e_hertz_at_5_ms_matches_the_monolithic_peaks_within_1_percent(
     # the monolithic peaks at the 5 ms points, stored by scripts/stiff_set_reference.py (solve_monolithic,
     # DOP853 rtol 1e-10; a 4-minute solve); the product route through the master with the default keys
     # is tests/orchestrator/test_contact_choice.py::test_scenario_e_at_5_ms_default_keys
-    import json
 
-    mono = json.loads((Path(__file__).parent / "data" / "stiff_monolithic.json").read_text())["scenario_e_5ms"]
+    mono = REFERENCE["scenario_e_5ms"]
     for name in mons:
         ours, ref = np.min(hist[name]), mono[f"monitor.{name}.uz"]
         assert abs(ours / ref - 1) < 1e-2, (name, ours, ref)
