@@ -79,11 +79,11 @@ def newmark_reference(n_spans: int) -> dict:
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    from bridge_fmu.model.fe import SUPPORTS, assemble_beam
+    from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 
     t0 = time.perf_counter()
-    fe = assemble_beam([L] * n_spans, [EI] * n_spans, [MU] * n_spans, ELEMENTS_PER_SPAN,
-                       [SUPPORTS["pinned"]] * (n_spans + 1))
+    fe = assemble_beam(Beam([L] * n_spans, [BeamSection(EI, MU)] * n_spans, [SUPPORTS["pinned"]] * (n_spans + 1),
+                            ELEMENTS_PER_SPAN))
     K, M = sp.csc_matrix(fe.K), sp.csc_matrix(fe.M)
     h = STEP
     lu = spla.splu(sp.csc_matrix(K + (4 / h**2) * M))

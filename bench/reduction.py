@@ -32,11 +32,11 @@ def _case(n_spans: int, modes: int, method: str, queue) -> None:
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
+    from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
     from bridge_fmu.reduction import eigen, eigen_substructure
-    from bridge_fmu.model.fe import SUPPORTS, assemble_beam
 
-    fe = assemble_beam([25.0] * n_spans, [4.8654e10] * n_spans, [18358.0] * n_spans, ELEMENTS_PER_SPAN,
-                       [SUPPORTS["pinned"]] * (n_spans + 1))
+    fe = assemble_beam(Beam([25.0] * n_spans, [BeamSection(4.8654e10, 18358.0)] * n_spans,
+                            [SUPPORTS["pinned"]] * (n_spans + 1), ELEMENTS_PER_SPAN))
     extra = {}
     t0 = time.perf_counter()
     if method == "auto":      # what modal.solve_eigenmodes does: substructuring where it applies, else slicing

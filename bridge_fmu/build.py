@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from bridge_fmu.model.fe import FEModel, ModelError, assemble_beam
+from bridge_fmu.model.fe import Beam, BeamSection, FEModel, ModelError, assemble_beam
 from bridge_fmu.model.grillage import grillage_model
 from bridge_fmu.ports import bridge_ports, reaction_names
 from bridge_fmu.reduction.modal import ModalModel, ReductionOptions, reduce_model
@@ -31,9 +31,7 @@ def fe_model(spec: BridgeSpec) -> FEModel:
         return grillage_model(spec)
     if spec.type == "beam":
         try:
-            return assemble_beam(spec.spans, spec.EI, spec.mass_per_length, spec.elements_per_span,
-                                 spec.supports, spec.point_masses, spec.lumped_mass, spec.path_offsets,
-                                 **_spatial(spec))
+            return assemble_beam(beam_of(spec))
         except ModelError as exc:
             raise _fail(spec, "bridge.supports", exc) from None
     if spec.type == "opensees":
@@ -50,14 +48,16 @@ def fe_model(spec: BridgeSpec) -> FEModel:
         raise exc.with_source(spec.source) if spec.source else exc from None
 
 
-def _spatial(spec: BridgeSpec) -> dict:
-    """assemble_beam's keywords for the spatial options (none for a planar beam)."""
-    kw: dict = {}
-    if spec.GJ:
-        kw.update(GJ=spec.GJ, polar_mass_moment=spec.polar_mass_moment)
-    if spec.axial:
-        kw.update(EA=spec.EA, fixed_bearing=spec.fixed_bearing)
-    return kw
+def beam_of(spec: BridgeSpec) -> Beam:
+    """The beam a ``type = "beam"`` spec describes: a section per span, torsion and axial DOFs
+    where the spec has them (none for a planar beam)."""
+    n = len(spec.spans)
+    torsion, axial = bool(spec.GJ), spec.axial
+    sections = tuple(BeamSection(spec.EI[i], spec.mass_per_length[i], spec.GJ[i] if torsion else None,
+                                 spec.polar_mass_moment[i] if torsion else None, spec.EA[i] if axial else None)
+                     for i in range(n))
+    return Beam(spec.spans, sections, spec.supports, spec.elements_per_span, spec.point_masses, spec.lumped_mass,
+                spec.path_offsets, spec.fixed_bearing if axial else 1)
 
 
 def _model_key(spec: BridgeSpec) -> str:

@@ -24,7 +24,7 @@ Conditioning: the stiffness of a Hermite element grows as EI / l^3, so very shor
 elements lose digits in double precision: with the diagonal scaling of the sparse
 solver, 5000 elements per span still give the first frequency to 2e-5, 50 000 give
 nonsense. Scenario files are limited to 2000 elements per span
-(``bridge_fmu.spec.bridge.MAX_ELEMENTS_PER_SPAN``); long viaducts with many spans and
+(``bridge_fmu.spec.beam.MAX_ELEMENTS_PER_SPAN``); long viaducts with many spans and
 ordinary element lengths are fine.
 """
 
@@ -162,68 +162,135 @@ def beam_element_matrices(EI: float, mu: float, le: float, lumped: bool = False)
     return k, m
 
 
-def assemble_beam(
-    spans: Sequence[float],
-    EI: Sequence[float],
-    mass_per_length: Sequence[float],
-    elements_per_span: int,
-    supports: Sequence[Support],
-    point_masses: Sequence[tuple[float, float]] = (),
-    lumped_mass: bool = False,
-    path_offsets: Sequence[float] = (0.0,),
-    GJ: Sequence[float] | None = None,
-    polar_mass_moment: Sequence[float] | None = None,
-    EA: Sequence[float] | None = None,
-    fixed_bearing: int = 1,
-) -> FEModel:
-    """Assemble a single or continuous multi-span beam.
+@dataclass(frozen=True)
+class BeamSection:
+    """The cross-section of one span of a beam.
 
-    Parameters
+    Attributes
+    ----------
+    EI : float
+        Flexural rigidity, N m^2.
+    mass_per_length : float
+        kg/m.
+    GJ, polar_mass_moment : float, optional
+        St. Venant torsion, N m^2 and kg m^2/m (both or neither): a twist DOF per node,
+        fixed at every support with a vertical restraint (fork supports).
+    EA : float, optional
+        Axial rigidity, N: an axial DOF per node.
+    """
+
+    EI: float
+    mass_per_length: float
+    GJ: float | None = None
+    polar_mass_moment: float | None = None
+    EA: float | None = None
+
+
+@dataclass(frozen=True)
+class Beam:
+    """A single or continuous multi-span beam, as :func:`assemble_beam` meshes it.
+
+    Attributes
     ----------
     spans : sequence of float
         Span lengths, m.
-    EI, mass_per_length : sequence of float
-        Per span, N m^2 and kg/m.
-    elements_per_span : int
+    sections : sequence of BeamSection
+        One per span. Torsion and axial DOFs are the beam's when every span has them.
     supports : sequence of Support
         One per span end (``len(spans) + 1``), from the entry.
+    elements_per_span : int
     point_masses : sequence of (s, mass)
         Added masses (kg) at path coordinate s (m), through the element shape
         functions, so they need not sit on a node.
     lumped_mass : bool
+        Lumped translational mass (rotations massless) instead of consistent mass.
     path_offsets : sequence of float
         Lateral offset of each path, m.
-    GJ, polar_mass_moment : sequence of float, optional
-        Per span, N m^2 and kg m^2/m: St. Venant torsion (both or neither); the twist
-        is fixed at every support with a vertical restraint (fork supports).
-    EA : sequence of float, optional
-        Per span, N: axial DOFs, fixed longitudinally at support ``fixed_bearing``.
     fixed_bearing : int
-        1-based support that holds the beam longitudinally (with ``EA``).
+        1-based support that holds the beam longitudinally (axial DOFs only).
+    """
+
+    spans: Sequence[float]
+    sections: Sequence[BeamSection]
+    supports: Sequence[Support]
+    elements_per_span: int = 20
+    point_masses: Sequence[tuple[float, float]] = ()
+    lumped_mass: bool = False
+    path_offsets: Sequence[float] = (0.0,)
+    fixed_bearing: int = 1
+
+    def per_span(self, name: str) -> list | None:
+        """A section property per span; None when no span has it (ModelError when only some have it)."""
+        values = [getattr(s, name) for s in self.sections]
+        if all(v is None for v in values):
+            return None
+        if any(v is None for v in values):
+            raise ModelError(f"{name} is given for some spans only: every span needs it")
+        return values
+
+
+def assemble_beam(beam: Beam) -> FEModel:
+    """Assemble a single or continuous multi-span beam (DOFs per node: w, theta, then twist
+    with torsion, then u with axial DOFs).
 
     Raises
     ------
     ModelError
-        If the supports leave a rigid-body motion free (message names the supports).
+        If the supports leave a rigid-body motion free (message names the supports), or a
+        section property is given for some spans only.
     """
-    n_spans = len(spans)
-    ne = n_spans * elements_per_span
-    x = np.concatenate([[0.0]] + [np.sum(spans[:i]) + np.linspace(0, spans[i], elements_per_span + 1)[1:]
-                                  for i in range(n_spans)])
-    span_of_element = np.repeat(np.arange(n_spans), elements_per_span)
-    n_nodes = ne + 1
-    torsion = GJ is not None
-    axial = EA is not None
-    if torsion and polar_mass_moment is None:
+    spans, eps, n_spans = beam.spans, beam.elements_per_span, len(beam.spans)
+    x = np.concatenate([[0.0]] + [np.sum(spans[:i]) + np.linspace(0, spans[i], eps + 1)[1:] for i in range(n_spans)])
+    GJ, polar, EA = beam.per_span("GJ"), beam.per_span("polar_mass_moment"), beam.per_span("EA")
+    torsion, axial = GJ is not None, EA is not None
+    if torsion and polar is None:
         raise ModelError("torsion needs both GJ and polar_mass_moment")
     names = ["w", "theta"] + (["twist"] if torsion else []) + (["u"] if axial else [])
     nd = len(names)                       # DOFs per node; 2 for a planar beam (w, theta)
-    n_all = nd * n_nodes
+    support_nodes = np.arange(n_spans + 1) * eps
+    _check_supports(beam, x, support_nodes, axial)
+    K, M, dofs = _beam_matrices(beam, x, nd, [(2, GJ, polar), (nd - 1, EA, beam.per_span("mass_per_length"))])
+    if beam.point_masses:
+        M = M + _point_mass_matrix(beam.point_masses, x, dofs, nd * x.size)
+    fixed, springs, vertical_restraints, torsional_restraints = _support_dofs(beam, support_nodes, nd, torsion)
+    longitudinal = ()
+    if axial:
+        dof = int(nd * support_nodes[beam.fixed_bearing - 1] + nd - 1)
+        fixed[dof] = True
+        longitudinal = ((beam.fixed_bearing, dof),)
+    K = K + sp.diags(springs)
 
-    # restraint of rigid motions w = a + b x: each support contributes rows of [1, x] or [0, 1]
+    free = np.nonzero(~fixed)[0]
+    index = -np.ones(fixed.size, dtype=int)
+    index[free] = np.arange(free.size)
+    paths = _BeamPaths(x, nd, torsion, axial)
+    restraints = BeamRestraints(sp.csr_matrix(K), sp.csr_matrix(M), free,
+                                tuple(paths.path(off, np.arange(fixed.size)) for off in beam.path_offsets),
+                                tuple(vertical_restraints), longitudinal, tuple(torsional_restraints))
+    K = K[free][:, free].tocsr()
+    M = M[free][:, free].tocsr()
+    labels = tuple((int(d // nd) + 1, names[d % nd]) for d in free)
+    vertical = np.array([1.0 if d % nd == 0 else 0.0 for d in free])
+    starts = np.concatenate([[0.0], np.cumsum(spans)])
+    rigidity = tuple((float(starts[i]), float(starts[i + 1]), float(beam.sections[i].EI)) for i in range(n_spans))
+    desc = f"Euler-Bernoulli beam, {summarise_spans(spans)}, {n_spans * eps} elements, " \
+           f"{'lumped' if beam.lumped_mass else 'consistent'} mass"
+    model_paths = tuple(paths.path(off, index) for off in beam.path_offsets)
+    if not torsion and not axial:
+        return FEModel(M, K, labels, model_paths, vertical, rigidity, desc, supports_checked=True,
+                       restraints=restraints)
+    none = -np.ones(x.size, dtype=int)
+    twist = HermitePath(x, none, none, 1.0, t_dof=index[2::nd]) if torsion else None
+    desc += "".join([", St. Venant torsion (fork supports)" if torsion else "",
+                     f", axial DOFs (fixed at support {beam.fixed_bearing})" if axial else ""])
+    return FEModel(M, K, labels, model_paths, vertical, rigidity, desc, supports_checked=True, twist_path=twist,
+                   restraints=restraints)
+
+
+def _check_supports(beam: Beam, x: np.ndarray, support_nodes: np.ndarray, axial: bool) -> None:
+    """Rigid motions w = a + b x: each support contributes rows of [1, x] or [0, 1]."""
     rows = []
-    support_nodes = np.arange(n_spans + 1) * elements_per_span
-    for node, sup in zip(support_nodes, supports):
+    for node, sup in zip(support_nodes, beam.supports):
         if sup.vertical > 0:
             rows.append([1.0, x[node]])
         if sup.rotational > 0:
@@ -231,27 +298,40 @@ def assemble_beam(
     if not rows or np.linalg.matrix_rank(np.array(rows)) < 2:
         raise ModelError("the supports leave the beam free to move as a rigid body "
                          "(it needs two vertical restraints, or one fixed end)")
-    if axial and not 1 <= fixed_bearing <= n_spans + 1:
-        raise ModelError(f"fixed_bearing = {fixed_bearing}: expected a support number from 1 to {n_spans + 1}")
+    n = len(beam.spans) + 1
+    if axial and not 1 <= beam.fixed_bearing <= n:
+        raise ModelError(f"fixed_bearing = {beam.fixed_bearing}: expected a support number from 1 to {n}")
 
+
+def _beam_matrices(beam: Beam, x: np.ndarray, nd: int,
+                   linear: list) -> tuple[sp.csr_matrix, sp.csr_matrix, np.ndarray]:
+    """K and M over every DOF (``nd`` per node), and the bending DOFs of each element (ne, 4).
+
+    ``linear``: (local DOF, stiffness per span, inertia per span) of the linear elements
+    (torsion: GJ and the polar mass moment; axial: EA and the mass per length), None
+    stiffness where the beam has none.
+    """
+    ne = len(beam.spans) * beam.elements_per_span
+    n_all = nd * x.size
+    span_of_element = np.repeat(np.arange(len(beam.spans)), beam.elements_per_span)
     Ke = np.zeros((ne, 4, 4))
     Me = np.zeros((ne, 4, 4))
     for e in range(ne):
-        sp_i = span_of_element[e]
-        Ke[e], Me[e] = beam_element_matrices(EI[sp_i], mass_per_length[sp_i], x[e + 1] - x[e], lumped_mass)
+        section = beam.sections[span_of_element[e]]
+        Ke[e], Me[e] = beam_element_matrices(section.EI, section.mass_per_length, x[e + 1] - x[e], beam.lumped_mass)
     first = nd * np.arange(ne)
     dofs = np.stack([first, first + 1, first + nd, first + nd + 1], axis=1)
     I = np.repeat(dofs, 4, axis=1).ravel()
     J = np.tile(dofs, (1, 4)).ravel()
     k_parts, m_parts, ij_parts = [Ke.ravel()], [Me.ravel()], [(I, J)]
-    for local, stiff, inertia in ((2, GJ, polar_mass_moment), (nd - 1, EA, mass_per_length)):
+    for local, stiff, inertia in linear:
         if stiff is None:
             continue
         K2 = np.zeros((ne, 2, 2))
         M2 = np.zeros((ne, 2, 2))
         for e in range(ne):
             sp_i = span_of_element[e]
-            K2[e], M2[e] = torsion_element_matrices(stiff[sp_i], inertia[sp_i], x[e + 1] - x[e], lumped_mass)
+            K2[e], M2[e] = torsion_element_matrices(stiff[sp_i], inertia[sp_i], x[e + 1] - x[e], beam.lumped_mass)
         d2 = np.stack([first + local, first + nd + local], axis=1)
         k_parts.append(K2.ravel())
         m_parts.append(M2.ravel())
@@ -263,71 +343,59 @@ def assemble_beam(
         IJ = (np.concatenate([a for a, _ in ij_parts]), np.concatenate([b for _, b in ij_parts]))
         K = sp.coo_matrix((np.concatenate(k_parts), IJ), shape=(n_all, n_all)).tocsr()
         M = sp.coo_matrix((np.concatenate(m_parts), IJ), shape=(n_all, n_all)).tocsr()
+    return K, M, dofs
 
-    if point_masses:
-        pm_s = np.array([p[0] for p in point_masses], dtype=float)
-        pm_m = np.array([p[1] for p in point_masses], dtype=float)
-        e = np.clip(np.searchsorted(x, pm_s, side="right") - 1, 0, ne - 1)
-        N = hermite_row(pm_s - x[e], x[e + 1] - x[e])
-        data = (pm_m[:, None, None] * N[:, :, None] * N[:, None, :]).ravel()
-        I = np.repeat(dofs[e], 4, axis=1).ravel()
-        J = np.tile(dofs[e], (1, 4)).ravel()
-        M = M + sp.coo_matrix((data, (I, J)), shape=(n_all, n_all)).tocsr()
 
+def _point_mass_matrix(point_masses: Sequence[tuple[float, float]], x: np.ndarray, dofs: np.ndarray,
+                       n_all: int) -> sp.csr_matrix:
+    """The mass matrix of point masses (s, kg) through the Hermite shape functions of their elements."""
+    pm_s = np.array([p[0] for p in point_masses], dtype=float)
+    pm_m = np.array([p[1] for p in point_masses], dtype=float)
+    e = np.clip(np.searchsorted(x, pm_s, side="right") - 1, 0, x.size - 2)
+    N = hermite_row(pm_s - x[e], x[e + 1] - x[e])
+    data = (pm_m[:, None, None] * N[:, :, None] * N[:, None, :]).ravel()
+    I = np.repeat(dofs[e], 4, axis=1).ravel()
+    J = np.tile(dofs[e], (1, 4)).ravel()
+    return sp.coo_matrix((data, (I, J)), shape=(n_all, n_all)).tocsr()
+
+
+def _support_dofs(beam: Beam, support_nodes: np.ndarray, nd: int, torsion: bool) -> tuple:
+    """The fixed DOFs and spring stiffnesses (N/m, N m/rad) of the supports, and the restraints
+    for reactions: (support number, DOF, stiffness) vertical, (support number, DOF) torsional."""
+    n_all = nd * (support_nodes[-1] + 1)
     springs = np.zeros(n_all)
     fixed = np.zeros(n_all, dtype=bool)
-    vertical_restraints, torsional_restraints = [], []
-    for i, (node, sup) in enumerate(zip(support_nodes, supports)):
+    vertical, torsional = [], []
+    for i, (node, sup) in enumerate(zip(support_nodes, beam.supports)):
         for dof, k in ((nd * node, sup.vertical), (nd * node + 1, sup.rotational)):
             if np.isinf(k):
                 fixed[dof] = True
             else:
                 springs[dof] += k
         if sup.vertical > 0:
-            vertical_restraints.append((i + 1, int(nd * node), float(sup.vertical)))
+            vertical.append((i + 1, int(nd * node), float(sup.vertical)))
             if torsion:
                 fixed[nd * node + 2] = True       # fork support: the twist is held
-                torsional_restraints.append((i + 1, int(nd * node + 2)))
-    longitudinal = ()
-    if axial:
-        dof = int(nd * support_nodes[fixed_bearing - 1] + nd - 1)
-        fixed[dof] = True
-        longitudinal = ((fixed_bearing, dof),)
-    K = K + sp.diags(springs)
+                torsional.append((i + 1, int(nd * node + 2)))
+    return fixed, springs, vertical, torsional
 
-    free = np.nonzero(~fixed)[0]
-    index = -np.ones(n_all, dtype=int)
-    index[free] = np.arange(free.size)
-    K_all, M_all = K, M
-    K = K[free][:, free].tocsr()
-    M = M[free][:, free].tocsr()
-    labels = tuple((int(d // nd) + 1, names[d % nd]) for d in free)
-    vertical = np.array([1.0 if d % nd == 0 else 0.0 for d in free])
 
-    def dof_of(local: int, numbering: np.ndarray):
-        return numbering[local::nd] if local < nd else None
+@dataclass(frozen=True)
+class _BeamPaths:
+    """The HermitePath of a path at a lateral offset, for a numbering of the beam's DOFs."""
 
-    def path(off: float, numbering: np.ndarray) -> HermitePath:
-        return HermitePath(x, dof_of(0, numbering), dof_of(1, numbering), float(off),
-                           t_dof=dof_of(2, numbering) if torsion else None,
-                           a_dof=dof_of(nd - 1, numbering) if axial else None)
+    x: np.ndarray
+    nd: int
+    torsion: bool
+    axial: bool
 
-    paths = tuple(path(off, index) for off in path_offsets)
-    starts = np.concatenate([[0.0], np.cumsum(spans)])
-    rigidity = tuple((float(starts[i]), float(starts[i + 1]), float(EI[i])) for i in range(n_spans))
-    desc = f"Euler-Bernoulli beam, {summarise_spans(spans)}, {ne} elements, " \
-           f"{'lumped' if lumped_mass else 'consistent'} mass"
-    restraints = BeamRestraints(sp.csr_matrix(K_all), sp.csr_matrix(M_all), free,
-                                tuple(path(off, np.arange(n_all)) for off in path_offsets),
-                                tuple(vertical_restraints), longitudinal, tuple(torsional_restraints))
-    if not torsion and not axial:
-        return FEModel(M, K, labels, paths, vertical, rigidity, desc, supports_checked=True, restraints=restraints)
-    none = -np.ones(n_nodes, dtype=int)
-    twist = HermitePath(x, none, none, 1.0, t_dof=index[2::nd]) if torsion else None
-    desc += "".join([", St. Venant torsion (fork supports)" if torsion else "",
-                     f", axial DOFs (fixed at support {fixed_bearing})" if axial else ""])
-    return FEModel(M, K, labels, paths, vertical, rigidity, desc, supports_checked=True, twist_path=twist,
-                   restraints=restraints)
+    def _dof(self, local: int, numbering: np.ndarray):
+        return numbering[local::self.nd] if local < self.nd else None
+
+    def path(self, offset: float, numbering: np.ndarray) -> HermitePath:
+        return HermitePath(self.x, self._dof(0, numbering), self._dof(1, numbering), float(offset),
+                           t_dof=self._dof(2, numbering) if self.torsion else None,
+                           a_dof=self._dof(self.nd - 1, numbering) if self.axial else None)
 
 
 def summarise_spans(spans) -> str:

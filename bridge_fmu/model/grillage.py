@@ -38,6 +38,7 @@ girders: ``(w_2 - w_1) / (y_2 - y_1)``), whatever path the monitor names.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -101,6 +102,53 @@ def _check_rigid(x: np.ndarray, y: Sequence[float], support_nodes: np.ndarray, s
                          f"ends, and two girders or fork supports")
 
 
+@dataclass(frozen=True)
+class _Deck:
+    """The node grid of a grillage: ``nx`` stations along x on each of ``ng`` girders, ND DOFs a node."""
+
+    x: np.ndarray
+    g: GrillageSpec
+
+    @property
+    def nx(self) -> int:
+        return self.x.size
+
+    @property
+    def ng(self) -> int:
+        return self.g.n_girders
+
+    def dof(self, girder: int, node, local: int):
+        return ND * (girder * self.nx + np.asarray(node)) + local
+
+    def girder_path(self, k: int, numbering: np.ndarray, offset: float = 0.0) -> HermitePath:
+        nodes = np.arange(self.nx)
+        return HermitePath(self.x, numbering[self.dof(k, nodes, 0)], numbering[self.dof(k, nodes, 1)], float(offset),
+                           t_dof=numbering[self.dof(k, nodes, 2)])
+
+    def track(self, y: float, numbering: np.ndarray):
+        """The path at lateral position y: a girder's (offset beyond the outer girders), or the two
+        girders either side of it weighted linearly."""
+        ys = self.g.girders
+        if y <= ys[0] or y >= ys[-1]:
+            k = 0 if y <= ys[0] else self.ng - 1
+            return self.girder_path(k, numbering, y - ys[k])
+        a = int(np.searchsorted(ys, y, side="right")) - 1
+        eta = (y - ys[a]) / (ys[a + 1] - ys[a])
+        if eta == 0.0:
+            return self.girder_path(a, numbering)
+        return CombinedPath(((1.0 - eta, self.girder_path(a, numbering)), (eta, self.girder_path(a + 1, numbering))),
+                            float(y))
+
+    def twist(self, index: np.ndarray):
+        """The twist about the deck axis (rad) along x: the girder's own, or the girders' deflections
+        weighted by their lateral positions."""
+        if self.ng == 1:
+            none = -np.ones(self.nx, dtype=int)
+            return HermitePath(self.x, none, none, 1.0, t_dof=index[self.dof(0, np.arange(self.nx), 2)])
+        yc = np.asarray(self.g.girders) - np.mean(self.g.girders)
+        return CombinedPath(tuple((float(c), self.girder_path(k, index)) for k, c in enumerate(yc / np.sum(yc**2))))
+
+
 def assemble_grillage(spans: Sequence[float], supports: Sequence[Support], elements_per_span: int,
                       g: GrillageSpec, path_offsets: Sequence[float] = (0.0,)) -> FEModel:
     """Assemble a grillage deck (see the module docstring).
@@ -124,19 +172,40 @@ def assemble_grillage(spans: Sequence[float], supports: Sequence[Support], eleme
         If the supports leave a rigid-body motion free.
     """
     n_spans, eps = len(spans), elements_per_span
-    ne = n_spans * eps
     x = np.concatenate([[0.0]] + [np.sum(spans[:i]) + np.linspace(0, spans[i], eps + 1)[1:] for i in range(n_spans)])
-    nx, ng = x.size, g.n_girders
+    deck = _Deck(x, g)
     support_nodes = np.arange(n_spans + 1) * eps
     _check_rigid(x, g.girders, support_nodes, supports, g.fork_supports)
-    n_all = ND * nx * ng
+    K, M = _deck_matrices(deck, spans, eps)
+    fixed, springs, vertical, torsional = _support_dofs(deck, support_nodes, supports)
+    K = K + sp.diags(springs)
+    free = np.nonzero(~fixed)[0]
+    index = -np.ones(fixed.size, dtype=int)
+    index[free] = np.arange(free.size)
+    labels = tuple((int(d // ND) + 1, NAMES[d % ND]) for d in free)
+    rigid_w = np.array([1.0 if d % ND == 0 else 0.0 for d in free])
+    paths = tuple(deck.track(float(y), index) for y in path_offsets)
+    twist = deck.twist(index)
+    restraints = BeamRestraints(sp.csr_matrix(K), sp.csr_matrix(M), free,
+                                tuple(deck.track(float(y), np.arange(fixed.size)) for y in path_offsets),
+                                tuple(vertical), torsional=tuple(torsional))
+    ng = deck.ng
+    cross = "" if ng == 1 else f", cross beams every {g.cross_beam_spacing:g} m"
+    desc = (f"grillage deck, {ng} girder{'s' if ng > 1 else ''} at y = {', '.join(f'{y:g}' for y in g.girders)} m, "
+            f"{summarise_spans(spans)}, {n_spans * eps} elements per girder{cross}, consistent mass"
+            f"{', fork supports' if g.fork_supports else ''}")
+    return FEModel(M[free][:, free].tocsr(), K[free][:, free].tocsr(), labels, paths, rigid_w, None, desc,
+                   supports_checked=True, twist_path=twist, restraints=restraints)
 
-    def dof(girder, node, local):
-        return ND * (girder * nx + np.asarray(node)) + local
 
+def _deck_matrices(deck: _Deck, spans: Sequence[float], eps: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """K and M over every DOF: girders (bending and torsion elements), then the cross beams at
+    every station (bending couples the girders' w and twist, torsion their theta)."""
+    g, dof, ng = deck.g, deck.dof, deck.ng
+    n_all = ND * deck.nx * ng
     parts: list = []
-    le = np.diff(x)
-    nodes = np.arange(ne)
+    le = np.diff(deck.x)
+    nodes = np.arange(len(spans) * eps)
     for k in range(ng):
         Kb, Mb = _elements(beam_element_matrices, g.EI[k], g.mass_per_length[k], le)
         _add(parts, Kb, Mb, np.stack([dof(k, nodes, 0), dof(k, nodes, 1), dof(k, nodes + 1, 0),
@@ -157,7 +226,13 @@ def assemble_grillage(spans: Sequence[float], supports: Sequence[Support], eleme
     I, J, kv, mv = (np.concatenate([p[i] for p in parts]) for i in range(4))
     K = sp.coo_matrix((kv, (I, J)), shape=(n_all, n_all)).tocsr()
     M = sp.coo_matrix((mv, (I, J)), shape=(n_all, n_all)).tocsr()
+    return K, M
 
+
+def _support_dofs(deck: _Deck, support_nodes: np.ndarray, supports: Sequence[Support]) -> tuple:
+    """The fixed DOFs and springs of the bearings (one per girder at every span end; the twist held
+    with fork supports), and the restraints for reactions, bearings numbered span end by span end."""
+    n_all, ng, dof = ND * deck.nx * deck.ng, deck.ng, deck.dof
     springs = np.zeros(n_all)
     fixed = np.zeros(n_all, dtype=bool)
     vertical, torsional = [], []
@@ -170,45 +245,7 @@ def assemble_grillage(spans: Sequence[float], supports: Sequence[Support], eleme
                     springs[dd] += stiffness
             if sup.vertical > 0:
                 vertical.append((i * ng + k + 1, int(dof(k, node, 0)), float(sup.vertical)))
-                if g.fork_supports:
+                if deck.g.fork_supports:
                     fixed[dof(k, node, 2)] = True
                     torsional.append((i * ng + k + 1, int(dof(k, node, 2))))
-    K = K + sp.diags(springs)
-    free = np.nonzero(~fixed)[0]
-    index = -np.ones(n_all, dtype=int)
-    index[free] = np.arange(free.size)
-    labels = tuple((int(d // ND) + 1, NAMES[d % ND]) for d in free)
-    rigid_w = np.array([1.0 if d % ND == 0 else 0.0 for d in free])
-
-    def girder_path(k: int, numbering: np.ndarray, offset: float = 0.0) -> HermitePath:
-        at = numbering[dof(k, np.arange(nx), 0)]
-        return HermitePath(x, at, numbering[dof(k, np.arange(nx), 1)], float(offset),
-                           t_dof=numbering[dof(k, np.arange(nx), 2)])
-
-    def track(y: float, numbering: np.ndarray):
-        ys = g.girders
-        if y <= ys[0] or y >= ys[-1]:
-            k = 0 if y <= ys[0] else ng - 1
-            return girder_path(k, numbering, y - ys[k])
-        a = int(np.searchsorted(ys, y, side="right")) - 1
-        eta = (y - ys[a]) / (ys[a + 1] - ys[a])
-        if eta == 0.0:
-            return girder_path(a, numbering)
-        return CombinedPath(((1.0 - eta, girder_path(a, numbering)), (eta, girder_path(a + 1, numbering))), float(y))
-
-    paths = tuple(track(float(y), index) for y in path_offsets)
-    if ng == 1:
-        none = -np.ones(nx, dtype=int)
-        twist = HermitePath(x, none, none, 1.0, t_dof=index[dof(0, np.arange(nx), 2)])
-    else:
-        yc = np.asarray(g.girders) - np.mean(g.girders)
-        twist = CombinedPath(tuple((float(c), girder_path(k, index)) for k, c in enumerate(yc / np.sum(yc**2))))
-    restraints = BeamRestraints(sp.csr_matrix(K), sp.csr_matrix(M), free,
-                                tuple(track(float(y), np.arange(n_all)) for y in path_offsets), tuple(vertical),
-                                torsional=tuple(torsional))
-    cross = "" if ng == 1 else f", cross beams every {g.cross_beam_spacing:g} m"
-    desc = (f"grillage deck, {ng} girder{'s' if ng > 1 else ''} at y = {', '.join(f'{y:g}' for y in g.girders)} m, "
-            f"{summarise_spans(spans)}, {ne} elements per girder{cross}, consistent mass"
-            f"{', fork supports' if g.fork_supports else ''}")
-    return FEModel(M[free][:, free].tocsr(), K[free][:, free].tocsr(), labels, paths, rigid_w, None, desc,
-                   supports_checked=True, twist_path=twist, restraints=restraints)
+    return fixed, springs, vertical, torsional

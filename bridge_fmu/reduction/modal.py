@@ -24,7 +24,6 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from bridge_fmu.kernels.modal import PathShapes
 from bridge_fmu.reduction.component_modes import component_basis
 from bridge_fmu.reduction.eigen import SlicingError, dense_lowest_pairs, lowest_eigenpairs
 from bridge_fmu.reduction.eigen_substructure import substructured_eigenpairs

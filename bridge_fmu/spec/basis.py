@@ -17,11 +17,10 @@ with it. numpy-free and scipy-free: reading a scenario imports neither.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
-from vbi_common.errors import ProblemCollector
+from vbi_common.keys import KeyTable
 
 BASIS_KEYS = {"basis", "component"}
 BASES = ("global", "component")
@@ -48,61 +47,45 @@ class ComponentOptions:
     spans: tuple | None = None
 
 
-def _whole(v: Any, low: int) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool) and v >= low
-
-
-def parse_basis(table: dict, problems: ProblemCollector, key: str, btype: str, route: str, n_spans: int) -> dict:
+def parse_basis(t: KeyTable, bridge_type: str, route: str, n_spans: int) -> dict:
     """Validate ``basis`` and ``[bridge.component]``; returns the BridgeSpec fields they set
     (nothing for the default global basis)."""
-    basis = table.get("basis", "global")
-    comp = table.get("component")
-    if basis not in BASES:
-        problems.add(f"{key}.basis", f"expected one of {list(BASES)}, got {basis!r}")
+    t.allow("component")
+    basis = t.choice("basis", BASES, "global")
+    if basis is None:
         return {}
     if basis == "global":
-        if comp is not None:
-            problems.add(f"{key}.component", "the [bridge.component] table needs basis = \"component\" "
-                                             "(the basis is \"global\")")
+        if t.has("component"):
+            t.problem("component", "the [bridge.component] table needs basis = \"component\" (the basis is \"global\")")
         return {}
-    start = len(problems.problems)
-    if btype != "beam":
-        problems.add(f"{key}.basis", f"basis = \"component\" needs a bridge of type \"beam\" (its spans are the "
-                                     f"components), got type {btype!r}")
+    start = len(t.problems.problems)
+    if bridge_type != "beam":
+        t.problem("basis", f"basis = \"component\" needs a bridge of type \"beam\" (its spans are the components), "
+                           f"got type {bridge_type!r}")
     if route != "modal":
-        problems.add(f"{key}.basis", f"basis = \"component\" is a modal basis: it needs route = \"modal\", "
-                                     f"got route {route!r}")
+        t.problem("basis", f"basis = \"component\" is a modal basis: it needs route = \"modal\", got route {route!r}")
     for name in ("modes", "max_frequency"):
-        if name in table:
-            problems.add(f"{key}.{name}", f"not used with basis = \"component\" (the basis size follows from "
-                                          f"[bridge.component] modes_per_span / max_frequency and its spans); "
-                                          f"remove it, got {table[name]!r}")
-    comp = {} if comp is None else comp
-    if not isinstance(comp, dict):
-        problems.add(f"{key}.component", f"expected a table {{modes_per_span, max_frequency, spans}}, got {comp!r}")
-        return {}
-    ck = f"{key}.component"
-    for k in sorted(set(comp) - COMPONENT_KEYS):
-        problems.add(f"{ck}.{k}", f"unknown key; [bridge.component] takes {sorted(COMPONENT_KEYS)}")
-    mps = comp.get("modes_per_span")
-    fmax = comp.get("max_frequency")
-    if mps is not None and not _whole(mps, 0):
-        problems.add(f"{ck}.modes_per_span", f"expected a whole number >= 0, got {mps!r}")
-    if fmax is not None and (not isinstance(fmax, (int, float)) or isinstance(fmax, bool)
-                             or not math.isfinite(fmax) or fmax <= 0):
-        problems.add(f"{ck}.max_frequency", f"expected a frequency > 0 in Hz, got {fmax!r}")
+        if t.has(name):
+            t.problem(name, f"not used with basis = \"component\" (the basis size follows from [bridge.component] "
+                            f"modes_per_span / max_frequency and its spans); remove it, got {t.data[name]!r}")
+    c = t.subtable("component", COMPONENT_KEYS)
+    mps = c.integer("modes_per_span", None, minimum=0)
+    fmax = c.number("max_frequency", "Hz", None, positive=True)
     if mps is None and fmax is None:
         mps = 6
-    window = comp.get("spans")
+    window = c.data.get("spans")
     if window is not None:
         if not (isinstance(window, list) and len(window) == 2 and all(_whole(s, 1) for s in window)
                 and window[0] <= window[1]):
-            problems.add(f"{ck}.spans", f"expected [first, last] span numbers, 1 <= first <= last, got {window!r}")
+            c.problem("spans", f"expected [first, last] span numbers, 1 <= first <= last, got {window!r}")
         elif n_spans and window[1] > n_spans:
-            problems.add(f"{ck}.spans", f"expected span numbers from 1 to {n_spans} (the beam's spans), "
-                                        f"got {window!r}")
-    if len(problems.problems) > start:
+            c.problem("spans", f"expected span numbers from 1 to {n_spans} (the beam's spans), got {window!r}")
+    c.finish()
+    if len(t.problems.problems) > start:
         return {}
-    return {"component": ComponentOptions(mps, None if fmax is None else float(fmax),
-                                          None if window is None else (window[0], window[1])),
+    return {"component": ComponentOptions(mps, fmax, None if window is None else (window[0], window[1])),
             "modes": None, "max_frequency": None}
+
+
+def _whole(v: Any, low: int) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= low

@@ -14,13 +14,13 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
-from vbi_common.errors import ProblemCollector
+from vbi_common.errors import finite_number
+from vbi_common.keys import KeyTable
 
-ROUTES = ("modal", "full", "opensees")   # opensees: type = "opensees" only (bridge_fmu.routes.opensees)
+ROUTES = ("modal", "full", "opensees")   # opensees: type = "opensees" only (bridge_fmu/spec/opensees.py)
 INTEGRATORS = ("average_acceleration", "generalized_alpha", "linear_acceleration")
 FULL_KEYS = {"integrator", "rho_infinity", "time_step"}
 
@@ -45,38 +45,28 @@ class FullSpec:
     time_step: float | None = None
 
 
-def parse_full(table: Any, route: Any, problems: ProblemCollector, key: str = "bridge") -> tuple[str, FullSpec | None]:
-    """Validate ``route`` and the ``full`` sub-table of a ``[bridge]`` table."""
-    if route not in ROUTES:
-        problems.add(f"{key}.route", f"expected one of {list(ROUTES)}, got {route!r}")
-        return "modal", None
-    if table is not None and route != "full":
-        problems.add(f"{key}.full", "the [bridge.full] table applies to route = \"full\" only")
+def parse_full(t: KeyTable) -> tuple[str | None, FullSpec | None]:
+    """``route`` and the ``[bridge.full]`` table of a ``[bridge]`` table; the route is None after a bad one."""
+    t.allow("full")
+    route = t.choice("route", ROUTES, "modal")
+    if route is None:
+        return None, None
+    if t.has("full") and route != "full":
+        t.problem("full", "the [bridge.full] table applies to route = \"full\" only")
     if route != "full":
         return route, None
-    table = {} if table is None else table
-    if not isinstance(table, dict):
-        problems.add(f"{key}.full", f"expected a table {{integrator, rho_infinity, time_step}}, got {table!r}")
-        return route, None
-    for k in sorted(set(table) - FULL_KEYS):
-        problems.add(f"{key}.full.{k}", f"unknown key; [bridge.full] takes {sorted(FULL_KEYS)}")
-    kw: dict[str, Any] = {}
-    integ = table.get("integrator", "average_acceleration")
-    if integ not in INTEGRATORS:
-        problems.add(f"{key}.full.integrator", f"expected one of {list(INTEGRATORS)}, got {integ!r}")
-    kw["integrator"] = integ
-    if "rho_infinity" in table:
-        r = table["rho_infinity"]
-        if integ != "generalized_alpha":
-            problems.add(f"{key}.full.rho_infinity", "applies to integrator = \"generalized_alpha\" only")
-        elif not isinstance(r, (int, float)) or isinstance(r, bool) or not 0.0 <= r <= 1.0:
-            problems.add(f"{key}.full.rho_infinity", f"expected a number from 0 to 1, got {r!r}")
+    f = t.subtable("full", FULL_KEYS)
+    kw: dict[str, Any] = {"integrator": f.choice("integrator", INTEGRATORS, "average_acceleration")}
+    if f.has("rho_infinity"):
+        r = f.data["rho_infinity"]
+        if kw["integrator"] != "generalized_alpha":
+            f.problem("rho_infinity", "applies to integrator = \"generalized_alpha\" only")
+        elif not finite_number(r) or not 0.0 <= r <= 1.0:
+            f.problem("rho_infinity", f"expected a number from 0 to 1, got {r!r}")
         else:
             kw["rho_infinity"] = float(r)
-    if "time_step" in table:
-        h = table["time_step"]
-        if not isinstance(h, (int, float)) or isinstance(h, bool) or not math.isfinite(h) or h <= 0:
-            problems.add(f"{key}.full.time_step", f"expected a step size in s (> 0), got {h!r}")
-        else:
-            kw["time_step"] = float(h)
+    time_step = f.number("time_step", "s", None, positive=True)
+    if time_step is not None:
+        kw["time_step"] = time_step
+    f.finish()
     return route, FullSpec(**kw)

@@ -29,10 +29,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from bridge_fmu.spec.basis import BASIS_KEYS, parse_basis
+from bridge_fmu.spec.common import (COMMON_KEYS, file_key, is_whole, parse_outputs, parse_path_names, parse_reduction,
+                                    parse_route, tables_of)
 from bridge_fmu.spec.units import UNIT_SYSTEMS, UnitSystem, parse_units
-from vbi_common.errors import ProblemCollector
+from vbi_common.keys import KeyTable
 
-#: The bridge types these importers read.
+#: ``type = "matrices"``: Matrix Market files and CSV tables, each key with what it holds.
+MATRIX_FILES = {"mass_matrix": "Matrix Market file of M", "stiffness_matrix": "Matrix Market file of K",
+                "dofs": "CSV file with columns node,dof (one row per matrix row)",
+                "nodes": "CSV file with columns node,x,y,z"}
+MATRIX_KEYS = COMMON_KEYS | BASIS_KEYS | set(MATRIX_FILES) | {"vertical_dof"}
+#: The bridge types the importers of other programs read.
 IMPORT_TYPES = ("ansys", "nastran")
 #: Keys of each type beyond the common ones.
 IMPORT_KEYS = {
@@ -45,6 +53,8 @@ DOF_NAMES = {
     "nastran": ("T1", "T2", "T3", "R1", "R2", "R3"),
 }
 DEFAULT_VERTICAL = {"ansys": "UZ", "nastran": "T3"}
+#: Every key of each imported type.
+IMPORTED_KEYS = {kind: COMMON_KEYS | BASIS_KEYS | keys for kind, keys in IMPORT_KEYS.items()}
 MATRIX_PAIRS = (("KGG", "MGG"), ("KAA", "MAA"))
 
 
@@ -91,64 +101,86 @@ class ImportSpec:
         return tuple(f for f in (self.file, self.nodes, self.op4, self.bdf) if f is not None)
 
 
-def _file(problems: ProblemCollector, key: str, v: Any, base_dir: Path, what: str) -> Path | None:
-    if v is None:
-        problems.add(key, f"missing: {what}")
-        return None
-    if not isinstance(v, str) or not v:
-        problems.add(key, f"expected a file path ({what}), got {v!r}")
-        return None
-    p = (base_dir / v).resolve()
-    if not p.is_file():
-        problems.add(key, f"file not found: {p}")
-        return None
-    return p
+def parse_matrices(t: KeyTable, base_dir: Path) -> dict:
+    """The BridgeSpec fields of ``type = "matrices"``: Matrix Market M and K, the DOF and node tables."""
+    kw = parse_reduction(t)
+    kw.update(parse_node_paths(t, required=True))
+    for name, what in MATRIX_FILES.items():
+        kw[name] = file_key(t, name, base_dir, what)
+    kw["vertical_dof"] = t.string("vertical_dof", "UZ")
+    return _common_tail(t, "matrices", kw)
 
 
-def parse_import(table: dict, problems: ProblemCollector, key: str, base_dir: Path,
-                 path_nodes: tuple) -> ImportSpec | None:
-    """Validate the import keys of a ``[bridge]`` table of type ``ansys`` or ``nastran``.
+def parse_imported(t: KeyTable, base_dir: Path) -> dict:
+    """The BridgeSpec fields of ``type = "ansys"`` and ``"nastran"`` (``imported``: the files and units)."""
+    kw = parse_reduction(t)
+    kw.update(parse_node_paths(t, required=False))
+    kw["imported"] = _import(t, Path(base_dir), kw["path_nodes"])
+    return _common_tail(t, t.data["type"], kw)
 
-    Unknown keys are reported by the caller (``bridge_fmu.spec.bridge``); this checks the
-    values of the keys in :data:`IMPORT_KEYS`.
-    """
-    kind = table["type"]
-    start = len(problems.problems)
-    base_dir = Path(base_dir)
-    kw: dict[str, Any] = {"kind": kind, "path_nodes": tuple(path_nodes)}
-    kw["units"] = parse_units(table.get("units"), problems, f"{key}.units")
-    vd = table.get("vertical_dof", DEFAULT_VERTICAL[kind])
+
+def _common_tail(t: KeyTable, bridge_type: str, kw: dict) -> dict:
+    kw.update(parse_route(t, bridge_type)[1])
+    kw.update(parse_basis(t, bridge_type, kw["route"], 0))
+    kw.update(parse_outputs(t, len(kw["path_nodes"]), None))
+    return kw
+
+
+def parse_node_paths(t: KeyTable, required: bool) -> dict:
+    """``[[bridge.path]] nodes = [...]`` (at least two node ids each), and their names; ``required``:
+    at least one path."""
+    paths = tables_of(t, "path", {"nodes", "name"})
+    nodes = []
+    for p in paths:
+        ids = p.data.get("nodes")
+        if not isinstance(ids, list) or len(ids) < 2 or not all(is_whole(n) for n in ids):
+            p.problem("nodes", f"expected a list of at least two node ids (integers), got {ids!r}")
+        else:
+            nodes.append(tuple(ids))
+        p.finish()
+    if not paths and required:
+        t.problem("path", "an imported model needs at least one [[bridge.path]] with nodes = [...]")
+    kw: dict[str, Any] = {"path_nodes": tuple(nodes)}
+    if any(p.has("name") for p in paths):
+        kw["path_names"] = parse_path_names(paths)
+    return kw
+
+
+def _import(t: KeyTable, base_dir: Path, path_nodes: tuple) -> ImportSpec | None:
+    """The import keys of type ``ansys`` or ``nastran`` (:data:`IMPORT_KEYS`)."""
+    kind = t.data["type"]
+    start = len(t.problems.problems)
+    t.allow("units")
+    kw: dict[str, Any] = {"kind": kind, "path_nodes": tuple(path_nodes),
+                          "units": parse_units(t.data.get("units"), t.problems, t.key_of("units"))}
+    vd = t.data.get("vertical_dof", DEFAULT_VERTICAL[kind])
+    t.allow("vertical_dof")
     if vd not in DOF_NAMES[kind]:
-        problems.add(f"{key}.vertical_dof", f"expected one of {list(DOF_NAMES[kind][:3])} "
-                                            f"(a displacement DOF), got {vd!r}")
+        t.problem("vertical_dof", f"expected one of {list(DOF_NAMES[kind][:3])} (a displacement DOF), got {vd!r}")
     elif vd not in DOF_NAMES[kind][:3]:
-        problems.add(f"{key}.vertical_dof", f"{vd!r} is a rotation; paths deflect in a displacement DOF "
-                                            f"({list(DOF_NAMES[kind][:3])})")
+        t.problem("vertical_dof", f"{vd!r} is a rotation; paths deflect in a displacement DOF "
+                                  f"({list(DOF_NAMES[kind][:3])})")
     kw["vertical_dof"] = vd
     if kind == "ansys":
-        kw["file"] = _file(problems, f"{key}.file", table.get("file"), base_dir, "the MAPDL .full file with M and K")
-        if "nodes" in table:
-            kw["nodes"] = _file(problems, f"{key}.nodes", table["nodes"], base_dir,
-                                "node coordinates (.cdb archive or CSV node,x,y,z)")
-        if path_nodes and "nodes" not in table:
-            problems.add(f"{key}.nodes", "missing: paths need node coordinates (a .cdb archive or a CSV "
-                                         "node,x,y,z)")
+        kw["file"] = file_key(t, "file", base_dir, "the MAPDL .full file with M and K")
+        kw["nodes"] = file_key(t, "nodes", base_dir, "node coordinates (.cdb archive or CSV node,x,y,z)",
+                               required=False)
+        if path_nodes and not t.has("nodes"):
+            t.problem("nodes", "missing: paths need node coordinates (a .cdb archive or a CSV node,x,y,z)")
     else:
-        kw["op4"] = _file(problems, f"{key}.op4", table.get("op4"), base_dir, "the OP4 file with KGG/MGG or KAA/MAA")
-        kw["bdf"] = _file(problems, f"{key}.bdf", table.get("bdf"), base_dir, "the bulk data file with the GRID cards")
-        mats = table.get("matrices")
+        kw["op4"] = file_key(t, "op4", base_dir, "the OP4 file with KGG/MGG or KAA/MAA")
+        kw["bdf"] = file_key(t, "bdf", base_dir, "the bulk data file with the GRID cards")
+        mats = t.data.get("matrices")
+        t.allow("matrices")
         if mats is not None:
             if not (isinstance(mats, list) and len(mats) == 2 and all(isinstance(m, str) and m for m in mats)):
-                problems.add(f"{key}.matrices", f"expected [stiffness, mass] matrix names such as "
-                                                f"[\"KGG\", \"MGG\"], got {mats!r}")
+                t.problem("matrices", f"expected [stiffness, mass] matrix names such as [\"KGG\", \"MGG\"], "
+                                      f"got {mats!r}")
             else:
                 kw["matrices"] = (mats[0].upper(), mats[1].upper())
-        spc = table.get("spc")
+        spc = t.integer("spc", None, minimum=1)
         if spc is not None:
-            if not isinstance(spc, int) or isinstance(spc, bool) or spc < 1:
-                problems.add(f"{key}.spc", f"expected an SPC set id (a whole number >= 1), got {spc!r}")
-            else:
-                kw["spc"] = spc
-    if len(problems.problems) > start:
+            kw["spc"] = spc
+    if len(t.problems.problems) > start:
         return None
     return ImportSpec(**kw)

@@ -27,10 +27,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from vbi_common.errors import ProblemCollector, finite_number
+from bridge_fmu.spec.basis import BASIS_KEYS, parse_basis
+from bridge_fmu.spec.common import COMMON_KEYS, file_key, parse_outputs, parse_reduction, parse_route
+from vbi_common.errors import finite_number
+from vbi_common.keys import KeyTable
 
-#: Keys of ``type = "opensees"`` beyond the common ones.
+#: Keys of ``type = "opensees"`` beyond the common ones, and all its keys.
 OPENSEES_KEYS = {"model", "opensees"}
+MODEL_KEYS = COMMON_KEYS | BASIS_KEYS | OPENSEES_KEYS
 INTEGRATORS = ("newmark", "hht")
 ALGORITHMS = ("Newton", "ModifiedNewton", "KrylovNewton", "NewtonLineSearch", "Linear")
 TESTS = ("NormDispIncr", "NormUnbalance", "EnergyIncr")
@@ -70,78 +74,58 @@ class OpenSeesSpec:
     max_halvings: int = 4
 
 
-def _number(v: Any) -> bool:
-    return finite_number(v)
+def parse_opensees_model(t: KeyTable, base_dir: Path) -> dict:
+    """The BridgeSpec fields of ``type = "opensees"``: the model file, the route and ``[bridge.opensees]``."""
+    kw = parse_reduction(t)
+    t.allow("path")
+    if t.data.get("path"):
+        t.problem("path", "an OpenSees model names its paths in its file (paths = [[node, ...], ...])")
+    kw["model"] = _model_file(t, base_dir)
+    route, fields = parse_route(t, "opensees")
+    kw.update(fields)
+    kw["opensees"] = parse_analysis(t, route)
+    kw.update(parse_basis(t, "opensees", kw["route"], 0))
+    kw.update(parse_outputs(t, 10**6, None))     # the paths are named by the model file, checked when it is run
+    return kw
 
 
-def parse_model_file(value: Any, problems: ProblemCollector, key: str, base_dir: Path,
-                     paths: Any = ()) -> Path | None:
-    """The ``model`` key: an existing Python file, relative to the scenario's folder.
-
-    ``paths`` is the table's ``[[bridge.path]]`` list: an OpenSees model names its paths
-    in its file, so there must be none.
-    """
-    if paths:
-        problems.add(f"{key}.path", "an OpenSees model names its paths in its file (paths = [[node, ...], ...])")
-    if value is None:
-        problems.add(f"{key}.model", "missing: the OpenSeesPy model file, e.g. model = \"bridge_model.py\"")
-        return None
-    if not isinstance(value, str) or not value:
-        problems.add(f"{key}.model", f"expected a file path, got {value!r}")
-        return None
-    p = (Path(base_dir) / value).resolve()
-    if not p.is_file():
-        problems.add(f"{key}.model", f"file not found: {p}")
-        return None
-    if p.suffix != ".py":
-        problems.add(f"{key}.model", f"{p}: expected an OpenSeesPy model file (.py)")
+def _model_file(t: KeyTable, base_dir: Path) -> Path | None:
+    """The ``model`` key: an existing Python file, relative to the scenario's folder."""
+    p = file_key(t, "model", base_dir, "the OpenSeesPy model file, e.g. model = \"bridge_model.py\"")
+    if p is not None and p.suffix != ".py":
+        t.problem("model", f"{p}: expected an OpenSeesPy model file (.py)")
         return None
     return p
 
 
-def parse_opensees(table: Any, route: str, bridge_type: str, problems: ProblemCollector,
-                   key: str = "bridge") -> OpenSeesSpec | None:
-    """Validate the ``[bridge.opensees]`` table (route ``opensees``, type ``opensees`` only)."""
-    if route == "opensees" and bridge_type != "opensees":
-        problems.add(f"{key}.route", "route = \"opensees\" needs type = \"opensees\" (an OpenSeesPy model file)")
+def parse_analysis(t: KeyTable, route: str | None) -> OpenSeesSpec | None:
+    """The ``[bridge.opensees]`` table (route ``opensees`` only); not judged after a bad route."""
+    t.allow("opensees")
     if route != "opensees":
-        if table is not None:
-            problems.add(f"{key}.opensees", "the [bridge.opensees] table applies to route = \"opensees\" only")
+        if route is not None and t.has("opensees"):
+            t.problem("opensees", "the [bridge.opensees] table applies to route = \"opensees\" only")
         return None
-    table = {} if table is None else table
-    if not isinstance(table, dict):
-        problems.add(f"{key}.opensees", f"expected a table {{{', '.join(sorted(TABLE_KEYS))}}}, got {table!r}")
-        return None
-    k = f"{key}.opensees"
-    for extra in sorted(set(table) - TABLE_KEYS):
-        problems.add(f"{k}.{extra}", f"unknown key; [bridge.opensees] takes {sorted(TABLE_KEYS)}")
+    o = t.subtable("opensees", TABLE_KEYS)
     kw: dict[str, Any] = {}
     for name, allowed in (("integrator", INTEGRATORS), ("algorithm", ALGORITHMS), ("test", TESTS)):
-        if name in table:
-            if table[name] not in allowed:
-                problems.add(f"{k}.{name}", f"expected one of {list(allowed)}, got {table[name]!r}")
-            else:
-                kw[name] = table[name]
-    if "alpha" in table:
-        a = table["alpha"]
+        v = o.choice(name, allowed, None)
+        if v is not None:
+            kw[name] = v
+    if o.has("alpha"):
+        a = o.data["alpha"]
         if kw.get("integrator") != "hht":
-            problems.add(f"{k}.alpha", "applies to integrator = \"hht\" only")
-        elif not _number(a) or not 2.0 / 3.0 <= a <= 1.0:
-            problems.add(f"{k}.alpha", f"expected a number from 2/3 to 1 (OpenSees' HHT alpha), got {a!r}")
+            o.problem("alpha", "applies to integrator = \"hht\" only")
+        elif not finite_number(a) or not 2.0 / 3.0 <= a <= 1.0:
+            o.problem("alpha", f"expected a number from 2/3 to 1 (OpenSees' HHT alpha), got {a!r}")
         else:
             kw["alpha"] = float(a)
-    for name, what in (("tolerance", "a tolerance (> 0)"), ("time_step", "a step size in s (> 0)")):
-        if name in table:
-            v = table[name]
-            if not _number(v) or v <= 0:
-                problems.add(f"{k}.{name}", f"expected {what}, got {v!r}")
-            else:
-                kw[name] = float(v)
-    for name, lo in (("max_iterations", 1), ("max_halvings", 0)):
-        if name in table:
-            v = table[name]
-            if not isinstance(v, int) or isinstance(v, bool) or v < lo:
-                problems.add(f"{k}.{name}", f"expected a whole number >= {lo}, got {v!r}")
-            else:
-                kw[name] = v
+    for name, unit in (("tolerance", ""), ("time_step", "s")):
+        v = o.number(name, unit, None, positive=True)
+        if v is not None:
+            kw[name] = v
+    for name, lowest in (("max_iterations", 1), ("max_halvings", 0)):
+        v = o.integer(name, None, minimum=lowest)
+        if v is not None:
+            kw[name] = v
+    o.finish()
     return OpenSeesSpec(**kw)

@@ -1,6 +1,6 @@
-"""Light data types of a bridge model: supports, damping, the model error (numpy only).
+"""Light data types of a bridge model: supports, damping, monitors, the model error (numpy only).
 
-:mod:`bridge_fmu.spec.bridge` validates a scenario with these alone, so that reading a
+:mod:`bridge_fmu.spec` validates a scenario with these alone, so that reading a
 scenario does not import scipy (the FE assembly and the eigensolver do, when a
 bridge is actually built).
 """
@@ -39,6 +39,15 @@ SUPPORTS = {
     "fixed": Support(np.inf, np.inf),
     "free": Support(0.0, 0.0),
 }
+
+
+@dataclass(frozen=True)
+class Monitor:
+    """A point on a path whose response the bridge FMU outputs (``monitor.NAME.*``); s in m, path 1-based."""
+
+    name: str
+    s: float
+    path: int = 1
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,5 @@
 """The spatial keys of a beam's ``[bridge]`` table: torsion, axial DOFs,
-longitudinal contact forces, support reactions; and the names of paths.
+longitudinal contact forces, support reactions.
 
 ::
 
@@ -19,10 +19,10 @@ Every key is optional; a beam with none of them is the planar beam of
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-from vbi_common.errors import ProblemCollector
+from bridge_fmu.spec.common import is_whole
+from vbi_common.keys import KeyTable
 
 SPATIAL_KEYS = {"GJ", "polar_mass_moment", "axial", "EA", "fixed_bearing", "horizontal_forces", "contact_height",
                 "reactions"}
@@ -47,69 +47,51 @@ class SpatialProperties:
         return self.path_names or tuple(f"path{i + 1}" for i in range(self.n_paths or 0))
 
 
-def _bool(problems: ProblemCollector, key: str, v: Any) -> bool:
-    if not isinstance(v, bool):
-        problems.add(key, f"expected true or false, got {v!r}")
-        return False
-    return v
-
-
-def parse_spatial(table: dict, problems: ProblemCollector, key: str, n_spans: int, per_span) -> dict:
-    """Validate the spatial keys of a beam; returns the BridgeSpec fields they set.
-
-    ``per_span(problems, key, value, n_spans)`` validates one-per-span values (as EI).
-    """
+def parse_spatial(t: KeyTable, n_spans: int) -> dict:
+    """Validate the spatial keys of a beam of ``n_spans`` spans; returns the BridgeSpec fields they set."""
     kw: dict[str, Any] = {}
-    has_gj, has_im = "GJ" in table, "polar_mass_moment" in table
+    has_gj, has_im = t.has("GJ"), t.has("polar_mass_moment")
+    t.allow("GJ", "polar_mass_moment", "EA", "fixed_bearing")
     if has_gj != has_im:
         missing = "polar_mass_moment" if has_gj else "GJ"
-        problems.add(f"{key}.{missing}", "missing: St. Venant torsion needs both GJ (N m^2) and "
-                                         "polar_mass_moment (kg m^2/m)")
+        t.problem(missing, "missing: St. Venant torsion needs both GJ (N m^2) and polar_mass_moment (kg m^2/m)")
     elif has_gj and n_spans:
-        kw["GJ"] = per_span(problems, f"{key}.GJ", table["GJ"], n_spans)
-        kw["polar_mass_moment"] = per_span(problems, f"{key}.polar_mass_moment", table["polar_mass_moment"], n_spans)
-    axial = _bool(problems, f"{key}.axial", table.get("axial", False))
+        kw["GJ"] = t.numbers("GJ", "N m^2", n_spans, positive=True, each="span") or ()
+        kw["polar_mass_moment"] = t.numbers("polar_mass_moment", "kg m^2/m", n_spans, positive=True, each="span") or ()
+    axial = t.boolean("axial", False) is True
     kw["axial"] = axial
-    if axial and "EA" not in table:
-        problems.add(f"{key}.EA", "missing: axial = true needs the axial rigidity EA in N (one per span)")
-    elif "EA" in table and not axial:
-        problems.add(f"{key}.EA", "applies to axial = true only")
+    if axial and not t.has("EA"):
+        t.problem("EA", "missing: axial = true needs the axial rigidity EA in N (one per span)")
+    elif t.has("EA") and not axial:
+        t.problem("EA", "applies to axial = true only")
     elif axial and n_spans:
-        kw["EA"] = per_span(problems, f"{key}.EA", table["EA"], n_spans)
-    if "fixed_bearing" in table:
-        fb = table["fixed_bearing"]
+        kw["EA"] = t.numbers("EA", "N", n_spans, positive=True, each="span") or ()
+    fb = t.data.get("fixed_bearing")
+    if t.has("fixed_bearing"):
         if not axial:
-            problems.add(f"{key}.fixed_bearing", "applies to axial = true only")
-        elif not isinstance(fb, int) or isinstance(fb, bool) or not 1 <= fb <= n_spans + 1:
-            problems.add(f"{key}.fixed_bearing", f"expected a support number from 1 to {n_spans + 1}, got {fb!r}")
+            t.problem("fixed_bearing", "applies to axial = true only")
+        elif not is_whole(fb) or not 1 <= fb <= n_spans + 1:
+            t.problem("fixed_bearing", f"expected a support number from 1 to {n_spans + 1}, got {fb!r}")
         else:
             kw["fixed_bearing"] = fb
-    horizontal = _bool(problems, f"{key}.horizontal_forces", table.get("horizontal_forces", False))
-    kw["horizontal_forces"] = horizontal
-    if "contact_height" in table:
-        h = table["contact_height"]
-        if not horizontal:
-            problems.add(f"{key}.contact_height", "applies to horizontal_forces = true only")
-        elif not isinstance(h, (int, float)) or isinstance(h, bool) or not math.isfinite(h):
-            problems.add(f"{key}.contact_height", f"expected a height in m above the beam axis, got {h!r}")
-        else:
-            kw["contact_height"] = float(h)
-    kw["reactions"] = _bool(problems, f"{key}.reactions", table.get("reactions", False))
+    kw.update(parse_contact_forces(t))
     return kw
 
 
-def parse_path_names(paths: list, problems: ProblemCollector, key: str) -> tuple:
-    """The ``name`` of every ``[[bridge.path]]`` (default ``path1``, ``path2``, ...), checked unique."""
-    names = []
-    for i, p in enumerate(paths):
-        name = p.get("name", f"path{i + 1}")
-        if not isinstance(name, str) or not name.isidentifier():
-            problems.add(f"{key}.path[{i + 1}].name", f"expected a name of letters, digits and _, got {name!r}")
-            name = f"path{i + 1}"
-        elif name in names:
-            problems.add(f"{key}.path[{i + 1}].name", f"path name {name!r} is used twice")
-        names.append(name)
-    return tuple(names)
+def parse_contact_forces(t: KeyTable) -> dict:
+    """``horizontal_forces``, ``contact_height`` and ``reactions`` (beams and grillage decks)."""
+    horizontal = t.boolean("horizontal_forces", False) is True
+    kw: dict[str, Any] = {"horizontal_forces": horizontal}
+    t.allow("contact_height")
+    if t.has("contact_height"):
+        if not horizontal:
+            t.problem("contact_height", "applies to horizontal_forces = true only")
+        else:
+            h = t.number("contact_height", "m")
+            if h is not None:
+                kw["contact_height"] = h
+    kw["reactions"] = t.boolean("reactions", False) is True
+    return kw
 
 
 def reaction_names(spec) -> tuple:

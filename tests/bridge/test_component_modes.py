@@ -175,12 +175,12 @@ def test_default_basis_is_unchanged():
 
 
 @pytest.mark.parametrize("keys, where, says", [
-    ({"basis": "modal"}, "bridge.basis", "expected one of ['global', 'component'], got 'modal'"),
+    ({"basis": "modal"}, "bridge.basis", "unknown basis 'modal'; expected one of ['global', 'component']"),
     ({"basis": "component", "modes": 10}, "bridge.modes", "not used with basis = \"component\""),
     ({"basis": "component", "modes": None, "max_frequency": 50.0}, "bridge.max_frequency", "remove it"),
     ({"component": {"modes_per_span": 2}}, "bridge.component", "needs basis = \"component\""),
-    ({**component(-1)}, "bridge.component.modes_per_span", "expected a whole number >= 0, got -1"),
-    ({**component(2, max_frequency=0)}, "bridge.component.max_frequency", "expected a frequency > 0 in Hz, got 0"),
+    ({**component(-1)}, "bridge.component.modes_per_span", "must be >= 0, got -1"),
+    ({**component(2, max_frequency=0)}, "bridge.component.max_frequency", "must be > 0 Hz, got 0.0"),
     ({**component(2, [3, 2])}, "bridge.component.spans", "1 <= first <= last, got [3, 2]"),
     ({**component(2, [1, 9])}, "bridge.component.spans", "from 1 to 3 (the beam's spans), got [1, 9]"),
     ({**component(2, window=3)}, "bridge.component.window", "unknown key"),

@@ -5,14 +5,14 @@ import pytest
 import scipy.linalg as la
 
 from bridge_fmu.reduction import eigen
-from bridge_fmu.model.fe import SUPPORTS, assemble_beam
+from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 
 
 @pytest.fixture(scope="module")
 def viaduct():
     """60 equal spans: the first 60 modes lie within a few percent of one frequency."""
     n = 60
-    fe = assemble_beam([25.0] * n, [4.8654e10] * n, [18358.0] * n, 8, [SUPPORTS["pinned"]] * (n + 1))
+    fe = assemble_beam(Beam([25.0] * n, [BeamSection(4.8654e10, 18358.0)] * n, [SUPPORTS["pinned"]] * (n + 1), 8))
     w_dense = la.eigh(fe.K.toarray(), fe.M.toarray(), eigvals_only=True)
     return fe, w_dense
 

@@ -8,14 +8,14 @@ import scipy.sparse as sp
 
 from bridge_fmu.reduction import eigen_substructure as es
 from bridge_fmu.reduction import modal
-from bridge_fmu.model.fe import SUPPORTS, assemble_beam
+from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 
 
 @pytest.fixture(scope="module")
 def viaduct():
     """80 equal spans, 6 elements each (961 DOFs): the first 80 modes within a few percent."""
     n = 80
-    fe = assemble_beam([25.0] * n, [4.8654e10] * n, [18358.0] * n, 6, [SUPPORTS["pinned"]] * (n + 1))
+    fe = assemble_beam(Beam([25.0] * n, [BeamSection(4.8654e10, 18358.0)] * n, [SUPPORTS["pinned"]] * (n + 1), 6))
     w_dense = la.eigh(fe.K.toarray(), fe.M.toarray(), eigvals_only=True, subset_by_index=[0, 199])
     return fe, w_dense
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bridge_fmu.kernels.modal import shape_values
-from bridge_fmu.model.fe import SUPPORTS, Support, assemble_beam
+from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, Support, assemble_beam
 from bridge_fmu.reduction.modal import Damping, ReductionOptions, reduce_model, solve_eigenmodes, static_correction_modes
 from bridge_fmu.report import format_modes_table
 from tests.eigen_accuracy import assert_same_frequencies
@@ -12,6 +12,7 @@ from tests.eigen_accuracy import assert_same_frequencies
 from .conftest import EI, MU, L
 
 C = np.sqrt(EI / MU)
+SECTION = BeamSection(EI, MU)
 
 
 def freq(beta_L, length):
@@ -20,7 +21,7 @@ def freq(beta_L, length):
 
 
 def ss_beam(n_el=40, **kw):
-    return assemble_beam([L], [EI], [MU], n_el, [SUPPORTS["pinned"], SUPPORTS["roller"]], **kw)
+    return assemble_beam(Beam([L], [SECTION], [SUPPORTS["pinned"], SUPPORTS["roller"]], n_el, **kw))
 
 
 @pytest.mark.parametrize("solver", ["dense", "sparse"])
@@ -32,7 +33,7 @@ def test_simply_supported_frequencies(solver, lumped):
 
 
 def test_fixed_fixed_frequencies():
-    fe = assemble_beam([L], [EI], [MU], 40, [SUPPORTS["fixed"], SUPPORTS["fixed"]])
+    fe = assemble_beam(Beam([L], [SECTION], [SUPPORTS["fixed"], SUPPORTS["fixed"]], 40))
     m = reduce_model(fe, ReductionOptions(modes=5))
     ref = np.array([freq(b, L) for b in (4.730040745, 7.853204624, 10.99560784, 14.13716549, 17.27875966)])
     assert np.max(np.abs(m.frequency_hz / ref - 1)) < 1e-4
@@ -40,14 +41,14 @@ def test_fixed_fixed_frequencies():
 
 def test_two_span_continuous_frequencies():
     """Equal spans: antisymmetric modes are simply supported spans, symmetric ones fixed-pinned spans."""
-    fe = assemble_beam([L, L], [EI, EI], [MU, MU], 40, [SUPPORTS["pinned"], SUPPORTS["roller"], SUPPORTS["roller"]])
+    fe = assemble_beam(Beam([L, L], [SECTION] * 2, [SUPPORTS["pinned"], SUPPORTS["roller"], SUPPORTS["roller"]], 40))
     m = reduce_model(fe, ReductionOptions(modes=5))
     ref = np.array([freq(b, L) for b in (np.pi, 3.926602312, 2 * np.pi, 7.068582745, 3 * np.pi)])
     assert np.max(np.abs(m.frequency_hz / ref - 1)) < 1e-4
 
 
 def test_cantilever_frequencies():
-    fe = assemble_beam([L], [EI], [MU], 40, [SUPPORTS["fixed"], SUPPORTS["free"]])
+    fe = assemble_beam(Beam([L], [SECTION], [SUPPORTS["fixed"], SUPPORTS["free"]], 40))
     m = reduce_model(fe, ReductionOptions(modes=3))
     ref = np.array([freq(b, L) for b in (1.875104069, 4.694091133, 7.854757438)])
     assert np.max(np.abs(m.frequency_hz / ref - 1)) < 1e-4
@@ -55,17 +56,17 @@ def test_cantilever_frequencies():
 
 def test_stiff_springs_act_as_rigid_supports():
     stiff = Support(1e15, 0.0)
-    m = reduce_model(assemble_beam([L], [EI], [MU], 40, [stiff, stiff]), ReductionOptions(modes=3))
+    m = reduce_model(assemble_beam(Beam([L], [SECTION], [stiff, stiff], 40)), ReductionOptions(modes=3))
     ref = np.array([freq(n * np.pi, L) for n in (1, 2, 3)])
     assert np.max(np.abs(m.frequency_hz / ref - 1)) < 1e-4
     clamp = Support(np.inf, 1e16)
-    m = reduce_model(assemble_beam([L], [EI], [MU], 40, [clamp, clamp]), ReductionOptions(modes=2))
+    m = reduce_model(assemble_beam(Beam([L], [SECTION], [clamp, clamp], 40)), ReductionOptions(modes=2))
     assert np.allclose(m.frequency_hz, [freq(4.730040745, L), freq(7.853204624, L)], rtol=1e-4)
 
 
 def test_soft_springs_give_rigid_body_bounce_and_pitch():
     k = 1e3   # N/m at each end, far softer than the beam (k L^3 / EI = 3e-4)
-    m = reduce_model(assemble_beam([L], [EI], [MU], 20, [Support(k), Support(k)]), ReductionOptions(modes=2))
+    m = reduce_model(assemble_beam(Beam([L], [SECTION], [Support(k), Support(k)], 20)), ReductionOptions(modes=2))
     mass = MU * L
     bounce, pitch = np.sqrt(2 * k / mass), np.sqrt(6 * k / mass)
     assert m.omega == pytest.approx([bounce, pitch], rel=1e-3)
@@ -157,7 +158,7 @@ def test_large_model_takes_the_sparse_path():
     """
     from bridge_fmu.reduction.modal import DENSE_MAX_DOFS
     n = 200
-    fe = assemble_beam([L] * n, [EI] * n, [MU] * n, 25, [SUPPORTS["pinned"]] + [SUPPORTS["roller"]] * n)
+    fe = assemble_beam(Beam([L] * n, [SECTION] * n, [SUPPORTS["pinned"]] + [SUPPORTS["roller"]] * n, 25))
     assert fe.n_dofs > DENSE_MAX_DOFS
     m = reduce_model(fe, ReductionOptions(modes=n + 1))
     assert m.frequency_hz[0] == pytest.approx(freq(np.pi, L), rel=1e-6)

@@ -15,7 +15,7 @@ import scipy.sparse.linalg as spla
 
 from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.build import fe_model, modal_model
-from bridge_fmu.model.fe import SUPPORTS, assemble_beam
+from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 from bridge_fmu.model.grillage import assemble_grillage
 from bridge_fmu.reduction.modal import ReductionOptions, reduce_model
 from bridge_fmu.reduction.reactions import evaluate_reactions, reaction_model
@@ -185,7 +185,7 @@ def test_one_girder_is_the_beam_with_torsion():
     g = GrillageSpec(girders=(0.0,), EI=(EI,), GJ=(GJ,), mass_per_length=(mu,), polar_mass_moment=(Im,),
                      cross_beam_spacing=None)
     grill = assemble_grillage([L], SS, 100, g, path_offsets=(1.5,))
-    beam = assemble_beam([L], [EI], [mu], 100, SS, path_offsets=(1.5,), GJ=[GJ], polar_mass_moment=[Im])
+    beam = assemble_beam(Beam([L], [BeamSection(EI, mu, GJ, Im)], SS, 100, path_offsets=(1.5,)))
     assert grill.dof_labels == beam.dof_labels
     assert abs(grill.K - beam.K).max() == 0.0 and abs(grill.M - beam.M).max() == 0.0
     V = np.eye(grill.n_dofs)[:, ::97]
@@ -318,10 +318,10 @@ def test_spec_errors_name_key_value_and_expectation():
     msg = problems_of(girders=[0.0, 0.0], cross_beam_spacing=3.0, girder_EI=[1e9, 2e9], girder_GJ=-1.0,
                       wobble=1)
     assert "bridge.girders: expected increasing positions" in msg and "[0.0, 0.0]" in msg
-    assert "bridge.wobble: unknown key for a bridge of type 'grillage'" in msg
-    assert "bridge.girder_GJ: expected a number >= 0 in N m^2, got -1.0" in msg
+    assert "bridge.wobble: unknown key (value " in msg and "(for a bridge of type 'grillage')" in msg
+    assert "bridge.girder_GJ: must be >= 0 N m^2, got -1.0" in msg
     msg = problems_of(girder_EI=[1e9, 2e9], cross_beam_spacing=3.0)
-    assert "bridge.girder_EI: expected one value per girder (3), got 2" in msg
+    assert "bridge.girder_EI: expected 3 values (one per girder), got 2" in msg
     assert "bridge.cross_beam_spacing: 3.0 m does not divide span 1 (20 m) into whole bays" in msg
     msg = problems_of(cross_beam_spacing=2.5, elements_per_span=20, girder_mass_per_length=None)
     assert "bridge.girder_mass_per_length: missing" in msg

@@ -153,8 +153,9 @@ def test_per_span_list_of_wrong_length_and_many_problems_at_once():
     with pytest.raises(ScenarioError) as e:
         make_spec(spans=[20.0, 20.0], EI=[1e10], mass_per_length=-3.0, modes=0, colour="red")
     msg = _message(e)
-    for part in ("bridge.EI: expected one value per span (2)", "bridge.mass_per_length: must be > 0",
-                 "bridge.modes: expected a whole number >= 1", "bridge.colour: unknown key", "test.toml"):
+    for part in ("bridge.EI: expected 2 values (one per span), got 1", "bridge.mass_per_length: must be > 0 kg/m",
+                 "bridge.modes: must be >= 1, got 0", "bridge.colour: unknown key (value 'red')",
+                 "(for a bridge of type 'beam')", "test.toml"):
         assert part in msg
 
 
@@ -187,5 +188,5 @@ def test_a_bad_route_is_reported_once(tmp_path):
     with pytest.raises(ScenarioError) as e:
         parse({"type": "opensees", "model": "model.py", "route": "fast", "opensees": {"integrator": "newmark"}},
               tmp_path)
-    assert "bridge.route: expected one of ['modal', 'full', 'opensees'], got 'fast'" in _message(e)
+    assert "bridge.route: unknown route 'fast'; expected one of ['modal', 'full', 'opensees']" in _message(e)
     assert "bridge.opensees" not in _message(e), _message(e)

@@ -11,7 +11,7 @@ import scipy.sparse.linalg as spla
 
 from bridge_fmu.build import fe_model, modal_model
 from bridge_fmu.routes.modal.build import model_data
-from bridge_fmu.model.fe import SUPPORTS, assemble_beam
+from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 from bridge_fmu.reduction.modal import ReductionOptions, reduce_model
 from bridge_fmu.reduction.reactions import evaluate_reactions, reaction_model
 from vbi_common.errors import ScenarioError
@@ -25,7 +25,7 @@ SS = [SUPPORTS["pinned"], SUPPORTS["roller"]]
 
 def torsion_frequencies(n_el: int, count: int) -> np.ndarray:
     """The lowest ``count`` frequencies (Hz) of the modes whose kinetic energy is in the twist DOFs."""
-    fe = assemble_beam([L], [EI], [MU], n_el, SS, GJ=[GJ], polar_mass_moment=[IM])
+    fe = assemble_beam(Beam([L], [BeamSection(EI, MU, GJ, IM)], SS, n_el))
     m = reduce_model(fe, ReductionOptions(modes=4 * count + 8, solver="sparse"))
     twist = np.array([lab[1] == "twist" for lab in fe.dof_labels])
     V = m.vectors
@@ -48,8 +48,8 @@ def test_torsional_frequencies_of_a_fork_supported_beam():
 
 
 def test_bending_frequencies_are_unchanged_by_torsion():
-    planar = reduce_model(assemble_beam([L], [EI], [MU], 40, SS), ReductionOptions(modes=3))
-    spatial = reduce_model(assemble_beam([L], [EI], [MU], 40, SS, GJ=[GJ], polar_mass_moment=[IM]),
+    planar = reduce_model(assemble_beam(Beam([L], [BeamSection(EI, MU)], SS, 40)), ReductionOptions(modes=3))
+    spatial = reduce_model(assemble_beam(Beam([L], [BeamSection(EI, MU, GJ, IM)], SS, 40)),
                            ReductionOptions(modes=12))
     for f in planar.frequency_hz:
         assert np.min(np.abs(spatial.frequency_hz - f)) < 1e-9 * f
@@ -58,7 +58,7 @@ def test_bending_frequencies_are_unchanged_by_torsion():
 @pytest.mark.parametrize("a_frac, y", [(0.3, 1.5), (0.5, -0.8), (0.85, 2.0)])
 def test_eccentric_static_load_twist_and_deflection(a_frac, y):
     n_el = 100
-    fe = assemble_beam([L], [EI], [MU], n_el, SS, path_offsets=(y,), GJ=[GJ], polar_mass_moment=[IM])
+    fe = assemble_beam(Beam([L], [BeamSection(EI, MU, GJ, IM)], SS, n_el, path_offsets=(y,)))
     a = round(a_frac * n_el) * L / n_el                  # on a node
     b = L - a
     P = -1.0e5                                          # N, downward
@@ -71,7 +71,7 @@ def test_eccentric_static_load_twist_and_deflection(a_frac, y):
     from bridge_fmu.kernels.modal import shape_values
     assert abs(shape_values(uz, np.array([a]))[0, 0] / (w_exact + twist_exact * y) - 1) < 1e-4
     # a path on the axis sees the bending alone
-    axis = assemble_beam([L], [EI], [MU], n_el, SS, path_offsets=(0.0,), GJ=[GJ], polar_mass_moment=[IM]).paths[0]
+    axis = assemble_beam(Beam([L], [BeamSection(EI, MU, GJ, IM)], SS, n_el, path_offsets=(0.0,))).paths[0]
     assert abs(shape_values(axis.shapes(u[:, None]), np.array([a]))[0, 0] / w_exact - 1) < 1e-4
 
 
@@ -145,7 +145,7 @@ def test_longitudinal_force_reaches_the_fixed_bearing_with_its_lever_arm():
     ({"axial": True}, "bridge.EA", "needs the axial rigidity"),
     ({"contact_height": 1.0}, "bridge.contact_height", "horizontal_forces = true only"),
     ({"axial": True, "EA": 1e11, "fixed_bearing": 3}, "bridge.fixed_bearing", "from 1 to 2"),
-    ({"GJ": [GJ, GJ], "polar_mass_moment": IM}, "bridge.GJ", "one value per span"),
+    ({"GJ": [GJ, GJ], "polar_mass_moment": IM}, "bridge.GJ", "(one per span), got 2"),
     ({"path": [{"offset": 1.0, "name": "left"}, {"offset": -1.0, "name": "left"}]}, "bridge.path[2].name",
      "used twice"),
 ])

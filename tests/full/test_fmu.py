@@ -134,11 +134,11 @@ def test_path_acceleration_adds_its_term_to_dduz(tmp_path):
 
 
 def test_route_errors_name_the_key():
-    with pytest.raises(ScenarioError, match=r"bridge.route: expected one of \['modal', 'full', 'opensees'\], got 'direct'"):
+    with pytest.raises(ScenarioError, match=r"bridge.route: unknown route 'direct'; expected one of \['modal', 'full', 'opensees'\]"):
         make_spec(route="direct")
     with pytest.raises(ScenarioError, match=r"bridge.full: the \[bridge.full\] table applies to route = \"full\" only"):
         make_spec(full={"time_step": 1e-4})
-    with pytest.raises(ScenarioError, match=r"bridge.full.integrator: expected one of"):
+    with pytest.raises(ScenarioError, match=r"bridge.full.integrator: unknown integrator 'euler'; expected one of"):
         make_spec(route="full", full={"integrator": "euler"})
     with pytest.raises(ScenarioError, match=r"bridge.full.rho_infinity: applies to integrator = \"generalized_alpha\""):
         make_spec(route="full", full={"rho_infinity": 0.5})

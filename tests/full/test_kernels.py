@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from bridge_fmu.model.fe import SUPPORTS, assemble_beam
+from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 from bridge_fmu.model.operators import path_operator
 from bridge_fmu.kernels.full import (METHODS, StepMatrices, generalized_alpha, initial_acceleration, load_vector,
                                      locate, newmark_step, point_values, powers)
@@ -78,7 +78,8 @@ def test_ramp_load_damped_converges_second_order_to_exact():
 
 
 def test_initial_acceleration_skips_massless_dofs():
-    fe = assemble_beam([10.0], [1e9], [1000.0], 10, [SUPPORTS["pinned"], SUPPORTS["roller"]], lumped_mass=True)
+    fe = assemble_beam(Beam([10.0], [BeamSection(1e9, 1000.0)], [SUPPORTS["pinned"], SUPPORTS["roller"]], 10,
+                            lumped_mass=True))
     f = fe.paths[0].load_vectors(np.array([5.0]), fe.n_dofs)[:, 0]
     a = initial_acceleration(fe.M, None, fe.K, np.zeros(fe.n_dofs), np.zeros(fe.n_dofs), f)
     rot = np.array([d == "theta" for _, d in fe.dof_labels])
@@ -88,7 +89,7 @@ def test_initial_acceleration_skips_massless_dofs():
 
 @pytest.mark.parametrize("kind", ["hermite", "spline"])
 def test_path_rows_match_the_path_and_are_work_conjugate(kind):
-    fe = assemble_beam([25.0], [4.8654e10], [18358.0], 50, [SUPPORTS["pinned"], SUPPORTS["roller"]])
+    fe = assemble_beam(Beam([25.0], [BeamSection(4.8654e10, 18358.0)], [SUPPORTS["pinned"], SUPPORTS["roller"]], 50))
     path = fe.paths[0] if kind == "hermite" else SplinePath(np.linspace(0, 25.0, 51), fe.paths[0].w_dof)
     op = path_operator(path)
     s = np.array([0.0, 3.3, 12.5, 24.99, 25.0, -1.0, 26.0])

@@ -53,7 +53,8 @@ def test_bad_import_keys_are_listed_together(tmp_path):
                  'spc = 0\nfile = "x.full"\n')
     r = vbi("modes", f, cwd=tmp_path)
     assert r.returncode == 2
-    for text in ("bridge.file: unknown key for a bridge of type 'nastran'", "bridge.op4: file not found",
+    for text in ("bridge.file: unknown key (value 'x.full')", "(for a bridge of type 'nastran'; a key of type "
+                 "'ansys')", "bridge.op4: file not found",
                  "bridge.bdf: missing: the bulk data file", "bridge.units: unknown unit system 'furlongs'",
-                 "bridge.vertical_dof: 'R2' is a rotation", "bridge.spc: expected an SPC set id"):
+                 "bridge.vertical_dof: 'R2' is a rotation", "bridge.spc: must be >= 1, got 0"):
         assert text in r.stderr, r.stderr

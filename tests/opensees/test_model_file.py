@@ -123,8 +123,8 @@ def test_bad_keys_are_listed_together(tmp_path):
     r = vbi("modes", f, cwd=tmp_path)
     assert r.returncode == 2
     for text in ("bridge.model: file not found", "bridge.opensees.alpha: applies to integrator = \"hht\" only",
-                 "bridge.opensees.solver: unknown key", "bridge.opensees.algorithm: expected one of ['Newton'",
-                 "bridge.opensees.time_step: expected a step size in s (> 0), got -1",
+                 "bridge.opensees.solver: unknown key", "bridge.opensees.algorithm: unknown algorithm 'Magic'; expected "
+                 "one of ['Newton'", "bridge.opensees.time_step: must be > 0 s, got -1.0",
                  "bridge.path: an OpenSees model names its paths in its file"):
         assert text in r.stderr, r.stderr
     f.write_text('[bridge]\ntype = "beam"\nspans = [10.0]\nEI = 1e9\nmass_per_length = 1e3\nroute = "opensees"\n',

@@ -162,16 +162,29 @@ def write_bridge_model(arrays: Mapping[str, np.ndarray], ports: Sequence[Port]) 
         Derived from the content, so the same model gives the same GUID.
     """
     omega = np.asarray(arrays["omega"], dtype=float)
-    n_modes = omega.size
     n_paths = int(arrays["n_paths"])
     contact_path = np.asarray(arrays["contact_path"], dtype=np.int64)
     names = [str(n) for n in arrays["monitor_names"]]
-    phi = np.asarray(arrays["monitor_phi"], dtype=float).reshape(len(names), n_modes)
-    moment = np.asarray(arrays["monitor_moment"], dtype=float).reshape(len(names), n_modes)
-    has_moment = bool(arrays["has_moment"])
     reaction_names = [str(n) for n in arrays.get("reaction_names", ())]
     roles = port_roles(ports, names, reaction_names, contact_path.size)
-    n_r = len(reaction_names)
+    flags = _flags(arrays, roles)
+    payload, names_size = _payload(arrays, ports, roles, flags, len(names), len(reaction_names))
+    size = HEADER.size + len(payload) + 8
+
+    def header(guid: bytes) -> bytes:
+        return HEADER.pack(MAGIC, VERSION, BYTE_ORDER, size, omega.size, n_paths, contact_path.size, len(names),
+                           flags, len(ports), names_size, guid, len(reaction_names))
+
+    digest = hashlib.sha256(header(b"") + payload).digest()
+    guid = "{" + str(uuid.UUID(bytes=digest[:16], version=4)) + "}"
+    head = header(guid.encode("ascii"))
+    blob = head + payload
+    return blob + struct.pack("<Q", checksum(blob)), guid
+
+
+def _flags(arrays: Mapping[str, np.ndarray], roles: Sequence[tuple[int, int]]) -> int:
+    """The header's flag bits: what the model data and the port table have beyond the planar bridge."""
+    has_moment = bool(arrays["has_moment"])
     twist = arrays.get("monitor_twist")
     horizontal = "path0_fx_coef" in arrays
     compliance = any(role == COMPLIANCE_STEP_ROLE for role, _ in roles)
@@ -181,10 +194,22 @@ def write_bridge_model(arrays: Mapping[str, np.ndarray], ports: Sequence[Port]) 
         raise ValueError("contact[k].ux outputs need the longitudinal-force shapes (path{p}_fx_coef)")
     if compliance_end and not compliance:
         raise ValueError("contact[k].uz_end outputs need the compliance ports (compliance_step, contact[k].C[l])")
-    flags = (FLAG_MOMENT if has_moment else 0) | (FLAG_TWIST if twist is not None else 0) | \
+    return (FLAG_MOMENT if has_moment else 0) | (FLAG_TWIST if twist is not None else 0) | \
         (FLAG_HORIZONTAL if horizontal else 0) | (FLAG_COMPLIANCE if compliance else 0) | \
         (FLAG_LONGITUDINAL if longitudinal else 0) | (FLAG_COMPLIANCE_END if compliance_end else 0)
 
+
+def _payload(arrays: Mapping[str, np.ndarray], ports: Sequence[Port], roles: Sequence[tuple[int, int]], flags: int,
+             n_monitors: int, n_r: int) -> tuple[bytes, int]:
+    """Everything after the header but the checksum, in the order of the layout table; and the size
+    of its variable names (zero padded to 8 bytes)."""
+    omega = np.asarray(arrays["omega"], dtype=float)
+    n_modes = omega.size
+    n_paths = int(arrays["n_paths"])
+    phi = np.asarray(arrays["monitor_phi"], dtype=float).reshape(n_monitors, n_modes)
+    moment = np.asarray(arrays["monitor_moment"], dtype=float).reshape(n_monitors, n_modes)
+    twist = arrays.get("monitor_twist")
+    horizontal = bool(flags & FLAG_HORIZONTAL)
     body = io.BytesIO()
     body.write(_f64(omega))
     body.write(_f64(np.broadcast_to(np.asarray(arrays["damping_ratio"], dtype=float), omega.shape)))
@@ -197,11 +222,11 @@ def write_bridge_model(arrays: Mapping[str, np.ndarray], ports: Sequence[Port]) 
     for b, c in zip(breaks, coefs):
         body.write(_f64(b))
         body.write(_f64(c))
-    body.write(_u64(contact_path))
+    body.write(_u64(np.asarray(arrays["contact_path"], dtype=np.int64)))
     body.write(_f64(phi))
-    body.write(_f64(moment if has_moment else np.zeros_like(moment)))
+    body.write(_f64(moment if flags & FLAG_MOMENT else np.zeros_like(moment)))
     if twist is not None:
-        body.write(_f64(np.asarray(twist, dtype=float).reshape(len(names), n_modes)))
+        body.write(_f64(np.asarray(twist, dtype=float).reshape(n_monitors, n_modes)))
     if horizontal:
         for p, b in enumerate(breaks):
             body.write(_f64(np.asarray(arrays[f"path{p}_fx_coef"], dtype=float).reshape(b.size - 1, 4, n_modes)))
@@ -215,19 +240,7 @@ def write_bridge_model(arrays: Mapping[str, np.ndarray], ports: Sequence[Port]) 
     text = b"".join(p.name.encode("utf-8") + b"\0" for p in ports)
     text += b"\0" * (-len(text) % 8)
     body.write(text)
-    payload = body.getvalue()
-
-    size = HEADER.size + len(payload) + 8
-
-    def header(guid: bytes) -> bytes:
-        return HEADER.pack(MAGIC, VERSION, BYTE_ORDER, size, n_modes, n_paths, contact_path.size, len(names),
-                           flags, len(ports), len(text), guid, n_r)
-
-    digest = hashlib.sha256(header(b"") + payload).digest()
-    guid = "{" + str(uuid.UUID(bytes=digest[:16], version=4)) + "}"
-    head = header(guid.encode("ascii"))
-    blob = head + payload
-    return blob + struct.pack("<Q", checksum(blob)), guid
+    return body.getvalue(), len(text)
 
 
 def read_bridge_model(blob: bytes) -> dict:

@@ -1,0 +1,136 @@
+"""The ``[bridge]`` table of the built-in Euler-Bernoulli beam (``type = "beam"``).
+
+::
+
+    [bridge]
+    type = "beam"
+    spans = [25.0, 25.0]               # m (one number: a single span)
+    EI = 2.5e10                        # N m^2, one value or one per span
+    mass_per_length = 1.0e4            # kg/m, one value or one per span
+    elements_per_span = 20
+    supports = ["pinned", "roller", "roller"]   # one per span end, or {vertical = N/m, rotational = N m/rad}
+    mass_model = "consistent"          # or "lumped"
+    point_mass = [{s = 12.5, mass = 2000.0}]    # kg at s m
+    [[bridge.path]]
+    offset = 0.0                       # m, lateral (torsion beams); name = "left"
+
+with the common keys (:mod:`bridge_fmu.spec.common`), the modal basis
+(:mod:`bridge_fmu.spec.basis`) and the spatial keys (:mod:`bridge_fmu.spec.spatial`).
+A grillage deck takes the span geometry (:func:`parse_geometry`) and the paths
+(:func:`parse_offset_paths`) of a beam.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from bridge_fmu.spec.basis import BASIS_KEYS, parse_basis
+from bridge_fmu.spec.common import (COMMON_KEYS, parse_outputs, parse_path_names, parse_reduction, parse_route,
+                                    tables_of)
+from bridge_fmu.spec.properties import SUPPORTS, Support
+from bridge_fmu.spec.spatial import SPATIAL_KEYS, parse_spatial
+from vbi_common.keys import KeyTable
+
+#: Finer beam meshes lose the lowest frequencies to round-off (see bridge_fmu/model/fe.py).
+MAX_ELEMENTS_PER_SPAN = 2000
+#: The span geometry a beam and a grillage deck share.
+GEOMETRY_KEYS = {"spans", "elements_per_span", "supports"}
+BEAM_KEYS = COMMON_KEYS | BASIS_KEYS | GEOMETRY_KEYS | SPATIAL_KEYS | {"EI", "mass_per_length", "mass_model",
+                                                                      "point_mass"}
+
+
+def parse_beam(t: KeyTable, base_dir: Path) -> dict:
+    """The BridgeSpec fields of a beam table (``base_dir``: unused, beams read no files)."""
+    kw = parse_reduction(t)
+    kw.update(parse_offset_paths(t))
+    geometry, n_spans = parse_geometry(t)
+    kw.update(spans=geometry["spans"])
+    for name, unit, what in (("EI", "N m^2", "flexural rigidity in N m^2"), ("mass_per_length", "kg/m", "kg/m")):
+        t.allow(name)
+        if not t.has(name):
+            t.problem(name, f"missing: {what}, one value or one per span")
+        elif n_spans:
+            kw[name] = t.numbers(name, unit, n_spans, positive=True, each="span") or ()
+    kw.update({k: v for k, v in geometry.items() if k != "spans"})
+    kw["lumped_mass"] = t.choice("mass_model", ("consistent", "lumped"), "consistent") == "lumped"
+    kw["point_masses"] = _point_masses(t, sum(kw["spans"]) if kw["spans"] else None)
+    kw.update(parse_route(t, "beam")[1])
+    kw.update(parse_basis(t, "beam", kw["route"], len(kw["spans"])))
+    kw.update(parse_spatial(t, len(kw["spans"])))
+    kw.update(parse_outputs(t, len(kw["path_offsets"]), sum(kw["spans"]) if kw["spans"] else None))
+    return kw
+
+
+def parse_offset_paths(t: KeyTable) -> dict:
+    """``[[bridge.path]]`` of a beam: the lateral ``offset`` of each path (default one path on the axis)."""
+    paths = tables_of(t, "path", {"offset", "name"})
+    offsets = []
+    for p in paths:
+        off = p.number("offset", "m", 0.0)
+        offsets.append(0.0 if off is None else off)
+        p.finish()
+    kw: dict[str, Any] = {"path_offsets": tuple(offsets) or (0.0,)}
+    if any(p.has("name") for p in paths):
+        kw["path_names"] = parse_path_names(paths)
+    return kw
+
+
+def parse_geometry(t: KeyTable) -> tuple[dict, int]:
+    """``spans``, ``elements_per_span`` and ``supports``; and the number of spans given (counted
+    even when a span length is bad, so that the per-span keys are still checked)."""
+    raw = t.data.get("spans")
+    n_spans = len(raw) if isinstance(raw, list) else int(t.has("spans"))
+    if t.has("spans"):
+        spans = t.numbers("spans", "m", positive=True) or ()
+    else:
+        t.allow("spans")
+        t.problem("spans", "missing: span lengths in m, e.g. spans = [25.0]")
+        spans = ()
+    kw: dict[str, Any] = {"spans": spans}
+    eps = t.integer("elements_per_span", 20, minimum=1)
+    if eps is not None and eps > MAX_ELEMENTS_PER_SPAN:
+        t.problem("elements_per_span", f"{eps} is more than {MAX_ELEMENTS_PER_SPAN}: the stiffness of such short "
+                                       "Hermite elements is too ill-conditioned for double precision")
+    elif eps is not None:
+        kw["elements_per_span"] = eps
+    t.allow("supports")
+    sups = t.data.get("supports", ["pinned"] + ["roller"] * n_spans)
+    if not isinstance(sups, list) or len(sups) != n_spans + 1:
+        t.problem("supports", f"expected a list of {n_spans + 1} supports (one per span end), got {sups!r}")
+    else:
+        kw["supports"] = tuple(_support(t, f"supports[{i + 1}]", s) for i, s in enumerate(sups))
+    return kw, n_spans
+
+
+def _support(t: KeyTable, name: str, v: Any) -> Support | None:
+    """A named support or an elastic one ``{vertical = N/m, rotational = N m/rad}``."""
+    if isinstance(v, str):
+        if v not in SUPPORTS:
+            t.problem(name, f"unknown support {v!r}; expected one of {sorted(SUPPORTS)} "
+                            f"or a table {{vertical = N/m, rotational = N m/rad}}")
+            return None
+        return SUPPORTS[v]
+    if not isinstance(v, dict):
+        t.problem(name, f"expected a support name or table, got {v!r}")
+        return None
+    s = KeyTable(v, t.problems, t.key_of(name))
+    kv = s.number("vertical", "N/m", 0.0, nonnegative=True)
+    kr = s.number("rotational", "N m/rad", 0.0, nonnegative=True)
+    s.finish()
+    return Support(kv, kr) if kv is not None and kr is not None else None
+
+
+def _point_masses(t: KeyTable, length: float | None) -> tuple:
+    """``point_mass = [{s = m, mass = kg}, ...]`` on a beam ``length`` m long (None: not known)."""
+    out = []
+    for p in tables_of(t, "point_mass", {"s", "mass"}):
+        mass = p.number("mass", "kg", positive=True)
+        s = p.number("s", "m")
+        p.finish()
+        if s is not None and length is not None and not 0 <= s <= length:
+            p.problem("s", f"expected a position on the beam, 0 <= s <= {length} m, got {s!r}")
+        elif s is not None and mass is not None:
+            out.append((s, mass))
+    return tuple(out)
+
