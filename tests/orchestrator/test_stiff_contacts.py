@@ -80,8 +80,8 @@ class ModalBridge:
 def kernel_cosim(sc, h: float, t_end: float):
     """Midspan deflection history of the implicit coupling: vehicle kernel, then the bridge step."""
     from bridge_fmu.kernels.modal import shape_values
-    from vehicle_fmu.vehicle_kernels.stepping.implicit import BridgeResponse
     from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles
+    from vehicle_fmu.vehicle_kernels.stepping.implicit import BridgeResponse
     from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 
     vs = sc.vehicle
@@ -126,9 +126,14 @@ def test_the_stored_monolithic_peak_is_the_solution(tmp_path):
 
 FAST = [("1e9", "1e-3"), ("1e9", "5e-3"), ("1e11", "1e-3"), ("1e11", "5e-3")]
 SLOW = [("1e12", "1e-3"), ("1e12", "5e-3"), ("1e13", "1e-3"), ("1e13", "5e-3")]
+#: The Python kernel at 1e11 N/m and above takes about a minute a case (the contact's substeps); the
+#: compiled vehicle runs all eight cases through the master below in about a second each, and
+#: tests/native/test_vehicle_implicit_native.py holds the two implementations to each other.
+KERNEL_FAST = [c for c in FAST if c[0] == "1e9"]
 
 
-@pytest.mark.parametrize("k, h", FAST + [pytest.param(*c, marks=pytest.mark.slow) for c in SLOW])
+@pytest.mark.parametrize("k, h", KERNEL_FAST + [pytest.param(*c, marks=pytest.mark.slow)
+                                                for c in FAST + SLOW if c not in KERNEL_FAST])
 def test_the_implicit_kernel_matches_the_monolithic_peak_within_1_percent(tmp_path, k, h):
     sc = load_scenario(scenario(tmp_path, k, h))
     mid = kernel_cosim(sc, float(h), round(0.667 / float(h)) * float(h))
@@ -164,8 +169,8 @@ def test_the_explicit_route_still_fails_loudly(tmp_path):
 def test_implicit_contacts_refuse_what_they_do_not_support(tmp_path, extra, key, words):
     from orchestrator.scenarios.systems import check_implicit
 
-    text = energy_case(k="1e13", h="1e-3", scheme="gauss-seidel", extra="").replace('contacts = "explicit"', "").replace(
-        'scheme = "gauss-seidel"', extra if "scheme" in extra else 'scheme = "gauss-seidel"\n' + extra)
+    text = energy_case(k="1e13", h="1e-3", scheme="gauss-seidel", extra="").replace('contacts = "explicit"', "")
+    text = text.replace('scheme = "gauss-seidel"', extra if "scheme" in extra else 'scheme = "gauss-seidel"\n' + extra)
     p = tmp_path / "bad.toml"
     p.write_text(text)
     with pytest.raises(ScenarioError) as err:
@@ -176,6 +181,7 @@ def test_implicit_contacts_refuse_what_they_do_not_support(tmp_path, extra, key,
     assert key in msg and words in msg and 'contacts = "implicit"' in msg
 
 
+@pytest.mark.slow   # three minutes of Python kernels; the product route is test_contact_choice's scenario e test
 def test_scenario_e_hertz_at_5_ms_matches_the_monolithic_peaks_within_1_percent(tmp_path):
     """ICE 3 train (12 Hertz wheelsets) over three spans at 5 ms exchange steps, the vehicle kernel coupled to
     the exact modal step here, against the stored monolithic peaks.
@@ -183,8 +189,8 @@ def test_scenario_e_hertz_at_5_ms_matches_the_monolithic_peaks_within_1_percent(
     299.915 kN, smallest 53.502 vs 53.499 kN (the contact force at the communication points)."""
     from bridge_fmu.kernels.modal import shape_values
     from orchestrator.scenarios.systems import run_options
-    from vehicle_fmu.vehicle_kernels.stepping.implicit import BridgeResponse, surface_end
     from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles
+    from vehicle_fmu.vehicle_kernels.stepping.implicit import BridgeResponse, surface_end
     from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
 
     sc = load_scenario(Path(__file__).parents[2] / "scenarios" / "e_ice3_train_three_span.toml")
@@ -236,7 +242,8 @@ def test_implicit_contacts_refuse_auto_steps_other_routes_and_rigid_rail_contact
     check_implicit(sc)      # the issue's case is fine
     auto = dataclasses.replace(sc, coupling=dataclasses.replace(sc.coupling, adaptive=AdaptiveStep(1e-3, 1e-4, 1e-3)))
     full = dataclasses.replace(sc, bridge=dataclasses.replace(sc.bridge, route="full"))
-    for bad, key, words in ((auto, "coupling.step", "expected a fixed step"), (full, "bridge.route", 'expected "modal"')):
+    for bad, key, words in ((auto, "coupling.step", "expected a fixed step"),
+                            (full, "bridge.route", 'expected "modal"')):
         with pytest.raises(ScenarioError) as err:
             check_implicit(bad)
         assert key in str(err.value) and words in str(err.value)
