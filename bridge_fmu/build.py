@@ -9,8 +9,8 @@ modal reduction) and :func:`build_bridge_fmu`, which builds the port table
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from bridge_fmu.model.fe import Beam, BeamSection, FEModel, ModelError, assemble_beam
 from bridge_fmu.model.grillage import grillage_model
@@ -40,8 +40,8 @@ def fe_model(spec: BridgeSpec) -> FEModel:
             return load_opensees(spec.model)
         except ScenarioError as exc:
             raise exc.with_source(spec.source) if spec.source else exc from None
-    from bridge_fmu.model.importers.matrices import load_matrices
     from bridge_fmu.model.importers.load import load_imported
+    from bridge_fmu.model.importers.matrices import load_matrices
     try:
         return load_imported(spec.imported) if spec.imported is not None else load_matrices(spec)
     except ScenarioError as exc:

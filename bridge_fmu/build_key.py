@@ -4,8 +4,8 @@ importing the FE assembly or the eigensolver (scipy)."""
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from bridge_fmu.spec.bridge import BridgeSpec
 from vbi_common.packaging.cache_key import build_digest

@@ -7,7 +7,7 @@ The modal, full and OpenSees routes and both backends of the modal route share i
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from bridge_fmu.model.fe import FEModel
 from vbi_common.fmu_ports import Port
@@ -31,8 +31,10 @@ def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_mome
             Port(f"contact[{k}].v", "input", "m/s", f"speed ds/dt of contact {k}", start=0.0),
             Port(f"contact[{k}].a", "input", "m/s2", f"path acceleration d2s/dt2 of contact {k} (0: constant speed)",
                  start=0.0),
-            Port(f"contact[{k}].Fz", "input", "N", f"vertical force of contact {k} on the bridge (weight: < 0)", start=0.0),
-            Port(f"contact[{k}].dFz", "input", "N/s", f"slope of contact[{k}].Fz over the coming interval (0: hold)", start=0.0),
+            Port(f"contact[{k}].Fz", "input", "N", f"vertical force of contact {k} on the bridge (weight: < 0)",
+                 start=0.0),
+            Port(f"contact[{k}].dFz", "input", "N/s", f"slope of contact[{k}].Fz over the coming interval (0: hold)",
+                 start=0.0),
         ]
         if horizontal:
             ports += [
@@ -46,7 +48,8 @@ def bridge_ports(contact_paths: Sequence[int], monitors: Sequence[str], has_mome
     for k in range(1, n + 1):
         s, v, a = f"contact[{k}].s", f"contact[{k}].v", f"contact[{k}].a"
         ports += [
-            Port(f"contact[{k}].uz", "output", "m", f"bridge deflection under contact {k} (sagging < 0)", depends_on=(s,)),
+            Port(f"contact[{k}].uz", "output", "m", f"bridge deflection under contact {k} (sagging < 0)",
+                 depends_on=(s,)),
             Port(f"contact[{k}].duz", "output", "m/s", f"total time derivative of contact[{k}].uz", depends_on=(s, v)),
             Port(f"contact[{k}].dduz", "output", "m/s2", f"total second time derivative of contact[{k}].uz",
                  depends_on=(s, v, a), initial_depends_on=tuple(dict.fromkeys(loads + (s, v, a)))),

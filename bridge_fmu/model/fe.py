@@ -30,8 +30,8 @@ ordinary element lengths are fine.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence, Union
 
 import numpy as np
 import scipy.sparse as sp
@@ -39,7 +39,7 @@ import scipy.sparse as sp
 from bridge_fmu.model.paths import HermitePath, SplinePath, hermite_row
 from bridge_fmu.spec.properties import SUPPORTS, ModelError, Support  # noqa: F401 (re-exported)
 
-Path_ = Union[HermitePath, SplinePath]
+Path_ = HermitePath | SplinePath
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,7 @@ class FEModel:
     description: str = ""
     supports_checked: bool = False   # True when the assembler proved rigid-body motion restrained
     twist_path: HermitePath | None = None   # beams with torsion: its shapes are the twist (rad) along x
-    restraints: "BeamRestraints | None" = field(default=None, compare=False, repr=False)
+    restraints: BeamRestraints | None = field(default=None, compare=False, repr=False)
 
     @property
     def n_dofs(self) -> int:

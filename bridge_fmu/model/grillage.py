@@ -38,17 +38,23 @@ girders: ``(w_2 - w_1) / (y_2 - y_1)``), whatever path the monitor names.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import scipy.sparse as sp
 
-from bridge_fmu.model.fe import BeamRestraints, FEModel, ModelError, beam_element_matrices, summarise_spans, \
-    torsion_element_matrices
+from bridge_fmu.model.fe import (
+    BeamRestraints,
+    FEModel,
+    ModelError,
+    beam_element_matrices,
+    summarise_spans,
+    torsion_element_matrices,
+)
 from bridge_fmu.model.paths import CombinedPath, HermitePath
-from bridge_fmu.spec.properties import Support
 from bridge_fmu.spec.grillage import GrillageSpec
+from bridge_fmu.spec.properties import Support
 from vbi_common.errors import Problem, ScenarioError
 
 NAMES = ("w", "theta", "twist")

@@ -41,8 +41,8 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from bridge_fmu.reduction.eigen import SlicingError, dense_lowest_pairs, lowest_eigenpairs
-from bridge_fmu.spec.properties import ModelError
 from bridge_fmu.spec.basis import ComponentOptions
+from bridge_fmu.spec.properties import ModelError
 
 #: Components up to this many DOFs are solved densely.
 DENSE_COMPONENT_DOFS = 1500

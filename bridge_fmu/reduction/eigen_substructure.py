@@ -102,7 +102,7 @@ def _solve(K, M, want, limit, bw):
         return None
     lu = spla.splu(sp.csc_matrix(Ks - sigma * Ms))
     residual = np.inf
-    for it in range(1, MAX_ITERATIONS + 1):
+    for it in range(1, MAX_ITERATIONS + 1):  # noqa: B007 (the count is reported after the loop)
         rhs = np.asarray(Ms @ X)
         X = lu.solve(rhs)
         scale = 1.0 / np.linalg.norm(X, axis=0)   # columns of one scale: well-conditioned Gram matrices

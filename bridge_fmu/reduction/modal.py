@@ -24,10 +24,10 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from bridge_fmu.model.fe import FEModel, ModelError
 from bridge_fmu.reduction.component_modes import component_basis
 from bridge_fmu.reduction.eigen import SlicingError, dense_lowest_pairs, lowest_eigenpairs
 from bridge_fmu.reduction.eigen_substructure import substructured_eigenpairs
-from bridge_fmu.model.fe import FEModel, ModelError
 from bridge_fmu.spec.properties import Damping  # noqa: F401 (re-exported)
 
 #: Models up to this many free DOFs use the dense eigensolver under solver "auto".
@@ -235,7 +235,8 @@ def reduce_model(fe: FEModel, options: ReductionOptions) -> ModalModel:
                                  check_rigid=not fe.supports_checked)
         kinds = ["eigen"] * w2.size
     if options.static_loads:
-        F = np.concatenate([fe.paths[p].load_vectors(np.array([s]), fe.n_dofs) for p, s in options.static_loads], axis=1)
+        F = np.concatenate([fe.paths[p].load_vectors(np.array([s]), fe.n_dofs) for p, s in options.static_loads],
+                           axis=1)
         w2s, Psi = static_correction_modes(fe.K, fe.M, V, F)
         w2 = np.concatenate([w2, w2s])
         V = np.concatenate([V, Psi], axis=1)

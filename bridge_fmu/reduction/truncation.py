@@ -72,7 +72,8 @@ def format_truncation(model) -> str:
     lines = []
     for name, eff, total in directional_effective_mass(model):
         share = 100 * eff.sum() / total if total > 0 else float("nan")
-        lines.append(f"effective mass along {name}: {eff.sum():.6g} of {total:.6g} kg ({share:.2f} %) in the kept modes")
+        lines.append(f"effective mass along {name}: {eff.sum():.6g} of {total:.6g} kg ({share:.2f} %) "
+                     "in the kept modes")
     for p, s, err in static_errors(model):
         worst = int(np.argmax(np.abs(err)))
         lines.append(f"path {p}: static deflection under a unit load from the kept modes, error "

@@ -26,8 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from bridge_fmu.spec.basis import BASIS_KEYS, parse_basis
-from bridge_fmu.spec.common import (COMMON_KEYS, parse_outputs, parse_path_names, parse_reduction, parse_route,
-                                    tables_of)
+from bridge_fmu.spec.common import COMMON_KEYS, parse_outputs, parse_path_names, parse_reduction, parse_route, tables_of
 from bridge_fmu.spec.properties import SUPPORTS, Support
 from bridge_fmu.spec.spatial import SPATIAL_KEYS, parse_spatial
 from vbi_common.keys import KeyTable

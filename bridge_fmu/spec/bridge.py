@@ -11,15 +11,23 @@ matrices, DOF and node tables, model files) are checked when the model is loaded
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from bridge_fmu.spec.basis import ComponentOptions
 from bridge_fmu.spec.beam import BEAM_KEYS, parse_beam
 from bridge_fmu.spec.full import FullSpec
 from bridge_fmu.spec.grillage import GRILLAGE_KEYS, GrillageSpec, parse_grillage
-from bridge_fmu.spec.imported import IMPORT_TYPES, IMPORTED_KEYS, MATRIX_KEYS, ImportSpec, parse_imported, parse_matrices
+from bridge_fmu.spec.imported import (
+    IMPORT_TYPES,
+    IMPORTED_KEYS,
+    MATRIX_KEYS,
+    ImportSpec,
+    parse_imported,
+    parse_matrices,
+)
 from bridge_fmu.spec.opensees import MODEL_KEYS, OpenSeesSpec, parse_opensees_model
 from bridge_fmu.spec.properties import Damping
 from bridge_fmu.spec.spatial import SpatialProperties
@@ -92,7 +100,9 @@ class BridgeSpec(SpatialProperties):
     @property
     def n_paths(self) -> int | None:
         """Number of paths; None for an OpenSees model (its file names them, checked at build)."""
-        return None if self.type == "opensees" else len(self.path_offsets) if self.type in ("beam", "grillage") else len(self.path_nodes)
+        if self.type == "opensees":
+            return None
+        return len(self.path_offsets) if self.type in ("beam", "grillage") else len(self.path_nodes)
 
     @property
     def length(self) -> float | None:

@@ -10,8 +10,9 @@ the :class:`~bridge_fmu.spec.bridge.BridgeSpec` fields it sets.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from bridge_fmu.spec.full import parse_full
 from bridge_fmu.spec.properties import Damping, Monitor

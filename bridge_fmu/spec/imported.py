@@ -30,8 +30,16 @@ from pathlib import Path
 from typing import Any
 
 from bridge_fmu.spec.basis import BASIS_KEYS, parse_basis
-from bridge_fmu.spec.common import (COMMON_KEYS, file_key, is_whole, parse_outputs, parse_path_names, parse_reduction,
-                                    parse_route, tables_of)
+from bridge_fmu.spec.common import (
+    COMMON_KEYS,
+    file_key,
+    is_whole,
+    parse_outputs,
+    parse_path_names,
+    parse_reduction,
+    parse_route,
+    tables_of,
+)
 from bridge_fmu.spec.units import UNIT_SYSTEMS, UnitSystem, parse_units
 from vbi_common.keys import KeyTable
 

@@ -107,8 +107,8 @@ def parse_units(value: Any, problems: ProblemCollector, key: str) -> UnitSystem:
     return UnitSystem("custom", vals["length"], vals["mass"], vals["force"])
 
 
-def to_si(M: "sp.spmatrix", K: "sp.spmatrix", translational: np.ndarray,
-          units: UnitSystem) -> "tuple[sp.csr_matrix, sp.csr_matrix]":
+def to_si(M: sp.spmatrix, K: sp.spmatrix, translational: np.ndarray,
+          units: UnitSystem) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """Convert mass and stiffness matrices to SI.
 
     Parameters
@@ -124,7 +124,7 @@ def to_si(M: "sp.spmatrix", K: "sp.spmatrix", translational: np.ndarray,
     M, K : scipy.sparse.csr_matrix
         In kg (kg m, kg m^2) and N/m (N, N m/rad).
     """
-    import scipy.sparse as sp   # here: validating units must not import scipy
+    import scipy.sparse as sp  # here: validating units must not import scipy
     if units.is_si:
         return sp.csr_matrix(M), sp.csr_matrix(K)
     Dinv = sp.diags(np.where(translational, 1.0 / units.length, 1.0))

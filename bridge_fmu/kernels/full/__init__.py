@@ -6,7 +6,7 @@ imports numpy, scipy and its own modules only.
 May import: numpy, scipy and its own modules only (it runs inside the FMU).
 """
 
-from .contacts import PathOperator, locate, load_vector, point_values, powers
+from .contacts import PathOperator, load_vector, locate, point_values, powers
 from .newmark import METHODS, NewmarkMethod, StepMatrices, generalized_alpha, initial_acceleration, newmark_step
 
 __all__ = ["PathOperator", "locate", "load_vector", "point_values", "powers", "METHODS", "NewmarkMethod",

@@ -78,7 +78,7 @@ class StepMatrices:
 
     @staticmethod
     def factorise(M: sp.spmatrix, C: sp.spmatrix | None, K: sp.spmatrix, h: float,
-                  method: NewmarkMethod) -> "StepMatrices":
+                  method: NewmarkMethod) -> StepMatrices:
         """Factorise the step matrix of ``method`` for step size ``h`` (s)."""
         if not h > 0:
             raise ValueError(f"step size must be > 0, got {h!r}")

@@ -16,8 +16,8 @@ step to the last committed state, so a retry starts from the same state).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 

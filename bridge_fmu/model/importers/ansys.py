@@ -17,8 +17,16 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from bridge_fmu.model.importers.checks import (DofTable, check_pair, check_rigid_motion, fail, imported_model,
-                                         read_node_csv, spline_paths, symmetric_matrix)
+from bridge_fmu.model.importers.checks import (
+    DofTable,
+    check_pair,
+    check_rigid_motion,
+    fail,
+    imported_model,
+    read_node_csv,
+    spline_paths,
+    symmetric_matrix,
+)
 from bridge_fmu.spec.imported import DOF_NAMES, ImportSpec
 from bridge_fmu.spec.units import to_si
 

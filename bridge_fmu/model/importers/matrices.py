@@ -57,14 +57,16 @@ def load_matrices(spec) -> FEModel:
 
     rows = read_csv(spec.dofs, "bridge.dofs", ("node", "dof"))
     if len(rows) != n:
-        raise ScenarioError(Problem("bridge.dofs", f"{spec.dofs} lists {len(rows)} DOFs but the matrices have {n} rows"))
+        raise ScenarioError(Problem("bridge.dofs",
+                                    f"{spec.dofs} lists {len(rows)} DOFs but the matrices have {n} rows"))
     labels = []
     seen = {}
     for i, r in enumerate(rows):
         try:
             node = int(r["node"])
         except ValueError:
-            raise ScenarioError(Problem("bridge.dofs", f"{spec.dofs} row {i + 2}: node {r['node']!r} is not an integer id")) from None
+            raise ScenarioError(Problem("bridge.dofs", f"{spec.dofs} row {i + 2}: node {r['node']!r} "
+                                                       "is not an integer id")) from None
         label = (node, r["dof"])
         if label in seen:
             raise ScenarioError(Problem("bridge.dofs", f"{spec.dofs} row {i + 2}: DOF {label} appears twice"))

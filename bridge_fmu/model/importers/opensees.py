@@ -21,16 +21,17 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+from bridge_fmu.kernels.opensees.domain import DomainBusy, claim_domain, release_domain, run_model_file
 from bridge_fmu.model.fe import FEModel
 from bridge_fmu.model.importers.checks import check_pair, symmetric_matrix
-from bridge_fmu.spec.units import to_si
 from bridge_fmu.model.importers.opensees_layout import ModelLayout, describe_failure, fail, read_layout
-from bridge_fmu.kernels.opensees.domain import DomainBusy, claim_domain, release_domain, run_model_file
 from bridge_fmu.model.paths import HermitePath
+from bridge_fmu.spec.units import to_si
 
 #: Largest model whose matrices are formed (a dense n x n system: 8 n^2 bytes).
 MAX_DENSE_EQUATIONS = 8000
-INSTALL_HINT = "install the optional extra: pip install 'vbi-cosim[opensees]' (and the Debian packages libblas3 liblapack3)"
+INSTALL_HINT = ("install the optional extra: pip install 'vbi-cosim[opensees]' "
+                "(and the Debian packages libblas3 liblapack3)")
 
 
 @dataclass(frozen=True)

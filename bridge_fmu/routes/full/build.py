@@ -14,18 +14,18 @@ table (so this module does not import it back). Damping of the full model:
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from bridge_fmu.kernels.full import METHODS, NewmarkMethod, generalized_alpha
 from bridge_fmu.model.fe import FEModel, ModelError
 from bridge_fmu.model.operators import path_operator
-from bridge_fmu.spec.full import FullSpec
-from bridge_fmu.kernels.full import METHODS, NewmarkMethod, generalized_alpha
 from bridge_fmu.reduction.reactions import full_reaction_rows
+from bridge_fmu.spec.full import FullSpec
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
 

@@ -22,12 +22,30 @@ import scipy.sparse as sp
 from pythonfmu import Fmi2Slave
 
 try:
-    from full_kernels import (NewmarkMethod, PathOperator, StepMatrices, initial_acceleration, load_vector, locate,
-                              newmark_step, point_values, powers)
     from fmu_ports import ContactSlave
+    from full_kernels import (
+        NewmarkMethod,
+        PathOperator,
+        StepMatrices,
+        initial_acceleration,
+        load_vector,
+        locate,
+        newmark_step,
+        point_values,
+        powers,
+    )
 except ImportError:  # imported from the source tree (tests of the slave class)
-    from bridge_fmu.kernels.full import (NewmarkMethod, PathOperator, StepMatrices, initial_acceleration, load_vector,
-                                         locate, newmark_step, point_values, powers)
+    from bridge_fmu.kernels.full import (
+        NewmarkMethod,
+        PathOperator,
+        StepMatrices,
+        initial_acceleration,
+        load_vector,
+        locate,
+        newmark_step,
+        point_values,
+        powers,
+    )
     from vbi_common.fmu_ports import ContactSlave
 
 MODEL_FILE = "bridge_full_model.npz"

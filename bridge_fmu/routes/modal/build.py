@@ -10,8 +10,8 @@ the native FMU converts it into its model file (:mod:`bridge_fmu.routes.modal.na
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 

@@ -49,7 +49,7 @@ to solve its contacts implicitly (docs/coupling.md, docs/interface.md).
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.fmu_ports import Port
@@ -117,9 +117,9 @@ def compliance_ports(contact_paths: Sequence[int], route: str = "modal", source=
 def end_ports(n: int) -> list[Port]:
     """The free end values and the other compliances (appended after the C outputs):
     ``contact[k].uz_end`` (k = 1 .. n), ``contact[k].duz_end`` (k = 1 .. n), then row-major
-    ``contact[k].Cv[l]``, ``contact[k].C0[l]``, ``contact[k].Cv0[l]``. The free step loads every contact at s and s' with the forces the modes follow,
-    so uz_end and duz_end depend on every contact's s, v, a (before the first step also on the
-    Fz inputs, as dduz)."""
+    ``contact[k].Cv[l]``, ``contact[k].C0[l]``, ``contact[k].Cv0[l]``. The free step loads every
+    contact at s and s' with the forces the modes follow, so uz_end and duz_end depend on every
+    contact's s, v, a (before the first step also on the Fz inputs, as dduz)."""
     motion = tuple(f"contact[{c}].{q}" for c in range(1, n + 1) for q in ("s", "v", "a"))
     forces = tuple(f"contact[{c}].Fz" for c in range(1, n + 1))
     ports = [Port(uz_end_name(k), "output", "m", f"contact[{k}].uz at t+H (H = compliance_step) after a step with "

@@ -67,7 +67,7 @@ import io
 import re
 import struct
 import uuid
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 

@@ -18,16 +18,22 @@ from __future__ import annotations
 import functools
 import io
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
 from bridge_fmu.routes.modal.native_data import FILE_NAME, write_bridge_model
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.fmu_ports import Port
-from vbi_common.native.build_native import (MANIFEST, WRAPPER_DIR, NativeBuildError, NativeModel, ensure_library,
-                                            read_manifest)
+from vbi_common.native.build_native import (
+    MANIFEST,
+    WRAPPER_DIR,
+    NativeBuildError,
+    NativeModel,
+    ensure_library,
+    read_manifest,
+)
 from vbi_common.packaging.native import DefaultExperiment, build_native_fmu
 
 #: The C runtime of the native bridge FMU (sources, headers, manifest): ``bridge_fmu/native``.
@@ -104,7 +110,7 @@ def resolve_backend(backend: str = "native", route: str = "modal") -> str:
     return "native"
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _native_unavailable() -> str | None:
     """Why the native library cannot be had in this process (None: it is there, compiled if it was stale)."""
     try:

@@ -10,8 +10,8 @@ and every mode is advanced exactly. Outputs are evaluated at the contacts' curre
 ``s`` with total time derivatives along the moving point.
 
 Spatial options (torsion, axial DOFs, horizontal forces, reactions), present only in the
-model data of bridges that have them: longitudinal forces ``contact[k].Fx`` (linear over the interval with ``dFx``) load the
-modes through the longitudinal shapes ``path{p}_fx_coef``, and the same shapes give the
+model data of bridges that have them: longitudinal forces ``contact[k].Fx`` (linear over the
+interval with ``dFx``) load the modes through the longitudinal shapes ``path{p}_fx_coef``, and the same shapes give the
 outputs ``contact[k].ux = Psi(s) q`` (the surface's longitudinal displacement, work
 conjugate to Fx) and ``contact[k].dux = Psi q' + v Psi' q``; monitors output the twist
 (``monitor_twist``); support reactions are rows on q, q', q'' plus influence lines of
@@ -34,15 +34,40 @@ import numpy as np
 from pythonfmu import Fmi2Slave
 
 try:
-    from bridge_kernels import (PathShapes, contact_compliance, end_values, evaluate_shapes, generalized_force,
-                                locate, modal_coefficients, modal_step, path_response, powers, predicted_positions,
-                                shape_values, start_compliance, velocity_compliance)
+    from bridge_kernels import (
+        PathShapes,
+        contact_compliance,
+        end_values,
+        evaluate_shapes,
+        generalized_force,
+        locate,
+        modal_coefficients,
+        modal_step,
+        path_response,
+        powers,
+        predicted_positions,
+        shape_values,
+        start_compliance,
+        velocity_compliance,
+    )
     from fmu_ports import ContactSlave
 except ImportError:  # imported from the source tree (tests of the slave class)
-    from bridge_fmu.kernels.modal import (PathShapes, contact_compliance, end_values, evaluate_shapes,
-                                           generalized_force, locate, modal_coefficients, modal_step, path_response,
-                                           powers, predicted_positions, shape_values, start_compliance,
-                                           velocity_compliance)
+    from bridge_fmu.kernels.modal import (
+        PathShapes,
+        contact_compliance,
+        end_values,
+        evaluate_shapes,
+        generalized_force,
+        locate,
+        modal_coefficients,
+        modal_step,
+        path_response,
+        powers,
+        predicted_positions,
+        shape_values,
+        start_compliance,
+        velocity_compliance,
+    )
     from vbi_common.fmu_ports import ContactSlave
 
 MODEL_FILE = "bridge_model.npz"

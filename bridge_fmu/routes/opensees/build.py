@@ -21,19 +21,19 @@ from __future__ import annotations
 
 import io
 import json
+from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
-from bridge_fmu.model.operators import path_operator
-from bridge_fmu.model.importers.opensees import model_session
-from bridge_fmu.model.importers.opensees_layout import ModelLayout, fail, read_layout
-from bridge_fmu.spec.opensees import OpenSeesSpec
 from bridge_fmu.kernels.opensees import AnalysisOptions
 from bridge_fmu.kernels.opensees.stepping import PATTERN_TAGS
+from bridge_fmu.model.importers.opensees import model_session
+from bridge_fmu.model.importers.opensees_layout import ModelLayout, fail, read_layout
+from bridge_fmu.model.operators import path_operator
 from bridge_fmu.model.paths import HermitePath
+from bridge_fmu.spec.opensees import OpenSeesSpec
 from vbi_common.errors import Problem, ScenarioError
 from vbi_common.packaging.pythonfmu_build import DefaultExperiment, build_fmu
 
@@ -89,8 +89,8 @@ def rayleigh_of(spec) -> tuple[tuple, str]:
                                     "route = \"opensees\""), spec.source)
     if d.ratio == 0.0:
         return (), "the model file's own damping"
-    from bridge_fmu.reduction.modal import solve_eigenmodes
     from bridge_fmu.model.importers.opensees import load_opensees
+    from bridge_fmu.reduction.modal import solve_eigenmodes
 
     fe = load_opensees(spec.model)
     w2, _ = solve_eigenmodes(fe.K, fe.M, spec.modes, spec.max_frequency, spec.solver, check_rigid=True)

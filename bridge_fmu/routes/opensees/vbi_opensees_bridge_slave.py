@@ -30,14 +30,30 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 try:
-    from opensees_kernels import (AnalysisOptions, DomainBusy, IntervalLoads, advance, claim_domain, release_domain,
-                                  run_model_file, setup_transient)
-    from full_kernels import PathOperator, load_vector, locate, point_values, powers
     from fmu_ports import ContactSlave
+    from full_kernels import PathOperator, load_vector, locate, point_values, powers
+    from opensees_kernels import (
+        AnalysisOptions,
+        DomainBusy,
+        IntervalLoads,
+        advance,
+        claim_domain,
+        release_domain,
+        run_model_file,
+        setup_transient,
+    )
 except ImportError:  # imported from the source tree (tests), not from inside an FMU
-    from bridge_fmu.kernels.opensees import (AnalysisOptions, DomainBusy, IntervalLoads, advance, claim_domain,
-                                             release_domain, run_model_file, setup_transient)
     from bridge_fmu.kernels.full import PathOperator, load_vector, locate, point_values, powers
+    from bridge_fmu.kernels.opensees import (
+        AnalysisOptions,
+        DomainBusy,
+        IntervalLoads,
+        advance,
+        claim_domain,
+        release_domain,
+        run_model_file,
+        setup_transient,
+    )
     from vbi_common.fmu_ports import ContactSlave
 
 MODEL_FILE = "vbi_opensees_model.py"
