@@ -32,8 +32,19 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-from bench import (bridge_step, growth, hslm, local_load, master_overhead, moving_force, native_bridge_step,
-                   opensees_beam, opensees_route, reduction, vehicle_native)
+from bench import (
+    bridge_step,
+    growth,
+    hslm,
+    local_load,
+    master_overhead,
+    moving_force,
+    native_bridge_step,
+    opensees_beam,
+    opensees_route,
+    reduction,
+    vehicle_native,
+)
 from bench.common import BENCHMARKS_MD, ROOT, machine, table
 
 PLOT = ROOT / "bench" / "scaling.png"
@@ -96,7 +107,8 @@ def targets(mf, gr, bs, mo, nb=(), veh=(), red=()) -> list[tuple[str, str, str]]
         ratio = o["run_s"] / v["run_s"]
         acc = abs(v["daf_error"]) <= abs(o["daf_error"]) + 5e-4
         out.append((f"vbi >= {want:.0f}x faster than OpenSeesPy at {n_el} elements, equal or better DAF error",
-                    f"{ratio:.2f}x (DAF error vbi {100 * v['daf_error']:+.3f} %, OpenSees {100 * o['daf_error']:+.3f} %)",
+                    f"{ratio:.2f}x (DAF error vbi {100 * v['daf_error']:+.3f} %, "
+                    f"OpenSees {100 * o['daf_error']:+.3f} %)",
                     "met" if ratio >= want and acc else "**missed**"))
     if gr:
         done = [r for r in gr if r["vbi_s"] is not None]
@@ -105,7 +117,8 @@ def targets(mf, gr, bs, mo, nb=(), veh=(), red=()) -> list[tuple[str, str, str]]
             out.append((f"vbi run time within 2x from {done[0]['dofs']} to {done[-1]['dofs']} DOF once reduced",
                         f"{g:.2f}x", "met" if g <= 2 else "**missed**"))
         if len(done) < len(gr):
-            out.append((f"vbi run time at {gr[-1]['dofs']} DOF", "not measured: the reduction did not finish", "**missed**"))
+            out.append((f"vbi run time at {gr[-1]['dofs']} DOF", "not measured: the reduction did not finish",
+                        "**missed**"))
         big = gr[-1]
         if big["dofs"] < 9e4:
             out.append(("modal reduction of 10^5 DOF under 60 s", "not measured (--quick)", "-"))
@@ -136,7 +149,8 @@ def targets(mf, gr, bs, mo, nb=(), veh=(), red=()) -> list[tuple[str, str, str]]
         dofs, modes, secs = row[1], row[2], row[3]
         if isinstance(dofs, int) and 9e4 <= dofs < 2e5 and modes == 200:
             ok = not secs.startswith(">") and float(secs) <= 20.0
-            out.append((f"{modes} modes of the {dofs}-DOF viaduct in <= 20 s", f"{secs} s", "met" if ok else "**missed**"))
+            out.append((f"{modes} modes of the {dofs}-DOF viaduct in <= 20 s", f"{secs} s",
+                        "met" if ok else "**missed**"))
         if isinstance(dofs, int) and dofs >= 9e5:
             ok = not secs.startswith(">")
             out.append((f"{dofs}-DOF viaduct to {modes} modes within 24 GB", f"{secs} s, peak RSS {row[4]} MB",
@@ -330,8 +344,9 @@ def render() -> None:
     if rows["3"] or rows["2"]:
         plot(rows["2"], rows["3"], PLOT)
     runs = {json.dumps(v["run"], sort_keys=True): v["run"] for v in saved.values()}
-    run_lines = [f"- Run: {r['started']}, repeats {r['repeats']}{', --quick' if r['quick'] else ''}, ~{r['minutes']:.0f} "
-                 f"min; load average (1/5/15 min) {r['load_start']} at the start, {r['load_end']} at the end."
+    run_lines = [f"- Run: {r['started']}, repeats {r['repeats']}{', --quick' if r['quick'] else ''}, "
+                 f"~{r['minutes']:.0f} min; load average (1/5/15 min) {r['load_start']} at the start, "
+                 f"{r['load_end']} at the end."
                  for r in runs.values()]
     first = next(iter(runs.values()))
     head = [

@@ -115,16 +115,18 @@ def run(steps: int = 2000, repeats: int = 5, cases=CASES) -> list[dict]:
             spec = specs.setdefault(modes, bridge_spec(modes))
             path = build_bridge_fmu(spec, tmp / f"b{modes}_{contacts}", (1,) * contacts)
             ins = [f"contact[{k}].{q}" for k in range(1, contacts + 1) for q in ("s", "v", "Fz", "dFz")]
-            outs = [f"contact[{k}].{q}" for k in range(1, contacts + 1) for q in ("uz", "duz", "dduz")] + ["monitor.mid.uz"]
+            outs = [f"contact[{k}].{q}" for k in range(1, contacts + 1) for q in ("uz", "duz", "dduz")]
+            outs.append("monitor.mid.uz")
             loops[(modes, contacts)] = Loop(path, ins, outs, contacts)
         times: dict = {"floor": []}
         times.update({c: [] for c in loops})
         for _ in range(repeats):              # interleaved: one run of each per round
             times["floor"].append(median_time(lambda: floor.steps(steps), 1) / steps)
             for c, loop in loops.items():
-                times[c].append(median_time(lambda: loop.steps(steps), 1) / steps)
+                times[c].append(median_time(lambda loop=loop: loop.steps(steps), 1) / steps)
         floor_us = float(np.median(times["floor"])) * 1e6
-        rows = [{"modes": 0, "contacts": 0, "us_per_step": floor_us, "ratio": 1.0, "case": "bare fmpy + pythonfmu floor"}]
+        rows = [{"modes": 0, "contacts": 0, "us_per_step": floor_us, "ratio": 1.0,
+                 "case": "bare fmpy + pythonfmu floor"}]
         for (modes, contacts), ts in ((c, times[c]) for c in loops):
             us = float(np.median(ts)) * 1e6
             rows.append({"modes": modes, "contacts": contacts, "us_per_step": us, "ratio": us / floor_us,

@@ -8,9 +8,9 @@ import platform
 import re
 import statistics
 import time
+from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
-from typing import Callable, Sequence
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCHMARKS_MD = ROOT / "BENCHMARKS.md"
@@ -54,7 +54,8 @@ def table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
 
 def record(section: str, body: str) -> None:
     """Replace (or append) the section ``## {section}`` of BENCHMARKS.md with ``body``."""
-    text = BENCHMARKS_MD.read_text() if BENCHMARKS_MD.exists() else "# Benchmarks\n\nFigures measured by `bench/`; never asserted in tests.\n"
+    fresh = "# Benchmarks\n\nFigures measured by `bench/`; never asserted in tests.\n"
+    text = BENCHMARKS_MD.read_text() if BENCHMARKS_MD.exists() else fresh
     block = f"## {section}\n\n{body.strip()}\n"
     pattern = re.compile(rf"^## {re.escape(section)}\n.*?(?=^## |\Z)", re.S | re.M)
     text = pattern.sub(block + "\n", text) if pattern.search(text) else text.rstrip() + "\n\n" + block

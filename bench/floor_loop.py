@@ -40,7 +40,8 @@ def library() -> ctypes.CDLL:
 
         model = bn.read_manifest(FLOOR)
         lib_path = bn.library_path(model)
-        if not bn.is_up_to_date(model, lib_path) or lib_path.stat().st_mtime < (native.FOLDER / "vbi_cosim.h").stat().st_mtime:
+        if (not bn.is_up_to_date(model, lib_path)
+                or lib_path.stat().st_mtime < (native.FOLDER / "vbi_cosim.h").stat().st_mtime):
             bn.compile_library(model, lib_path, extra_flags=("-I", str(native.FOLDER)))
         lib = ctypes.CDLL(str(lib_path))
         lib.vbi_trace_new.restype = ctypes.c_void_p

@@ -25,11 +25,9 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 from bench import opensees_beam
 from bench.common import machine, record, table
-from bench.moving_force import L, OpenSees, VbiMovingForce, static_deflection
+from bench.moving_force import L, OpenSees, VbiMovingForce
 
 SPANS = (12, 125, 1250)
 ELEMENTS_PER_SPAN = 40
@@ -115,12 +113,14 @@ def markdown(rows: list[dict], repeats: int) -> str:
     body = table(["spans x 40 elements", "free DOFs", "vbi build (s)", "of which modal reduction (s)",
                   "vbi run (median, s)", "vbi run / smallest", "vbi u_mid / u_static", "OpenSees run (s)",
                   "OpenSees u_mid / u_static", "OpenSees / vbi"],
-                 [[r["spans"], r["dofs"], f"{r['build_s']:.2f}" if r["build_s"] is not None else
-                   f"stopped after {r['budget_s']:.0f} s", f"{r['reduction_s']:.2f}" if r["reduction_s"] is not None else
-                   f"> {r['budget_s']:.0f}", f"{r['vbi_s']:.4f}" if r["vbi_s"] is not None else "-",
+                 [[r["spans"], r["dofs"],
+                   f"{r['build_s']:.2f}" if r["build_s"] is not None else f"stopped after {r['budget_s']:.0f} s",
+                   f"{r['reduction_s']:.2f}" if r["reduction_s"] is not None else f"> {r['budget_s']:.0f}",
+                   f"{r['vbi_s']:.4f}" if r["vbi_s"] is not None else "-",
                    f"{r['vbi_growth']:.2f}" if r["vbi_growth"] is not None else "-",
                    f"{r['vbi_daf']:.4f}" if r["vbi_daf"] is not None else "-",
-                   (f"{r['opensees_s']:.3f}" + ("" if r["opensees_runs"] >= repeats else f" ({r['opensees_runs']} run)"))
+                   (f"{r['opensees_s']:.3f}"
+                    + ("" if r["opensees_runs"] >= repeats else f" ({r['opensees_runs']} run)"))
                    if r["opensees_s"] is not None else "not run",
                    f"{r['opensees_daf']:.4f}" if r["opensees_daf"] is not None else "-",
                    f"{r['opensees_s'] / r['vbi_s']:.2f}" if r["opensees_s"] is not None and r["vbi_s"] else "-"]

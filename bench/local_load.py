@@ -11,9 +11,10 @@ consistent load vector at the force's position every step, the deflection under
 the load through the same interpolation) and OpenSeesPy's full FE time history of
 the same beam (elasticBeamColumn, consistent mass, Newmark; one run per monitor),
 which checks it. (The full route, ``route = "full"``, is not used at this size: its
-FMU build takes minutes tabulating its path operator over 50 000 elements.) Bases: ``basis = "component"`` with a window of spans around the
-load (3 to 20 spans) and 2, 4, 8 fixed-interface modes per span, against the same
-number of the lowest global modes (spectrum slicing), and 200 global modes.
+FMU build takes minutes tabulating its path operator over 50 000 elements.) Bases:
+``basis = "component"`` with a window of spans around the load (3 to 20 spans) and
+2, 4, 8 fixed-interface modes per span, against the same number of the lowest
+global modes (spectrum slicing), and 200 global modes.
 
     python -m bench.local_load [--spans 1250]      (for the record: python -m bench --only a --record)
 """

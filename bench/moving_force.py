@@ -20,8 +20,8 @@ import argparse
 import statistics
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -130,8 +130,8 @@ class Monolithic:
     """The same FE modes as vbi in one first-order ODE system, solve_ivp DOP853 rtol 1e-10."""
 
     def __init__(self, bridge: dict, speed: float, loads, offsets, step: float, n_steps: int, monitor_s: float):
-        from bridge_fmu.kernels.modal import shape_values
         from bridge_fmu.build import modal_model
+        from bridge_fmu.kernels.modal import shape_values
         from bridge_fmu.spec.bridge import parse_bridge
         from vbi_common.errors import ProblemCollector
         pc = ProblemCollector()

@@ -34,7 +34,9 @@ BRIDGE_TO_VEHICLE = ("uz", "duz", "dduz")
 
 
 def build_scenario_fmus(scenario: Path, out_dir: Path) -> dict:
-    """Build the FMUs of ``scenario`` into ``out_dir``; returns {"bridge": path, "vehicle": path or None, "contacts": n}."""
+    """Build the FMUs of ``scenario`` into ``out_dir``.
+
+    Returns {"bridge": path, "vehicle": path or None, "contacts": n}."""
     scenario = Path(scenario)
     problems = ProblemCollector(scenario)
     try:

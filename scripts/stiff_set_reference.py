@@ -45,7 +45,8 @@ def scenario_e_peaks() -> dict[str, float]:
     times = np.arange(opts.n_steps + 1) * opts.step
     r = solve_monolithic(sc, times)
     load = -r.contact_force
-    return {"monitor.mid.uz": float(np.min(r["monitor.mid.uz"])), "monitor.span1.uz": float(np.min(r["monitor.span1.uz"])),
+    return {"monitor.mid.uz": float(np.min(r["monitor.mid.uz"])),
+            "monitor.span1.uz": float(np.min(r["monitor.span1.uz"])),
             "wheel_load_max": float(load.max()), "wheel_load_min": float(load.min())}
 
 

@@ -31,11 +31,13 @@ import random
 import re
 import signal
 import time
-import tomllib
 import traceback
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
+
+import tomllib
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_SEED = 20240611
@@ -604,8 +606,9 @@ def messages_of(err: str) -> list[str]:
     out = []
     for line in err.splitlines():
         s = line.strip()
-        if (s.startswith(("error:", "simulation failed:", "- ", "vbi: error", "vbi run:", "vbi build:", "vbi:",
-                          "usage:")) or re.search(r"run\(s\) (failed|missing)", s)) and not s.startswith("vbi: warning"):
+        error_line = (s.startswith(("error:", "simulation failed:", "- ", "vbi: error", "vbi run:", "vbi build:",
+                                    "vbi:", "usage:")) or re.search(r"run\(s\) (failed|missing)", s))
+        if error_line and not s.startswith("vbi: warning"):
             if re.search(r"\d+ problems:$", s):
                 continue
             out.append(s)
@@ -686,8 +689,9 @@ class Ledger:
     failures: list[str] = field(default_factory=list)
     slowest: list[tuple[float, str]] = field(default_factory=list)
 
-    def check(self, outcome: Outcome, *, file: Path | str | None, mutation: Mutation | None, out_dir: Path | None = None,
-              file_in_exit_1: bool = False, allowed: Sequence[int] = (0, 1, 2)) -> Outcome:
+    def check(self, outcome: Outcome, *, file: Path | str | None, mutation: Mutation | None,
+              out_dir: Path | None = None, file_in_exit_1: bool = False,
+              allowed: Sequence[int] = (0, 1, 2)) -> Outcome:
         """Record one case and every broken promise of it."""
         command = outcome.argv[0] if outcome.argv else "?"
         self.cases += 1
@@ -731,7 +735,8 @@ class Ledger:
         if problems:
             self.failures.append(f"[{self.name} case {self.cases}] vbi {' '.join(outcome.argv)}\n"
                                  f"  mutation: {mutation}\n  exit {outcome.code} in {outcome.seconds:.2f} s: "
-                                 + "; ".join(problems) + "\n  stderr: " + outcome.err.strip()[:1500].replace("\n", "\n    "))
+                                 + "; ".join(problems)
+                                 + "\n  stderr: " + outcome.err.strip()[:1500].replace("\n", "\n    "))
         return outcome
 
     def report(self) -> str:

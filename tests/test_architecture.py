@@ -214,9 +214,9 @@ def test_the_architecture_doc_names_files_that_exist():
 
 #: What runs inside a pythonfmu FMU, and so may import only its own kind.
 IN_FMU_MODULES = ("vbi_common.fmu_ports", "bridge_fmu.kernels.modal", "bridge_fmu.kernels.full",
-                  "bridge_fmu.kernels.opensees", "vehicle_fmu.vehicle_kernels", "bridge_fmu.routes.modal.vbi_bridge_slave",
-                  "bridge_fmu.routes.full.vbi_full_bridge_slave", "bridge_fmu.routes.opensees.vbi_opensees_bridge_slave",
-                  "vehicle_fmu.vehicle_slave")
+                  "bridge_fmu.kernels.opensees", "vehicle_fmu.vehicle_kernels",
+                  "bridge_fmu.routes.modal.vbi_bridge_slave", "bridge_fmu.routes.full.vbi_full_bridge_slave",
+                  "bridge_fmu.routes.opensees.vbi_opensees_bridge_slave", "vehicle_fmu.vehicle_slave")
 
 
 def _in_fmu(module: str) -> bool:

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import copy
 import random
-import tomllib
 
 import pytest
+import tomllib
 
 from tests import fuzz_inputs as fz
 
@@ -30,8 +30,9 @@ VARY = ["vehicle.speed=300kmh", "vehicle.speed=3 furlongs", "vehicle.speed=", "v
         "vehicle.mass=1e400", "=5", "vehicle..speed=1", "vehicle.speed", "bridge.modes=1:2", "bridge.modes=0",
         "vehicle.speed=A1..A3", "vehicle.train=A1..A99999999999", "vehicle.speed=1:1e9:1", "bridge.spans[2]=5",
         "vehicle.irregularity.seed=1:2", "run.stop_time=1e308", "coupling.step=1e-308", "sweep.vary=1",
-        "vehicle.speed=25,25,25", "vehicle.speed=90kmh,100km/h", "vehicle.speed=,", "vehicle.speed=99999999999999999999",
-        "vehicle.mass=-0", "bridge.damping_ratio=0:0.01:0.01", "vehicle.speed=0x10", "vehicle.speed=1_000"]
+        "vehicle.speed=25,25,25", "vehicle.speed=90kmh,100km/h", "vehicle.speed=,",
+        "vehicle.speed=99999999999999999999", "vehicle.mass=-0", "bridge.damping_ratio=0:0.01:0.01",
+        "vehicle.speed=0x10", "vehicle.speed=1_000"]
 
 
 @pytest.fixture(scope="module")

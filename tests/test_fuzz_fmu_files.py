@@ -85,8 +85,8 @@ def fmu_damages(token: str) -> list[tuple[str, object]]:
         ("truncated end of central directory", lambda b: b[:-10]),
         ("one byte short", lambda b: b[:-1]),
         ("not a zip", lambda b: b"this is not an FMU\n" * 10),
-        ("flipped bytes in the middle", lambda b: b[: len(b) // 3] + bytes(x ^ 0xFF for x in b[len(b) // 3: len(b) // 3 + 64])
-         + b[len(b) // 3 + 64:]),
+        ("flipped bytes in the middle", lambda b: b[: len(b) // 3]
+         + bytes(x ^ 0xFF for x in b[len(b) // 3: len(b) // 3 + 64]) + b[len(b) // 3 + 64:]),
         ("missing binary", _only(lambda n: bool(so.match(n)), lambda n, d: [])),
         ("binary for another platform only", _only(lambda n: bool(so.match(n)),
                                                    lambda n, d: [(re.sub(r"^binaries/[^/]+", "binaries/win64", n)
@@ -189,10 +189,12 @@ def test_damaged_fmus_and_ssp_packages(built, tmp_path, request):
     system_text = built.system.read_text(encoding="utf-8")
     cases = iter(range(10 ** 6))
 
-    def case(label: str, run, file: Path, token: str, box: Sandbox, allowed=(1, 2), file_in_exit_1=True):
+    def case(label: str, argv: list, limit: float, file: Path, token: str, box: Sandbox, allowed=(1, 2),
+             file_in_exit_1=True):
+        """One ``vbi argv`` call (time limit ``limit``) in ``box``: its outcome, and no file outside the box."""
         before = listing(box.landing())
         with box:
-            o = run()
+            o = fz.call_cli(argv, limit)
         ledger.check(o, file=file, mutation=fz.Mutation(label, ""), out_dir=box.out, allowed=allowed,
                      file_in_exit_1=file_in_exit_1)
         bad = escaped(before, box, token)
@@ -209,16 +211,15 @@ def test_damaged_fmus_and_ssp_packages(built, tmp_path, request):
             # inspect reads the model description only: a wrong GUID is for the library to find; a start
             # value nan in the description is only a hint (the library has its own start values)
             guid = "GUID" in label or "start value" in label
-            case(f"inspect {which}: {label}", lambda: fz.call_cli(["inspect", fmu], fz.TIME_LIMIT["inspect"]),
+            case(f"inspect {which}: {label}", ["inspect", fmu], fz.TIME_LIMIT["inspect"],
                  fmu, tok, box, allowed=(0, 1, 2) if guid else (1, 2))
             system = box.inputs / f"system_{i:03d}.toml"
             system.write_text(system_text.replace(str(good), str(fmu)), encoding="utf-8")
             if rng.random() < 0.3:
-                case(f"validate {which}: {label}", lambda: fz.call_cli(["validate", system], 10.0), fmu, tok, box,
+                case(f"validate {which}: {label}", ["validate", system], 10.0, fmu, tok, box,
                      allowed=(0, 1, 2) if guid else (1, 2))
-            case(f"run {which}: {label}", lambda: fz.call_cli(["run", system, "--out", box.out, "--no-plot", "-q"],
-                                                              fz.TIME_LIMIT["run"]), fmu, tok, box,
-                 allowed=(0, 1, 2) if "start value" in label else (1, 2))
+            case(f"run {which}: {label}", ["run", system, "--out", box.out, "--no-plot", "-q"], fz.TIME_LIMIT["run"],
+                 fmu, tok, box, allowed=(0, 1, 2) if "start value" in label else (1, 2))
 
     # SSP packages: damaged packages, damaged system structures, damaged FMUs inside
     for label, how, inner in ssp_damages(built):
@@ -231,10 +232,11 @@ def test_damaged_fmus_and_ssp_packages(built, tmp_path, request):
             damaged_fmu = damage(built.bridge, box.inputs / "inner.fmu", inner)
             data = damaged_fmu.read_bytes()
             damaged_fmu.unlink()
-            rewrite(built.ssp, package, _only(lambda n: n == "resources/bridge.fmu", lambda n, d: [(n, data)]))
+            rewrite(built.ssp, package,
+                    _only(lambda n: n == "resources/bridge.fmu", lambda n, d, data=data: [(n, data)]))
         tok = _token_of(package)
-        case(f"ssp: {label}", lambda: fz.call_cli(["run", package, "--out", box.out, "--no-plot", "-q"],
-                                                  fz.TIME_LIMIT["run"]), package, tok, box)
+        case(f"ssp: {label}", ["run", package, "--out", box.out, "--no-plot", "-q"], fz.TIME_LIMIT["run"],
+             package, tok, box)
     ledger.finish(verbose=request.config.getoption("capture") == "no")
 
 

@@ -248,7 +248,8 @@ def _sources():
         dirnames[:] = [d for d in dirnames if d not in SKIP_DIRS and not d.startswith(".")]
         for f in filenames:
             p = Path(dirpath, f)
-            if p.suffix in SOURCE_SUFFIXES and p not in (DOC, Path(__file__).resolve()) and p.stat().st_size < 2_000_000:
+            if (p.suffix in SOURCE_SUFFIXES and p not in (DOC, Path(__file__).resolve())
+                    and p.stat().st_size < 2_000_000):
                 yield p
 
 
@@ -274,7 +275,7 @@ def test_citations_name_headings():
     assert not broken, "citations of docs/interface.md that name no heading:\n" + "\n".join(broken)
 
 
-@pytest.mark.parametrize("title", ["Frames, units and signs", "One exchange interval", "Contact compliance of the bridge",
-                                   "Versioning and extension rules"])
+@pytest.mark.parametrize("title", ["Frames, units and signs", "One exchange interval",
+                                   "Contact compliance of the bridge", "Versioning and extension rules"])
 def test_cornerstone_sections_exist(title):
     assert title in HEADINGS

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -70,7 +71,7 @@ class ScenarioError(ValueError):
         lines = [f"{head}{len(self.problems)} problems:"] + [f"  - {p}" for p in self.problems]
         return "\n".join(lines)
 
-    def with_source(self, source: str | Path) -> "ScenarioError":
+    def with_source(self, source: str | Path) -> ScenarioError:
         """Return the same error attributed to ``source`` (if it has none yet)."""
         if self.source is not None:
             return self

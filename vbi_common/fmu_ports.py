@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -54,11 +55,11 @@ class Port:
     description: str = ""
     type: str = "Real"
     variability: str = "continuous"
-    start: Optional[float] = None
+    start: float | None = None
     depends_on: tuple = field(default_factory=tuple)
-    initial_depends_on: Optional[tuple] = None
+    initial_depends_on: tuple | None = None
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["depends_on"] = list(self.depends_on)
         if self.initial_depends_on is not None:
@@ -66,7 +67,7 @@ class Port:
         return d
 
     @staticmethod
-    def from_dict(d: Dict[str, Any]) -> "Port":
+    def from_dict(d: dict[str, Any]) -> Port:
         d = dict(d)
         d["depends_on"] = tuple(d.get("depends_on", ()))
         if d.get("initial_depends_on") is not None:
@@ -79,7 +80,7 @@ def write_ports(path: str, ports: Sequence[Port]) -> None:
         json.dump([p.to_dict() for p in ports], f, indent=1)
 
 
-def read_ports(path: str) -> List[Port]:
+def read_ports(path: str) -> list[Port]:
     with open(path, encoding="utf-8") as f:
         return [Port.from_dict(d) for d in json.load(f)]
 
@@ -134,13 +135,13 @@ class ArraySlave:
         return set_
 
     # Fast paths: one numpy gather/scatter per call instead of a lambda per variable.
-    def get_real(self, vrs: List[int]) -> List[float]:
+    def get_real(self, vrs: list[int]) -> list[float]:
         if self._dirty:
             self._compute_outputs()
             self._dirty = False
         return self.values[vrs].tolist()
 
-    def set_real(self, vrs: List[int], values: List[float]) -> None:
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
         self.values[vrs] = values
         self._dirty = True
 
@@ -152,14 +153,14 @@ class ArraySlave:
 
     # Full state for fmi2GetFMUstate/SetFMUstate and serialisation (JSON of floats
     # written with repr, so a round trip is bit-exact).
-    def _get_fmu_state(self) -> Dict[str, Any]:
-        state: Dict[str, Any] = {"values": self.values.tolist()}
+    def _get_fmu_state(self) -> dict[str, Any]:
+        state: dict[str, Any] = {"values": self.values.tolist()}
         for name in self._state_attrs:
             v = getattr(self, name)
             state[name] = v.tolist() if isinstance(v, np.ndarray) else v
         return state
 
-    def _set_fmu_state(self, state: Dict[str, Any]) -> None:
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
         self.values = np.array(state["values"], dtype=float)
         for name in self._state_attrs:
             cur = getattr(self, name)
@@ -193,7 +194,7 @@ class ContactSlave(ArraySlave):
         self._s_contact = np.full(self.values.size, -1, dtype=int)
         self._s_contact[self.i_s] = np.arange(n_contacts)
 
-    def set_real(self, vrs: List[int], values: List[float]) -> None:
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
         super().set_real(vrs, values)
         vrs = np.asarray(vrs, dtype=int)
         k = self._s_contact[vrs]

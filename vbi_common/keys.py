@@ -21,7 +21,8 @@ must be >= 0 m/s, got -1.0`` or ``vehicle.mass: required key is missing (a numbe
 
 from __future__ import annotations
 
-from typing import Any, Collection, Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
+from typing import Any
 
 from vbi_common.errors import ProblemCollector, finite_number
 
@@ -233,12 +234,12 @@ class KeyTable:
         return tuple(v)
 
     # -- nested tables ---------------------------------------------------------------------
-    def subtable(self, name: str, allowed: Collection[str] = ()) -> "KeyTable":
+    def subtable(self, name: str, allowed: Collection[str] = ()) -> KeyTable:
         """The table ``name`` (``[key.name]``); absent, it reads as empty."""
         self.known.add(name)
         return KeyTable(self.data.get(name, {}), self.problems, self.key_of(name), allowed)
 
-    def tables(self, name: str, allowed: Collection[str] = ()) -> list["KeyTable"]:
+    def tables(self, name: str, allowed: Collection[str] = ()) -> list[KeyTable]:
         """The array of tables ``name`` (``[[key.name]]``), keyed ``name[1]``, ``name[2]``, ...;
         absent, none."""
         self.known.add(name)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
-from typing import Dict, List
 
 from vbi_common.fmu_ports import Port
 from vbi_common.packaging.cache_key import build_digest
@@ -27,7 +26,7 @@ KERNELS = HERE / "vehicle_kernels"
 DATA_FILE = "vehicle.json"
 
 
-def vehicle_ports(spec: VehicleSpec, implicit_contacts: bool = False) -> List[Port]:
+def vehicle_ports(spec: VehicleSpec, implicit_contacts: bool = False) -> list[Port]:
     """The port table of the vehicle FMU for ``spec`` (order = value references).
 
     ``implicit_contacts`` (stiff contacts, :mod:`vehicle_fmu.vehicle_kernels.stepping.implicit`): the inputs
@@ -51,7 +50,7 @@ def vehicle_ports(spec: VehicleSpec, implicit_contacts: bool = False) -> List[Po
             Port(contact_name(k, "duz"), "input", "m/s", "total time derivative of uz", start=0.0),
             Port(contact_name(k, "dduz"), "input", "m/s2", "total second time derivative of uz", start=0.0),
         ]
-    feed: Dict[int, tuple] = {}
+    feed: dict[int, tuple] = {}
     for k in range(1, nc + 1):
         law = int(m.contact_law[k - 1])
         if law == CONTACT_LAWS["force"]:
@@ -66,7 +65,10 @@ def vehicle_ports(spec: VehicleSpec, implicit_contacts: bool = False) -> List[Po
     # before the first step the start state is the static equilibrium on the current uz
     supported = [k for k in range(1, nc + 1) if int(m.contact_law[k - 1]) != CONTACT_LAWS["force"]]
     initial = tuple(dict.fromkeys(tuple(contact_name(k, "uz") for k in supported) + all_feed))
-    init_of = lambda own: tuple(dict.fromkeys(initial + own)) if supported else None
+
+    def init_of(own):
+        return tuple(dict.fromkeys(initial + own)) if supported else None
+
     for k in range(1, nc + 1):
         y = float(m.contact_lateral[k - 1])
         side = "" if y == 0.0 else f", {'left' if y > 0 else 'right'} wheel at y = {y:g} m"
@@ -97,7 +99,8 @@ def vehicle_ports(spec: VehicleSpec, implicit_contacts: bool = False) -> List[Po
             Port(a, "output", acc_unit, "acceleration", depends_on=all_feed, initial_depends_on=init_of(all_feed)),
         ]
     for name in suspension_port_names(m.suspension_names):
-        ports.append(Port(name, "output", "N", "suspension force, compression positive", initial_depends_on=init_of(())))
+        ports.append(Port(name, "output", "N", "suspension force, compression positive",
+                          initial_depends_on=init_of(())))
     if implicit_contacts:
         ports += implicit_ports(nc)
     return ports
@@ -110,7 +113,7 @@ IMPLICIT_MATRICES = (("C", "m/N", "d uz_k(t+H) / d Fz_l(t+H)"), ("C0", "m/N", "d
                      ("Cv", "m/(N.s)", "d duz_k(t+H) / d Fz_l(t+H)"), ("Cv0", "m/(N.s)", "d duz_k(t+H) / d Fz_l(t)"))
 
 
-def implicit_ports(nc: int) -> List[Port]:
+def implicit_ports(nc: int) -> list[Port]:
     """The ports ``implicit_contacts`` adds (after all others): inputs of the bridge's response
     over the coming interval (sample "start"), outputs ``contact[k].duz_used``."""
     ports = []
@@ -150,18 +153,18 @@ def vehicle_build_key(spec: VehicleSpec, backend: str = "native", implicit_conta
     return hashlib.sha256(blob.encode() + backend.encode() + build_digest(vehicle_code(backend)).encode()).hexdigest()
 
 
-def vehicle_code(backend: str = "native") -> List[Path]:
+def vehicle_code(backend: str = "native") -> list[Path]:
     """The files and folders whose sources make the FMU of ``backend`` (hashed into the
     cache key with the packaging code): this package and, native, the C wrapper."""
     _check_backend(backend)
-    code: List[Path] = [HERE]
+    code: list[Path] = [HERE]
     if backend == "native":
         from vehicle_fmu.native_fmu import native_files
         code += native_files()
     return code
 
 
-def vehicle_parameters(spec: VehicleSpec) -> Dict[str, float]:
+def vehicle_parameters(spec: VehicleSpec) -> dict[str, float]:
     """Values of the FMU parameters for ``spec`` (to set on a cached FMU)."""
     return {"speed": spec.speed, "start": spec.start, "acceleration": spec.acceleration,
             "irregularity.seed": spec.seed}

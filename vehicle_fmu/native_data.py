@@ -13,7 +13,8 @@ initialisation by both backends alike (:mod:`vehicle_fmu.vehicle_kernels.irregul
 from __future__ import annotations
 
 import struct
-from typing import Any, Dict, List, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -113,7 +114,7 @@ def native_data(model: VehicleModel, irregularity: Sequence[Mapping[str, Any]], 
                                                 irregularity_tracks)
     body += [np.asarray(contact_track, dtype="<i4").tobytes(), _f64(model.longitudinal_load), _f64(ops["MinvP"]),
              _f64(model.contact_longitudinal)]
-    comps: List[bytes] = []
+    comps: list[bytes] = []
     n_random = n_random_components(irregularity)
     for track, path in enumerate(track_paths):
         stream = n_random * (path - 1)
@@ -128,7 +129,7 @@ def native_data(model: VehicleModel, irregularity: Sequence[Mapping[str, Any]], 
     return header + payload
 
 
-def read_header(blob: bytes) -> Dict[str, Any]:
+def read_header(blob: bytes) -> dict[str, Any]:
     """The header fields of a ``vehicle.bin`` (FORMAT.md), checked like the C reader does."""
     if len(blob) < HEADER_BYTES:
         raise ValueError(f"vehicle data of {len(blob)} bytes: expected at least {HEADER_BYTES}")
@@ -144,7 +145,7 @@ def read_header(blob: bytes) -> Dict[str, Any]:
 def port_table(ports: Sequence[Port], guid: str) -> bytes:
     """``vehicle_ports.bin``: every FMU variable with its value reference and its role (FORMAT.md)."""
     rows = []
-    per_role: Dict[str, int] = {}
+    per_role: dict[str, int] = {}
     for vr, p in enumerate(ports):
         if p.name in PORT_ROLES:
             role, index = PORT_ROLES[p.name], 0

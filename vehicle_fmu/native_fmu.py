@@ -12,7 +12,6 @@ from __future__ import annotations
 import hashlib
 import uuid
 from pathlib import Path
-from typing import List
 
 from vbi_common.native.build_native import NativeModel, read_manifest
 from vbi_common.packaging.native import DefaultExperiment, build_native_fmu
@@ -28,7 +27,7 @@ def native_model() -> NativeModel:
     return read_manifest(NATIVE_DIR)
 
 
-def native_files() -> List[Path]:
+def native_files() -> list[Path]:
     """Every file the native FMU's code is made of (for the cache key)."""
     import vbi_common.native.build_native as build_native
     m = native_model()

@@ -1,7 +1,7 @@
 """The vehicle FMU: a thin pythonfmu adapter over ``vehicle_kernels.stepping.runtime``.
 
-Ports (docs/interface.md, "Ports of the vehicle FMU"): outputs ``contact[k].s/v/Fz`` (and ``.Fx`` with horizontal forces),
-inputs ``contact[k].uz/duz/dduz``;
+Ports (docs/interface.md, "Ports of the vehicle FMU"): outputs ``contact[k].s/v/Fz`` (and ``.Fx`` with
+horizontal forces), inputs ``contact[k].uz/duz/dduz``;
 extra outputs: wheel loads, irregularity under each contact, lift-off flags, DOF
 displacements (from the flat-road static equilibrium), velocities and
 accelerations, suspension forces. Parameters ``speed``, ``start``,
@@ -43,10 +43,14 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         self.model = VehicleModel.from_json(json.dumps(self.data["model"]))
         nc = self.model.n_contacts
         pi = self.port_index
-        idx = lambda names: np.array([pi[n] for n in names], dtype=int)
+
+        def idx(names):
+            return np.array([pi[n] for n in names], dtype=int)
+
         ks = range(1, nc + 1)
         self._in = {w: idx([contact_name(k, w) for k in ks]) for w in CONTACT_INPUTS}
-        self._out = {w: idx([contact_name(k, w) for k in ks]) for w in ("s", "v", "a", "Fz", "wheel_load", "r", "lifted")}
+        self._out = {w: idx([contact_name(k, w) for k in ks])
+                     for w in ("s", "v", "a", "Fz", "wheel_load", "r", "lifted")}
         self._fx = idx([contact_name(k, "Fx") for k in ks]) if self.data.get("horizontal_forces") else None
         dof_ports = [dof_port_names(n) for n in self.model.dof_names]
         self._dof = idx([p[0] for p in dof_ports])
@@ -88,7 +92,8 @@ class VbiVehicle(ArraySlave, Fmi2Slave):
         self._tau = 0.0
         if self.implicit:           # the force the bridge is given before the first step: the static one
             v = self.values
-            o = self.runtime.outputs(self.x, self.xd, 0.0, 0.0, v[self._in["uz"]], v[self._in["duz"]], v[self._in["dduz"]])
+            o = self.runtime.outputs(self.x, self.xd, 0.0, 0.0,
+                                     v[self._in["uz"]], v[self._in["duz"]], v[self._in["dduz"]])
             self.F_held = np.array(o["load"], dtype=float)
             self.dF_guess = np.zeros(self.model.n_contacts)
             self.end_surface = np.zeros((3, self.model.n_contacts))

@@ -15,8 +15,8 @@ In a folder the FMUs are named by their model identifier (``VbiBridge.fmu``,
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from orchestrator.cli.common import EXIT_OK, bridge_spec, read_toml
 from vbi_common.errors import ProblemCollector, ScenarioError

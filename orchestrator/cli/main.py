@@ -22,8 +22,8 @@ import argparse
 import functools
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from orchestrator.cli.build import cmd_build
 from orchestrator.cli.common import EXIT_BAD_INPUT, EXIT_FAILED

@@ -18,8 +18,13 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.cosim.coupling.energy import (EnergyCheck, coupling_summary, energy_message, energy_series,
-                                                final_failure)
+from orchestrator.cosim.coupling.energy import (
+    EnergyCheck,
+    coupling_summary,
+    energy_message,
+    energy_series,
+    final_failure,
+)
 from orchestrator.cosim.coupling.extrapolation import MAX_ORDER
 from orchestrator.cosim.coupling.step_control import AdaptiveRun, adaptive_run, output_times
 from orchestrator.cosim.fmi.adapter import FmuAdapter, set_start_values

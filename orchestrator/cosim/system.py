@@ -13,10 +13,11 @@ name has no dot, so the first dot separates the two.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 from orchestrator.cosim.coupling.extrapolation import MAX_ORDER
 from orchestrator.cosim.fmi.fmu_info import FmuInfo, VariableInfo, read_fmu_info

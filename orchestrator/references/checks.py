@@ -32,7 +32,8 @@ from vbi_common.errors import ProblemCollector
 STATISTICS = ("min", "max", "absmax", "time_of_min", "time_of_max", "time_of_absmax", "integral")
 #: Independent solutions a history or a figure can be compared with (evaluated by the scenario suite;
 #: ``opensees_alone``: the OpenSees model of an ``type = "opensees"`` bridge run alone under the moving forces;
-#: ``modal_bending_torsion``: closed-form bending and torsion modes of a fork-supported beam, relative L2 of the history).
+#: ``modal_bending_torsion``: closed-form bending and torsion modes of a fork-supported beam, relative L2 of the
+#: history).
 METHODS = ("monolithic", "modal_moving_force", "limit", "opensees_alone", "modal_bending_torsion")
 KEYS = {"quantity", "statistic", "expected", "tolerance", "tolerance_kind", "method", "source", "limit", "note"}
 
@@ -86,7 +87,8 @@ def statistic(name: str, time: np.ndarray, series: np.ndarray) -> float:
     if name == "integral":
         t = np.asarray(time, dtype=float)
         return float(np.sum(0.5 * (series[1:] + series[:-1]) * np.diff(t)))
-    idx = {"min": np.argmin, "max": np.argmax}.get(name.removeprefix("time_of_"), lambda a: np.argmax(np.abs(a)))(series)
+    pick = {"min": np.argmin, "max": np.argmax}.get(name.removeprefix("time_of_"), lambda a: np.argmax(np.abs(a)))
+    idx = pick(series)
     if name.startswith("time_of_"):
         return float(time[idx])
     return float(abs(series[idx]) if name == "absmax" else series[idx])
@@ -176,8 +178,9 @@ def reference_figures(checks, result) -> list[dict]:
             text += f" {c.statistic} = {value:.6g}"
             if c.expected is not None:
                 entry.update(expected=c.expected, tolerance=c.tolerance, holds=bool(c.holds(value, c.expected)))
-                text += f" (reference {c.expected:.6g} +- {c.tolerance:g}{'' if c.tolerance_kind == 'absolute' else ' rel.'}: " \
-                        f"{'holds' if entry['holds'] else 'DOES NOT HOLD'})"
+                rel = "" if c.tolerance_kind == "absolute" else " rel."
+                text += (f" (reference {c.expected:.6g} +- {c.tolerance:g}{rel}: "
+                         f"{'holds' if entry['holds'] else 'DOES NOT HOLD'})")
             if c.limit is not None:
                 entry.update(limit=c.limit, within_limit=bool(value <= c.limit))
                 text += f"; limit {c.limit:g}: {'holds' if value <= c.limit else 'EXCEEDED'}"

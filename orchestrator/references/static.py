@@ -38,8 +38,8 @@ def static_wheel_loads(vehicle) -> np.ndarray:
 
 def static_deflections(scenario) -> dict[str, float]:
     """Monitor name -> the largest static sag (min uz, m, <= 0) as the vehicle crawls across."""
-    from bridge_fmu.kernels.modal.shapes import shape_values
     from bridge_fmu.build import modal_model
+    from bridge_fmu.kernels.modal.shapes import shape_values
 
     bridge, vehicle = scenario.bridge, scenario.vehicle
     model = modal_model(bridge)

@@ -34,7 +34,7 @@ def scenario_warnings(scenario, stop_time: float) -> list[str]:
     out: list[str] = []
     bridge, vehicle = scenario.bridge, scenario.vehicle
     if bridge.type == "beam" and bridge.modes is not None and bridge.modes > _fewest_beam_dofs(bridge):
-        from bridge_fmu.build import fe_model     # assembled only when the bound cannot settle it
+        from bridge_fmu.build import fe_model  # assembled only when the bound cannot settle it
 
         n = fe_model(bridge).K.shape[0]
         if bridge.modes > n:

@@ -173,8 +173,9 @@ def choose(scenario, implicit_problems) -> ContactChoice:
                 f"k_c = {worst.stiffness:.4g} N/m, m_v = {worst.vehicle_mass:.4g} kg), and the implicit contact "
                 f"coupling that resolves stiff contacts cannot apply")
         out = [Problem(p.key, f"{lead}: {p.message}") for p in problems]
-        out.append(Problem("coupling.contacts", f"\"auto\": or a coupling.step (min_step with step = \"auto\") of at most {h_soft:.3g} s (explicit "
-                                                f"contacts then), or contacts = \"explicit\" to run it explicitly "
+        out.append(Problem("coupling.contacts", f"\"auto\": or a coupling.step (min_step with step = \"auto\") "
+                                                f"of at most {h_soft:.3g} s (explicit contacts then), or "
+                                                f"contacts = \"explicit\" to run it explicitly "
                                                 f"anyway (the energy check stops a run it cannot trust)"))
         raise ScenarioError(out, scenario.source)
     return ContactChoice("auto", "implicit", f"a contact is stiff for the step: omega_c h > {STIFF_OMEGA_H:g}",

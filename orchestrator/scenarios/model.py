@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
 from orchestrator.cosim.coupling.energy import EnergyCheck
 from orchestrator.cosim.loop.master import IterationOptions
@@ -114,4 +114,4 @@ class SystemScenario:
     reference: tuple = ()
 
 
-Scenario = Union[DomainScenario, SystemScenario]
+Scenario = DomainScenario | SystemScenario

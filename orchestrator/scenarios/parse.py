@@ -17,17 +17,30 @@ runs. Never ``eval``, never pickle: the file is data.
 from __future__ import annotations
 
 import os
-import tomllib
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
+
+import tomllib
 
 from orchestrator.cosim.coupling.energy import ENERGY_LIMIT, ENERGY_WARMUP_TIME, EnergyCheck
 from orchestrator.cosim.loop.master import IterationOptions
 from orchestrator.cosim.loop.schemes import SCHEMES
 from orchestrator.cosim.system import Connection, FmuInstance, Gradient
-from orchestrator.scenarios.model import (CONTACT_COUPLINGS, COUPLING_KEYS, SAMPLES, TOP_KEYS_DOMAIN, TOP_KEYS_SYSTEM,
-                                          AdaptiveStep, CouplingSpec, DomainScenario, OutputSpec, RunSpec, Scenario,
-                                          SystemScenario)
+from orchestrator.scenarios.model import (
+    CONTACT_COUPLINGS,
+    COUPLING_KEYS,
+    SAMPLES,
+    TOP_KEYS_DOMAIN,
+    TOP_KEYS_SYSTEM,
+    AdaptiveStep,
+    CouplingSpec,
+    DomainScenario,
+    OutputSpec,
+    RunSpec,
+    Scenario,
+    SystemScenario,
+)
 from vbi_common.errors import ProblemCollector, ScenarioError
 from vbi_common.keys import REQUIRED, KeyTable
 
@@ -168,7 +181,8 @@ def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
 
     bridge = parse_bridge(table["bridge"], problems, "bridge", base_dir) if "bridge" in table else None
     gravity = 9.81 if run.gravity is None else run.gravity      # a bad gravity is reported
-    vehicle = parse_vehicle(table["vehicle"], problems, "vehicle", base_dir, gravity=gravity) if "vehicle" in table else None
+    vehicle = (parse_vehicle(table["vehicle"], problems, "vehicle", base_dir, gravity=gravity)
+               if "vehicle" in table else None)
     if bridge is not None and vehicle is not None:
         vehicle = resolve_path_names(vehicle, bridge, problems)
         if vehicle is not None and bridge.n_paths is not None:  # an OpenSees model's paths are checked at build

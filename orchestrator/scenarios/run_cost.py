@@ -29,8 +29,8 @@ def substep_limits(scenario, step: float, stop: float) -> dict[str, tuple[float,
     ``rate`` (the fastest mode, rad/s) and ``profile`` (the profile's highest frequency in cycles/m
     times the highest speed of the run, 1/s); absent bounds are left out."""
     from vehicle_fmu.spec.irregularity import profile_max_frequency
-    from vehicle_fmu.vehicle_kernels.stepping.integrate import RK4_SAFETY
     from vehicle_fmu.vehicle_kernels.model import fastest_rate, static_equilibrium
+    from vehicle_fmu.vehicle_kernels.stepping.integrate import RK4_SAFETY
 
     spec = scenario.vehicle
     limits = {"max_substep": (float(spec.max_substep), float(spec.max_substep))}

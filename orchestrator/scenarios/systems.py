@@ -173,7 +173,8 @@ def to_system(scenario: Scenario, cache_dir: Path | None = None) -> System:
             conns.append(Connection(f"bridge.contact[{k}].{q}", f"vehicle.contact[{k}].{q}", sample=sample))
     gradients = tuple(Gradient(f"bridge.contact[{k}].Fz", f"bridge.contact[{k}].dFz") for k in range(1, n + 1))
     if _declares(vehicle_fmu, "output", "contact[1].a") and _declares(bridge_fmu, "input", "contact[1].a"):
-        # the path acceleration s'' (docs/interface.md, "Path acceleration"): the bridge predicts s + v h + a h^2/2 and adds s'' Phi' q to dduz
+        # the path acceleration s'' (docs/interface.md, "Path acceleration"): the bridge predicts
+        # s + v h + a h^2/2 and adds s'' Phi' q to dduz
         conns += [Connection(f"vehicle.contact[{k}].a", f"bridge.contact[{k}].a", sample="start")
                   for k in range(1, n + 1)]
     if _declares(vehicle_fmu, "output", "contact[1].Fx") and _declares(bridge_fmu, "input", "contact[1].Fx"):

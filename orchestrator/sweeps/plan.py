@@ -9,9 +9,10 @@ import dataclasses
 import hashlib
 import itertools
 import math
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any
 
 from orchestrator.sweeps.spec import SweepSettings, Variation, apply, merge, parse_sweep_table
 from vbi_common.errors import Problem, ScenarioError

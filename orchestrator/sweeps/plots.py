@@ -9,8 +9,9 @@ seed (random irregularity) the envelope is the largest over the seeds, and
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 

@@ -17,8 +17,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from orchestrator.sweeps.plan import SweepOptions, SweepPlan, build_fmus
-from orchestrator.sweeps.records import (MANIFEST, RUNS, SUMMARY, done_records, prepare_out_dir, store_record,
-                                         write_atomic)
+from orchestrator.sweeps.records import (
+    MANIFEST,
+    RUNS,
+    SUMMARY,
+    done_records,
+    prepare_out_dir,
+    store_record,
+    write_atomic,
+)
 from orchestrator.sweeps.table import curve_peaks, static_deflections_by_variant, table_rows, write_table
 from orchestrator.sweeps.worker import execute_run
 

@@ -32,8 +32,9 @@ from __future__ import annotations
 import copy
 import math
 import re
+from collections.abc import Mapping, MutableMapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Mapping, MutableMapping, Sequence
+from typing import Any
 
 from vbi_common.errors import ProblemCollector, ScenarioError
 from vbi_common.keys import KeyTable

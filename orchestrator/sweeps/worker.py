@@ -14,9 +14,10 @@ import contextlib
 import dataclasses
 import os
 import time
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any
 
 from orchestrator.sweeps.plan import RunTask
 from vbi_common.errors import ScenarioError, SimulationError

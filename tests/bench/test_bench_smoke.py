@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from bench import bridge_step, growth, hslm, master_overhead, moving_force, opensees_beam
 from bench import __main__ as bench_main
+from bench import bridge_step, growth, hslm, master_overhead, moving_force, opensees_beam
 
 HAS_OPENSEES = opensees_beam.available()
 
@@ -54,7 +54,8 @@ def test_targets_and_plot(tmp_path):
           {"case": "bridge FMU", "modes": 200, "contacts": 50, "us_per_step": 40.0}]
     gr = [{"dofs": 1000, "vbi_s": 0.1, "reduction_s": 0.1, "build_s": 0.2, "opensees_s": 0.5},
           {"dofs": 100000, "vbi_s": 0.15, "reduction_s": 10.0, "build_s": 12.0, "opensees_s": None}]
-    rows = bench_main.targets([], gr, bs, [("bare loop", 10.0), ("bare loop fmpy", 12.0), ("orchestrator jacobi, extrapolation 1", 14.0)])
+    rows = bench_main.targets([], gr, bs, [("bare loop", 10.0), ("bare loop fmpy", 12.0),
+                                           ("orchestrator jacobi, extrapolation 1", 14.0)])
     assert [r[2] for r in rows][-3:] == ["met", "met", "met"]
     pytest.importorskip("matplotlib")
     bench_main.plot(gr, bs, tmp_path / "p.png")

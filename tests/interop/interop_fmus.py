@@ -15,9 +15,9 @@ from __future__ import annotations
 import shutil
 import sysconfig
 import tempfile
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Dict, Mapping, Sequence
 
 import numpy as np
 import scipy.io
@@ -74,7 +74,7 @@ def write_beam_matrices(folder: Path, n_el: int = 20) -> dict:
 
 
 #: Bridge FMU configurations of the compliance test: name -> (table overrides, contact paths).
-BRIDGE_CONFIGS: Dict[str, tuple] = {
+BRIDGE_CONFIGS: dict[str, tuple] = {
     "one_contact": ({}, (1,)),
     "three_contacts": ({}, (1, 1, 1)),
     "two_paths": ({"path": [{"offset": 0.7175}, {"offset": -0.7175}],
@@ -89,7 +89,7 @@ BRIDGE_CONFIGS: Dict[str, tuple] = {
 }
 
 #: Vehicle FMU configurations of the compliance test: name -> [vehicle] table.
-VEHICLE_CONFIGS: Dict[str, dict] = {
+VEHICLE_CONFIGS: dict[str, dict] = {
     "moving_force": dict(type="moving_force", speed=25.0, loads=[-1e5, -1e5], offsets=[0.0, 3.0]),
     "sprung_mass": dict(type="sprung_mass", speed=25.0, start=0.0, mass=5750.0, stiffness=1.595e6),
     "sprung_mass_damped": dict(type="sprung_mass", speed=25.0, mass=5750.0, stiffness=1.595e6, damping=4e5),
@@ -147,7 +147,7 @@ class MovingLoad:
     speed: float = 25.0
     Fz: float = -1.0e5
 
-    def inputs(self, t: float) -> Dict[str, float]:
+    def inputs(self, t: float) -> dict[str, float]:
         return {"contact[1].s": self.s0 + self.speed * t, "contact[1].v": self.speed,
                 "contact[1].Fz": self.Fz, "contact[1].dFz": 0.0}
 

@@ -34,8 +34,8 @@ def host(tmp_path_factory):
     if cc is None:
         pytest.skip("no C compiler (cc or gcc) on PATH; apt-get install gcc")
     exe = tmp_path_factory.mktemp("c_host") / "vbi_host"
-    cmd = [cc, "-std=c99", "-O2", "-Wall", "-I", str(HOST_SOURCE.parents[2] / "vbi_common" / "native" / "fmi2"), "-o", str(exe),
-           str(HOST_SOURCE / "vbi_host.c"), "-ldl"]
+    cmd = [cc, "-std=c99", "-O2", "-Wall", "-I", str(HOST_SOURCE.parents[2] / "vbi_common" / "native" / "fmi2"),
+           "-o", str(exe), str(HOST_SOURCE / "vbi_host.c"), "-ldl"]
     subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=120)
     return exe
 

@@ -20,8 +20,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from .interop_fmus import (STATIC_MIDSPAN_PER_N, MovingLoad, beam_table, bridge_spec, fmpy_history,
-                           max_relative_difference)
+from .interop_fmus import (
+    STATIC_MIDSPAN_PER_N,
+    MovingLoad,
+    beam_table,
+    bridge_spec,
+    fmpy_history,
+    max_relative_difference,
+)
 
 pytestmark = pytest.mark.integration
 

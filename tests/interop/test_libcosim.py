@@ -15,8 +15,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from .interop_fmus import (SPAN, STATIC_MIDSPAN_PER_N, MovingLoad, fmpy_history, fmpy_jacobi_history,
-                           max_relative_difference)
+from .interop_fmus import (
+    SPAN,
+    STATIC_MIDSPAN_PER_N,
+    MovingLoad,
+    fmpy_history,
+    fmpy_jacobi_history,
+    max_relative_difference,
+)
 
 pytestmark = pytest.mark.integration
 

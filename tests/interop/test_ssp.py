@@ -1,4 +1,5 @@
-"""Tier 3: SSP 1.0 export of a scenario (orchestrator/ssp.py, vbi export-ssp), read by fmpy, run by libcosim and by our master.
+"""Tier 3: SSP 1.0 export of a scenario (orchestrator/ssp.py, vbi export-ssp), read by fmpy, run by libcosim and
+by our master.
 
 The system is R2's smooth sprung mass (../shared/REFERENCES.md) with the scheme
 libcosim's fixed-step algorithm uses: Jacobi, inputs held over the step

@@ -105,7 +105,8 @@ def coupled(bridge_path, vehicle_path, t_end=1.0):
 
 
 def main(bridge_path, vehicle_path, result_path):
-    isolated = all(importlib.util.find_spec(p) is None for p in ("orchestrator", "bridge_fmu", "vehicle_fmu", "vbi_common"))
+    isolated = all(importlib.util.find_spec(p) is None
+                   for p in ("orchestrator", "bridge_fmu", "vehicle_fmu", "vbi_common"))
     result = {"isolated": isolated, "python": sys.executable,
               "moving_force": moving_force(bridge_path), "vehicle_at_rest": vehicle_at_rest(vehicle_path),
               "coupled": coupled(bridge_path, vehicle_path)}

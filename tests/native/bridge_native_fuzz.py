@@ -234,7 +234,8 @@ class Fuzz:
                 st = C.c_int()
                 self.call("fmi2GetStatus", c, self.rng.randint(0, 4), C.byref(st))
             elif r < 0.89:
-                cats = [self.rng.choice([b"logAll", b"logStatusError", b"nonsense"]) for _ in range(self.rng.randint(0, 2))]
+                cats = [self.rng.choice([b"logAll", b"logStatusError", b"nonsense"])
+                        for _ in range(self.rng.randint(0, 2))]
                 self.call("fmi2SetDebugLogging", c, self.rng.randint(0, 1), len(cats),
                           (C.c_char_p * len(cats))(*cats) if cats else None)
             elif r < 0.9:
@@ -244,13 +245,13 @@ class Fuzz:
                 vi = (C.c_uint * 1)(0)
                 self.call("fmi2GetInteger", c, vi, 1, (C.c_int * 1)())
             elif r < 0.95:
-                for owner, s in [x for x in states if x[0] == c]:
+                for _, s in [x for x in states if x[0] == c]:
                     self.call("fmi2FreeFMUstate", c, C.byref(s))
                 states = [x for x in states if x[0] != c]
                 self.lib.fmi2FreeInstance(c)
                 pool.remove(c)
         for c in pool:
-            for owner, s in [x for x in states if x[0] == c]:
+            for _, s in [x for x in states if x[0] == c]:
                 self.lib.fmi2FreeFMUstate(c, C.byref(s))
             self.lib.fmi2FreeInstance(c)
 

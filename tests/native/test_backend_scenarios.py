@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 import orchestrator as vbi
-from tests.orchestrator import golden
 from bridge_fmu.routes.modal.native_fmu import resolve_backend
+from tests.orchestrator import golden
 
 ROOT = Path(__file__).resolve().parents[2]
 SLOW = {"e2_ice3_eight_coaches_slow"}

@@ -27,12 +27,19 @@ import pytest
 from bridge_native_lib import EI, SPAN, beam_spec, build_pair_from_npz, regimes_npz
 
 from bridge_fmu.build import build_bridge_fmu, modal_model
+from bridge_fmu.build_key import bridge_build_key
 from bridge_fmu.ports import bridge_ports
 from bridge_fmu.routes.modal.build import model_data
-from bridge_fmu.build_key import bridge_build_key
-from bridge_fmu.routes.modal.compliance import (COMPLIANCE_STEP, compliance_name, compliance_ports, duz_end_name,
-                                   start_compliance_name, start_velocity_compliance_name, uz_end_name,
-                                   velocity_compliance_name)
+from bridge_fmu.routes.modal.compliance import (
+    COMPLIANCE_STEP,
+    compliance_name,
+    compliance_ports,
+    duz_end_name,
+    start_compliance_name,
+    start_velocity_compliance_name,
+    uz_end_name,
+    velocity_compliance_name,
+)
 from bridge_fmu.routes.modal.native_data import read_bridge_model
 from bridge_fmu.routes.modal.native_fmu import build_native_bridge_fmu
 from vbi_common.errors import ScenarioError
@@ -323,7 +330,8 @@ def test_python_and_native_agree_and_the_option_changes_no_other_output(fmus, ca
             identical = identical and Cn.tobytes() == Cp.tobytes()
             for i, (x, y) in enumerate(zip(end_outputs(nat), end_outputs(py))):
                 worst_end[i] = max(worst_end[i], np.abs(x - y).max() / np.abs(x).max())
-            same_cv = same_cv and all(x.tobytes() == y.tobytes() for x, y in zip(end_outputs(nat)[2:], end_outputs(py)[2:]))
+            same_cv = same_cv and all(x.tobytes() == y.tobytes()
+                                      for x, y in zip(end_outputs(nat)[2:], end_outputs(py)[2:]))
             assert nat.get(others).tobytes() == plain.get(others).tobytes()
             assert py.get(others).tobytes() == plain_py.get(others).tobytes()
     finally:

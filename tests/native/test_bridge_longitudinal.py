@@ -222,7 +222,8 @@ def test_valgrind_memcheck_with_longitudinal_outputs(tmp_path):
     h, n = 1e-3, 60
     inputs = {}
     for k in (1, 2):
-        inputs.update({f"contact[{k}].s": ({1: 2.0, 2: -0.4}[k], 20.0),   # contact 2 enters at t = 0.02 s f"contact[{k}].v": (20.0, 0.0),
+        inputs.update({f"contact[{k}].s": ({1: 2.0, 2: -0.4}[k], 20.0),   # contact 2 enters at t = 0.02 s
+                       # f"contact[{k}].v": (20.0, 0.0),
                        f"contact[{k}].Fz": (-5e4 * k, 0.0), f"contact[{k}].Fx": (2e4 * k, 1e5),
                        f"contact[{k}].dFx": (1e5, 0.0)})
     outputs = [f"contact[{k}].{q}" for k in (1, 2) for q in ("ux", "dux", "uz")] + ["support[1].Rx"]
@@ -258,6 +259,7 @@ def test_a_port_table_from_before_without_ux_still_runs_on_both_backends(tmp_pat
     import bridge_native_lib
     from bridge_native_lib import build_pair_from_npz, drive
     from test_bridge_native_spatial import with_fx
+
     from bridge_fmu.build import modal_model, port_options
     from bridge_fmu.ports import bridge_ports
     from bridge_fmu.routes.modal.build import model_data

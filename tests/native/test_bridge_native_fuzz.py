@@ -32,5 +32,6 @@ def test_fuzz(fmu_dir, mode, seed, calls):
     proc = subprocess.run([sys.executable, str(DRIVER), str(fmu_dir), str(seed), str(calls), mode],
                           capture_output=True, text=True, timeout=300)
     print(proc.stdout)
-    assert proc.returncode == 0, f"exit {proc.returncode} (a negative code is a crash by signal):\n{proc.stderr[-3000:]}"
+    assert proc.returncode == 0, (
+        f"exit {proc.returncode} (a negative code is a crash by signal):\n{proc.stderr[-3000:]}")
     assert "calls" in proc.stdout

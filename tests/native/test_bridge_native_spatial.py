@@ -10,11 +10,11 @@ from __future__ import annotations
 import struct
 import zipfile
 
+import bridge_native_lib
 import numpy as np
 import pytest
 from bridge_native_lib import SPAN, Slave, beam_spec, drive, relative_l2, scripted_inputs
 
-import bridge_native_lib
 from bridge_fmu.build import build_bridge_fmu
 from bridge_fmu.routes.modal.native_data import HEADER, HEADER_V1, checksum, read_bridge_model
 

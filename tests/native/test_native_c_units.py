@@ -39,7 +39,8 @@ def build_and_run(cc, tmp_path, name, sources, includes, valgrind=False):
 
 
 def test_bridge_core(cc, tmp_path):
-    build_and_run(cc, tmp_path, "test_bridge_core", [C_DIR / "test_bridge_core.c", ROOT / "bridge_fmu/native/bridge_core.c"],
+    build_and_run(cc, tmp_path, "test_bridge_core",
+                  [C_DIR / "test_bridge_core.c", ROOT / "bridge_fmu/native/bridge_core.c"],
                   [WRAPPER_DIR, ROOT / "bridge_fmu/native"])
 
 

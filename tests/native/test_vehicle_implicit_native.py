@@ -86,7 +86,8 @@ def test_implicit_native_fmus_under_valgrind(tmp_path):
                     f"{side[c.target.split('.')[0]]}:{vr(c.target.split('.')[0], c.target.split('.', 1)[1])}"
                     for c in system.connections)
     assert conn.count(">") > 600            # 12 contacts: the compliance matrices are connected
-    rec = f"b:{vr('bridge', 'monitor.mid.uz')},a:{vr('vehicle', 'contact[1].Fz')},a:{vr('vehicle', 'contact[1].duz_used')}"
+    rec = (f"b:{vr('bridge', 'monitor.mid.uz')},a:{vr('vehicle', 'contact[1].Fz')},"
+           f"a:{vr('vehicle', 'contact[1].duz_used')}")
     params = ",".join([f"a:{vr('vehicle', k)}={float(v)!r}" for k, v in fmus["vehicle"][3].items()
                        if fmus["vehicle"][2][k].type == "Real"]
                       + [f"b:{vr('bridge', 'compliance_step')}={5e-3!r}"])

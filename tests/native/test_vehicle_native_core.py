@@ -11,15 +11,15 @@ import struct
 
 import numpy as np
 import pytest
-
 from vehicle_core_lib import CoreError, NativeVehicle, compiler_available, lib
-from vehicle_fmu.spec.irregularity import profile_max_frequency
+from vehicle_native_cases import CASES, bridge_inputs
+
 from vehicle_fmu.native_data import HEADER_BYTES, native_data, read_header
+from vehicle_fmu.spec.irregularity import profile_max_frequency
 from vehicle_fmu.spec.vehicle import load_vehicle
 from vehicle_fmu.vehicle_kernels.irregularity import harmonics
 from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles, build_profile
 from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
-from vehicle_native_cases import CASES, bridge_inputs
 
 pytestmark = pytest.mark.skipif(not compiler_available(), reason="no C compiler (gcc or cc) on PATH")
 

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from fmpy import extract
 from fmpy.validation import validate_fmu
+from vehicle_native_cases import CASES, bridge_inputs
 
 from vbi_common.native.build_native import find_compiler
 from vehicle_fmu.build import build_vehicle_fmu, vehicle_build_key
 from vehicle_fmu.spec.vehicle import load_vehicle
-from vehicle_native_cases import CASES, bridge_inputs
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "vehicle"))
 from vehicle_fmu_runner import FmuInstance, run_fmu  # noqa: E402  (the tests/vehicle helper)
@@ -196,7 +196,7 @@ def test_broken_model_data_is_refused_with_a_message(built, tmp_path, capsys):
         for p in sorted(d.rglob("*")):
             if p.is_file():
                 z.write(p, p.relative_to(d))
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate model"):   # fmpy raises a bare Exception
         FmuInstance(broken)
     out = capsys.readouterr().out
     assert "vehicle.bin: vehicle data: layout version 9" in out and "rebuild the FMU" in out
@@ -209,7 +209,7 @@ def test_wrong_guid_is_refused(built, capsys):
     md = read_model_description(str(native))
     fmu = FMU2Slave(guid="{00000000-0000-4000-8000-000000000000}", unzipDirectory=extract(str(native)),
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="wrong")
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate model"):   # fmpy raises a bare Exception
         fmu.instantiate()
     assert "modelDescription.xml and the resources come from different builds" in capsys.readouterr().out
 
@@ -241,10 +241,17 @@ def test_same_variables_and_model_structure_as_the_pythonfmu_fmu(built, case):
     from fmpy import read_model_description
     _, native, python = built[case]
     a, b = read_model_description(str(native)), read_model_description(str(python))
-    start = lambda v: None if v.start is None else float(v.start)   # "70" and "70.0" are one start value
-    row = lambda v: (v.name, v.valueReference, v.type, v.causality, v.variability, v.unit, start(v), v.description)
+
+    def start(v):
+        return None if v.start is None else float(v.start)   # "70" and "70.0" are one start value
+
+    def row(v):
+        return v.name, v.valueReference, v.type, v.causality, v.variability, v.unit, start(v), v.description
+
+    def deps(unknowns):
+        return [(u.variable.name, sorted(d.name for d in u.dependencies)) for u in unknowns]
+
     assert [row(v) for v in a.modelVariables] == [row(v) for v in b.modelVariables]
-    deps = lambda unknowns: [(u.variable.name, sorted(d.name for d in u.dependencies)) for u in unknowns]
     assert deps(a.outputs) == deps(b.outputs)
     assert deps(a.initialUnknowns) == deps(b.initialUnknowns)
     assert a.coSimulation.canGetAndSetFMUstate and a.coSimulation.canSerializeFMUstate

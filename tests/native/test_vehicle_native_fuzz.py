@@ -9,11 +9,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from vehicle_native_cases import CASES
 
 from vbi_common.native.build_native import find_compiler
 from vehicle_fmu.build import build_vehicle_fmu
 from vehicle_fmu.spec.vehicle import load_vehicle
-from vehicle_native_cases import CASES
 
 pytestmark = [pytest.mark.integration,
               pytest.mark.skipif(find_compiler() is None, reason="no C compiler: the native FMU cannot be built")]

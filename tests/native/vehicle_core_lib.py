@@ -42,8 +42,8 @@ def _build() -> Path:
     if not out.exists():
         cc = shutil.which("gcc") or shutil.which("cc")
         tmp = out.with_suffix(".tmp.so")
-        subprocess.run([cc, *CFLAGS, "-I", str(CORE), "-I", str(DATA), *map(str, sources), "-o", str(tmp), "-lm"], check=True,
-                       capture_output=True, text=True)
+        subprocess.run([cc, *CFLAGS, "-I", str(CORE), "-I", str(DATA), *map(str, sources), "-o", str(tmp), "-lm"],
+                       check=True, capture_output=True, text=True)
         tmp.replace(out)
     return out
 

@@ -17,8 +17,15 @@ from ctypes import byref
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+from fmpy.fmi2 import (
+    FMU2Slave,
+    calloc,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    free,
+)
 
 VALUES = [0.0, -0.0, 1e-3, -1e-3, 1.0, -1.0, 1e3, -1e3, 1e300, -1e300, 1e-300, math.nan, math.inf, -math.inf,
           0.05, -0.02, 2.5e-4]
@@ -153,7 +160,7 @@ def main(path: str, seed: int, n_calls: int) -> None:
                 f = new_instance()
                 t = 0.0
             else:
-                call("getFMUstate+free", lambda: f.freeFMUstate(f.getFMUstate()))
+                call("getFMUstate+free", lambda f=f: f.freeFMUstate(f.getFMUstate()))
         failed = sum(v for k, v in stats.items() if k.endswith(":3")) > before_fail
     f.freeInstance()
     print(json.dumps({"stats": stats, "violations": violations, "messages": len(messages)}))

@@ -9,6 +9,7 @@ from orchestrator.scenarios.parse import load_scenario
 from orchestrator.scenarios.systems import run_options
 from tests.orchestrator.issue14 import issue14_case
 
+
 def case(modes, start, acc, stop) -> str:
     return issue14_case("advice", "1e6", modes=modes, vehicle=f"start = {start}\nacceleration = {acc}", run=stop)
 

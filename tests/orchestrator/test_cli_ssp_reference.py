@@ -19,7 +19,8 @@ def read_csv(path):
 
 
 def test_run_reports_reference_figures(tmp_path, capsys):
-    assert main(["run", str(SCENARIO), "--out", str(tmp_path / "run"), "--cache", str(tmp_path / "c"), "--no-plot"]) == 0
+    argv = ["run", str(SCENARIO), "--out", str(tmp_path / "run"), "--cache", str(tmp_path / "c"), "--no-plot"]
+    assert main(argv) == 0
     out = capsys.readouterr().out
     assert "reference: monitor.mid.uz min = " in out and "holds" in out
     (ref,) = json.loads((tmp_path / "run" / "summary.json").read_text())["reference"]

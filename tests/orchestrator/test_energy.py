@@ -18,6 +18,7 @@ from orchestrator.scenarios.parse import load_scenario
 from tests.orchestrator.issue14 import issue14_case
 from vbi_common.errors import SimulationError
 
+
 #: The issue's case (tests/orchestrator/issue14.py: undamped beam, damper 1e3 N s/m), Jacobi.
 def case(k: str, h: str, scheme: str, extra: str) -> str:
     """The TOML text; explicit contacts unless ``extra`` says otherwise (this module checks the

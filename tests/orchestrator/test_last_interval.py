@@ -12,6 +12,7 @@ import orchestrator as vbi
 from orchestrator.scenarios.parse import load_scenario
 from tests.orchestrator.issue14 import issue14_case
 
+
 def case(scheme: str, stop: str) -> str:
     return issue14_case("last interval", "1e6", coupling=f'step = 1e-3\nscheme = "{scheme}"',
                         run=f"stop_time = {stop}\noutput_interval = 2e-3")

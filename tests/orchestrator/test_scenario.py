@@ -42,7 +42,8 @@ def test_bridge_and_vehicle_tables_are_validated_by_their_owners():
 
 
 def test_mixing_bridge_and_fmu_tables_is_an_error(tmp_path):
-    with pytest.raises(ScenarioError, match=r"bridge: unknown key \(value a table\); allowed here: .*\(a system file names its FMUs in \[\[fmu\]\]"):
+    with pytest.raises(ScenarioError, match=r"bridge: unknown key \(value a table\); allowed here: "
+                                            r".*\(a system file names its FMUs in \[\[fmu\]\]"):
         parse_scenario_text('[[fmu]]\nname = "a"\npath = "a.fmu"\n[bridge]\ntype = "beam"\n[run]\nstop_time = 1.0')
     with pytest.raises(ScenarioError, match=r"run.stop_time: required key is missing \(a number in s\)"):
         parse_scenario_text('[[fmu]]\nname = "a"\npath = "a.fmu"\n')

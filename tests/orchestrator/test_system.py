@@ -105,5 +105,6 @@ def test_fmu_without_a_binary_for_this_platform(tmp_path, gain_fmu):
             if not info.filename.startswith("binaries/linux64/"):
                 zout.writestr(info, zin.read(info.filename))
     with pytest.raises(ScenarioError, match=r"fmu\[1\].path: .*NoBinary.fmu has no binary for this platform "
-                                            r"\(binaries/linux64/VbiGain.so is missing; it has binaries for \['win64'\]\)"):
+                                            r"\(binaries/linux64/VbiGain.so is missing; "
+                                            r"it has binaries for \['win64'\]\)"):
         assemble(System(instances=(FmuInstance("g", stripped),)))

@@ -53,7 +53,7 @@ def error(system, scheme, order, h, **kw):
 def observed_order(system, scheme, order):
     errors = [error(system, scheme, order, h)[0] for h in STEPS]
     slope = np.polyfit(np.log(STEPS), np.log(errors), 1)[0]
-    print(f"{scheme} extrapolation {order}: errors {['%.3e' % e for e in errors]}, order {slope:.4f}")
+    print(f"{scheme} extrapolation {order}: errors {[f'{e:.3e}' for e in errors]}, order {slope:.4f}")
     return slope, errors
 
 

@@ -12,7 +12,6 @@ vibration after).
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 #: R3: (N intermediate coaches, coach length D m, bogie axle spacing d m, axle force P kN)
 HSLM = {

@@ -16,7 +16,6 @@ import pytest
 import orchestrator as vbi
 from orchestrator.references.checks import statistic
 from orchestrator.references.monolithic import solve_monolithic
-
 from scripts.record_monolithic import CHECK_RTOL, largest_difference, scenario_digest, with_monolithic_references
 
 from . import independent

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
+from vehicle_fmu_runner import FmuInstance, run_fmu
 
 from vehicle_fmu.build import build_vehicle_fmu
 from vehicle_fmu.spec.vehicle import load_vehicle
-from vehicle_fmu_runner import FmuInstance, run_fmu
 
 pytestmark = pytest.mark.integration
 
@@ -367,7 +367,10 @@ def test_lift_off_flight_time(fmus):
     assert lifted.sum() > 20
     assert np.all(res["contact[1].Fz"][lifted] == 0.0)
     assert np.all(res["contact[1].Fz"][~lifted] < 0.0)
-    road = lambda s: bump(s, 3.0, 1.0, 0.08)
+
+    def road(s):
+        return bump(s, 3.0, 1.0, 0.08)
+
     sol, F = quarter_car_reference(p, 0.0, speed, road, t_end, res["time"], events=True)
     ev = np.sort(np.concatenate(sol.t_events))
     assert len(ev) >= 2 and len(ev) % 2 == 0

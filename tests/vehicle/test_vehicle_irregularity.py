@@ -108,7 +108,8 @@ def test_slope_and_integral_consistent(shape):
     fd = (shape.evaluate(s + h)[0] - shape.evaluate(s - h)[0]) / (2 * h)
     assert d[smooth] == pytest.approx(fd[smooth], rel=1e-5, abs=1e-9)
     for a, b in [(-1.0, 0.7), (0.7, 5.3), (5.3, 11.0)]:
-        val = quad(lambda u: float(shape.evaluate(np.array(u))[0]), a, b, limit=200, points=[1.0, 2.0, 3.0, 4.5, 8.333, 9.0])[0]
+        val = quad(lambda u: float(shape.evaluate(np.array(u))[0]), a, b, limit=200,
+                   points=[1.0, 2.0, 3.0, 4.5, 8.333, 9.0])[0]
         assert shape.integral(np.array(b)) - shape.integral(np.array(a)) == pytest.approx(val, rel=1e-7, abs=1e-12)
 
 

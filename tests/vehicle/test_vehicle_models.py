@@ -87,10 +87,13 @@ def test_truck_frequencies_from_point_kinematics():
     # q = [z, theta, w1, w2, w3]; point at offset d: z + (d - d_g) theta
     d_g = TRUCK["cg_offset"]
     e = np.eye(5)
-    body = lambda d: e[0] + (d - d_g) * e[1]
-    points = [e[0], None, e[2], e[3], e[4]]
+
+    def body(d):
+        return e[0] + (d - d_g) * e[1]
+
     M = np.diag([TRUCK["body_mass"], TRUCK["pitch_inertia"], *TRUCK["wheel_mass"]])
-    springs = [(body(d), e[2 + i], k) for i, (d, k) in enumerate(zip(TRUCK["axle_offsets"], TRUCK["suspension_stiffness"]))]
+    springs = [(body(d), e[2 + i], k)
+               for i, (d, k) in enumerate(zip(TRUCK["axle_offsets"], TRUCK["suspension_stiffness"]))]
     contacts = [(e[2 + i], k) for i, k in enumerate(TRUCK["tyre_stiffness"])]
     _, K = geometric_matrices([], [], springs, contacts, 5)
     assert natural_frequencies(models()["truck"]) == pytest.approx(eig_hz(M, K), rel=1e-10)
@@ -102,8 +105,13 @@ def test_tractor_semitrailer_frequencies_from_constrained_energies():
     dk, dg1, dg2 = TST["kingpin_offset"], TST["tractor_cg_offset"], TST["trailer_cg_offset"]
     e = np.eye(8)
     z2 = e[0] + (dk - dg1) * e[1] + dg2 * e[2]
-    tractor = lambda d: e[0] + (d - dg1) * e[1]
-    trailer = lambda d_from_pin: z2 + (d_from_pin - dg2) * e[2]
+
+    def tractor(d):
+        return e[0] + (d - dg1) * e[1]
+
+    def trailer(d_from_pin):
+        return z2 + (d_from_pin - dg2) * e[2]
+
     points = [e[0], e[1], z2, e[2]] + [e[3 + i] for i in range(5)]
     masses = [TST["tractor_mass"], TST["tractor_pitch_inertia"], TST["trailer_mass"], TST["trailer_pitch_inertia"],
               *TST["wheel_mass"]]
@@ -120,8 +128,13 @@ def rail_car_hand(data):
     Lb, b = data.bogie_spacing, data.bogie_wheelbase
     e = np.eye(10)
     l = Lb / 2  # bogie centres at -l (front) and +l (rear) from the body cg (offset coordinates)
-    car = lambda d: e[0] + d * e[1]
-    bogie = lambda j, d: e[2 + 2 * j] + d * e[3 + 2 * j]
+
+    def car(d):
+        return e[0] + d * e[1]
+
+    def bogie(j, d):
+        return e[2 + 2 * j] + d * e[3 + 2 * j]
+
     springs = [(car(-l), bogie(0, 0.0), data.secondary_stiffness), (car(l), bogie(1, 0.0), data.secondary_stiffness)]
     for j in range(2):
         for i, d in enumerate((-b / 2, b / 2)):
@@ -151,8 +164,13 @@ def test_rigid_contact_rail_car_by_hand():
     d = ICE3
     e = np.eye(6)
     l, b = d.bogie_spacing / 2, d.bogie_wheelbase / 2
-    car = lambda x: e[0] + x * e[1]
-    bogie = lambda j, x: e[2 + 2 * j] + x * e[3 + 2 * j]
+
+    def car(x):
+        return e[0] + x * e[1]
+
+    def bogie(j, x):
+        return e[2 + 2 * j] + x * e[3 + 2 * j]
+
     springs = [(car(-l), bogie(0, 0.0), d.secondary_stiffness), (car(l), bogie(1, 0.0), d.secondary_stiffness)]
     contacts = [(bogie(j, x), d.primary_stiffness) for j in range(2) for x in (-b, b)]
     _, K = geometric_matrices([], [], springs, contacts, 6)

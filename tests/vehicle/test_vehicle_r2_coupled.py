@@ -62,7 +62,10 @@ def couple(vehicle_path, bridge_path, acceleration, h, n_contacts=1, t_end=None)
     for inst in (veh, bri):
         inst.fmu.exitInitializationMode()
     ks = range(1, n_contacts + 1)
-    names = lambda *what: [f"contact[{k}].{w}" for k in ks for w in what]
+
+    def names(*what):
+        return [f"contact[{k}].{w}" for k in ks for w in what]
+
     vout, bout = names("s", "v", "Fz"), names("uz", "duz", "dduz")
     state = veh.get(vout)
     bri.set(dict(zip(vout, state)) | dict.fromkeys(names("dFz"), 0.0))

@@ -82,7 +82,8 @@ def test_contact_on_a_path_the_bridge_does_not_have():
     assert bridge is not None and not pc.problems
     spec = load_vehicle(dict(QC, path=2))
     check_contact_paths(spec, bridge.n_paths, pc)
-    assert [str(p) for p in pc.problems] == ["vehicle.path: contact 1 runs on path 2, but the bridge has 1 path(s) (1..1)"]
+    assert [str(p) for p in pc.problems] == [
+        "vehicle.path: contact 1 runs on path 2, but the bridge has 1 path(s) (1..1)"]
     with pytest.raises(ScenarioError, match=r"vehicle\.path: contact 1 runs on path 2"):
         pc.raise_if_any()
 

@@ -55,7 +55,8 @@ def test_full_car_spec():
      ["vehicle.irregularity_tracks: unknown irregularity_tracks mode 'per_wheel'; expected one of "
       "['identical', 'independent']"]),
     (dict(TRUCK, paths={"left": 1, "right": 2}),
-     ["vehicle.paths: paths by side need left and right wheels (track_width); this truck has contacts on its centre line"]),
+     ["vehicle.paths: paths by side need left and right wheels (track_width); "
+      "this truck has contacts on its centre line"]),
     (dict(FULL, paths={"left": 1, "middle": 2}),
      ["vehicle.paths: a table of paths needs exactly the keys left and right, got ['left', 'middle']"]),
     (dict(FULL, paths=[1, "left", 0, 2]),

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Callable, Dict, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -47,7 +47,7 @@ class FmuInstance:
 
 
 def run_fmu(path, h: float, t_end: float, outputs: Sequence[str], parameters: Mapping[str, float] | None = None,
-            inputs: Callable[[float], Mapping[str, float]] | None = None) -> Dict[str, np.ndarray]:
+            inputs: Callable[[float], Mapping[str, float]] | None = None) -> dict[str, np.ndarray]:
     """Run with exchange step ``h``; inputs(t) are set at every t_n before outputs are read.
 
     Returns a dict of arrays including ``time``.

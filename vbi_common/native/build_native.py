@@ -36,9 +36,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 WRAPPER_DIR = Path(__file__).resolve().parent / "fmi2"
 WRAPPER_SOURCES = ("fmi2Functions.c", "vbi_instance.c", "vbi_fmustate.c")

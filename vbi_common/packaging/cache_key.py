@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import functools
 import hashlib
+from collections.abc import Iterable
 from importlib import metadata
 from pathlib import Path
-from typing import Iterable
 
 from vbi_common import fmu_ports
 
@@ -53,7 +53,7 @@ def build_digest(builder: Iterable[Path]) -> str:
     return _digest(tuple(str(Path(b).resolve()) for b in builder))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _digest(builder: tuple[str, ...]) -> str:
     # once per process: the sources do not change under a running program, and a sweep
     # asks for the key of every variant

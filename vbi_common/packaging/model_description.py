@@ -8,8 +8,8 @@ table that is the single source of truth for an FMU's variables.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 from xml.etree import ElementTree as ET
 
 from vbi_common import __version__

@@ -18,8 +18,8 @@ An importer on another platform compiles ``sources/`` (the .c files listed in
 from __future__ import annotations
 
 import zipfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 

@@ -14,8 +14,8 @@ import shutil
 import sys
 import tempfile
 import zipfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 

@@ -15,7 +15,8 @@ inside an FMU sees a name.
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence, Tuple
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 from vbi_common.errors import ProblemCollector
 
@@ -26,7 +27,7 @@ def _entry_ok(p: Any) -> bool:
     return (isinstance(p, int) and not isinstance(p, bool) and p >= 1) or (isinstance(p, str) and bool(p))
 
 
-def parse_paths(table: Mapping, problems: ProblemCollector, key: str, model) -> Tuple[Any, ...] | None:
+def parse_paths(table: Mapping, problems: ProblemCollector, key: str, model) -> tuple[Any, ...] | None:
     """The path of each contact (index or name), or None after a problem.
 
     ``model`` is the assembled VehicleModel (None when it could not be built: only the
@@ -55,7 +56,7 @@ def parse_paths(table: Mapping, problems: ProblemCollector, key: str, model) -> 
     return None if n_contacts is None else tuple([p] * n_contacts)
 
 
-def _by_side(v: Mapping, problems: ProblemCollector, key: str, model) -> Tuple[Any, ...] | None:
+def _by_side(v: Mapping, problems: ProblemCollector, key: str, model) -> tuple[Any, ...] | None:
     if set(v) != {"left", "right"}:
         problems.add(f"{key}.paths", f"a table of paths needs exactly the keys left and right, got {sorted(v)!r}")
         return None
@@ -74,7 +75,7 @@ def _by_side(v: Mapping, problems: ProblemCollector, key: str, model) -> Tuple[A
 
 
 def resolve_paths(contact_paths: Sequence[Any], path_names: Sequence[str], problems: ProblemCollector,
-                  key: str = "vehicle") -> Tuple[int, ...] | None:
+                  key: str = "vehicle") -> tuple[int, ...] | None:
     """Path names to 1-based indices (indices pass through); a problem for an unknown name."""
     out = []
     for k, p in enumerate(contact_paths, start=1):

@@ -6,8 +6,8 @@ from __future__ import annotations
 import csv
 import io
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Dict, List, Sequence
 
 import numpy as np
 
@@ -15,7 +15,7 @@ from vbi_common.errors import ProblemCollector
 
 
 def read_csv_columns(path: Path, columns: Sequence[str], problems: ProblemCollector, key: str
-                     ) -> Dict[str, np.ndarray] | None:
+                     ) -> dict[str, np.ndarray] | None:
     """Read numeric columns by header name from a CSV file (``#`` lines are comments)."""
     try:
         text = path.read_text(encoding="utf-8")
@@ -34,7 +34,7 @@ def read_csv_columns(path: Path, columns: Sequence[str], problems: ProblemCollec
                           f"its header is {header!r}, expected columns {list(columns)!r}")
         return None
     idx = [header.index(c) for c in columns]
-    data: Dict[str, List[float]] = {c: [] for c in columns}
+    data: dict[str, list[float]] = {c: [] for c in columns}
     for line_no, row in enumerate(rows[1:], start=2):
         for c, i in zip(columns, idx):
             try:

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Dict, Mapping, Sequence, Tuple
+from typing import Any
 
 import numpy as np
 
@@ -15,10 +16,10 @@ from vehicle_fmu.vehicle_kernels.irregularity.spectra import FRA_CLASSES, ISO860
 IRREGULARITY_TYPES = ("none", "iso8608", "fra", "german", "step", "ramp", "cosine_bump", "sine", "csv")
 
 
-def _parse_component(t: KeyTable, base_dir: Path) -> Tuple[Dict[str, Any] | None, int | None]:
+def _parse_component(t: KeyTable, base_dir: Path) -> tuple[dict[str, Any] | None, int | None]:
     kind = t.choice("type", IRREGULARITY_TYPES, what="irregularity type")
     seed = None
-    comp: Dict[str, Any] = {"type": kind}
+    comp: dict[str, Any] = {"type": kind}
     if kind in SPECTRA:
         if kind == "iso8608":
             comp["class"] = t.choice("class", list(ISO8608_CLASSES), what="ISO 8608 road class")
@@ -62,7 +63,7 @@ def _parse_component(t: KeyTable, base_dir: Path) -> Tuple[Dict[str, Any] | None
 
 
 def parse_irregularity(value: Any, problems: ProblemCollector, key: str,
-                       base_dir: Path) -> Tuple[Tuple[Dict[str, Any], ...], int]:
+                       base_dir: Path) -> tuple[tuple[dict[str, Any], ...], int]:
     """Validate ``irregularity`` (a table or an array of tables).
 
     Returns the JSON-able components (CSV data embedded) and the common seed (0 if

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Mapping, Tuple
+from typing import Any
 
 import numpy as np
 
@@ -70,12 +71,12 @@ class VehicleSpec:
     speed: float
     start: float
     acceleration: float
-    parameters: Tuple[Tuple[str, Any], ...]
-    irregularity: Tuple[Dict[str, Any], ...]
+    parameters: tuple[tuple[str, Any], ...]
+    irregularity: tuple[dict[str, Any], ...]
     seed: int
     patch_length: float
     gravity: float
-    contact_paths: Tuple[int | str, ...]
+    contact_paths: tuple[int | str, ...]
     max_substep: float
     model: VehicleModel = field(compare=False, repr=False)
     horizontal_forces: bool = False
@@ -86,12 +87,13 @@ class VehicleSpec:
         return len(self.contact_paths)
 
     @property
-    def contact_offsets(self) -> Tuple[float, ...]:
+    def contact_offsets(self) -> tuple[float, ...]:
         return tuple(self.model.contact_offsets.tolist())
 
-    def build_data(self) -> Dict[str, Any]:
+    def build_data(self) -> dict[str, Any]:
         """Everything fixed at build (no speed, start, acceleration or seed), JSON-able."""
-        data = {"type": self.type, "parameters": [[k, list(v) if isinstance(v, tuple) else v] for k, v in self.parameters],
+        data = {"type": self.type,
+                "parameters": [[k, list(v) if isinstance(v, tuple) else v] for k, v in self.parameters],
                 "irregularity": list(self.irregularity), "patch_length": self.patch_length, "gravity": self.gravity,
                 "contact_paths": list(self.contact_paths), "max_substep": self.max_substep}
         if self.horizontal_forces:
@@ -150,7 +152,7 @@ def parse_vehicle(table: dict, problems: ProblemCollector, key: str = "vehicle",
     speed, accel = motion["speed"], motion["acceleration"]
     if speed is not None and accel is not None and speed == 0.0 and accel < 0.0:
         problems.add(f"{key}.acceleration", f"a vehicle at rest cannot brake (speed 0, acceleration {accel!r})")
-    comps: Tuple[Dict[str, Any], ...] = ()
+    comps: tuple[dict[str, Any], ...] = ()
     seed = 0
     if "irregularity" in table:
         comps, seed = parse_irregularity(table["irregularity"], problems, f"{key}.irregularity", base_dir)

@@ -8,8 +8,9 @@ or None. ``vehicle_fmu/README.md`` documents every key.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable, Dict, Tuple
+from typing import Any
 
 from vbi_common.keys import REQUIRED, KeyTable
 from vehicle_fmu.spec.csv_columns import read_csv_columns
@@ -27,10 +28,10 @@ _WHEEL_KEYS = (("wheel_mass", "kg", True, None), ("suspension_stiffness", "N/m",
 MAX_CARS = 100
 
 
-def _axle_keys(t: KeyTable, n: int | None, sides: int = 1) -> Dict[str, Any]:
+def _axle_keys(t: KeyTable, n: int | None, sides: int = 1) -> dict[str, Any]:
     """Per-axle keys: a number for every axle (wheel), a list of ``n`` (per axle) or, with
     left and right wheels (sides = 2), of ``2 n`` numbers (per wheel). n None: unknown."""
-    out: Dict[str, Any] = {}
+    out: dict[str, Any] = {}
     for name, unit, positive, default in _WHEEL_KEYS:
         kw = dict(positive=True) if positive else dict(default=default, nonnegative=True)
         if sides == 1 or n is None or not isinstance(t.data.get(name), list):
@@ -45,12 +46,12 @@ def _axle_keys(t: KeyTable, n: int | None, sides: int = 1) -> Dict[str, Any]:
     return out
 
 
-def _heights(t: KeyTable, *names: str) -> Dict[str, Any]:
+def _heights(t: KeyTable, *names: str) -> dict[str, Any]:
     """Centre-of-gravity and link heights above the road (m, >= 0, default 0)."""
     return {n: t.number(n, "m", 0.0, nonnegative=True) for n in names}
 
 
-def _sides(t: KeyTable, n_axles: int | None, roll_keys: Tuple[str, ...]) -> Tuple[Dict[str, Any], int]:
+def _sides(t: KeyTable, n_axles: int | None, roll_keys: tuple[str, ...]) -> tuple[dict[str, Any], int]:
     """``track_width`` (a number or one per axle) and the roll inertias it needs."""
     if not t.has("track_width"):
         t.allow(*roll_keys)
@@ -59,7 +60,7 @@ def _sides(t: KeyTable, n_axles: int | None, roll_keys: Tuple[str, ...]) -> Tupl
                 t.problem(k, "a roll inertia needs track_width (left and right wheels)")
         return {}, 1
     tw = t.numbers("track_width", "m", n_axles, positive=True, each="axle")
-    p: Dict[str, Any] = {"track_width": tw[0] if tw is not None and len(set(tw)) == 1 else tw}
+    p: dict[str, Any] = {"track_width": tw[0] if tw is not None and len(set(tw)) == 1 else tw}
     for k in roll_keys:
         p[k] = t.number(k, "kg m^2", positive=True)
     return p, 2
@@ -90,8 +91,8 @@ def _moving_force(t: KeyTable, base_dir: Path, g: float):
     if upward:
         i, f = upward[0]
         key = t.key_of("axle_file") if where else f"{t.key_of('loads')}[{i}]"
-        t.problems.add(key, (f"{'row ' + str(i) + ' of ' + where + ': ' if where else ''}a load is Fz, the force on the "
-                             f"bridge (weight is negative, e.g. -170e3 N); got {f!r} > 0"))
+        t.problems.add(key, (f"{'row ' + str(i) + ' of ' + where + ': ' if where else ''}a load is Fz, "
+                             f"the force on the bridge (weight is negative, e.g. -170e3 N); got {f!r} > 0"))
         return None
     if len(loads) != len(offsets):
         t.problem("offsets", f"expected {len(loads)} offsets (one per load), got {len(offsets)}")
@@ -114,7 +115,8 @@ def _sprung_mass(t, base_dir, g):
 
 
 def _quarter_car(t, base_dir, g):
-    p = dict(body_mass=t.number("body_mass", "kg", positive=True), wheel_mass=t.number("wheel_mass", "kg", positive=True),
+    p = dict(body_mass=t.number("body_mass", "kg", positive=True),
+             wheel_mass=t.number("wheel_mass", "kg", positive=True),
              suspension_stiffness=t.number("suspension_stiffness", "N/m", positive=True),
              tyre_stiffness=t.number("tyre_stiffness", "N/m", positive=True),
              suspension_damping=t.number("suspension_damping", "N s/m", 0.0, nonnegative=True),
@@ -135,7 +137,8 @@ def _two_axle(t, base_dir, g, kind: str):
                               roll_inertia=t.number("roll_inertia", "kg m^2", positive=True)), 2
     p = dict(body_mass=t.number("body_mass", "kg", positive=True),
              pitch_inertia=t.number("pitch_inertia", "kg m^2", positive=True),
-             wheelbase=t.number("wheelbase", "m", positive=True), cg_offset=t.number("cg_offset", "m", nonnegative=True))
+             wheelbase=t.number("wheelbase", "m", positive=True),
+             cg_offset=t.number("cg_offset", "m", nonnegative=True))
     p.update(_axle_keys(t, 2, sides), **_heights(t, "cg_height"), **sides_p)
     if p["wheelbase"] is not None and p["cg_offset"] is not None and p["cg_offset"] > p["wheelbase"]:
         t.problem("cg_offset", f"must lie between the axles (0 .. {p['wheelbase']!r} m behind the front axle), "
@@ -200,12 +203,12 @@ _RAIL_SIDE_KEYS = ("track_width", "primary_spacing", "secondary_spacing", "body_
 _RAIL_HEIGHTS = ("body_cg_height", "bogie_cg_height", "pivot_height")
 
 
-def _rail_data(t: KeyTable) -> Dict[str, Any]:
+def _rail_data(t: KeyTable) -> dict[str, Any]:
     preset = t.choice("preset", list(library.RAIL_CAR_PRESETS), None, what="rail car preset")
     base = dict(library.RAIL_CAR_PRESETS[preset].__dict__) if preset else {}
     if t.has("track_width"):
         base = {k: v / 2.0 if k in _PER_SIDE else v for k, v in base.items()}
-    p: Dict[str, Any] = {}
+    p: dict[str, Any] = {}
     for name, unit in _RAIL_UNITS.items():
         damping = name.endswith("damping")
         p[name] = t.number(name, unit, base.get(name, 0.0 if damping else REQUIRED),
@@ -213,7 +216,7 @@ def _rail_data(t: KeyTable) -> Dict[str, Any]:
     return p
 
 
-def _rail_extras(t: KeyTable, p: Dict[str, Any]) -> None:
+def _rail_extras(t: KeyTable, p: dict[str, Any]) -> None:
     """Heights, ``contact`` and the left/right keys of a rail car or train (into ``p``)."""
     p["contact"] = t.choice("contact", ["hertz", "rigid"], "hertz", what="rail contact model")
     p.update(_heights(t, *_RAIL_HEIGHTS))
@@ -232,7 +235,7 @@ def _rail_extras(t: KeyTable, p: Dict[str, Any]) -> None:
                 t.problem(k, "needs track_width (left and right wheels)")
 
 
-def _rail_make_args(q: Dict[str, Any]) -> Dict[str, Any]:
+def _rail_make_args(q: dict[str, Any]) -> dict[str, Any]:
     sides = q.pop("sides", None)
     return dict(contact=q.pop("contact"), sides=None if sides is None else RailCarSides(**sides),
                 heights=tuple(q.pop(k) for k in _RAIL_HEIGHTS))
@@ -271,7 +274,7 @@ def _train(t, base_dir, g):
 
 
 #: Vehicle types and their parsers (keys read by each parser are its allowed keys).
-VEHICLE_TYPES: Dict[str, Callable] = {
+VEHICLE_TYPES: dict[str, Callable] = {
     "moving_force": _moving_force, "hslm": _hslm, "sprung_mass": _sprung_mass, "quarter_car": _quarter_car,
     "half_car": _half_car, "full_car": _full_car, "truck": _truck, "tractor_semitrailer": _tractor_semitrailer,
     "rail_car": _rail_car, "train": _train,

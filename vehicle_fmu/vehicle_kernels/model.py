@@ -15,7 +15,8 @@ track surface height under each contact (irregularity + bridge deflection) and
 ``F >= 0`` is the compressive contact force on the vehicle (the bridge gets
 ``Fz = -F``), ``a(t)`` the vehicle's longitudinal acceleration (0 once stopped) and
 ``P`` the pitch moments its braking or traction forces cause (load transfer, from the
-centre-of-gravity heights; zero when they are 0, see :mod:`.models.longitudinal`). Contact laws (methods as data, :data:`CONTACT_LAWS`):
+centre-of-gravity heights; zero when they are 0, see :mod:`.models.longitudinal`).
+Contact laws (methods as data, :data:`CONTACT_LAWS`):
 
 * ``linear``: ``F = max(0, k delta + c delta')`` while ``delta > 0``, else 0
   (tyre, or the spring of a sprung mass);
@@ -31,7 +32,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from typing import Any, Dict, Tuple
+from typing import Any
 
 import numpy as np
 
@@ -93,14 +94,14 @@ class VehicleModel:
     """
 
     kind: str
-    dof_names: Tuple[str, ...]
-    dof_units: Tuple[str, ...]
+    dof_names: tuple[str, ...]
+    dof_units: tuple[str, ...]
     mass: np.ndarray
     gravity_load: np.ndarray
     suspension_map: np.ndarray
     suspension_stiffness: np.ndarray
     suspension_damping: np.ndarray
-    suspension_names: Tuple[str, ...]
+    suspension_names: tuple[str, ...]
     contact_map: np.ndarray
     contact_law: np.ndarray
     contact_stiffness: np.ndarray
@@ -113,7 +114,7 @@ class VehicleModel:
     longitudinal_load: np.ndarray | None = None
     contact_longitudinal: np.ndarray | None = None
     contact_lateral: np.ndarray | None = None
-    _cache: Dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
         for name, size in (("longitudinal_load", len(self.dof_names)),
@@ -147,7 +148,7 @@ class VehicleModel:
         S = self.suspension_map
         return S.T @ (self.suspension_damping[:, None] * S)
 
-    def operators(self) -> Dict[str, np.ndarray]:
+    def operators(self) -> dict[str, np.ndarray]:
         """``M^-1`` premultiplied operators used by :func:`accelerations` (cached)."""
         if not self._cache:
             if self.n_dofs:
@@ -179,11 +180,11 @@ class VehicleModel:
         return json.dumps(d)
 
     @staticmethod
-    def from_json(text: str) -> "VehicleModel":
+    def from_json(text: str) -> VehicleModel:
         """Inverse of :meth:`to_json`."""
         d = json.loads(text)
         n = len(d["dof_names"])
-        kw: Dict[str, Any] = {}
+        kw: dict[str, Any] = {}
         for name, v in d.items():
             if name in ("kind", "weight", "gravity"):
                 kw[name] = v
@@ -194,7 +195,8 @@ class VehicleModel:
             else:
                 kw[name] = np.asarray(v, dtype=float)
         for name, cols in (("mass", n), ("suspension_map", n), ("contact_map", n)):
-            kw[name] = kw[name].reshape(-1, cols) if kw[name].size else np.zeros((0 if name == "mass" else len(d[name]), cols))
+            kw[name] = (kw[name].reshape(-1, cols) if kw[name].size
+                        else np.zeros((0 if name == "mass" else len(d[name]), cols)))
         if n == 0:
             kw["mass"] = np.zeros((0, 0))
         return VehicleModel(**kw)
@@ -235,7 +237,7 @@ def track_loads(model: VehicleModel, F: np.ndarray, r_acc: np.ndarray | float = 
 
 
 def accelerations(model: VehicleModel, x: np.ndarray, xd: np.ndarray, r: np.ndarray,
-                  rd: np.ndarray, acc: float = 0.0) -> Tuple[np.ndarray, np.ndarray]:
+                  rd: np.ndarray, acc: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Generalized accelerations and contact forces.
 
     Parameters
@@ -308,7 +310,8 @@ def static_equilibrium(model: VehicleModel, r: np.ndarray | None = None,
     k0 = np.where(ops["hertz"], kh, k0)
     fixed = np.where(ops["force"], model.contact_load, 0.0)
     x = np.linalg.solve(K + W.T @ (k0[:, None] * W), G + W.T @ (k0 * r + fixed))
-    d_floor = np.where(ops["hertz"], (1e-3 * mean_load / np.maximum(model.contact_stiffness, 1e-300)) ** (2.0 / 3.0), 0.0)
+    d_floor = np.where(ops["hertz"],
+                       (1e-3 * mean_load / np.maximum(model.contact_stiffness, 1e-300)) ** (2.0 / 3.0), 0.0)
 
     def residual(x):
         d = r - W @ x

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-from typing import List, Tuple
 
-
-def dof_port_names(dof_name: str) -> Tuple[str, str, str]:
+def dof_port_names(dof_name: str) -> tuple[str, str, str]:
     """Displacement, velocity and acceleration outputs of one generalized coordinate.
 
     ``body.z`` -> ``body.z``, ``body.vz``, ``body.az``;
@@ -26,5 +24,5 @@ def contact_name(k: int, what: str) -> str:
     return f"contact[{k}].{what}"
 
 
-def suspension_port_names(names) -> List[str]:
+def suspension_port_names(names) -> list[str]:
     return [f"{n}.F" for n in names]

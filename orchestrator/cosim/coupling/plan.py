@@ -14,8 +14,8 @@ Groups are in order of first appearance, as every call sequence of the master.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 

@@ -18,8 +18,9 @@ import atexit
 import ctypes
 import shutil
 import tempfile
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 from orchestrator.cosim.fmi.archive import safe_extract
 from orchestrator.cosim.fmi.fmu_info import FmuInfo

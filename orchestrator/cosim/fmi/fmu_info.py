@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import zipfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from orchestrator.cosim.fmi.archive import check_archive, check_shared_library
 from vbi_common.errors import Problem, ScenarioError

@@ -12,8 +12,8 @@ a rebuilt file gets new instances) and instance name, which goes into
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 from orchestrator.cosim.fmi.adapter import FmuAdapter
 from orchestrator.cosim.fmi.fmu_info import FmuInfo

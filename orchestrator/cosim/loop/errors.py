@@ -10,8 +10,9 @@ FMU's adapter, the one place that turns statuses into errors) or a
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NoReturn, Sequence
+from typing import TYPE_CHECKING, NoReturn
 
 from vbi_common.errors import SimulationError
 

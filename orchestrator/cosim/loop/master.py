@@ -44,6 +44,8 @@ from orchestrator.cosim.system import Assembly
 #: Doubles per contact in LoopBuffers.energy (VBI_ENERGY of vbi_cosim.h): W_bridge, W_vehicle,
 #: integral |P_bridge|, P_bridge and P_vehicle at the last communication point, steps loaded.
 ENERGY_FIELDS = 6
+#: The energy check a loop runs with when none is given (the defaults of EnergyCheck; frozen, so shared).
+_DEFAULT_ENERGY = EnergyCheck()
 
 __all__ = ["ENERGY_FIELDS", "HISTORY", "IterationOptions", "LoopBuffers", "Master"]
 
@@ -84,7 +86,7 @@ class LoopBuffers:
     per contact and in total at each recorded row.
     """
 
-    def __init__(self, plan: Plan, rows: int, steps: int, energy: EnergyCheck = EnergyCheck(),
+    def __init__(self, plan: Plan, rows: int, steps: int, energy: EnergyCheck = _DEFAULT_ENERGY,
                  adaptive: AdaptiveRun | None = None):
         nc = plan.n_conn
         ne = plan.energy_conn.shape[0]
@@ -142,7 +144,7 @@ class Master:
 
     def __init__(self, assembly: Assembly, adapters: list[FmuAdapter], t0: float, h: float,
                  iteration: IterationOptions = IterationOptions(), every: int = 1, steps: int = 0,
-                 energy: EnergyCheck = EnergyCheck(), t_last: float | None = None,
+                 energy: EnergyCheck = _DEFAULT_ENERGY, t_last: float | None = None,
                  adaptive: AdaptiveRun | None = None):
         self.assembly = assembly
         self.adapters = adapters

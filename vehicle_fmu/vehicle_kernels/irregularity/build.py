@@ -31,7 +31,7 @@ shapes and tabulated data.
 
 from __future__ import annotations
 
-from typing import Dict, List, Mapping, Sequence, Tuple
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -73,9 +73,9 @@ class Harmonic(Profile):
         self.frequencies = np.asarray(frequencies, dtype=float)
         self.phases = np.asarray(phases, dtype=float)
         self.ds = knot_spacing(self.frequencies)
-        self._blocks: Dict[int, Tabulated] = {}
+        self._blocks: dict[int, Tabulated] = {}
 
-    def exact(self, s, slope: bool = True) -> Tuple[np.ndarray, np.ndarray | None]:
+    def exact(self, s, slope: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """Direct summation, (r, dr/ds), for arrays of moderate size (slope None if not asked)."""
         s = np.asarray(s, dtype=float)
         k = 2 * np.pi * self.frequencies
@@ -129,7 +129,7 @@ class Harmonic(Profile):
 
 def spectrum_cells(spectrum: str, class_value, min_frequency: float | None = None,
                    max_frequency: float | None = None, n_harmonics: int = 1000,
-                   min_spacing: float = 1e-3) -> Tuple[np.ndarray, np.ndarray]:
+                   min_spacing: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """Cell edges (cycles/m, shape (m + 1,)) and harmonic amplitudes (m, shape (m,)) of a
     random component: everything about it that does not depend on the seed."""
     spec = SPECTRA[spectrum]
@@ -179,7 +179,7 @@ def build_profile(components: Sequence[Mapping], seed: int, patch_length: float 
     :mod:`vehicle_fmu.spec.vehicle`). Random components are numbered in order for their
     random streams, from ``stream_offset`` on.
     """
-    parts: List[Profile] = []
+    parts: list[Profile] = []
     n_random = 0
     for c in components:
         t = c["type"]
@@ -206,7 +206,7 @@ def build_profile(components: Sequence[Mapping], seed: int, patch_length: float 
     return profile.smoothed(patch_length)
 
 
-def profile_tracks(contact_paths: Sequence[int], mode: str = "identical") -> Tuple[List[int], List[int]]:
+def profile_tracks(contact_paths: Sequence[int], mode: str = "identical") -> tuple[list[int], list[int]]:
     """Which profile each contact sees, and the path each profile belongs to.
 
     ``identical``: one profile (track 0, path 1's) under every contact. ``independent``:

@@ -36,8 +36,6 @@ and ``r_j = sum_i A_i c``, ``r'_j = -sum_i A_i k_i s``. The rotation error is be
 
 from __future__ import annotations
 
-from typing import Tuple
-
 import numpy as np
 
 MASK = (1 << 64) - 1
@@ -79,7 +77,7 @@ def uniforms(seed: int, stream: int, count: int) -> np.ndarray:
 
 
 def draw_harmonics(cell_lo: np.ndarray, cell_width: np.ndarray, seed: int,
-                   stream: int) -> Tuple[np.ndarray, np.ndarray]:
+                   stream: int) -> tuple[np.ndarray, np.ndarray]:
     """Frequencies (cycles/m) and phases (rad) of one random component, shape (m,) each."""
     m = len(cell_lo)
     u = uniforms(seed, stream, 2 * m)
@@ -120,7 +118,7 @@ def knot_spacing(frequencies: np.ndarray) -> float:
 
 
 def block_table(amplitudes: np.ndarray, frequencies: np.ndarray, phases: np.ndarray, ds: float,
-                b: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Knots (m), heights (m) and slopes of table block ``b``, shape (BLOCK + 1,) each."""
     knots = (b * BLOCK + np.arange(BLOCK + 1)) * ds
     k = TWO_PI * frequencies

@@ -7,8 +7,8 @@ bridge; it returns the height (m, z up) and the slope dr/ds. Random profiles
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence, Tuple
 
 import numpy as np
 
@@ -16,7 +16,7 @@ import numpy as np
 class Profile:
     """Base class: ``evaluate(s) -> (r, dr/ds)``, ``curvature(s)``, ``integral(s)``, ``smoothed(L)``."""
 
-    def evaluate(self, s: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:  # pragma: no cover
+    def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover
         """Height r (m, z up) and slope dr/ds at path coordinates ``s`` (m), same shape as s."""
         raise NotImplementedError
 
@@ -28,7 +28,7 @@ class Profile:
         """Second derivative d2r/ds2, 1/m (0 across kinks and steps: their impulses are dropped)."""
         return np.zeros_like(np.asarray(s, dtype=float))
 
-    def smoothed(self, patch_length: float) -> "Profile":
+    def smoothed(self, patch_length: float) -> Profile:
         """The moving average over a tyre patch of ``patch_length`` m (itself if 0)."""
         return self if patch_length <= 0 else PatchAverage(self, patch_length)
 

@@ -7,16 +7,17 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, Dict
+from typing import Any
 
 import numpy as np
 
-ISO8608_CLASSES: Dict[str, float] = {  # G_d(n0 = 0.1 cycles/m), m^3
+ISO8608_CLASSES: dict[str, float] = {  # G_d(n0 = 0.1 cycles/m), m^3
     "A": 16e-6, "B": 64e-6, "C": 256e-6, "D": 1024e-6,
     "E": 4096e-6, "F": 16384e-6, "G": 65536e-6, "H": 262144e-6,
 }
-FRA_CLASSES: Dict[int, float] = {1: 15.53e-8, 2: 8.85e-8, 3: 4.92e-8, 4: 2.75e-8, 5: 1.57e-8, 6: 0.98e-8}
+FRA_CLASSES: dict[int, float] = {1: 15.53e-8, 2: 8.85e-8, 3: 4.92e-8, 4: 2.75e-8, 5: 1.57e-8, 6: 0.98e-8}
 FRA_N1, FRA_N2 = 0.0233, 0.131           # cycles/m
 GERMAN_AV, GERMAN_OC, GERMAN_OR = 4.032e-7, 0.8246, 0.0206  # m^2 rad/m, rad/m, rad/m
 
@@ -49,7 +50,7 @@ class Spectrum:
     max_frequency: float
 
 
-SPECTRA: Dict[str, Spectrum] = {
+SPECTRA: dict[str, Spectrum] = {
     "iso8608": Spectrum(iso8608_psd, "class", 0.0078, 4.0),
     "fra": Spectrum(fra_psd, "class", 0.01, 1.0),
     "german": Spectrum(german_psd, None, 0.01, 1.0),

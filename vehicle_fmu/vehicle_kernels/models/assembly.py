@@ -10,8 +10,8 @@ by ``z + (d - d_g) pitch + (y - y_g) roll``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
-from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
@@ -31,17 +31,17 @@ class PlanarAssembly:
 
     def __init__(self, gravity: float):
         self.g = gravity
-        self.names: List[str] = []
-        self.units: List[str] = []
-        self.masses: List[float] = []
-        self.translational: List[bool] = []
-        self.bodies: Dict[str, Tuple[int, int | None, float, int | None, float]] = {}
-        self.longitudinal: List[LongitudinalBody] = []
-        self.springs: List[Tuple[np.ndarray, np.ndarray, float, float, str]] = []
-        self.contacts: List[Tuple[np.ndarray, str, float, float, float]] = []
-        self.contact_masses: List[float] = []
-        self.contact_carriers: List[str] = []
-        self.contact_lateral: List[float] = []
+        self.names: list[str] = []
+        self.units: list[str] = []
+        self.masses: list[float] = []
+        self.translational: list[bool] = []
+        self.bodies: dict[str, tuple[int, int | None, float, int | None, float]] = {}
+        self.longitudinal: list[LongitudinalBody] = []
+        self.springs: list[tuple[np.ndarray, np.ndarray, float, float, str]] = []
+        self.contacts: list[tuple[np.ndarray, str, float, float, float]] = []
+        self.contact_masses: list[float] = []
+        self.contact_carriers: list[str] = []
+        self.contact_lateral: list[float] = []
 
     def _dof(self, name: str, unit: str, inertia: float, translational: bool) -> int:
         self.names.append(name)
@@ -101,7 +101,10 @@ class PlanarAssembly:
         transfer from them and the heights (:mod:`.longitudinal`).
         """
         n = len(self.names)
-        pad = lambda row: np.concatenate([row, np.zeros(n - len(row))])
+
+        def pad(row):
+            return np.concatenate([row, np.zeros(n - len(row))])
+
         M = np.diag(self.masses)
         G = np.array([-m * self.g if t else 0.0 for m, t in zip(self.masses, self.translational)])
         S = np.array([pad(lo) - pad(up) for up, lo, *_ in self.springs]).reshape(-1, n)

@@ -16,8 +16,8 @@ relative to the static equilibrium on a flat rigid road.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Dict, Sequence
 
 import numpy as np
 
@@ -129,7 +129,7 @@ class HslmTrain:
 
 
 #: HSLM-A1..A10 (EN 1991-2 Table E.1).
-HSLM_TRAINS: Dict[str, HslmTrain] = {
+HSLM_TRAINS: dict[str, HslmTrain] = {
     f"A{i + 1}": HslmTrain(n, D, d, P * 1e3)
     for i, (n, D, d, P) in enumerate([
         (18, 18, 2.0, 170), (17, 19, 3.5, 200), (16, 20, 2.0, 180), (15, 21, 3.0, 190), (14, 22, 2.0, 170),

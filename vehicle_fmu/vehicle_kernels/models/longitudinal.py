@@ -27,8 +27,8 @@ Pure numpy (runs inside the FMU with the other kernels).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Dict, List, Sequence
 
 import numpy as np
 
@@ -92,14 +92,14 @@ def load_transfer(bodies: Sequence[LongitudinalBody], contact_carrier: Sequence[
     ndarray, shape (n_physical,)
         N m per m/s^2 at the pitch coordinates, 0 elsewhere.
     """
-    by_name: Dict[str, LongitudinalBody] = {b.name: b for b in bodies}
-    children: Dict[str, List[str]] = {b.name: [] for b in bodies}
+    by_name: dict[str, LongitudinalBody] = {b.name: b for b in bodies}
+    children: dict[str, list[str]] = {b.name: [] for b in bodies}
     for b in bodies:
         if b.carrier is not None:
             if b.carrier not in by_name:
                 raise ValueError(f"body {b.name!r} hangs on an unknown body {b.carrier!r}")
             children[b.carrier].append(b.name)
-    net: Dict[str, float] = {}
+    net: dict[str, float] = {}
     out = np.zeros(n_physical)
 
     def visit(name: str, depth: int) -> None:

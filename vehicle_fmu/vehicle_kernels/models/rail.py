@@ -7,7 +7,6 @@ Conventions: see :mod:`.library` and :mod:`.assembly`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Tuple
 
 import numpy as np
 
@@ -82,7 +81,7 @@ HERTZ_CONSTANT_PER_WHEEL = (3.86e-8 * 0.46 ** -0.115) ** -1.5
 #: ICE 3 / Velaro coach of REFERENCES.md R5, planar: suspension values are the 3D
 #: per-side values doubled; bogie pitch inertia ASSUMED m_b b^2 / 12 (uniform bar of
 #: the wheelbase length, 1822.9 kg m^2); C_H of two wheels.
-RAIL_CAR_PRESETS: Dict[str, RailCarData] = {
+RAIL_CAR_PRESETS: dict[str, RailCarData] = {
     "ice3": RailCarData(
         body_mass=47800.0, body_pitch_inertia=1957888.0, bogie_mass=3500.0,
         bogie_pitch_inertia=3500.0 * 2.5 ** 2 / 12.0, wheelset_mass=1800.0,
@@ -95,7 +94,7 @@ RAIL_CAR_PRESETS: Dict[str, RailCarData] = {
 
 def _add_rail_car(a: PlanarAssembly, data: RailCarData, prefix: str, lead: float, first_wheel: int,
                   contact: str = "hertz", sides: RailCarSides | None = None,
-                  heights: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+                  heights: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
     Lb, b = data.bogie_spacing, data.bogie_wheelbase
     h_body, h_bogie, h_pivot = heights
     body_cg = lead + (Lb + b) / 2.0
@@ -139,7 +138,7 @@ def _add_rail_car(a: PlanarAssembly, data: RailCarData, prefix: str, lead: float
 
 
 def rail_car(data: RailCarData, gravity: float = 9.81, contact: str = "hertz", sides: RailCarSides | None = None,
-             heights: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> VehicleModel:
+             heights: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> VehicleModel:
     """Rail car, 10 DOF: body bounce and pitch, two bogies bounce and pitch, four wheelsets.
 
     ::
@@ -176,7 +175,7 @@ def rail_car(data: RailCarData, gravity: float = 9.81, contact: str = "hertz", s
 
 def train(data: RailCarData, n_cars: int, car_spacing, gravity: float = 9.81,
           contact: str = "hertz", sides: RailCarSides | None = None,
-          heights: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> VehicleModel:
+          heights: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> VehicleModel:
     """A consist of ``n_cars`` identical rail cars, uncoupled vertically.
 
     ::

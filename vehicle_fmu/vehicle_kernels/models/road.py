@@ -11,7 +11,7 @@ left before right: contact 2i - 1 is the left and 2i the right wheel of axle i.
 
 from __future__ import annotations
 
-from typing import List, Sequence, Tuple
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -33,7 +33,7 @@ def per_wheel(value, n_axles: int, sides: int) -> np.ndarray:
     raise ValueError(f"expected 1, {n_axles} (per axle) or {n_axles * sides} (per wheel) values, got {arr.size}")
 
 
-def wheel_layout(offsets: np.ndarray, track_width) -> List[Tuple[int, float, float]]:
+def wheel_layout(offsets: np.ndarray, track_width) -> list[tuple[int, float, float]]:
     """(axle index, offset, lateral position) of every wheel, axle by axle, left first."""
     if track_width is None:
         return [(i, float(d), 0.0) for i, d in enumerate(offsets)]
@@ -46,7 +46,7 @@ def _wheel_values(kw: dict, n_axles: int, sides: int) -> dict:
 
 
 def _add_wheels(a: PlanarAssembly, carriers: Sequence[str], layout, v: dict) -> None:
-    for j, (_, d, y) in enumerate(layout):
+    for j in range(len(layout)):
         a.add_body(f"wheel[{j + 1}]", v["wheel_mass"][j], carrier=carriers[j])
     for j, (_, d, y) in enumerate(layout):
         w = f"wheel[{j + 1}]"

@@ -33,7 +33,6 @@ is that held mean, ``wheel_load`` the contact force itself.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Tuple
 
 import numpy as np
 
@@ -62,7 +61,7 @@ class BridgeResponse:
     Cv: np.ndarray
 
 
-def deck_surface(b: BridgeResponse, h: float, tau: np.ndarray, dFz: np.ndarray) -> Tuple[np.ndarray, ...]:
+def deck_surface(b: BridgeResponse, h: float, tau: np.ndarray, dFz: np.ndarray) -> tuple[np.ndarray, ...]:
     """Elastic deck surface and its first two time derivatives at times ``tau`` into the
     interval, shape (len(tau), nc), for the held force's increment ``dFz`` (N, bridge sign)."""
     th = (np.asarray(tau, dtype=float) / h)[:, None]
@@ -79,7 +78,7 @@ def deck_surface(b: BridgeResponse, h: float, tau: np.ndarray, dFz: np.ndarray) 
     return u, ud, udd
 
 
-def surface_end(b: BridgeResponse, h: float, dFz: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+def surface_end(b: BridgeResponse, h: float, dFz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The deck surface at t_n + h (value, rate, acceleration): the bridge's end state."""
     u, ud, udd = deck_surface(b, h, np.array([h]), dFz)
     return b.uz_end + b.C @ dFz, b.duz_end + b.Cv @ dFz, udd[0]

@@ -71,7 +71,10 @@ def advance(model: VehicleModel, x: np.ndarray, xd: np.ndarray, h: float, n_sub:
             return x.copy(), xd.copy()
         return (x.copy(), xd.copy(), zero) if work_rate is None else (x.copy(), xd.copy(), zero, zero.copy())
     dt = h / n_sub
-    f = lambda j, x, xd, a: accelerations(model, x, xd, r[j], rd[j], a)
+
+    def f(j, x, xd, a):
+        return accelerations(model, x, xd, r[j], rd[j], a)
+
     J = np.zeros(model.n_contacts) if impulse else None
     W = np.zeros(model.n_contacts) if impulse and work_rate is not None else None
     for i in range(n_sub):

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import math
-from typing import Tuple
 
 import numpy as np
 
 
-def travelled(t: float, speed: float, acceleration: float) -> Tuple[float, float, float]:
+def travelled(t: float, speed: float, acceleration: float) -> tuple[float, float, float]:
     """Distance, speed and acceleration of the vehicle at time ``t``.
 
     Parameters
@@ -48,7 +47,7 @@ def time_to_travel(distance: float, speed: float, acceleration: float) -> float 
     return (-speed + math.sqrt(disc)) / acceleration
 
 
-def travelled_many(t: np.ndarray, speed: float, acceleration: float) -> Tuple[np.ndarray, np.ndarray]:
+def travelled_many(t: np.ndarray, speed: float, acceleration: float) -> tuple[np.ndarray, np.ndarray]:
     """Vectorised :func:`travelled`: distance (m) and speed (m/s) at times t (s)."""
     t = np.asarray(t, dtype=float)
     if acceleration < 0.0:
@@ -65,7 +64,7 @@ def acceleration_many(t: np.ndarray, speed: float, acceleration: float) -> np.nd
 
 
 def contact_positions(t: float, start: float, speed: float, acceleration: float,
-                      offsets: np.ndarray) -> Tuple[np.ndarray, float, float]:
+                      offsets: np.ndarray) -> tuple[np.ndarray, float, float]:
     """Path coordinate of every contact, m, shape (n_contacts,), and the common v, a.
 
     ``start`` is the path coordinate of the leading contact at t = 0; contact k is

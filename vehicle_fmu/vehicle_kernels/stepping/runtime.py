@@ -9,7 +9,6 @@ surface under contact k is ``r_irr(s_k(tau)) + uz + duz tau + dduz tau^2 / 2``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Tuple
 
 import numpy as np
 
@@ -68,12 +67,12 @@ class VehicleRuntime:
         self.x_flat = static_equilibrium(model)
         self.rate = fastest_rate(model, self.x_flat)
 
-    def kinematics(self, t: float) -> Tuple[np.ndarray, float, float]:
+    def kinematics(self, t: float) -> tuple[np.ndarray, float, float]:
         """Contact path coordinates (m), speed (m/s) and acceleration at time t (s)."""
         m = self.motion
         return contact_positions(t, m.start, m.speed, m.acceleration, self.model.contact_offsets)
 
-    def initial_state(self, uz=None) -> Tuple[np.ndarray, np.ndarray]:
+    def initial_state(self, uz=None) -> tuple[np.ndarray, np.ndarray]:
         """Static equilibrium at t = 0 on the track under the contacts (rigid, plus uz)."""
         uz = np.zeros(self.nc) if uz is None else np.asarray(uz, dtype=float)
         s, _, a0 = self.kinematics(0.0)
@@ -88,7 +87,7 @@ class VehicleRuntime:
             h_max = min(h_max, 1.0 / (20.0 * self.profile_frequency * v))
         return substep_count(h, self.rate, h_max)
 
-    def step(self, x, xd, t: float, h: float, uz, duz, dduz) -> Tuple[np.ndarray, np.ndarray]:
+    def step(self, x, xd, t: float, h: float, uz, duz, dduz) -> tuple[np.ndarray, np.ndarray]:
         """State at ``t + h`` from the state at ``t`` (s), inputs held as a polynomial."""
         if self.n == 0:                 # moving forces: no state to advance (what advance() returns)
             return x.copy(), xd.copy()
@@ -122,7 +121,7 @@ class VehicleRuntime:
         return solve_interval(self.model, x, xd, h, n_sub, r_irr, rd_irr, tau, response, F0,
                               np.asarray(guess, dtype=float), acc)
 
-    def outputs(self, x, xd, t: float, tau: float, uz, duz, dduz) -> Dict[str, np.ndarray]:
+    def outputs(self, x, xd, t: float, tau: float, uz, duz, dduz) -> dict[str, np.ndarray]:
         """Every output quantity at time ``t`` with the inputs' surface at ``tau``.
 
         Returns
@@ -155,5 +154,5 @@ class VehicleRuntime:
             load = F
         susp = (m.suspension_stiffness * (m.suspension_map @ x) + m.suspension_damping * (m.suspension_map @ xd)
                 if len(m.suspension_names) else np.zeros(0))
-        return dict(s=s, v=np.full(self.nc, v), a=np.full(self.nc, acc), F=F, load=load, r=r_irr, dof=x - self.x_flat, dof_rate=xd,
-                    dof_acc=xdd, suspension=susp, Fx=-m.contact_longitudinal * acc)
+        return dict(s=s, v=np.full(self.nc, v), a=np.full(self.nc, acc), F=F, load=load, r=r_irr,
+                    dof=x - self.x_flat, dof_rate=xd, dof_acc=xdd, suspension=susp, Fx=-m.contact_longitudinal * acc)

@@ -10,7 +10,8 @@ and calls the library. Every call returns ``None`` or a
 from __future__ import annotations
 
 import ctypes
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -108,10 +109,10 @@ def _ptr(a: np.ndarray, kind: Any) -> Any:
 class _Tables:
     """The plan's read-only tables as ctypes arrays, in a template VbiCosim (made once per plan)."""
 
-    _CACHE: dict[int, tuple[Plan, "_Tables"]] = {}
+    _CACHE: dict[int, tuple[Plan, _Tables]] = {}
 
     @classmethod
-    def of(cls, plan: Plan) -> "_Tables":
+    def of(cls, plan: Plan) -> _Tables:
         hit = cls._CACHE.get(id(plan))
         if hit is not None and hit[0] is plan:
             return hit[1]
