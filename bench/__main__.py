@@ -207,7 +207,7 @@ def main(argv=None) -> int:
         render()
         return 0
     repeats = args.repeats or (3 if args.quick else 5)
-    started = datetime.datetime.now(datetime.timezone.utc)
+    started = datetime.datetime.now(datetime.UTC)
     load0 = loadavg()
     has_os = opensees_beam.available()
     sections: list[tuple[str, str]] = []
@@ -297,7 +297,7 @@ def main(argv=None) -> int:
         wall["a"] = time.perf_counter() - t
     run_meta = {"started": f"{started:%Y-%m-%d %H:%M} UTC", "repeats": repeats, "quick": args.quick,
                 "load_start": load0, "load_end": loadavg(), "machine": machine(), "packages": versions(),
-                "minutes": (datetime.datetime.now(datetime.timezone.utc) - started).total_seconds() / 60}
+                "minutes": (datetime.datetime.now(datetime.UTC) - started).total_seconds() / 60}
     if not args.record:
         tg = targets(mf, gr, bs, mo, extra_rows.get("6", ()), extra_rows.get("7", ()), extra_rows.get("8", ()))
         print("\n## Targets\n\n" + table(["target", "measured", ""], tg))

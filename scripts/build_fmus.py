@@ -15,12 +15,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tomllib
 from pathlib import Path
-
-try:
-    import tomllib
-except ImportError:  # Python 3.10
-    import tomli as tomllib
 
 from bridge_fmu.build import build_bridge_fmu
 from bridge_fmu.spec.bridge import parse_bridge

@@ -26,14 +26,10 @@ import json
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "scenarios" / "data" / "monolithic"

@@ -156,10 +156,7 @@ def _elsewhere(name: str, bridge_type: str) -> str:
 
 def load_bridge_spec(path: str | Path) -> BridgeSpec:
     """Read the ``[bridge]`` table of a scenario file on its own (for tools and tests)."""
-    try:
-        import tomllib
-    except ImportError:  # Python 3.10
-        import tomli as tomllib
+    import tomllib
 
     path = Path(path)
     problems = ProblemCollector(path)

@@ -17,11 +17,10 @@ runs. Never ``eval``, never pickle: the file is data.
 from __future__ import annotations
 
 import os
+import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
-
-import tomllib
 
 from orchestrator.cosim.coupling.energy import ENERGY_LIMIT, ENERGY_WARMUP_TIME, EnergyCheck
 from orchestrator.cosim.loop.master import IterationOptions
