@@ -5,11 +5,18 @@ Each scenario of ``scenarios/`` is run twice with the same master, once with
 reference) and once with ``"native"`` (the C runtime); every recorded series must
 agree to 1e-10 relative L2. The scenarios with a golden history
 (tests/orchestrator/golden.py: ``SCENARIOS``) are also held to it, each backend to its
-own. The slow scenarios run with ``--run-slow``.
+own, so they run whole.
+
+The pythonfmu runs cost seconds per simulated second, so by default the backends are
+compared on the part of a long scenario in which every code path has run (:data:`WINDOW`:
+the run-up, the entry, the vehicle on the deck, the irregularity); leaving the deck is
+compared on the scenarios that run whole. The slow scenarios, and every scenario whole,
+run with ``--run-slow``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -17,16 +24,55 @@ import pytest
 
 import orchestrator as vbi
 from bridge_fmu.routes.modal.native_fmu import resolve_backend
+from orchestrator.scenarios.advice import entry_time
 from tests.orchestrator import golden
 
 ROOT = Path(__file__).resolve().parents[2]
-SLOW = {"e2_ice3_eight_coaches_slow"}
+#: Run with --run-slow only, each repeating the code of a default case: d_hslm_a1..a9 are the moving-force
+#: model of d_hslm_a10 (whole, golden) with other axle tables (g_hslm_sweep_20m runs HSLM-A1's, on another
+#: bridge); b1..b3 the sprung mass of b4 (whole, golden: the ramp, damped, and accelerating).
+SLOW = ({"e2_ice3_eight_coaches_slow", "b1_r2_smooth", "b2_r2_ramp", "b3_r2_ramp_damped"}
+        | {f"d_hslm_a{k}" for k in range(1, 10)})
 TOLERANCE = 1e-10
+#: By default (not with --run-slow) these scenarios run as ``(stop_time, vehicle.start)`` (s, m; None: the
+#: scenario's own): a few metres of run-up (the same code as the scenario's longer one), the entry and
+#: the vehicle on the deck. The others run whole: leaving the deck is compared on
+#: a_moving_force_alpha03..10, b4, d_hslm_a10, h_eccentric and k; coming to rest (f, j: vehicle
+#: kinematics) by test_vehicle_native_core.py and test_vehicle_native_fmu.py (truck_sides).
+WINDOW = {
+    "a_moving_force_alpha01": (0.4, None),      # the force 8 m onto the deck
+    "c_quarter_car_iso8608_B": (0.9, -5.0),      # 5 m of rough run-up (not 80), 13 m onto the deck
+    "e_ice3_train_three_span": (0.4, -5.0),      # the first coach on the deck, its first wheelset past the pier
+    "f_truck_braking_two_span": (0.8, -2.0),     # braking, all five axles on span 1
+    "g_hslm_sweep_20m": (0.45, None),            # 49 m of train: the first axles on and off the deck
+    "h_opensees_gap_pier": (0.3, None),          # both axles on the deck (one bridge FMU for both backends)
+    "i_full_car_twisting_deck": (0.7, -2.0),     # all four wheels on the twisting deck
+    "j_truck_braking_bearing": (0.6, -2.0),      # braking, both axles on the deck, Fx into the bearing
+}
 
 
 def params():
     for p in sorted((ROOT / "scenarios").glob("*.toml")):
         yield pytest.param(p, id=p.stem, marks=[pytest.mark.slow] if p.stem in SLOW else [])
+
+
+def window(scenario, stem: str):
+    """The part of ``scenario`` compared by default: :data:`WINDOW`."""
+    if stem not in WINDOW:
+        return scenario
+    stop, start = WINDOW[stem]
+    s = dataclasses.replace(scenario, run=dataclasses.replace(scenario.run, stop_time=stop))
+    return s if start is None else dataclasses.replace(s, vehicle=dataclasses.replace(s.vehicle, start=start))
+
+
+def test_the_windows_leave_the_goldens_whole():
+    stems = {p.stem for p in (ROOT / "scenarios").glob("*.toml")}
+    assert set(WINDOW) <= stems - SLOW and SLOW <= stems
+    assert not set(WINDOW) & set(golden.SCENARIOS)       # a golden compares the whole run
+    for stem, (stop, start) in WINDOW.items():           # the vehicle on the deck, the run cut short
+        whole = vbi.load_scenario(ROOT / "scenarios" / f"{stem}.toml")
+        assert entry_time(window(whole, stem).vehicle) + 0.1 < stop < vbi.run_options(whole).stop_time, stem
+        assert start is None or whole.vehicle.start < start < 0.0, stem     # a shorter run-up
 
 
 def run(scenario, backend: str, cache: Path):
@@ -37,9 +83,11 @@ def run(scenario, backend: str, cache: Path):
 
 @pytest.mark.skipif(resolve_backend("native") != "native", reason="no C compiler: the native backend is not built")
 @pytest.mark.parametrize("path", list(params()))
-def test_both_backends_give_the_same_histories(path, tmp_path_factory):
-    cache = tmp_path_factory.getbasetemp() / "backend_fmus"
+def test_both_backends_give_the_same_histories(path, tmp_path_factory, request):
+    cache = tmp_path_factory.getbasetemp() / "backend_fmus"      # shared by the session: one build per FMU
     scenario = vbi.load_scenario(path)
+    if not request.config.getoption("--run-slow"):
+        scenario = window(scenario, path.stem)
     ref, ref_system = run(scenario, "python", cache)
     got, got_system = run(scenario, "native", cache)
     for a, b in zip(ref_system.instances, got_system.instances):       # each FMU built with its backend

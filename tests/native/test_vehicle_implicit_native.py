@@ -20,24 +20,33 @@ ROOT = Path(__file__).resolve().parents[2]
 E = ROOT / "scenarios" / "e_ice3_train_three_span.toml"
 
 
-def implicit_e(tmp_path: Path, stop: float) -> Path:
-    """Scenario e at 5 ms with contacts = "implicit", stopped early."""
-    text = E.read_text().replace("step = 1e-3", "step = 5e-3").replace(
-        'extrapolation = 1', 'extrapolation = 1\ncontacts = "implicit"').replace(
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory) -> Path:
+    """The module's FMU cache: the twelve-wheelset test's native FMUs serve the valgrind run."""
+    return tmp_path_factory.mktemp("implicit_fmus")
+
+
+def implicit_e(tmp_path: Path, stop: float, start: float = -40.0) -> Path:
+    """Scenario e at 5 ms with contacts = "implicit", stopped early; the train starts at ``start`` (m)."""
+    text = E.read_text().replace("start = -40.0", f"start = {start!r}").replace(
+        "step = 1e-3", "step = 5e-3").replace('extrapolation = 1', 'extrapolation = 1\ncontacts = "implicit"').replace(
         "output_interval = 1e-3", f"output_interval = 5e-3\nstop_time = {stop}")
     p = tmp_path / "e_implicit.toml"
     p.write_text(text)
     return p
 
 
-def run(path: Path, backend: str):
+def run(path: Path, backend: str, cache: Path, stop: float | None = None):
     sc = load_scenario(path)
-    return vbi.run_scenario(dataclasses.replace(sc, run=dataclasses.replace(sc.run, backend=backend)))
+    options = dict(backend=backend) if stop is None else dict(backend=backend, stop_time=stop)
+    return vbi.run_scenario(dataclasses.replace(sc, run=dataclasses.replace(sc.run, **options)), cache_dir=cache)
 
 
-def test_native_and_python_implicit_contacts_agree_on_twelve_hertz_wheelsets(tmp_path):
-    path = implicit_e(tmp_path, 0.7)       # the train enters at 0.57 s: 26 steps with wheelsets on the deck
-    py, nat = run(path, "python"), run(path, "native")
+def test_native_and_python_implicit_contacts_agree_on_twelve_hertz_wheelsets(tmp_path, cache):
+    # 5 m of run-up, not the scenario's 40 m (100 steps of the pythonfmu Newton iteration): the train
+    # enters at 0.07 s; 26 steps with wheelsets on the deck, the first one 9 m in at the end
+    path = implicit_e(tmp_path, 0.2, start=-5.0)
+    py, nat = run(path, "python", cache), run(path, "native", cache)
     assert py.completed and nat.completed
     loaded = 0
     for c in ["monitor.mid.uz", "monitor.span1.uz"] + [f"contact[{k}].{q}" for k in (1, 4, 12)
@@ -48,19 +57,24 @@ def test_native_and_python_implicit_contacts_agree_on_twelve_hertz_wheelsets(tmp
     assert loaded >= 9 and np.abs(py["contact[1].uz"]).max() > 1e-5    # wheelsets on the deck
 
 
-def test_the_issue_case_native_equals_python_at_1e11_and_5_ms(tmp_path):
+def test_the_issue_case_native_equals_python_at_1e11_and_5_ms(tmp_path, cache):
     from tests.orchestrator.test_energy import case
 
     path = tmp_path / "issue.toml"
     path.write_text(case(k="1e11", h="5e-3", scheme="gauss-seidel", extra='contacts = "implicit"'))
-    py, nat = run(path, "python"), run(path, "native")
+    # the backends over the first 30 steps (the mass 4.5 m onto the deck from t = 0: the pythonfmu
+    # vehicle's Newton iteration substeps the 1e11 N/m contact, 0.2 s of CPU a step); the peak over the
+    # whole crossing from the native run
+    py, nat = run(path, "python", cache, stop=0.15), run(path, "native", cache, stop=0.15)
+    assert py.time.size == 31 and np.array_equal(py.time, nat.time)
     for c in ("monitor.mid.uz", "contact[1].Fz", "contact[1].wheel_load"):
         assert np.linalg.norm(py[c] - nat[c]) <= 1e-10 * np.linalg.norm(py[c]), c   # backends: 1e-10 (README)
-    assert abs(nat["monitor.mid.uz"].min() / -1.85833e-3 - 1) < 1e-3      # docs/coupling.md: -4.7e-4
+    whole = run(path, "native", cache)
+    assert abs(whole["monitor.mid.uz"].min() / -1.85833e-3 - 1) < 1e-3      # docs/coupling.md: -4.7e-4
 
 
 @pytest.mark.integration
-def test_implicit_native_fmus_under_valgrind(tmp_path):
+def test_implicit_native_fmus_under_valgrind(tmp_path, cache):
     valgrind = shutil.which("valgrind")
     cc = shutil.which("cc") or shutil.which("gcc")
     if valgrind is None or cc is None:
@@ -69,7 +83,7 @@ def test_implicit_native_fmus_under_valgrind(tmp_path):
     subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(ROOT / "vbi_common/native/fmi2"),
                     "-o", str(exe), str(ROOT / "tests/native/cosim_host.c"), "-ldl"], check=True, timeout=120)
     scenario = load_scenario(implicit_e(tmp_path, 1.0))
-    system = vbi.to_system(scenario, tmp_path / "fmus")
+    system = vbi.to_system(scenario, cache)
     inst = {i.name: i for i in system.instances}
     fmus = {}
     for name in ("vehicle", "bridge"):
@@ -95,10 +109,10 @@ def test_implicit_native_fmus_under_valgrind(tmp_path):
     for f in ("vehicle", "bridge"):
         d, md, _, _ = fmus[f]
         args += [str(d), md.coSimulation.modelIdentifier, md.guid]
-    args += [repr(5e-3), "40", conn, rec, params]
+    args += [repr(5e-3), "20", conn, rec, params]        # 20 steps of 5 ms
     cmd = [valgrind, "--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=definite", "-q",
            str(exe), *args]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env={})
     assert done.returncode == 0, done.stderr[-3000:]
     rows = np.array([[float(x) for x in line.split(",")] for line in done.stdout.strip().splitlines()])
-    assert rows.shape == (41, 4) and np.all(np.isfinite(rows)) and rows[:, 2].min() < -1e4
+    assert rows.shape == (21, 4) and np.all(np.isfinite(rows)) and rows[:, 2].min() < -1e4

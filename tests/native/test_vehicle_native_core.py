@@ -117,6 +117,12 @@ def test_random_profile_table_matches_the_exact_sum():
     assert np.abs(d - d_exact).max() < 1e-4 * np.abs(d_exact).max()
 
 
+#: Steps of 2 ms the runtimes take: 250 (0.5 s: past the braking cases' stop at 0.375 s and every case's
+#: irregularity) unless given here: the half car reaches its bump at 0.5 .. 0.7 s; the Hertz wheel-rail
+#: contacts take 22 substeps a step in the Python runtime (2200 in 0.2 s).
+STEPS = {"half_car": 400, "rail_car_hertz": 100, "train": 100, "rail_car_sides": 100}
+
+
 @pytest.mark.parametrize("case", list(CASES))
 def test_runtime_agrees_with_the_python_runtime(case):
     spec = load_vehicle(CASES[case])
@@ -135,7 +141,7 @@ def test_runtime_agrees_with_the_python_runtime(case):
     keys = ("s", "F", "load", "r", "dof", "dof_rate", "dof_acc", "suspension")
     rows_c, rows_p = [], []
     h = 2e-3
-    for i in range(400):
+    for i in range(STEPS.get(case, 250)):
         t = i * h
         u = inputs(t)
         assert nv.substeps(t, h) == rt.substeps(h, t)

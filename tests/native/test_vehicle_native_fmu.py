@@ -29,6 +29,8 @@ pytestmark = [pytest.mark.integration,
               pytest.mark.skipif(find_compiler() is None, reason="no C compiler: the native FMU cannot be built")]
 
 H, T_END = 2e-3, 0.5
+#: Shorter runs for the Hertz wheel-rail contacts (22 substeps a step in the pythonfmu FMU): 0.1 s, 50 steps.
+T_END_OF = {"rail_car_hertz": 0.1, "train": 0.1, "rail_car_sides": 0.1}
 
 
 @pytest.fixture(scope="module")
@@ -76,8 +78,9 @@ def test_both_backends_agree_on_every_output(built, case):
         lifted = a["contact[1].lifted"] > 0.5
         assert lifted.sum() > 20 and np.array_equal(lifted, b["contact[1].lifted"] > 0.5)
     else:
-        a = run_fmu(native, H, T_END, names, inputs=scripted(spec))
-        b = run_fmu(python, H, T_END, names, inputs=scripted(spec))
+        end = T_END_OF.get(case, T_END)
+        a = run_fmu(native, H, end, names, inputs=scripted(spec))
+        b = run_fmu(python, H, end, names, inputs=scripted(spec))
     assert_agree(a, b, names)
 
 
@@ -86,10 +89,11 @@ def test_parameters_of_a_cached_fmu(built):
     spec, native, python = built["quarter_car_iso"]
     names = output_names(native)
     params = {"speed": 14.0, "start": -2.0, "acceleration": -1.5, "irregularity.seed": 99}
-    a = run_fmu(native, H, T_END, names, parameters=params, inputs=scripted(spec))
-    b = run_fmu(python, H, T_END, names, parameters=params, inputs=scripted(spec))
+    end = 0.2                                   # 100 steps: the parameters act from the first
+    a = run_fmu(native, H, end, names, parameters=params, inputs=scripted(spec))
+    b = run_fmu(python, H, end, names, parameters=params, inputs=scripted(spec))
     assert_agree(a, b, names)
-    other = run_fmu(native, H, T_END, ["contact[1].r"], inputs=scripted(spec))
+    other = run_fmu(native, H, end, ["contact[1].r"], inputs=scripted(spec))
     assert not np.allclose(other["contact[1].r"], a["contact[1].r"])
     t = a["time"]
     assert a["contact[1].s"] == pytest.approx(-2.0 + 14.0 * t - 0.75 * t * t, abs=1e-12)
