@@ -1,4 +1,13 @@
-"""Tier 3: the built vehicle FMU under fmpy against independent solve_ivp references."""
+"""Tier 3: the built vehicle FMU under fmpy against independent solve_ivp references.
+
+The references are written by hand in scalar float arithmetic (the bump too): solve_ivp
+calls their right-hand sides tens of thousands of times, and on four-element arrays
+numpy's per-call overhead is what a reference costs.
+"""
+
+import math
+import re
+import zipfile
 
 import numpy as np
 import pytest
@@ -16,16 +25,31 @@ QC = dict(body_mass=400.0, wheel_mass=40.0, suspension_stiffness=2.0e4, tyre_sti
           suspension_damping=1500.0, tyre_damping=100.0)
 V, BUMP_START, BUMP_LENGTH, BUMP_HEIGHT = 10.0, 5.0, 2.0, 0.03
 T_END = 2.0
+#: The references' largest step, s: a tenth of the shortest bump crossing here (2 m at 40 m/s),
+#: so that no step passes over a bump the vehicle rests before; their accuracy is rtol's.
+MAX_STEP = 5e-3
 
 
 def bump(s, start=BUMP_START, length=BUMP_LENGTH, height=BUMP_HEIGHT):
-    """Height, slope and curvature of the cosine bump (written independently)."""
-    s = np.asarray(s, dtype=float)
-    inside = (s >= start) & (s <= start + length)
-    k = 2 * np.pi / length
+    """Height, slope and curvature of the cosine bump at the path coordinate s (written
+    independently)."""
+    if not start <= s <= start + length:
+        return 0.0, 0.0, 0.0
+    k = 2 * math.pi / length
     ph = k * (s - start)
-    return (np.where(inside, height / 2 * (1 - np.cos(ph)), 0.0), np.where(inside, height / 2 * k * np.sin(ph), 0.0),
-            np.where(inside, height / 2 * k * k * np.cos(ph), 0.0))
+    return height / 2 * (1 - math.cos(ph)), height / 2 * k * math.sin(ph), height / 2 * k * k * math.cos(ph)
+
+
+def bump_inputs(offsets, speed, bump_args):
+    """``inputs(t)`` of run_fmu: the bump as the elastic input under contacts at ``offsets``."""
+    def inputs(t):
+        out = {}
+        for k, off in enumerate(offsets, start=1):
+            r, dr, ddr = bump(speed * t - off, *bump_args)
+            out.update({f"contact[{k}].uz": r, f"contact[{k}].duz": dr * speed,
+                        f"contact[{k}].dduz": ddr * speed ** 2})
+        return out
+    return inputs
 
 
 def qc_bump_reference(t_eval):
@@ -44,13 +68,14 @@ def quarter_car_reference(p, start, speed, road, t_end, t_eval, events=None):
         return (max(0.0, kt * gap + ct * (dr * speed - y[3])) if gap > 0 else 0.0), gap
 
     def rhs(t, y):
+        y = y.tolist()
         zb, zw, vb, vw = y
         Fs = Fs0 + ks * (zw - zb) + cs * (vw - vb)
         Ft, _ = tyre(t, y)
         return [vb, vw, (Fs - mb * G) / mb, (Ft - Fs - mw * G) / mw]
 
     sol = solve_ivp(rhs, (0.0, t_end), [0.0, 0.0, 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-13,
-                    t_eval=t_eval, max_step=1e-3, events=events and [lambda t, y: tyre(t, y)[1]])
+                    t_eval=t_eval, max_step=MAX_STEP, events=events and [lambda t, y: tyre(t, y)[1]])
     F = np.array([tyre(t, y)[0] for t, y in zip(sol.t, sol.y.T)])
     return sol, F
 
@@ -109,9 +134,24 @@ def peaks_close(fmu_signal, ref_signal, rel=0.005, floor=0.05):
         assert abs(a - b) <= rel * max(abs(b), floor * scale), (agg.__name__, a, b)
 
 
+def model_description_text(path):
+    """The FMU's file names and modelDescription.xml without what two builds of the same
+    ports differ in (guid, build time): all that fmpy's validator reads."""
+    with zipfile.ZipFile(path) as z:
+        xml = z.read("modelDescription.xml").decode()
+        names = sorted(z.namelist())
+    return names, re.sub(r'\s(guid|generationDateAndTime)="[^"]*"', "", xml)
+
+
 def test_validator_has_no_findings(fmus):
+    # a flat road and a bump give the same ports: each *_flat FMU is checked to carry its
+    # *_bump twin's model description, and the validator runs on one of the two
+    twins = {"qc_flat": "qc_bump", "rail_flat": "rail_bump", "rail_rigid_flat": "rail_rigid_bump"}
+    for flat, bumped in twins.items():
+        assert model_description_text(fmus[flat][1]) == model_description_text(fmus[bumped][1]), flat
     for name, (_, path) in fmus.items():
-        assert validate_fmu(str(path)) == [], name
+        if name not in twins:
+            assert validate_fmu(str(path)) == [], name
 
 
 def test_model_description_ports(fmus):
@@ -146,10 +186,7 @@ def test_quarter_car_bump_road_profile(fmus, h):
 def test_quarter_car_bump_through_elastic_inputs(fmus, h):
     _, path = fmus["qc_flat"]
 
-    def inputs(t):
-        r, dr, ddr = bump(V * t)
-        return {"contact[1].uz": float(r), "contact[1].duz": float(dr * V), "contact[1].dduz": float(ddr * V * V)}
-
+    inputs = bump_inputs((0.0,), V, (BUMP_START, BUMP_LENGTH, BUMP_HEIGHT))
     res = run_fmu(path, h, T_END, ["body.z", "wheel[1].z", "contact[1].Fz"], inputs=inputs)
     y, F = reference(qc_bump_reference, res["time"])
     peaks_close(res["body.z"], y[0])
@@ -161,30 +198,30 @@ def half_car_reference(t_eval):
     """Half car by hand: q = [z, theta (nose down +), zf, zr], from static equilibrium."""
     mb, I, wb, a = 1200.0, 1800.0, 2.6, 1.1
     b = wb - a
-    mw = np.array([40.0, 35.0])
-    ks, cs, kt = np.array([2.2e4, 2.0e4]), np.array([1500.0, 1400.0]), np.array([2.0e5, 1.9e5])
-    Fs0 = mb * G * np.array([b, a]) / wb
-    Ft0 = Fs0 + mw * G
-    arm = np.array([-a, b])  # body point z = z + arm * theta
+    mw, ks, cs, kt = (40.0, 35.0), (2.2e4, 2.0e4), (1500.0, 1400.0), (2.0e5, 1.9e5)   # front, rear
+    Fs0 = (mb * G * b / wb, mb * G * a / wb)
+    Ft0 = (Fs0[0] + mw[0] * G, Fs0[1] + mw[1] * G)
+    arm, lag = (-a, b), (0.0, wb)  # body point over the axle: z + arm * theta; axle behind the front
 
     def parts(t, y):
         z, th, zf, zr, vz, vth, vf, vr = y
-        zw, vw = np.array([zf, zr]), np.array([vf, vr])
-        s = V * t - np.array([0.0, wb])
-        r, dr, _ = bump(s)
-        Fs = Fs0 + ks * (zw - (z + arm * th)) + cs * (vw - (vz + arm * vth))
-        gap = Ft0 / kt + r - zw
-        Ft = np.where(gap > 0, np.maximum(0.0, kt * gap), 0.0)
+        Fs, Ft = [], []
+        for i, (zw, vw) in enumerate(((zf, vf), (zr, vr))):
+            Fs.append(Fs0[i] + ks[i] * (zw - (z + arm[i] * th)) + cs[i] * (vw - (vz + arm[i] * vth)))
+            gap = Ft0[i] / kt[i] + bump(V * t - lag[i])[0] - zw
+            Ft.append(kt[i] * gap if gap > 0 else 0.0)
         return Fs, Ft
 
     def rhs(t, y):
+        y = y.tolist()
         Fs, Ft = parts(t, y)
-        acc = [(Fs.sum() - mb * G) / mb, (arm * Fs).sum() / I, *((Ft - Fs - mw * G) / mw)]
-        return [*y[4:], *acc]
+        acc = [(Fs[0] + Fs[1] - mb * G) / mb, (arm[0] * Fs[0] + arm[1] * Fs[1]) / I,
+               (Ft[0] - Fs[0] - mw[0] * G) / mw[0], (Ft[1] - Fs[1] - mw[1] * G) / mw[1]]
+        return y[4:] + acc
 
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(8), method="DOP853", rtol=1e-10, atol=1e-13, t_eval=t_eval,
-                    max_step=1e-3)
-    Ft = np.array([parts(t, y)[1] for t, y in zip(sol.t, sol.y.T)])
+                    max_step=MAX_STEP)
+    Ft = np.array([parts(t, y)[1] for t, y in zip(sol.t, sol.y.T.tolist())])
     return sol, Ft
 
 
@@ -200,49 +237,66 @@ def test_half_car_bump(fmus, h):
     peaks_close(-res["contact[2].Fz"], Ft[:, 1])
 
 
+#: ICE 3 coach (REFERENCES.md R5, planar): masses (kg), pitch inertias (kg m^2), primary and
+#: secondary stiffness (N/m) and damping (N s/m), bogie centres +-l from the body cg and
+#: wheelsets +-b from their bogie centre (m), wheelsets at these offsets behind the first.
+MC, IC, MB, IB, MW = 47800.0, 1957888.0, 3500.0, 3500.0 * 2.5 ** 2 / 12, 1800.0
+K1, C1, K2, C2 = 2.4e6, 2.0e4, 0.7e6, 4.0e4
+L_BOGIE, B_WHEEL = 17.375 / 2, 2.5 / 2
+COACH_OFFSETS = (0.0, 2.5, 17.375, 17.375 + 2.5)
+F2 = MC / 2 * G                   # secondary spring static force per bogie
+F1 = (F2 + MB * G) / 2            # primary per wheelset
+
+
+def coach_body(q, v, S1):
+    """Body and bogies of the coach, from static equilibrium: q = [zc, thc, zb1, thb1, zb2,
+    thb2] (m, rad; pitch nose down +), v their rates; S1 the four primary forces
+    (compression +). Returns the six accelerations."""
+    zc, thc, zb1, thb1, zb2, thb2 = q
+    vc, vthc, vb1, vthb1, vb2, vthb2 = v
+    l, b = L_BOGIE, B_WHEEL
+    S2f = F2 + K2 * (zb1 - (zc - l * thc)) + C2 * (vb1 - (vc - l * vthc))
+    S2r = F2 + K2 * (zb2 - (zc + l * thc)) + C2 * (vb2 - (vc + l * vthc))
+    return [(S2f + S2r - MC * G) / MC, l * (S2r - S2f) / IC,
+            (S1[0] + S1[1] - S2f - MB * G) / MB, b * (S1[1] - S1[0]) / IB,
+            (S1[2] + S1[3] - S2r - MB * G) / MB, b * (S1[3] - S1[2]) / IB]
+
+
+def primary_ends(q, v):
+    """Heights and rates of the bogie points over the four wheelsets (front bogie: 1, 2)."""
+    _, _, zb1, thb1, zb2, thb2 = q
+    _, _, vb1, vthb1, vb2, vthb2 = v
+    b = B_WHEEL
+    return ((zb1 - b * thb1, zb1 + b * thb1, zb2 - b * thb2, zb2 + b * thb2),
+            (vb1 - b * vthb1, vb1 + b * vthb1, vb2 - b * vthb2, vb2 + b * vthb2))
+
+
 def rail_reference(t_eval, speed=40.0, bump_args=(2.0, 2.0, 0.002)):
-    """ICE 3 coach (R5 data, planar) by hand with Hertz contact, from static equilibrium."""
-    mc, Ic, mb, Ib, mw = 47800.0, 1957888.0, 3500.0, 3500.0 * 2.5 ** 2 / 12, 1800.0
-    k1, c1, k2, c2 = 2.4e6, 2.0e4, 0.7e6, 4.0e4
+    """ICE 3 coach by hand with Hertz contact, from static equilibrium: q = [zc, thc, zb1,
+    thb1, zb2, thb2, w1..w4]."""
     CH = 2 * (3.86e-8 * 0.46 ** -0.115) ** -1.5
-    l, b = 17.375 / 2, 2.5 / 2
-    F2 = (mc / 2) * G                       # secondary spring static force per bogie
-    F1 = (F2 + mb * G) / 2                  # primary per wheelset
-    F0 = F1 + mw * G                        # wheel-rail
+    F0 = F1 + MW * G                        # wheel-rail
     d0 = (F0 / CH) ** (2 / 3)
-    offs = np.array([0.0, 2.5, 17.375, 17.375 + 2.5])
 
     def forces(t, y):
         q, v = y[:10], y[10:]
-        zc, thc, zb, thb, zw = q[0], q[1], q[[2, 4]], q[[3, 5]], q[6:]
-        vc, vthc, vb, vthb, vw = v[0], v[1], v[[2, 4]], v[[3, 5]], v[6:]
-        top = zc + np.array([-l, l]) * thc
-        vtop = vc + np.array([-l, l]) * vthc
-        S2 = F2 + k2 * (zb - top) + c2 * (vb - vtop)
-        arm = np.array([-b, b, -b, b])
-        bz, bth = np.repeat(zb, 2), np.repeat(thb, 2)
-        bvz, bvth = np.repeat(vb, 2), np.repeat(vthb, 2)
-        S1 = F1 + k1 * (zw - (bz + arm * bth)) + c1 * (vw - (bvz + arm * bvth))
-        r = bump(speed * t - offs, *bump_args)[0]
-        delta = d0 + r - zw
-        FH = CH * np.maximum(delta, 0.0) ** 1.5
-        return S2, S1, FH, arm
+        pz, pv = primary_ends(q[:6], v[:6])
+        S1, FH = [], []
+        for i in range(4):
+            S1.append(F1 + K1 * (q[6 + i] - pz[i]) + C1 * (v[6 + i] - pv[i]))
+            delta = d0 + bump(speed * t - COACH_OFFSETS[i], *bump_args)[0] - q[6 + i]
+            FH.append(CH * delta ** 1.5 if delta > 0 else 0.0)
+        return S1, FH
 
     def rhs(t, y):
-        S2, S1, FH, arm = forces(t, y)
-        acc = np.empty(10)
-        acc[0] = (S2.sum() - mc * G) / mc
-        acc[1] = (np.array([-l, l]) * S2).sum() / Ic
-        for j in range(2):
-            s1 = S1[2 * j:2 * j + 2]
-            acc[2 + 2 * j] = (s1.sum() - S2[j] - mb * G) / mb
-            acc[3 + 2 * j] = (arm[2 * j:2 * j + 2] * s1).sum() / Ib
-        acc[6:] = (FH - S1 - mw * G) / mw
-        return np.concatenate([y[10:], acc])
+        y = y.tolist()
+        S1, FH = forces(t, y)
+        acc = coach_body(y[:6], y[10:16], S1) + [(FH[i] - S1[i] - MW * G) / MW for i in range(4)]
+        return y[10:] + acc
 
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(20), method="DOP853", rtol=1e-10, atol=1e-14,
-                    t_eval=t_eval, max_step=1e-3)
-    FH = np.array([forces(t, y)[2] for t, y in zip(sol.t, sol.y.T)])
+                    t_eval=t_eval, max_step=MAX_STEP)
+    FH = np.array([forces(t, y)[1] for t, y in zip(sol.t, sol.y.T.tolist())])
     return sol, FH
 
 
@@ -269,16 +323,7 @@ def test_rail_car_hertz_bump_through_elastic_inputs(fmus, h, speed, length, chec
     into force spikes. At 5 ms the displacements still match within 0.5 %, the
     contact force does not (about 25 % on this bump): a documented limit."""
     spec, path = fmus["rail_flat"]
-    offsets = spec.model.contact_offsets
-
-    def inputs(t):
-        r, dr, ddr = bump(speed * t - offsets, 2.0, length, 0.002)
-        out = {}
-        for k in range(4):
-            out.update({f"contact[{k + 1}].uz": float(r[k]), f"contact[{k + 1}].duz": float(dr[k] * speed),
-                        f"contact[{k + 1}].dduz": float(ddr[k] * speed ** 2)})
-        return out
-
+    inputs = bump_inputs(spec.model.contact_offsets, speed, (2.0, length, 0.002))
     out = ["body.z", "wheelset[1].z", "wheelset[4].z", "contact[1].Fz", "contact[4].Fz"]
     res = run_fmu(path, h, 1.0, out, parameters={"speed": speed}, inputs=inputs)
     y, FH = reference(rail_reference, res["time"], speed, (2.0, length, 0.002))
@@ -292,39 +337,22 @@ def test_rail_car_hertz_bump_through_elastic_inputs(fmus, h, speed, length, chec
 def rigid_rail_reference(t_eval, speed, bump_args):
     """ICE 3 coach with the wheelsets on the rail (6 DOF) by hand, from static equilibrium:
     primary force S1 = F1 + k1 (r - z_b) + c1 (r' - z_b'), rail load S1 + m_w (g + r'')."""
-    mc, Ic, mb, Ib, mw = 47800.0, 1957888.0, 3500.0, 3500.0 * 2.5 ** 2 / 12, 1800.0
-    k1, c1, k2, c2 = 2.4e6, 2.0e4, 0.7e6, 4.0e4
-    l, b = 17.375 / 2, 2.5 / 2
-    F2 = mc / 2 * G
-    F1 = (F2 + mb * G) / 2
-    offs = np.array([0.0, 2.5, 17.375, 17.375 + 2.5])
-    arm = np.array([-b, b, -b, b])
-
     def forces(t, y):
-        q, v = y[:6], y[6:]
-        top, vtop = q[0] + np.array([-l, l]) * q[1], v[0] + np.array([-l, l]) * v[1]
-        zb, vb = q[[2, 4]], v[[2, 4]]
-        S2 = F2 + k2 * (zb - top) + c2 * (vb - vtop)
-        pz = np.repeat(zb, 2) + arm * np.repeat(q[[3, 5]], 2)
-        pv = np.repeat(vb, 2) + arm * np.repeat(v[[3, 5]], 2)
-        r, dr, ddr = bump(speed * t - offs, *bump_args)
-        S1 = F1 + k1 * (r - pz) + c1 * (dr * speed - pv)
-        return S2, S1, S1 + mw * (G + ddr * speed ** 2)
+        pz, pv = primary_ends(y[:6], y[6:])
+        S1, load = [], []
+        for i in range(4):
+            r, dr, ddr = bump(speed * t - COACH_OFFSETS[i], *bump_args)
+            S1.append(F1 + K1 * (r - pz[i]) + C1 * (dr * speed - pv[i]))
+            load.append(S1[i] + MW * (G + ddr * speed ** 2))
+        return S1, load
 
     def rhs(t, y):
-        S2, S1, _ = forces(t, y)
-        acc = np.empty(6)
-        acc[0] = (S2.sum() - mc * G) / mc
-        acc[1] = (np.array([-l, l]) * S2).sum() / Ic
-        for j in range(2):
-            s1 = S1[2 * j:2 * j + 2]
-            acc[2 + 2 * j] = (s1.sum() - S2[j] - mb * G) / mb
-            acc[3 + 2 * j] = (arm[2 * j:2 * j + 2] * s1).sum() / Ib
-        return np.concatenate([y[6:], acc])
+        y = y.tolist()
+        return y[6:] + coach_body(y[:6], y[6:], forces(t, y)[0])
 
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(12), method="DOP853", rtol=1e-10, atol=1e-14,
-                    t_eval=t_eval, max_step=1e-3)
-    load = np.array([forces(t, y)[2] for t, y in zip(sol.t, sol.y.T)])
+                    t_eval=t_eval, max_step=MAX_STEP)
+    load = np.array([forces(t, y)[1] for t, y in zip(sol.t, sol.y.T.tolist())])
     return sol, load
 
 
@@ -333,18 +361,9 @@ def rigid_rail_reference(t_eval, speed, bump_args):
 def test_rigid_contact_rail_car_bump(fmus, h, via):
     speed, bump_args = 30.0, (2.0, 3.0, 0.002)
     spec, path = fmus["rail_rigid_bump" if via == "profile" else "rail_rigid_flat"]
-    offsets = spec.model.contact_offsets
-
-    def inputs(t):
-        r, dr, ddr = bump(speed * t - offsets, *bump_args)
-        out = {}
-        for k in range(4):
-            out.update({f"contact[{k + 1}].uz": float(r[k]), f"contact[{k + 1}].duz": float(dr[k] * speed),
-                        f"contact[{k + 1}].dduz": float(ddr[k] * speed ** 2)})
-        return out
-
+    inputs = bump_inputs(spec.model.contact_offsets, speed, bump_args) if via == "inputs" else None
     out = ["body.z", "body.pitch", "bogie[1].z", "bogie[2].pitch", "contact[1].Fz", "contact[4].Fz"]
-    res = run_fmu(path, h, 1.0, out, inputs=inputs if via == "inputs" else None)
+    res = run_fmu(path, h, 1.0, out, inputs=inputs)
     y, load = reference(rigid_rail_reference, res["time"], speed, bump_args)
     for name, j in (("body.z", 0), ("body.pitch", 1), ("bogie[1].z", 2), ("bogie[2].pitch", 5)):
         peaks_close(res[name], y[j], floor=1.0 if via == "inputs" else 0.05)
@@ -431,7 +450,8 @@ def test_parameters_speed_start_seed(tmp_path):
 def test_hslm_fmu_moving_forces(tmp_path):
     spec = load_vehicle(dict(type="hslm", train="A1", speed=83.0, start=10.0))
     path = build_vehicle_fmu(spec, tmp_path)
-    assert validate_fmu(str(path)) == []
+    # fmpy's validator (seconds on 50 contacts) runs on the same ports in tests/interop/test_compliance.py::
+    # test_validator_finds_nothing[vehicle-hslm] (train A1 too; only start values differ)
     names = [f"contact[{k}].{w}" for k in (1, 5, 50) for w in ("s", "Fz")]
     res = run_fmu(path, 5e-3, 0.1, names)
     t = res["time"]

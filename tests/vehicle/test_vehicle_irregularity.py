@@ -17,7 +17,9 @@ def class_c_10km(seed):
     return prof, s, prof.exact(s, slope=False)[0], ds
 
 
-@pytest.mark.parametrize("seed", [7, 3, 5])
+# each seed sums 1000 harmonics at 100 000 points (4 s): seeds 3 and 5 are other draws through
+# the same code as seed 7, run with --run-slow
+@pytest.mark.parametrize("seed", [7, pytest.param(3, marks=pytest.mark.slow), pytest.param(5, marks=pytest.mark.slow)])
 def test_iso8608_welch_psd_at_octave_centres(seed):
     _, s, r, ds = class_c_10km(seed)
     n, p = welch(r, fs=1 / ds, nperseg=2 ** 14, detrend="constant")

@@ -216,18 +216,32 @@ def test_static_loads_sum_to_weight(kind):
 
 
 @pytest.mark.parametrize("kind", [k for k in models() if k not in ("train", "rail_car")])  # these: through the FMU
-def test_rests_on_smooth_rigid_road_for_10_s(kind):
+def test_rests_on_smooth_rigid_road(kind):
+    """On a flat rigid road the state stays the static equilibrium it starts in.
+
+    Two periods of the slowest mode (0.75 to 2.5 s) instead of 10 s: about the rest state
+    these models are linear with a positive definite stiffness (no free mode), and RK4 at
+    the runtime's substeps (|lambda h| <= 0.15) damps every mode, so an error can only come
+    from a residual force at the start (not the equilibrium of the stepping equations), a
+    bounded oscillation at its largest within half a period of the slowest mode, or from
+    rounding, which accumulates at most linearly in time: the bound of 1e-9 m over 10 s
+    is scaled by T / 10 s for it (drift measured over 10 s: below 4e-16 m for every kind).
+    The compiled runtime rests for 10 s in test_vehicle_fmu.py::test_fmu_rests_on_smooth_rigid_road.
+    """
     m = models()[kind]
     rt = VehicleRuntime(m, Flat(), Motion(speed=20.0, start=-5.0))
     x, xd = rt.initial_state()
     x0 = x.copy()
     zero = np.zeros(m.n_contacts)
     h = 5e-3
+    f_slowest = natural_frequencies(m).min()
+    assert f_slowest > 0.5       # supported: no free mode (Hz)
+    n_steps = int(np.ceil(2.0 / f_slowest / h))
     worst = 0.0
-    for n in range(2000):
+    for n in range(n_steps):
         x, xd = rt.step(x, xd, n * h, h, zero, zero, zero)
         worst = max(worst, float(np.abs(x - x0).max()))
-    assert worst < 1e-9
+    assert worst < 1e-9 * (n_steps * h) / 10.0
 
 
 def test_hslm_trains_match_en1991_2_annex_e():

@@ -107,45 +107,47 @@ def rigid_coach_on_beam_reference(speed, n_modes=20):
     """ICE 3 coach with its wheelsets riding on the simply supported beam, by hand:
     sine modes, the coach of REFERENCES.md R5 (6 DOF), rail load S1 + m_w (g + w''),
     w'' the total acceleration of the beam under the wheelset (its Q'' enters the
-    modal mass matrix). Monolithic, solve_ivp rtol 1e-10. Returns t, midspan w."""
+    modal mass matrix). Monolithic, solve_ivp rtol 1e-10, atol 1e-12 m (5e-10 of the
+    peak; at 1e-15 m the peak moves by 7e-12 relative, at twice the cost). The coach is
+    written in scalar float arithmetic: numpy's per-call overhead on four-element arrays
+    is most of what a right-hand side costs. Returns t, midspan w."""
     from scipy.integrate import solve_ivp
+    from scipy.linalg.lapack import dposv
     EI, mu, g = 3.5e10 * 1.3901, 18358.0, 9.81
     mc, Ic, mb, Ib, mw = 47800.0, 1957888.0, 3500.0, 3500.0 * 2.5 ** 2 / 12, 1800.0
     k1, c1, k2, c2 = 2.4e6, 2.0e4, 0.7e6, 4.0e4
     l, b = 17.375 / 2, 2.5 / 2
-    F2, offs, arm = mc / 2 * g, np.array([0.0, 2.5, 17.375, 19.875]), np.array([-b, b, -b, b])
+    F2, offs = mc / 2 * g, (0.0, 2.5, 17.375, 19.875)
     F1 = (F2 + mb * g) / 2
-    j = np.arange(1, n_modes + 1)
-    kap = j * np.pi / L
+    n = n_modes
+    kap = np.arange(1, n + 1) * np.pi / L
     Mj, wj2 = mu * L / 2, (kap ** 2 * np.sqrt(EI / mu)) ** 2
+    modal_mass = np.diag(np.full(n, Mj))
 
     def rhs(t, y):
-        Q, Qd, q, v = y[:n_modes], y[n_modes:2 * n_modes], y[2 * n_modes:2 * n_modes + 6], y[2 * n_modes + 6:]
-        s = speed * t - offs
-        on = ((s >= 0) & (s <= L))[:, None]
-        phi, dphi, ddphi = (on * np.sin(np.outer(s, kap)), on * kap * np.cos(np.outer(s, kap)),
-                            on * -(kap ** 2) * np.sin(np.outer(s, kap)))
+        Q, Qd = y[:n], y[n:2 * n]
+        zc, thc, zb1, thb1, zb2, thb2, vc, vthc, vb1, vthb1, vb2, vthb2 = y[2 * n:].tolist()
+        s = [speed * t - o for o in offs]
+        on = np.array([[1.0 if 0.0 <= x <= L else 0.0] for x in s])
+        arg = np.multiply.outer(s, kap)
+        phi, dphi = on * np.sin(arg), on * kap * np.cos(arg)       # ddphi = -kap^2 phi
         r, rd = phi @ Q, phi @ Qd + speed * (dphi @ Q)
-        r_acc_rest = 2 * speed * (dphi @ Qd) + speed ** 2 * (ddphi @ Q)   # w'' without the Q'' part
-        top, vtop = q[0] + np.array([-l, l]) * q[1], v[0] + np.array([-l, l]) * v[1]
-        S2 = F2 + k2 * (q[[2, 4]] - top) + c2 * (v[[2, 4]] - vtop)
-        pz = np.repeat(q[[2, 4]], 2) + arm * np.repeat(q[[3, 5]], 2)
-        pv = np.repeat(v[[2, 4]], 2) + arm * np.repeat(v[[3, 5]], 2)
+        r_acc_rest = 2 * speed * (dphi @ Qd) - speed ** 2 * (phi @ (kap ** 2 * Q))   # w'' without the Q'' part
+        S2f = F2 + k2 * (zb1 - (zc - l * thc)) + c2 * (vb1 - (vc - l * vthc))
+        S2r = F2 + k2 * (zb2 - (zc + l * thc)) + c2 * (vb2 - (vc + l * vthc))
+        pz = np.array([zb1 - b * thb1, zb1 + b * thb1, zb2 - b * thb2, zb2 + b * thb2])
+        pv = np.array([vb1 - b * vthb1, vb1 + b * vthb1, vb2 - b * vthb2, vb2 + b * vthb2])
         S1 = F1 + k1 * (r - pz) + c1 * (rd - pv)
-        # (M + m_w Phi^T Phi) Q'' = -Phi^T (S1 + m_w (g + rest)) - M w^2 Q
-        A = np.diag(np.full(n_modes, Mj)) + mw * phi.T @ phi
-        Qdd = np.linalg.solve(A, -phi.T @ (S1 + mw * (g + r_acc_rest)) - Mj * wj2 * Q)
-        acc = np.empty(6)
-        acc[0] = (S2.sum() - mc * g) / mc
-        acc[1] = (np.array([-l, l]) * S2).sum() / Ic
-        for i in range(2):
-            s1 = S1[2 * i:2 * i + 2]
-            acc[2 + 2 * i] = (s1.sum() - S2[i] - mb * g) / mb
-            acc[3 + 2 * i] = (arm[2 * i:2 * i + 2] * s1).sum() / Ib
-        return np.concatenate([Qd, Qdd, v, acc])
+        # (M + m_w Phi^T Phi) Q'' = -Phi^T (S1 + m_w (g + rest)) - M w^2 Q, symmetric positive definite
+        Qdd = dposv(modal_mass + mw * (phi.T @ phi), -phi.T @ (S1 + mw * (g + r_acc_rest)) - Mj * wj2 * Q)[1]
+        s1 = S1.tolist()
+        acc = [(S2f + S2r - mc * g) / mc, l * (S2r - S2f) / Ic,
+               (s1[0] + s1[1] - S2f - mb * g) / mb, b * (s1[1] - s1[0]) / Ib,
+               (s1[2] + s1[3] - S2r - mb * g) / mb, b * (s1[3] - s1[2]) / Ib]
+        return np.concatenate([Qd, Qdd, y[2 * n + 6:], acc])
 
     t_end = (L + offs[-1]) / speed
-    sol = solve_ivp(rhs, (0.0, t_end), np.zeros(2 * n_modes + 12), method="DOP853", rtol=1e-10, atol=1e-15,
+    sol = solve_ivp(rhs, (0.0, t_end), np.zeros(2 * n_modes + 12), method="DOP853", rtol=1e-10, atol=1e-12,
                     max_step=1e-3, dense_output=True)
     t = np.linspace(0.0, t_end, 20001)
     return t, np.sin(kap * L / 2) @ sol.sol(t)[:n_modes]
