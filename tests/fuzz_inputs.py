@@ -31,13 +31,12 @@ import random
 import re
 import signal
 import time
+import tomllib
 import traceback
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import tomllib
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_SEED = 20240611

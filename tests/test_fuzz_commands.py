@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import copy
 import random
+import tomllib
 
 import pytest
-import tomllib
 
 from tests import fuzz_inputs as fz
 

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import re
 import time
+import tomllib
 import zipfile
 
 import pytest
-import tomllib
 
 from tests import fuzz_inputs as fz
 from tests.test_fuzz_fmu_files import _add, _only, md_edit, rewrite
