@@ -5,7 +5,13 @@ import pytest
 
 from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, Support, assemble_beam
-from bridge_fmu.reduction.modal import Damping, ReductionOptions, reduce_model, solve_eigenmodes, static_correction_modes
+from bridge_fmu.reduction.modal import (
+    Damping,
+    ReductionOptions,
+    reduce_model,
+    solve_eigenmodes,
+    static_correction_modes,
+)
 from bridge_fmu.report import format_modes_table
 from tests.eigen_accuracy import assert_same_frequencies
 
@@ -126,7 +132,7 @@ def test_static_modes_decouple_and_restore_static_deflection():
         f = path.load_vectors(np.array([s]), fe.n_dofs)[:, 0]
         u_modal = B @ ((B.T @ f) / lam)
         u_eigen = V @ ((V.T @ f) / w2)
-        at = lambda u: shape_values(path.shapes(u[:, None]), np.array([s]))[0, 0]  # noqa: E731
+        at = lambda u, s=s: shape_values(path.shapes(u[:, None]), np.array([s]))[0, 0]  # noqa: E731
         exact = s**2 * (L - s) ** 2 / (3 * EI * L)          # unit load, deflection under it
         assert at(u_modal) == pytest.approx(exact, rel=1e-9)
         assert abs(at(u_eigen) / exact - 1) > 1e-4           # the eigenmodes alone miss it
@@ -150,14 +156,16 @@ def test_dense_and_sparse_agree_on_shapes():
 
 
 def test_large_model_takes_the_sparse_path():
-    """A 10^4-DOF viaduct of 200 equal spans: solver 'auto' goes sparse (shift-invert Lanczos).
+    """A 4901-DOF viaduct of 100 equal spans: solver 'auto' goes sparse (shift-invert Lanczos).
 
     The lowest mode of a continuous beam of equal spans is the simply supported span mode,
-    alternating in sign from span to span; the first band of 200 modes lies below the clamped-clamped
-    span mode, and the second band starts at the second simply supported span mode.
+    alternating in sign from span to span; the first band of 100 modes lies below the clamped-clamped
+    span mode, and the second band starts at the second simply supported span mode. (200 spans,
+    10^4 DOFs, take the same path, one shift and a Sturm check, at six times the cost; the band's
+    top is then 5e-5 below the clamped-clamped mode, here 2.1e-4.)
     """
     from bridge_fmu.reduction.modal import DENSE_MAX_DOFS
-    n = 200
+    n = 100
     fe = assemble_beam(Beam([L] * n, [SECTION] * n, [SUPPORTS["pinned"]] + [SUPPORTS["roller"]] * n, 25))
     assert fe.n_dofs > DENSE_MAX_DOFS
     m = reduce_model(fe, ReductionOptions(modes=n + 1))

@@ -4,6 +4,13 @@ Reference: statics. A slowly moving vertical force F at lateral offset y on a si
 supported, fork-supported span applies the torque T = y F about +x; the forks take
 -T (1 - s / L) and -T s / L (a torsion member held at both ends), and the vertical
 reactions are those of the beam.
+
+Quasi-static regime: the force crosses at 1 m/s, a speed parameter v / (2 f1 L) = 0.005
+(f1 = 4.4 Hz bending, 12.6 Hz torsion, 5 % damping), so the response is statics to about
+2 zeta v / (2 f1 L) = 5e-4. The exchange step (10 ms) does not set that regime: the force
+moves 1 cm a step (1/60 of an element), the modal route steps in closed form and the full
+route's average-acceleration Newmark rule is exact for statics. The deviations from statics
+at the three checks are the same at 1 ms and 10 ms (4.7e-4 at most on every route).
 """
 
 import copy
@@ -19,7 +26,7 @@ SLOW = {
                "GJ": 2.0e10, "polar_mass_moment": 5.0e4, "modes": 12, "damping_ratio": 0.05,
                "reactions": True, "path": [{"offset": Y}], "monitor": [{"name": "mid", "s": 12.5}]},
     "vehicle": {"type": "moving_force", "speed": 1.0, "loads": [F], "offsets": [0.0]},
-    "coupling": {"step": 1e-3}, "run": {"stop_time": 24.0, "output_interval": 1e-2}}
+    "coupling": {"step": 1e-2}, "run": {"stop_time": 24.0, "output_interval": 1e-2}}
 
 
 @pytest.mark.parametrize("route, backend", [("modal", "native"), ("modal", "python"), ("full", "native")])

@@ -16,12 +16,17 @@ import orchestrator as vbi
 from orchestrator.scenarios.parse import parse_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
+#: Quasi-static: 2 m/s over 40 m with f1 = 1.8 Hz is a speed parameter v / (2 f1 L) = 0.014, statics
+#: to about 2 zeta v / (2 f1 L) = 1.4e-3 (5 % damping). The 10 ms exchange step does not set that: the
+#: force moves 2 cm a step (1/250 of an element), the modal route steps in closed form and the full
+#: route's average-acceleration rule is exact for statics; the reactions' deviations from statics are
+#: the same at 1 ms and 10 ms (60 N at most, against 150 N and more allowed).
 SLOW_FORCE = {
     "bridge": {"type": "beam", "spans": [40.0], "EI": 4e10, "mass_per_length": 12000.0, "elements_per_span": 8,
                "modes": 30, "damping_ratio": 0.05, "axial": True, "EA": 1.68e11, "fixed_bearing": 1,
                "reactions": True, "monitor": [{"name": "mid", "s": 20.0}]},
     "vehicle": {"type": "moving_force", "speed": 2.0, "loads": [-1e5], "offsets": [0.0]},
-    "coupling": {"step": 1e-3}, "run": {"stop_time": 15.0, "output_interval": 1e-2}}
+    "coupling": {"step": 1e-2}, "run": {"stop_time": 15.0, "output_interval": 1e-2}}
 
 
 def run(table, route, tmp_path, **bridge):
@@ -42,6 +47,11 @@ def test_vertical_reactions_of_a_slow_force_follow_statics_on_both_routes(tmp_pa
             assert res["support[2].Rz"][j] == pytest.approx(F * s / L, rel=0.01, abs=50.0), (route, t)
 
 
+# 5500 exchange steps of the Python full-order FMU (8 s). Its path, scenario j's braking truck with
+# horizontal contact forces and the fixed bearing's Rx through the full route, runs by default in
+# test_longitudinal_reaction_matches_the_modal_route_with_every_mode (held to the modal route at 1e-3),
+# and the modal route meets these impulse references in tests/scenarios (scenario j).
+@pytest.mark.slow
 def test_braking_truck_impulses_on_the_full_route(tmp_path):
     """Scenario j through the full-order FMU: the braking impulses and the bearing's, as its file derives."""
     table = tomllib.loads((ROOT / "scenarios" / "j_truck_braking_bearing.toml").read_text())
@@ -55,11 +65,14 @@ def test_braking_truck_impulses_on_the_full_route(tmp_path):
 
 
 def test_longitudinal_reaction_matches_the_modal_route_with_every_mode(tmp_path):
-    """The same 8-element beam with all its modes: the bearing's Rx history within 1e-3 (L2)."""
+    """The same 8-element beam with all its modes: the bearing's Rx history within 1e-3 (L2).
+
+    To 2 s: both axles are on the deck from 0.71 s, and the truck brakes on it to the end
+    (measured: 4.0e-4, 4.3e-5, 3.7e-6; to 3 s: 5.7e-4, 5.5e-5, 4.9e-6)."""
     table = tomllib.loads((ROOT / "scenarios" / "j_truck_braking_bearing.toml").read_text())
     table.pop("reference")
     table["bridge"].update(elements_per_span=8, damping_ratio=0.0)
-    table["run"]["stop_time"] = 3.0
+    table["run"]["stop_time"] = 2.0
     modal = run(table, "modal", tmp_path, modes=32)
     full = run(table, "full", tmp_path, full={"time_step": 1e-4})
     for q, tol in (("support[1].Rx", 1e-3), ("monitor.mid.uz", 2e-4), ("contact[1].Fz", 1e-5)):
@@ -90,9 +103,12 @@ def test_grillage_through_the_full_route_matches_the_modal_route_with_every_mode
     the full-order FMU against the modal route with every mode of the same FE model."""
     table = tomllib.loads((ROOT / "scenarios" / "k_grillage_truck_eccentric.toml").read_text())
     table.pop("reference")
+    # both routes exchange every 2 ms (the file: 1 ms), 50 steps in the 0.1 s wheel-hop period: the
+    # comparison is of the bridge routes, and the differences below are those at 1 ms to two digits
+    table["coupling"]["step"] = table["run"]["output_interval"] = 2e-3
     modal = run(table, "modal", tmp_path, max_frequency=5000.0)
     full = run(table, "full", tmp_path, full={"time_step": 2e-4})
-    # measured: 1.6e-4, 1.1e-3, 2.1e-3, 9e-5, 3.5e-5, 1.5e-2 (reactions carry the high modes, whose
+    # measured: 1.6e-4, 1.15e-3, 2.15e-3, 9.2e-5, 2.1e-5, 1.48e-2 (reactions carry the high modes, whose
     # Newmark periods at 0.2 ms differ from the exact modal step)
     for q, tol in (("monitor.mid.uz", 1e-3), ("monitor.mid_left.uz", 5e-3), ("monitor.mid.twist", 5e-3),
                    ("contact[1].Fz", 1e-3), ("body.roll", 1e-3), ("support[3].Rz", 3e-2)):

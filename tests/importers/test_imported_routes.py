@@ -45,5 +45,5 @@ def test_nastran_beam_meets_r1(tmp_path, route):
     d = write_model(tmp_path, 100)
     f = tmp_path / "s.toml"
     f.write_text(SCENARIO.format(route=route, nodes=d["ids"]))
-    res = vbi.run_scenario(vbi.load_scenario(f), out_dir=tmp_path / "out", cache_dir=tmp_path / "cache")
+    res = vbi.run_scenario(vbi.load_scenario(f), cache_dir=tmp_path / "cache")       # no result files: not read
     assert res["monitor.mid.uz"].min() == pytest.approx(EXPECTED, rel=0.005)

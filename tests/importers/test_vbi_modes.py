@@ -1,20 +1,29 @@
-"""``vbi modes FILE`` on scenarios holding only ``[bridge]``: ANSYS (R6), NASTRAN, and their errors."""
+"""``vbi modes FILE`` on scenarios holding only ``[bridge]``: ANSYS (R6), NASTRAN, and their errors.
+
+``vbi`` runs in this process (``main(argv)``, as tests/orchestrator/test_cli.py does): a
+subprocess per call paid the interpreter and the importers' start-up (pyvista, pyyeti) each time.
+"""
 
 import re
-import subprocess
-import sys
-from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from orchestrator.cli.main import main
 from tests.importers.nastran_beam import analytic_frequencies, write_model
 from tests.importers.test_ansys import CENTRE_LINE, R6_HZ
 
 
-def vbi(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli.main", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=120)
+@pytest.fixture
+def vbi(capsys, monkeypatch):
+    """``vbi ARGS`` run in folder ``cwd``: its exit code, stdout and stderr."""
+    def run(*args, cwd):
+        monkeypatch.chdir(cwd)
+        code = main([str(a) for a in args])
+        out, err = capsys.readouterr()
+        return SimpleNamespace(returncode=code, stdout=out, stderr=err)
+    return run
 
 
 def frequencies(stdout: str) -> np.ndarray:
@@ -22,7 +31,7 @@ def frequencies(stdout: str) -> np.ndarray:
     return np.array([float(x) for x in rows])
 
 
-def test_vbi_modes_on_the_r6_full_file(tmp_path):
+def test_vbi_modes_on_the_r6_full_file(tmp_path, vbi):
     from ansys.mapdl.reader import examples
     f = tmp_path / "r6.toml"
     f.write_text(f'[bridge]\ntype = "ansys"\nfile = "{examples.fullfile}"\nmodes = 6\n')
@@ -38,7 +47,7 @@ def test_vbi_modes_on_the_r6_full_file(tmp_path):
     assert np.round(frequencies(r.stdout), 3).tolist() == R6_HZ
 
 
-def test_vbi_modes_on_a_nastran_beam(tmp_path):
+def test_vbi_modes_on_a_nastran_beam(tmp_path, vbi):
     write_model(tmp_path, 100, 1e-3, 1e3)                  # mm-t-s
     f = tmp_path / "nas.toml"
     f.write_text('[bridge]\ntype = "nastran"\nop4 = "beam.op4"\nbdf = "beam.bdf"\nunits = "mm-t-s"\nmodes = 8\n')
@@ -47,7 +56,7 @@ def test_vbi_modes_on_a_nastran_beam(tmp_path):
     assert np.allclose(frequencies(r.stdout), analytic_frequencies(8), rtol=1e-4, atol=0)
 
 
-def test_bad_import_keys_are_listed_together(tmp_path):
+def test_bad_import_keys_are_listed_together(tmp_path, vbi):
     f = tmp_path / "bad.toml"
     f.write_text('[bridge]\ntype = "nastran"\nop4 = "missing.op4"\nunits = "furlongs"\nvertical_dof = "R2"\n'
                  'spc = 0\nfile = "x.full"\n')

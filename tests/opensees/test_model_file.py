@@ -1,18 +1,22 @@
-"""OpenSees model files: ``vbi modes`` against the analytic beam, and every documented error."""
+"""OpenSees model files: ``vbi modes`` against the analytic beam, and every documented error.
+
+``vbi`` runs in this process (``main(argv)``, as tests/orchestrator/test_cli.py does): a
+subprocess per call paid the interpreter and import start-up each time.
+"""
 
 from __future__ import annotations
 
 import math
 import re
-import subprocess
-import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from bridge_fmu.build import modal_model
 from bridge_fmu.spec.bridge import load_bridge_spec
+from orchestrator.cli.main import main
 from tests.eigen_accuracy import assert_same_frequencies
 from vbi_common.errors import ScenarioError
 
@@ -28,9 +32,15 @@ def analytic_hz(n: int) -> np.ndarray:
     return j**2 * math.pi / (2 * L**2) * math.sqrt(EI / MU)
 
 
-def vbi(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli.main", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=120)
+@pytest.fixture
+def vbi(capsys, monkeypatch):
+    """``vbi ARGS`` run in folder ``cwd``: its exit code, stdout and stderr."""
+    def run(*args, cwd):
+        monkeypatch.chdir(cwd)
+        code = main([str(a) for a in args])
+        out, err = capsys.readouterr()
+        return SimpleNamespace(returncode=code, stdout=out, stderr=err)
+    return run
 
 
 def scenario(tmp_path: Path, model: Path, extra: str = "", name: str = "s.toml") -> Path:
@@ -40,7 +50,7 @@ def scenario(tmp_path: Path, model: Path, extra: str = "", name: str = "s.toml")
 
 
 @pytest.mark.parametrize("model", [SS_BEAM, SS_BEAM_3D], ids=["2d", "3d"])
-def test_vbi_modes_gives_the_analytic_frequencies(tmp_path, model):
+def test_vbi_modes_gives_the_analytic_frequencies(tmp_path, model, vbi):
     r = vbi("modes", scenario(tmp_path, model, "modes = 6\n"), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     got = np.array([float(x) for x in re.findall(r"^\s+\d+\s+eigen\s+(\S+)", r.stdout, flags=re.M)])
@@ -89,7 +99,8 @@ def bad_model(tmp_path: Path, body: str) -> Path:
     return f
 
 
-BEAMS = "for i in range(4):\n    ops.element('elasticBeamColumn', i + 1, i + 1, i + 2, 1.0, 3e10, 1.0, 1, '-mass', 100.0)\n"
+BEAMS = ("for i in range(4):\n"
+         "    ops.element('elasticBeamColumn', i + 1, i + 1, i + 2, 1.0, 3e10, 1.0, 1, '-mass', 100.0)\n")
 
 
 @pytest.mark.parametrize("body, message", [
@@ -100,7 +111,8 @@ BEAMS = "for i in range(4):\n    ops.element('elasticBeamColumn', i + 1, i + 1, 
     ("ops.uniaxialMaterial('Elastic', 1, 1e6)\n" + BEAMS.replace("range(4)", "range(3)")
      + "ops.element('Truss', 4, 4, 5, 1.0, 1)\npaths = [[1, 2, 3, 4, 5]]\n",
      "element(s) [4] between nodes 4 and 5 are ['Truss']"),
-    (BEAMS + "paths = [1, 2, 3, 4, 5]\nvertical_dof = 3\n", "vertical_dof = 3: expected a translational DOF from 1 to 2"),
+    (BEAMS + "paths = [1, 2, 3, 4, 5]\nvertical_dof = 3\n",
+     "vertical_dof = 3: expected a translational DOF from 1 to 2"),
     (BEAMS + "paths = [[1, 2, 3, 4, 5]]\nunits = 'furlongs'\n", "unknown unit system 'furlongs'"),
     ("ops.node(6, 10.0, 1.0)\nops.element('elasticBeamColumn', 9, 5, 6, 1.0, 3e10, 1.0, 1)\n" + BEAMS
      + "paths = [[1, 2, 3, 4, 5, 6]]\n", "the segment from node 5 to 6 is not horizontal"),
@@ -115,7 +127,7 @@ def test_a_bad_model_file_is_named_with_the_item(tmp_path, body, message):
     assert message in text, text
 
 
-def test_bad_keys_are_listed_together(tmp_path):
+def test_bad_keys_are_listed_together(tmp_path, vbi):
     f = tmp_path / "bad.toml"
     f.write_text('[bridge]\ntype = "opensees"\nmodel = "missing.py"\nroute = "opensees"\n'
                  '[bridge.opensees]\nalpha = 0.9\nsolver = "x"\nalgorithm = "Magic"\ntime_step = -1\n'
@@ -123,8 +135,9 @@ def test_bad_keys_are_listed_together(tmp_path):
     r = vbi("modes", f, cwd=tmp_path)
     assert r.returncode == 2
     for text in ("bridge.model: file not found", "bridge.opensees.alpha: applies to integrator = \"hht\" only",
-                 "bridge.opensees.solver: unknown key", "bridge.opensees.algorithm: unknown algorithm 'Magic'; expected "
-                 "one of ['Newton'", "bridge.opensees.time_step: must be > 0 s, got -1.0",
+                 "bridge.opensees.solver: unknown key",
+                 "bridge.opensees.algorithm: unknown algorithm 'Magic'; expected one of ['Newton'",
+                 "bridge.opensees.time_step: must be > 0 s, got -1.0",
                  "bridge.path: an OpenSees model names its paths in its file"):
         assert text in r.stderr, r.stderr
     f.write_text('[bridge]\ntype = "beam"\nspans = [10.0]\nEI = 1e9\nmass_per_length = 1e3\nroute = "opensees"\n',

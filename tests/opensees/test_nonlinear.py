@@ -33,7 +33,7 @@ def runs(tmp_path_factory):
                 'algorithm = "Newton"\n', "").replace("tolerance = 1e-12\n", "", 1)
         f = tmp / f"{route}.toml"
         f.write_text(t, encoding="utf-8")
-        out[route] = vbi.run_scenario(f, out_dir=tmp / route, cache_dir=tmp / "fmus")
+        out[route] = vbi.run_scenario(f, cache_dir=tmp / "fmus")      # no result files: the test reads the arrays
     sc = vbi.load_scenario(SCENARIO)
     p = dict(sc.vehicle.parameters)
     out["alone"] = moving_forces_alone(sc.bridge.model, p["loads"], p["offsets"], sc.vehicle.speed, sc.vehicle.start,
