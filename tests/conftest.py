@@ -1,6 +1,11 @@
 """Test options shared by every suite: ``--run-slow`` runs the tests marked ``slow``."""
 
 import pytest
+from threadpoolctl import threadpool_limits
+
+#: One BLAS thread per test process: the suite runs one pytest-xdist worker per core, and
+#: OpenBLAS threads of two workers spinning on two cores cost a dense eigen-solve 5x its time.
+_BLAS_LIMIT = threadpool_limits(1)
 
 
 def pytest_addoption(parser):

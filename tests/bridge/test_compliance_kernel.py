@@ -1,13 +1,18 @@
-"""bridge_kernels.compliance (the contact compliance of implicit contacts): C = Phi diag(c1q) Phi^T and the velocity compliance
-Cv = Phi diag(c1v) Phi^T + diag(v') Phi' diag(c1q) Phi^T in the C twin's summation order
+"""bridge_kernels.compliance (the contact compliance of implicit contacts): C = Phi diag(c1q) Phi^T
+and the velocity compliance Cv = Phi diag(c1v) Phi^T + diag(v') Phi' diag(c1q) Phi^T in the C twin's summation order
 (bridge_fmu/native/bridge_compliance.c, vbi_dot), checked against a scalar transcription of
 that order (bit for bit) and against the matrix product (rounding); the end values."""
 
 import numpy as np
 import pytest
 
-from bridge_fmu.kernels.modal import (contact_compliance, end_values, predicted_positions, start_compliance,
-                                       velocity_compliance)
+from bridge_fmu.kernels.modal import (
+    contact_compliance,
+    end_values,
+    predicted_positions,
+    start_compliance,
+    velocity_compliance,
+)
 
 
 def scalar_dot(w, p):
@@ -124,7 +129,8 @@ def test_start_compliances_in_the_order_of_the_c_twin_and_the_matrix_product(n_c
     phi0[~on0] = 0.0
     C0 = start_compliance(phi, c0q, on, phi0, on0)
     ref = (phi * c0q) @ phi0.T
-    assert C0.tobytes() == scalar_velocity_twin(phi, np.zeros_like(phi), v1, np.zeros(n_m), c0q, on, phi0, on0).tobytes()
+    twin = scalar_velocity_twin(phi, np.zeros_like(phi), v1, np.zeros(n_m), c0q, on, phi0, on0)
+    assert C0.tobytes() == twin.tobytes()
     assert np.abs(C0 - ref).max() <= 1e-13 * np.abs(ref).max()
     Cv0 = velocity_compliance(phi, dphi, v1, c0q, c0v, on, phi0, on0)
     assert Cv0.tobytes() == scalar_velocity_twin(phi, dphi, v1, c0q, c0v, on, phi0, on0).tobytes()

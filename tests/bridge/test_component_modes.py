@@ -14,11 +14,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import orchestrator as vbi
-from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.build import fe_model, modal_model
+from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.reduction.component_modes import beam_partition, component_basis
-from bridge_fmu.spec.basis import ComponentOptions
 from bridge_fmu.reduction.truncation import static_errors
+from bridge_fmu.spec.basis import ComponentOptions
 from tests.bridge.conftest import make_spec
 from vbi_common.errors import ScenarioError
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import scipy.linalg as la
 
-from bridge_fmu.reduction import eigen
 from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
+from bridge_fmu.reduction import eigen
 
 
 @pytest.fixture(scope="module")

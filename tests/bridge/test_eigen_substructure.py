@@ -6,9 +6,9 @@ import pytest
 import scipy.linalg as la
 import scipy.sparse as sp
 
+from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 from bridge_fmu.reduction import eigen_substructure as es
 from bridge_fmu.reduction import modal
-from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.build import fe_model, modal_model
+from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 from bridge_fmu.model.grillage import assemble_grillage
 from bridge_fmu.reduction.modal import ReductionOptions, reduce_model

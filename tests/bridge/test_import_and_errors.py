@@ -7,8 +7,8 @@ import pytest
 import scipy.io
 import scipy.sparse as sp
 
-from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.build import fe_model, modal_model
+from bridge_fmu.kernels.modal import shape_values
 from bridge_fmu.spec.bridge import parse_bridge
 from vbi_common.errors import ProblemCollector, ScenarioError
 

@@ -10,10 +10,10 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from bridge_fmu.build import fe_model, modal_model
-from bridge_fmu.routes.modal.build import model_data
 from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 from bridge_fmu.reduction.modal import ReductionOptions, reduce_model
 from bridge_fmu.reduction.reactions import evaluate_reactions, reaction_model
+from bridge_fmu.routes.modal.build import model_data
 from vbi_common.errors import ScenarioError
 
 from .conftest import EI, MU, L, make_spec
@@ -156,8 +156,8 @@ def test_spatial_keys_are_validated(table, key, text):
 
 
 def test_full_route_takes_the_torsion_beam():
-    from bridge_fmu.model.operators import path_operator
     from bridge_fmu.kernels.full import locate, point_values, powers
+    from bridge_fmu.model.operators import path_operator
 
     spec = make_spec(GJ=GJ, polar_mass_moment=IM, path=[{"offset": 1.5}], route="full")
     fe = fe_model(spec)
@@ -215,7 +215,8 @@ def test_dynamic_reaction_of_a_moving_force_against_the_analytic_modes(tmp_path)
     qdd = A * np.sin(np.outer(Om, t)) - (w**2)[:, None] * q
     R1 = (MU * L / (j * np.pi)) @ qdd - P * (1 - v * t / L)
     err = np.linalg.norm(got[:, 0] - R1) / np.linalg.norm(R1)
-    print(f'R1 relative L2 {err:.3g}, dynamic share', np.linalg.norm(got[:, 0] + P * (1 - v * t / L)) / np.linalg.norm(R1))
+    dynamic = np.linalg.norm(got[:, 0] + P * (1 - v * t / L)) / np.linalg.norm(R1)
+    print(f'R1 relative L2 {err:.3g}, dynamic share', dynamic)
     assert err < 1e-4, err
     # the dynamic part is there: the reaction departs from the static lever rule
     static = -P * (1 - v * t / L)

@@ -5,8 +5,8 @@ import pytest
 
 from bridge_fmu.build import modal_model
 from bridge_fmu.model.fe import summarise_spans
-from bridge_fmu.report import modes_table
 from bridge_fmu.reduction.truncation import directional_effective_mass, static_errors
+from bridge_fmu.report import modes_table
 
 from .conftest import make_spec
 

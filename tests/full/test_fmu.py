@@ -134,7 +134,8 @@ def test_path_acceleration_adds_its_term_to_dduz(tmp_path):
 
 
 def test_route_errors_name_the_key():
-    with pytest.raises(ScenarioError, match=r"bridge.route: unknown route 'direct'; expected one of \['modal', 'full', 'opensees'\]"):
+    with pytest.raises(ScenarioError,
+                       match=r"bridge.route: unknown route 'direct'; expected one of \['modal', 'full', 'opensees'\]"):
         make_spec(route="direct")
     with pytest.raises(ScenarioError, match=r"bridge.full: the \[bridge.full\] table applies to route = \"full\" only"):
         make_spec(full={"time_step": 1e-4})

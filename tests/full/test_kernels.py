@@ -4,10 +4,19 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
+from bridge_fmu.kernels.full import (
+    METHODS,
+    StepMatrices,
+    generalized_alpha,
+    initial_acceleration,
+    load_vector,
+    locate,
+    newmark_step,
+    point_values,
+    powers,
+)
 from bridge_fmu.model.fe import SUPPORTS, Beam, BeamSection, assemble_beam
 from bridge_fmu.model.operators import path_operator
-from bridge_fmu.kernels.full import (METHODS, StepMatrices, generalized_alpha, initial_acceleration, load_vector,
-                                     locate, newmark_step, point_values, powers)
 from bridge_fmu.model.paths import SplinePath
 
 

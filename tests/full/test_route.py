@@ -8,7 +8,6 @@ carry (REFERENCES.md, within 0.5 %), and the reduced route against the full one 
 import re
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 import orchestrator as vbi

@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from bridge_fmu.reduction.modal import DENSE_MAX_DOFS, solve_eigenmodes
 from bridge_fmu.spec.imported import ImportSpec
 from bridge_fmu.spec.units import UNIT_SYSTEMS
-from bridge_fmu.reduction.modal import DENSE_MAX_DOFS, solve_eigenmodes
 from tests.eigen_accuracy import assert_same_frequencies
 from vbi_common.errors import ScenarioError
 

@@ -1,14 +1,13 @@
 """NASTRAN OP4 + BDF import: a simply supported frame beam against its analytic frequencies."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from bridge_fmu.spec.imported import ImportSpec
 from bridge_fmu.model.importers.nastran import load_nastran
-from bridge_fmu.spec.units import UNIT_SYSTEMS
 from bridge_fmu.reduction.modal import solve_eigenmodes
+from bridge_fmu.spec.imported import ImportSpec
+from bridge_fmu.spec.units import UNIT_SYSTEMS
 from tests.importers.nastran_beam import L, analytic_frequencies, card, write_model
 from vbi_common.errors import ScenarioError
 
@@ -46,7 +45,8 @@ def _edit_bdf(d, old, new):
 def test_missing_constraint_is_rigid_motion(tmp_path):
     d = write_model(tmp_path, 10)
     _edit_bdf(d, card("SPC1", 7, "1234", d["ids"][0]), "")
-    with pytest.raises(ScenarioError, match=r"bridge.op4: .*beam.op4: the constraints leave a translation along X free"):
+    with pytest.raises(ScenarioError,
+                       match=r"bridge.op4: .*beam.op4: the constraints leave a translation along X free"):
         load_nastran(_spec(d))
 
 

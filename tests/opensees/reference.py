@@ -122,7 +122,8 @@ def scenario_alone(scenario, quantity: str) -> tuple[np.ndarray, np.ndarray]:
     """OpenSees alone for a ``type = "opensees"`` scenario with a ``moving_force`` vehicle:
     (time, series) of a monitor's ``uz`` (``monitor.NAME.uz``)."""
     b, v = scenario.bridge, scenario.vehicle
-    assert b.type == "opensees" and v.type == "moving_force", "opensees_alone needs an OpenSees bridge and moving forces"
+    assert b.type == "opensees" and v.type == "moving_force", \
+        "opensees_alone needs an OpenSees bridge and moving forces"
     prefix, name, what = quantity.split(".")
     assert prefix == "monitor" and what == "uz", f"opensees_alone compares monitor deflections, not {quantity}"
     mon = next(m for m in b.monitors if m.name == name)
