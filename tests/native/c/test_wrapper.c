@@ -27,24 +27,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     n_messages++;
 }
 
-#define EXPECT(cond, ...)                          \
-    do {                                           \
-        if (!(cond)) {                             \
-            printf("FAIL line %d: ", __LINE__);    \
-            printf(__VA_ARGS__);                   \
-            printf(" (last message: %s)\n", last); \
-            failures++;                            \
-        }                                          \
-    } while (0)
-
-#define STATUS(call, want, text)                                                             \
-    do {                                                                                     \
-        last[0] = '\0';                                                                      \
-        fmi2Status st_ = (call);                                                             \
-        EXPECT(st_ == (want), "%s returned %d, expected %d", #call, (int)st_, (int)(want));  \
-        if ((text)[0])                                                                       \
-            EXPECT(strstr(last, (text)) != NULL, "%s: message without '%s'", #call, (text)); \
-    } while (0)
+#include "test_expect.h"
 
 int main(void)
 {

@@ -29,24 +29,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     snprintf(last, sizeof last, "%s", message);
 }
 
-#define EXPECT(cond, ...)                          \
-    do {                                           \
-        if (!(cond)) {                             \
-            printf("FAIL line %d: ", __LINE__);    \
-            printf(__VA_ARGS__);                   \
-            printf(" (last message: %s)\n", last); \
-            failures++;                            \
-        }                                          \
-    } while (0)
-
-#define STATUS(call, want, text)                                                             \
-    do {                                                                                     \
-        last[0] = '\0';                                                                      \
-        fmi2Status st_ = (call);                                                             \
-        EXPECT(st_ == (want), "%s returned %d, expected %d", #call, (int)st_, (int)(want));  \
-        if ((text)[0])                                                                       \
-            EXPECT(strstr(last, (text)) != NULL, "%s: message without '%s'", #call, (text)); \
-    } while (0)
+#include "test_expect.h"
 
 static const fmi2ValueReference U = 0, Y = 1, DISCARD = 0;
 
