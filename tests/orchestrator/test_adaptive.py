@@ -4,13 +4,17 @@ Runs of the sprung mass on a 20 m beam (tests/orchestrator/issue14.py): steps gr
 a smooth run, shrink and are rejected (state rollback) at a ramp's kink without halving
 forever, end exactly on every output time and on a stop_time that is no multiple of
 anything, honour min/max_step; without rollback nothing is rejected and the summary
-says so; and the peaks agree with the monolithic solution. The histories of a ramp's
-run under both schemes are held to golden records (test_golden.py: adaptive_ramp_*).
+says so; and the peaks agree with the monolithic solution (solve_monolithic, DOP853 at rtol 1e-10,
+stored in data/adaptive_monolithic.json by scripts/record_adaptive_references.py with each case's
+scenario hash and output times; --run-slow solves both again and checks the file). The histories
+of a ramp's run under both schemes are held to golden records (test_golden.py: adaptive_ramp_*).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 from pathlib import Path
 
 import numpy as np
@@ -19,10 +23,14 @@ import pytest
 import orchestrator as vbi
 from orchestrator.cosim import runner
 from orchestrator.cosim.coupling.step_control import output_times
-from orchestrator.references.monolithic import solve_monolithic
 from orchestrator.scenarios.parse import load_scenario
 from tests.orchestrator.issue14 import issue14_case
 from vbi_common.errors import ScenarioError
+
+ROOT = Path(__file__).resolve().parents[2]
+#: The monolithic peaks of the two peak cases, stored by scripts/record_adaptive_references.py.
+REFERENCE = json.loads((Path(__file__).parent / "data" / "adaptive_monolithic.json").read_text())
+MONO_CASES = [(1e6, "gauss-seidel"), (1e8, "jacobi")]
 
 
 def case(name: str, k: float = 1e6, c: float = 1e3, tol: float = 1e-3, min_step: float = 1e-5,
@@ -118,14 +126,35 @@ def test_iterative_with_auto_is_refused_naming_the_key(tmp_path):
         vbi.Orchestrator(vbi.to_system(sc, tmp_path / "fmus"), options(sc))
 
 
-@pytest.mark.parametrize("k, scheme", [(1e6, "gauss-seidel"), (1e8, "jacobi")])
+@pytest.mark.parametrize("k, scheme", MONO_CASES)
 def test_auto_peaks_agree_with_the_monolithic_solution(cache, tmp_path, k, scheme):
+    """Against the stored monolithic peak at the run's output times (the file names the case's
+    scenario text by its hash and the times: a changed case or output grid is refused, to re-record)."""
+    ref = REFERENCE["cases"][f"{k:g}-{scheme}"]
     sc = scenario(tmp_path, f"mono_{k:g}_{scheme}", k=k, scheme=scheme, run="output_interval = 1e-2")
+    assert hashlib.sha256(sc.source.read_bytes()).hexdigest() == ref["scenario_sha256"], \
+        "the case changed: python scripts/record_adaptive_references.py"
     r = run(sc, cache)
-    mono = solve_monolithic(sc, r.time)["monitor.mid.uz"]
-    peak = np.abs(r["monitor.mid.uz"]).max()
-    assert abs(peak - np.abs(mono).max()) <= 1e-3 * np.abs(mono).max()
+    assert r.time.tobytes() == np.array(ref["times"]).tobytes()
+    peak, mono = np.abs(r["monitor.mid.uz"]).max(), ref["peak_abs_mid_uz"]
+    assert abs(peak - mono) <= 1e-3 * mono
     assert r.steps < r.time[-1] / 1e-3     # and fewer steps than a fixed 1 ms step
+
+
+@pytest.mark.slow
+def test_the_stored_monolithic_peaks_against_fresh_solves():
+    """data/adaptive_monolithic.json against solve_monolithic now (DOP853, rtol 1e-10): the same hash,
+    times and peaks. The default route is test_auto_peaks_agree_with_the_monolithic_solution."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("record_adaptive_references",
+                                                  ROOT / "scripts" / "record_adaptive_references.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    for k, scheme in MONO_CASES:
+        fresh, stored = module.solve_case(k, scheme), REFERENCE["cases"][module.case_key(k, scheme)]
+        assert fresh["scenario_sha256"] == stored["scenario_sha256"] and fresh["times"] == stored["times"]
+        assert fresh["peak_abs_mid_uz"] == pytest.approx(stored["peak_abs_mid_uz"], rel=1e-7)
 
 
 def test_vbi_run_takes_step_auto_from_the_file(tmp_path, capsys):
