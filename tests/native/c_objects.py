@@ -1,0 +1,74 @@
+"""C translation units compiled once per test session, for the tests that compile the same
+sources with the same flags (the FMI wrapper into every C unit test and into each FMU library,
+a model's sources for the host and the MinGW-w64 check, the C hosts of several files).
+
+An object is keyed by the compiler, its flags and the translation unit as the preprocessor
+gives it (``cc FLAGS -I... -E source``: the source and every header it includes, with their
+paths), so a changed file or flag compiles again and nothing else does. The objects live in a
+folder of the session (beside the pytest-xdist workers' own temporary folders, so the workers
+share it; pytest removes old ones); a file lock per object keeps two workers from compiling it
+at once. A compile that fails (``-Werror``: any warning) leaves no object and raises with the
+compiler's output, every time it is asked for.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import os
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+
+
+def session_folder(tmp_path_factory) -> Path:
+    """The session's object folder (shared by its pytest-xdist workers)."""
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent                  # each worker's folder is <session folder>/popen-gwN
+    folder = base / "c-objects"
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
+class CompileError(AssertionError):
+    """The compiler refused a translation unit (its output is the message)."""
+
+
+def _run(cmd: Sequence[str]) -> subprocess.CompletedProcess:
+    return subprocess.run(list(map(str, cmd)), capture_output=True, timeout=300)
+
+
+def compile_object(cc: str, flags: Sequence[str], includes: Sequence[Path | str], source: Path | str,
+                   folder: Path) -> Path:
+    """``source`` compiled with ``cc flags -I includes -c`` into ``folder`` (once per content)."""
+    args = [*flags, *(f"-I{i}" for i in includes)]
+    pre = _run([cc, *args, "-E", source])
+    if pre.returncode != 0:
+        raise CompileError(f"{cc} -E {source}:\n{pre.stderr.decode(errors='replace')}")
+    key = hashlib.sha256("\0".join([os.path.realpath(cc), *flags]).encode() + b"\0" + pre.stdout).hexdigest()[:24]
+    obj = folder / f"{Path(source).stem}-{key}.o"
+    with open(folder / f".{obj.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not obj.is_file():
+            tmp = obj.with_name(f".{obj.name}.{os.getpid()}.tmp")
+            done = _run([cc, *args, "-c", source, "-o", tmp])
+            if done.returncode != 0:
+                tmp.unlink(missing_ok=True)
+                raise CompileError(f"{cc} {' '.join(args)} -c {source}:\n{done.stderr.decode(errors='replace')}")
+            os.replace(tmp, obj)
+    return obj
+
+
+def compile_objects(cc: str, flags: Sequence[str], includes: Sequence[Path | str], sources: Sequence[Path | str],
+                    folder: Path) -> list[Path]:
+    return [compile_object(cc, flags, includes, s, folder) for s in sources]
+
+
+def link(cc: str, objects: Sequence[Path], out: Path, flags: Sequence[str] = (), libs: Sequence[str] = ("-lm",)
+         ) -> Path:
+    """``cc flags objects -o out libs``."""
+    done = _run([cc, *flags, *objects, "-o", out, *libs])
+    if done.returncode != 0:
+        raise CompileError(f"linking {out.name}:\n{done.stderr.decode(errors='replace')}")
+    return out
