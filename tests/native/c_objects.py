@@ -72,3 +72,23 @@ def link(cc: str, objects: Sequence[Path], out: Path, flags: Sequence[str] = (),
     if done.returncode != 0:
         raise CompileError(f"linking {out.name}:\n{done.stderr.decode(errors='replace')}")
     return out
+
+
+#: The C hosts' flags (tests/native/native_host.c, cosim_host.c) and the FMI 2.0 headers they include.
+HOST_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror")
+FMI2_HEADERS = Path(__file__).resolve().parents[2] / "vbi_common" / "native" / "fmi2"
+
+
+def host_program(cc: str, source: Path, tmp_path_factory, libs: Sequence[str] = ("-ldl", "-lpthread", "-lm")
+                 ) -> Path:
+    """A C host program (one source over the FMI 2.0 headers) compiled and linked once per session."""
+    folder = session_folder(tmp_path_factory)
+    obj = compile_object(cc, HOST_FLAGS, [FMI2_HEADERS], source, folder)
+    exe = obj.with_suffix("")
+    with open(folder / f".{exe.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not exe.is_file():
+            tmp = exe.with_name(f".{exe.name}.{os.getpid()}.tmp")
+            link(cc, [obj], tmp, libs=libs)
+            os.replace(tmp, exe)
+    return exe

@@ -597,11 +597,9 @@ def host(tmp_path_factory):
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None:
         pytest.skip("no C compiler (cc or gcc) on PATH; apt-get install gcc")
-    exe = tmp_path_factory.mktemp("host") / "native_host"
-    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(ROOT / "vbi_common/native/fmi2"),
-                    "-o", str(exe), str(ROOT / "tests/native/native_host.c"), "-ldl", "-lpthread", "-lm"],
-                   check=True, capture_output=True, text=True, timeout=120)
-    return exe
+    from tests.native.c_objects import host_program
+
+    return host_program(cc, ROOT / "tests/native/native_host.c", tmp_path_factory)     # once per session
 
 
 def test_valgrind_memcheck_with_compliance(host, tmp_path):

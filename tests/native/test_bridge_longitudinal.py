@@ -202,7 +202,7 @@ def test_flag_bit_4_needs_bit_2(tmp_path, capfd):
     assert "need the longitudinal-force shapes (bit 2)" in capfd.readouterr().out
 
 
-def test_valgrind_memcheck_with_longitudinal_outputs(tmp_path):
+def test_valgrind_memcheck_with_longitudinal_outputs(tmp_path, tmp_path_factory):
     """The C host (tests/native/native_host.c) runs an FMU with ux/dux (two contacts, one
     entering) under valgrind: threads, state restore and reset; no error, nothing definitely
     lost; its history equals fmpy's bit for bit."""
@@ -215,10 +215,9 @@ def test_valgrind_memcheck_with_longitudinal_outputs(tmp_path):
     if valgrind is None or cc is None:
         pytest.skip("valgrind or a C compiler is not installed (Debian packages valgrind, gcc)")
     root = Path(__file__).resolve().parents[2]
-    exe = tmp_path / "native_host"
-    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(root / "vbi_common/native/fmi2"),
-                    "-o", str(exe), str(root / "tests/native/native_host.c"), "-ldl", "-lpthread", "-lm"],
-                   check=True, capture_output=True, text=True, timeout=120)
+    from tests.native.c_objects import host_program
+
+    exe = host_program(cc, root / "tests/native/native_host.c", tmp_path_factory)     # once per session
     fmu = build_bridge_fmu(spec_of(1.1, reactions=True), tmp_path / "fmu", (1, 1), backend="native")
     with zipfile.ZipFile(fmu) as z:
         z.extractall(tmp_path / "unzipped")

@@ -32,10 +32,9 @@ def host(tmp_path_factory):
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None:
         pytest.skip("no C compiler (cc or gcc) on PATH; apt-get install gcc")
-    exe = tmp_path_factory.mktemp("native_host") / "native_host"
-    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(ROOT / "vbi_common/native/fmi2"),
-                    "-o", str(exe), str(HOST), "-ldl", "-lpthread", "-lm"], check=True, capture_output=True,
-                   text=True, timeout=120)
+    from tests.native.c_objects import host_program
+
+    exe = host_program(cc, HOST, tmp_path_factory)      # compiled once per session
     return exe
 
 
