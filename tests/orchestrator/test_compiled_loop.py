@@ -1,9 +1,10 @@
 """The compiled co-simulation loop's own guarantees.
 
 Its histories under every scheme and extrapolation order are held to golden records
-(test_golden.py). Here: the loop's two call-saving shortcuts (a recorded output taken
+(test_golden.py). Here: the loop's three call-saving shortcuts (a recorded output taken
 from the settled interface value; a Gauss-Seidel source read right after its step
-reused by the settle sweep) change no bit when switched off; a C FMU that is neither
+reused by the settle sweep; recorded Reals read in the settle sweep's last read of their
+FMU) change no bit when switched off; a C FMU that is neither
 pythonfmu nor ours (input derivatives, Integer and Boolean outputs, FMU state) checks the
 loop on any FMI 2.0 FMU against the exact solution x = t^2 / 2; failures are the typed
 errors; a bad plan and a loop that cannot be built are refused with their reasons.
@@ -78,23 +79,27 @@ def assert_same(a, b):
         assert (x is None and y is None) or x.tobytes() == y.tobytes()
 
 
-@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
-def test_shortcuts_change_no_bit(two_mass, monkeypatch, scheme):
-    """Recorded outputs from the settled values, Gauss-Seidel reads reused: switched off, the same bits."""
-    fast = run(two_mass, scheme=scheme)
+@pytest.mark.parametrize("scheme, every", [("jacobi", 1), ("gauss-seidel", 1), ("gauss-seidel", 3)])
+def test_shortcuts_change_no_bit(two_mass, monkeypatch, scheme, every):
+    """Recorded outputs from the settled values, Gauss-Seidel reads reused, recorded Reals read with the
+    settle sweep's last read of their FMU: switched off, the same bits (every 3rd step recorded, and a
+    shorter last interval recorded, with every = 3)."""
+    stop = {"stop_time": 0.2005, "output_interval": 3e-3} if every == 3 else {}
+    fast = run(two_mass, scheme=scheme, **stop)
     plan = master_module.build_plan
 
     def no_shortcuts(*args, **kwargs):
         p = plan(*args, **kwargs)
-        assert (p.column_from_conn >= 0).any()    # the shortcut is in use for this system
-        levels = tuple(dataclasses.replace(lv, reuse=(False,) * len(lv.reuse)) for lv in p.levels)
+        assert (p.column_from_conn >= 0).any()    # the shortcuts are in use for this system
+        assert any(r is not None for lv in p.levels for r in lv.records)
+        levels = tuple(dataclasses.replace(lv, reuse=(False,) * len(lv.reuse), records=()) for lv in p.levels)
         slow = dataclasses.replace(p, column_from_conn=np.full_like(p.column_from_conn, -1), levels=levels)
         # every column is read again: one record group per FMU
         return dataclasses.replace(slow, record_groups=_all_columns(args[0]), record_types=np.zeros(2, np.int32))
 
     monkeypatch.setattr(master_module, "build_plan", no_shortcuts)
     monkeypatch.setattr(master_module, "_PLANS", {})
-    assert_same(fast, run(two_mass, scheme=scheme))
+    assert_same(fast, run(two_mass, scheme=scheme, **stop))
 
 
 def _all_columns(assembly):

@@ -60,6 +60,9 @@ class Level:
     sources: tuple[Group, ...]
     targets: tuple[Group, ...]
     reuse: tuple[bool, ...]  # per source group: take the value read right after a Gauss-Seidel step
+    #: per source group: the record group (one of Plan.record_groups) read in the same call on a step
+    #: that records, or None (:func:`settle_records`)
+    records: tuple[Group | None, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -106,7 +109,9 @@ class Plan:
         groups = [*self.sources, *self.targets, *self.gradients, *self.derivatives, *self.record_groups,
                   *self.energy_reads]
         groups += [g for lv in self.levels for g in (*lv.sources, *lv.targets)]
-        return max([g.n for g in groups], default=0)
+        sizes = [g.n for g in groups]
+        sizes += [g.n + r.n for lv in self.levels for g, r in zip(lv.sources, lv.records) if r is not None]
+        return max(sizes, default=0)
 
 
 def _group(fmu: int, vrs: Sequence[int], index: Sequence[int], types: Sequence[int] | None = None) -> Group:
@@ -263,6 +268,34 @@ def _recording(assembly: Assembly, loop_conns: set[int]) -> tuple[tuple[Group, .
     return groups, types, from_conn
 
 
+def settle_records(levels: Sequence[Level], loop: bool, record_groups: Sequence[Group],
+                   record_types: np.ndarray) -> tuple[Level, ...]:
+    """The levels with each Real record group read together with its FMU's last settle read (Level.records).
+
+    On a step that records, the settle sweep's last read of an FMU's sources also reads the FMU's
+    recorded Reals, one fmi2GetReal instead of two, when nothing sets an input of that FMU after
+    it: the FMU is no target at that level (its targets are set after its sources are read) or
+    any later one, the read is no algebraic loop's (swept again) and no Gauss-Seidel reuse (not
+    read at all). The step's check, history and energy sums call no FMU but to read, so the values
+    are those the row read after them.
+    """
+    records: list[list[Group | None]] = [[None] * len(lv.sources) for lv in levels]
+    for r, kind in zip(record_groups, record_types):
+        if kind != REAL or r.n == 0:
+            continue
+        last = max((k for k, lv in enumerate(levels) for g in lv.sources if g.fmu == r.fmu), default=None)
+        if last is None or (loop and last == len(levels) - 1):
+            continue
+        if any(g.fmu == r.fmu for lv in levels[last:] for g in lv.targets):
+            continue
+        lv = levels[last]
+        for i, g in enumerate(lv.sources):
+            if g.fmu == r.fmu and g.types is None and not lv.reuse[i] and records[last][i] is None:
+                records[last][i] = r
+                break
+    return tuple(Level(lv.sources, lv.targets, lv.reuse, tuple(rs)) for lv, rs in zip(levels, records))
+
+
 def build_plan(assembly: Assembly, scheme: int, interpolate: np.ndarray) -> Plan:
     """The plan of ``assembly`` under ``scheme`` (JACOBI, GAUSS_SEIDEL or ITERATIVE).
 
@@ -301,6 +334,7 @@ def build_plan(assembly: Assembly, scheme: int, interpolate: np.ndarray) -> Plan
     wv, ws = stencil_weights(conns, interpolate)
     loop_conns = set(level_lists[-1]) if loop else set()
     record_groups, record_types, from_conn = _recording(assembly, loop_conns)
+    levels = list(settle_records(levels, loop, record_groups, record_types))
     energy_conn, energy_names = energy_contacts(assembly)
     orders, carries, taylor, scale_group = adaptive_tables(conns)
     used = vehicle_velocity_ports(assembly, energy_conn)

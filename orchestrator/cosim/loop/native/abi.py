@@ -19,7 +19,7 @@ from orchestrator.cosim.coupling.plan import HISTORY, ROWS, Group, Plan
 from orchestrator.cosim.coupling.step_control import StepStats
 from orchestrator.cosim.loop.errors import LoopError
 
-ABI = 10
+ABI = 11
 _P = ctypes.c_void_p
 _I32 = ctypes.c_int32
 _I64 = ctypes.c_int64
@@ -114,6 +114,7 @@ class VbiCosim(ctypes.Structure):
         ("next_output", _I64), ("rejected", _I64), ("over_tolerance", _I64),
         ("h_min_taken", _D), ("h_max_taken", _D), ("done", _I32),
         ("energy_reads", ctypes.POINTER(VbiGroup)), ("energy_read", _PI32), ("energy_used", _PD),
+        ("level_records", ctypes.POINTER(VbiGroup)), ("record_merged", _PI32),
     ]
 
 
@@ -173,15 +174,19 @@ class _Tables:
         level_groups: list[Group] = []
         starts: list[list[int]] = [[], [], [], []]
         reuse: list[int] = []
+        records: list[Group | None] = []
         for lv in plan.levels:
             starts[0].append(len(level_groups))
             starts[1].append(len(lv.sources))
             level_groups += lv.sources
             reuse += [int(r) for r in lv.reuse]
+            records += list(lv.records) or [None] * len(lv.sources)
             starts[2].append(len(level_groups))
             starts[3].append(len(lv.targets))
             level_groups += lv.targets
             reuse += [0] * len(lv.targets)
+            records += [None] * len(lv.targets)
+        self._settle_records(plan, level_groups, records)
         c.n_levels, c.n_level_groups, c.loop = len(plan.levels), len(level_groups), int(plan.loop)
         arrays = [self._int32(s) for s in starts]
         c.level_src_start, c.level_src_count, c.level_tgt_start, c.level_tgt_count = arrays
@@ -207,6 +212,18 @@ class _Tables:
         c.scale_group = self._int32(plan.scale_group)
         if plan.energy_read.any():
             c.energy_reads, c.energy_read = self._groups(plan.energy_reads), self._int32(plan.energy_read)
+
+    def _settle_records(self, plan: Plan, level_groups: list[Group], records: list[Group | None]) -> None:
+        """level_records (a source group's references, then its merged record group's) and record_merged."""
+        merged = [r for r in records if r is not None]
+        if not merged:
+            return
+        empty = np.zeros(0, dtype=np.int32)
+        both = [Group(g.fmu, np.concatenate([g.vrs, r.vrs]), np.concatenate([g.index, r.index]))
+                if r is not None else Group(g.fmu, empty.astype(np.uint32), empty)
+                for g, r in zip(level_groups, records)]
+        self.c.level_records = self._groups(both)
+        self.c.record_merged = self._int32([any(g is r for r in merged) for g in plan.record_groups])
 
     def _int32(self, values: Any) -> Any:
         a = np.ascontiguousarray(values, dtype=np.int32)

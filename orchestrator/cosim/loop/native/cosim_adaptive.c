@@ -269,7 +269,7 @@ static int32_t adaptive_step(VbiCosim *p)
         step_weights(p, dt);
         if ((rc = cosim_advance(p, t, dt, retried ? 0 : p->skip_unchanged)) != VBI_OK)
             return rc;
-        if ((rc = cosim_settle(p, p->scheme == VBI_GAUSS_SEIDEL, t_next)) != VBI_OK)
+        if ((rc = cosim_settle(p, p->scheme == VBI_GAUSS_SEIDEL, NULL, t_next)) != VBI_OK)
             return rc;
         const double e = estimate(p, dt, &where, &k);
         if (e > tol && p->rollback && h > p->min_step) {
@@ -303,7 +303,7 @@ static int32_t adaptive_step(VbiCosim *p)
         if ((rc = cosim_error_check(p, t_next)) != VBI_OK)
             return rc;
         if (lands) {
-            if ((rc = cosim_record_row(p, t_next)) != VBI_OK)
+            if ((rc = cosim_record_row(p, 0, t_next)) != VBI_OK)
                 return rc;
             p->next_output += 1;
             p->done = p->next_output > p->n_outputs;

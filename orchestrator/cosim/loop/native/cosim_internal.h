@@ -66,9 +66,11 @@ int32_t cosim_set_inputs(VbiCosim *p, int32_t fmu, double t, int skip);
 
 /* cosim_loop.c, shared with cosim_adaptive.c */
 int32_t cosim_advance(VbiCosim *p, double t, double h, int skip);
-int32_t cosim_settle(VbiCosim *p, int reuse, double time);
+/* row: the row this step records (NULL: none), where the groups of VbiCosim.level_records put
+ * their recorded values; cosim_record_row's `merged` then says they are there */
+int32_t cosim_settle(VbiCosim *p, int reuse, double *row, double time);
 int32_t cosim_check_and_push(VbiCosim *p, double time);
-int32_t cosim_record_row(VbiCosim *p, double time);
+int32_t cosim_record_row(VbiCosim *p, int merged, double time);
 
 /* adaptive steps (cosim_adaptive.c) */
 void cosim_adaptive_start(VbiCosim *p);

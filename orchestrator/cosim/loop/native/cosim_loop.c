@@ -51,7 +51,23 @@ static int32_t usable(VbiCosim *p)
 }
 
 /* -- settling ------------------------------------------------------------------------ */
-static int32_t sweep(VbiCosim *p, int32_t level, int reuse, double time)
+/* A source group and the recorded Reals of its FMU in one fmi2GetReal (VbiCosim.level_records). */
+static int32_t get_with_row(VbiCosim *p, const VbiGroup *grp, const VbiGroup *both, double *row, double time)
+{
+    const VbiFmu *f = &p->fmus[both->fmu];
+    double *buf = scratch(p, SCR_BUF);
+    int32_t rc =
+        cosim_fmi(p, f->get_real(f->component, both->vrs, (size_t)both->n, buf), VBI_F_GET_REAL, both->fmu, time);
+    if (rc != VBI_OK)
+        return rc;
+    for (int32_t k = 0; k < grp->n; ++k)
+        p->y[both->index[k]] = buf[k];
+    for (int32_t k = grp->n; k < both->n; ++k)
+        row[both->index[k]] = buf[k];
+    return VBI_OK;
+}
+
+static int32_t sweep(VbiCosim *p, int32_t level, int reuse, double *row, double time)
 {
     int32_t rc;
     const int32_t s0 = p->level_src_start[level], sn = p->level_src_count[level];
@@ -61,6 +77,9 @@ static int32_t sweep(VbiCosim *p, int32_t level, int reuse, double time)
         if (reuse && p->level_reuse[g]) {
             for (int32_t k = 0; k < grp->n; ++k)
                 p->y[grp->index[k]] = p->stack[grp->index[k]];
+        } else if (row != NULL && p->level_records[g].n > 0) {
+            if ((rc = get_with_row(p, grp, &p->level_records[g], row, time)) != VBI_OK)
+                return rc;
         } else if ((rc = cosim_get(p, grp, p->y, time)) != VBI_OK) {
             return rc;
         }
@@ -83,20 +102,22 @@ static int settled(const VbiCosim *p, const double *before)
     return 1;
 }
 
-int32_t cosim_settle(VbiCosim *p, int reuse, double time)
+int32_t cosim_settle(VbiCosim *p, int reuse, double *row, double time)
 {
+    if (p->level_records == NULL)
+        row = NULL;
     int32_t rc;
     for (int32_t l = 0; l < p->n_levels; ++l) {
         if (p->loop && l == p->n_levels - 1) {
             double *before = scratch(p, SCR_BEFORE);
             for (int32_t pass = 0; pass < p->loop_passes; ++pass) {
                 memcpy(before, p->y, sizeof(double) * (size_t)p->n_conn);
-                if ((rc = sweep(p, l, 0, time)) != VBI_OK)
+                if ((rc = sweep(p, l, 0, NULL, time)) != VBI_OK)
                     return rc;
                 if (settled(p, before))
                     break;
             }
-        } else if ((rc = sweep(p, l, reuse && l == 0, time)) != VBI_OK) {
+        } else if ((rc = sweep(p, l, reuse && l == 0, row, time)) != VBI_OK) {
             return rc;
         }
     }
@@ -129,7 +150,7 @@ int32_t cosim_check_and_push(VbiCosim *p, double time)
 }
 
 /* -- recording ----------------------------------------------------------------------- */
-int32_t cosim_record_row(VbiCosim *p, double time)
+int32_t cosim_record_row(VbiCosim *p, int merged, double time)
 {
     if (p->rows >= p->row_capacity)
         return cosim_fail(p, VBI_RECORD_FULL, -1, -1, time);
@@ -139,7 +160,7 @@ int32_t cosim_record_row(VbiCosim *p, double time)
     for (int32_t g = 0; g < p->n_record_groups; ++g) {
         const VbiGroup *grp = &p->record_groups[g];
         const VbiFmu *f = &p->fmus[grp->fmu];
-        if (grp->n == 0)
+        if (grp->n == 0 || (merged && p->record_merged != NULL && p->record_merged[g]))
             continue;
         switch (p->record_types[g]) {
         case VBI_REAL:
@@ -228,15 +249,19 @@ int32_t cosim_advance(VbiCosim *p, double t, double h, int skip)
     }
 }
 
-static int32_t step(VbiCosim *p)
+/* One exchange step; *row: the row it records, where the settle sweep read the merged record
+ * groups (NULL: none read there, VbiCosim.level_records). */
+static int32_t step(VbiCosim *p, double **row)
 {
     const double t = p->t0 + (double)p->n * p->h;
-    const double t_next =
-        (p->last_step > 0 && p->n + 1 >= p->last_step) ? p->t_last : p->t0 + (double)(p->n + 1) * p->h;
+    const int last = p->last_step > 0 && p->n + 1 >= p->last_step;
+    const double t_next = last ? p->t_last : p->t0 + (double)(p->n + 1) * p->h;
+    const int records = (last && p->n + 1 == p->last_step) || (p->n + 1) % p->every == 0;
+    *row = records && p->rows < p->row_capacity ? p->data + (size_t)p->rows * (size_t)p->n_columns : NULL;
     int32_t rc = cosim_advance(p, t, t_next - t, p->skip_unchanged);
     if (rc != VBI_OK)
         return rc;
-    if ((rc = cosim_settle(p, p->scheme == VBI_GAUSS_SEIDEL, t_next)) != VBI_OK)
+    if ((rc = cosim_settle(p, p->scheme == VBI_GAUSS_SEIDEL, *row, t_next)) != VBI_OK)
         return rc;
     cosim_error_estimate(p, p->last_step > 0 && p->n + 1 >= p->last_step, t_next);
     if ((rc = cosim_check_and_push(p, t_next)) != VBI_OK)
@@ -253,13 +278,13 @@ static int32_t step(VbiCosim *p)
 int32_t vbi_cosim_settle(VbiCosim *p, double time)
 {
     int32_t rc = usable(p);
-    return rc != VBI_OK ? rc : cosim_settle(p, 0, time);
+    return rc != VBI_OK ? rc : cosim_settle(p, 0, NULL, time);
 }
 
 int32_t vbi_cosim_start(VbiCosim *p)
 {
     int32_t rc = usable(p);
-    if (rc != VBI_OK || (rc = cosim_settle(p, 0, p->t0)) != VBI_OK)
+    if (rc != VBI_OK || (rc = cosim_settle(p, 0, NULL, p->t0)) != VBI_OK)
         return rc;
     if ((rc = cosim_check_and_push(p, p->t0)) != VBI_OK)
         return rc;
@@ -272,7 +297,7 @@ int32_t vbi_cosim_start(VbiCosim *p)
 int32_t vbi_cosim_record(VbiCosim *p, double time)
 {
     int32_t rc = usable(p);
-    return rc != VBI_OK ? rc : cosim_record_row(p, time);
+    return rc != VBI_OK ? rc : cosim_record_row(p, 0, time);
 }
 
 int32_t vbi_cosim_run(VbiCosim *p, int64_t steps)
@@ -281,10 +306,11 @@ int32_t vbi_cosim_run(VbiCosim *p, int64_t steps)
     if (rc == VBI_OK && p->adaptive)
         return cosim_adaptive_run(p, steps);
     for (int64_t k = 0; rc == VBI_OK && k < steps; ++k) {
-        if ((rc = step(p)) == VBI_OK && p->n % p->every == 0 && !(p->last_step > 0 && p->n == p->last_step))
-            rc = cosim_record_row(p, p->t0 + (double)p->n * p->h);
+        double *row = NULL;
+        if ((rc = step(p, &row)) == VBI_OK && p->n % p->every == 0 && !(p->last_step > 0 && p->n == p->last_step))
+            rc = cosim_record_row(p, row != NULL, p->t0 + (double)p->n * p->h);
         else if (rc == VBI_OK && p->last_step > 0 && p->n == p->last_step)
-            rc = cosim_record_row(p, p->t_last);
+            rc = cosim_record_row(p, row != NULL, p->t_last);
     }
     return rc;
 }

@@ -160,6 +160,46 @@ static int32_t check_record(VbiCosim *p)
     return VBI_OK;
 }
 
+/* A source level group's merged record group: its own references first, then columns. */
+static int32_t check_merged(VbiCosim *p, int32_t g)
+{
+    const VbiGroup *own = &p->level_groups[g], *both = &p->level_records[g];
+    if (check_group(p, both, own->fmu, p->n_conn > p->n_columns ? p->n_conn : p->n_columns, "level_records", g))
+        return VBI_BAD_PLAN;
+    if (own->types != NULL || both->types != NULL || both->n <= own->n)
+        return bad(p, "level_records[%d]: %d references for a group of %d (all Real) expected more", g, both->n,
+                   own->n);
+    for (int32_t k = 0; k < both->n; ++k)
+        if ((k < own->n && (both->vrs[k] != own->vrs[k] || both->index[k] != own->index[k])) ||
+            (k >= own->n && both->index[k] >= p->n_columns))
+            return bad(p, "level_records[%d]: reference %d is not the group's own or a column", g, k);
+    return VBI_OK;
+}
+
+static int32_t check_settle_records(VbiCosim *p)
+{
+    if (p->level_records == NULL)
+        return VBI_OK;
+    if (p->n_record_groups > 0 && p->record_merged == NULL)
+        return bad(p, "level_records set without record_merged");
+    for (int32_t r = 0; r < p->n_record_groups; ++r)
+        if (p->record_merged[r] != 0 && (p->record_merged[r] != 1 || p->record_types[r] != VBI_REAL))
+            return bad(p, "record_merged[%d] = %d: expected 0, or 1 for a Real group", r, p->record_merged[r]);
+    for (int32_t l = 0; l < p->n_levels; ++l) {
+        for (int32_t g = p->level_tgt_start[l]; g < p->level_tgt_start[l] + p->level_tgt_count[l]; ++g)
+            if (p->level_records[g].n != 0)
+                return bad(p, "level_records[%d]: a target group reads no record", g);
+        /* a group the sweep does not read itself (reused, or swept in the loop) cannot read a row */
+        for (int32_t g = p->level_src_start[l]; g < p->level_src_start[l] + p->level_src_count[l]; ++g)
+            if (p->level_records[g].n != 0 && (p->level_reuse[g] || (p->loop && l == p->n_levels - 1)))
+                return bad(p, "level_records[%d]: a reused or algebraic loop group reads no record", g);
+    }
+    for (int32_t g = 0; g < p->n_level_groups; ++g)
+        if (p->level_records[g].n > 0 && check_merged(p, g) != VBI_OK)
+            return VBI_BAD_PLAN;
+    return VBI_OK;
+}
+
 int32_t vbi_cosim_validate(VbiCosim *p)
 {
     if (p == NULL)
@@ -182,7 +222,7 @@ int32_t vbi_cosim_validate(VbiCosim *p)
         return bad(p, "stencil weights or held: NULL");
     if (check_per_fmu(p, p->sources, "sources") || check_per_fmu(p, p->targets, "targets") ||
         check_per_fmu(p, p->gradients, "gradients") || check_per_fmu(p, p->derivatives, "derivatives") ||
-        check_fmus(p) || check_levels(p) || check_order(p) || check_record(p))
+        check_fmus(p) || check_levels(p) || check_order(p) || check_record(p) || check_settle_records(p))
         return VBI_BAD_PLAN;
     if (p->n_conn > 0 && p->inputs == NULL)
         return bad(p, "buffer inputs: NULL");

@@ -36,7 +36,7 @@
 #endif
 
 /* Bump when VbiCosim, VbiFmu, VbiGroup or VbiError change: the Python mirror checks it. */
-#define VBI_COSIM_ABI 10
+#define VBI_COSIM_ABI 11
 /* History values kept per connection: y_n, y_{n-1}, y_{n-2} (extrapolation order <= 2). */
 #define VBI_HISTORY 3
 #define VBI_ROWS (VBI_HISTORY + 1)
@@ -359,6 +359,16 @@ typedef struct {
     const VbiGroup *energy_reads; /* [n_fmus] */
     const int32_t *energy_read;   /* [n_energy]: bit 0 duz_used, bit 1 work_error */
     double *energy_used;          /* [2 n_energy], written */
+
+    /* -- recorded Reals read with the settle sweep (NULL: none) -------------------------
+     * On a step that records, a source level group g with level_records[g].n > 0 is read
+     * with one fmi2GetReal of level_records[g]: its first level_groups[g].n references are
+     * g's own (into y), the others a record group's (index = column, into the row being
+     * recorded); nothing sets an input of that FMU later in the step. record_merged[r] = 1:
+     * record group r is one of them, so the row of such a step does not read it again (the
+     * row at t0 and adaptive steps read every record group). */
+    const VbiGroup *level_records; /* [n_level_groups] */
+    const int32_t *record_merged;  /* [n_record_groups] */
 } VbiCosim;
 
 /* sizeof(VbiCosim), for the Python mirror's check. */
