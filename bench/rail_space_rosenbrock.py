@@ -16,12 +16,16 @@ release) over the run, as a fraction of their range, for
 - ROS34PW2 (Rang and Angermann 2005, BIT 45: a 4-stage W-method of order 3 for any Jacobian
   approximation, L-stable), with the Jacobian of the creep block alone (each wheelset's lateral shift and
   yaw: -M^-1 K_creep, -M^-1 C_1 / v and their dx/dt = v rows), which leaves the suspension and the
-  wheel-on-rail modes explicit, the substep the brief's "3 substeps per 1 ms"; and with the whole
+  wheel-on-rail modes explicit (3 substeps per 1 ms would then resolve them); and with the whole
   linear Jacobian (a Rosenbrock method), at 2, 3, 4, 5 and 8 substeps.
 
 The right-hand sides per exchange step (the C core's cost: 6.6e3 instructions each, 20 per step today)
-are printed beside. The tableau's order is checked first on a nonlinear oscillator (3 for J = 0, any J,
-the exact J).
+are printed beside. Then the check the C core's RK4 must pass on creep alone: the hunting bogie of
+tests/rail/test_bogie_hunting.py (its data imported) at 80 m/s on linear creep, whose wheelset[1].y the
+product must follow to 1e-6 of its peak over 0.6 s (tests/rail/test_polach.py on Polach's law; exact here:
+the matrix exponential), with RK4 at the substeps vv_substeps takes and fewer, and ROS34PW2 with the creep
+block's Jacobian at the substeps its suspension alone would need at RK4_SAFETY. The tableau's order is
+checked first on a nonlinear oscillator (3 for J = 0, any J, the exact J).
 """
 
 from __future__ import annotations
@@ -106,6 +110,54 @@ def linear_car(speed: float) -> dict:
                 releases={"lateral": lateral, "vertical": vertical})
 
 
+def linear_bogie(speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The bogie's first-order matrix A (frame and two wheelsets, lateral and yaw, linear creep), the creep
+    block's Jacobian and the release (every lateral DOF 3 mm), as tests/rail/test_polach.py writes them."""
+    from tests.rail import test_bogie_hunting as b
+
+    a, bb, e, n = b.WHEELBASE / 2, b.SPACING / 2, b.TRACK / 2, 6
+    minv = np.diag(1.0 / np.array([b.MF, b.IF, b.MW, b.IW, b.MW, b.IW]))
+    K, creep_k, creep_c = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    for i, x in enumerate((a, -a)):
+        lateral, yaw = np.zeros(n), np.zeros(n)
+        lateral[[0, 1, 2 + 2 * i]] = [1.0, x, -1.0]
+        yaw[[1, 3 + 2 * i]] = [bb, -bb]
+        K += 2 * b.KY * np.outer(lateral, lateral) + 2 * b.KX * np.outer(yaw, yaw)
+        jy, jp = 2 + 2 * i, 3 + 2 * i         # two wheels: -2 f22 (y'/v - yaw), -2 f11 e (e yaw'/v + gamma y/r0)
+        creep_c[jy, jy], creep_k[jy, jp] = 2 * b.F / speed, -2 * b.F
+        creep_c[jp, jp], creep_k[jp, jy] = 2 * b.F * e * e / speed, 2 * b.F * e * b.GAMMA / b.R0
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ (K + creep_k), -minv @ creep_c]])
+    jac = np.zeros_like(A)
+    jac[n:, :n], jac[n:, n:] = -minv @ creep_k, -minv @ creep_c
+    jac[[2, 3, 4, 5], [n + 2, n + 3, n + 4, n + 5]] = 1.0
+    return A, jac, np.concatenate([np.array([1.0, 0, 1.0, 0, 1.0, 0]) * 0.003, np.zeros(n)])
+
+
+def bogie_rows(speed: float = 80.0, t_end: float = 0.6) -> list[tuple[str, float]]:
+    """wheelset[1].y's largest error over ``t_end`` as a fraction of its peak, per integrator."""
+    A, jac, z0 = linear_bogie(speed)
+    no_damping = A.copy()
+    no_damping[6:, 6:] = 0.0
+    rate = np.hypot(np.abs(np.linalg.eigvals(no_damping)).max(), np.abs(np.linalg.eigvals(A[6:, 6:])).max())
+    n_rk4 = int(np.ceil(H * rate / 0.15 - 1e-9))
+    n_ros = int(np.ceil(H * np.abs(np.linalg.eigvals(A - jac)).max() / 0.15 - 1e-9))
+    step = sl.expm(A * H)
+    steps = round(t_end / H)
+
+    def wheelset_y(advance):
+        z, ys = z0.copy(), [z0[2]]
+        for _ in range(steps):
+            z = advance(z)
+            ys.append(z[2])
+        return np.array(ys)
+
+    ref = wheelset_y(lambda z: step @ z)
+    rows = [(f"RK4, {k} substeps{' (vv_substeps)' if k == n_rk4 else ''}", rk4(A, k)) for k in range(1, n_rk4 + 1)]
+    rows += [(f"ROS34PW2, creep-block J, {k} substeps{' (the suspension at 0.15)' if k == n_ros else ''}",
+              ros(A, jac, k)) for k in range(n_ros, n_rk4 + 1)]
+    return [(label, float(np.abs(wheelset_y(adv) - ref).max() / np.abs(ref).max())) for label, adv in rows]
+
+
 def run(A, z0, advance) -> np.ndarray:
     z, zs = z0.copy(), [z0]
     for _ in range(round(T_END / H)):
@@ -170,6 +222,11 @@ def main(argv=None) -> int:
     for label, rhs, advance in cases:
         lat, ver = error(car, "lateral", "creep", advance), error(car, "vertical", "contact", advance)
         print(f"| {label} | {rhs} | {lat:.2e} | {ver:.2e} |")
+    print("\nThe hunting bogie at 80 m/s, linear creep: wheelset[1].y over 0.6 s, the product's check 1e-6 of the peak")
+    print("| integrator (1 ms step) | largest error / peak |")
+    print("|---|---|")
+    for label, err in bogie_rows():
+        print(f"| {label} | {err:.2e} |")
     return 0
 
 

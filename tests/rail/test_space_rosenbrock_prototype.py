@@ -6,7 +6,9 @@ its tableau is right. The default test checks its order, 3 for any Jacobian appr
 nonlinear oscillator against a tight solve_ivp reference. The slow test reruns the verdict on the
 linearised car over 50 ms against the matrix exponential. With the creep block's Jacobian at 3
 substeps (12 right-hand sides) the W-method's errors are more than 10 times RK4's at the C core's 5
-substeps (20).
+substeps (20). It also reruns the hunting bogie's check (wheelset[1].y to 1e-6 of its peak over 0.6 s,
+tests/rail/test_polach.py). RK4 at vv_substeps' 3 substeps passes it, and the W-method fails it at the 2
+substeps its suspension alone would need.
 """
 
 from __future__ import annotations
@@ -36,3 +38,12 @@ def test_the_creep_block_w_method_at_3_substeps_is_less_accurate_than_rk4_at_5(m
         # measured over 50 ms: creep 2.8e-5 against 1.0e-3, contacts 1.5e-5 against 2.4e-3
         assert e_rk4 < 1e-4, (release, e_rk4)
         assert e_ros > 10 * e_rk4, (release, e_ros, e_rk4)
+
+
+@pytest.mark.slow
+def test_the_creep_block_w_method_fails_the_hunting_bogies_exact_solution_check():
+    rows = proto.bogie_rows()
+    rk4 = dict(rows)["RK4, 3 substeps (vv_substeps)"]
+    ros = dict(rows)["ROS34PW2, creep-block J, 2 substeps (the suspension at 0.15)"]
+    assert rk4 < 1e-8, rk4                                  # measured 4.0e-9
+    assert ros > 1e-5, ros                                  # measured 2.3e-5: the product's check is 1e-6
