@@ -2,7 +2,8 @@
 
 Acceptance: the OpenSees route within 0.5 % of OpenSees run alone with the same
 moving forces (tests/opensees/reference.py); the linear routes on the same model file
-(modal, full: the gap open) visibly differ.
+(modal, full: the gap open) visibly differ. These are the scenario file's [[reference]] tables
+(checked here), which tests/scenarios/test_scenarios.py runs the file against only with --run-slow.
 """
 
 from __future__ import annotations
@@ -50,6 +51,16 @@ def test_opensees_route_matches_opensees_alone(runs):
         assert abs(got.min() - ref.min()) <= 5e-3 * abs(ref.min()), (name, got.min(), ref.min())
         assert np.linalg.norm(got - ref) <= 1e-6 * np.linalg.norm(ref), name
     assert alone[:, 0].min() < -0.5e-3          # the deck did close the 0.5 mm gap to the pier
+
+
+def test_the_scenario_file_s_references_are_the_ones_checked_here():
+    """Its [[reference]] tables: the minima of the POINTS' deflections against OpenSees alone, at most
+    the 0.5 % of test_opensees_route_matches_opensees_alone (so that its default run holds them)."""
+    refs = vbi.load_scenario(SCENARIO).reference
+    assert sorted(r.quantity for r in refs) == sorted(f"monitor.{name}.uz" for name in POINTS)
+    for r in refs:
+        assert (r.method, r.statistic, r.tolerance_kind) == ("opensees_alone", "min", "relative"), r
+        assert r.tolerance >= 5e-3, r
 
 
 def test_the_linear_routes_visibly_differ(runs):

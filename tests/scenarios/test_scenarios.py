@@ -7,7 +7,10 @@ which are d_hslm_a10's route (the HSLM moving forces over the same 20 m beam aga
 independent modal solution) with the other trains' axle tables. By default d_hslm_a10 and
 g_hslm_sweep_20m (HSLM-A1's table) run that route here, and tests/assessment/test_hslm_15m.py runs
 every train A1..A10 and holds the largest deck acceleration of them all (value, train, speed) to the
-independent solution of tests/assessment/hslm_reference.py.
+independent solution of tests/assessment/hslm_reference.py. h_opensees_gap_pier is SLOW too: by default
+tests/opensees/test_nonlinear.py runs the same file's OpenSees route against the same OpenSees-alone
+solution (tests/opensees/reference.py), holding both its [[reference]] minima to their tolerance (and the
+whole histories to 1e-6 relative L2), and checks that the file's [[reference]] tables are those.
 """
 
 from __future__ import annotations
@@ -29,8 +32,9 @@ ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 #: Too long for CI (minutes each); run with --run-slow, their monolithic references solved in the test.
 LONG: set[str] = {"e2_ice3_eight_coaches_slow"}
-#: Run with --run-slow only: the long ones and d_hslm_a10's route with the other trains (see above).
-SLOW: set[str] = LONG | {f"d_hslm_a{k}" for k in range(1, 10)}
+#: Run with --run-slow only: the long ones, d_hslm_a10's route with the other trains, and the OpenSees
+#: scenario that tests/opensees/test_nonlinear.py runs against its references (see above).
+SLOW: set[str] = LONG | {f"d_hslm_a{k}" for k in range(1, 10)} | {"h_opensees_gap_pier"}
 #: The stored monolithic references (scripts/record_monolithic.py).
 DATA = Path(__file__).resolve().parent / "data" / "monolithic"
 
