@@ -5,9 +5,10 @@ damping 1.35 % (Table 6.6) + 0.653 % (additional damping at 15 m) = 2.00 %; mode
 max(30, 1.5 x 7, 63) = 63 Hz (three); the maximum deck acceleration of HSLM-A1..A10 against an
 independent modal solution (exact sine modes, the same damping: tests/assessment/hslm_reference.py).
 
-The default run covers 320 .. 360 km/h on a 10 km/h grid refined to 1.25 km/h: the second
-resonances n0 D / 2 of A9 and A10 (328, 340 km/h) lie there, and the slow variant, over the whole
-range from 40 m/s on the assessment's default grid (5 km/h refined to 0.3125 km/h), shows that the
+The default run covers 320 .. 360 km/h on the assessment's default coarse grid (speeds 1 + 2 zeta
+apart, one per half-power band of a resonance: 320, 332.8, 346.1, 360 km/h; 65 runs, the 10 km/h
+grid took 71) refined to 1.25 km/h: the second resonances n0 D / 2 of A9 and A10 (328, 340 km/h)
+lie there, and the slow variant, over the whole range from 40 m/s on that grid, shows that the
 maximum over all speeds is there.
 """
 
@@ -80,8 +81,8 @@ def _check_against_reference(report: dict, lo_kmh: float, hi_kmh: float) -> None
 def window(tmp_path_factory, fmu_cache):
     """The default run's assessment (also the page tests/assessment/report_checks.py opens in Chromium)."""
     d = tmp_path_factory.mktemp("hslm15")
-    report = _assess(d, fmu_cache, 'min_speed = "320kmh"\nspeed_step = "10kmh"\nrefined_step = "1.25kmh"\n'
-                                   'trains = ["FT3"]\n')
+    report = _assess(d, fmu_cache, 'min_speed = "320kmh"\nrefined_step = "1.25kmh"\ntrains = ["FT3"]\n')
+    assert report["speeds"]["coarse_ratio"] is not None           # the default grid, 1 + 2 zeta
     return report, d / "out" / "report.html"
 
 
