@@ -82,10 +82,53 @@ def assert_same(a, b):
 @pytest.mark.parametrize("scheme, every", [("jacobi", 1), ("gauss-seidel", 1), ("gauss-seidel", 3)])
 def test_shortcuts_change_no_bit(two_mass, monkeypatch, scheme, every):
     """Recorded outputs from the settled values, Gauss-Seidel reads reused, recorded Reals read with the
-    settle sweep's last read of their FMU: switched off, the same bits (every 3rd step recorded, and a
-    shorter last interval recorded, with every = 3)."""
+    settle sweep's last read of their FMU: switched off, the same bits (with every = 3: every 3rd step
+    recorded, and a shorter last interval recorded)."""
     stop = {"stop_time": 0.2005, "output_interval": 3e-3} if every == 3 else {}
     fast = run(two_mass, scheme=scheme, **stop)
+    _no_shortcuts(monkeypatch)
+    assert_same(fast, run(two_mass, scheme=scheme, **stop))
+
+
+MOVING_FORCE = """name = "moving force, loop shortcuts"
+[bridge]
+type = "beam"
+spans = [25.0]
+EI = 2.0e10
+mass_per_length = 1.0e4
+elements_per_span = 10
+modes = 5
+[[bridge.monitor]]
+name = "mid"
+s = 12.5
+[vehicle]
+type = "moving_force"
+speed = 14.03
+start = 0.0
+loads = [-1.0e5]
+offsets = [0.0]
+[coupling]
+step = 1e-3
+scheme = "gauss-seidel"
+[run]
+stop_time = 0.2005
+output_interval = 2e-3
+"""
+
+
+def test_shortcuts_change_no_bit_on_the_native_fmus(monkeypatch, tmp_path):
+    """The same on the native beam under a moving force (the monitor row read with uz; every 2nd step
+    recorded, a shorter last interval)."""
+    from tests.orchestrator import golden
+
+    case = golden._domain(MOVING_FORCE)
+    fast = case(None, tmp_path)
+    _no_shortcuts(monkeypatch)
+    assert_same(fast, case(None, tmp_path))
+
+
+def _no_shortcuts(monkeypatch):
+    """build_plan without the shortcuts, each checked to be in use first."""
     plan = master_module.build_plan
 
     def no_shortcuts(*args, **kwargs):
@@ -95,11 +138,11 @@ def test_shortcuts_change_no_bit(two_mass, monkeypatch, scheme, every):
         levels = tuple(dataclasses.replace(lv, reuse=(False,) * len(lv.reuse), records=()) for lv in p.levels)
         slow = dataclasses.replace(p, column_from_conn=np.full_like(p.column_from_conn, -1), levels=levels)
         # every column is read again: one record group per FMU
-        return dataclasses.replace(slow, record_groups=_all_columns(args[0]), record_types=np.zeros(2, np.int32))
+        groups = _all_columns(args[0])
+        return dataclasses.replace(slow, record_groups=groups, record_types=np.zeros(len(groups), np.int32))
 
     monkeypatch.setattr(master_module, "build_plan", no_shortcuts)
     monkeypatch.setattr(master_module, "_PLANS", {})
-    assert_same(fast, run(two_mass, scheme=scheme, **stop))
 
 
 def _all_columns(assembly):
