@@ -20,6 +20,12 @@ import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 
+#: The C unit tests' flags (tests/native/c), and those of their host objects: position-independent,
+#: so that the test programs and an FMU library link the same objects (MinGW-w64 takes FLAGS: all
+#: Windows code is position-independent, and it warns about -fPIC).
+FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+PIC_FLAGS = (*FLAGS, "-fPIC")
+
 
 def session_folder(tmp_path_factory) -> Path:
     """The session's object folder (shared by its pytest-xdist workers)."""
@@ -75,7 +81,7 @@ def link(cc: str, objects: Sequence[Path], out: Path, flags: Sequence[str] = (),
 
 
 #: The C hosts' flags (tests/native/native_host.c, cosim_host.c) and the FMI 2.0 headers they include.
-HOST_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror")
+C_HOST_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror")
 FMI2_HEADERS = Path(__file__).resolve().parents[2] / "vbi_common" / "native" / "fmi2"
 
 
@@ -83,7 +89,7 @@ def host_program(cc: str, source: Path, tmp_path_factory, libs: Sequence[str] = 
                  ) -> Path:
     """A C host program (one source over the FMI 2.0 headers) compiled and linked once per session."""
     folder = session_folder(tmp_path_factory)
-    obj = compile_object(cc, HOST_FLAGS, [FMI2_HEADERS], source, folder)
+    obj = compile_object(cc, C_HOST_FLAGS, [FMI2_HEADERS], source, folder)
     exe = obj.with_suffix("")
     with open(folder / f".{exe.name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)

@@ -18,14 +18,11 @@ from pathlib import Path
 
 import pytest
 
-from tests.native.c_objects import compile_objects, link, session_folder
+from tests.native.c_objects import FLAGS, PIC_FLAGS, compile_objects, link, session_folder
 from vbi_common.native.build_native import WRAPPER_DIR, ensure_library, read_manifest
 
 ROOT = Path(__file__).resolve().parents[2]
 C_DIR = Path(__file__).resolve().parent / "c"
-FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
-#: The host's objects: one set for the test programs and the FMU library.
-HOST_FLAGS = [*FLAGS, "-fPIC"]
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +39,7 @@ def objects(tmp_path_factory):
 
 
 def build_and_run(cc, objects, tmp_path, name, sources, includes, valgrind=False):
-    exe = link(cc, compile_objects(cc, HOST_FLAGS, includes, sources, objects), tmp_path / name)
+    exe = link(cc, compile_objects(cc, PIC_FLAGS, includes, sources, objects), tmp_path / name)
     run = [str(exe)]
     if valgrind and shutil.which("valgrind"):
         run = ["valgrind", "-q", "--error-exitcode=9", "--leak-check=full", "--errors-for-leak-kinds=definite"] + run
@@ -99,7 +96,7 @@ def test_fmu_library_builds_warning_free_and_exports_only_fmi2(cc, objects, tmp_
     library the install built (with it). One compile: the installed library is checked as it is."""
     model = read_manifest(ROOT / folder)
     installed = ensure_library(model)
-    plain = link(cc, compile_objects(cc, HOST_FLAGS, model.include_dirs, model.sources, objects),
+    plain = link(cc, compile_objects(cc, PIC_FLAGS, model.include_dirs, model.sources, objects),
                  tmp_path / "plain.so", ["-shared"])
     if shutil.which("nm") is None:
         pytest.skip("nm not on PATH (binutils)")

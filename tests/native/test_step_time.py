@@ -29,16 +29,17 @@ pytestmark = [pytest.mark.integration,
               pytest.mark.skipif(find_compiler() is None, reason="no C compiler: the native FMUs cannot be built")]
 
 C_DIR = Path(__file__).resolve().parent / "c"
-FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 ERROR = 3  # fmi2Error
 
 
-def test_wrapper_time_check_with_the_toy_model(tmp_path):
+def test_wrapper_time_check_with_the_toy_model(tmp_path, tmp_path_factory):
+    """The wrapper's and the toy model's objects are those of test_native_c_units (one compile a session)."""
+    from tests.native.c_objects import PIC_FLAGS, compile_objects, link, session_folder
+
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
-    exe = tmp_path / "test_wrapper_time"
     sources = [C_DIR / "test_wrapper_time.c", C_DIR / "toy_model.c", *sorted(WRAPPER_DIR.glob("*.c"))]
-    subprocess.run([cc, *FLAGS, f"-I{WRAPPER_DIR}", *map(str, sources), "-o", str(exe), "-lm"], check=True,
-                   capture_output=True, text=True, timeout=120)
+    exe = link(cc, compile_objects(cc, PIC_FLAGS, [WRAPPER_DIR], sources, session_folder(tmp_path_factory)),
+               tmp_path / "test_wrapper_time")
     run = [str(exe)]
     if shutil.which("valgrind"):
         run = ["valgrind", "-q", "--error-exitcode=9", "--leak-check=full", "--errors-for-leak-kinds=definite"] + run
