@@ -118,9 +118,16 @@ def _host_rows(stdout: str) -> np.ndarray:
     return np.array([[float(x) for x in line.split(",")] for line in stdout.strip().splitlines()])
 
 
-def test_the_c_host_gives_fmpy_s_bits(case):
+@pytest.fixture(scope="module")
+def linux_run(case) -> subprocess.CompletedProcess:
+    """The C host's run on Linux, with no environment (compared with fmpy's and with Wine's)."""
     exe, fmus, links, record = case
-    done = subprocess.run([str(exe), *_args(fmus, links, record)], capture_output=True, text=True, timeout=300, env={})
+    return subprocess.run([str(exe), *_args(fmus, links, record)], capture_output=True, text=True, timeout=300, env={})
+
+
+def test_the_c_host_gives_fmpy_s_bits(case, linux_run):
+    exe, fmus, links, record = case
+    done = linux_run
     assert done.returncode == 0, done.stderr
     got = _host_rows(done.stdout)
     ref = _fmpy_loop(fmus, links, record)
@@ -156,7 +163,7 @@ def _windows_args(args: list[str]) -> list[str]:
     return ["Z:" + a if i in (0, 3) else a for i, a in enumerate(args)]
 
 
-def test_the_windows_dlls_under_wine_give_linux_s_results(case, tmp_path):
+def test_the_windows_dlls_under_wine_give_linux_s_results(case, linux_run, tmp_path):
     """One Wine process: cosim_host.exe over binaries/win64 of both FMUs, 400 exchange steps."""
     mingw = shutil.which("x86_64-w64-mingw32-gcc")
     if mingw is None:
@@ -178,7 +185,7 @@ def test_the_windows_dlls_under_wine_give_linux_s_results(case, tmp_path):
     subprocess.run([mingw, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(ROOT / "vbi_common/native/fmi2"),
                     "-o", str(win_exe), str(HOST)], check=True, capture_output=True, text=True, timeout=120)
     args = _args(fmus, links, record)
-    linux = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=300, env={})
+    linux = linux_run
     assert linux.returncode == 0, linux.stderr
     env = {"PATH": os.environ.get("PATH", ""), "HOME": os.environ.get("HOME", "/tmp"), "WINEDEBUG": "-all",
            "WINEDLLOVERRIDES": "mscoree,mshtml=", **({"WINEPREFIX": os.environ["WINEPREFIX"]}
