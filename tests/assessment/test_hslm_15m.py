@@ -15,7 +15,10 @@ maximum over all speeds is there.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import hashlib
+import inspect
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,6 +31,9 @@ from tests.assessment.hslm_reference import HSLM_A, assessed_beam, envelope
 L, EI, MU = 15.0, 1.508e10, 15000.0
 BRIDGE = assessed_beam(L, EI, MU)
 DECK = np.linspace(0.0, L, 21)[1:-1]       # the reference reads the deck at every L / 20
+#: The default run's speeds (km/h), and its reference as scripts/record_hslm_reference.py stored it.
+WINDOW_KMH = (320.0, 360.0)
+STORED = Path(__file__).parent / "data" / "hslm_15m_window_reference.json"
 
 
 def reference(zeta: float, lo_kmh: float, hi_kmh: float, trains=tuple(HSLM_A)) -> tuple[float, str, float]:
@@ -51,6 +57,22 @@ def reference(zeta: float, lo_kmh: float, hi_kmh: float, trains=tuple(HSLM_A)) -
     return best
 
 
+def reference_code_hash() -> str:
+    """SHA-256 of the reference's code: tests/assessment/hslm_reference.py and :func:`reference`."""
+    code = Path(__file__).with_name("hslm_reference.py").read_bytes() + inspect.getsource(reference).encode()
+    return hashlib.sha256(code + repr((L, EI, MU, DECK.tolist())).encode()).hexdigest()
+
+
+def stored_window_reference(zeta: float) -> tuple[float, str, float]:
+    """The window's reference as stored: checked to be of this damping and this reference code."""
+    stored = json.loads(STORED.read_text())
+    again = "python scripts/record_hslm_reference.py"
+    assert stored["code_sha256"] == reference_code_hash(), f"the reference's code changed: {again}"
+    assert tuple(stored["speeds_kmh"]) == WINDOW_KMH, f"the window changed: {again}"
+    assert zeta == pytest.approx(stored["damping_ratio"], rel=1e-12), f"the damping changed: {again}"
+    return stored["value"], stored["train"], stored["speed_kmh"]
+
+
 def _assess(tmp_path, fmu_cache, extra: str):
     path = tmp_path / "hslm15.toml"
     path.write_text(BRIDGE + extra)
@@ -60,7 +82,7 @@ def _assess(tmp_path, fmu_cache, extra: str):
     return report
 
 
-def _check_against_reference(report: dict, lo_kmh: float, hi_kmh: float) -> None:
+def _check_against_reference(report: dict, lo_kmh: float, hi_kmh: float, stored: bool = False) -> None:
     assert report["damping_ratio"] == pytest.approx(0.0135 + 0.006527, abs=2e-6)
     assert round(100 * report["damping_ratio"], 2) == 2.00
     bound = report["bounds"][0]
@@ -68,7 +90,8 @@ def _check_against_reference(report: dict, lo_kmh: float, hi_kmh: float) -> None
     assert bound["cutoff_hz"] == pytest.approx(bound["frequencies_hz"][2])      # n3 = 63 Hz governs
     assert bound["kept_modes"] == 3 and bound["frequencies_hz"][3] > bound["cutoff_hz"]
     acc = next(c for c in report["checks"] if "acceleration" in c["name"])
-    value, train, speed = reference(report["damping_ratio"], lo_kmh, hi_kmh)
+    value, train, speed = (stored_window_reference(report["damping_ratio"]) if stored
+                           else reference(report["damping_ratio"], lo_kmh, hi_kmh))
     assert acc["value"] == pytest.approx(value, rel=0.02)
     assert acc["train"] == train
     assert abs(acc["speed_kmh"] - speed) <= report["speeds"]["refined_step_kmh"] + 1e-9
@@ -87,7 +110,17 @@ def window(tmp_path_factory, fmu_cache):
 
 
 def test_hslm_a_15m_window(window):
-    _check_against_reference(window[0], 320.0, 360.0)
+    """Against the independent maximum over the window as scripts/record_hslm_reference.py stored it
+    (test_the_stored_window_reference_is_the_reference computes it again, --run-slow)."""
+    _check_against_reference(window[0], *WINDOW_KMH, stored=True)
+
+
+@pytest.mark.slow
+def test_the_stored_window_reference_is_the_reference():
+    stored = json.loads(STORED.read_text())
+    value, train, speed = reference(stored["damping_ratio"], *WINDOW_KMH)
+    assert stored_window_reference(stored["damping_ratio"]) == (pytest.approx(value, rel=1e-9), train,
+                                                                pytest.approx(speed, abs=1e-6))
 
 
 def test_a_named_train_runs_beside_hslm(window):
@@ -114,4 +147,4 @@ def test_report_renders_in_chromium(window):
 def test_hslm_a_15m_whole_range(tmp_path, fmu_cache):
     report = _assess(tmp_path, fmu_cache, "")
     assert report["speeds"]["min_kmh"] == pytest.approx(144.0)
-    _check_against_reference(report, 144.0, 360.0)
+    _check_against_reference(report, 144.0, 360.0)      # solved here
