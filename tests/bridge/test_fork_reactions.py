@@ -26,7 +26,7 @@ SLOW = {
                "GJ": 2.0e10, "polar_mass_moment": 5.0e4, "modes": 12, "damping_ratio": 0.05,
                "reactions": True, "path": [{"offset": Y}], "monitor": [{"name": "mid", "s": 12.5}]},
     "vehicle": {"type": "moving_force", "speed": 1.0, "loads": [F], "offsets": [0.0]},
-    "coupling": {"step": 1e-2}, "run": {"stop_time": 24.0, "output_interval": 1e-2}}
+    "coupling": {"step": 1e-2}, "run": {"stop_time": 20.0, "output_interval": 1e-2}}   # to the last check
 
 
 @pytest.mark.parametrize("route, backend", [("modal", "native"), ("modal", "python"), ("full", "native")])
@@ -38,6 +38,7 @@ def test_fork_torques_of_a_slow_eccentric_force_follow_statics(tmp_path, route, 
     T = Y * F
     for time in (5.0, 12.5, 20.0):
         j = int(round(time * 100))
+        assert res.time[j] == pytest.approx(time, abs=1e-9)
         s = res["contact[1].s"][j]
         assert res["support[1].Mx"][j] == pytest.approx(-T * (1 - s / L), rel=0.01), time
         assert res["support[2].Mx"][j] == pytest.approx(-T * s / L, rel=0.01), time
