@@ -146,9 +146,9 @@ def coupling_summary(names: tuple[str, ...], energy: np.ndarray, steps: int, h: 
     def rel(wb: float, wv: float, a: float) -> float | None:
         return float(abs(wb - wv) / a) if a > 0.0 else None
 
-    per = {n: {"energy_residual_rel": rel(*map(float, energy[e, :3])), "work_bridge_J": float(energy[e, 0]),
-               "work_vehicle_J": float(energy[e, 1]), "work_abs_J": float(energy[e, 2])}
-           for e, n in enumerate(names)}
+    sums = energy[:, :3].tolist()      # Python floats, the same values as float() of each (one call)
+    per = {n: {"energy_residual_rel": rel(*sums[e]), "work_bridge_J": sums[e][0], "work_vehicle_J": sums[e][1],
+               "work_abs_J": sums[e][2]} for e, n in enumerate(names)}
     total = rel(float(energy[:, 0].sum()), float(energy[:, 1].sum()), float(energy[:, 2].sum())) if names else None
     return {"energy_residual_rel": total, "energy_limit": limit, "contacts": per,
             "error_estimate_max": error[0] if error[2] >= 0 else (0.0 if steps >= 3 else None),
