@@ -10,6 +10,7 @@ files up to that point are on disk when an output folder was given
 
 from __future__ import annotations
 
+import functools
 import math
 import time as wallclock
 from dataclasses import dataclass, field
@@ -29,7 +30,7 @@ from orchestrator.cosim.coupling.extrapolation import MAX_ORDER
 from orchestrator.cosim.coupling.step_control import AdaptiveRun, adaptive_run, output_times
 from orchestrator.cosim.fmi.adapter import FmuAdapter, set_start_values
 from orchestrator.cosim.fmi.instances import InstancePool
-from orchestrator.cosim.loop.master import IterationOptions, Master
+from orchestrator.cosim.loop.master import IterationOptions, Master, kept_master
 from orchestrator.cosim.loop.schemes import SCHEMES
 from orchestrator.cosim.results import Result, write_results
 from orchestrator.cosim.system import Assembly, System, assemble
@@ -245,10 +246,10 @@ class Orchestrator:
             t = wallclock.perf_counter()
             for inst, info in zip(self.assembly.system.instances, self.assembly.infos):
                 adapters.append(pool.acquire(info, inst.name, opts.start_time))
-            h = opts.step if adaptive is None else float(opts.adaptive.max_step)
-            master = SCHEMES[opts.scheme](self.assembly, adapters, opts.start_time, h, opts.iteration,
-                                          every=every, steps=n_steps, energy=opts.energy,
-                                          t_last=opts.t_last if adaptive is None else None, adaptive=adaptive)
+            h, t_last = (opts.step, opts.t_last) if adaptive is None else (float(opts.adaptive.max_step), None)
+            master = kept_master(pool.loops if pool.keep else None, SCHEMES[opts.scheme], self.assembly, adapters,
+                                 opts.start_time, h, opts.iteration, every=every, steps=n_steps, energy=opts.energy,
+                                 t_last=t_last, adaptive=adaptive)
             self._initialize(adapters, master)
             master.record()
             timing["instantiate_s"] = wallclock.perf_counter() - t
@@ -266,6 +267,8 @@ class Orchestrator:
         except KeyboardInterrupt:
             error = SimulationError("interrupted", time=master.time if master is not None else opts.start_time)
         finally:
+            if error is not None:
+                pool.loops.clear()
             pool.release(adapters, reusable=error is None)
         result = self._result(master, times if adaptive is None else None, error, timing, wall0)
         if opts.output_dir is not None:
@@ -288,13 +291,7 @@ class Orchestrator:
             adaptive = adaptive_run(opts.adaptive, opts.start_time, opts.stop_time, opts.output_interval,
                                     all(info.can_get_and_set_state for info in self.assembly.infos))
             return 0, 1, times, adaptive
-        n_steps = opts.n_steps
-        every = opts.output_every
-        n_out = n_steps // every + 1
-        times = opts.start_time + every * opts.step * np.arange(n_out)
-        if opts.t_last is not None:  # the shorter last interval's end is recorded too
-            times = np.append(times[:(n_steps - 1) // every + 1], opts.t_last)
-        return n_steps, every, times, None
+        return *_fixed_schedule(opts.start_time, opts.stop_time, opts.step, opts.output_interval), None
 
     def _result(self, master: Master | None, times: np.ndarray | None, error: SimulationError | None,
                 timing: dict[str, float], wall0: float) -> Result:
@@ -307,10 +304,10 @@ class Orchestrator:
         if master is not None:
             series.update(energy_series(master.plan.energy_names, master.buffers.energy_rows[:rows],
                                         master.buffers.error_rows[:rows]))
-        if times is None and master is None:   # adaptive steps, failed before the loop existed
-            times = np.zeros(0)
+        if times is None:   # adaptive steps: the loop's times (none if it failed before it existed)
+            times = master.row_times if master is not None else np.zeros(0)
         return Result(
-            time=(times[:rows] if times is not None else master.row_times).copy(), series=series,
+            time=times[:rows].copy(), series=series,
             steps=master.n if master is not None else 0,
             wall_time_s=wallclock.perf_counter() - wall0, scheme=opts.scheme, exchange_step=opts.step,
             iterations=master.iterations.copy() if master is not None and master.iterative else None,
@@ -351,7 +348,7 @@ class Orchestrator:
     @staticmethod
     def _adaptive_loop(master: Master, progress: bool) -> None:
         """Adaptive steps: the compiled loop in chunks of accepted intervals until the stop time."""
-        bar = _progress(master.buffers.adaptive.n_outputs) if progress else None
+        bar = _Progress(master.buffers.adaptive.n_outputs) if progress else None
         try:
             while not master.adaptive.done:
                 done = master.rows
@@ -365,7 +362,7 @@ class Orchestrator:
     @staticmethod
     def _loop(master: Master, n_steps: int, every: int, progress: bool) -> None:
         """The compiled loop in chunks: progress and Ctrl-C between them, nothing else."""
-        bar = _progress(n_steps) if progress else None
+        bar = _Progress(n_steps) if progress else None
         chunk = max(every, (CHUNK_STEPS // every) * every)
         try:
             while master.n < n_steps:
@@ -390,8 +387,16 @@ class Orchestrator:
         master.start()
 
 
-def _progress(total: int) -> _Progress:
-    return _Progress(total)
+@functools.lru_cache(maxsize=64)
+def _fixed_schedule(start: float, stop: float, step: float, output_interval: float | None) -> tuple[int, int, Any]:
+    """Fixed steps: (steps, rows every so many steps, the rows' times), once per process for a sweep's runs."""
+    opts = RunOptions(step=step, stop_time=stop, start_time=start, output_interval=output_interval)
+    n_steps, every = opts.n_steps, opts.output_every
+    times = start + every * step * np.arange(n_steps // every + 1)
+    if opts.t_last is not None:  # the shorter last interval's end is recorded too
+        times = np.append(times[:(n_steps - 1) // every + 1], opts.t_last)
+    times.flags.writeable = False    # shared by the runs of these times (each Result copies it)
+    return n_steps, every, times
 
 
 class _Progress:

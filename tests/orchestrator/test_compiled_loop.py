@@ -209,17 +209,31 @@ def test_a_bad_plan_is_refused_with_its_reason(two_mass, monkeypatch):
         run(two_mass)
 
 
-def test_instances_are_reset_and_reused_across_runs(two_mass):
+@pytest.mark.parametrize("scheme", ["gauss-seidel", "iterative"])
+def test_instances_are_reset_and_reused_across_runs(two_mass, scheme):
+    """Kept instances and their master (buffers and compiled loop restarted) give a fresh run's bits, also
+    with other start values; other times get a master of their own."""
     pool = InstancePool(keep=True)
-    opts = RunOptions(step=1e-3, stop_time=0.1, scheme="gauss-seidel", extrapolation=1)
+    opts = RunOptions(step=1e-3, stop_time=0.03, scheme=scheme, extrapolation=1)
+    m1, m2 = two_mass.instances
+    other = dataclasses.replace(two_mass, instances=(dataclasses.replace(m1, parameters={**m1.parameters, "x0": 0.02}),
+                                                     m2))
     try:
+        moved = Orchestrator(other, opts).run(pool)           # the larger motion first: its running max |y|
+        (master,) = pool.loops.values()                      # is no part of the next run
         first = Orchestrator(two_mass, opts).run(pool)
         second = Orchestrator(two_mass, opts).run(pool)
-        assert (pool.created, pool.reused, len(pool)) == (2, 2, 2)
+        assert (pool.created, pool.reused, len(pool)) == (2, 4, 2)
+        assert list(pool.loops.values()) == [master]        # the one master, restarted twice
+        longer = Orchestrator(two_mass, dataclasses.replace(opts, stop_time=0.032)).run(pool)
+        assert len(pool.loops) == 2
     finally:
         pool.close()
     assert_same(first, second)
     assert_same(first, Orchestrator(two_mass, opts).run())
+    assert_same(moved, Orchestrator(other, opts).run())
+    assert not np.array_equal(moved["x1"], first["x1"])
+    assert_same(longer, Orchestrator(two_mass, dataclasses.replace(opts, stop_time=0.032)).run())
 
 
 def test_without_a_compiler_the_run_says_what_is_missing(two_mass, monkeypatch):

@@ -53,6 +53,8 @@ class InstancePool:
         self._keys: dict[int, tuple[str, int, int, str]] = {}
         self.created = 0
         self.reused = 0
+        #: the runner's masters over kept instances, restarted by the next run of the same plan and times
+        self.loops: dict[tuple, object] = {}
 
     def acquire(self, info: FmuInfo, name: str, time: float | None = None) -> FmuAdapter:
         """An instance of ``info`` named ``name``: a kept one after ``fmi2Reset``, or a new one."""
@@ -96,6 +98,7 @@ class InstancePool:
 
     def close(self) -> None:
         """Free every kept instance."""
+        self.loops.clear()
         for idle in self._idle.values():
             for adapter in idle:
                 adapter.free()

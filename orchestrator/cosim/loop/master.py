@@ -47,7 +47,7 @@ ENERGY_FIELDS = 6
 #: The energy check a loop runs with when none is given (the defaults of EnergyCheck; frozen, so shared).
 _DEFAULT_ENERGY = EnergyCheck()
 
-__all__ = ["ENERGY_FIELDS", "HISTORY", "IterationOptions", "LoopBuffers", "Master"]
+__all__ = ["ENERGY_FIELDS", "HISTORY", "IterationOptions", "LoopBuffers", "Master", "kept_master"]
 
 
 @dataclass(frozen=True)
@@ -114,6 +114,14 @@ class LoopBuffers:
         self.loop_passes = LOOP_PASSES
         self.loop_tolerance = LOOP_TOLERANCE
 
+    def reset(self) -> None:
+        """Every array back to what it held when made (a run again on the same buffers)."""
+        for a in (self.row_times, self.step_weights, self.inputs, self.energy, self.energy_used, self.energy_rows,
+                  self.error_rows, self.y, self.stack, self.scale, self.scratch, self.iscratch, self.iterations,
+                  self.residuals):
+            a.fill(0)
+        self.data.fill(np.nan)
+
 
 class Master:
     """A scheme over a system of instantiated FMUs; steps with :meth:`run` (or :meth:`step`).
@@ -162,6 +170,12 @@ class Master:
         if short:
             self.buffers.last_step, self.buffers.t_last = steps, float(t_last)
         self._loop = self._executor()
+
+    def restart(self) -> None:
+        """Back to the state right after construction, on the same instances (reset by their pool): the
+        buffers as made, the compiled loop as validated (a sweep's next run of the same times)."""
+        self.buffers.reset()
+        self._loop.restart()
 
     def _plan(self) -> Plan:
         """The plan of this assembly and scheme, built once per process: an Assembly is immutable, and
@@ -273,3 +287,26 @@ class Master:
         """Advance every FMU by one exchange interval; return the new time in s."""
         self.run(1)
         return self.time
+
+
+def kept_master(kept: dict | None, scheme: type[Master], assembly: Assembly, adapters: list[FmuAdapter], t0: float,
+                h: float, iteration: IterationOptions, **options: Any) -> Master:
+    """``scheme(assembly, adapters, t0, h, iteration, **options)``; with ``kept`` (a kept instance pool's
+    ``loops``), fixed steps and the plan, instances, times and options of a master made before, that master
+    restarted instead (a sweep's runs differ in start values, which no master holds)."""
+    a = assembly
+    key = (id(a.connections), id(a.infos), id(a.record), a.order, scheme, t0, h, iteration,
+           tuple(sorted(options.items())), tuple(map(id, adapters)))
+    use = kept is not None and options.get("adaptive") is None
+    hit = kept.get(key) if use else None
+    if hit is not None and hit.conns is a.connections and hit.assembly.infos is a.infos \
+            and hit.assembly.record is a.record and all(x is y for x, y in zip(hit.adapters, adapters)):
+        hit.assembly = a
+        hit.restart()
+        return hit
+    master = scheme(a, adapters, t0, h, iteration, **options)
+    if use:
+        if len(kept) >= 4:
+            kept.clear()
+        kept[key] = master
+    return master

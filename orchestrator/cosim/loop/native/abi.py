@@ -309,6 +309,11 @@ class CompiledLoop:
         self._ref = ctypes.byref(c)
         if lib.vbi_cosim_validate(self._ref) != 0:
             raise ValueError(f"the compiled loop refused its plan: {c.error.message.decode(errors='replace')}")
+        self._validated = bytes(c)           # restart(): the loop as it was before its first call
+
+    def restart(self) -> None:
+        """The loop as validated, before its first call (its buffers reset by the caller)."""
+        ctypes.memmove(self._ref, self._validated, len(self._validated))
 
     # -- progress -----------------------------------------------------------------
     @property
