@@ -124,33 +124,40 @@ def cb_table(modes_per_span: int, window: int) -> str:
     return f'basis = "component"\n[bridge.component]\nmodes_per_span = {modes_per_span}\nspans = [1, {window}]'
 
 
-def test_moving_force_over_a_long_viaduct_against_the_full_route(tmp_path):
+@pytest.fixture(scope="module")
+def viaduct_fmus(tmp_path_factory) -> Path:
+    """One FMU folder for the viaduct runs: the bridge FMUs (full route, component basis, 30 global modes)
+    are built once for the moving force and the sprung mass (one contact each), the vehicles' apart."""
+    return tmp_path_factory.mktemp("viaduct")
+
+
+def test_moving_force_over_a_long_viaduct_against_the_full_route(viaduct_fmus):
     """40 spans x 8 elements (642 DOFs), a force crossing spans 1 and 2: a window of 6 spans with 4 modes
     per span (30 Ritz modes) gives the full route's peak deflections within 0.5 % (under the load, midspan
     of span 1, the hogging peak of span 2); 30 global modes (all in the lowest cluster) are > 5 % off; the
     error falls with the modes per span."""
     n, eps = 40, 8
-    full = run_case(tmp_path, n, eps, 'route = "full"')
+    full = run_case(viaduct_fmus, n, eps, 'route = "full"')
 
     def errors(res):
         return (res["contact[1].uz"].min() / full["contact[1].uz"].min() - 1,
                 res["monitor.mid1.uz"].min() / full["monitor.mid1.uz"].min() - 1,
                 res["monitor.mid2.uz"].max() / full["monitor.mid2.uz"].max() - 1)
 
-    cb = {m: errors(run_case(tmp_path, n, eps, cb_table(m, 6))) for m in (1, 2, 4)}
-    glob = errors(run_case(tmp_path, n, eps, "modes = 30"))
+    cb = {m: errors(run_case(viaduct_fmus, n, eps, cb_table(m, 6))) for m in (1, 2, 4)}
+    glob = errors(run_case(viaduct_fmus, n, eps, "modes = 30"))
     assert max(abs(e) for e in cb[4]) < 0.005, cb[4]
     assert max(abs(e) for e in glob) > 0.05, glob
     worst = [max(abs(e) for e in cb[m][:2]) for m in (1, 2, 4)]
     assert worst[0] > worst[1] > worst[2], worst
 
 
-def test_sprung_mass_over_a_long_viaduct_against_the_full_route(tmp_path):
+def test_sprung_mass_over_a_long_viaduct_against_the_full_route(viaduct_fmus):
     """R2's sprung mass at 25 m/s over spans 1-2 of the 40-span viaduct: the coupled response under the
     wheel from the component basis (window of 6 spans, 4 per span) within 0.5 % of the full route at its
     peak; 30 global modes > 2 % off."""
     n, eps = 40, 8
-    runs = {name: run_case(tmp_path, n, eps, bridge, vehicle=SPRUNG_MASS, v=25.0)
+    runs = {name: run_case(viaduct_fmus, n, eps, bridge, vehicle=SPRUNG_MASS, v=25.0)
             for name, bridge in (("full", 'route = "full"'), ("cb", cb_table(4, 6)), ("global", "modes = 30"))}
 
     def err(name, key):
