@@ -141,9 +141,23 @@ def unpack_root() -> Path:
 
 
 def content_hash(path: str | Path) -> str:
-    """SHA-256 of the file's bytes, hex."""
-    with open(path, "rb") as f:
-        return hashlib.file_digest(f, "sha256").hexdigest()
+    """SHA-256 of the file's bytes, hex; hashed once per process for a file of unchanged path, size,
+    modification time and inode (the model-description summary and the unpacked folder are both found by it)."""
+    real = os.path.realpath(path)
+    st = os.stat(real)
+    memo = (real, st.st_size, st.st_mtime_ns, st.st_ino)
+    digest = _HASHES.get(memo)
+    if digest is None:
+        with open(real, "rb") as f:
+            digest = hashlib.file_digest(f, "sha256").hexdigest()
+        if len(_HASHES) >= 4096:
+            _HASHES.clear()
+        _HASHES[memo] = digest
+    return digest
+
+
+#: content_hash's digests by (real path, size, modification time, inode).
+_HASHES: dict[tuple[str, int, int, int], str] = {}
 
 
 def unpacked(path: str | Path, key: str = "", root: str | Path | None = None) -> Path:
