@@ -28,13 +28,10 @@ PIC_FLAGS = (*FLAGS, "-fPIC")
 
 
 def session_folder(tmp_path_factory) -> Path:
-    """The session's object folder (shared by its pytest-xdist workers)."""
-    base = tmp_path_factory.getbasetemp()
-    if os.environ.get("PYTEST_XDIST_WORKER"):
-        base = base.parent                  # each worker's folder is <session folder>/popen-gwN
-    folder = base / "c-objects"
-    folder.mkdir(exist_ok=True)
-    return folder
+    """The session's object folder (shared by its pytest-xdist workers: tests/session_dirs.py)."""
+    from tests.session_dirs import session_folder as shared
+
+    return shared(tmp_path_factory, "c-objects")
 
 
 class CompileError(AssertionError):

@@ -28,6 +28,14 @@ import orchestrator as vbi
 from bridge_fmu.routes.modal.native_fmu import resolve_backend
 from orchestrator.scenarios.advice import entry_time
 from tests.orchestrator import golden
+from tests.session_dirs import session_folder
+
+
+def scenario_fmus(tmp_path_factory) -> Path:
+    """The scenario files' FMUs, shared with tests/scenarios/test_scenarios.py (the native ones have the
+    same build keys on most windows): each built once a session."""
+    return session_folder(tmp_path_factory, "scenario_fmus")
+
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Run with --run-slow only, each repeating the code of a default case: d_hslm_a1..a9 are the moving-force
@@ -90,7 +98,7 @@ def run(scenario, backend: str, cache: Path):
 @pytest.mark.skipif(resolve_backend("native") != "native", reason="no C compiler: the native backend is not built")
 @pytest.mark.parametrize("path", list(params()))
 def test_both_backends_give_the_same_histories(path, tmp_path_factory, request):
-    cache = tmp_path_factory.getbasetemp() / "backend_fmus"      # shared by the session: one build per FMU
+    cache = scenario_fmus(tmp_path_factory)      # shared by the session: one build per FMU
     scenario = vbi.load_scenario(path)
     if not request.config.getoption("--run-slow"):
         scenario = window(scenario, path.stem)
@@ -127,6 +135,6 @@ def test_the_native_scenario_runs_give_their_golden_histories(stem, tmp_path_fac
     """The golden scenarios the backends compare on a window by default run whole natively."""
     if request.config.getoption("--run-slow"):
         pytest.skip("--run-slow: test_both_backends_give_the_same_histories runs them whole, both goldens")
-    cache = tmp_path_factory.getbasetemp() / "backend_fmus"
+    cache = scenario_fmus(tmp_path_factory)
     got, _ = run(vbi.load_scenario(ROOT / "scenarios" / f"{stem}.toml"), "native", cache)
     assert_golden(stem, "native", got)

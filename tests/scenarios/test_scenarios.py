@@ -25,6 +25,7 @@ import orchestrator as vbi
 from orchestrator.references.checks import statistic
 from orchestrator.references.monolithic import solve_monolithic
 from scripts.record_monolithic import CHECK_RTOL, largest_difference, scenario_digest, with_monolithic_references
+from tests.session_dirs import session_folder
 
 from . import independent
 
@@ -106,7 +107,7 @@ def vbi_bridge_modes(spec) -> int:
 
 
 @pytest.mark.parametrize("path", list(params()))
-def test_scenario(path: Path, tmp_path: Path):
+def test_scenario(path: Path, tmp_path: Path, tmp_path_factory):
     scenario = vbi.load_scenario(path)
     assert scenario.reference, f"{path.name} has no [[reference]]"
     if scenario.bridge.type == "opensees":
@@ -115,8 +116,9 @@ def test_scenario(path: Path, tmp_path: Path):
             pytest.skip(_missing())
     # as `vbi run` would, without the plot (seconds per scenario; test_cli draws plots)
     opts = dataclasses.replace(vbi.run_options(scenario, output_dir=tmp_path), plot=False)
-    result = vbi.Orchestrator(vbi.to_system(scenario, tmp_path.parent / "fmu_cache"), opts,
-                              source=scenario.source).run()
+    # the session's FMU folder of the scenario files, shared with tests/native/test_backend_scenarios.py
+    fmus = session_folder(tmp_path_factory, "scenario_fmus")
+    result = vbi.Orchestrator(vbi.to_system(scenario, fmus), opts, source=scenario.source).run()
     assert (tmp_path / "results.csv").is_file() and (tmp_path / "summary.json").is_file()
     report = []
     mono = alone = None
