@@ -42,11 +42,21 @@ def system(mass_fmu, spring_mass_fmu):
     )
 
 
+#: The runs without options, by (system, scheme, order, step): several tests hold the same run
+#: (e.g. Jacobi with extrapolation 1 at 1 ms) to different claims; it is made once (runs are deterministic).
+_RUNS: dict = {}
+
+
 def error(system, scheme, order, h, **kw):
+    key = (id(system), scheme, order, h) if not kw else None
+    if key in _RUNS:
+        return _RUNS[key][1:]
     result = Orchestrator(system, RunOptions(step=h, stop_time=STOP, scheme=scheme,
                                              extrapolation=order, **kw)).run()
     ref = analytic(result.time)
     err = max(np.max(np.abs(result["x1"] - ref[0])), np.max(np.abs(result["x2"] - ref[1])))
+    if key is not None:
+        _RUNS[key] = (system, err, result)      # the system kept alive: its id stays its own
     return err, result
 
 
