@@ -26,9 +26,11 @@ The case: a 25 m simply supported beam (the R2 beam), 100 elements, 20 modes, on
 
     python -m bench.fixed_costs [--repeats R] [--quick]
     python -m bench.fixed_costs --default-against OTHER_TREE [--repeats R]
+    python -m bench.fixed_costs --warm-against OTHER_TREE [--repeats R]
 
 The second form times only ``vbi run --default``, of this tree and of another checkout (natives
-built) in interleaved rounds, side by side (:func:`default_against`).
+built) in interleaved rounds, side by side (:func:`default_against`); the third the warm run the
+same way (:func:`warm_against`).
 """
 
 from __future__ import annotations
@@ -317,13 +319,67 @@ def default_against(other: Path, repeats: int = 5) -> dict[str, dict]:
                        split=_split(sorted(rs, key=lambda x: x[0])[len(rs) // 2][1])) for name, rs in runs.items()}
 
 
+#: A warm-run child (:func:`warm_against`): section 11's case run back to back in one process on the tree first
+#: on its path; prints each run's wall_time_s and the process's CPU time per run (s) as JSON.
+_WARM_CHILD = """
+import json, sys, time
+import orchestrator as vbi
+from orchestrator.cosim.fmi.instances import InstancePool
+case, fmus, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+s = vbi.load_scenario(case)
+system, opts, pool = vbi.to_system(s, fmus), vbi.run_options(s), InstancePool(keep=True)
+vbi.Orchestrator(system, opts).run(instances=pool)
+walls, cpus = [], []
+for _ in range(n):
+    c = time.process_time()
+    walls.append(vbi.Orchestrator(system, opts).run(instances=pool).wall_time_s)
+    cpus.append(time.process_time() - c)
+print(json.dumps({"wall": walls, "cpu": cpus}))
+"""
+
+
+def warm_against(other: Path, repeats: int = 5, runs: int = 200) -> dict[str, dict]:
+    """Warm runs (section 11's case, ``runs`` back to back in a process, instances kept) of this tree and of
+    ``other`` in interleaved rounds, each tree in its own processes and caches: per tree the median over the
+    rounds of each round's median and minimum ``wall_time_s`` and of the CPU time per run (its
+    ``Orchestrator(...)`` included), s."""
+    trees = {"this tree": ROOT, str(other): Path(other).resolve()}
+    got: dict[str, list[dict]] = {name: [] for name in trees}
+    with tempfile.TemporaryDirectory(prefix="vbi_warm_") as tmp:
+        case = Path(tmp) / "case.toml"
+        case.write_text(scenario_text())
+        homes = {name: Path(tmp) / f"tree{k}" for k, name in enumerate(trees)}
+        for home in homes.values():
+            home.mkdir()
+        for r in range(repeats + 1):           # round 0 builds the FMUs and fills the caches: not counted
+            for name, root in trees.items():
+                out = subprocess.run([sys.executable, "-c", _WARM_CHILD, str(case), str(homes[name] / "fmus"),
+                                      str(runs if r else 1)], cwd=homes[name], env=cli_env(homes[name], root),
+                                     capture_output=True, text=True, check=True).stdout
+                if r:
+                    got[name].append(json.loads(out.splitlines()[-1]))
+    med = statistics.median
+    return {name: dict(wall_s=med(med(g["wall"]) for g in gs), min_s=med(min(g["wall"]) for g in gs),
+                       cpu_s=med(med(g["cpu"]) for g in gs)) for name, gs in got.items()}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--default-against", type=Path, default=None, metavar="OTHER_TREE")
+    ap.add_argument("--warm-against", type=Path, default=None, metavar="OTHER_TREE")
     args = ap.parse_args(argv)
+    if args.warm_against is not None:
+        load = os.getloadavg()
+        w = warm_against(args.warm_against, args.repeats)
+        print(f"Machine: {machine()}; load {load[0]:.2f} -> {os.getloadavg()[0]:.2f}\n\n" + table(
+            ["warm run of", "wall_time_s (median of round medians, ms)", "(median of round minima, ms)",
+             "CPU per run incl. Orchestrator() (ms)"],
+            [[k, f"{1e3 * v['wall_s']:.3f}", f"{1e3 * v['min_s']:.3f}", f"{1e3 * v['cpu_s']:.3f}"]
+             for k, v in w.items()]))
+        return 0
     if args.default_against is not None:
         load = os.getloadavg()
         d = default_against(args.default_against, args.repeats)
