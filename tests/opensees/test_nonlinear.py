@@ -1,13 +1,15 @@
 """The nonlinear scenario: a deck that sags into a pier bearing with a clearance.
 
 Acceptance: the OpenSees route within 0.5 % of OpenSees run alone with the same
-moving forces (tests/opensees/reference.py); the linear routes on the same model file
+moving forces (tests/opensees/reference.py; stored by scripts/record_opensees_alone.py, computed
+again with --run-slow); the linear routes on the same model file
 (modal, full: the gap open) visibly differ. These are the scenario file's [[reference]] tables
 (checked here), which tests/scenarios/test_scenarios.py runs the file against only with --run-slow.
 """
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -15,11 +17,29 @@ import pytest
 
 import orchestrator as vbi
 
-from .reference import moving_forces_alone
-
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "scenarios" / "h_opensees_gap_pier.toml"
 POINTS = {"mid": 12.5, "quarter": 6.25}
+#: OpenSees alone at POINTS, stored by scripts/record_opensees_alone.py.
+ALONE = Path(__file__).resolve().parent / "data" / "gap_pier_alone.npz"
+
+
+def alone_inputs_digest() -> str:
+    """SHA-256 of what the OpenSees-alone histories are computed from: the scenario file, its model
+    file, tests/opensees/reference.py, the points and the OpenSeesPy version."""
+    from importlib.metadata import version
+
+    model = vbi.load_scenario(SCENARIO).bridge.model
+    parts = [SCENARIO.read_bytes(), Path(model).read_bytes(), Path(__file__).with_name("reference.py").read_bytes(),
+             repr(sorted(POINTS.items())).encode(), version("openseespy").encode()]
+    return hashlib.sha256(b"\0".join(parts)).hexdigest()
+
+
+def stored_alone() -> tuple[np.ndarray, np.ndarray]:
+    with np.load(ALONE) as z:
+        assert str(z["inputs_sha256"]) == alone_inputs_digest(), \
+            f"{ALONE.name} was computed from other inputs: python scripts/record_opensees_alone.py"
+        return z["time"], z["uz"]
 
 
 @pytest.fixture(scope="module")
@@ -35,10 +55,7 @@ def runs(tmp_path_factory):
         f = tmp / f"{route}.toml"
         f.write_text(t, encoding="utf-8")
         out[route] = vbi.run_scenario(f, cache_dir=tmp / "fmus")      # no result files: the test reads the arrays
-    sc = vbi.load_scenario(SCENARIO)
-    p = dict(sc.vehicle.parameters)
-    out["alone"] = moving_forces_alone(sc.bridge.model, p["loads"], p["offsets"], sc.vehicle.speed, sc.vehicle.start,
-                                       sc.coupling.step, sc.run.stop_time, list(POINTS.values()))
+    out["alone"] = stored_alone()           # OpenSees alone (test_the_stored_alone_run_is_opensees_alone)
     return out
 
 
@@ -51,6 +68,21 @@ def test_opensees_route_matches_opensees_alone(runs):
         assert abs(got.min() - ref.min()) <= 5e-3 * abs(ref.min()), (name, got.min(), ref.min())
         assert np.linalg.norm(got - ref) <= 1e-6 * np.linalg.norm(ref), name
     assert alone[:, 0].min() < -0.5e-3          # the deck did close the 0.5 mm gap to the pier
+
+
+@pytest.mark.slow
+def test_the_stored_alone_run_is_opensees_alone():
+    """data/gap_pier_alone.npz against OpenSees alone now (the default tests use the file)."""
+    import importlib.util
+
+    script = ROOT / "scripts" / "record_opensees_alone.py"
+    spec = importlib.util.spec_from_file_location("record_opensees_alone", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    time, uz = module.solve()
+    stored_time, stored_uz = stored_alone()
+    assert np.array_equal(time, stored_time)
+    assert np.abs(uz - stored_uz).max() <= 1e-10 * np.abs(stored_uz).max()
 
 
 def test_the_scenario_file_s_references_are_the_ones_checked_here():
