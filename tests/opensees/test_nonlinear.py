@@ -35,11 +35,24 @@ def alone_inputs_digest() -> str:
     return hashlib.sha256(b"\0".join(parts)).hexdigest()
 
 
-def stored_alone() -> tuple[np.ndarray, np.ndarray]:
+def stored_alone(strict: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The stored histories; where they were computed from other inputs (another OpenSeesPy release
+    installed, say) the strict check fails, else OpenSees alone runs again (the file is a cache)."""
     with np.load(ALONE) as z:
-        assert str(z["inputs_sha256"]) == alone_inputs_digest(), \
-            f"{ALONE.name} was computed from other inputs: python scripts/record_opensees_alone.py"
-        return z["time"], z["uz"]
+        if str(z["inputs_sha256"]) == alone_inputs_digest():
+            return z["time"], z["uz"]
+    assert not strict, f"{ALONE.name} was computed from other inputs: python scripts/record_opensees_alone.py"
+    return _recorder().solve()
+
+
+def _recorder():
+    import importlib.util
+
+    script = ROOT / "scripts" / "record_opensees_alone.py"
+    spec = importlib.util.spec_from_file_location("record_opensees_alone", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +68,7 @@ def runs(tmp_path_factory):
         f = tmp / f"{route}.toml"
         f.write_text(t, encoding="utf-8")
         out[route] = vbi.run_scenario(f, cache_dir=tmp / "fmus")      # no result files: the test reads the arrays
-    out["alone"] = stored_alone()           # OpenSees alone (test_the_stored_alone_run_is_opensees_alone)
+    out["alone"] = stored_alone(strict=False)   # OpenSees alone (test_the_stored_alone_run_is_opensees_alone)
     return out
 
 
@@ -73,13 +86,7 @@ def test_opensees_route_matches_opensees_alone(runs):
 @pytest.mark.slow
 def test_the_stored_alone_run_is_opensees_alone():
     """data/gap_pier_alone.npz against OpenSees alone now (the default tests use the file)."""
-    import importlib.util
-
-    script = ROOT / "scripts" / "record_opensees_alone.py"
-    spec = importlib.util.spec_from_file_location("record_opensees_alone", script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    time, uz = module.solve()
+    time, uz = _recorder().solve()
     stored_time, stored_uz = stored_alone()
     assert np.array_equal(time, stored_time)
     assert np.abs(uz - stored_uz).max() <= 1e-10 * np.abs(stored_uz).max()
