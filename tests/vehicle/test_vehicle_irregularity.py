@@ -10,15 +10,31 @@ from vehicle_fmu.vehicle_kernels.irregularity import build as irr
 ISO_C = [{"type": "iso8608", "class": "C", "min_frequency": 0.0078, "max_frequency": 4.0, "harmonics": 1000}]
 
 
+def harmonic_sum_on_grid(prof, n: int, ds: float, block: int = 1000) -> np.ndarray:
+    """sum_i a_i cos(k_i s + phi_i) at s = j ds, j < n, by the angle sum over blocks of ``block`` points:
+    cos(k (s0 + m ds) + phi) = Re(exp(i k m ds) exp(i (k s0 + phi))), one matrix product for all the
+    blocks (the direct sum, 1e8 cosines here, took 4 s)."""
+    k = 2 * np.pi * prof.frequencies
+    rotation = np.exp(1j * np.outer(np.arange(block) * ds, k))                      # (block, N)
+    starts = np.arange(0, n, block) * ds
+    at_starts = prof.amplitudes[:, None] * np.exp(1j * (np.outer(k, starts) + prof.phases[:, None]))
+    return (rotation @ at_starts).real.T.ravel()[:n]
+
+
 def class_c_10km(seed):
     prof = irr.build_profile(ISO_C, seed=seed)
     ds = 0.1  # Nyquist 5 cycles/m, above the 4 cycles/m band edge
     s = np.arange(0.0, 10_000.0, ds)
-    return prof, s, prof.exact(s, slope=False)[0], ds
+    r = harmonic_sum_on_grid(prof, s.size, ds)
+    # the profile's own direct sum where the phases are smallest and largest: the same numbers
+    # (phases up to k s = 2.5e5 rad carry 3e-11 rad of rounding in either sum)
+    for part in (slice(0, 2048), slice(-2048, None)):
+        exact = prof.exact(s[part], slope=False)[0]
+        assert np.abs(r[part] - exact).max() <= 1e-9 * np.abs(exact).max()
+    return prof, s, r, ds
 
 
-# each seed sums 1000 harmonics at 100 000 points (4 s): seeds 3 and 5 are other draws through
-# the same code as seed 7, run with --run-slow
+# seeds 3 and 5 are other draws through the same code as seed 7, run with --run-slow
 @pytest.mark.parametrize("seed", [7, pytest.param(3, marks=pytest.mark.slow), pytest.param(5, marks=pytest.mark.slow)])
 def test_iso8608_welch_psd_at_octave_centres(seed):
     _, s, r, ds = class_c_10km(seed)
