@@ -23,6 +23,13 @@ def examples():
     return examples
 
 
+@pytest.fixture(scope="module")
+def si(examples):
+    """The file read in SI units without nodes, and its six lowest frequencies (one dense solve)."""
+    fe = _load(file=Path(examples.fullfile))
+    return fe, _frequencies(fe)
+
+
 def _load(**kw):
     from bridge_fmu.model.importers.ansys import load_ansys
     return load_ansys(ImportSpec("ansys", **kw))
@@ -33,20 +40,22 @@ def _frequencies(fe, n=6):
     return np.sqrt(w2) / (2 * np.pi)
 
 
-def test_r6_frequencies_and_path(examples):
+def test_r6_frequencies_and_path(examples, si):
     fe = _load(file=Path(examples.fullfile), nodes=Path(examples.hexarchivefile), vertical_dof="UX",
                path_nodes=(CENTRE_LINE,))
     assert fe.n_dofs == 963 - 63
-    assert np.round(_frequencies(fe), 3).tolist() == R6_HZ
+    # nodes and a path do not change K and M (compared entry by entry), so the frequencies are the SI read's
+    fe_si, f_si = si
+    assert (fe.K != fe_si.K).nnz == 0 and (fe.M != fe_si.M).nnz == 0
+    assert np.round(f_si, 3).tolist() == R6_HZ
     assert fe.paths[0].length == pytest.approx(5.0)
     assert fe.paths[0].w_dof[0] == -1 and np.all(fe.paths[0].w_dof[1:] >= 0)   # node 19 is clamped
     assert np.count_nonzero(fe.vertical) == 300 and set(d for _, d in fe.dof_labels) == {"UX", "UY", "UZ"}
 
 
-def test_units_scale_frequencies_consistently(examples, tmp_path):
+def test_units_scale_frequencies_consistently(examples, si, tmp_path):
     """The same numbers read as mm-t-s: K/M unchanged for translations, so the same frequencies."""
-    fe_si = _load(file=Path(examples.fullfile))
-    f_si = _frequencies(fe_si)
+    fe_si, f_si = si
     fe = _load(file=Path(examples.fullfile), units=UNIT_SYSTEMS["mm-t-s"])
     # Two dense solves (900 DOFs <= DENSE_MAX_DOFS: LAPACK, no convergence tolerance) of K and M
     # scaled by 1e3 each: equal up to round-off of the largest eigenvalue, eps w2_max / w2_i
