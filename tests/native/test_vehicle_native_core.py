@@ -2,12 +2,19 @@
 
 The generator against splitmix64's published outputs, the profiles of both backends
 (every component type, tyre patch, sums, many blocks), the data-file checks, and the
-runtime stepped next to the Python runtime for every vehicle type.
+runtime stepped like the Python runtime for every vehicle type (the Python runtime's runs
+stored by scripts/record_vehicle_runtime.py with the digest of their inputs, run again
+where it differs).
 """
 
 import ctypes
+import hashlib
+import importlib.util
+import inspect
+import json
 import re
 import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,8 +25,7 @@ from vehicle_fmu.native_data import HEADER_BYTES, native_data, read_header
 from vehicle_fmu.spec.irregularity import profile_max_frequency
 from vehicle_fmu.spec.vehicle import load_vehicle
 from vehicle_fmu.vehicle_kernels.irregularity import harmonics
-from vehicle_fmu.vehicle_kernels.irregularity.build import build_contact_profiles, build_profile
-from vehicle_fmu.vehicle_kernels.stepping.runtime import Motion, VehicleRuntime
+from vehicle_fmu.vehicle_kernels.irregularity.build import build_profile
 
 pytestmark = pytest.mark.skipif(not compiler_available(), reason="no C compiler (gcc or cc) on PATH")
 
@@ -121,40 +127,93 @@ def test_random_profile_table_matches_the_exact_sum():
 #: irregularity) unless given here: the half car reaches its bump at 0.5 .. 0.7 s; the Hertz wheel-rail
 #: contacts take 22 substeps a step in the Python runtime (2200 in 0.2 s).
 STEPS = {"half_car": 400, "rail_car_hertz": 100, "train": 100, "rail_car_sides": 100}
+H = 2e-3
+#: The outputs compared, in this order in a row.
+KEYS = ("s", "F", "load", "r", "dof", "dof_rate", "dof_acc", "suspension")
+ROOT = Path(__file__).resolve().parents[2]
+RUNTIME = Path(__file__).with_name("data") / "vehicle_runtime_python.npz"
+_RECORDER = ROOT / "scripts" / "record_vehicle_runtime.py"
+
+
+def steps_of(case: str) -> int:
+    return STEPS.get(case, 250)
+
+
+def runtime_inputs_digest(case: str) -> str:
+    """SHA-256 of what the Python runtime's run of ``case`` is computed from: the vehicle table, its
+    assembled model and build data, the motion, the Python kernels (vehicle_fmu/vehicle_kernels), the
+    recorder that steps them, the scripted inputs, the steps and the numpy version."""
+    spec = load_vehicle(CASES[case])
+    run = (spec.speed, spec.start, spec.acceleration, spec.seed, profile_max_frequency(spec.irregularity),
+           steps_of(case), H, KEYS)
+    parts = [case.encode(), json.dumps(CASES[case], sort_keys=True).encode(), spec.model.to_json().encode(),
+             json.dumps(spec.build_data(), sort_keys=True).encode(), repr(run).encode(),
+             inspect.getsource(bridge_inputs).encode(), np.__version__.encode(), _RECORDER.read_bytes()]
+    kernels = ROOT / "vehicle_fmu" / "vehicle_kernels"
+    for f in sorted(kernels.rglob("*.py")):
+        parts += [f.relative_to(ROOT).as_posix().encode(), f.read_bytes()]
+    return hashlib.sha256(b"\0".join(parts)).hexdigest()
+
+
+def _recorder():
+    spec = importlib.util.spec_from_file_location("record_vehicle_runtime", _RECORDER)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def python_runtime(case: str, strict: bool = False):
+    """The Python runtime's run of ``case`` (initial state, substeps, output rows): the stored one where its
+    inputs' digest matches; else (a changed kernel, another numpy) stepped again, or with ``strict`` a failure."""
+    with np.load(RUNTIME) as z:
+        if f"{case}.rows" in z.files and str(z[f"{case}.inputs_sha256"]) == runtime_inputs_digest(case):
+            return z[f"{case}.x0"], z[f"{case}.substeps"], z[f"{case}.rows"]
+    assert not strict, f"{RUNTIME.name} holds no run of {case} from these inputs: python {_RECORDER.relative_to(ROOT)}"
+    return _recorder().python_run(case)
+
+
+def native_run(case: str, uz0_state_check: np.ndarray):
+    """The C core of ``case`` stepped as the recorder steps the Python runtime (its initial state held to
+    ``uz0_state_check``, the Python one)."""
+    spec = load_vehicle(CASES[case])
+    nv = NativeVehicle(blob_of(spec))
+    nv.configure(spec.seed, spec.speed, spec.start, spec.acceleration)
+    inputs = bridge_inputs(spec.n_contacts)
+    x, v = nv.initial_state(inputs(0.0)["uz"])
+    assert np.allclose(x, uz0_state_check, rtol=1e-13, atol=1e-15)
+    substeps, rows = [], []
+    for i in range(steps_of(case)):
+        t = i * H
+        u = inputs(t)
+        substeps.append(nv.substeps(t, H))
+        out = nv.outputs(x, v, t, 0.0, u["uz"], u["duz"], u["dduz"])
+        rows.append(np.concatenate([out[k] for k in KEYS]))
+        x, v = nv.step(x, v, t, H, u["uz"], u["duz"], u["dduz"])
+    return np.array(substeps), np.array(rows)
 
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_runtime_agrees_with_the_python_runtime(case):
-    spec = load_vehicle(CASES[case])
-    nv = NativeVehicle(blob_of(spec))
-    nv.configure(spec.seed, spec.speed, spec.start, spec.acceleration)
-    prof = build_contact_profiles(list(spec.irregularity), spec.seed, spec.patch_length, spec.contact_paths,
-                                  spec.irregularity_tracks)
-    rt = VehicleRuntime(spec.model, prof, Motion(spec.speed, spec.start, spec.acceleration), spec.max_substep,
-                        profile_max_frequency(spec.irregularity))
-    nc = spec.n_contacts
-    inputs = bridge_inputs(nc)
-    uz0 = inputs(0.0)["uz"]
-    xc, vc = nv.initial_state(uz0)
-    xp, vp = rt.initial_state(uz0)
-    assert np.allclose(xc, xp, rtol=1e-13, atol=1e-15)
-    keys = ("s", "F", "load", "r", "dof", "dof_rate", "dof_acc", "suspension")
-    rows_c, rows_p = [], []
-    h = 2e-3
-    for i in range(STEPS.get(case, 250)):
-        t = i * h
-        u = inputs(t)
-        assert nv.substeps(t, h) == rt.substeps(h, t)
-        oc = nv.outputs(xc, vc, t, 0.0, u["uz"], u["duz"], u["dduz"])
-        op = rt.outputs(xp, vp, t, 0.0, u["uz"], u["duz"], u["dduz"])
-        rows_c.append(np.concatenate([oc[k] for k in keys]))
-        rows_p.append(np.concatenate([op[k] for k in keys]))
-        xc, vc = nv.step(xc, vc, t, h, u["uz"], u["duz"], u["dduz"])
-        xp, vp = rt.step(xp, vp, t, h, u["uz"], u["duz"], u["dduz"])
-    a, b = np.array(rows_c), np.array(rows_p)
+    """The C core against the Python runtime's run (data/vehicle_runtime_python.npz where its inputs are
+    unchanged: test_the_stored_runtime_runs_are_the_python_runtime)."""
+    x0, substeps_p, b = python_runtime(case)
+    substeps_c, a = native_run(case, x0)
+    assert np.array_equal(substeps_c, substeps_p)
+    assert a.shape == b.shape
     scale = np.linalg.norm(b, axis=0)
     floor = 1e-12 * np.sqrt(len(b)) * np.abs(b).max()  # series that stay at rounding level
     assert np.all(np.linalg.norm(a - b, axis=0) <= 1e-10 * scale + floor)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", list(CASES))
+def test_the_stored_runtime_runs_are_the_python_runtime(case):
+    """data/vehicle_runtime_python.npz against the Python runtime stepped now (bit for bit: same code,
+    same numpy; the default test uses the file)."""
+    x0, substeps, rows = _recorder().python_run(case)
+    sx0, ssub, srows = python_runtime(case, strict=True)
+    assert np.array_equal(x0, sx0) and np.array_equal(substeps, ssub)
+    assert np.abs(rows - srows).max() <= 1e-13 * max(np.abs(srows).max(), 1e-300)
 
 
 def _patched(blob: bytes, offset: int, fmt: str, value) -> bytes:
