@@ -5,9 +5,13 @@ calls their right-hand sides tens of thousands of times, and on four-element arr
 numpy's per-call overhead is what a reference costs.
 """
 
+import hashlib
+import importlib.util
+import inspect
 import math
 import re
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -302,13 +306,82 @@ def rail_reference(t_eval, speed=40.0, bump_args=(2.0, 2.0, 0.002)):
     return sol, FH
 
 
+#: The (speed, bump) of the Hertz tests, the grid of their references and the state rows they read
+#: (body z and pitch, bogie 1 z, wheelsets 1 and 4 z): solved once by scripts/record_vehicle_references.py.
+RAIL_CASES = ((40.0, (2.0, 2.0, 0.002)), (20.0, (2.0, 4.0, 0.002)))
+RAIL_GRID = np.arange(1001) * 1e-3
+RAIL_ROWS = (0, 1, 2, 6, 9)
+RAIL_STORED = Path(__file__).with_name("data") / "rail_hertz_references.npz"
+_RAIL_RECORDER = Path(__file__).resolve().parents[2] / "scripts" / "record_vehicle_references.py"
+
+
+def rail_name(speed, bump_args) -> str:
+    return f"v{speed:g}_bump" + "_".join(f"{a:g}" for a in bump_args)
+
+
+def rail_inputs_digest(speed, bump_args) -> str:
+    """SHA-256 of what rail_reference's solution is computed from: its code (and bump, coach_body,
+    primary_ends), the constants, the case, the grid, the recorder and the SciPy and NumPy versions."""
+    import scipy
+
+    code = [inspect.getsource(f).encode() for f in (rail_reference, bump, coach_body, primary_ends)]
+    data = repr((G, MC, IC, MB, IB, MW, K1, C1, K2, C2, L_BOGIE, B_WHEEL, COACH_OFFSETS, F2, F1, MAX_STEP, speed,
+                 tuple(bump_args), RAIL_GRID.tolist(), RAIL_ROWS, scipy.__version__, np.__version__)).encode()
+    return hashlib.sha256(b"\0".join([*code, data, _RAIL_RECORDER.read_bytes()])).hexdigest()
+
+
+def _rail_recorder():
+    spec = importlib.util.spec_from_file_location("record_vehicle_references", _RAIL_RECORDER)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def stored_rail(speed, bump_args, strict: bool = False):
+    """(RAIL_ROWS of the state, wheel forces) of rail_reference: the stored solution where its inputs'
+    digest matches; else (a changed reference, another SciPy) solved again, or with ``strict`` a failure."""
+    name = rail_name(speed, bump_args)
+    with np.load(RAIL_STORED) as z:
+        if f"{name}.y" in z.files and str(z[f"{name}.inputs_sha256"]) == rail_inputs_digest(speed, bump_args):
+            return z[f"{name}.y"], z[f"{name}.forces"]
+    assert not strict, f"{RAIL_STORED.name} holds no {name} from these inputs: python scripts/{_RAIL_RECORDER.name}"
+    return _rail_recorder().solve(speed, bump_args)
+
+
+class _Stored:
+    """A stored solution in the place of solve_ivp's: ``y`` holds the RAIL_ROWS, NaN elsewhere (a test
+    reading another row fails its comparisons)."""
+
+    def __init__(self, rows):
+        self.y = np.full((20, rows.shape[1]), np.nan)
+        self.y[list(RAIL_ROWS)] = rows
+
+
+def stored_rail_reference(t_eval, speed, bump_args):
+    """rail_reference from data/rail_hertz_references.npz (the tests' grid only)."""
+    assert np.array_equal(t_eval, RAIL_GRID), "the stored references are on RAIL_GRID"
+    rows, forces = stored_rail(speed, bump_args)
+    return _Stored(rows), forces
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("speed,bump_args", RAIL_CASES)
+def test_the_stored_rail_references_are_rail_reference(speed, bump_args):
+    """data/rail_hertz_references.npz against rail_reference solved now (the default tests use the file):
+    within 1e-6 of each series' largest magnitude (the solution's own accuracy is 1.7e-7 of it)."""
+    rows, forces = _rail_recorder().solve(speed, bump_args)
+    srows, sforces = stored_rail(speed, bump_args, strict=True)
+    for a, b in [*zip(rows, srows), *zip(forces.T, sforces.T)]:
+        assert np.abs(a - b).max() <= 1e-6 * np.abs(b).max()
+
+
 @pytest.mark.parametrize("h", [1e-3, 5e-3])
 def test_rail_car_hertz_bump(fmus, h):
     _, path = fmus["rail_bump"]
     out = ["body.z", "body.pitch", "bogie[1].z", "wheelset[1].z", "wheelset[4].z", "contact[1].Fz", "contact[4].Fz",
            "body.az"]
     res = run_fmu(path, h, 1.0, out)
-    y, FH = reference(rail_reference, res["time"], 40.0, (2.0, 2.0, 0.002))
+    y, FH = reference(stored_rail_reference, res["time"], 40.0, (2.0, 2.0, 0.002))
     peaks_close(res["body.z"], y[0])
     peaks_close(res["body.pitch"], y[1])
     peaks_close(res["bogie[1].z"], y[2])
@@ -328,7 +401,7 @@ def test_rail_car_hertz_bump_through_elastic_inputs(fmus, h, speed, length, chec
     inputs = bump_inputs(spec.model.contact_offsets, speed, (2.0, length, 0.002))
     out = ["body.z", "wheelset[1].z", "wheelset[4].z", "contact[1].Fz", "contact[4].Fz"]
     res = run_fmu(path, h, 1.0, out, parameters={"speed": speed}, inputs=inputs)
-    y, FH = reference(rail_reference, res["time"], speed, (2.0, length, 0.002))
+    y, FH = reference(stored_rail_reference, res["time"], speed, (2.0, length, 0.002))
     for name, ref in (("body.z", y[0]), ("wheelset[1].z", y[6]), ("wheelset[4].z", y[9])):
         peaks_close(res[name], ref, floor=1.0)
     if check_force:
