@@ -208,8 +208,8 @@ def test_runtime_agrees_with_the_python_runtime(case):
 @pytest.mark.slow
 @pytest.mark.parametrize("case", list(CASES))
 def test_the_stored_runtime_runs_are_the_python_runtime(case):
-    """data/vehicle_runtime_python.npz against the Python runtime stepped now (bit for bit: same code,
-    same numpy; the default test uses the file)."""
+    """data/vehicle_runtime_python.npz against the Python runtime stepped now (the default test uses the
+    file): the same code and numpy, so equal but for the last bits another CPU's vector math may change."""
     x0, substeps, rows = _recorder().python_run(case)
     sx0, ssub, srows = python_runtime(case, strict=True)
     assert np.array_equal(x0, sx0) and np.array_equal(substeps, ssub)
