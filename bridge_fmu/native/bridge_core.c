@@ -151,16 +151,23 @@ void vbi_modal_step(size_t n, const double *restrict coef, const double *restric
     vbi_modal_step_block(n, 0, n, coef, q, qd, p0, p1, q1, qd1);
 }
 
-void vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega, const double *restrict omega2,
-                            const double *restrict q, const double *restrict qd, const double *restrict p,
-                            double *restrict qdd)
+double vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega, const double *restrict omega2,
+                              const double *restrict q, const double *restrict qd, const double *restrict p,
+                              double *restrict qdd)
 {
+    /* the finiteness probe as in vbi_all_finite: 0 x is 0 for a finite x, NaN otherwise */
+    double z[2] = {0.0, 0.0};
     size_t j = 0;
     for (; j + 1 < n; j += 2)
-        for (int i = 0; i < 2; i++)
+        for (int i = 0; i < 2; i++) {
             qdd[j + i] = p[j + i] - two_zeta_omega[j + i] * qd[j + i] - omega2[j + i] * q[j + i];
-    if (j < n)
+            z[i] += (0.0 * q[j + i] + 0.0 * qd[j + i]) + 0.0 * qdd[j + i];
+        }
+    if (j < n) {
         qdd[j] = p[j] - two_zeta_omega[j] * qd[j] - omega2[j] * q[j];
+        z[0] += (0.0 * q[j] + 0.0 * qd[j]) + 0.0 * qdd[j];
+    }
+    return z[0] + z[1];
 }
 
 /* ---- shapes along a path ------------------------------------------------------- */

@@ -45,10 +45,11 @@ VBI_HIDDEN void vbi_modal_step_block(size_t n, size_t jb, size_t m, const double
                                      const double *restrict p1, double *restrict q1, double *restrict qd1);
 
 /* Modal accelerations qdd = p - (2 zeta w) qd - w^2 q; two_zeta_omega[j] = (2 zeta_j) w_j,
- * omega2[j] = w_j w_j. */
-VBI_HIDDEN void vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega, const double *restrict omega2,
-                                       const double *restrict q, const double *restrict qd, const double *restrict p,
-                                       double *restrict qdd);
+ * omega2[j] = w_j w_j. Returns 0 when every q, qd and qdd is finite, NaN otherwise (the state's
+ * finiteness check folded into the pass that computes qdd). */
+VBI_HIDDEN double vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega, const double *restrict omega2,
+                                         const double *restrict q, const double *restrict qd, const double *restrict p,
+                                         double *restrict qdd);
 
 /* One path: n_segments cubics between n_segments + 1 increasing breaks (breaks[0] = 0);
  * coef[seg][k][mode], shape (n_segments, 4, n_modes), C order. */

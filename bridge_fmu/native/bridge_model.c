@@ -114,6 +114,15 @@ void bridge_loads(Bridge *b, const BridgeEnd *e0, const BridgeEnd *e1, double *p
     }
 }
 
+/* Which of a failed step's numbers is not finite: -1 a generalized force (p0 or p1), else -2 a modal
+ * coordinate. A non-finite p0 or p1 always makes q1, qd1 or qdd1 non-finite (each enters them through
+ * a product and a sum, and 0 x is NaN for a non-finite x), so the state's probe catches both and the
+ * forces are looked at only when it fails. */
+static int step_state_failure(const Bridge *b)
+{
+    return vbi_all_finite(2 * b->nm, b->p0) ? -2 : -1; /* p0 and p1 */
+}
+
 /* A step's numbers block by block where no Fx or Fy tables load the modes: per block of modes the
  * loads of every contact, the modal step and accelerations of the block, then the contact dots of
  * the block at the step's end (b->at) while its coefficients are still in the cache: the end outputs'
@@ -123,21 +132,19 @@ void bridge_loads(Bridge *b, const BridgeEnd *e0, const BridgeEnd *e1, double *p
 static int step_blocks(Bridge *b, const BridgeEnd *e0, const BridgeEnd *e1, const double *c)
 {
     const size_t nm = b->nm, nc = b->nc;
-    int bad_p = 0, bad_q = 0;
+    double probe = 0.0;
     memset(b->p0, 0, 2 * nm * sizeof *b->p0); /* p0 and p1 */
     prepare_loads(b, e0, e1);
     for (size_t jb = 0; jb < nm; jb += VBI_MODE_BLOCK) {
         const size_t m = vbi_mode_block(nm, jb);
         vbi_contact_loads_block(nm, jb, m, nc, b->loads, b->p0, b->p1);
-        bad_p |= !vbi_all_finite(m, b->p0 + jb) || !vbi_all_finite(m, b->p1 + jb);
         vbi_modal_step_block(nm, jb, m, c, b->q, b->qd, b->p0, b->p1, b->q1, b->qd1);
-        vbi_modal_acceleration(m, b->two_zeta_omega + jb, b->omega2 + jb, b->q1 + jb, b->qd1 + jb, b->p1 + jb,
-                               b->qdd1 + jb);
-        bad_q |= !vbi_all_finite(m, b->q1 + jb) || !vbi_all_finite(m, b->qd1 + jb) || !vbi_all_finite(m, b->qdd1 + jb);
+        probe += vbi_modal_acceleration(m, b->two_zeta_omega + jb, b->omega2 + jb, b->q1 + jb, b->qd1 + jb, b->p1 + jb,
+                                        b->qdd1 + jb);
         vbi_contact_dots_block(nm, jb, m, nc, b->at, b->q1, b->qd1, b->qdd1, b->sums);
     }
-    if (bad_p || bad_q)
-        return bad_p ? -1 : -2;
+    if (probe != 0.0) /* NaN: a state value is not finite */
+        return step_state_failure(b);
     vbi_contact_dots_finish(nc, b->at, b->sums, b->dots);
     return 0;
 }
@@ -216,7 +223,7 @@ static VbiStatus compute_outputs(Bridge *b)
         }
         const BridgeEnd e0 = {b->s0, b->f0, hz ? b->x0 : NULL, ly ? b->y0 : NULL};
         bridge_loads(b, &e0, NULL, b->p0, NULL);
-        vbi_modal_acceleration(nm, b->two_zeta_omega, b->omega2, b->q, b->qd, b->p0, b->qdd);
+        (void)vbi_modal_acceleration(nm, b->two_zeta_omega, b->omega2, b->q, b->qd, b->p0, b->qdd);
     }
     double *val = b->values;
     if (!b->eager) { /* else the step's own dots at s_eval hold (step_blocks) */
@@ -443,8 +450,7 @@ static VbiStatus bridge_do_step(void *model, double t, double h)
         if (!vbi_all_finite(nm, b->p0) || !vbi_all_finite(nm, b->p1))
             return step_failed(b, t, h, "non-finite generalized forces");
         vbi_modal_step(nm, c, b->q, b->qd, b->p0, b->p1, b->q1, b->qd1);
-        vbi_modal_acceleration(nm, b->two_zeta_omega, b->omega2, b->q1, b->qd1, b->p1, b->qdd1);
-        if (!vbi_all_finite(nm, b->q1) || !vbi_all_finite(nm, b->qd1) || !vbi_all_finite(nm, b->qdd1))
+        if (vbi_modal_acceleration(nm, b->two_zeta_omega, b->omega2, b->q1, b->qd1, b->p1, b->qdd1) != 0.0)
             return step_failed(b, t, h, "non-finite modal coordinates");
     }
     memcpy(b->q, b->q1, nm * sizeof *b->q);

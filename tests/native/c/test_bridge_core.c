@@ -138,6 +138,31 @@ int main(void)
         check(uz == 1 && duz == 2 + 10 * 4 && dduz == 3 + 2 * 10 * 5 + 100 * 6, "contact outputs", dduz,
               3 + 2 * 10 * 5 + 100 * 6);
     }
+    /* modal accelerations and the state's finiteness probe they return: 0 exactly when every q, qd and
+     * qdd is finite (odd n: the tail mode too), NaN when one is not; a non-finite force reaches q1 and qd1
+     * through the step even where its coefficients are 0 (what the bridge's step relies on) */
+    {
+        const double tzw[3] = {0.1, 0.2, 0.0}, w2[3] = {4.0, 9.0, 0.0}, q[3] = {1.0, -2.0, 3.0},
+                     qd[3] = {0.5, 0.25, -1.0}, p[3] = {10.0, 20.0, 30.0};
+        double qdd[3], bad[3];
+        check(vbi_modal_acceleration(3, tzw, w2, q, qd, p, qdd) == 0.0, "probe of a finite state", qdd[0], 0.0);
+        for (int j = 0; j < 3; j++)
+            check(qdd[j] == p[j] - tzw[j] * qd[j] - w2[j] * q[j], "modal acceleration", qdd[j],
+                  p[j] - tzw[j] * qd[j] - w2[j] * q[j]);
+        for (int j = 0; j < 3; j++)
+            for (int which = 0; which < 3; which++) {
+                double qq[3] = {q[0], q[1], q[2]}, vv[3] = {qd[0], qd[1], qd[2]}, pp[3] = {p[0], p[1], p[2]};
+                double *x = which == 0 ? qq : which == 1 ? vv : pp;
+                x[j] = j == 1 ? NAN : (which == 1 ? -INFINITY : INFINITY);
+                /* the third mode has tzw = w2 = 0: its q and qd enter qdd only through the probe */
+                check(isnan(vbi_modal_acceleration(3, tzw, w2, qq, vv, pp, bad)), "probe of a non-finite state",
+                      (double)j, (double)which);
+            }
+        double c[VBI_MODAL_NCOEF] = {0}, q1, qd1;
+        const double inf = INFINITY, zero = 0.0, one = 1.0;
+        vbi_modal_step(1, c, &one, &one, &inf, &zero, &q1, &qd1);
+        check(!isfinite(q1) && !isfinite(qd1), "a non-finite p0 through zero coefficients", q1, qd1);
+    }
     printf("%s (%d failure%s)\n", failures ? "FAILED" : "ok", failures, failures == 1 ? "" : "s");
     return failures ? 1 : 0;
 }

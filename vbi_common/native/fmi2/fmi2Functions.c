@@ -611,7 +611,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                 inst->stop_time);
         return fmi2Error;
     }
-    vbi_log(&inst->env, VBI_OK, "t = %.17g, h = %.17g", t, h);
+    if (vbi_debug_on(&inst->env))
+        vbi_log(&inst->env, VBI_OK, "t = %.17g, h = %.17g", t, h);
     fmi2Status st = vbi_from_model(inst, vbi_model.do_step(inst->model, t, h));
     inst->last_step_status = st;
     if (st <= fmi2Warning) {

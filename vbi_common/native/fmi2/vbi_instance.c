@@ -267,6 +267,8 @@ char *vbi_resource_path(const VbiEnv *env, const char *location)
 #endif
 }
 
+static int refuse_access(VbiInstance *inst, VbiType type, const unsigned int vr[], size_t nvr, size_t first, int set);
+
 /* Check a get/set call's arguments: pointers, value references of `type`, and for a
  * set whether each variable may be set in the current state. */
 int vbi_check_access(VbiInstance *inst, VbiType type, const unsigned int vr[], size_t nvr, const void *values, int set)
@@ -277,8 +279,24 @@ int vbi_check_access(VbiInstance *inst, VbiType type, const unsigned int vr[], s
         vbi_log(&inst->env, VBI_ERROR, "%s is NULL but nvr = %zu", vr ? "value" : "vr", nvr);
         return 0;
     }
-    size_t count = inst->count[type];
-    for (size_t i = 0; i < nvr; i++) {
+    const size_t count = inst->count[type];
+    const VbiVariable *vars = inst->variables[type];
+    size_t i = 0; /* the usual calls first: gets of any variable, sets of inputs (none is a constant) */
+    if (set)
+        while (i < nvr && vr[i] < count && vars[vr[i]].causality == VBI_INPUT &&
+               vars[vr[i]].variability != VBI_CONSTANT)
+            i++;
+    else
+        while (i < nvr && vr[i] < count)
+            i++;
+    return i == nvr || refuse_access(inst, type, vr, nvr, i, set);
+}
+
+/* vbi_check_access from vr[first] on, where the usual calls' test stopped: every rule and its message. */
+static int refuse_access(VbiInstance *inst, VbiType type, const unsigned int vr[], size_t nvr, size_t first, int set)
+{
+    const size_t count = inst->count[type];
+    for (size_t i = first; i < nvr; i++) {
         if (vr[i] >= count) {
             if (count == 0)
                 vbi_log(&inst->env, VBI_ERROR, "value reference %u: this FMU has no %s variables", vr[i],

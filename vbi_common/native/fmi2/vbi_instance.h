@@ -54,6 +54,13 @@ struct VbiEnv {
     void *emit_context;
 };
 
+/* 1 if a debug message (VBI_OK) would be sent: the test vbi_log makes, for a caller that formats one
+ * on every call (a step) and should not pay the variadic call when logging is off. */
+static inline int vbi_debug_on(const VbiEnv *env)
+{
+    return env->logging_on && (env->categories & VBI_LOG_ALL);
+}
+
 typedef struct {
     VbiEnv env; /* first member */
     uint64_t magic;

@@ -620,7 +620,8 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     const double t = currentCommunicationPoint, h = communicationStepSize;
     if (!step_ok(inst, t, h))
         return fmi3Error;
-    vbi_log(&inst->env, VBI_OK, "t = %.17g, h = %.17g", t, h);
+    if (vbi_debug_on(&inst->env))
+        vbi_log(&inst->env, VBI_OK, "t = %.17g, h = %.17g", t, h);
     fmi3Status st = from_model(inst, vbi_model.do_step(inst->model, t, h));
     inst->last_step_status = (fmi2Status)st;
     if (st <= fmi3Warning)
