@@ -1,6 +1,7 @@
 """Fuzz the native vehicle FMU: random FMI calls and values (NaN, Inf, huge, negative or
-zero steps, wrong times, calls out of order, corrupted states), in a subprocess so that
-a crash is a failure and not the end of the test run. Each call must return what the
+zero steps, wrong times, calls out of order, corrupted states), each FMU in a process of its
+own (one driver process forks one for each), so that a crash is a failure and not the end of
+the test run. Each call must return what the
 standard prescribes: an error comes with a message, an OK output is finite.
 
 By default each case throws :data:`CALLS` calls (already hundreds of OK and refused steps, restored
@@ -45,22 +46,54 @@ NATIVE_ONLY = {
 }
 
 
-@pytest.mark.parametrize("case,seed,implicit", [("quarter_car_iso", 1, False), ("rail_car_rigid", 2, False),
-                                                ("hslm", 3, False), ("tractor_semitrailer", 4, False),
-                                                ("truck_sides", 5, False),
-                                                # implicit contacts (vv_implicit.c): C, Cv, C0, Cv0 inputs too
-                                                ("quarter_car_iso", 6, True), ("rail_car_hertz", 7, True),
-                                                ("wheelset_s1002_polach_curve", 8, False),
-                                                ("rail_car_space_s1002_polach_curve", 11, False)])
+#: The fuzzed FMUs: (case, seed, implicit contacts).
+FUZZED = [("quarter_car_iso", 1, False), ("rail_car_rigid", 2, False), ("hslm", 3, False),
+          ("tractor_semitrailer", 4, False), ("truck_sides", 5, False),
+          # implicit contacts (vv_implicit.c): C, Cv, C0, Cv0 inputs too
+          ("quarter_car_iso", 6, True), ("rail_car_hertz", 7, True),
+          ("wheelset_s1002_polach_curve", 8, False), ("rail_car_space_s1002_polach_curve", 11, False)]
+
+
+class Fuzzed(dict):
+    """``calls -> (the driver's reports by case, its stderr)``: every FMU of FUZZED fuzzed with ``calls``
+    calls by one driver process (which forks a process for each FMU, so a crash fails that case alone)
+    when a test first asks for that count."""
+
+    def __init__(self, folder: Path):
+        super().__init__()
+        self.folder = folder
+        self.fmus = None
+
+    def __missing__(self, calls: int):
+        if self.fmus is None:
+            self.fmus = [build_vehicle_fmu(load_vehicle({**CASES, **NATIVE_ONLY}[case]),
+                                           self.folder / f"{case}_{seed}.fmu", implicit_contacts=implicit)
+                         for case, seed, implicit in FUZZED]
+        args = [str(a) for fmu, (_, seed, _) in zip(self.fmus, FUZZED) for a in (fmu, seed)]
+        proc = subprocess.run([sys.executable, str(DRIVER), str(calls), *args], capture_output=True, text=True,
+                              timeout=600)
+        reports: dict[int, dict] = {}
+        for line in proc.stdout.splitlines():
+            if line.startswith("{"):
+                row = json.loads(line)
+                reports.setdefault(row["case"], {}).update(row)
+        self[calls] = (reports, proc.stderr)
+        return self[calls]
+
+
+@pytest.fixture(scope="module")
+def fuzzed(tmp_path_factory):
+    return Fuzzed(tmp_path_factory.mktemp("fuzzed_vehicles"))
+
+
+@pytest.mark.parametrize("case,seed,implicit", FUZZED)
 @pytest.mark.parametrize("calls", [CALLS, pytest.param(SLOW_CALLS, marks=pytest.mark.slow)])
-def test_random_calls_never_crash_nor_return_nan(tmp_path, case, seed, implicit, calls):
+def test_random_calls_never_crash_nor_return_nan(fuzzed, case, seed, implicit, calls):
     """``calls`` random calls; the 10000-call runs (slow) are the same cases and seeds, longer."""
-    fmu = build_vehicle_fmu(load_vehicle({**CASES, **NATIVE_ONLY}[case]), tmp_path / f"{case}.fmu",
-                            implicit_contacts=implicit)
-    proc = subprocess.run([sys.executable, str(DRIVER), str(fmu), str(seed), str(calls)], capture_output=True,
-                          text=True, timeout=300)
-    assert proc.returncode == 0, f"the fuzz driver died (status {proc.returncode}):\n{proc.stderr[-3000:]}"
-    report = json.loads(proc.stdout.strip().splitlines()[-1])
+    reports, stderr = fuzzed[calls]
+    report = reports.get(FUZZED.index((case, seed, implicit)), {})
+    assert report.get("status") == 0 and "stats" in report, \
+        f"the fuzz driver's process died (status {report.get('status')}):\n{stderr[-3000:]}"
     assert report["violations"] == []
     stats = report["stats"]
     # the fuzz reached the interesting places: OK steps, refused steps, restored states (the fewest of

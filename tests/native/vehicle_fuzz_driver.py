@@ -1,16 +1,20 @@
-"""Throw random FMI calls and values at an FMU (run in a subprocess by the fuzz test).
+"""Throw random FMI calls and values at FMUs (run in a subprocess by the fuzz test).
 
-    python vehicle_fuzz_driver.py FMU SEED N_CALLS
+    python vehicle_fuzz_driver.py N_CALLS FMU SEED [FMU SEED ...]
 
-Prints one JSON line: counts of statuses and every violation found. A violation is
-a non-finite Real returned with an OK status, or a call that returned fmi2Error
-without a message through the logger. A crash shows as the process dying.
+Each FMU is fuzzed in a process of its own, forked from this one once fmpy is imported (the
+interpreter starts once for all of them): the child prints one JSON line, ``{"case": i, "stats":
+..., "violations": [...], "messages": n}`` (counts of statuses and every violation found), and this
+process then one, ``{"case": i, "status": s}``, the child's exit status (a signal: its negative). A
+violation is a non-finite Real returned with an OK status, or a call that returned fmi2Error without
+a message through the logger. A crash shows as a status other than 0 and no report of that case.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import random
 import sys
 from ctypes import byref
@@ -38,7 +42,8 @@ def logger(component, instance, status, category, message):
     messages.append((status, message.decode("utf-8", "replace")))
 
 
-def main(path: str, seed: int, n_calls: int) -> None:
+def main(path: str, seed: int, n_calls: int, case: int = 0) -> None:
+    messages.clear()
     rng = random.Random(seed)
     md = read_model_description(path)
     unzipped = extract(path)
@@ -163,8 +168,29 @@ def main(path: str, seed: int, n_calls: int) -> None:
                 call("getFMUstate+free", lambda f=f: f.freeFMUstate(f.getFMUstate()))
         failed = sum(v for k, v in stats.items() if k.endswith(":3")) > before_fail
     f.freeInstance()
-    print(json.dumps({"stats": stats, "violations": violations, "messages": len(messages)}))
+    print(json.dumps({"case": case, "stats": stats, "violations": violations, "messages": len(messages)}))
+
+
+def fuzz_each(n_calls: int, cases: list[tuple[str, int]]) -> None:
+    """Each (FMU, seed) in a forked process of its own, one after the other."""
+    for i, (path, seed) in enumerate(cases):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:
+            status = 1
+            try:
+                main(path, seed, n_calls, i)
+                status = 0
+            finally:
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(status)
+        _, status = os.waitpid(pid, 0)
+        code = os.waitstatus_to_exitcode(status)
+        print(json.dumps({"case": i, "status": code}), flush=True)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))
+    args = sys.argv[2:]
+    fuzz_each(int(sys.argv[1]), [(args[j], int(args[j + 1])) for j in range(0, len(args), 2)])
