@@ -87,9 +87,10 @@ def test_both_backends_agree_on_every_output(built, case):
     spec, native, python = built[case]
     names = output_names(native)
     assert names == output_names(python)
-    if case == "quarter_car_lift":   # the lift-off case of tests/vehicle: rigid road, 1 ms
-        a = run_fmu(native, 1e-3, 1.0, names)
-        b = run_fmu(python, 1e-3, 1.0, names)
+    if case == "quarter_car_lift":   # the lift-off case of tests/vehicle: rigid road, 1 ms; 0.5 s: the
+        # wheel leaves the road at 0.246 s and is back on it at 0.302 s (free vibration after that)
+        a = run_fmu(native, 1e-3, 0.5, names)
+        b = run_fmu(python, 1e-3, 0.5, names)
         lifted = a["contact[1].lifted"] > 0.5
         assert lifted.sum() > 20 and np.array_equal(lifted, b["contact[1].lifted"] > 0.5)
     else:
