@@ -98,7 +98,9 @@ def test_profiles_of_both_backends_agree(name, patch):
     for seed in (3, 90210):
         nv.configure(seed, 10.0, 0.0)
         prof = build_profile(comps, seed, patch)
-        s = np.concatenate([np.linspace(-40.0, 60.0, 4001), np.linspace(1000.0, 1040.0, 801), [2.0, 3.0, 4.5]])
+        # negative s, blocks -2 .. 1 with their three boundaries (16 m apart at 4 cycles/m: BLOCK knots of
+        # 1/128 m), the shapes' whole extent, and two blocks far out (62, 63), 0.025 m apart
+        s = np.concatenate([np.linspace(-20.0, 20.0, 1601), np.linspace(1000.0, 1020.0, 801), [2.0, 3.0, 4.5]])
         r, d, c = nv.profile(s)
         rp, dp = prof.evaluate(s)
         cp = prof.curvature(s)
