@@ -98,10 +98,11 @@ def test_one_profile_per_path():
     other = build_profile(COMPONENTS, 7, 0.0, stream_offset=2)
     np.testing.assert_array_equal(r[:, 1], other.evaluate(s)[0])
     # the random parts: uncorrelated over a long record, with the same variance (the
-    # amplitudes do not depend on the stream)
-    long = np.linspace(0.0, 5000.0, 200001)
-    a = build_profile(COMPONENTS[:1], 7, 0.0).evaluate(long)[0]
-    b = build_profile(COMPONENTS[:1], 7, 0.0, stream_offset=2).evaluate(long)[0]
+    # amplitudes do not depend on the stream); 5 km summed directly every 0.2 m (Nyquist 2.5
+    # cycles/m, above the 2 cycles/m band edge), not tabulated (157 tables of 2048 knots each)
+    long = np.linspace(0.0, 5000.0, 25001)
+    a = build_profile(COMPONENTS[:1], 7, 0.0).exact(long, slope=False)[0]
+    b = build_profile(COMPONENTS[:1], 7, 0.0, stream_offset=2).exact(long, slope=False)[0]
     assert abs(np.corrcoef(a, b)[0, 1]) < 0.1
     assert abs(np.std(a) / np.std(b) - 1.0) < 0.1
     # deterministic parts are on every path alike
