@@ -9,6 +9,23 @@
 
 #include "bridge_core.h"
 
+/* Two doubles in one 16-byte vector where GCC or clang target x86 (SSE2 on x86-64): a few hot loops
+ * below take two modes per pass through it where the basic-block vectoriser leaves them scalar. Each
+ * lane runs the same IEEE operations in the same order as the scalar code elsewhere (no multiply-add,
+ * -std=c99 contracts nothing): the same bits on every target. */
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define PAIR_VECTORS 1
+typedef double VbiPair __attribute__((vector_size(16)));
+static inline __attribute__((always_inline)) VbiPair load_pair(const double *p)
+{
+    VbiPair v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+#else
+#define PAIR_VECTORS 0
+#endif
+
 /* ---- exact modal step ---------------------------------------------------------- */
 
 /* Series branch: exponential of the dimensionless augmented system
@@ -130,21 +147,6 @@ void vbi_modal_coefficients(size_t n, const double *omega, const double *zeta, d
         qd1[j] = a21[j] * q[j] + a22[j] * qd[j] + c0v[j] * p0[j] + c1v[j] * p1[j]; \
     } while (0)
 
-void vbi_modal_step_block(size_t n, size_t jb, size_t m, const double *restrict coef, const double *restrict q,
-                          const double *restrict qd, const double *restrict p0, const double *restrict p1,
-                          double *restrict q1, double *restrict qd1)
-{
-    const double *a11 = coef, *a12 = coef + n, *a21 = coef + 2 * n, *a22 = coef + 3 * n;
-    const double *c0q = coef + 4 * n, *c0v = coef + 5 * n, *c1q = coef + 6 * n, *c1v = coef + 7 * n;
-    size_t j = jb; /* two modes per pass: see the shape loops below */
-    for (; j + 1 < jb + m; j += 2) {
-        MODAL_STEP_OF(j);
-        MODAL_STEP_OF(j + 1);
-    }
-    if (j < jb + m)
-        MODAL_STEP_OF(j);
-}
-
 void vbi_modal_step(size_t n, const double *restrict coef, const double *restrict q, const double *restrict qd,
                     const double *restrict p0, const double *restrict p1, double *restrict q1, double *restrict qd1)
 {
@@ -155,14 +157,27 @@ double vbi_modal_acceleration(size_t n, const double *restrict two_zeta_omega, c
                               const double *restrict q, const double *restrict qd, const double *restrict p,
                               double *restrict qdd)
 {
-    /* the finiteness probe as in vbi_all_finite: 0 x is 0 for a finite x, NaN otherwise */
+    /* the finiteness probe as in vbi_all_finite: 0 x is 0 for a finite x, NaN otherwise; lane i of z
+     * sums the modes j + i */
     double z[2] = {0.0, 0.0};
     size_t j = 0;
+#if PAIR_VECTORS
+    VbiPair zp = {0.0, 0.0};
+    for (; j + 1 < n; j += 2) {
+        const VbiPair qj = load_pair(q + j), vj = load_pair(qd + j);
+        const VbiPair a = load_pair(p + j) - load_pair(two_zeta_omega + j) * vj - load_pair(omega2 + j) * qj;
+        memcpy(qdd + j, &a, sizeof a);
+        zp += (0.0 * qj + 0.0 * vj) + 0.0 * a;
+    }
+    z[0] = zp[0];
+    z[1] = zp[1];
+#else
     for (; j + 1 < n; j += 2)
         for (int i = 0; i < 2; i++) {
             qdd[j + i] = p[j + i] - two_zeta_omega[j + i] * qd[j + i] - omega2[j + i] * q[j + i];
             z[i] += (0.0 * q[j + i] + 0.0 * qd[j + i]) + 0.0 * qdd[j + i];
         }
+#endif
     if (j < n) {
         qdd[j] = p[j] - two_zeta_omega[j] * qd[j] - omega2[j] * q[j];
         z[0] += (0.0 * q[j] + 0.0 * qd[j]) + 0.0 * qdd[j];
@@ -284,6 +299,43 @@ DISPATCH(vbi_shape_rows,
          (size_t n, const double *restrict seg_coef, double x, double *restrict phi, double *restrict dphi,
           double *restrict ddphi),
          n, seg_coef, x, phi, dphi, ddphi)
+
+/* The modal step of the modes jb <= j < jb + m, two modes per pass in pairs (VbiPair: the basic-block
+ * vectoriser leaves this many streams scalar): each lane MODAL_STEP_OF's operations in its order. Only
+ * the baseline copy (no target with FMA, where a build that contracts, as fmpy's CMake build of the
+ * sources does, would fuse them): the same bits from every build. */
+#if PAIR_VECTORS
+#define MODAL_STEP_PAIR(j)                                                                                    \
+    do {                                                                                                      \
+        const VbiPair qj = load_pair(q + (j)), vj = load_pair(qd + (j));                                      \
+        const VbiPair f0 = load_pair(p0 + (j)), f1 = load_pair(p1 + (j));                                     \
+        const VbiPair x = load_pair(a11 + (j)) * qj + load_pair(a12 + (j)) * vj + load_pair(c0q + (j)) * f0 + \
+                          load_pair(c1q + (j)) * f1;                                                          \
+        const VbiPair y = load_pair(a21 + (j)) * qj + load_pair(a22 + (j)) * vj + load_pair(c0v + (j)) * f0 + \
+                          load_pair(c1v + (j)) * f1;                                                          \
+        memcpy(q1 + (j), &x, sizeof x);                                                                       \
+        memcpy(qd1 + (j), &y, sizeof y);                                                                      \
+    } while (0)
+#else
+#define MODAL_STEP_PAIR(j)      \
+    do {                        \
+        MODAL_STEP_OF(j);       \
+        MODAL_STEP_OF((j) + 1); \
+    } while (0)
+#endif
+
+void vbi_modal_step_block(size_t n, size_t jb, size_t m, const double *restrict coef, const double *restrict q,
+                          const double *restrict qd, const double *restrict p0, const double *restrict p1,
+                          double *restrict q1, double *restrict qd1)
+{
+    const double *a11 = coef, *a12 = coef + n, *a21 = coef + 2 * n, *a22 = coef + 3 * n;
+    const double *c0q = coef + 4 * n, *c0v = coef + 5 * n, *c1q = coef + 6 * n, *c1v = coef + 7 * n;
+    size_t j = jb;
+    for (; j + 1 < jb + m; j += 2)
+        MODAL_STEP_PAIR(j);
+    if (j < jb + m)
+        MODAL_STEP_OF(j);
+}
 
 void vbi_shape_values(size_t n, const double *restrict seg_coef, double x, double *restrict phi)
 {
@@ -474,11 +526,19 @@ void vbi_axpy(size_t n, double a, const double *restrict x, double *restrict y)
 
 double vbi_dot(size_t n, const double *restrict a, const double *restrict b)
 {
-    double s[2] = {0.0, 0.0};
+    double s[2] = {0.0, 0.0}; /* lane i sums the products j + i */
     size_t j = 0;
+#if PAIR_VECTORS
+    VbiPair sp = {0.0, 0.0};
+    for (; j + 1 < n; j += 2)
+        sp += load_pair(a + j) * load_pair(b + j);
+    s[0] = sp[0];
+    s[1] = sp[1];
+#else
     for (; j + 1 < n; j += 2)
         for (int i = 0; i < 2; i++)
             s[i] += a[j + i] * b[j + i];
+#endif
     if (j < n)
         s[0] += a[j] * b[j];
     return s[0] + s[1];

@@ -209,6 +209,25 @@ static void lateral(Bridge *b, size_t k, double s, double *uy, double *duy, doub
         *dduy = *dduy + a * dots[3];
 }
 
+/* 1 if every output value is finite, else 0 after a message naming the first that is not. Every value
+ * first (a probe without a branch per value); the outputs one by one only when one is not. */
+static int outputs_finite(const Bridge *b)
+{
+    const double *val = b->values;
+    if (vbi_all_finite(b->nv, val))
+        return 1;
+    for (size_t i = 0; i < b->nv; i++) {
+        if (b->vars[i].causality == VBI_OUTPUT && !isfinite(val[i])) {
+            vbi_log(b->env, VBI_ERROR,
+                    "%s evaluates to %g: the inputs are out of range (e.g. a speed so large "
+                    "that v^2 times the curvature overflows)",
+                    b->data.names[i], val[i]);
+            return 0;
+        }
+    }
+    return 1;
+}
+
 static VbiStatus compute_outputs(Bridge *b)
 {
     const size_t nm = b->nm;
@@ -277,15 +296,8 @@ static VbiStatus compute_outputs(Bridge *b)
     }
     if (b->data.counts.compliance)
         bridge_compliance(b);
-    for (size_t i = 0; i < b->nv; i++) {
-        if (b->vars[i].causality == VBI_OUTPUT && !isfinite(val[i])) {
-            vbi_log(b->env, VBI_ERROR,
-                    "%s evaluates to %g: the inputs are out of range (e.g. a speed so large "
-                    "that v^2 times the curvature overflows)",
-                    b->data.names[i], val[i]);
-            return VBI_ERROR;
-        }
-    }
+    if (!outputs_finite(b))
+        return VBI_ERROR;
     b->dirty = 0;
     return VBI_OK;
 }

@@ -94,6 +94,18 @@ VbiInstance *vbi_begin(fmi2Component c, VbiFunctionId f)
     return inst;
 }
 
+/* vbi_begin inlined into the calls made every exchange step (get, set, step): the accepted call's test,
+ * vbi_begin itself (and its message) for every other case. */
+static inline VbiInstance *begin_hot(fmi2Component c, VbiFunctionId f)
+{
+    VbiInstance *inst = (VbiInstance *)c;
+    if (inst && inst->magic == VBI_INSTANCE_MAGIC && (inst->state & FUNCTIONS[f].allowed)) {
+        inst->env.function = FUNCTIONS[f].name;
+        return inst;
+    }
+    return vbi_begin(c, f);
+}
+
 fmi2Status vbi_from_model(VbiInstance *inst, VbiStatus status)
 {
     switch (status) {
@@ -336,7 +348,7 @@ fmi2Status fmi2Reset(fmi2Component c)
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
-    VbiInstance *inst = vbi_begin(c, F_GetReal);
+    VbiInstance *inst = begin_hot(c, F_GetReal);
     if (!inst || !vbi_check_access(inst, VBI_REAL, vr, nvr, value, 0))
         return fmi2Error;
     if (nvr == 0)
@@ -357,7 +369,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
-    VbiInstance *inst = vbi_begin(c, F_SetReal);
+    VbiInstance *inst = begin_hot(c, F_SetReal);
     if (!inst || !vbi_check_access(inst, VBI_REAL, vr, nvr, value, 1))
         return fmi2Error;
     if (nvr == 0)
@@ -580,7 +592,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     (void)noSetFMUStatePriorToCurrentPoint;
-    VbiInstance *inst = vbi_begin(c, F_DoStep);
+    VbiInstance *inst = begin_hot(c, F_DoStep);
     if (!inst)
         return fmi2Error;
     double t = currentCommunicationPoint, h = communicationStepSize;
