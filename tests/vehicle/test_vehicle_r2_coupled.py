@@ -3,6 +3,12 @@ through the vehicle FMU and the bridge FMU by a Gauss-Seidel loop written here
 (vehicle first, force slope interpolated for the bridge, deflections back to the
 vehicle), against the table of R2 (peak midspan deflection within 0.5 %)."""
 
+import hashlib
+import importlib.util
+import inspect
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from vehicle_fmu_runner import FmuInstance
@@ -155,25 +161,70 @@ def rigid_coach_on_beam_reference(speed, n_modes=20):
     return t, np.sin(kap * L / 2) @ sol.sol(t)[:n_modes]
 
 
+COACH_SPEED, COACH_MODES = 40.0, 10
+COACH_PEAK = Path(__file__).with_name("data") / "coach_on_beam_peak.json"
+_RECORDER = Path(__file__).resolve().parents[2] / "scripts" / "record_vehicle_references.py"
+
+
+def coach_inputs_digest() -> str:
+    """SHA-256 of what the monolithic coach's peak is computed from: its code, L, the speed and modes,
+    the recorder, the SciPy and NumPy versions."""
+    import scipy
+
+    data = repr((L, COACH_SPEED, COACH_MODES, scipy.__version__, np.__version__)).encode()
+    return hashlib.sha256(b"\0".join([inspect.getsource(rigid_coach_on_beam_reference).encode(), data,
+                                      _RECORDER.read_bytes()])).hexdigest()
+
+
+def _recorder():
+    spec = importlib.util.spec_from_file_location("record_vehicle_references", _RECORDER)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def stored_coach_peak(strict: bool = False) -> dict[str, float]:
+    """The monolithic coach's peak (``w_min``, ``t_min``) stored by scripts/record_vehicle_references.py
+    where its inputs' digest matches; else (a changed reference, another SciPy) solved again, or with
+    ``strict`` a failure."""
+    stored = json.loads(COACH_PEAK.read_text(encoding="utf-8"))
+    if stored.pop("inputs_sha256") == coach_inputs_digest():
+        return stored
+    assert not strict, f"{COACH_PEAK.name} was computed from other inputs: python scripts/{_RECORDER.name}"
+    return _recorder().coach_peak()
+
+
 @pytest.fixture(scope="module")
 def coach_reference():
-    return rigid_coach_on_beam_reference(40.0, n_modes=10)
+    return stored_coach_peak()
+
+
+@pytest.fixture(scope="module")
+def coach_bridge(tmp_path_factory):
+    """The beam with four contacts and 10 modes, for both coach tests."""
+    return r2_bridge(tmp_path_factory.mktemp("r2_coach") / "bridge4.fmu", n_contacts=4, modes=COACH_MODES)
+
+
+@pytest.mark.slow
+def test_the_stored_coach_peak_is_the_monolithic_solution():
+    """data/coach_on_beam_peak.json against the monolithic coach solved now (the default tests use it)."""
+    now, stored = _recorder().coach_peak(), stored_coach_peak(strict=True)
+    assert now["t_min"] == pytest.approx(stored["t_min"], abs=1e-3)     # samples 6e-5 s apart
+    assert now["w_min"] == pytest.approx(stored["w_min"], rel=1e-9)
 
 
 @pytest.mark.parametrize("contact,h", [("rigid", 5e-3), ("hertz", 5e-4)])
-def test_coach_coupled(contact, h, coach_reference, tmp_path):
+def test_coach_coupled(contact, h, coach_reference, coach_bridge, tmp_path):
     """The ICE 3 coach coupled through the two FMUs: with rigid wheel-rail contact at
     5 ms, with Hertz contact at 0.5 ms (explicit coupling of the ~200 Hz contact mode
     needs h well below 1/200 s); peak midspan deflection within 0.5 % of the monolithic
     rigid-contact solution written here (the Hertz compliance changes it by < 0.05 %)."""
-    speed = 40.0
-    spec = load_vehicle(dict(type="rail_car", preset="ice3", contact=contact, speed=speed, start=0.0))
+    spec = load_vehicle(dict(type="rail_car", preset="ice3", contact=contact, speed=COACH_SPEED, start=0.0))
     vehicle = build_vehicle_fmu(spec, tmp_path / "coach.fmu")
-    bridge = r2_bridge(tmp_path / "bridge4.fmu", n_contacts=4, modes=10)
-    t_ref, w_ref = coach_reference
-    t, uz, az = couple(vehicle, bridge, 0.0, h, n_contacts=4)
+    ref = coach_reference          # the monolithic solution's peak (test_the_stored_coach_peak_is_...)
+    t, uz, az = couple(vehicle, coach_bridge, 0.0, h, n_contacts=4)
     print(f"{contact} coach at h = {h * 1e3:g} ms: peak {uz.min() * 1e3:.5f} mm (monolithic rigid "
-          f"{w_ref.min() * 1e3:.5f} mm), |az| max {np.abs(az).max():.3g} m/s2")
-    assert uz.min() == pytest.approx(w_ref.min(), rel=0.005)
-    assert t[np.argmin(uz)] == pytest.approx(t_ref[np.argmin(w_ref)], abs=0.01)
+          f"{ref['w_min'] * 1e3:.5f} mm), |az| max {np.abs(az).max():.3g} m/s2")
+    assert uz.min() == pytest.approx(ref["w_min"], rel=0.005)
+    assert t[np.argmin(uz)] == pytest.approx(ref["t_min"], abs=0.01)
     assert np.abs(az).max() < 5.0
