@@ -49,6 +49,7 @@ class Dispatch:
         self.lost: list[Item] = []           # runs of a broken pool, to run again
         self.requeue: deque[Item] = deque()  # runs never started (the pool broke before)
         self.suspects: deque[Item] = deque()  # runs lost together: each is run again alone
+        self.solo: cf.Future | None = None   # the suspect running alone: nothing is submitted beside it
         self.alone_deaths: dict[int, int] = {}   # run -> its process died while it ran alone
         self.deaths: dict[int, int] = {}     # run -> its process died (alone or not)
         self.extra: tuple = ()
@@ -86,7 +87,10 @@ class Dispatch:
 
     def top_up(self, pending: Iterator[Item]) -> None:
         while not self.broken and len(self.active) < self.limit:
-            if self.suspects:              # one at a time, alone in the pool
+            if self.solo in self.active:   # a suspect runs alone, the last one included
+                return
+            solo = bool(self.suspects)
+            if solo:                       # one at a time, alone in the pool
                 if self.active:
                     return
                 item: Item | None = self.suspects.popleft()
@@ -100,11 +104,13 @@ class Dispatch:
             except cf.BrokenExecutor as exc:     # e.g. a pool whose worker died: stop submitting
                 self.broken = True
                 if self.renewable:
-                    self.requeue.appendleft(item)
+                    (self.suspects if solo else self.requeue).appendleft(item)
                 else:
                     self.errors.append(f"run {item[0]} and later: not submitted ({type(exc).__name__}: {exc})")
                 return
             self.active[fut] = item
+            if solo:
+                self.solo = fut
 
     def renew(self) -> None:
         """A fresh pool for the runs a broken one lost (called once none of them is active)."""

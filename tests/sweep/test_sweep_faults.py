@@ -144,3 +144,46 @@ def test_a_run_dask_gave_up_on_is_a_failed_row(clock, tmp_path):
     assert rows[2]["completed"] == "False" and rows[2]["error"] == (
         "its worker process died on each of the 4 tries (Dask KilledWorker; the workers' logs say how)")
     assert [r["completed"] for r in rows] == ["True", "True", "False", "True"]
+
+
+class _Held(cf.Executor):
+    """A pool whose runs finish when the test says so (each submission kept with its future)."""
+
+    max_in_flight, retries = 4, 1
+
+    def __init__(self):
+        self.submitted: list[tuple[int, cf.Future]] = []
+
+    def submit(self, fn, task, /, *extra):
+        fut: cf.Future = cf.Future()
+        self.submitted.append((task, fut))
+        return fut
+
+    def renew(self) -> str:
+        return "the worker process was killed by signal SIGSEGV"
+
+
+def test_the_last_suspect_of_a_broken_pool_runs_alone(tmp_path):
+    """Runs lost together are run again one at a time, the last of them too: nothing is submitted beside
+    it until it is done (before, the runs waiting were submitted beside the last suspect, so a crashing
+    run that was the last suspect died beside others again and took a third try)."""
+    from types import SimpleNamespace
+
+    from orchestrator.sweeps.dispatch import Dispatch
+
+    plan = SimpleNamespace(task=lambda i, values, keep: i)
+    ex = _Held()
+    d = Dispatch(plan, SimpleNamespace(in_flight=4, keep_runs=False), ex, tmp_path, None)
+    d.suspects.extend([(3, {}), (4, {})])
+    d.requeue.append((5, {}))
+    pending = iter([(6, {}), (7, {})])
+
+    def finish_last():
+        d.active.pop(ex.submitted[-1][1])
+        d.top_up(pending)
+        return [task for task, _ in ex.submitted]
+
+    d.top_up(pending)
+    assert [task for task, _ in ex.submitted] == [3]
+    assert finish_last() == [3, 4]               # the last suspect, alone
+    assert finish_last() == [3, 4, 5, 6, 7]      # then the others, up to the pool's share
