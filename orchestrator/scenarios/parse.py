@@ -170,6 +170,15 @@ def _adaptive(c: KeyTable) -> AdaptiveStep | None:
     return a
 
 
+def _references(table, problems) -> tuple:
+    """The scenario's ``[[reference]]`` checks; their module is imported only for a scenario that has some."""
+    if "reference" not in table:
+        return ()
+    from orchestrator.references.checks import parse_reference
+
+    return parse_reference(table["reference"], problems)
+
+
 def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
     top = KeyTable(table, problems, "", TOP_KEYS_DOMAIN)
     for k in ("bridge", "vehicle"):
@@ -196,10 +205,7 @@ def _parse_domain(table, problems, source, base_dir) -> DomainScenario | None:
         if vehicle is not None and run.stop_time is None and not given and exit_time(bridge, vehicle) is None:
             problems.add("run.stop_time", "required here: the vehicle never leaves the bridge "
                                           "(or the bridge has no length), so no default stop time exists")
-    reference = ()
-    if "reference" in table:      # the reference checks: imported for a scenario that has some
-        from orchestrator.references.checks import parse_reference
-        reference = parse_reference(table["reference"], problems)
+    reference = _references(table, problems)
     if problems:
         return None
     return DomainScenario(name, bridge, vehicle, coupling, run, outputs, source, reference)
@@ -304,10 +310,7 @@ def _parse_system(table, problems, source, base_dir) -> SystemScenario | None:
             gradients.append(Gradient(val, slope, key=g.key))
     top.finish(hints={k: " (a system file names its FMUs in [[fmu]]; [bridge]/[vehicle] belong to domain scenarios)"
                       for k in TOP_KEYS_DOMAIN})
-    reference = ()
-    if "reference" in table:      # the reference checks: imported for a scenario that has some
-        from orchestrator.references.checks import parse_reference
-        reference = parse_reference(table["reference"], problems)
+    reference = _references(table, problems)
     if problems:
         return None
     return SystemScenario(name, tuple(fmus), tuple(connections), tuple(gradients), coupling, run, outputs, source,
