@@ -371,6 +371,11 @@ def main(argv=None) -> int:
     ap.add_argument("--default-against", type=Path, default=None, metavar="OTHER_TREE")
     ap.add_argument("--warm-against", type=Path, default=None, metavar="OTHER_TREE")
     args = ap.parse_args(argv)
+    for opt in ("default_against", "warm_against"):
+        tree = getattr(args, opt)
+        if tree is not None and not (tree / "orchestrator").is_dir():
+            ap.error(f"--{opt.replace('_', '-')} {tree}: not a vbi-cosim checkout (expected a folder with "
+                     "orchestrator/ in it)")
     if args.warm_against is not None:
         load = os.getloadavg()
         w = warm_against(args.warm_against, args.repeats)
